@@ -1,0 +1,3 @@
+//! The `wrmr` command line: a thin layer over the library crates.
+
+fn main() {}
