@@ -9,6 +9,8 @@
 
 mod maths;
 
+pub use maths::{divide, hf_round, power, r_difference, r_intersection, r_union, sign};
+
 use std::fmt;
 
 /// The truth threshold and the smallest divisor of the original interpreter.
