@@ -36,6 +36,8 @@ pub enum Tok {
     Pipe,
     Backslash,
     At,
+    /// A malformed number or string, already reported.
+    Invalid,
     Eof,
 }
 
@@ -99,6 +101,7 @@ impl Tok {
             Tok::Ident(s) => format!("`{s}`"),
             Tok::Number(_) => "a number".into(),
             Tok::Str(_) => "a string".into(),
+            Tok::Invalid => "an invalid token".into(),
             Tok::Keyword(k) => format!("`{}`", k.as_str()),
             Tok::Eof => "the end of the file".into(),
             other => format!("`{}`", other.punct()),
@@ -291,7 +294,10 @@ impl Lexer<'_, '_> {
         }
         match text.parse::<f64>() {
             Ok(v) => self.push(Tok::Number(v), start),
-            Err(_) => self.diags.push(Diagnostic::error(span, format!("malformed number `{text}`"))),
+            Err(_) => {
+                self.diags.push(Diagnostic::error(span, format!("malformed number `{text}`")));
+                self.push(Tok::Invalid, start);
+            }
         }
     }
 
@@ -310,6 +316,7 @@ impl Lexer<'_, '_> {
                 Span::new(start, self.pos),
                 "unterminated string: strings end with `\"` on the same line",
             ));
+            self.push(Tok::Invalid, start);
         }
     }
 }
@@ -401,7 +408,7 @@ mod tests {
         assert!(d[0].message.contains("`#`"));
         assert!(d[2].message.contains("start with a letter"));
         assert!(d[3].message.contains("unterminated"));
-        assert_eq!(t, vec![Tok::Ident("a".into()), Tok::Ident("b".into()), Tok::Eof]);
+        assert_eq!(t, vec![Tok::Ident("a".into()), Tok::Ident("b".into()), Tok::Invalid, Tok::Eof]);
     }
 
     #[test]

@@ -138,8 +138,11 @@ impl Parser<'_, '_> {
         Ok(e)
     }
 
-    /// Skips to just after the next `;`, or to a token that ends a block.
+    /// Skips to just after the next `;`, or to a token that ends a block or surely starts a
+    /// statement (a keyword, or the object's final assignment), so a missing `;` costs only
+    /// one statement.
     fn recover_statement(&mut self) {
+        let start = self.pos;
         loop {
             match self.tok() {
                 Tok::Semi => {
@@ -148,6 +151,10 @@ impl Parser<'_, '_> {
                 }
                 Tok::RBrace | Tok::Eof => return,
                 Tok::Keyword(Keyword::Endif | Keyword::Else | Keyword::Endloop) => return,
+                Tok::Keyword(Keyword::If | Keyword::While | Keyword::Array) if self.pos > start => return,
+                Tok::Ident(n) if *n == self.object && *self.peek_at(self.pos + 1) == Tok::Eq => {
+                    return
+                }
                 _ => {
                     self.bump();
                 }
@@ -593,6 +600,15 @@ impl Parser<'_, '_> {
                 inner.span = span.to(close);
                 Ok(inner)
             }),
+            // Already reported by the lexer.
+            Tok::Invalid => {
+                self.bump();
+                Err(Bail)
+            }
+            // The final assignment after a statement that lacks its value.
+            Tok::Ident(n) if n == self.object && *self.peek_at(self.pos + 1) == Tok::Eq => {
+                self.expected("an expression")
+            }
             Tok::Ident(_) => {
                 let id = self.ident("a name")?;
                 match self.tok() {
