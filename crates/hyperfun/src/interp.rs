@@ -54,7 +54,17 @@ pub fn evaluate(program: &Program, object: usize, x: &[f64], a: &[f64], limits: 
     let mut machine = Machine { program, limits, steps: 0, nesting: 0 };
     // `s` starts at 0 at every point: the original leaves the previous point's values there.
     let s = vec![Some(0.0); target.s_dim()];
-    match machine.object(object, fill(x, target.x_dim()), fill(a, target.a_dim()), s, target.span) {
+    let run = machine.object(object, fill(x, target.x_dim()), fill(a, target.a_dim()), s, target.span);
+    // IEEE arithmetic on infinities can still give NaN; report it rather than pass it on.
+    let run = run.and_then(|(f, s)| {
+        if f.is_nan() {
+            let detail = "the model's value is not a number (an operation on infinite values, such as inf - inf)";
+            fault_at(Fault::new(FaultKind::Domain, detail), target.result.span)
+        } else {
+            Ok((f, s))
+        }
+    });
+    match run {
         Ok((f, s)) => Evaluation { f, s: s.into_iter().map(|v| v.unwrap_or(0.0)).collect(), fault: None },
         Err(fault) => Evaluation { f: f64::NAN, s: vec![f64::NAN; target.s_dim()], fault: Some(*fault) },
     }
