@@ -348,6 +348,7 @@ impl Parser<'_, '_> {
                             "the assignment to the object's name `{n}` must be the final statement of the object, outside `if` and `while`; assign a variable here and use it in the final statement"
                         ),
                     );
+                    self.bump();
                     self.recover_statement();
                 }
                 _ => self.statement_or_recover(&mut out),
