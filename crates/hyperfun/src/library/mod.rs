@@ -7,7 +7,10 @@
 //! `eval`. Faster evaluators compile the same functions differently and are tested against
 //! these implementations.
 
+mod blends;
 mod maths;
+mod primitives;
+mod transforms;
 
 use std::fmt;
 
@@ -173,7 +176,12 @@ pub fn any_sizes(_: &[usize]) -> Result<(), String> {
 }
 
 /// Every group of functions, in the order of Appendix A.
-const GROUPS: &[&[Function]] = &[maths::FUNCTIONS];
+const GROUPS: &[&[Function]] = &[
+    maths::FUNCTIONS,
+    primitives::FUNCTIONS,
+    transforms::FUNCTIONS,
+    blends::FUNCTIONS,
+];
 
 /// All callable names.
 pub fn functions() -> impl Iterator<Item = &'static Function> {
