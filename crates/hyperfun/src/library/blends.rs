@@ -30,3 +30,37 @@ pub(super) const FUNCTIONS: &[Function] = &[
         eval: |a| blend(a, "hfBlendInt", r_intersection),
     },
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::super::{call_reals, FaultKind};
+
+    fn ok(name: &str, args: &[f64]) -> f64 {
+        call_reals(name, args).unwrap_or_else(|e| panic!("{name}{args:?}: {e}"))
+    }
+
+    #[test]
+    fn blends_add_a_sum_form_displacement() {
+        // f1 = 3, f2 = 4: the R-union is 3 + 4 + 5, the R-intersection 3 + 4 − 5; the
+        // displacement is 1 / (1 + (3/1)² + (4/2)²) = 1/14 (the product form would give 1/37).
+        assert_eq!(ok("hfBlendUni", &[3.0, 4.0, 1.0, 1.0, 2.0]), 12.0 + 1.0 / 14.0);
+        assert_eq!(ok("hfBlendInt", &[3.0, 4.0, 1.0, 1.0, 2.0]), 2.0 + 1.0 / 14.0);
+        // On both surfaces the displacement is a0 itself; a negative a0 removes material.
+        assert_eq!(ok("hfBlendUni", &[0.0, 0.0, 0.5, 1.0, 1.0]), 0.5);
+        assert_eq!(ok("hfBlendInt", &[0.0, 0.0, -0.5, 1.0, 1.0]), -0.5);
+        // Far from the surfaces the blend is the plain R-function.
+        let far = ok("hfBlendUni", &[-1e6, 2e6, 1.0, 1.0, 1.0]);
+        assert!((far - (1e6 + 5e12_f64.sqrt())).abs() < 1e-6, "{far}");
+    }
+
+    #[test]
+    fn a_zero_blend_width_is_a_fault() {
+        for name in ["hfBlendUni", "hfBlendInt"] {
+            for (args, arg) in [([1.0, 2.0, 1.0, 0.0, 1.0], "a1 (argument 4)"), ([1.0, 2.0, 1.0, 1.0, -0.0], "a2 (argument 5)")] {
+                let fault = call_reals(name, &args).expect_err(name);
+                assert_eq!(fault.kind, FaultKind::Domain);
+                assert!(fault.detail.starts_with(name) && fault.detail.contains(arg), "{fault}");
+            }
+        }
+    }
+}

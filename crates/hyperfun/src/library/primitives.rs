@@ -68,7 +68,7 @@ pub(super) fn same_size(sizes: &[usize], arg: usize, what: &str, like: usize, li
     if found == n {
         Ok(())
     } else {
-        Err(format!("{what} (argument {}) must have {n} items, as {like_what} does, not {found}", arg + 1))
+        Err(format!("{what} (argument {}) must have {n} items like {like_what}, not {found}", arg + 1))
     }
 }
 
@@ -589,18 +589,21 @@ mod tests {
         assert_eq!(size_error("hfNoiseG", &[2, 0, 0, 0]), "the point x (argument 1) must have 3 items, not 2");
         assert_eq!(
             size_error("hfBlobby", &[3, 2, 3, 2, 2, 2, 0]),
-            "y0 (argument 3) must have 2 items, as x0 does, not 3"
+            "y0 (argument 3) must have 2 items like x0, not 3"
         );
-        assert_eq!(size_error("hfMetaBall", &[3, 2, 2, 2, 2, 1, 0]), "d (argument 6) must have 2 items, as x0 does, not 1");
+        assert_eq!(size_error("hfMetaBall", &[3, 2, 2, 2, 2, 1, 0]), "d (argument 6) must have 2 items like x0, not 1");
         assert_eq!(size_error("hfSoft", &[2, 1, 1, 1, 1, 0]), "the point x (argument 1) must have at least 3 items, not 2");
         // The blob sums read only the first 3 coordinates and do not check for more.
         assert_eq!((lookup("hfSoft").unwrap().check_sizes)(&[4, 2, 2, 2, 2, 0]), Ok(()));
     }
 
+    /// Covers the transformations and blends too: every array argument gets 3 items, which
+    /// all their size checks accept.
     #[test]
     fn no_argument_values_panic() {
         let values = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0, 1e308, -5e-324, 1.0];
-        for function in FUNCTIONS {
+        let functions = FUNCTIONS.iter().chain(super::super::transforms::FUNCTIONS).chain(super::super::blends::FUNCTIONS);
+        for function in functions {
             for &v in &values {
                 for &w in &values {
                     let mut args: Vec<Arg> = function

@@ -205,3 +205,239 @@ pub(super) const FUNCTIONS: &[Function] = &[
         eval: |a| space_map(a, "hfSpaceMapExp", exp_weight),
     },
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::super::{call, lookup, Arg, FaultKind};
+    use super::*;
+    use std::f64::consts::{FRAC_1_SQRT_2, FRAC_PI_2, FRAC_PI_4, PI};
+
+    const AXES: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
+
+    /// Applies a transformation to `xt` and returns the moved point.
+    fn apply(name: &str, xt: &[f64], rest: Vec<Arg>) -> Result<Vec<f64>, Fault> {
+        let mut args = vec![Arg::Array(xt.to_vec())];
+        args.extend(rest);
+        assert_eq!(call(name, &mut args)?, 1.0, "{name} returns 1");
+        match &args[0] {
+            Arg::Array(moved) => Ok(moved.clone()),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    fn reals(values: &[f64]) -> Vec<Arg> {
+        values.iter().map(|&v| Arg::Real(v)).collect()
+    }
+
+    fn moved(name: &str, xt: &[f64], params: &[f64]) -> Vec<f64> {
+        apply(name, xt, reals(params)).unwrap_or_else(|e| panic!("{name}: {e}"))
+    }
+
+    fn fault(name: &str, xt: &[f64], rest: Vec<Arg>) -> Fault {
+        let fault = apply(name, xt, rest).expect_err(name);
+        assert_eq!(fault.kind, FaultKind::Domain);
+        assert!(fault.detail.starts_with(name), "{fault}");
+        fault
+    }
+
+    fn assert_near(found: &[f64], expected: &[f64]) {
+        assert_eq!(found.len(), expected.len());
+        for (f, e) in found.iter().zip(expected) {
+            assert!((f - e).abs() < 1e-12, "{found:?} is not {expected:?}");
+        }
+    }
+
+    /// A primitive of the form `(point, centre, reals...)` evaluated at the first 3 items of `x`.
+    fn shape(name: &str, x: &[f64], centre: [f64; 3], params: &[f64]) -> f64 {
+        let mut args = vec![Arg::Array(x[..3].to_vec()), Arg::Array(centre.to_vec())];
+        args.extend(reals(params));
+        call(name, &mut args).unwrap()
+    }
+
+    const SAMPLES: [[f64; 3]; 4] = [[0.3, -1.2, 2.5], [2.0, 0.0, 0.0], [-1.0, 1.5, 0.5], [0.0, 0.0, 0.0]];
+
+    #[test]
+    fn scale_divides_and_maps_the_unit_sphere_to_an_ellipsoid() {
+        assert_eq!(moved("hfScale3D", &[2.0, 6.0, -8.0, 7.0], &[2.0, 3.0, 4.0]), [1.0, 2.0, -2.0, 7.0]);
+        for p in SAMPLES {
+            let scaled = moved("hfScale3D", &p, &[2.0, 3.0, 4.0]);
+            let ellipsoid = shape("hfEllipsoid", &p, [0.0; 3], &[2.0, 3.0, 4.0]);
+            assert!((shape("hfSphere", &scaled, [0.0; 3], &[1.0]) - ellipsoid).abs() < 1e-12);
+        }
+        let f = fault("hfScale3D", &[1.0; 3], reals(&[2.0, 0.0, 4.0]));
+        assert!(f.detail.contains("sy (argument 3)"), "{f}");
+    }
+
+    #[test]
+    fn shift_moves_the_shape_by_the_offset() {
+        assert_eq!(moved("hfShift3D", &[1.0, 2.0, 3.0], &[1.0, 1.0, -1.0]), [0.0, 1.0, 4.0]);
+        for p in SAMPLES {
+            let shifted = moved("hfShift3D", &p, &[1.0, -2.0, 0.5]);
+            let expected = shape("hfSphere", &p, [1.0, -2.0, 0.5], &[1.5]);
+            assert!((shape("hfSphere", &shifted, [0.0; 3], &[1.5]) - expected).abs() < 1e-12);
+        }
+    }
+
+    /// The centre of a shape rotated by θ about `axis`, the right-handed way.
+    fn rotated_centre(c: [f64; 3], axis: Axis, theta: f64) -> [f64; 3] {
+        let (s, co) = theta.sin_cos();
+        match axis {
+            Axis::X => [c[0], c[1] * co - c[2] * s, c[1] * s + c[2] * co],
+            Axis::Y => [c[0] * co + c[2] * s, c[1], -c[0] * s + c[2] * co],
+            Axis::Z => [c[0] * co - c[1] * s, c[0] * s + c[1] * co, c[2]],
+        }
+    }
+
+    #[test]
+    fn rotations_move_points_by_minus_theta_and_shapes_by_theta() {
+        assert_near(&moved("hfRotate3DZ", &[1.0, 0.0, 0.0], &[FRAC_PI_2]), &[0.0, -1.0, 0.0]);
+        assert_near(&moved("hfRotate3DX", &[0.0, 1.0, 0.0, 9.0], &[FRAC_PI_2]), &[0.0, 0.0, -1.0, 9.0]);
+        assert_near(&moved("hfRotate3DY", &[0.0, 0.0, 1.0], &[FRAC_PI_2]), &[-1.0, 0.0, 0.0]);
+        let c = [2.0, -0.5, 1.0];
+        for (name, axis) in ["hfRotate3DX", "hfRotate3DY", "hfRotate3DZ"].into_iter().zip(AXES) {
+            for p in SAMPLES {
+                let q = moved(name, &p, &[0.3]);
+                assert_eq!(q[axis.index()], p[axis.index()], "{name} keeps its axis");
+                let expected = shape("hfSphere", &p, rotated_centre(c, axis, 0.3), &[1.0]);
+                assert!((shape("hfSphere", &q, c, &[1.0]) - expected).abs() < 1e-12, "{name} at {p:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn twist_interpolates_the_angle_without_clamping() {
+        let twist = [0.0, 1.0, 0.0, FRAC_PI_2];
+        assert_eq!(moved("hfTwistZ", &[1.0, 0.0, 0.0], &twist), [1.0, 0.0, 0.0]);
+        assert_near(&moved("hfTwistZ", &[1.0, 0.0, 1.0], &twist), &[0.0, -1.0, 1.0]);
+        assert_near(&moved("hfTwistZ", &[1.0, 0.0, 0.5], &twist), &[FRAC_1_SQRT_2, -FRAC_1_SQRT_2, 0.5]);
+        assert_near(&moved("hfTwistZ", &[1.0, 0.0, 2.0], &twist), &[-1.0, 0.0, 2.0]);
+        assert_near(&moved("hfTwistX", &[1.0, 1.0, 0.0], &[0.0, 2.0, 0.0, PI]), &[1.0, 0.0, -1.0]);
+        assert_near(&moved("hfTwistY", &[0.0, 1.0, 1.0], &[0.0, 2.0, 0.0, PI]), &[-1.0, 1.0, 0.0]);
+        // With equal end angles a twist is a rotation.
+        for (axis, name) in AXES.into_iter().zip(["X", "Y", "Z"]) {
+            for p in SAMPLES {
+                let twisted = moved(&format!("hfTwist{name}"), &p, &[-1.0, 3.0, FRAC_PI_4, FRAC_PI_4]);
+                assert_near(&twisted, &moved(&format!("hfRotate3D{name}"), &p, &[FRAC_PI_4]));
+            }
+            let f = fault(&axis.name("hfTwist"), &[1.0; 3], reals(&[2.0, 2.0, 0.0, 1.0]));
+            assert!(f.detail.contains("length 0"), "{f}");
+        }
+    }
+
+    #[test]
+    fn stretch_scales_about_the_reference_point() {
+        let mut args = vec![Arg::Array(vec![3.0, 5.0, 2.0]), Arg::Array(vec![1.0, 1.0, 1.0])];
+        args.extend(reals(&[2.0, 4.0, -1.0]));
+        assert_eq!(call("hfStretch3D", &mut args), Ok(1.0));
+        assert_eq!(args[0], Arg::Array(vec![2.0, 2.0, 0.0]));
+        assert_eq!(args[1], Arg::Array(vec![1.0, 1.0, 1.0]), "x0 is only read");
+        let x0 = [0.5, -1.0, 2.0];
+        for p in SAMPLES {
+            let mut rest = vec![Arg::Array(x0.to_vec())];
+            rest.extend(reals(&[2.0, 3.0, 0.5]));
+            let stretched = apply("hfStretch3D", &p, rest).unwrap();
+            let expected = shape("hfEllipsoid", &p, x0, &[2.0, 3.0, 0.5]);
+            assert!((shape("hfSphere", &stretched, x0, &[1.0]) - expected).abs() < 1e-12);
+        }
+        let mut rest = vec![Arg::Array(x0.to_vec())];
+        rest.extend(reals(&[2.0, 3.0, 0.0]));
+        assert!(fault("hfStretch3D", &[1.0; 3], rest).detail.contains("sz (argument 5)"));
+    }
+
+    #[test]
+    fn taper_scales_the_cross_section_along_the_axis() {
+        // Scale 1 below a1 = 0, 3 above a2 = 2, linear in between.
+        let taper = [0.0, 2.0, 1.0, 3.0];
+        for (name, axis) in ["hfTaperX", "hfTaperY", "hfTaperZ"].into_iter().zip(AXES) {
+            let at = |h: f64| {
+                let mut p = [6.0; 3];
+                p[axis.index()] = h;
+                p
+            };
+            let expect = |h: f64, v: f64| {
+                let mut p = [v; 3];
+                p[axis.index()] = h;
+                p
+            };
+            assert_eq!(moved(name, &at(-1.0), &taper), expect(-1.0, 6.0), "{name}");
+            assert_eq!(moved(name, &at(3.0), &taper), expect(3.0, 2.0), "{name}");
+            assert_eq!(moved(name, &at(1.0), &taper), expect(1.0, 3.0), "{name}");
+            assert_eq!(moved(name, &at(0.5), &taper), expect(0.5, 4.0), "{name}");
+            // A scale below EPS is replaced by 1.
+            assert_eq!(moved(name, &at(-1.0), &[0.0, 2.0, 5e-7, 3.0]), expect(-1.0, 6.0), "{name}");
+            // An empty interval divides by 0 only at its own position.
+            assert_eq!(moved(name, &at(5.0), &[1.0, 1.0, 1.0, 3.0]), expect(5.0, 2.0), "{name}");
+            let f = fault(name, &at(1.0), reals(&[1.0, 1.0, 1.0, 3.0]));
+            assert!(f.detail.contains("length 0"), "{f}");
+        }
+        // A tapered cylinder of radius 1 has radius 2 where the scale is 2.
+        let p = moved("hfTaperZ", &[2.0, 0.0, 1.0], &taper);
+        assert_eq!(shape("hfCylinderZ", &p, [0.0; 3], &[1.0]), 0.0);
+    }
+
+    /// One control triple of a space map: (source, target, b).
+    type Triple = ([f64; 3], [f64; 3], [f64; 3]);
+
+    fn map(name: &str, xt: &[f64], triples: &[Triple]) -> Result<Vec<f64>, Fault> {
+        let column = |k: usize| {
+            Arg::Array(triples.iter().flat_map(|t| [t.0, t.1, t.2][k]).collect())
+        };
+        apply(name, xt, vec![column(0), column(1), column(2)])
+    }
+
+    #[test]
+    fn cubic_space_map_pulls_the_target_to_the_source_within_its_reach() {
+        let m = |xt: &[f64], triples: &[Triple]| map("hfSpaceMapCubic", xt, triples).unwrap();
+        let one = ([0.0; 3], [1.0, 0.0, 0.0], [1.0; 3]);
+        assert_eq!(m(&[1.0, 0.0, 0.0, 4.0], &[one]), [0.0, 0.0, 0.0, 4.0]);
+        // u = 0.5 / (1 · (1 + 1)) = 0.25, so the weight is 0.75³ / 1.25 = 0.3375.
+        assert_near(&m(&[1.5, 0.0, 0.0], &[one]), &[1.1625, 0.0, 0.0]);
+        assert_eq!(m(&[5.0, 0.0, 0.0], &[one]), [5.0, 0.0, 0.0]);
+        // Each component is scaled by its own |Δ|: here u = (0, 0.5, 0), weight 0.125 / 1.5.
+        let far = ([0.0; 3], [2.0, 0.0, 0.0], [1.0; 3]);
+        assert_near(&m(&[2.0, 0.5, 0.0], &[far]), &[2.0 - 2.0 / 12.0, 0.5, 0.0]);
+        // The second triple sees the point the first one moved: u = (0, −0.5, 0).
+        let up = ([0.0; 3], [0.0, 1.0, 0.0], [1.0; 3]);
+        assert_near(&m(&[1.0, 0.0, 0.0], &[one, up]), &[0.0, -1.0 / 12.0, 0.0]);
+        let zero_b = ([0.0; 3], [0.0, 1.0, 0.0], [1.0, 0.0, 1.0]);
+        let f = map("hfSpaceMapCubic", &[1.0, 0.0, 0.0], &[one, zero_b]).expect_err("b = 0");
+        assert!(f.detail.contains("b[5] (argument 4)"), "{f}");
+    }
+
+    #[test]
+    fn exponential_space_map_weights_by_a_gaussian() {
+        let m = |xt: &[f64], triples: &[Triple]| map("hfSpaceMapExp", xt, triples).unwrap();
+        let one = ([0.0; 3], [1.0, 0.0, 0.0], [1.0; 3]);
+        assert_eq!(m(&[1.0, 0.0, 0.0], &[one]), [0.0, 0.0, 0.0]);
+        // u = 0.25, so the weight is exp(−0.0625) = 0.9394130628134758.
+        assert_near(&m(&[1.5, 0.0, 0.0], &[one]), &[1.5 - 0.9394130628134758, 0.0, 0.0]);
+        assert_eq!(m(&[1.0, 40.0, 0.0], &[one]), [1.0, 40.0, 0.0]);
+        let f = map("hfSpaceMapExp", &[1.0; 3], &[([0.0; 3], [1.0; 3], [0.0, 1.0, 1.0])]).expect_err("b = 0");
+        assert_eq!(f.kind, FaultKind::Domain);
+        assert!(f.detail.contains("b[1]"), "{f}");
+    }
+
+    #[test]
+    fn sizes_are_checked_statically() {
+        let error = |name: &str, sizes: &[usize]| (lookup(name).unwrap().check_sizes)(sizes);
+        assert_eq!(error("hfRotate3DZ", &[2, 0]), Err("the point xt (argument 1) must have at least 3 items, not 2".into()));
+        assert_eq!(error("hfTaperX", &[4, 0, 0, 0, 0]), Ok(()));
+        assert_eq!(
+            error("hfStretch3D", &[3, 2, 0, 0, 0]),
+            Err("the reference point x0 (argument 2) must have 3 items, not 2".into())
+        );
+        assert_eq!(
+            error("hfSpaceMapExp", &[3, 4, 4, 4]),
+            Err("the source points (argument 2) must have a multiple of 3 items, not 4".into())
+        );
+        assert_eq!(
+            error("hfSpaceMapCubic", &[3, 6, 3, 6]),
+            Err("the target points (argument 3) must have 6 items like the source points, not 3".into())
+        );
+        assert_eq!(
+            error("hfSpaceMapCubic", &[3, 6, 6, 9]),
+            Err("the influence b (argument 4) must have 6 items like the source points, not 9".into())
+        );
+        assert_eq!(error("hfSpaceMapCubic", &[3, 6, 6, 6]), Ok(()));
+    }
+}
