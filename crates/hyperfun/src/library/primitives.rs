@@ -63,7 +63,13 @@ pub(super) fn at_least(sizes: &[usize], arg: usize, what: &str, n: usize) -> Res
 }
 
 /// Requires array argument `arg` to have as many items as argument `like`, named `like_what`.
-pub(super) fn same_size(sizes: &[usize], arg: usize, what: &str, like: usize, like_what: &str) -> Result<(), String> {
+pub(super) fn same_size(
+    sizes: &[usize],
+    arg: usize,
+    what: &str,
+    like: usize,
+    like_what: &str,
+) -> Result<(), String> {
     let (found, n) = (size(sizes, arg), size(sizes, like));
     if found == n {
         Ok(())
@@ -133,12 +139,11 @@ fn elliptic_cylinder(args: &mut Args, axis: Axis) -> Eval {
 
 /// The double cone along `axis` whose cross-section at distance 1 from the apex has half-axes
 /// `a` and `b`. The original divides by them unchecked; a zero one is a fault here.
-fn cone_value(args: &Args, axis: Axis, stem: &str, (a, what_a): (f64, &str), (b, what_b): (f64, &str)) -> Eval {
-    for (v, what) in [(a, what_a), (b, what_b)] {
-        if v == 0.0 {
-            return Err(Fault::domain(&axis.name(stem), format_args!("{what} is 0")));
-        }
+fn cone_value(args: &Args, axis: Axis, stem: &str, half_axes: [(f64, &str); 2]) -> Eval {
+    if let Some((_, what)) = half_axes.iter().find(|(v, _)| *v == 0.0) {
+        return Err(Fault::domain(&axis.name(stem), format_args!("{what} is 0")));
     }
+    let [(a, _), (b, _)] = half_axes;
     let d = offset(args);
     let (i, j) = axis.others();
     let (h, u, v) = (d[axis.index()], d[i] / a, d[j] / b);
@@ -147,13 +152,13 @@ fn cone_value(args: &Args, axis: Axis, stem: &str, (a, what_a): (f64, &str), (b,
 
 fn cone(args: &mut Args, axis: Axis) -> Eval {
     let radius = (args.real(2), "the radius R (argument 3)");
-    cone_value(args, axis, "hfCone", radius, radius)
+    cone_value(args, axis, "hfCone", [radius, radius])
 }
 
 fn elliptic_cone(args: &mut Args, axis: Axis) -> Eval {
     let a = (args.real(2), "the half-axis a (argument 3)");
     let b = (args.real(3), "the half-axis b (argument 4)");
-    cone_value(args, axis, "hfEllCone", a, b)
+    cone_value(args, axis, "hfEllCone", [a, b])
 }
 
 /// The box spanning `[vertex, vertex + size]`: the R-intersection of three slabs.
@@ -239,10 +244,15 @@ fn soft(args: &mut Args) -> Eval {
             if 9.0 * d4 * d2 == 0.0 {
                 return Err(Fault::domain(
                     "hfSoft",
-                    format_args!("the radius of influence d[{}] (argument 5) is {d}, too small to divide by", i + 1),
+                    format_args!(
+                        "the radius of influence d[{}] (argument 5) is {d}, too small to divide by",
+                        i + 1
+                    ),
                 ));
             }
-            return Ok(sum + 1.0 - 22.0 * r2 / (9.0 * d2) + 17.0 * r4 / (9.0 * d4) - 4.0 * r4 * r2 / (9.0 * d4 * d2));
+            return Ok(
+                sum + 1.0 - 22.0 * r2 / (9.0 * d2) + 17.0 * r4 / (9.0 * d4) - 4.0 * r4 * r2 / (9.0 * d4 * d2)
+            );
         }
         Ok(sum)
     })
@@ -263,34 +273,31 @@ fn noise_g(args: &mut Args) -> Eval {
 const A: Param = Param::Array;
 const R: Param = Param::Real;
 
+/// A primitive whose arguments are the point, the centre and reals.
+macro_rules! centred {
+    ($name:literal, $params:expr, $eval:expr) => {
+        Function { name: $name, params: $params, check_sizes: point_and_centre, eval: $eval }
+    };
+}
+
 pub(super) const FUNCTIONS: &[Function] = &[
-    Function { name: "hfSphere", params: &[A, A, R], check_sizes: point_and_centre, eval: sphere },
-    Function { name: "hfEllipsoid", params: &[A, A, R, R, R], check_sizes: point_and_centre, eval: ellipsoid },
-    Function { name: "hfTorusZ", params: &[A, A, R, R], check_sizes: point_and_centre, eval: |a| torus(a, Axis::Z) },
-    Function { name: "hfTorusX", params: &[A, A, R, R], check_sizes: point_and_centre, eval: |a| torus(a, Axis::X) },
-    Function { name: "hfTorusY", params: &[A, A, R, R], check_sizes: point_and_centre, eval: |a| torus(a, Axis::Y) },
+    centred!("hfSphere", &[A, A, R], sphere),
+    centred!("hfEllipsoid", &[A, A, R, R, R], ellipsoid),
+    centred!("hfTorusZ", &[A, A, R, R], |a| torus(a, Axis::Z)),
+    centred!("hfTorusX", &[A, A, R, R], |a| torus(a, Axis::X)),
+    centred!("hfTorusY", &[A, A, R, R], |a| torus(a, Axis::Y)),
+    centred!("hfEllCylX", &[A, A, R, R], |a| elliptic_cylinder(a, Axis::X)),
+    centred!("hfEllCylY", &[A, A, R, R], |a| elliptic_cylinder(a, Axis::Y)),
+    centred!("hfEllCylZ", &[A, A, R, R], |a| elliptic_cylinder(a, Axis::Z)),
+    centred!("hfCylinderX", &[A, A, R], |a| cylinder(a, Axis::X)),
+    centred!("hfCylinderY", &[A, A, R], |a| cylinder(a, Axis::Y)),
+    centred!("hfCylinderZ", &[A, A, R], |a| cylinder(a, Axis::Z)),
     Function {
-        name: "hfEllCylX",
-        params: &[A, A, R, R],
-        check_sizes: point_and_centre,
-        eval: |a| elliptic_cylinder(a, Axis::X),
+        name: "hfBlock",
+        params: &[A, A, R, R, R],
+        check_sizes: |s| point_and(s, "the vertex"),
+        eval: block,
     },
-    Function {
-        name: "hfEllCylY",
-        params: &[A, A, R, R],
-        check_sizes: point_and_centre,
-        eval: |a| elliptic_cylinder(a, Axis::Y),
-    },
-    Function {
-        name: "hfEllCylZ",
-        params: &[A, A, R, R],
-        check_sizes: point_and_centre,
-        eval: |a| elliptic_cylinder(a, Axis::Z),
-    },
-    Function { name: "hfCylinderX", params: &[A, A, R], check_sizes: point_and_centre, eval: |a| cylinder(a, Axis::X) },
-    Function { name: "hfCylinderY", params: &[A, A, R], check_sizes: point_and_centre, eval: |a| cylinder(a, Axis::Y) },
-    Function { name: "hfCylinderZ", params: &[A, A, R], check_sizes: point_and_centre, eval: |a| cylinder(a, Axis::Z) },
-    Function { name: "hfBlock", params: &[A, A, R, R, R], check_sizes: |s| point_and(s, "the vertex"), eval: block },
     Function {
         name: "hfBlobby",
         params: &[A, A, A, A, A, A, R],
@@ -315,33 +322,13 @@ pub(super) const FUNCTIONS: &[Function] = &[
         check_sizes: |s| exactly(s, 0, "the point x", 3),
         eval: noise_g,
     },
-    Function {
-        name: "hfSuperell",
-        params: &[A, A, R, R, R, R, R],
-        check_sizes: point_and_centre,
-        eval: superellipsoid,
-    },
-    Function { name: "hfConeX", params: &[A, A, R], check_sizes: point_and_centre, eval: |a| cone(a, Axis::X) },
-    Function { name: "hfConeY", params: &[A, A, R], check_sizes: point_and_centre, eval: |a| cone(a, Axis::Y) },
-    Function { name: "hfConeZ", params: &[A, A, R], check_sizes: point_and_centre, eval: |a| cone(a, Axis::Z) },
-    Function {
-        name: "hfEllConeX",
-        params: &[A, A, R, R],
-        check_sizes: point_and_centre,
-        eval: |a| elliptic_cone(a, Axis::X),
-    },
-    Function {
-        name: "hfEllConeY",
-        params: &[A, A, R, R],
-        check_sizes: point_and_centre,
-        eval: |a| elliptic_cone(a, Axis::Y),
-    },
-    Function {
-        name: "hfEllConeZ",
-        params: &[A, A, R, R],
-        check_sizes: point_and_centre,
-        eval: |a| elliptic_cone(a, Axis::Z),
-    },
+    centred!("hfSuperell", &[A, A, R, R, R, R, R], superellipsoid),
+    centred!("hfConeX", &[A, A, R], |a| cone(a, Axis::X)),
+    centred!("hfConeY", &[A, A, R], |a| cone(a, Axis::Y)),
+    centred!("hfConeZ", &[A, A, R], |a| cone(a, Axis::Z)),
+    centred!("hfEllConeX", &[A, A, R, R], |a| elliptic_cone(a, Axis::X)),
+    centred!("hfEllConeY", &[A, A, R, R], |a| elliptic_cone(a, Axis::Y)),
+    centred!("hfEllConeZ", &[A, A, R, R], |a| elliptic_cone(a, Axis::Z)),
 ];
 
 #[cfg(test)]
@@ -585,14 +572,26 @@ mod tests {
     fn sizes_are_checked_statically() {
         assert_eq!(size_error("hfSphere", &[4, 3, 0]), "the point x (argument 1) must have 3 items, not 4");
         assert_eq!(size_error("hfTorusY", &[3, 2, 0, 0]), "the centre (argument 2) must have 3 items, not 2");
-        assert_eq!(size_error("hfBlock", &[3, 4, 0, 0, 0]), "the vertex (argument 2) must have 3 items, not 4");
-        assert_eq!(size_error("hfNoiseG", &[2, 0, 0, 0]), "the point x (argument 1) must have 3 items, not 2");
+        assert_eq!(
+            size_error("hfBlock", &[3, 4, 0, 0, 0]),
+            "the vertex (argument 2) must have 3 items, not 4"
+        );
+        assert_eq!(
+            size_error("hfNoiseG", &[2, 0, 0, 0]),
+            "the point x (argument 1) must have 3 items, not 2"
+        );
         assert_eq!(
             size_error("hfBlobby", &[3, 2, 3, 2, 2, 2, 0]),
             "y0 (argument 3) must have 2 items like x0, not 3"
         );
-        assert_eq!(size_error("hfMetaBall", &[3, 2, 2, 2, 2, 1, 0]), "d (argument 6) must have 2 items like x0, not 1");
-        assert_eq!(size_error("hfSoft", &[2, 1, 1, 1, 1, 0]), "the point x (argument 1) must have at least 3 items, not 2");
+        assert_eq!(
+            size_error("hfMetaBall", &[3, 2, 2, 2, 2, 1, 0]),
+            "d (argument 6) must have 2 items like x0, not 1"
+        );
+        assert_eq!(
+            size_error("hfSoft", &[2, 1, 1, 1, 1, 0]),
+            "the point x (argument 1) must have at least 3 items, not 2"
+        );
         // The blob sums read only the first 3 coordinates and do not check for more.
         assert_eq!((lookup("hfSoft").unwrap().check_sizes)(&[4, 2, 2, 2, 2, 0]), Ok(()));
     }
@@ -602,7 +601,10 @@ mod tests {
     #[test]
     fn no_argument_values_panic() {
         let values = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0, 1e308, -5e-324, 1.0];
-        let functions = FUNCTIONS.iter().chain(super::super::transforms::FUNCTIONS).chain(super::super::blends::FUNCTIONS);
+        let functions = FUNCTIONS
+            .iter()
+            .chain(super::super::transforms::FUNCTIONS)
+            .chain(super::super::blends::FUNCTIONS);
         for function in functions {
             for &v in &values {
                 for &w in &values {

@@ -28,7 +28,10 @@ fn factors(args: &Args, name: &str, first: usize) -> Result<[f64; 3], Fault> {
     let s = [args.real(first), args.real(first + 1), args.real(first + 2)];
     for (k, (v, axis)) in s.iter().zip(["x", "y", "z"]).enumerate() {
         if *v == 0.0 {
-            return Err(Fault::domain(name, format_args!("the factor s{axis} (argument {}) is 0", first + k + 1)));
+            return Err(Fault::domain(
+                name,
+                format_args!("the factor s{axis} (argument {}) is 0", first + k + 1),
+            ));
         }
     }
     Ok(s)
@@ -84,7 +87,10 @@ fn interval(args: &Args, name: &str) -> Result<(f64, f64), Fault> {
     let (a1, a2) = (args.real(1), args.real(2));
     let length = a2 - a1;
     if length == 0.0 {
-        Err(Fault::domain(name, format_args!("the interval from {a1} to {a2} (arguments 2 and 3) has length 0")))
+        Err(Fault::domain(
+            name,
+            format_args!("the interval from {a1} to {a2} (arguments 2 and 3) has length 0"),
+        ))
     } else {
         Ok((a1, length))
     }
@@ -149,7 +155,10 @@ fn space_map(args: &mut Args, name: &str, weight: fn(f64) -> Option<f64>) -> Eva
     let triples = source.chunks_exact(3).zip(target.chunks_exact(3)).zip(b.chunks_exact(3));
     for (j, ((from, to), b)) in triples.enumerate() {
         if let Some(k) = b.iter().position(|&v| v == 0.0) {
-            return Err(Fault::domain(name, format_args!("the influence b[{}] (argument 4) is 0", 3 * j + k + 1)));
+            return Err(Fault::domain(
+                name,
+                format_args!("the influence b[{}] (argument 4) is 0", 3 * j + k + 1),
+            ));
         }
         let dt = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
         let u = [0, 1, 2].map(|c| (p[c] - to[c]) / (b[c] * (1.0 + (dt[c] * dt[c]).sqrt())));
@@ -174,24 +183,31 @@ const IO: Param = Param::ArrayInOut;
 const A: Param = Param::Array;
 const R: Param = Param::Real;
 
+/// A transformation whose arguments are the point and reals.
+macro_rules! moving {
+    ($name:literal, $params:expr, $eval:expr) => {
+        Function { name: $name, params: $params, check_sizes: point, eval: $eval }
+    };
+}
+
 pub(super) const FUNCTIONS: &[Function] = &[
-    Function { name: "hfScale3D", params: &[IO, R, R, R], check_sizes: point, eval: scale },
-    Function { name: "hfShift3D", params: &[IO, R, R, R], check_sizes: point, eval: shift },
-    Function { name: "hfRotate3DZ", params: &[IO, R], check_sizes: point, eval: |a| rotate(a, Axis::Z) },
-    Function { name: "hfRotate3DY", params: &[IO, R], check_sizes: point, eval: |a| rotate(a, Axis::Y) },
-    Function { name: "hfRotate3DX", params: &[IO, R], check_sizes: point, eval: |a| rotate(a, Axis::X) },
-    Function { name: "hfTwistZ", params: &[IO, R, R, R, R], check_sizes: point, eval: |a| twist(a, Axis::Z) },
-    Function { name: "hfTwistY", params: &[IO, R, R, R, R], check_sizes: point, eval: |a| twist(a, Axis::Y) },
-    Function { name: "hfTwistX", params: &[IO, R, R, R, R], check_sizes: point, eval: |a| twist(a, Axis::X) },
+    moving!("hfScale3D", &[IO, R, R, R], scale),
+    moving!("hfShift3D", &[IO, R, R, R], shift),
+    moving!("hfRotate3DZ", &[IO, R], |a| rotate(a, Axis::Z)),
+    moving!("hfRotate3DY", &[IO, R], |a| rotate(a, Axis::Y)),
+    moving!("hfRotate3DX", &[IO, R], |a| rotate(a, Axis::X)),
+    moving!("hfTwistZ", &[IO, R, R, R, R], |a| twist(a, Axis::Z)),
+    moving!("hfTwistY", &[IO, R, R, R, R], |a| twist(a, Axis::Y)),
+    moving!("hfTwistX", &[IO, R, R, R, R], |a| twist(a, Axis::X)),
     Function {
         name: "hfStretch3D",
         params: &[IO, A, R, R, R],
         check_sizes: |s| point(s).and_then(|()| exactly(s, 1, "the reference point x0", 3)),
         eval: stretch,
     },
-    Function { name: "hfTaperZ", params: &[IO, R, R, R, R], check_sizes: point, eval: |a| taper(a, Axis::Z) },
-    Function { name: "hfTaperY", params: &[IO, R, R, R, R], check_sizes: point, eval: |a| taper(a, Axis::Y) },
-    Function { name: "hfTaperX", params: &[IO, R, R, R, R], check_sizes: point, eval: |a| taper(a, Axis::X) },
+    moving!("hfTaperZ", &[IO, R, R, R, R], |a| taper(a, Axis::Z)),
+    moving!("hfTaperY", &[IO, R, R, R, R], |a| taper(a, Axis::Y)),
+    moving!("hfTaperX", &[IO, R, R, R, R], |a| taper(a, Axis::X)),
     Function {
         name: "hfSpaceMapCubic",
         params: &[IO, A, A, A],
@@ -379,9 +395,7 @@ mod tests {
     type Triple = ([f64; 3], [f64; 3], [f64; 3]);
 
     fn map(name: &str, xt: &[f64], triples: &[Triple]) -> Result<Vec<f64>, Fault> {
-        let column = |k: usize| {
-            Arg::Array(triples.iter().flat_map(|t| [t.0, t.1, t.2][k]).collect())
-        };
+        let column = |k: usize| Arg::Array(triples.iter().flat_map(|t| [t.0, t.1, t.2][k]).collect());
         apply(name, xt, vec![column(0), column(1), column(2)])
     }
 
@@ -420,7 +434,10 @@ mod tests {
     #[test]
     fn sizes_are_checked_statically() {
         let error = |name: &str, sizes: &[usize]| (lookup(name).unwrap().check_sizes)(sizes);
-        assert_eq!(error("hfRotate3DZ", &[2, 0]), Err("the point xt (argument 1) must have at least 3 items, not 2".into()));
+        assert_eq!(
+            error("hfRotate3DZ", &[2, 0]),
+            Err("the point xt (argument 1) must have at least 3 items, not 2".into())
+        );
         assert_eq!(error("hfTaperX", &[4, 0, 0, 0, 0]), Ok(()));
         assert_eq!(
             error("hfStretch3D", &[3, 2, 0, 0, 0]),
