@@ -42,13 +42,14 @@ impl Axis {
     }
 }
 
-fn size(sizes: &[usize], arg: usize) -> usize {
+/// The size of argument `arg` (0-based) as `check_sizes` gets it.
+pub(super) fn size_of(sizes: &[usize], arg: usize) -> usize {
     sizes.get(arg).copied().unwrap_or(0)
 }
 
 /// Requires array argument `arg` (0-based) to have exactly `n` items.
 pub(super) fn exactly(sizes: &[usize], arg: usize, what: &str, n: usize) -> Result<(), String> {
-    match size(sizes, arg) {
+    match size_of(sizes, arg) {
         found if found == n => Ok(()),
         found => Err(format!("{what} (argument {}) must have {n} items, not {found}", arg + 1)),
     }
@@ -56,7 +57,7 @@ pub(super) fn exactly(sizes: &[usize], arg: usize, what: &str, n: usize) -> Resu
 
 /// Requires array argument `arg` (0-based) to have at least `n` items.
 pub(super) fn at_least(sizes: &[usize], arg: usize, what: &str, n: usize) -> Result<(), String> {
-    match size(sizes, arg) {
+    match size_of(sizes, arg) {
         found if found >= n => Ok(()),
         found => Err(format!("{what} (argument {}) must have at least {n} items, not {found}", arg + 1)),
     }
@@ -70,7 +71,7 @@ pub(super) fn same_size(
     like: usize,
     like_what: &str,
 ) -> Result<(), String> {
-    let (found, n) = (size(sizes, arg), size(sizes, like));
+    let (found, n) = (size_of(sizes, arg), size_of(sizes, like));
     if found == n {
         Ok(())
     } else {
@@ -184,11 +185,11 @@ fn superellipsoid(args: &mut Args) -> Eval {
     Ok(1.0 - horizontal - w.abs().powf(2.0 / s1))
 }
 
-/// The sizes of a blob sum: the point, x0 (which sets the number of blobs), and the other
-/// per-blob arrays, each as long as x0.
+/// The sizes of a blob sum: the point, x0 (which sets the number of blobs; arrays are never
+/// empty, so the original's sentinel for no blobs cannot occur), and the other per-blob
+/// arrays, each as long as x0.
 fn blob_sizes(sizes: &[usize], per_blob: &[(usize, &str)]) -> Result<(), String> {
     at_least(sizes, 0, "the point x", 3)?;
-    at_least(sizes, 1, "x0", 1)?;
     per_blob.iter().try_for_each(|&(arg, what)| same_size(sizes, arg, what, 1, "x0"))
 }
 

@@ -3,7 +3,7 @@
 //! point in its first array argument in place (so a shape evaluated at the moved point is
 //! transformed the other way) and returns 1.
 
-use super::primitives::{at_least, exactly, same_size, Axis};
+use super::primitives::{at_least, exactly, same_size, size_of, Axis};
 use super::{Args, Eval, Fault, Function, Param, EPS};
 
 /// The point array: the original reads and writes its first 3 items and leaves the rest.
@@ -81,16 +81,14 @@ fn rotate(args: &mut Args, axis: Axis) -> Eval {
     store(args, p)
 }
 
-/// The interval `[a1, a2]` (arguments 2 and 3) of a twist or taper, as `(a1, a2 − a1)`: the
-/// original divides by its length unchecked, so an empty one is a fault here.
-fn interval(args: &Args, name: &str) -> Result<(f64, f64), Fault> {
+/// The interval `[a1, a2]` (arguments 2 and 3) of the twist or taper `stem` along `axis`, as
+/// `(a1, a2 − a1)`: the original divides by its length unchecked, so an empty one is a fault.
+fn interval(args: &Args, stem: &str, axis: Axis) -> Result<(f64, f64), Fault> {
     let (a1, a2) = (args.real(1), args.real(2));
     let length = a2 - a1;
     if length == 0.0 {
-        Err(Fault::domain(
-            name,
-            format_args!("the interval from {a1} to {a2} (arguments 2 and 3) has length 0"),
-        ))
+        let detail = format!("the interval from {a1} to {a2} (arguments 2 and 3) has length 0");
+        Err(Fault::domain(&axis.name(stem), detail))
     } else {
         Ok((a1, length))
     }
@@ -99,7 +97,7 @@ fn interval(args: &Args, name: &str) -> Result<(f64, f64), Fault> {
 /// Rotation about `axis` by an angle interpolated linearly, and not clamped, from θ1 at a1 to
 /// θ2 at a2 along that axis.
 fn twist(args: &mut Args, axis: Axis) -> Eval {
-    let (a1, length) = interval(args, &axis.name("hfTwist"))?;
+    let (a1, length) = interval(args, "hfTwist", axis)?;
     let (theta1, theta2) = (args.real(3), args.real(4));
     let mut p = load(args);
     let t = (p[axis.index()] - a1) / length;
@@ -119,7 +117,7 @@ fn taper(args: &mut Args, axis: Axis) -> Eval {
         s2
     } else {
         // Only here does the original divide by the length of the interval.
-        let (a1, length) = interval(args, &axis.name("hfTaper"))?;
+        let (a1, length) = interval(args, "hfTaper", axis)?;
         let t = (v - a1) / length;
         (1.0 - t) * s1 + t * s2
     };
@@ -136,8 +134,8 @@ fn taper(args: &mut Args, axis: Axis) -> Eval {
 /// length, a multiple of 3 (one triple per control point).
 fn space_map_sizes(sizes: &[usize]) -> Result<(), String> {
     point(sizes)?;
-    let n = sizes.get(1).copied().unwrap_or(0);
-    if n % 3 != 0 {
+    let n = size_of(sizes, 1);
+    if !n.is_multiple_of(3) {
         return Err(format!("the source points (argument 2) must have a multiple of 3 items, not {n}"));
     }
     same_size(sizes, 2, "the target points", 1, "the source points")?;
