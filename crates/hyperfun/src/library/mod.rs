@@ -7,7 +7,10 @@
 //! `eval`. Faster evaluators compile the same functions differently and are tested against
 //! these implementations.
 
+mod blends;
 mod maths;
+mod primitives;
+mod transforms;
 
 pub use maths::{divide, hf_round, power, r_difference, r_intersection, r_union, sign};
 
@@ -175,7 +178,12 @@ pub fn any_sizes(_: &[usize]) -> Result<(), String> {
 }
 
 /// Every group of functions, in the order of Appendix A.
-const GROUPS: &[&[Function]] = &[maths::FUNCTIONS];
+const GROUPS: &[&[Function]] = &[
+    maths::FUNCTIONS,
+    primitives::FUNCTIONS,
+    transforms::FUNCTIONS,
+    blends::FUNCTIONS,
+];
 
 /// All callable names.
 pub fn functions() -> impl Iterator<Item = &'static Function> {
