@@ -7,6 +7,7 @@
 //! `eval`. Faster evaluators compile the same functions differently and are tested against
 //! these implementations.
 
+mod convolution;
 mod maths;
 
 use std::fmt;
@@ -173,7 +174,7 @@ pub fn any_sizes(_: &[usize]) -> Result<(), String> {
 }
 
 /// Every group of functions, in the order of Appendix A.
-const GROUPS: &[&[Function]] = &[maths::FUNCTIONS];
+const GROUPS: &[&[Function]] = &[maths::FUNCTIONS, convolution::FUNCTIONS];
 
 /// All callable names.
 pub fn functions() -> impl Iterator<Item = &'static Function> {
