@@ -7,6 +7,7 @@
 //! `eval`. Faster evaluators compile the same functions differently and are tested against
 //! these implementations.
 
+mod bezier;
 mod convolution;
 mod maths;
 
@@ -174,7 +175,7 @@ pub fn any_sizes(_: &[usize]) -> Result<(), String> {
 }
 
 /// Every group of functions, in the order of Appendix A.
-const GROUPS: &[&[Function]] = &[maths::FUNCTIONS, convolution::FUNCTIONS];
+const GROUPS: &[&[Function]] = &[maths::FUNCTIONS, convolution::FUNCTIONS, bezier::FUNCTIONS];
 
 /// All callable names.
 pub fn functions() -> impl Iterator<Item = &'static Function> {
