@@ -47,14 +47,21 @@ fn bezier_volume(args: &mut Args) -> Eval {
     if l * m * n > w.len() {
         return Err(Fault::new(
             FaultKind::IndexOutOfRange,
-            format!("hfBezierVolume: {l}·{m}·{n} control points need {} items of w, not {}", l * m * n, w.len()),
+            format!(
+                "hfBezierVolume: {l}·{m}·{n} control points need {} items of w, not {}",
+                l * m * n,
+                w.len()
+            ),
         ));
     }
     let mut t = [0.0; 3];
     for axis in 0..3 {
         let width = bbox[axis + 3] - bbox[axis];
         if width == 0.0 {
-            return Err(Fault::domain("hfBezierVolume", format_args!("the box has no width along axis {}", axis + 1)));
+            return Err(Fault::domain(
+                "hfBezierVolume",
+                format_args!("the box has no width along axis {}", axis + 1),
+            ));
         }
         t[axis] = (x[axis] - bbox[axis]) / width;
     }
@@ -74,7 +81,14 @@ fn bezier_volume(args: &mut Args) -> Eval {
 
 pub(super) const FUNCTIONS: &[Function] = &[Function {
     name: "hfBezierVolume",
-    params: &[Param::Array, Param::Real, Param::Real, Param::Real, Param::Array, Param::Array],
+    params: &[
+        Param::Array,
+        Param::Real,
+        Param::Real,
+        Param::Real,
+        Param::Array,
+        Param::Array,
+    ],
     check_sizes: |sizes| {
         point(sizes)?;
         exactly(sizes, 4, "bbox", 6)
@@ -176,7 +190,10 @@ mod tests {
     fn sizes_are_checked() {
         let f = super::super::lookup("hfBezierVolume").unwrap();
         assert!((f.check_sizes)(&[3, 0, 0, 0, 6, 1]).is_ok());
-        assert_eq!((f.check_sizes)(&[3, 0, 0, 0, 5, 1]), Err("bbox (argument 5) must have 6 items, not 5".into()));
+        assert_eq!(
+            (f.check_sizes)(&[3, 0, 0, 0, 5, 1]),
+            Err("bbox (argument 5) must have 6 items, not 5".into())
+        );
         assert!((f.check_sizes)(&[4, 0, 0, 0, 6, 1]).is_err());
     }
 }

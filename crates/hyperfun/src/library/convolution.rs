@@ -7,6 +7,7 @@ use super::{Args, Eval, Fault, FaultKind, Function, Param, EPS};
 type V3 = [f64; 3];
 
 /// `PI` as the original's arc code defines it; its angles are all scaled by this value.
+#[allow(clippy::approx_constant)]
 const ARC_PI: f64 = 3.141592;
 
 /// Checks that argument `index` (0-based) has exactly `expected` items.
@@ -494,7 +495,11 @@ mod tests {
     /// closed form of the original is S³ times this.
     fn triangle_quadrature(s: f64, x: V3, a: V3, b: V3, c: V3) -> f64 {
         let (e1, e2) = (sub(b, a), sub(c, a));
-        let cross = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+        let cross = [
+            e1[1] * e2[2] - e1[2] * e2[1],
+            e1[2] * e2[0] - e1[0] * e2[2],
+            e1[0] * e2[1] - e1[1] * e2[0],
+        ];
         let jacobian = norm(cross);
         let at = |u: f64, v: f64| [0, 1, 2].map(|i| a[i] + u * e1[i] + v * e2[i]);
         let inner = |u: f64| simpson(|v| kernel(s, x, at(u, v)), 0.0, 1.0 - u, 600);
@@ -508,14 +513,24 @@ mod tests {
     #[test]
     fn conv_point_sums_the_kernel() {
         // r = 0.5 with S = 2 gives 1/(1+1)^2; r = 2 with S = 1 gives 1/(1+4)^2.
-        let mut args = [arr(&[1.0, 2.0, 3.0]), arr(&[1.0, 2.0, 3.5, 1.0, 0.0, 3.0]), arr(&[2.0, 1.0]), Arg::Real(0.1)];
+        let mut args = [
+            arr(&[1.0, 2.0, 3.0]),
+            arr(&[1.0, 2.0, 3.5, 1.0, 0.0, 3.0]),
+            arr(&[2.0, 1.0]),
+            Arg::Real(0.1),
+        ];
         close(ok("hfConvPoint", &mut args), 0.25 + 0.04 - 0.1, 1e-15);
     }
 
     #[test]
     fn conv_line_matches_quadrature() {
         let (b1, e1, b2, e2) = ([0.0, 0.0, 0.0], [2.0, 1.0, -1.0], [1.0, 1.0, 1.0], [1.0, 3.0, 1.0]);
-        for x in [[0.5, 1.0, 0.7], [1.0, 0.5, -0.5], [3.0, -1.0, 2.0], [1.0, 2.0, 1.0]] {
+        for x in [
+            [0.5, 1.0, 0.7],
+            [1.0, 0.5, -0.5],
+            [3.0, -1.0, 2.0],
+            [1.0, 2.0, 1.0],
+        ] {
             let want = line_quadrature(1.3, x, b1, e1) + line_quadrature(0.7, x, b2, e2);
             let mut args = [
                 arr(&x),
@@ -531,21 +546,43 @@ mod tests {
     #[test]
     fn conv_line_faults_on_a_zero_length_segment_or_zero_width() {
         let x = arr(&[0.0, 0.0, 0.0]);
-        let mut args = [x.clone(), arr(&[1.0, 1.0, 1.0]), arr(&[1.0, 1.0, 1.0]), arr(&[1.0]), Arg::Real(0.0)];
+        let mut args = [
+            x.clone(),
+            arr(&[1.0, 1.0, 1.0]),
+            arr(&[1.0, 1.0, 1.0]),
+            arr(&[1.0]),
+            Arg::Real(0.0),
+        ];
         assert!(fault("hfConvLine", &mut args).detail.contains("segment 1 has zero length"));
-        let mut args = [x, arr(&[0.0, 0.0, 0.0]), arr(&[1.0, 1.0, 1.0]), arr(&[0.0]), Arg::Real(0.0)];
+        let mut args = [
+            x,
+            arr(&[0.0, 0.0, 0.0]),
+            arr(&[1.0, 1.0, 1.0]),
+            arr(&[0.0]),
+            Arg::Real(0.0),
+        ];
         assert_eq!(fault("hfConvLine", &mut args).kind, FaultKind::Domain);
     }
 
     #[test]
     fn conv_curve_matches_quadrature_along_the_polyline() {
-        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 2.0, 0.5], [-1.0, 2.0, 1.0]];
+        let p = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 2.0, 0.5],
+            [-1.0, 2.0, 1.0],
+        ];
         let s = [1.0, 2.0, 0.5];
         let x = [0.4, 0.8, 0.3];
         let want: f64 = (0..3).map(|n| line_quadrature(s[n], x, p[n], p[n + 1])).sum();
         let mut args = [arr(&x), arr(&p.concat()), arr(&s), Arg::Real(1.0)];
         close(ok("hfConvCurve", &mut args) + 1.0, want, 1e-9);
-        let mut args = [arr(&x), arr(&[p[0], p[1], p[1]].concat()), arr(&s[..2]), Arg::Real(1.0)];
+        let mut args = [
+            arr(&x),
+            arr(&[p[0], p[1], p[1]].concat()),
+            arr(&s[..2]),
+            Arg::Real(1.0),
+        ];
         assert!(fault("hfConvCurve", &mut args).detail.contains("segment 2 has zero length"));
     }
 
@@ -595,7 +632,11 @@ mod tests {
 
     /// Rodrigues' rotation of v by phi radians about the unit axis u.
     fn rodrigues(v: V3, u: V3, phi: f64) -> V3 {
-        let cross = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+        let cross = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
         let ud = dot(u, v) * (1.0 - phi.cos());
         [0, 1, 2].map(|i| v[i] * phi.cos() + cross[i] * phi.sin() + u[i] * ud)
     }
@@ -603,7 +644,7 @@ mod tests {
     /// The kernel integrated over the arc's angle parameter, with the original's conventions:
     /// PI = 3.141592, angle + EPS, and axis + EPS.
     fn arc_quadrature(s: f64, x: V3, centre: V3, r: f64, theta: f64, axis: V3, angle: f64) -> f64 {
-        let rd = 3.141592 / 180.0;
+        let rd = ARC_PI / 180.0;
         let u = [axis[0] + 1e-6, axis[1] + 1e-6, axis[2] + 1e-6];
         let u = [u[0] / norm(u), u[1] / norm(u), u[2] / norm(u)];
         let at = |t: f64| {
@@ -649,7 +690,8 @@ mod tests {
         let x = [0.3, 0.2, 0.1];
         let (c1, c2) = ([0.0, 0.0, 0.0], [1.0, 1.0, 0.0]);
         let (a1, a2) = ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0]);
-        let want = arc_quadrature(1.0, x, c1, 1.0, 120.0, a1, 0.0) + arc_quadrature(2.0, x, c2, 0.5, 200.0, a2, 45.0);
+        let want = arc_quadrature(1.0, x, c1, 1.0, 120.0, a1, 0.0)
+            + arc_quadrature(2.0, x, c2, 0.5, 200.0, a2, 45.0);
         let mut args = [
             arr(&x),
             arr(&[c1, c2].concat()),
@@ -696,12 +738,25 @@ mod tests {
     fn conv_mesh_matches_quadrature_over_its_triangles() {
         let v = [[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.0, 0.0], [0.0, 1.0, 0.3]];
         let x = [1.0, 0.4, 0.5];
-        let want = triangle_quadrature(1.0, x, v[0], v[1], v[2]) + 8.0 * triangle_quadrature(2.0, x, v[0], v[2], v[3]);
+        let want = triangle_quadrature(1.0, x, v[0], v[1], v[2])
+            + 8.0 * triangle_quadrature(2.0, x, v[0], v[2], v[3]);
         // Vertex numbers are 1-based and truncated.
-        let mut args = [arr(&x), arr(&v.concat()), arr(&[1.0, 2.0, 3.9, 1.0, 3.0, 4.0]), arr(&[1.0, 2.0]), Arg::Real(0.0)];
+        let mut args = [
+            arr(&x),
+            arr(&v.concat()),
+            arr(&[1.0, 2.0, 3.9, 1.0, 3.0, 4.0]),
+            arr(&[1.0, 2.0]),
+            Arg::Real(0.0),
+        ];
         close(ok("hfConvMesh", &mut args), want, 1e-9);
         for bad in [0.9, 5.0, -1.0, f64::NAN] {
-            let mut args = [arr(&x), arr(&v.concat()), arr(&[1.0, 2.0, bad]), arr(&[1.0]), Arg::Real(0.0)];
+            let mut args = [
+                arr(&x),
+                arr(&v.concat()),
+                arr(&[1.0, 2.0, bad]),
+                arr(&[1.0]),
+                Arg::Real(0.0),
+            ];
             assert_eq!(fault("hfConvMesh", &mut args).kind, FaultKind::IndexOutOfRange, "{bad}");
         }
     }
@@ -714,8 +769,11 @@ mod tests {
             "vect (argument 2) must have 3 items (3 per item of S), not 4"
         );
         assert!(sizes_error("hfConvLine", &[3, 6, 3, 2, 0]).starts_with("end (argument 3) must have 6 items"));
-        assert!(sizes_error("hfConvArc", &[3, 3, 1, 2, 3, 1, 1, 0]).starts_with("theta (argument 4) must have 1 items"));
-        assert!(sizes_error("hfConvTriangle", &[3, 9, 2, 0]).starts_with("vect (argument 2) must have 18 items"));
+        assert!(sizes_error("hfConvArc", &[3, 3, 1, 2, 3, 1, 1, 0])
+            .starts_with("theta (argument 4) must have 1 items"));
+        assert!(
+            sizes_error("hfConvTriangle", &[3, 9, 2, 0]).starts_with("vect (argument 2) must have 18 items")
+        );
         assert_eq!(
             sizes_error("hfConvCurve", &[3, 6, 2, 0]),
             "vect (argument 2) must have 9 items (3 per item of S plus 3), not 6"

@@ -90,7 +90,8 @@ fn d_ellipsoid(args: &mut Args) -> Eval {
         }
         let (pq, pr, qr) = (p * q, p * r, q * r);
         let pqr = p * q * r;
-        let ds = 2.0 * (pqr * (qr + pr + pq) - a2u2 * qr * (q + r) - b2v2 * pr * (p + r) - c2w2 * pq * (p + q));
+        let ds =
+            2.0 * (pqr * (qr + pr + pq) - a2u2 * qr * (q + r) - b2v2 * pr * (p + r) - c2w2 * pq * (p + q));
         t -= s / ds;
     }
     let closest = [
@@ -165,7 +166,11 @@ fn fdiv(a: f64, b: f64) -> f64 {
 
 fn quadratic(c2: f64, c1: f64, c0: f64) -> Roots {
     if c2 == 0.0 {
-        return if c1 == 0.0 { Roots::default() } else { Roots::of(&[fdiv(-c0, c1)]) };
+        return if c1 == 0.0 {
+            Roots::default()
+        } else {
+            Roots::of(&[fdiv(-c0, c1)])
+        };
     }
     let d = c1 * c1 - 4.0 * c2 * c0;
     if d == 0.0 {
@@ -205,7 +210,11 @@ fn cubic(c3: f64, c2: f64, c1: f64, c0: f64) -> Roots {
         let a = fdiv(q, 2.0 * p_d3_e3.sqrt()).acos() / 3.0;
         let t = (p * 1.33333333333333).sqrt();
         let (rad_120, rad_240) = (2.0 * std::f64::consts::PI / 3.0, 4.0 * std::f64::consts::PI / 3.0);
-        Roots::of(&[t * a.cos() + k, t * (a + rad_120).cos() + k, t * (a + rad_240).cos() + k])
+        Roots::of(&[
+            t * a.cos() + k,
+            t * (a + rad_120).cos() + k,
+            t * (a + rad_240).cos() + k,
+        ])
     } else if w == 0.0 {
         Roots::of(&[2.0 * (q / 2.0).cbrt() + k])
     } else {
@@ -239,7 +248,10 @@ fn quartic(c4: f64, c3: f64, c2: f64, c1: f64, c0: f64) -> Roots {
     if hi * hi > a0 {
         let b = (hi * hi - a0).sqrt();
         let m = fdiv(a3 * hi - a1, 2.0 * b);
-        for factor in [quadratic(1.0, a3 / 2.0 + m, hi + b), quadratic(1.0, a3 / 2.0 - m, hi - b)] {
+        for factor in [
+            quadratic(1.0, a3 / 2.0 + m, hi + b),
+            quadratic(1.0, a3 / 2.0 - m, hi - b),
+        ] {
             factor.iter().for_each(|r| roots.push(r));
         }
     }
@@ -249,7 +261,13 @@ fn quartic(c4: f64, c3: f64, c2: f64, c1: f64, c0: f64) -> Roots {
 /// Root `index` of the quartic, which the original reads whether or not the solver found it.
 fn quartic_root(name: &str, index: usize, c: [f64; 5]) -> Result<f64, Fault> {
     quartic(c[0], c[1], c[2], c[3], c[4]).get(index).ok_or_else(|| {
-        Fault::domain(name, format_args!("the quartic has no real root number {} (the original reads an unset value)", index + 1))
+        Fault::domain(
+            name,
+            format_args!(
+                "the quartic has no real root number {} (the original reads an unset value)",
+                index + 1
+            ),
+        )
     })
 }
 
@@ -362,7 +380,13 @@ fn sardf_union(name: &str, xt: f64, yt: f64, r: f64, alpha: f64) -> Eval {
             let yy = -(yt * yt) / (4.0 * r);
             if xt <= yy && yt <= xx {
                 let sr = r.sqrt();
-                let c = [1.0, -4.0 * sr, -4.0 * r, -4.0 * sr * (xt + yt), -(xt * xt + yt * yt)];
+                let c = [
+                    1.0,
+                    -4.0 * sr,
+                    -4.0 * r,
+                    -4.0 * sr * (xt + yt),
+                    -(xt * xt + yt * yt),
+                ];
                 let m = quartic_root(name, 1, c)?;
                 return Ok(-(m * m));
             }
@@ -417,7 +441,13 @@ fn sardf_intersection(name: &str, xt: f64, yt: f64, r: f64, alpha: f64) -> Eval 
             let yy = yt * yt / (4.0 * r);
             if xx <= yt && yy <= xt {
                 let sr = r.sqrt();
-                let c = [1.0, -4.0 * sr, -4.0 * r, 4.0 * (xt + yt) * sr, -(xt * xt + yt * yt)];
+                let c = [
+                    1.0,
+                    -4.0 * sr,
+                    -4.0 * r,
+                    4.0 * (xt + yt) * sr,
+                    -(xt * xt + yt * yt),
+                ];
                 let m = quartic_root(name, 1, c)?;
                 return Ok(m * m);
             }
@@ -460,7 +490,7 @@ const MAX_SAWTOOTH_TERMS: f64 = 100_000.0;
 /// (2/(aπ))·(1/2 − Σ sin(2πk·freq·t)/k); 0 if n (truncated) is at most 1.
 fn sawtooth(args: &mut Args) -> Eval {
     let (t, n, a, freq) = (args.real(0), args.real(1).trunc(), args.real(2), args.real(3));
-    if !(n > 1.0) {
+    if n.is_nan() || n <= 1.0 {
         return Ok(0.0);
     }
     if n > MAX_SAWTOOTH_TERMS {
@@ -509,7 +539,12 @@ pub(super) const FUNCTIONS: &[Function] = &[
         },
         eval: d_cylinder,
     },
-    Function { name: "hfDEllipsoid", params: &[A, A, R, R, R], check_sizes: point_and_centre, eval: d_ellipsoid },
+    Function {
+        name: "hfDEllipsoid",
+        params: &[A, A, R, R, R],
+        check_sizes: point_and_centre,
+        eval: d_ellipsoid,
+    },
     about_axis!("hfDTorusX", d_torus, 0, &[A, A, R, R]),
     about_axis!("hfDTorusY", d_torus, 1, &[A, A, R, R]),
     about_axis!("hfDTorusZ", d_torus, 2, &[A, A, R, R]),
@@ -545,7 +580,6 @@ pub(super) const FUNCTIONS: &[Function] = &[
     },
     Function { name: "hfSawtooth", params: RRRR, check_sizes: any_sizes, eval: sawtooth },
 ];
-
 
 #[cfg(test)]
 mod tests {
@@ -590,7 +624,8 @@ mod tests {
                 let on = at(centre, axis, along, slope * along.abs());
                 close(geometric(name, on, centre, &[slope]), 0.0, 1e-15);
                 let delta = 0.3;
-                let (a, r) = (along - along.signum() * delta * t.sin(), slope * along.abs() + delta * t.cos());
+                let (a, r) =
+                    (along - along.signum() * delta * t.sin(), slope * along.abs() + delta * t.cos());
                 close(geometric(name, at(centre, axis, a, r), centre, &[slope]), -delta, 1e-15);
             }
             // On the axis the distance is |along|·sin t, inside.
@@ -625,7 +660,11 @@ mod tests {
     #[test]
     fn a_spherical_ellipsoid_gives_the_distance_to_the_sphere() {
         let centre = [1.0, 1.0, 1.0];
-        for (d, dir) in [(3.5, [0.0, 0.6, 0.8]), (0.5, [1.0, 0.0, 0.0]), (1.9, [0.48, 0.6, 0.64])] {
+        for (d, dir) in [
+            (3.5, [0.0, 0.6, 0.8]),
+            (0.5, [1.0, 0.0, 0.0]),
+            (1.9, [0.48, 0.6, 0.64]),
+        ] {
             let x = [0, 1, 2].map(|i| centre[i] + d * dir[i]);
             close(geometric("hfDEllipsoid", x, centre, &[2.0, 2.0, 2.0]), 2.0 - d, 1e-6);
         }
@@ -651,7 +690,16 @@ mod tests {
         let mut step = pi / 200.0;
         while step > 1e-13 {
             let mut moved = false;
-            for (di, dj) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0), (1.0, 1.0), (-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0)] {
+            for (di, dj) in [
+                (1.0, 0.0),
+                (-1.0, 0.0),
+                (0.0, 1.0),
+                (0.0, -1.0),
+                (1.0, 1.0),
+                (-1.0, -1.0),
+                (1.0, -1.0),
+                (-1.0, 1.0),
+            ] {
                 let (th, ph) = (best.1 + di * step, best.2 + dj * step);
                 let d = dist(th, ph);
                 if d < best.0 {
@@ -670,7 +718,12 @@ mod tests {
     fn the_ellipsoid_distance_matches_a_brute_force_search() {
         let axes = (3.0, 2.0, 1.0);
         let centre = [0.5, -1.0, 2.0];
-        for (local, sign) in [([4.0, 1.0, 0.5], -1.0), ([0.5, 0.3, 0.2], 1.0), ([-1.0, 2.5, -1.5], -1.0), ([2.0, -1.0, 0.3], 1.0)] {
+        for (local, sign) in [
+            ([4.0, 1.0, 0.5], -1.0),
+            ([0.5, 0.3, 0.2], 1.0),
+            ([-1.0, 2.5, -1.5], -1.0),
+            ([2.0, -1.0, 0.3], 1.0),
+        ] {
             let x = [0, 1, 2].map(|i| centre[i] + local[i]);
             let want = sign * brute_force_distance(local, axes);
             close(geometric("hfDEllipsoid", x, centre, &[axes.0, axes.1, axes.2]), want, 1e-6);
@@ -809,7 +862,8 @@ mod tests {
             let d = real("hfDUni", &[-x, -y, r, 0.0]);
             assert!(d < 0.0 && d > (-x).max(-y), "hfDUni({}, {}) = {d}", -x, -y);
             let m = (-d).sqrt();
-            let residual = quartic_residual(m, -x, -y, r, -1.0).abs().min(quartic_residual(-m, -x, -y, r, -1.0).abs());
+            let residual =
+                quartic_residual(m, -x, -y, r, -1.0).abs().min(quartic_residual(-m, -x, -y, r, -1.0).abs());
             assert!(residual < 1e-12);
         }
         // Where f2 = f1²/(4R) the quartic branch meets min(f1, f2) (and max for the union).
@@ -839,8 +893,17 @@ mod tests {
     fn sizes_are_checked() {
         let check = |name: &str, sizes: &[usize]| (super::super::lookup(name).unwrap().check_sizes)(sizes);
         assert!(check("hfDConeY", &[3, 3, 0]).is_ok());
-        assert_eq!(check("hfDTorusZ", &[3, 2, 0, 0]), Err("center (argument 2) must have 3 items, not 2".into()));
-        assert_eq!(check("hfDCylinder", &[3, 3, 4, 0]), Err("u (argument 3) must have 3 items, not 4".into()));
-        assert_eq!(check("hfDEllipsoid", &[1, 3, 0, 0, 0]), Err("x (argument 1) must have 3 items, not 1".into()));
+        assert_eq!(
+            check("hfDTorusZ", &[3, 2, 0, 0]),
+            Err("center (argument 2) must have 3 items, not 2".into())
+        );
+        assert_eq!(
+            check("hfDCylinder", &[3, 3, 4, 0]),
+            Err("u (argument 3) must have 3 items, not 4".into())
+        );
+        assert_eq!(
+            check("hfDEllipsoid", &[1, 3, 0, 0, 0]),
+            Err("x (argument 1) must have 3 items, not 1".into())
+        );
     }
 }

@@ -176,7 +176,12 @@ pub fn any_sizes(_: &[usize]) -> Result<(), String> {
 }
 
 /// Every group of functions, in the order of Appendix A.
-const GROUPS: &[&[Function]] = &[maths::FUNCTIONS, convolution::FUNCTIONS, bezier::FUNCTIONS, distance::FUNCTIONS];
+const GROUPS: &[&[Function]] = &[
+    maths::FUNCTIONS,
+    convolution::FUNCTIONS,
+    bezier::FUNCTIONS,
+    distance::FUNCTIONS,
+];
 
 /// All callable names.
 pub fn functions() -> impl Iterator<Item = &'static Function> {
