@@ -196,4 +196,16 @@ mod tests {
         );
         assert!((f.check_sizes)(&[4, 0, 0, 0, 6, 1]).is_err());
     }
+
+    proptest::proptest! {
+        #[test]
+        fn no_argument_values_make_it_panic(
+            v in proptest::collection::vec(proptest::num::f64::ANY, 9),
+            counts in proptest::collection::vec(-3.0..25.0f64, 3),
+            w in proptest::collection::vec(-5.0..5.0f64, 0..400),
+        ) {
+            let _ = bezier([v[0], v[1], v[2]], counts[0], counts[1], counts[2], &v[3..9], &w);
+            let _ = bezier([v[0], v[1], v[2]], v[3], v[4], v[5], &BOX, &w);
+        }
+    }
 }

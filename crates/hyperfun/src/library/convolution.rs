@@ -10,17 +10,21 @@ type V3 = [f64; 3];
 #[allow(clippy::approx_constant)]
 const ARC_PI: f64 = 3.141592;
 
+fn items(n: usize) -> String {
+    format!("{n} item{}", if n == 1 { "" } else { "s" })
+}
+
 /// Checks that argument `index` (0-based) has exactly `expected` items.
 pub(super) fn exactly(sizes: &[usize], index: usize, what: &str, expected: usize) -> Result<(), String> {
     if sizes[index] == expected {
         Ok(())
     } else {
-        Err(format!("{what} (argument {}) must have {expected} items, not {}", index + 1, sizes[index]))
+        Err(format!("{what} (argument {}) must have {}, not {}", index + 1, items(expected), sizes[index]))
     }
 }
 
-/// Checks that argument `index` has `per` items for each of the `count` items of argument
-/// `counted`, plus `extra`.
+/// Checks that argument `index` has `per` items for each item of argument `counted.0` (named
+/// `counted.1`), plus `extra`.
 fn per_item(
     sizes: &[usize],
     index: usize,
@@ -38,7 +42,12 @@ fn per_item(
         (_, 0) => format!("{per} per item of {}", counted.1),
         _ => format!("{per} per item of {} plus {extra}", counted.1),
     };
-    Err(format!("{what} (argument {}) must have {expected} items ({rule}), not {}", index + 1, sizes[index]))
+    Err(format!(
+        "{what} (argument {}) must have {} ({rule}), not {}",
+        index + 1,
+        items(expected),
+        sizes[index]
+    ))
 }
 
 /// The first argument of every function here is the point `x`.
@@ -74,15 +83,12 @@ fn zero_width(function: &str, n: usize) -> Fault {
 
 fn conv_point(args: &mut Args) -> Eval {
     let (x, vect, s) = (v3(args.array(0), 0), args.array(1), args.array(2));
-    let f: f64 = s
-        .iter()
-        .enumerate()
-        .map(|(n, s)| {
-            let d = sub(v3(vect, 3 * n), x);
-            let k = 1.0 + s * s * dot(d, d);
-            1.0 / (k * k)
-        })
-        .fold(0.0, |f, term| f + term);
+    let mut f = 0.0;
+    for (n, sn) in s.iter().enumerate() {
+        let d = sub(v3(vect, 3 * n), x);
+        let k = 1.0 + sn * sn * dot(d, d);
+        f += 1.0 / (k * k);
+    }
     Ok(f - args.real(3))
 }
 
@@ -109,8 +115,8 @@ fn segment(begin: V3, end: V3, x: V3) -> Option<Segment> {
 }
 
 impl Segment {
-    /// 1 + S²·(distance from the end)²: the C code squares its square root in hfConvLine and
-    /// hfConvCurve, so callers pass it in.
+    /// 1 + S²·(squared distance from the end). hfConvLine and hfConvCurve use the square of
+    /// its square root instead, as the original does, so [`Segment::integral`] takes it.
     fn q2(&self, s: f64) -> f64 {
         1.0 + s * s * (self.d2 + self.l * self.l - 2.0 * self.l * self.xx)
     }
@@ -202,8 +208,8 @@ fn atanh(z: f64) -> f64 {
     ((1.0 + z) * (1.0 / (1.0 - z * z)).sqrt()).ln()
 }
 
-/// The integral of the kernel over the angle t in [0, th] along the circle of radius r about
-/// the origin in the z = 0 plane, at the point p = (x, y, z) (not divided by r).
+/// The integral of the kernel over the angle t in [0, th] (by angle, not by arc length) along
+/// the circle of radius r about the origin in the z = 0 plane, at the point p = (x, y, z).
 fn arc_integral(p: V3, r: f64, s: f64, th: f64) -> f64 {
     let [x, y, z] = p;
     let (s2, r2) = (s * s, r * r);
@@ -342,7 +348,7 @@ fn triangle_fault(name: &str, n: usize, s: f64) -> Fault {
     if s == 0.0 {
         zero_width(name, n)
     } else {
-        Fault::domain(name, format_args!("triangle {} has collinear vertices", n + 1))
+        Fault::domain(name, format_args!("triangle {} is degenerate (its vertices are collinear)", n + 1))
     }
 }
 
@@ -726,7 +732,7 @@ mod tests {
         let x = arr(&[0.0, 0.0, 1.0]);
         let collinear = arr(&[0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
         let mut args = [x.clone(), collinear, arr(&[1.0]), Arg::Real(0.0)];
-        assert!(fault("hfConvTriangle", &mut args).detail.contains("triangle 1 has collinear vertices"));
+        assert!(fault("hfConvTriangle", &mut args).detail.contains("triangle 1 is degenerate"));
         let mut args = [x.clone(), arr(&[1.0; 9]), arr(&[1.0]), Arg::Real(0.0)];
         assert_eq!(fault("hfConvTriangle", &mut args).kind, FaultKind::Domain);
         let good = arr(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
@@ -770,7 +776,7 @@ mod tests {
         );
         assert!(sizes_error("hfConvLine", &[3, 6, 3, 2, 0]).starts_with("end (argument 3) must have 6 items"));
         assert!(sizes_error("hfConvArc", &[3, 3, 1, 2, 3, 1, 1, 0])
-            .starts_with("theta (argument 4) must have 1 items"));
+            .starts_with("theta (argument 4) must have 1 item (one per item of S), not 2"));
         assert!(
             sizes_error("hfConvTriangle", &[3, 9, 2, 0]).starts_with("vect (argument 2) must have 18 items")
         );
@@ -782,5 +788,34 @@ mod tests {
         assert!(sizes_error("hfConvLineR", &[3, 3, 6, 0]).starts_with("begin (argument 2) must have 6 items"));
         assert!(sizes_error("hfConvMesh", &[3, 7, 3, 1, 0]).starts_with("vect (argument 2)"));
         assert!(sizes_error("hfConvMesh", &[3, 9, 4, 1, 0]).starts_with("tri (argument 3) must have 3 items"));
+    }
+
+    fn value() -> impl proptest::strategy::Strategy<Value = f64> {
+        use proptest::prelude::*;
+        prop_oneof![
+            proptest::num::f64::ANY,
+            -3.0..3.0,
+            Just(0.0),
+            Just(1.0),
+            Just(2.0)
+        ]
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn no_argument_values_make_them_panic(v in proptest::collection::vec(value(), 24)) {
+            let x = arr(&v[..3]);
+            let (s, t) = (arr(&v[3..5]), Arg::Real(v[5]));
+            let _ = call("hfConvPoint", &mut [x.clone(), arr(&v[6..12]), s.clone(), t.clone()]);
+            let _ = call("hfConvLine", &mut [x.clone(), arr(&v[6..12]), arr(&v[12..18]), s.clone(), t.clone()]);
+            let _ = call("hfConvLineR", &mut [x.clone(), arr(&v[6..12]), arr(&v[12..18]), t.clone()]);
+            let _ = call("hfConvCurve", &mut [x.clone(), arr(&v[6..15]), s.clone(), t.clone()]);
+            let _ = call("hfConvTriangle", &mut [x.clone(), arr(&v[6..24]), s.clone(), t.clone()]);
+            let _ = call("hfConvMesh", &mut [x.clone(), arr(&v[6..18]), arr(&v[18..24]), s.clone(), t.clone()]);
+            let mut args = [
+                x, arr(&v[6..12]), arr(&v[12..14]), arr(&v[14..16]), arr(&v[16..22]), arr(&v[22..24]), s, t,
+            ];
+            let _ = call("hfConvArc", &mut args);
+        }
     }
 }

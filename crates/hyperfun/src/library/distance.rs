@@ -766,6 +766,14 @@ mod tests {
     }
 
     #[test]
+    fn a_missing_root_is_a_fault() {
+        let root = quartic_root("hfDUni", 1, [1.0, -10.0, 35.0, -50.0, 24.0]).unwrap();
+        assert!((root - root.round()).abs() < 1e-9 && (1.0..=4.0).contains(&root), "{root}");
+        let fault = quartic_root("hfDUni", 1, [1.0, 0.0, 0.0, 0.0, 1.0]).unwrap_err();
+        assert!(fault.detail.starts_with("hfDUni: the quartic has no real root number 2"), "{fault}");
+    }
+
+    #[test]
     fn fdiv_saturates() {
         assert_eq!(fdiv(0.0, 0.0), 0.0);
         assert_eq!(fdiv(-3.0, 0.0), -LARGE_VAL);
@@ -810,6 +818,11 @@ mod tests {
             close((-x - t * d).powi(2) + (-y - t * d).powi(2), ((1.0 - t) * d).powi(2), 1e-12);
             assert!(d < (-x).min(-y));
         }
+        // tan(π/8) = √2 − 1 makes the quadratic's leading coefficient 0.
+        let eighth = std::f64::consts::FRAC_PI_8;
+        assert_eq!(call_reals("hfDUni", &[1.0, 1.0, 1.0, eighth]).unwrap_err().kind, FaultKind::Domain);
+        assert_eq!(call_reals("hfDInt", &[-1.0, -1.0, 1.0, eighth]).unwrap_err().kind, FaultKind::Domain);
+        assert_eq!(call_reals("hfDSub", &[-1.0, 1.0, 1.0, eighth]).unwrap_err().kind, FaultKind::Domain);
         // Outside the angle the operations are max and min.
         assert_eq!(real("hfDUni", &[1.0, 10.0, 1.0, alpha]), 10.0);
         assert_eq!(real("hfDInt", &[-10.0, -1.0, 1.0, alpha]), -10.0);
@@ -905,5 +918,31 @@ mod tests {
             check("hfDEllipsoid", &[1, 3, 0, 0, 0]),
             Err("x (argument 1) must have 3 items, not 1".into())
         );
+    }
+
+    fn value() -> impl proptest::strategy::Strategy<Value = f64> {
+        use proptest::prelude::*;
+        prop_oneof![proptest::num::f64::ANY, -10.0..10.0, Just(0.0), Just(1e-7)]
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn no_argument_values_make_them_panic(v in proptest::collection::vec(value(), 12)) {
+            for name in ["hfDUni", "hfDInt", "hfDSub", "hfSawtooth"] {
+                let _ = call_reals(name, &v[..4]);
+            }
+            let _ = call_reals("hfDBlendUni", &v[..3]);
+            let _ = call_reals("hfDBlendInt", &v[..3]);
+            let _ = quartic(v[0], v[1], v[2], v[3], v[4]);
+            let (x, c) = ([v[5], v[6], v[7]], [v[8], v[9], v[10]]);
+            for name in ["hfDConeX", "hfDConeY", "hfDConeZ"] {
+                let _ = call(name, &mut [arr(&x), arr(&c), Arg::Real(v[0])]);
+            }
+            for name in ["hfDTorusX", "hfDTorusY", "hfDTorusZ"] {
+                let _ = call(name, &mut [arr(&x), arr(&c), Arg::Real(v[0]), Arg::Real(v[1])]);
+            }
+            let _ = call("hfDCylinder", &mut [arr(&x), arr(&c), arr(&v[..3]), Arg::Real(v[11])]);
+            let _ = call("hfDEllipsoid", &mut [arr(&x), arr(&c), Arg::Real(v[0]), Arg::Real(v[1]), Arg::Real(v[11])]);
+        }
     }
 }
