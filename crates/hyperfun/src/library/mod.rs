@@ -8,6 +8,9 @@
 //! these implementations.
 
 mod blends;
+mod bezier;
+mod convolution;
+mod distance;
 mod maths;
 mod primitives;
 mod transforms;
@@ -183,6 +186,9 @@ const GROUPS: &[&[Function]] = &[
     primitives::FUNCTIONS,
     transforms::FUNCTIONS,
     blends::FUNCTIONS,
+    convolution::FUNCTIONS,
+    bezier::FUNCTIONS,
+    distance::FUNCTIONS,
 ];
 
 /// All callable names.
