@@ -7,7 +7,10 @@
 //! `eval`. Faster evaluators compile the same functions differently and are tested against
 //! these implementations.
 
+mod attributes;
 mod maths;
+mod patterns;
+mod perlin;
 
 use std::fmt;
 
@@ -173,7 +176,7 @@ pub fn any_sizes(_: &[usize]) -> Result<(), String> {
 }
 
 /// Every group of functions, in the order of Appendix A.
-const GROUPS: &[&[Function]] = &[maths::FUNCTIONS];
+const GROUPS: &[&[Function]] = &[maths::FUNCTIONS, patterns::FUNCTIONS, attributes::FUNCTIONS];
 
 /// All callable names.
 pub fn functions() -> impl Iterator<Item = &'static Function> {
