@@ -1,8 +1,8 @@
-//! The attribute (colour) functions of LANGUAGE.md §7.4 that set, blend and map attribute
-//! arrays: `hfA_SetColor`, `hfA_SetAttributes`, `hfA_Union`, `hfA_Lerp` (and `hfA_Cerp`, which
-//! the original binds to it), the table and spline lookups, the RGB/HSV conversions, and the
-//! scalar toolbox (`hfA_Clamp`, `hfA_Step`, `hfA_Wave`, ...). The spatial patterns are in
-//! `patterns`; this module also holds the size-check and borrowing helpers both use.
+//! The attribute (colour) functions of LANGUAGE.md §7.4 that set and blend attribute arrays
+//! (`hfA_SetColor`, `hfA_SetAttributes`, `hfA_Union`, `hfA_Lerp` and `hfA_Cerp`, which the
+//! original binds to it) and the scalar toolbox (`hfA_Clamp`, `hfA_Step`, `hfA_Wave`, ...).
+//! Colour maps are in `colourmaps`, spatial patterns in `patterns`; this module also holds the
+//! size-check and borrowing helpers all three use.
 
 use super::maths::r_union;
 use super::{any_sizes, Arg, Args, Eval, Fault, FaultKind, Function, Param, EPS};
@@ -19,7 +19,7 @@ pub(super) fn at_least(sizes: &[usize], arg: usize, what: &str, n: usize) -> Res
 }
 
 /// Checks that argument `arg` (0-based) has exactly `n` items.
-fn exactly(sizes: &[usize], arg: usize, what: &str, n: usize) -> Result<(), String> {
+pub(super) fn exactly(sizes: &[usize], arg: usize, what: &str, n: usize) -> Result<(), String> {
     match sizes[arg] {
         found if found != n => {
             Err(format!("the {what} (argument {}) must have {n} items, not {found}", arg + 1))
@@ -58,7 +58,7 @@ pub(super) fn output_and_inputs<'a, const K: usize>(
 }
 
 /// `(v - lo) / (hi - lo)`; equal bounds are a fault (the original divides by zero).
-fn normalise(function: &str, v: f64, lo: f64, hi: f64) -> Eval {
+pub(super) fn normalise(function: &str, v: f64, lo: f64, hi: f64) -> Eval {
     let range = hi - lo;
     if range == 0.0 {
         Err(Fault::new(
@@ -154,164 +154,6 @@ fn check_lerp(sizes: &[usize]) -> Result<(), String> {
     at_least(sizes, 2, "second array", sizes[0])
 }
 
-/// The Catmull-Rom basis: row k gives the coefficient of t^(3-k) from four knots.
-const CATMULL_ROM: [[f64; 4]; 4] = [
-    [-0.5, 1.5, -1.5, 0.5],
-    [1.0, -2.5, 2.0, -0.5],
-    [-0.5, 0.0, 0.5, 0.0],
-    [0.0, 1.0, 0.0, 0.0],
-];
-
-/// `hfA_Spline(s, knots, v, vmin, vmax)`: a Catmull-Rom spline through knots of size(s) items
-/// each, at (v - vmin)/(vmax - vmin); the first or last knot outside 0..1.
-fn spline(args: &mut Args) -> Eval {
-    let x = normalise("hfA_Spline", args.real(2), args.real(3), args.real(4))?;
-    let (s, [knots]) = output_and_inputs(args, 0, [1]);
-    let n = s.len();
-    let count = knots.len() / n;
-    if x < 0.0 {
-        s.copy_from_slice(&knots[..n]);
-    } else if x > 1.0 {
-        s.copy_from_slice(&knots[(count - 1) * n..count * n]);
-    } else {
-        let spans = count as i64 - 3;
-        let x = x * spans as f64;
-        let mut span = x as i64;
-        // At x = 1 exactly the original steps back three spans, and extrapolates from there.
-        if span >= spans {
-            span = spans - 3;
-        }
-        if span < 0 {
-            return Err(Fault::new(
-                FaultKind::IndexOutOfRange,
-                format!("hfA_Spline: at the upper bound, {count} knots make the original read before the first knot (6 or more work)"),
-            ));
-        }
-        let x = x - span as f64;
-        let first = span as usize * n;
-        for (i, si) in s.iter_mut().enumerate() {
-            let knot = |k: usize| knots[first + k * n + i];
-            let c = CATMULL_ROM.map(|row| {
-                row[0] * knot(0) + row[1] * knot(1) + row[2] * knot(2) + row[3] * knot(3)
-            });
-            *si = ((c[0] * x + c[1]) * x + c[2]) * x + c[3];
-        }
-    }
-    Ok(1.0)
-}
-
-fn check_spline(sizes: &[usize]) -> Result<(), String> {
-    at_least(sizes, 0, "output", 1)?;
-    at_least(sizes, 1, "knot array", 4 * sizes[0])
-}
-
-/// `hfA_LookUpTable` and `hfA_SmoothLookUpTable` (t, out, colormap, entries): the colour of
-/// the interval entries[i] <= t < entries[i+1], constant or blended towards colour i+1. As in
-/// the original, t below the first entry, like t past the last, ends with the last colour:
-/// the first colour it writes is then overwritten.
-fn lookup_table(args: &mut Args, smooth: bool) -> Eval {
-    let t = args.real(0);
-    let (out, [colormap, entries]) = output_and_inputs(args, 1, [2, 3]);
-    let dim = out.len();
-    let colour = |i: usize| &colormap[dim * i..dim * (i + 1)];
-    let mut filled = false;
-    if t < entries[0] {
-        out.copy_from_slice(colour(0));
-    } else if let Some(i) = (0..entries.len() - 1).find(|&i| t >= entries[i] && t < entries[i + 1]) {
-        filled = true;
-        if smooth {
-            let l = (t - entries[i]) / (entries[i + 1] - entries[i]);
-            for (j, o) in out.iter_mut().enumerate() {
-                *o = (1.0 - l) * colour(i)[j] + l * colour(i + 1)[j];
-            }
-        } else {
-            out.copy_from_slice(colour(i));
-        }
-    }
-    if !filled {
-        out.copy_from_slice(colour(entries.len() - 1));
-    }
-    Ok(1.0)
-}
-
-fn check_lookup_table(sizes: &[usize]) -> Result<(), String> {
-    at_least(sizes, 3, "entry table", 1)?;
-    at_least(sizes, 2, "colour map", sizes[1] * sizes[3])
-}
-
-/// `hfA_RGBToHSV(rgb, hsv)`: hue in degrees 0..360, saturation and value as the inputs' scale.
-fn rgb_to_hsv(args: &mut Args) -> Eval {
-    let (hsv, [rgb]) = output_and_inputs(args, 1, [0]);
-    let (r, g, b) = (rgb[0], rgb[1], rgb[2]);
-    let min = |a: f64, b: f64| if a < b { a } else { b };
-    let max = |a: f64, b: f64| if a > b { a } else { b };
-    let (lo, hi) = (min(r, min(g, b)), max(r, max(g, b)));
-    let delta = hi - lo;
-    let s = if hi > 0.0 { delta / hi } else { 0.0 };
-    let mut h = 0.0;
-    if delta > 0.0 {
-        if hi == r && hi != g {
-            h += (g - b) / delta;
-        }
-        if hi == g && hi != b {
-            h += 2.0 + (b - r) / delta;
-        }
-        if hi == b && hi != r {
-            h += 4.0 + (r - g) / delta;
-        }
-        h *= 60.0;
-    }
-    hsv.copy_from_slice(&[h, s, hi]);
-    Ok(1.0)
-}
-
-/// Hue turns up to which the original's one-turn-at-a-time wrap is followed step by step.
-const MAX_HUE_TURNS: f64 = 1024.0;
-
-/// Brings a hue into 0..360 as the original does, by adding or subtracting 360 repeatedly.
-/// Beyond [`MAX_HUE_TURNS`] the remainder is taken at once (the original would spin for ever
-/// where subtracting 360 no longer changes h); an infinite hue is a fault.
-fn wrap_hue(h: f64) -> Eval {
-    if h.is_infinite() {
-        return Err(Fault::domain("hfA_HSVToRGB", format_args!("the hue is {h}")));
-    }
-    if h.abs() > 360.0 * MAX_HUE_TURNS {
-        return Ok(h.rem_euclid(360.0));
-    }
-    let mut h = h;
-    while h < 0.0 {
-        h += 360.0;
-    }
-    while h > 360.0 {
-        h -= 360.0;
-    }
-    Ok(h)
-}
-
-/// `hfA_HSVToRGB(hsv, rgb)`: the inverse of `hfA_RGBToHSV`, hue in degrees.
-fn hsv_to_rgb(args: &mut Args) -> Eval {
-    let (rgb, [hsv]) = output_and_inputs(args, 1, [0]);
-    let (s, v) = (hsv[1], hsv[2]);
-    let h = wrap_hue(hsv[0])?;
-    let (r, g, b) = if h < 120.0 {
-        ((120.0 - h) / 60.0, h / 60.0, 0.0)
-    } else if h < 240.0 {
-        (0.0, (240.0 - h) / 60.0, (h - 120.0) / 60.0)
-    } else {
-        ((h - 240.0) / 60.0, 0.0, (360.0 - h) / 60.0)
-    };
-    // `c < 1 ? c : 1`, so NaN becomes 1 as in the original.
-    let cap = |c: f64| if c < 1.0 { c } else { 1.0 };
-    let blend = |c: f64| (1.0 - s + s * cap(c)) * v;
-    rgb.copy_from_slice(&[blend(r), blend(g), blend(b)]);
-    Ok(1.0)
-}
-
-fn check_colour_conversion(sizes: &[usize]) -> Result<(), String> {
-    at_least(sizes, 0, "input colour", 3)?;
-    exactly(sizes, 1, "output colour", 3)
-}
-
 /// `hfA_Clamp(f, a, b)`.
 fn clamp(args: &mut Args) -> Eval {
     let (f, a, b) = (args.real(0), args.real(1), args.real(2));
@@ -374,7 +216,6 @@ fn wave(args: &mut Args) -> Eval {
 use Param::{Array as A, ArrayInOut as InOut, ArrayOut as Out, Real as R};
 
 const LERP_PARAMS: &[Param] = &[Out, A, A, R, R, R];
-const LOOKUP_PARAMS: &[Param] = &[R, Out, A, A];
 
 pub(super) const FUNCTIONS: &[Function] = &[
     Function { name: "hfA_Wave", params: &[R, R, R, R], check_sizes: any_sizes, eval: wave },
@@ -391,22 +232,248 @@ pub(super) const FUNCTIONS: &[Function] = &[
     Function { name: "hfA_Clamp", params: &[R, R, R], check_sizes: any_sizes, eval: clamp },
     Function { name: "hfA_Floor", params: &[R], check_sizes: any_sizes, eval: floor },
     Function { name: "hfA_Pulse", params: &[R, R, R], check_sizes: any_sizes, eval: pulse },
-    Function {
-        name: "hfA_LookUpTable",
-        params: LOOKUP_PARAMS,
-        check_sizes: check_lookup_table,
-        eval: |args| lookup_table(args, false),
-    },
-    Function {
-        name: "hfA_SmoothLookUpTable",
-        params: LOOKUP_PARAMS,
-        check_sizes: check_lookup_table,
-        eval: |args| lookup_table(args, true),
-    },
     Function { name: "hfA_Step", params: &[R, R], check_sizes: any_sizes, eval: step },
     Function { name: "hfA_SmoothStep", params: &[R, R, R, R, R, R], check_sizes: any_sizes, eval: smooth_step },
     Function { name: "hfA_Modulo", params: &[R, R], check_sizes: any_sizes, eval: modulo },
-    Function { name: "hfA_Spline", params: &[Out, A, R, R, R], check_sizes: check_spline, eval: spline },
-    Function { name: "hfA_RGBToHSV", params: &[A, Out], check_sizes: check_colour_conversion, eval: rgb_to_hsv },
-    Function { name: "hfA_HSVToRGB", params: &[A, Out], check_sizes: check_colour_conversion, eval: hsv_to_rgb },
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::super::{call, call_reals, lookup, Arg};
+    use super::*;
+
+    fn ok(name: &str, args: &[f64]) -> f64 {
+        call_reals(name, args).unwrap_or_else(|e| panic!("{name}{args:?}: {e}"))
+    }
+
+    fn arr(v: &[f64]) -> Arg {
+        Arg::Array(v.to_vec())
+    }
+
+    fn items_of(arg: &Arg) -> Vec<f64> {
+        items(arg).to_vec()
+    }
+
+    fn sizes_ok(name: &str, sizes: &[usize]) -> Result<(), String> {
+        (lookup(name).unwrap().check_sizes)(sizes)
+    }
+
+    #[test]
+    fn set_color_writes_only_where_f_is_not_negative() {
+        for (f, expected) in [
+            (0.5, [0.1, 0.2, 0.3, 9.0]),
+            (0.0, [0.1, 0.2, 0.3, 9.0]),
+            (-0.5, [7.0, 8.0, 9.0, 9.0]),
+            (f64::NAN, [7.0, 8.0, 9.0, 9.0]),
+        ] {
+            let s = arr(&[7.0, 8.0, 9.0, 9.0]);
+            let mut args = [Arg::Real(f), s, Arg::Real(0.1), Arg::Real(0.2), Arg::Real(0.3)];
+            assert_eq!(call("hfA_SetColor", &mut args), Ok(1.0));
+            assert_eq!(items_of(&args[1]), expected, "f = {f}");
+        }
+        assert_eq!(
+            sizes_ok("hfA_SetColor", &[0, 2, 0, 0, 0]),
+            Err("the attribute array (argument 2) must have at least 3 items, not 2".into())
+        );
+    }
+
+    #[test]
+    fn set_attributes_copies_the_common_part() {
+        let mut args = [Arg::Real(1.0), arr(&[0.0; 4]), arr(&[1.0, 2.0])];
+        call("hfA_SetAttributes", &mut args).unwrap();
+        assert_eq!(items_of(&args[1]), [1.0, 2.0, 0.0, 0.0]);
+        let mut args = [Arg::Real(1.0), arr(&[0.0; 2]), arr(&[1.0, 2.0, 3.0])];
+        call("hfA_SetAttributes", &mut args).unwrap();
+        assert_eq!(items_of(&args[1]), [1.0, 2.0]);
+        let mut args = [Arg::Real(-1e-9), arr(&[0.0; 2]), arr(&[1.0, 2.0])];
+        call("hfA_SetAttributes", &mut args).unwrap();
+        assert_eq!(items_of(&args[1]), [0.0, 0.0]);
+    }
+
+    /// hfA_Union(f1, f2, out, c1 = (1, 5, 3), c2 = (4, 2, 3), op) from out = (9, 9, 9).
+    fn union_colour(f1: f64, f2: f64, op: f64) -> (f64, Vec<f64>) {
+        let mut args = [
+            Arg::Real(f1),
+            Arg::Real(f2),
+            arr(&[9.0; 3]),
+            arr(&[1.0, 5.0, 3.0]),
+            arr(&[4.0, 2.0, 3.0]),
+            Arg::Real(op),
+        ];
+        let u = call("hfA_Union", &mut args).unwrap();
+        (u, items_of(&args[2]))
+    }
+
+    #[test]
+    fn union_takes_the_colour_of_the_operand_that_contains_the_point() {
+        let (c1, c2) = (vec![1.0, 5.0, 3.0], vec![4.0, 2.0, 3.0]);
+        // Only f1 contains the point: c1 whatever op says (the union is 1 - 1 + √2).
+        assert_eq!(union_colour(1.0, -1.0, 1.0), (2f64.sqrt(), c1.clone()));
+        assert_eq!(union_colour(0.0, -1.0, 4.0).1, c1);
+        // Only f2 does: c2.
+        assert_eq!(union_colour(-1.0, 1.0, 0.0).1, c2);
+        assert_eq!(union_colour(-2.0, 0.0, 3.0).1, c2);
+        // Both do: op chooses c1, c2, the sum, the component-wise min or max.
+        let (u, out) = union_colour(1.0, 2.0, 0.0);
+        assert_eq!(u, 3.0 + 5f64.sqrt());
+        assert_eq!(out, c1);
+        assert_eq!(union_colour(1.0, 2.0, 1.0).1, c2);
+        assert_eq!(union_colour(1.0, 2.0, 2.0).1, [5.0, 7.0, 6.0]);
+        assert_eq!(union_colour(1.0, 2.0, 3.0).1, [1.0, 2.0, 3.0]);
+        assert_eq!(union_colour(1.0, 2.0, 4.0).1, [4.0, 5.0, 3.0]);
+        // op is truncated like C's (int); others, and NaN, leave out unchanged.
+        assert_eq!(union_colour(1.0, 2.0, 2.9).1, [5.0, 7.0, 6.0]);
+        assert_eq!(union_colour(1.0, 2.0, -0.5).1, c1);
+        assert_eq!(union_colour(1.0, 2.0, 5.0).1, [9.0; 3]);
+        assert_eq!(union_colour(1.0, 2.0, -1.0).1, [9.0; 3]);
+        assert_eq!(union_colour(1.0, 2.0, f64::NAN).1, [9.0; 3]);
+        // Neither contains it but the union is within EPS of 0: still op (here the max).
+        let f = -1e-7;
+        let (u, out) = union_colour(f, f, 4.0);
+        assert!(u < 0.0 && u > -EPS);
+        assert_eq!(out, [4.0, 5.0, 3.0]);
+        // Clearly outside both: out unchanged, the union returned.
+        assert_eq!(union_colour(-1.0, -1.0, 0.0), (-2.0 + 2f64.sqrt(), vec![9.0; 3]));
+    }
+
+    #[test]
+    fn union_colours_must_cover_the_output() {
+        assert_eq!(sizes_ok("hfA_Union", &[0, 0, 3, 3, 4, 0]), Ok(()));
+        assert_eq!(
+            sizes_ok("hfA_Union", &[0, 0, 3, 2, 3, 0]),
+            Err("the first colour (argument 4) must have at least 3 items, not 2".into())
+        );
+        assert!(sizes_ok("hfA_Union", &[0, 0, 3, 3, 1, 0]).is_err());
+    }
+
+    fn lerp_call(name: &str, f: f64, fmin: f64, fmax: f64) -> (Eval, Vec<f64>) {
+        let (s1, s2) = (arr(&[0.0, 10.0]), arr(&[1.0, 20.0]));
+        let mut args = [arr(&[f64::NAN; 2]), s1, s2, Arg::Real(f), Arg::Real(fmin), Arg::Real(fmax)];
+        let t = call(name, &mut args);
+        (t, items_of(&args[0]))
+    }
+
+    #[test]
+    fn lerp_blends_and_clamps_and_cerp_is_the_same() {
+        for name in ["hfA_Lerp", "hfA_Cerp"] {
+            assert_eq!(lerp_call(name, 2.5, 2.0, 3.0), (Ok(0.5), vec![0.5, 15.0]));
+            // t = 1/4: a linear blend, not the smoothstep 0.15625 of the unused C hfA_Cerp.
+            assert_eq!(lerp_call(name, 2.25, 2.0, 3.0), (Ok(0.25), vec![0.25, 12.5]));
+            assert_eq!(lerp_call(name, 1.0, 2.0, 3.0), (Ok(-1.0), vec![0.0, 10.0]));
+            assert_eq!(lerp_call(name, 4.0, 2.0, 3.0), (Ok(2.0), vec![1.0, 20.0]));
+            // Reversed bounds: t = (2.75 - 3)/(2 - 3) = 0.25.
+            assert_eq!(lerp_call(name, 2.75, 3.0, 2.0), (Ok(0.25), vec![0.25, 12.5]));
+            let (t, _) = lerp_call(name, 2.0, 2.0, 2.0);
+            assert_eq!(t.unwrap_err().kind, FaultKind::DivisionByZero);
+        }
+        assert_eq!(sizes_ok("hfA_Lerp", &[3, 3, 4, 0, 0, 0]), Ok(()));
+        assert_eq!(
+            sizes_ok("hfA_Lerp", &[3, 3, 2, 0, 0, 0]),
+            Err("the second array (argument 3) must have at least 3 items, not 2".into())
+        );
+    }
+
+    #[test]
+    fn toolbox() {
+        assert_eq!(ok("hfA_Clamp", &[5.0, 0.0, 1.0]), 1.0);
+        assert_eq!(ok("hfA_Clamp", &[-1.0, 0.0, 1.0]), 0.0);
+        assert_eq!(ok("hfA_Clamp", &[0.3, 0.0, 1.0]), 0.3);
+        assert_eq!(ok("hfA_Floor", &[-1.7]), -1.0);
+        assert_eq!(ok("hfA_Floor", &[2.9]), 2.0);
+        // hfA_Pulse(f, hi, lo), both bounds included.
+        assert_eq!(ok("hfA_Pulse", &[0.5, 1.0, 0.0]), 1.0);
+        assert_eq!(ok("hfA_Pulse", &[1.0, 1.0, 0.0]), 1.0);
+        assert_eq!(ok("hfA_Pulse", &[0.0, 1.0, 0.0]), 1.0);
+        assert_eq!(ok("hfA_Pulse", &[1.5, 1.0, 0.0]), 0.0);
+        assert_eq!(ok("hfA_Pulse", &[-0.5, 1.0, 0.0]), 0.0);
+        assert_eq!(ok("hfA_Pulse", &[0.5, 0.0, 1.0]), 0.0);
+        assert_eq!(ok("hfA_Step", &[1.0, 1.0]), 1.0);
+        assert_eq!(ok("hfA_Step", &[0.9, 1.0]), 0.0);
+        assert_eq!(ok("hfA_Step", &[f64::NAN, 1.0]), 1.0);
+    }
+
+    #[test]
+    fn smooth_step_uses_the_last_three_arguments() {
+        assert_eq!(ok("hfA_SmoothStep", &[0.0, 0.0, 0.0, 0.5, 0.0, 1.0]), 0.5);
+        // 3/16 - 2/64.
+        assert_eq!(ok("hfA_SmoothStep", &[7.0, -3.0, 1e9, 0.25, 0.0, 1.0]), 0.15625);
+        assert_eq!(ok("hfA_SmoothStep", &[0.0, 0.0, 0.0, 3.0, 2.0, 4.0]), 0.5);
+        assert_eq!(ok("hfA_SmoothStep", &[0.0, 0.0, 0.0, 2.0, 0.0, 1.0]), 1.0);
+        assert_eq!(ok("hfA_SmoothStep", &[0.0, 0.0, 0.0, -1.0, 0.0, 1.0]), 0.0);
+        assert_eq!(ok("hfA_SmoothStep", &[0.0, 0.0, 0.0, 1.0, 0.0, 1.0]), 1.0);
+        // Reversed bounds: every f is above b or below a.
+        assert_eq!(ok("hfA_SmoothStep", &[0.0, 0.0, 0.0, 0.5, 1.0, 0.0]), 1.0);
+        let fault = call_reals("hfA_SmoothStep", &[0.0, 0.0, 0.0, 1.0, 1.0, 1.0]).unwrap_err();
+        assert_eq!(fault.kind, FaultKind::DivisionByZero);
+    }
+
+    #[test]
+    fn modulo_is_floored_for_positive_divisors() {
+        assert_eq!(ok("hfA_Modulo", &[7.0, 3.0]), 1.0);
+        assert_eq!(ok("hfA_Modulo", &[-7.0, 3.0]), 2.0);
+        assert_eq!(ok("hfA_Modulo", &[7.5, 2.0]), 1.5);
+        assert_eq!(ok("hfA_Modulo", &[-6.0, 3.0]), 0.0);
+        // Negative divisors: 5 - (-1)(-3) = 2; -5 - 1(-3) = -2, then + (-3).
+        assert_eq!(ok("hfA_Modulo", &[5.0, -3.0]), 2.0);
+        assert_eq!(ok("hfA_Modulo", &[-5.0, -3.0]), -5.0);
+        assert_eq!(call_reals("hfA_Modulo", &[1.0, 0.0]).unwrap_err().kind, FaultKind::DivisionByZero);
+    }
+
+    #[test]
+    fn wave_spans_the_interval_between_its_bounds() {
+        use std::f64::consts::FRAC_PI_2;
+        assert_eq!(ok("hfA_Wave", &[FRAC_PI_2, 2.0, 5.0, 1.0]), 5.0);
+        assert_eq!(ok("hfA_Wave", &[FRAC_PI_2, 5.0, 2.0, 1.0]), 5.0);
+        assert_eq!(ok("hfA_Wave", &[-FRAC_PI_2, 2.0, 5.0, 1.0]), 2.0);
+        assert_eq!(ok("hfA_Wave", &[0.0, 2.0, 5.0, 1.0]), 3.5);
+        // freq scales v: sin(3 · π/6) = 1.
+        assert_eq!(ok("hfA_Wave", &[std::f64::consts::FRAC_PI_6, 0.0, 1.0, 3.0]), 1.0);
+    }
+
+    /// Every function of this group and of `patterns`, at sizes its check accepts and with
+    /// extreme values everywhere, returns without panicking.
+    #[test]
+    fn no_function_panics_on_extreme_values() {
+        let values = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0, 1e308, -1e308, 0.5, 1.0];
+        let size_choices = [1usize, 3, 6, 12];
+        let groups = [FUNCTIONS, super::super::colourmaps::FUNCTIONS, super::super::patterns::FUNCTIONS];
+        for function in groups.into_iter().flatten() {
+            let arrays: Vec<usize> =
+                (0..function.params.len()).filter(|&i| function.params[i].is_array()).collect();
+            let combinations = size_choices.len().pow(arrays.len() as u32);
+            let mut tried = 0;
+            for combination in 0..combinations {
+                let mut sizes = vec![0; function.params.len()];
+                let mut rest = combination;
+                for &i in &arrays {
+                    sizes[i] = size_choices[rest % size_choices.len()];
+                    rest /= size_choices.len();
+                }
+                if (function.check_sizes)(&sizes).is_err() {
+                    continue;
+                }
+                tried += 1;
+                for &v in &values {
+                    for &w in &values {
+                        // Reals get v; arrays are v except their first item, w.
+                        let mut args: Vec<Arg> = sizes
+                            .iter()
+                            .zip(function.params)
+                            .map(|(&n, p)| {
+                                if p.is_array() {
+                                    let mut a = vec![v; n];
+                                    a[0] = w;
+                                    Arg::Array(a)
+                                } else {
+                                    Arg::Real(v)
+                                }
+                            })
+                            .collect();
+                        let _ = (function.eval)(&mut Args(&mut args));
+                    }
+                }
+            }
+            assert!(tried > 0, "{}: no accepted sizes", function.name);
+        }
+    }
+}

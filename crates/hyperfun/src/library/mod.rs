@@ -8,6 +8,7 @@
 //! these implementations.
 
 mod attributes;
+mod colourmaps;
 mod maths;
 mod patterns;
 mod perlin;
@@ -176,7 +177,7 @@ pub fn any_sizes(_: &[usize]) -> Result<(), String> {
 }
 
 /// Every group of functions, in the order of Appendix A.
-const GROUPS: &[&[Function]] = &[maths::FUNCTIONS, patterns::FUNCTIONS, attributes::FUNCTIONS];
+const GROUPS: &[&[Function]] = &[maths::FUNCTIONS, patterns::FUNCTIONS, attributes::FUNCTIONS, colourmaps::FUNCTIONS];
 
 /// All callable names.
 pub fn functions() -> impl Iterator<Item = &'static Function> {
