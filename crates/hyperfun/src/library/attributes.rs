@@ -57,6 +57,12 @@ pub(super) fn output_and_inputs<'a, const K: usize>(
     (output.expect("the output argument exists"), found)
 }
 
+/// C's `(int)v` as a double: truncated toward zero, and never -0 (an int has no sign of zero).
+/// Beyond the range of an int, where C's result is undefined, the truncated value itself.
+pub(super) fn c_int(v: f64) -> f64 {
+    v.trunc() + 0.0
+}
+
 /// `(v - lo) / (hi - lo)`; equal bounds are a fault (the original divides by zero).
 pub(super) fn normalise(function: &str, v: f64, lo: f64, hi: f64) -> Eval {
     let range = hi - lo;
@@ -168,7 +174,7 @@ fn clamp(args: &mut Args) -> Eval {
 
 /// `hfA_Floor(a)`: C's `(int)a`, which truncates toward zero.
 fn floor(args: &mut Args) -> Eval {
-    Ok(args.real(0).trunc())
+    Ok(c_int(args.real(0)))
 }
 
 /// `hfA_Pulse(f, hi, lo)`: 1 on lo..=hi, else 0.
@@ -202,7 +208,7 @@ fn modulo(args: &mut Args) -> Eval {
     if b == 0.0 {
         return Err(Fault::new(FaultKind::DivisionByZero, "hfA_Modulo: the divisor is 0"));
     }
-    let r = a - (a / b).trunc() * b;
+    let r = a - c_int(a / b) * b;
     Ok(if r < 0.0 { r + b } else { r })
 }
 
@@ -380,6 +386,8 @@ mod tests {
         assert_eq!(ok("hfA_Clamp", &[0.3, 0.0, 1.0]), 0.3);
         assert_eq!(ok("hfA_Floor", &[-1.7]), -1.0);
         assert_eq!(ok("hfA_Floor", &[2.9]), 2.0);
+        // An int has no negative zero.
+        assert!(ok("hfA_Floor", &[-0.5]).is_sign_positive());
         // hfA_Pulse(f, hi, lo), both bounds included.
         assert_eq!(ok("hfA_Pulse", &[0.5, 1.0, 0.0]), 1.0);
         assert_eq!(ok("hfA_Pulse", &[1.0, 1.0, 0.0]), 1.0);
@@ -413,6 +421,8 @@ mod tests {
         assert_eq!(ok("hfA_Modulo", &[-7.0, 3.0]), 2.0);
         assert_eq!(ok("hfA_Modulo", &[7.5, 2.0]), 1.5);
         assert_eq!(ok("hfA_Modulo", &[-6.0, 3.0]), 0.0);
+        // C's n = (int)(a/b) is a plain 0 here, so a = -0 stays -0.
+        assert!(ok("hfA_Modulo", &[-0.0, 3.0]).is_sign_negative());
         // Negative divisors: 5 - (-1)(-3) = 2; -5 - 1(-3) = -2, then + (-3).
         assert_eq!(ok("hfA_Modulo", &[5.0, -3.0]), 2.0);
         assert_eq!(ok("hfA_Modulo", &[-5.0, -3.0]), -5.0);

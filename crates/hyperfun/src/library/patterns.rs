@@ -2,7 +2,7 @@
 //! `hfA_Crackles`, Gardner's noise `hfA_NoiseG`, and Perlin's `hfA_NoiseP` and
 //! `hfA_Turbulence` (the noise itself is in `perlin`).
 
-use super::attributes::{at_least, output_and_inputs};
+use super::attributes::{at_least, c_int, output_and_inputs};
 use super::perlin::noise3;
 use super::{Args, Eval, Fault, FaultKind, Function, Param};
 
@@ -116,7 +116,7 @@ fn noise_g(args: &mut Args) -> Eval {
 
 /// (1 + sin 2πk/1000)/2 for k the first three decimals of the fractional part of v.
 fn cycle(v: f64) -> f64 {
-    let k = ((v - v.floor()) * 1000.0).trunc();
+    let k = c_int((v - v.floor()) * 1000.0);
     (1.0 + (k * 2.0 * std::f64::consts::PI / 1000.0).sin()) / 2.0
 }
 
