@@ -7,11 +7,15 @@
 //! `eval`. Faster evaluators compile the same functions differently and are tested against
 //! these implementations.
 
-mod blends;
+mod attributes;
 mod bezier;
+mod blends;
+mod colourmaps;
 mod convolution;
 mod distance;
 mod maths;
+mod patterns;
+mod perlin;
 mod primitives;
 mod transforms;
 
@@ -189,6 +193,9 @@ const GROUPS: &[&[Function]] = &[
     convolution::FUNCTIONS,
     bezier::FUNCTIONS,
     distance::FUNCTIONS,
+    attributes::FUNCTIONS,
+    colourmaps::FUNCTIONS,
+    patterns::FUNCTIONS,
 ];
 
 /// All callable names.
