@@ -340,6 +340,11 @@ impl Parser<'_, '_> {
                     let end = ends.last().map_or("", |k| k.as_str());
                     return self.expected(&format!("`{end}` to close this `{opener}`"));
                 }
+                // The object's final assignment right after an unclosed block.
+                Tok::Ident(n) if n == self.object && self.final_assignment_follows() => {
+                    let end = ends.last().map_or("", |k| k.as_str());
+                    return self.expected(&format!("`{end}` to close this `{opener}`"));
+                }
                 Tok::Ident(n) if n == self.object => {
                     let span = self.span();
                     let _ = self.error::<()>(
@@ -354,6 +359,13 @@ impl Parser<'_, '_> {
                 _ => self.statement_or_recover(&mut out),
             }
         }
+    }
+
+    /// Whether the statement starting here is followed by the `}` that closes the object.
+    fn final_assignment_follows(&self) -> bool {
+        let rest = &self.tokens[self.pos..];
+        let semi = rest.iter().position(|t| matches!(t.tok, Tok::Semi | Tok::RBrace | Tok::Eof));
+        semi.is_some_and(|i| rest[i].tok == Tok::Semi && rest.get(i + 1).is_some_and(|t| t.tok == Tok::RBrace))
     }
 
     fn statement(&mut self) -> PResult<Stmt> {

@@ -54,7 +54,7 @@ fn syntax_errors() {
     one_error(&model("  r = (1 + 2;"), 3, 13, "expected `)`");
     one_error(&model("  r = 1 +;"), 3, 10, "expected an expression");
     one_error(&model("  if r then r = 1; endif"), 4, 3, "expected `;` after `endif`");
-    one_error(&model("  r = 1;\n  if r > 0 then\n    r = 2;\n"), 7, 1, "`endif` to close this `if`");
+    one_error(&model("  r = 1;\n  if r > 0 then\n    r = 2;\n"), 7, 3, "`endif` to close this `if`");
     one_error("m(y[3], a[1]) { m = 1; }", 1, 3, "the coordinate array `x[N]`");
     one_error(&model("  hfSphere(x, c, 1);"), 3, 3, "a call is not a statement");
     one_error(&model("  r = 1;\n  array c[3];"), 4, 3, "array declarations must come before");
