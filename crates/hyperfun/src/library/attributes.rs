@@ -5,28 +5,8 @@
 //! size-check and borrowing helpers all three use.
 
 use super::maths::r_union;
+use super::sizes::at_least;
 use super::{any_sizes, Arg, Args, Eval, Fault, FaultKind, Function, Param, EPS};
-
-/// Checks that argument `arg` (0-based) has at least `n` items.
-pub(super) fn at_least(sizes: &[usize], arg: usize, what: &str, n: usize) -> Result<(), String> {
-    match sizes[arg] {
-        found if found < n => Err(format!(
-            "the {what} (argument {}) must have at least {n} items, not {found}",
-            arg + 1
-        )),
-        _ => Ok(()),
-    }
-}
-
-/// Checks that argument `arg` (0-based) has exactly `n` items.
-pub(super) fn exactly(sizes: &[usize], arg: usize, what: &str, n: usize) -> Result<(), String> {
-    match sizes[arg] {
-        found if found != n => {
-            Err(format!("the {what} (argument {}) must have {n} items, not {found}", arg + 1))
-        }
-        _ => Ok(()),
-    }
-}
 
 fn items(arg: &Arg) -> &[f64] {
     match arg {
@@ -134,8 +114,8 @@ fn union(args: &mut Args) -> Eval {
 }
 
 fn check_union(sizes: &[usize]) -> Result<(), String> {
-    at_least(sizes, 3, "first colour", sizes[2])?;
-    at_least(sizes, 4, "second colour", sizes[2])
+    at_least(sizes, 3, "the first colour", sizes[2])?;
+    at_least(sizes, 4, "the second colour", sizes[2])
 }
 
 /// `hfA_Lerp(s, s1, s2, f, fmin, fmax)`: t = (f - fmin)/(fmax - fmin); s is s1 below 0, s2
@@ -156,8 +136,8 @@ fn lerp(args: &mut Args) -> Eval {
 }
 
 fn check_lerp(sizes: &[usize]) -> Result<(), String> {
-    at_least(sizes, 1, "first array", sizes[0])?;
-    at_least(sizes, 2, "second array", sizes[0])
+    at_least(sizes, 1, "the first array", sizes[0])?;
+    at_least(sizes, 2, "the second array", sizes[0])
 }
 
 /// `hfA_Clamp(f, a, b)`.
@@ -229,7 +209,7 @@ pub(super) const FUNCTIONS: &[Function] = &[
     Function {
         name: "hfA_SetColor",
         params: &[R, InOut, R, R, R],
-        check_sizes: |sizes| at_least(sizes, 1, "attribute array", 3),
+        check_sizes: |sizes| at_least(sizes, 1, "the attribute array", 3),
         eval: set_color,
     },
     Function { name: "hfA_SetAttributes", params: &[R, InOut, A], check_sizes: any_sizes, eval: set_attributes },

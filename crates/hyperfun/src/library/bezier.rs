@@ -1,7 +1,8 @@
 //! hfBezierVolume (LANGUAGE.md §7.1): a trivariate Bernstein polynomial over a box, clipped
 //! to the box by R-intersection.
 
-use super::convolution::{exactly, point};
+use super::convolution::point;
+use super::sizes::exactly;
 use super::maths::r_intersection;
 use super::{Args, Eval, Fault, FaultKind, Function, Param};
 

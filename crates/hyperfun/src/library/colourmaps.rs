@@ -2,7 +2,8 @@
 //! the table lookups `hfA_LookUpTable` and `hfA_SmoothLookUpTable`, the Catmull-Rom
 //! `hfA_Spline`, and the conversions `hfA_RGBToHSV` and `hfA_HSVToRGB`.
 
-use super::attributes::{at_least, exactly, normalise, output_and_inputs};
+use super::attributes::{normalise, output_and_inputs};
+use super::sizes::{at_least, exactly};
 use super::{Args, Eval, Fault, FaultKind, Function, Param};
 
 /// The Catmull-Rom basis: row k gives the coefficient of t^(3-k) from four knots.
@@ -55,8 +56,8 @@ fn spline(args: &mut Args) -> Eval {
 }
 
 fn check_spline(sizes: &[usize]) -> Result<(), String> {
-    at_least(sizes, 0, "output", 1)?;
-    at_least(sizes, 1, "knot array", 4 * sizes[0])
+    at_least(sizes, 0, "the output", 1)?;
+    at_least(sizes, 1, "the knot array", 4 * sizes[0])
 }
 
 /// `hfA_LookUpTable` and `hfA_SmoothLookUpTable` (t, out, colormap, entries): the colour of
@@ -89,8 +90,8 @@ fn lookup_table(args: &mut Args, smooth: bool) -> Eval {
 }
 
 fn check_lookup_table(sizes: &[usize]) -> Result<(), String> {
-    at_least(sizes, 3, "entry table", 1)?;
-    at_least(sizes, 2, "colour map", sizes[1] * sizes[3])
+    at_least(sizes, 3, "the entry table", 1)?;
+    at_least(sizes, 2, "the colour map", sizes[1] * sizes[3])
 }
 
 /// `hfA_RGBToHSV(rgb, hsv)`: hue in degrees 0..360, saturation and value as the inputs' scale.
@@ -162,8 +163,8 @@ fn hsv_to_rgb(args: &mut Args) -> Eval {
 }
 
 fn check_colour_conversion(sizes: &[usize]) -> Result<(), String> {
-    at_least(sizes, 0, "input colour", 3)?;
-    exactly(sizes, 1, "output colour", 3)
+    at_least(sizes, 0, "the input colour", 3)?;
+    exactly(sizes, 1, "the output colour", 3)
 }
 
 use Param::{Array as A, ArrayOut as Out, Real as R};

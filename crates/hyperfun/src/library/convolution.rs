@@ -2,6 +2,7 @@
 //! or integrated in closed form along segments, polylines and arcs and over triangles and
 //! meshes. Also the array-size checks that the distance and Bézier modules share.
 
+use super::sizes::{exactly, items};
 use super::{Args, Eval, Fault, FaultKind, Function, Param, EPS};
 
 type V3 = [f64; 3];
@@ -9,19 +10,6 @@ type V3 = [f64; 3];
 /// `PI` as the original's arc code defines it; its angles are all scaled by this value.
 #[allow(clippy::approx_constant)]
 const ARC_PI: f64 = 3.141592;
-
-fn items(n: usize) -> String {
-    format!("{n} item{}", if n == 1 { "" } else { "s" })
-}
-
-/// Checks that argument `index` (0-based) has exactly `expected` items.
-pub(super) fn exactly(sizes: &[usize], index: usize, what: &str, expected: usize) -> Result<(), String> {
-    if sizes[index] == expected {
-        Ok(())
-    } else {
-        Err(format!("{what} (argument {}) must have {}, not {}", index + 1, items(expected), sizes[index]))
-    }
-}
 
 /// Checks that argument `index` has `per` items for each item of argument `counted.0` (named
 /// `counted.1`), plus `extra`.

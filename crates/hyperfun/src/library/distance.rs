@@ -3,7 +3,8 @@
 //! distance function operations hfDUni, hfDInt and hfDSub with the quartic solver they use,
 //! the rolling-ball blends hfDBlendUni and hfDBlendInt, and hfSawtooth.
 
-use super::convolution::{exactly, point};
+use super::convolution::point;
+use super::sizes::exactly;
 use super::{any_sizes, Args, Eval, Fault, Function, Param, EPS, SENTINEL};
 
 type V3 = [f64; 3];

@@ -17,6 +17,7 @@ mod maths;
 mod patterns;
 mod perlin;
 mod primitives;
+mod sizes;
 mod transforms;
 
 pub use maths::{divide, hf_round, power, r_difference, r_intersection, r_union, sign};

@@ -2,7 +2,8 @@
 //! `hfA_Crackles`, Gardner's noise `hfA_NoiseG`, and Perlin's `hfA_NoiseP` and
 //! `hfA_Turbulence` (the noise itself is in `perlin`).
 
-use super::attributes::{at_least, c_int, output_and_inputs};
+use super::attributes::{c_int, output_and_inputs};
+use super::sizes::at_least;
 use super::perlin::noise3;
 use super::{Args, Eval, Fault, FaultKind, Function, Param};
 
@@ -11,7 +12,7 @@ fn point(x: &[f64]) -> [f64; 3] {
 }
 
 fn check_point(sizes: &[usize], arg: usize) -> Result<(), String> {
-    at_least(sizes, arg, "point", 3)
+    at_least(sizes, arg, "the point", 3)
 }
 
 /// `hfA_CheckerBoard(x, block, gap, out, c_block, c_gap)`: space is tiled with cells of
@@ -41,10 +42,10 @@ fn checkerboard(args: &mut Args) -> Eval {
 
 fn check_checkerboard(sizes: &[usize]) -> Result<(), String> {
     check_point(sizes, 0)?;
-    at_least(sizes, 1, "block size", 3)?;
-    at_least(sizes, 2, "gap size", 3)?;
+    at_least(sizes, 1, "the block size", 3)?;
+    at_least(sizes, 2, "the gap size", 3)?;
     if sizes[4] == sizes[5] {
-        at_least(sizes, 3, "output", sizes[4])?;
+        at_least(sizes, 3, "the output", sizes[4])?;
     }
     Ok(())
 }
@@ -76,7 +77,7 @@ fn band_colour(v: f64, out: &mut [f64], colours: &[f64], thresholds: &[f64], fir
 
 /// The sizes of a band lookup: one colour of size(out) items per band between thresholds.
 fn check_bands(sizes: &[usize], out: usize, colours: usize, thresholds: usize) -> Result<(), String> {
-    at_least(sizes, colours, "colour table", sizes[out] * sizes[thresholds].saturating_sub(1))
+    at_least(sizes, colours, "the colour table", sizes[out] * sizes[thresholds].saturating_sub(1))
 }
 
 /// `hfA_Circles(x, out, colours, thresholds)`: the fractional part of the distance from the

@@ -5,6 +5,7 @@
 //! Also the array-size checks and the [`Axis`] that the transformations share.
 
 use super::maths::r_intersection;
+use super::sizes::{at_least, exactly, same_size};
 use super::{Args, Eval, Fault, Function, Param, EPS, SENTINEL};
 
 /// A coordinate axis: that of a cylinder, cone or torus, or of a rotation, twist or taper.
@@ -39,43 +40,6 @@ impl Axis {
             Axis::Z => 'Z',
         };
         format!("{stem}{letter}")
-    }
-}
-
-/// The size of argument `arg` (0-based) as `check_sizes` gets it.
-pub(super) fn size_of(sizes: &[usize], arg: usize) -> usize {
-    sizes.get(arg).copied().unwrap_or(0)
-}
-
-/// Requires array argument `arg` (0-based) to have exactly `n` items.
-pub(super) fn exactly(sizes: &[usize], arg: usize, what: &str, n: usize) -> Result<(), String> {
-    match size_of(sizes, arg) {
-        found if found == n => Ok(()),
-        found => Err(format!("{what} (argument {}) must have {n} items, not {found}", arg + 1)),
-    }
-}
-
-/// Requires array argument `arg` (0-based) to have at least `n` items.
-pub(super) fn at_least(sizes: &[usize], arg: usize, what: &str, n: usize) -> Result<(), String> {
-    match size_of(sizes, arg) {
-        found if found >= n => Ok(()),
-        found => Err(format!("{what} (argument {}) must have at least {n} items, not {found}", arg + 1)),
-    }
-}
-
-/// Requires array argument `arg` to have as many items as argument `like`, named `like_what`.
-pub(super) fn same_size(
-    sizes: &[usize],
-    arg: usize,
-    what: &str,
-    like: usize,
-    like_what: &str,
-) -> Result<(), String> {
-    let (found, n) = (size_of(sizes, arg), size_of(sizes, like));
-    if found == n {
-        Ok(())
-    } else {
-        Err(format!("{what} (argument {}) must have {n} items like {like_what}, not {found}", arg + 1))
     }
 }
 

@@ -3,7 +3,8 @@
 //! point in its first array argument in place (so a shape evaluated at the moved point is
 //! transformed the other way) and returns 1.
 
-use super::primitives::{at_least, exactly, same_size, size_of, Axis};
+use super::primitives::Axis;
+use super::sizes::{at_least, exactly, same_size, size_of};
 use super::{Args, Eval, Fault, Function, Param, EPS};
 
 /// The point array: the original reads and writes its first 3 items and leaves the rest.
