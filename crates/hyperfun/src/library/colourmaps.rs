@@ -191,23 +191,9 @@ pub(super) const FUNCTIONS: &[Function] = &[
 
 #[cfg(test)]
 mod tests {
-    use super::super::{call, lookup, Arg};
+    use super::super::{arr, call, items_of, sizes_ok, Arg};
     use super::*;
 
-    fn arr(v: &[f64]) -> Arg {
-        Arg::Array(v.to_vec())
-    }
-
-    fn items_of(arg: &Arg) -> Vec<f64> {
-        match arg {
-            Arg::Array(v) => v.clone(),
-            other => panic!("{other:?}"),
-        }
-    }
-
-    fn sizes_ok(name: &str, sizes: &[usize]) -> Result<(), String> {
-        (lookup(name).unwrap().check_sizes)(sizes)
-    }
 
     const NAN3: [f64; 3] = [f64::NAN; 3];
 

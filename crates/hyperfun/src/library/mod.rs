@@ -227,6 +227,27 @@ pub(crate) fn call(name: &str, args: &mut [Arg]) -> Eval {
     (function.eval)(&mut Args(args))
 }
 
+/// An array argument; for tests.
+#[cfg(test)]
+pub(crate) fn arr(v: &[f64]) -> Arg {
+    Arg::Array(v.to_vec())
+}
+
+/// The items of an array argument after a call; for tests.
+#[cfg(test)]
+pub(crate) fn items_of(arg: &Arg) -> Vec<f64> {
+    match arg {
+        Arg::Array(v) => v.clone(),
+        other => panic!("not an array: {other:?}"),
+    }
+}
+
+/// A function's verdict on argument sizes; for tests.
+#[cfg(test)]
+pub(crate) fn sizes_ok(name: &str, sizes: &[usize]) -> Result<(), String> {
+    (lookup(name).unwrap_or_else(|| panic!("no function {name}")).check_sizes)(sizes)
+}
+
 /// Calls a function whose arguments are all reals; for tests.
 #[cfg(test)]
 pub(crate) fn call_reals(name: &str, args: &[f64]) -> Eval {
