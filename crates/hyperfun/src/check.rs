@@ -514,11 +514,12 @@ fn collect_assigned(stmts: &[ast::Stmt], out: &mut HashSet<String>) {
     }
 }
 
-/// "; did you mean `hfsphere`?" for the nearest candidate within two edits.
+/// "; did you mean `hfsphere`?" for the nearest candidate within two edits (one per three
+/// letters, so that short names do not suggest unrelated ones).
 fn suggestion(name: &str, candidates: impl Iterator<Item = String>) -> String {
     candidates
         .map(|c| (edit_distance(name, &c), c))
-        .filter(|(d, c)| *d <= 2.min(c.len() / 2).max(1))
+        .filter(|(d, c)| *d <= (c.chars().count() / 3).min(2))
         .min()
         .map(|(_, c)| format!("; did you mean `{c}`?"))
         .unwrap_or_default()

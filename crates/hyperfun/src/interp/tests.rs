@@ -247,3 +247,50 @@ fn deep_object_call_nesting_faults_instead_of_overflowing() {
     let e = handle.join().expect("no stack overflow");
     assert_eq!(e.fault.expect("a fault").fault.kind, FaultKind::StepLimit);
 }
+
+#[test]
+fn right_operands_and_last_arguments_are_evaluated_first() {
+    let prelude = "m(x[3], a[1]) { array xt[3], c[3]; xt[1] = x[1]; xt[2] = x[2]; xt[3] = x[3]; c = [0, 0, 0];";
+    // The shift on the right runs first, so the sphere on the left sees the shifted point
+    // (-1, 0, 0), where it is 0; 0 + 1.
+    let e = run(&format!("{prelude} m = hfSphere(xt, c, 1) + hfShift3D(xt, 1, 0, 0); }}"), &[0.0; 3]);
+    assert_eq!(e.f, 1.0);
+    // With the shift on the left, the sphere sees the unshifted origin: 1 + 1.
+    let e = run(&format!("{prelude} m = hfShift3D(xt, 1, 0, 0) + hfSphere(xt, c, 1); }}"), &[0.0; 3]);
+    assert_eq!(e.f, 2.0);
+    // The last argument runs first: the sphere sees (-5, 0, 0), 1 - 25.
+    let e = run(&format!("{prelude} m = min(hfSphere(xt, c, 1), hfShift3D(xt, 5, 0, 0)); }}"), &[0.0; 3]);
+    assert_eq!(e.f, -24.0);
+}
+
+#[test]
+fn transformations_change_their_array_but_not_the_callers_x() {
+    let src = "
+        inner(x[3], a[1]) { d = hfShift3D(x, 1, 0, 0); inner = x[1]; }
+        my_model(x[3], a[1]) {
+            v = inner(x, a);
+            t = hfRotate3DZ(x, 0);
+            my_model = v * 100 + x[1];
+        }";
+    assert_eq!(run(src, &[5.0, 0.0, 0.0]).f, 405.0);
+}
+
+#[test]
+fn arrays_passed_to_functions_must_be_set_unless_only_written() {
+    let unset = "m(x[3], a[1]) { array c[3]; c[1] = 0; c[2] = 0; m = hfSphere(x, c, 1); }";
+    let f = fault(unset, &[0.0; 3]);
+    assert_eq!(f.fault.kind, FaultKind::Uninitialised);
+    assert!(f.fault.detail.contains("`c`") && f.fault.detail.contains("item 3"), "{}", f.fault.detail);
+    // hfA_RGBToHSV only writes its second argument.
+    let out_only = "m(x[3], a[1], s[3]) { array rgb[3], hsv[3]; rgb = [1, 0, 0]; t = hfA_RGBToHSV(rgb, hsv); s = hsv; m = 1; }";
+    let e = run(out_only, &[0.0; 3]);
+    assert!(e.fault.is_none(), "{:?}", e.fault);
+    assert_eq!(e.s[1], 1.0, "pure red has full saturation");
+}
+
+#[test]
+fn a_nan_without_a_fault_is_reported() {
+    let f = fault("m(x[3], a[1]) { m = exp(1000) - exp(1000); }", &[0.0; 3]);
+    assert_eq!(f.fault.kind, FaultKind::Domain);
+    assert!(f.fault.detail.contains("not a number"));
+}

@@ -1,0 +1,119 @@
+//! The `wrmr check` and `wrmr eval` commands as other tools use them: exit codes, the
+//! diagnostic format, and the text and JSON output.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn wrmr(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_wrmr")).args(args).output().expect("wrmr runs")
+}
+
+fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
+    let path: PathBuf = dir.path().join(name);
+    std::fs::write(&path, text).unwrap();
+    path.display().to_string()
+}
+
+const BALL: &str = "-- a coloured ball\nball(x[3], a[2], s[3])\n{\n  array c[3];\n  c = [0, 0, 0];\n  s = [1, 0.5, 0];\n  ball = hfSphere(x, c, a[1]) + a[2];\n}\n";
+
+#[test]
+fn check_exits_0_for_good_models_and_1_with_diagnostics_for_bad_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = write(&dir, "good.hf", BALL);
+    let bad = write(&dir, "bad.hf", "m(x[3], a[1])\n{\n  r = q;\n  m = sqrt(1, 2);\n}\n");
+    let out = wrmr(&["check", &good]);
+    assert!(out.status.success());
+    assert!(out.stderr.is_empty());
+
+    let out = wrmr(&["check", &good, &bad]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines[0], format!("{bad}:3:7: error: unknown name `q`"));
+    assert_eq!(lines[1], "  r = q;");
+    assert_eq!(lines[2], "      ^");
+    assert!(lines[3].starts_with(&format!("{bad}:4:7: error: `sqrt` takes 1 argument")));
+    assert!(!stderr.contains("good.hf"));
+}
+
+#[test]
+fn check_reports_unreadable_files() {
+    let out = wrmr(&["check", "/nonexistent/model.hf"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read /nonexistent/model.hf"));
+}
+
+#[test]
+fn eval_prints_f_and_s_per_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let ball = write(&dir, "ball.hf", BALL);
+    let out = wrmr(&["eval", &ball, "--at", "0,0,0", "--at", "-1,2,0.5", "-a", "2,0.25"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 2);
+    // 4 - 0 + 0.25 and 4 - (1 + 4 + 0.25) + 0.25
+    assert_eq!(lines[0], "x = 0, 0, 0    f = 4.25    s = 1, 0.5, 0");
+    assert_eq!(lines[1], "x = -1, 2, 0.5    f = -1    s = 1, 0.5, 0");
+}
+
+#[test]
+fn eval_json_has_the_documented_shape() {
+    let dir = tempfile::tempdir().unwrap();
+    let ball = write(&dir, "ball.hf", BALL);
+    let out = wrmr(&["eval", &ball, "--at", "1,0,0", "-a", "3", "--json"]);
+    assert!(out.status.success());
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let point = &v["points"][0];
+    assert_eq!(point["x"], serde_json::json!([1.0, 0.0, 0.0]));
+    assert_eq!(point["f"], 8.0, "missing parameters are 0");
+    assert_eq!(point["s"], serde_json::json!([1.0, 0.5, 0.0]));
+    assert!(point.get("fault").is_none());
+}
+
+#[test]
+fn eval_reports_faults_per_point_and_counts_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = write(&dir, "inv.hf", "m(x[3], a[1])\n{\n  m = 1 / x[1];\n}\n");
+    let out = wrmr(&["eval", &model, "--at", "0,0,0", "--at", "2,0,0", "--json"]);
+    assert!(out.status.success());
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let faulted = &v["points"][0];
+    assert_eq!(faulted["f"], Value::Null);
+    assert_eq!(faulted["fault"]["kind"], "division by zero");
+    assert_eq!((faulted["fault"]["line"].as_u64(), faulted["fault"]["col"].as_u64()), (Some(3), Some(7)));
+    assert_eq!(v["points"][1]["f"], 0.5);
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert!(stderr.contains(&format!("{model}:3:7: warning: division by zero at 1 of 2 points")), "{stderr}");
+}
+
+#[test]
+fn eval_selects_objects_and_validates_its_arguments() {
+    let dir = tempfile::tempdir().unwrap();
+    let two = write(&dir, "two.hf", "one(x[3], a[1]) { one = 1; }\ntwo(x[2], a[1]) { two = x[1] + x[2]; }\n");
+    let out = wrmr(&["eval", &two, "--at", "1,2,3"]);
+    assert!(String::from_utf8(out.stdout).unwrap().contains("f = 1 "), "the first object by default");
+    let out = wrmr(&["eval", &two, "--object", "TWO", "--at", "1,2"]);
+    assert!(String::from_utf8(out.stdout).unwrap().contains("f = 3 "));
+
+    let out = wrmr(&["eval", &two, "--object", "two", "--at", "1,2,3"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("takes x[2], so give 2 coordinates"));
+    let out = wrmr(&["eval", &two, "--object", "three", "--at", "1,2,3"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no object named `three`; the file defines one, two"));
+    let out = wrmr(&["eval", &two, "--at", "1,x,3"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("`x` is not a number"));
+    let out = wrmr(&["eval", &two, "--at", "1,2,3", "-a", "1,2"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("takes a[1], but -a gives 2 values"));
+}
+
+#[test]
+fn eval_of_a_broken_model_prints_the_diagnostics_and_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = write(&dir, "bad.hf", "m(x[3], a[1]) { m = ; }");
+    let out = wrmr(&["eval", &bad, "--at", "0,0,0"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bad.hf:1:21: error: expected an expression"));
+}
