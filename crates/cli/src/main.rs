@@ -1,5 +1,6 @@
 //! The `wrmr` command line: argument parsing and output, over the library crates.
 
+mod bench;
 mod eval;
 
 use std::path::PathBuf;
@@ -24,6 +25,9 @@ enum Command {
     },
     /// Evaluate a model at points: f and the attributes s.
     Eval(eval::EvalArgs),
+    /// Measure the evaluators.
+    #[command(subcommand)]
+    Bench(bench::Bench),
 }
 
 fn main() -> ExitCode {
@@ -31,6 +35,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { files } => check(&files),
         Command::Eval(args) => eval::run(&args),
+        Command::Bench(bench) => bench::run(&bench),
     };
     match result {
         Ok(code) => code,

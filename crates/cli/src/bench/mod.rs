@@ -1,0 +1,23 @@
+//! `wrmr bench`: reproducible measurements of the evaluators (figures for docs/BENCHMARKS.md).
+
+mod eval;
+mod render2d;
+
+use std::process::ExitCode;
+
+use clap::Subcommand;
+
+#[derive(Subcommand)]
+pub enum Bench {
+    /// Batch and interval throughput on an N x N x N grid (N x N for 2-D `.vm` files).
+    Eval(eval::EvalArgs),
+    /// The Prospero task: a 2-D sign image over [-1, 1]^2 with interval pruning.
+    Render2d(render2d::Render2dArgs),
+}
+
+pub fn run(bench: &Bench) -> Result<ExitCode, String> {
+    match bench {
+        Bench::Eval(args) => eval::run(args),
+        Bench::Render2d(args) => render2d::run(args),
+    }
+}
