@@ -17,6 +17,7 @@ mod maths;
 mod patterns;
 mod perlin;
 mod primitives;
+mod sizes;
 mod transforms;
 
 pub use maths::{divide, hf_round, power, r_difference, r_intersection, r_union, sign};
@@ -224,6 +225,27 @@ pub(crate) fn call(name: &str, args: &mut [Arg]) -> Eval {
         panic!("{name}: sizes rejected: {message}");
     }
     (function.eval)(&mut Args(args))
+}
+
+/// An array argument; for tests.
+#[cfg(test)]
+pub(crate) fn arr(v: &[f64]) -> Arg {
+    Arg::Array(v.to_vec())
+}
+
+/// The items of an array argument after a call; for tests.
+#[cfg(test)]
+pub(crate) fn items_of(arg: &Arg) -> Vec<f64> {
+    match arg {
+        Arg::Array(v) => v.clone(),
+        other => panic!("not an array: {other:?}"),
+    }
+}
+
+/// A function's verdict on argument sizes; for tests.
+#[cfg(test)]
+pub(crate) fn sizes_ok(name: &str, sizes: &[usize]) -> Result<(), String> {
+    (lookup(name).unwrap_or_else(|| panic!("no function {name}")).check_sizes)(sizes)
 }
 
 /// Calls a function whose arguments are all reals; for tests.
