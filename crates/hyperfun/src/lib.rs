@@ -20,6 +20,7 @@ pub mod diag;
 pub mod interp;
 pub mod lexer;
 pub mod library;
+pub mod params;
 pub mod parser;
 
 pub use diag::{Diagnostic, Severity, SourceFile, Span};
@@ -54,6 +55,13 @@ pub fn compile(source: &SourceFile) -> Compiled {
     let tokens = lexer::lex(&source.text, &mut diagnostics);
     let ast = parser::parse(&tokens, &mut diagnostics);
     let program = check::check(&ast, &mut diagnostics);
+    if ast.objects.len() > 1 && !ast.objects.iter().any(|o| o.name.name == "my_model") {
+        let first = &ast.objects[0].name;
+        diagnostics.push(Diagnostic::warning(
+            first.span,
+            format!("no object is named `my_model`, so the first object `{}` is the model; name the main object `my_model`", first.text),
+        ));
+    }
     diagnostics.sort_by_key(|d| d.span.start);
     let failed = diagnostics.iter().any(Diagnostic::is_error);
     Compiled { program: (!failed).then_some(program), diagnostics }
