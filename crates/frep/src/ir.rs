@@ -333,6 +333,8 @@ impl Context {
             (BinaryOp::Mul, Some(o), _) if o == 1.0 => return b,
             (BinaryOp::Mul | BinaryOp::Div, _, Some(o)) if o == 1.0 => return a,
             (BinaryOp::Min | BinaryOp::Max, _, _) if a == b => return a,
+            (BinaryOp::And, Some(c), _) | (BinaryOp::And, _, Some(c)) if !truth(c) => return self.constant(0.0),
+            (BinaryOp::Or, Some(c), _) | (BinaryOp::Or, _, Some(c)) if truth(c) => return self.constant(1.0),
             _ => {}
         }
         let (a, b) = if op.commutes() && b < a { (b, a) } else { (a, b) };

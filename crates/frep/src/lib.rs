@@ -1,6 +1,7 @@
 //! FRep models compiled for speed: the SSA [`ir`] that HyperFun programs and Fidget `.vm`
 //! files compile into, and register [`tape`]s that the evaluators run.
 
+pub mod compile;
 pub mod expand;
 pub mod ir;
 pub mod tape;
