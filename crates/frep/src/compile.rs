@@ -19,6 +19,10 @@ pub const MAX_DYNAMIC_ITERATIONS: usize = 64;
 pub const MAX_NODES: usize = 4_000_000;
 /// The largest array a point-dependent index may address (it becomes a chain of selects).
 pub const MAX_DYNAMIC_INDEX_ITEMS: usize = 4096;
+/// Iterations of all loops resolved at compile time, in all.
+pub const MAX_STATIC_ITERATIONS: usize = 1_000_000;
+/// Nesting of expressions and inlined object calls, as in the reference interpreter.
+pub const MAX_NESTING: usize = 1500;
 
 /// A compiled model: outputs `f`, the attributes `s[1..]`, and `fault`, which is 1 where the
 /// reference interpreter reports a runtime fault (there its `f` and `s` are NaN).
@@ -124,6 +128,8 @@ struct Compiler<'p> {
     fault: NodeId,
     zero: NodeId,
     one: NodeId,
+    static_iterations: usize,
+    nesting: usize,
 }
 
 type Compiled<T> = Result<T, String>;
@@ -133,7 +139,7 @@ impl<'p> Compiler<'p> {
         let mut ctx = Context::new();
         let zero = ctx.constant(0.0);
         let one = ctx.constant(1.0);
-        Compiler { program, ctx, path: one, fault: zero, zero, one }
+        Compiler { program, ctx, path: one, fault: zero, zero, one, static_iterations: 0, nesting: 0 }
     }
 
     fn defined(&self, node: NodeId) -> Value {
@@ -282,7 +288,15 @@ impl<'p> Compiler<'p> {
             let c = self.truth(v);
             match self.ctx.constant_value(c) {
                 Some(v) if v == 0.0 => return Ok(()),
-                Some(_) => self.statements(frame, body)?,
+                Some(_) => {
+                    self.static_iterations += 1;
+                    if self.static_iterations > MAX_STATIC_ITERATIONS {
+                        return Err(format!(
+                            "the model is too large to compile: its loops run more than {MAX_STATIC_ITERATIONS} iterations"
+                        ));
+                    }
+                    self.statements(frame, body)?
+                }
                 None if dynamic_iterations == MAX_DYNAMIC_ITERATIONS => {
                     // Points still looping fault, as the reference does at its step limit.
                     self.fault_if(c);
@@ -370,6 +384,17 @@ impl<'p> Compiler<'p> {
     }
 
     fn expr(&mut self, frame: &mut Frame<'p>, e: &Expr) -> Compiled<NodeId> {
+        self.nesting += 1;
+        let result = if self.nesting > MAX_NESTING {
+            Err("the model is nested too deeply to compile (expressions inside object calls)".to_string())
+        } else {
+            self.expr_inner(frame, e)
+        };
+        self.nesting -= 1;
+        result
+    }
+
+    fn expr_inner(&mut self, frame: &mut Frame<'p>, e: &Expr) -> Compiled<NodeId> {
         Ok(match &e.kind {
             ExprKind::Const(v) => self.ctx.constant(*v),
             ExprKind::Var(var) => {

@@ -168,3 +168,24 @@ fn huge_compile_time_loops_are_refused() {
     let error = compile_model(&program, 0).unwrap_err();
     assert!(error.contains("too large to compile"), "{error}");
 }
+
+#[test]
+fn endless_compile_time_loops_and_deep_nesting_are_refused() {
+    let source = SourceFile::new("t.hf", "m(x[3], a[1]) { while 1 loop endloop; m = 1; }");
+    let program = compile(&source).program.unwrap();
+    assert!(compile_model(&program, 0).unwrap_err().contains("more than"));
+
+    let mut src = String::from("o0(x[3], a[1]) { o0 = x[1]; }\n");
+    for i in 1..30 {
+        src += &format!("o{i}(x[3], a[1]) {{ o{i} = o{}(x, a){}; }}\n", i - 1, " + 0".repeat(900));
+    }
+    let handle = std::thread::Builder::new()
+        .stack_size(2 << 20)
+        .spawn(move || {
+            let program = compile(&SourceFile::new("t.hf", src)).program.unwrap();
+            compile_model(&program, 29).map(|_| ())
+        })
+        .unwrap();
+    let result = handle.join().expect("no stack overflow");
+    assert!(result.unwrap_err().contains("nested too deeply"));
+}

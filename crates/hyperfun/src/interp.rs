@@ -102,7 +102,13 @@ struct Frame<'p> {
 
 impl<'p> Machine<'p> {
     fn step(&mut self, span: Span) -> Run<()> {
-        self.steps += 1;
+        self.charge(1, span)
+    }
+
+    /// Counts `work` steps: a statement or call is one, copying or allocating an array one per
+    /// item, so that big arrays in loops cannot stall a point either.
+    fn charge(&mut self, work: usize, span: Span) -> Run<()> {
+        self.steps += work as u64;
         if self.steps > self.limits.max_steps {
             return fault_at(
                 Fault::new(
@@ -118,6 +124,7 @@ impl<'p> Machine<'p> {
     /// Runs an object on copies of its argument arrays; returns its value and its `s`.
     fn object(&mut self, index: usize, x: Items, a: Items, s: Items, span: Span) -> Run<(f64, Items)> {
         let object = &self.program.objects[index];
+        self.charge(object.arrays.iter().map(|a| a.size).sum(), span)?;
         let mut arrays = vec![x, a, s];
         arrays.extend(object.arrays[3..].iter().map(|info| vec![None; info.size]));
         let mut frame = Frame { object, vars: vec![None; object.vars.len()], arrays };
@@ -153,7 +160,7 @@ impl<'p> Machine<'p> {
                 }
             }
             Stmt::CopyArray { array, from, span } => {
-                self.step(*span)?;
+                self.charge(frame.arrays[*from].len(), *span)?;
                 frame.arrays[*array] = frame.arrays[*from].clone();
             }
             Stmt::If { cond, then, otherwise } => {
@@ -236,6 +243,7 @@ impl<'p> Machine<'p> {
                         Arg::Real(expr) => library::Arg::Real(self.expr(frame, expr)?),
                         Arg::Str(s) => library::Arg::Str(s.clone()),
                         Arg::Array(slot) => {
+                            self.charge(frame.arrays[*slot].len(), e.span)?;
                             let read = function.params[i] != Param::ArrayOut;
                             library::Arg::Array(array_argument(frame, *slot, read, e.span)?)
                         }

@@ -294,3 +294,13 @@ fn a_nan_without_a_fault_is_reported() {
     assert_eq!(f.fault.kind, FaultKind::Domain);
     assert!(f.fault.detail.contains("not a number"));
 }
+
+#[test]
+fn big_arrays_in_loops_count_against_the_step_limit() {
+    let src = "big(x[3], a[1]) { array b[100000]; big = 1; }
+        my_model(x[3], a[1]) { i = 0; t = 0; while i < 1000000 loop t = t + big(x, a); i = i + 1; endloop; my_model = t; }";
+    let started = std::time::Instant::now();
+    let f = fault(src, &[0.0; 3]);
+    assert_eq!(f.fault.kind, FaultKind::StepLimit);
+    assert!(started.elapsed().as_secs() < 20, "stopped in {:?}", started.elapsed());
+}
