@@ -1,0 +1,6 @@
+//! Triangle meshes of FRep models: the [`Mesh`] type, polygonisation, topology checks, and
+//! import and export in the formats people load elsewhere.
+
+mod types;
+
+pub use types::Mesh;
