@@ -19,6 +19,8 @@ pub const MAX_DYNAMIC_ITERATIONS: usize = 64;
 pub const MAX_NODES: usize = 4_000_000;
 /// The largest array a point-dependent index may address (it becomes a chain of selects).
 pub const MAX_DYNAMIC_INDEX_ITEMS: usize = 4096;
+/// A constant integer exponent up to this multiplies out as the reference does, bit for bit.
+const MAX_REPEATED_PRODUCT: f64 = 1024.0;
 /// Iterations of all loops resolved at compile time, in all.
 pub const MAX_STATIC_ITERATIONS: usize = 1_000_000;
 /// Nesting of expressions and inlined object calls, as in the reference interpreter.
@@ -528,7 +530,7 @@ impl<'p> Compiler<'p> {
             }
         };
         let int_value = match self.ctx.constant_value(e) {
-            Some(c) if c - c.floor() < EPS && hyperfun::library::hf_round(c.abs()) <= 16.0 => {
+            Some(c) if c - c.floor() < EPS && hyperfun::library::hf_round(c.abs()) <= MAX_REPEATED_PRODUCT => {
                 let n = hyperfun::library::hf_round(c.abs()) as usize;
                 let mut product = self.one;
                 for _ in 0..n {

@@ -328,8 +328,10 @@ impl Context {
         }
         // Identities that hold for every value, NaN and infinities included.
         match (op, ca, cb) {
-            (BinaryOp::Add, Some(z), _) if z == 0.0 => return b,
-            (BinaryOp::Add | BinaryOp::Sub, _, Some(z)) if z == 0.0 => return a,
+            // x + (-0) is x for every x, but x + (+0) turns -0 into +0; x - (+0) is x.
+            (BinaryOp::Add, Some(z), _) if z == 0.0 && z.is_sign_negative() => return b,
+            (BinaryOp::Add, _, Some(z)) if z == 0.0 && z.is_sign_negative() => return a,
+            (BinaryOp::Sub, _, Some(z)) if z == 0.0 && z.is_sign_positive() => return a,
             (BinaryOp::Mul, Some(o), _) if o == 1.0 => return b,
             (BinaryOp::Mul | BinaryOp::Div, _, Some(o)) if o == 1.0 => return a,
             (BinaryOp::Min | BinaryOp::Max, _, _) if a == b => return a,
@@ -445,7 +447,10 @@ mod tests {
         assert_eq!(ctx.constant_value(six), Some(6.0));
         let x = ctx.var(0);
         let zero = ctx.constant(0.0);
-        assert_eq!(ctx.binary(BinaryOp::Add, x, zero), x);
+        assert_eq!(ctx.binary(BinaryOp::Sub, x, zero), x);
+        let minus_zero = ctx.constant(-0.0);
+        assert_eq!(ctx.binary(BinaryOp::Add, x, minus_zero), x);
+        assert_ne!(ctx.binary(BinaryOp::Add, x, zero), x, "-0 + 0 is +0");
         let one = ctx.constant(1.0);
         assert_eq!(ctx.select(one, x, two), x);
         assert_eq!(ctx.select(zero, x, two), two);

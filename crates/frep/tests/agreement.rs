@@ -124,6 +124,7 @@ fn control_flow_faults_and_operators_agree() {
         "m(x[3], a[1]) { m = sqrt(x[1]) + log(x[2] + 2) + asin(x[1] / 2) + tan(x[2]); }",
         // Power in all its cases.
         "m(x[3], a[1]) { m = x[1] ^ 2 + x[2] ^ 3 - x[1] ^ -1 + (x[2] ^ x[1]) + 2 ^ x[1] + x[1] ^ 0.5; }",
+        "m(x[3], a[1]) { m = x[1] ^ 180 / 7 + x[2] ^ 37 - x[1] ^ -25; }",
         "m(x[3], a[1]) { m = -x[1]^2 + (x[1] | x[2]) - (x[1] & x[2]) + (x[1] \\ x[2]) + (x[2] @ x[3]) + ~x[3]; }",
         // Loops: one resolved at compile time, one point-dependent.
         "m(x[3], a[1]) { i = 0; s2 = 0; while i < 5 loop s2 = s2 + i * x[1]; i = i + 1; endloop; m = s2; }",
