@@ -1,0 +1,103 @@
+// The server's HTTP API (docs/API.md): JSON requests, errors as ApiError, and the decoders of
+// the binary mesh ("WRMS") and slice ("WRSL") answers.
+
+export class ApiError extends Error {
+  constructor(status, message, body) {
+    super(message);
+    this.status = status;
+    this.diagnostics = body?.diagnostics ?? [];
+    this.detail = body?.detail;
+  }
+}
+
+async function call(method, path, { json, signal } = {}) {
+  const init = { method, signal, headers: {} };
+  if (json !== undefined) {
+    init.headers['Content-Type'] = 'application/json';
+    init.body = JSON.stringify(json);
+  }
+  let response;
+  try {
+    response = await fetch(path, init);
+  } catch (e) {
+    if (e.name === 'AbortError') throw e;
+    throw new ApiError(0, 'the server cannot be reached');
+  }
+  if (!response.ok) {
+    let body = null;
+    try { body = await response.json(); } catch { /* not JSON: the status says enough */ }
+    throw new ApiError(response.status, body?.error ?? `${response.status} ${response.statusText}`, body);
+  }
+  return response;
+}
+
+const json = async (method, path, options) => {
+  const response = await call(method, path, options);
+  return response.status === 204 ? null : response.json();
+};
+
+export const listExamples = () => json('GET', '/api/examples').then((r) => r.examples);
+export const listModels = () => json('GET', '/api/models').then((r) => r.models);
+export const getModel = (id) => json('GET', `/api/models/${id}`);
+export const createModel = (name, source) => json('POST', '/api/models', { json: { name, source } });
+export const saveModel = (id, source, name) => json('PUT', `/api/models/${id}`, { json: { source, name } });
+export const deleteModel = (id) => json('DELETE', `/api/models/${id}`);
+export const listVersions = (id) => json('GET', `/api/models/${id}/versions`).then((r) => r.versions);
+export const getVersion = (id, n) => json('GET', `/api/models/${id}/versions/${n}`);
+export const compile = (source, signal) => json('POST', '/api/compile', { json: { source }, signal });
+
+/** The mesh of a model: { vertexCount, triangleCount, bounds, positions, normals?, colors?, indices }. */
+export async function mesh(request, signal) {
+  const response = await call('POST', '/api/mesh', { json: request, signal });
+  return decodeMesh(await response.arrayBuffer());
+}
+
+/** The cut of a model by a plane: { size, u, v, rgba } (see docs/API.md for the layout). */
+export async function slice(request, signal) {
+  const response = await call('POST', '/api/slice', { json: request, signal });
+  return decodeSlice(await response.arrayBuffer());
+}
+
+/** An exported mesh file: { blob, filename }. */
+export async function exportMesh(request) {
+  const response = await call('POST', '/api/export', { json: request });
+  const disposition = response.headers.get('Content-Disposition') ?? '';
+  const filename = /filename="?([^";]+)"?/.exec(disposition)?.[1] ?? `model.${request.format}`;
+  return { blob: await response.blob(), filename };
+}
+
+function magic(view, text) {
+  for (let i = 0; i < 4; i++) {
+    if (view.getUint8(i) !== text.charCodeAt(i)) throw new Error(`not a ${text} answer`);
+  }
+}
+
+export function decodeMesh(buffer) {
+  const view = new DataView(buffer);
+  magic(view, 'WRMS');
+  if (view.getUint32(4, true) !== 1) throw new Error('unknown mesh format version');
+  const n = view.getUint32(8, true);
+  const t = view.getUint32(12, true);
+  const flags = view.getUint32(16, true);
+  const bounds = new Float32Array(buffer, 20, 6);
+  let offset = 44;
+  const take = (Type, count) => {
+    const array = new Type(buffer, offset, count);
+    offset += array.byteLength;
+    return array;
+  };
+  const positions = take(Float32Array, 3 * n);
+  const normals = flags & 1 ? take(Float32Array, 3 * n) : null;
+  const colors = flags & 2 ? take(Uint8Array, 4 * n) : null;
+  const indices = take(Uint32Array, 3 * t);
+  return { vertexCount: n, triangleCount: t, bounds: Array.from(bounds), positions, normals, colors, indices };
+}
+
+export function decodeSlice(buffer) {
+  const view = new DataView(buffer);
+  magic(view, 'WRSL');
+  if (view.getUint32(4, true) !== 1) throw new Error('unknown slice format version');
+  const size = view.getUint32(8, true);
+  const axes = new Float32Array(buffer, 12, 6);
+  return { size, u: Array.from(axes.slice(0, 3)), v: Array.from(axes.slice(3, 6)), rgba: new Uint8Array(buffer, 36, 4 * size * size) };
+}

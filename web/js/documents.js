@@ -1,0 +1,139 @@
+// The model being edited: its name, whether and as which version it is saved, unsaved changes
+// (the title, the dot, a draft kept in localStorage across reloads), the banner shown for an
+// old version, and the storage actions: save, save as, delete, open a version, restore one.
+import * as api from './api.js';
+import { promptName, confirmAction } from './dialogs.js';
+
+const DRAFT_KEY = 'wrmr.draft';
+const el = (id) => document.getElementById(id);
+
+export function createDocuments({ editor, onOpened, onStored, status }) {
+  // id/latest: the saved model, if any; version: the version in the editor (null = not saved)
+  let doc = { name: 'untitled', id: null, latest: null, version: null };
+  let savedSource = '';
+
+  const dirty = () => editor.getSource() !== savedSource;
+
+  function render() {
+    el('doc-name').textContent = doc.name;
+    const badge = el('doc-version');
+    badge.hidden = doc.version === null;
+    badge.textContent = doc.version === null ? '' : `v${doc.version}`;
+    el('doc-dirty').hidden = !dirty();
+    document.title = `${dirty() ? '● ' : ''}${doc.name} — wrmr`;
+    const old = doc.id !== null && doc.version !== null && doc.version < doc.latest;
+    el('version-banner').hidden = !old;
+    if (old) el('version-banner-text').textContent = `Version ${doc.version} of ${doc.latest}: saving or restoring makes it the latest.`;
+    el('act-delete').disabled = doc.id === null;
+  }
+
+  function keepDraft() {
+    if (dirty()) localStorage.setItem(DRAFT_KEY, JSON.stringify({ doc, savedSource, source: editor.getSource() }));
+    else localStorage.removeItem(DRAFT_KEY);
+  }
+
+  /** Puts a model into the editor; `saved` is the text that counts as unchanged. */
+  function load(next, source, saved = source) {
+    doc = next;
+    savedSource = saved;
+    editor.setSource(source);
+    render();
+    keepDraft();
+    onOpened();
+  }
+
+  async function discardChanges() {
+    return !dirty() || confirmAction('Discard your changes?', `“${doc.name}” has changes that are not saved.`, 'Discard');
+  }
+
+  async function stored(result, name) {
+    doc = { name, id: result.id, latest: result.version, version: result.version };
+    savedSource = editor.getSource();
+    render();
+    keepDraft();
+    status.message(`Saved “${name}” as version ${result.version}`, 'ok');
+    onStored();
+  }
+
+  async function saveAs() {
+    const name = await promptName('Save as a new model', doc.id === null ? doc.name : `${doc.name} copy`);
+    if (!name) return;
+    await stored(await api.createModel(name, editor.getSource()), name);
+  }
+
+  const guard = (action) => async (...args) => {
+    try {
+      return await action(...args);
+    } catch (error) {
+      status.message(error.message, 'error');
+      return undefined;
+    }
+  };
+
+  return {
+    get current() { return doc; },
+    /** Restores the draft of the last session, if it left one; true when it did. */
+    restoreDraft() {
+      const draft = JSON.parse(localStorage.getItem(DRAFT_KEY) ?? 'null');
+      if (!draft) return false;
+      load(draft.doc, draft.source, draft.savedSource);
+      return true;
+    },
+    edited() { render(); keepDraft(); },
+    newModel: guard(async () => {
+      if (!(await discardChanges())) return;
+      load({ name: 'untitled', id: null, latest: null, version: null },
+        '-- A new model. The solid is where the function is >= 0.\n-- @param a[1] radius 1..9 = 6  (radius of the ball)\n\nmy_model(x[3], a[1])\n{\n  array centre[3];\n  centre = [0, 0, 0];\n  my_model = hfSphere(x, centre, a[1]);\n}\n', '');
+    }),
+    openExample: guard(async (example) => {
+      if (!(await discardChanges())) return;
+      load({ name: example.name, id: null, latest: null, version: null }, example.source);
+    }),
+    openFile: guard(async (file) => {
+      if (!(await discardChanges())) return;
+      const name = file.name.replace(/\.hf$/i, '');
+      load({ name, id: null, latest: null, version: null }, await file.text(), '');
+    }),
+    openModel: guard(async (id, version) => {
+      if (!(await discardChanges())) return;
+      const [latest, shown] = await Promise.all([api.getModel(id), version ? api.getVersion(id, version) : null]);
+      const m = shown ?? latest;
+      load({ name: latest.name, id: latest.id, latest: latest.version, version: m.version }, m.source);
+    }),
+    save: guard(async () => {
+      if (doc.id === null) return saveAs();
+      const result = await api.saveModel(doc.id, editor.getSource(), doc.name);
+      return stored(result, doc.name);
+    }),
+    saveAs: guard(saveAs),
+    /** Saves version n of a model again as its latest version. */
+    restore: guard(async (id, n) => {
+      if (doc.id === id && !(await discardChanges())) return;
+      const old = await api.getVersion(id, n);
+      const result = await api.saveModel(id, old.source);
+      if (doc.id === id) {
+        doc = { ...doc, latest: result.version, version: result.version };
+        savedSource = old.source;
+        if (editor.getSource() !== old.source) {
+          editor.setSource(old.source);
+          onOpened();
+        }
+        render();
+        keepDraft();
+      }
+      status.message(`Restored version ${n} of “${old.name}” as version ${result.version}`, 'ok');
+      onStored();
+    }),
+    remove: guard(async () => {
+      if (doc.id === null) return;
+      if (!(await confirmAction(`Delete “${doc.name}”?`, 'It leaves your list of models; the text stays in the editor, unsaved.', 'Delete'))) return;
+      await api.deleteModel(doc.id);
+      status.message(`Deleted “${doc.name}”`);
+      doc = { name: doc.name, id: null, latest: null, version: null };
+      savedSource = '';
+      render();
+      keepDraft();
+      onStored();
+    }),
+  };
+}

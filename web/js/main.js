@@ -1,0 +1,239 @@
+// The client's entry point: builds the editor, the viewer and its section, the sliders, the
+// live pipeline, the documents and the library, and wires them to each other and to the page's
+// buttons, menus, keyboard shortcuts, theme switch and splitter.
+import * as api from './api.js';
+import { createEditor } from './editor.js';
+import { createViewer, geometryFromMesh } from './viewer.js';
+import { createSection } from './section.js';
+import { createParams } from './params.js';
+import { createLive, FINE } from './live.js';
+import { createStatus } from './status.js';
+import { createDocuments } from './documents.js';
+import { createLibrary } from './library.js';
+import { pickFile, download, readMeshFile, fileStem } from './files.js';
+
+const $ = (id) => document.getElementById(id);
+const DEFAULT_EXAMPLE = 'toy_car.hf';
+
+const status = createStatus({ compile: $('st-compile'), mesh: $('st-mesh'), time: $('st-time'), message: $('st-message') });
+const viewer = createViewer($('viewer'));
+const objectSelect = $('object-select');
+const note = $('viewer-note');
+let freshParams = true; // the next compile's parameters belong to a newly opened model
+
+const editor = createEditor($('editor'), {
+  onChange: () => { documents.edited(); live.edited(); },
+  onRun: () => live.rebuild(),
+});
+const section = createSection(viewer, {
+  buttons: [...document.querySelectorAll('[data-axis]')],
+  slider: $('section-position'),
+  output: $('section-value'),
+  flipButton: $('section-flip'),
+  onChange: (commit) => live.sectionChanged(commit),
+});
+const params = createParams({
+  panel: $('params'),
+  list: $('param-list'),
+  resetButton: $('params-reset'),
+  onInput: () => live.paramsChanged(false),
+  onCommit: () => live.paramsChanged(true),
+});
+
+function showProblems(diagnostics) {
+  const list = $('problems');
+  list.replaceChildren();
+  $('problem-count').textContent = diagnostics.length;
+  if (!diagnostics.length) {
+    list.append(Object.assign(document.createElement('li'), { className: 'none', textContent: 'No problems.' }));
+  }
+  for (const d of diagnostics) {
+    const li = document.createElement('li');
+    li.className = d.severity === 'warning' ? 'warning' : 'error';
+    li.append(
+      Object.assign(document.createElement('span'), { className: 'sev', textContent: d.severity === 'warning' ? '⚠' : '✖' }),
+      Object.assign(document.createElement('span'), { className: 'at', textContent: `${d.line}:${d.col}` }),
+      Object.assign(document.createElement('span'), { className: 'text', textContent: d.message }),
+    );
+    li.dataset.line = d.line;
+    li.addEventListener('click', () => editor.jumpTo(d.line, d.col));
+    list.append(li);
+  }
+}
+
+function showObjects(objects) {
+  const previous = objectSelect.value;
+  objectSelect.hidden = objects.length < 2;
+  objectSelect.replaceChildren(...objects.map((name) => Object.assign(document.createElement('option'), { value: name, textContent: name })));
+  const fallback = objects.find((o) => o.toLowerCase() === 'my_model') ?? objects[0];
+  objectSelect.value = objects.includes(previous) ? previous : fallback ?? '';
+}
+
+const live = createLive({
+  getSource: () => editor.getSource(),
+  getParams: () => params.values(),
+  getObject: () => (objectSelect.hidden ? null : objectSelect.value),
+  section,
+  status,
+  onCompiled(result) {
+    editor.setDiagnostics(result.diagnostics);
+    showProblems(result.diagnostics);
+    note.hidden = result.ok;
+    note.textContent = 'The model does not compile: the view shows the last one that did.';
+    if (result.ok) {
+      params.setSpecs(result.params ?? [], { fresh: freshParams });
+      freshParams = false;
+      showObjects(result.objects ?? []);
+    }
+  },
+  onMesh: (mesh) => viewer.show([geometryFromMesh(mesh)]),
+  onSlice: (slice) => section.show(slice),
+});
+
+const documents = createDocuments({
+  editor,
+  status,
+  onOpened() {
+    freshParams = true;
+    library.highlight();
+    live.rebuild();
+  },
+  onStored: () => library.refresh(),
+});
+const library = createLibrary({
+  workspace: document.querySelector('.workspace'),
+  toggle: $('library-toggle'),
+  modelsList: $('models'),
+  examplesList: $('examples'),
+  documents,
+  status,
+});
+
+// ---- buttons and menus ----
+$('act-new').addEventListener('click', () => documents.newModel());
+$('act-save').addEventListener('click', () => documents.save());
+$('act-save-as').addEventListener('click', () => documents.saveAs());
+$('act-delete').addEventListener('click', () => documents.remove());
+$('version-restore').addEventListener('click', () => documents.restore(documents.current.id, documents.current.version));
+$('version-latest').addEventListener('click', () => documents.openModel(documents.current.id));
+$('act-open-hf').addEventListener('click', async () => {
+  const file = await pickFile($('file-hf'));
+  if (file) documents.openFile(file);
+});
+$('act-download-hf').addEventListener('click', () => {
+  download(new Blob([editor.getSource()], { type: 'text/plain' }), `${fileStem(documents.current.name)}.hf`);
+});
+$('act-import-mesh').addEventListener('click', async () => {
+  const file = await pickFile($('file-mesh'));
+  if (!file) return;
+  try {
+    const geometries = await readMeshFile(file);
+    live.stop();
+    viewer.show(geometries);
+    viewer.fit();
+    section.hideFill();
+    const triangles = geometries.reduce((n, g) => n + (g.index ? g.index.count : g.attributes.position.count) / 3, 0);
+    status.imported(file.name, triangles);
+    note.hidden = false;
+    note.textContent = `Viewing ${file.name}. Edit the model (or press Ctrl+Enter) to see it again.`;
+  } catch (error) {
+    status.message(`${file.name}: ${error.message}`, 'error');
+  }
+});
+for (const button of $('export-menu').querySelectorAll('[data-format]')) {
+  button.addEventListener('click', async () => {
+    const request = { source: editor.getSource(), params: params.values(), resolution: Number($('export-resolution').value), format: button.dataset.format };
+    if (!objectSelect.hidden) request.object = objectSelect.value;
+    status.message(`Exporting ${button.dataset.format.toUpperCase()} at ${request.resolution}…`);
+    try {
+      const { blob, filename } = await api.exportMesh(request);
+      download(blob, filename.replace(/^model/, fileStem(documents.current.name)));
+      status.message(`Exported ${filename.replace(/^model/, fileStem(documents.current.name))} (${(blob.size / 1024).toFixed(0)} KB)`, 'ok');
+    } catch (error) {
+      status.message(`export: ${error.message}`, 'error');
+    }
+  });
+}
+objectSelect.addEventListener('change', () => live.paramsChanged(true));
+
+for (const menu of document.querySelectorAll('.menu')) {
+  const button = menu.querySelector('button');
+  button.addEventListener('click', (event) => {
+    event.stopPropagation();
+    const open = !menu.classList.contains('open');
+    for (const m of document.querySelectorAll('.menu.open')) m.classList.remove('open');
+    menu.classList.toggle('open', open);
+  });
+  menu.querySelector('.menu-items').addEventListener('click', (event) => {
+    if (event.target.closest('button')) menu.classList.remove('open');
+  });
+}
+document.addEventListener('click', (event) => {
+  for (const m of document.querySelectorAll('.menu.open')) if (!m.contains(event.target)) m.classList.remove('open');
+});
+
+for (const button of document.querySelectorAll('[data-view]')) {
+  button.addEventListener('click', () => {
+    for (const b of document.querySelectorAll('[data-view]')) b.classList.toggle('on', b === button);
+    viewer.setLook(button.dataset.view);
+  });
+}
+$('toggle-axes').addEventListener('click', (event) => {
+  const on = event.currentTarget.classList.toggle('on');
+  viewer.setHelpers(on);
+});
+$('fit-camera').addEventListener('click', () => viewer.fit());
+
+$('theme-toggle').addEventListener('click', () => {
+  const theme = document.documentElement.dataset.theme === 'dark' ? 'light' : 'dark';
+  document.documentElement.dataset.theme = theme;
+  localStorage.setItem('wrmr.theme', theme);
+  viewer.themeChanged();
+});
+
+document.addEventListener('keydown', (event) => {
+  if ((event.ctrlKey || event.metaKey) && event.key.toLowerCase() === 's') {
+    event.preventDefault();
+    if (event.shiftKey) documents.saveAs();
+    else documents.save();
+  }
+});
+
+// ---- the splitter between the editor and the viewer ----
+const workspace = document.querySelector('.workspace');
+const splitter = $('splitter');
+const savedWidth = localStorage.getItem('wrmr.editorWidth');
+if (savedWidth) workspace.style.setProperty('--editor-width', savedWidth);
+splitter.addEventListener('pointerdown', (event) => {
+  splitter.setPointerCapture(event.pointerId);
+  splitter.classList.add('dragging');
+  const editorPane = document.querySelector('.editor-pane');
+  const left = editorPane.getBoundingClientRect().left;
+  const move = (e) => {
+    const width = Math.min(Math.max(e.clientX - left, 260), workspace.clientWidth - 300);
+    workspace.style.setProperty('--editor-width', `${width}px`);
+  };
+  const up = () => {
+    splitter.classList.remove('dragging');
+    splitter.removeEventListener('pointermove', move);
+    localStorage.setItem('wrmr.editorWidth', workspace.style.getPropertyValue('--editor-width'));
+  };
+  splitter.addEventListener('pointermove', move);
+  splitter.addEventListener('pointerup', up, { once: true });
+});
+
+// ---- start: a link's #example=FILE or #model=ID, else the last session's draft, else an example ----
+async function start() {
+  const [examples] = await Promise.all([library.loadExamples(), library.refresh()]);
+  const hash = new URLSearchParams(location.hash.slice(1));
+  const linked = examples.find((e) => e.file === hash.get('example'));
+  if (hash.get('model')) await documents.openModel(hash.get('model'));
+  else if (linked) await documents.openExample(linked);
+  else if (!documents.restoreDraft()) {
+    const first = examples.find((e) => e.file === DEFAULT_EXAMPLE) ?? examples[0];
+    if (first) await documents.openExample(first);
+    else await documents.newModel();
+  }
+  status.message(`Ready. Edits recompile after a pause; meshes refine from coarse to ${FINE} and finer.`);
+}
+start();

@@ -1,0 +1,49 @@
+// The status line: compile state, the resolution and triangle count of the mesh in view, how
+// long things took, and the latest message. It also marks <body data-busy> while the pipeline
+// works, which the browser tests wait on.
+
+export function createStatus({ compile, mesh, time, message }) {
+  let compileMs = 0;
+  const set = (el, text, kind = '') => {
+    el.textContent = text;
+    el.className = `st ${kind}`.trim();
+  };
+  const plural = (n, word) => `${n} ${word}${n === 1 ? '' : 's'}`;
+
+  return {
+    compiling() {
+      set(compile, 'Compiling…', 'busy');
+      set(message, '');
+    },
+    compiled(result, ms) {
+      compileMs = ms;
+      const errors = result.diagnostics.filter((d) => d.severity !== 'warning').length;
+      const warnings = result.diagnostics.length - errors;
+      if (result.ok) set(compile, warnings ? `Compiled, ${plural(warnings, 'warning')}` : 'Compiled', 'ok');
+      else set(compile, `${plural(errors, 'error')}${warnings ? `, ${plural(warnings, 'warning')}` : ''}`, 'error');
+      set(time, `compile ${ms.toFixed(0)} ms`);
+      document.body.dataset.compile = result.ok ? 'ok' : 'error';
+    },
+    meshing(resolution) {
+      set(mesh, `Meshing at ${resolution}…`, 'busy');
+    },
+    meshed(resolution, triangles, ms) {
+      set(mesh, `${resolution}³ · ${triangles.toLocaleString('en')} triangles`);
+      set(time, `compile ${compileMs.toFixed(0)} ms · mesh ${ms.toFixed(0)} ms`);
+      mesh.dataset.resolution = resolution;
+      mesh.dataset.triangles = triangles;
+    },
+    imported(name, triangles) {
+      set(compile, `Viewing ${name}`);
+      set(mesh, `${triangles.toLocaleString('en')} triangles`);
+      set(time, '');
+    },
+    busy(on) {
+      document.body.dataset.busy = on ? 'true' : 'false';
+      if (!on && mesh.classList.contains('busy')) mesh.classList.remove('busy');
+    },
+    message(text, kind = '') {
+      set(message, text, `message ${kind}`);
+    },
+  };
+}
