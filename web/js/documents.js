@@ -5,6 +5,16 @@ import * as api from './api.js';
 import { promptName, confirmAction } from './dialogs.js';
 
 const DRAFT_KEY = 'wrmr.draft';
+const NEW_MODEL = `-- A new model: the solid is where the function is >= 0.
+-- @param a[1] radius 1..9 = 6  (radius of the ball)
+
+my_model(x[3], a[1])
+{
+  array centre[3];
+  centre = [0, 0, 0];
+  my_model = hfSphere(x, centre, a[1]);
+}
+`;
 const el = (id) => document.getElementById(id);
 
 export function createDocuments({ editor, onOpened, onStored, status }) {
@@ -82,8 +92,7 @@ export function createDocuments({ editor, onOpened, onStored, status }) {
     edited() { render(); keepDraft(); },
     newModel: guard(async () => {
       if (!(await discardChanges())) return;
-      load({ name: 'untitled', id: null, latest: null, version: null },
-        '-- A new model. The solid is where the function is >= 0.\n-- @param a[1] radius 1..9 = 6  (radius of the ball)\n\nmy_model(x[3], a[1])\n{\n  array centre[3];\n  centre = [0, 0, 0];\n  my_model = hfSphere(x, centre, a[1]);\n}\n', '');
+      load({ name: 'untitled', id: null, latest: null, version: null }, NEW_MODEL);
     }),
     openExample: guard(async (example) => {
       if (!(await discardChanges())) return;

@@ -123,7 +123,7 @@ export function createLibrary({ workspace, toggle, modelsList, examplesList, doc
       renderExamples();
       return examples;
     },
-    /** Marks the open model (call when the document changes). */
-    highlight() { renderModels(); renderExamples(); },
+    /** Marks the open model, listing its versions (call when the document changes). */
+    highlight() { renderExamples(); return refresh(); },
   };
 }

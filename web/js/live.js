@@ -47,7 +47,11 @@ export function createLive({ getSource, getParams, getObject, section, onCompile
   async function slice(resolution, signal) {
     const plane = section.request(SLICE_RESOLUTION[resolution] ?? resolution);
     if (!plane || !compiled?.ok) return;
-    onSlice(await api.slice({ ...model(), ...plane }, signal));
+    const started = performance.now();
+    const result = await api.slice({ ...model(), ...plane }, signal);
+    if (signal.aborted) return;
+    onSlice(result);
+    status.sliced(result.size, performance.now() - started);
   }
 
   async function mesh(resolution, signal) {

@@ -222,12 +222,13 @@ splitter.addEventListener('pointerdown', (event) => {
   splitter.addEventListener('pointerup', up, { once: true });
 });
 
-// ---- start: a link's #example=FILE or #model=ID, else the last session's draft, else an example ----
+// ---- start: a link's #new, #example=FILE or #model=ID, else the last session's draft, else an example ----
 async function start() {
   const [examples] = await Promise.all([library.loadExamples(), library.refresh()]);
   const hash = new URLSearchParams(location.hash.slice(1));
   const linked = examples.find((e) => e.file === hash.get('example'));
-  if (hash.get('model')) await documents.openModel(hash.get('model'));
+  if (hash.has('new')) await documents.newModel();
+  else if (hash.get('model')) await documents.openModel(hash.get('model'));
   else if (linked) await documents.openExample(linked);
   else if (!documents.restoreDraft()) {
     const first = examples.find((e) => e.file === DEFAULT_EXAMPLE) ?? examples[0];

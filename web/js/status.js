@@ -1,6 +1,7 @@
 // The status line: compile state, the resolution and triangle count of the mesh in view, how
 // long things took, and the latest message. It also marks <body data-busy> while the pipeline
-// works, which the browser tests wait on.
+// works and counts meshes and slices shown (data-count, data-slices), which the browser tests
+// wait on.
 
 export function createStatus({ compile, mesh, time, message }) {
   let compileMs = 0;
@@ -32,6 +33,11 @@ export function createStatus({ compile, mesh, time, message }) {
       set(time, `compile ${compileMs.toFixed(0)} ms · mesh ${ms.toFixed(0)} ms`);
       mesh.dataset.resolution = resolution;
       mesh.dataset.triangles = triangles;
+      mesh.dataset.count = Number(mesh.dataset.count ?? 0) + 1;
+    },
+    sliced(size, ms) {
+      set(time, `compile ${compileMs.toFixed(0)} ms · section ${size}² ${ms.toFixed(0)} ms`);
+      mesh.dataset.slices = Number(mesh.dataset.slices ?? 0) + 1;
     },
     imported(name, triangles) {
       set(compile, `Viewing ${name}`);
