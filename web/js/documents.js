@@ -101,7 +101,7 @@ export function createDocuments({ editor, onOpened, onStored, status }) {
     openFile: guard(async (file) => {
       if (!(await discardChanges())) return;
       const name = file.name.replace(/\.hf$/i, '');
-      load({ name, id: null, latest: null, version: null }, await file.text(), '');
+      load({ name, id: null, latest: null, version: null }, await file.text());
     }),
     openModel: guard(async (id, version) => {
       if (!(await discardChanges())) return;

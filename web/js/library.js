@@ -14,6 +14,20 @@ function when(iso) {
   return date.toLocaleDateString(undefined, { year: 'numeric', month: 'short', day: 'numeric' });
 }
 
+/** What an example is: the first sentence of its header comment, without the file name. */
+function summary(example) {
+  const header = [];
+  for (const line of example.source.split('\n')) {
+    const m = /^\s*--\s?(.*)$/.exec(line);
+    if (!m || m[1].startsWith('@')) break;
+    header.push(m[1].trim());
+  }
+  const text = header.join(' ').replace(new RegExp(`^${example.file.replace('.', '\\.')}:\\s*`), '');
+  const sentence = /^.*?[.!?](\s|$)/.exec(text)?.[0] ?? text;
+  const result = (sentence || example.description).trim();
+  return result.charAt(0).toUpperCase() + result.slice(1);
+}
+
 function node(tag, props = {}, ...children) {
   const element = Object.assign(document.createElement(tag), props);
   element.append(...children);
@@ -94,7 +108,7 @@ export function createLibrary({ workspace, toggle, modelsList, examplesList, doc
           className: 'item-main',
           title: e.file,
           onclick: () => documents.openExample(e).then(chosen),
-        }, node('span', { className: 'item-name', textContent: e.name }), node('span', { className: 'item-sub', textContent: e.description })));
+        }, node('span', { className: 'item-name', textContent: e.name }), node('span', { className: 'item-sub clamp', textContent: summary(e) })));
       li.dataset.example = e.file;
       examplesList.append(li);
     }

@@ -93,6 +93,7 @@ export function createLive({ getSource, getParams, getObject, section, onCompile
     try {
       result = await api.compile(source, signal);
     } catch (error) {
+      if (error.name !== 'AbortError') status.compileFailed();
       failed(error, 'compile');
       return;
     }

@@ -36,6 +36,7 @@ const params = createParams({
   panel: $('params'),
   list: $('param-list'),
   resetButton: $('params-reset'),
+  foldButton: $('params-fold'),
   onInput: () => live.paramsChanged(false),
   onCommit: () => live.paramsChanged(true),
 });
@@ -78,7 +79,7 @@ const live = createLive({
   onCompiled(result) {
     editor.setDiagnostics(result.diagnostics);
     showProblems(result.diagnostics);
-    note.hidden = result.ok;
+    note.hidden = result.ok || !viewer.hasContent;
     note.textContent = 'The model does not compile: the view shows the last one that did.';
     if (result.ok) {
       params.setSpecs(result.params ?? [], { fresh: freshParams });

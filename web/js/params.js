@@ -1,6 +1,6 @@
 // The parameter sliders: one per `-- @param a[i] NAME MIN..MAX = DEFAULT (description)` line
 // that /api/compile reports, the values of a[] they give, and their events (input while
-// dragging, change on release).
+// dragging, change on release), in a panel that folds away.
 
 /** A step that gives about 500 positions over the range, rounded to 1, 2 or 5 times a power of ten. */
 function niceStep(min, max) {
@@ -11,7 +11,7 @@ function niceStep(min, max) {
 
 const decimals = (step) => Math.max(0, -Math.floor(Math.log10(step)));
 
-export function createParams({ panel, list, resetButton, onInput, onCommit }) {
+export function createParams({ panel, list, resetButton, foldButton, onInput, onCommit }) {
   let specs = [];
   const values = new Map(); // index -> the value the user chose
   const rows = new Map(); // index -> { range, number }
@@ -60,6 +60,13 @@ export function createParams({ panel, list, resetButton, onInput, onCommit }) {
       list.append(row);
     }
   }
+
+  const fold = (folded) => {
+    panel.classList.toggle('folded', folded);
+    foldButton.setAttribute('aria-expanded', String(!folded));
+  };
+  foldButton.addEventListener('click', () => fold(!panel.classList.contains('folded')));
+  fold(window.innerWidth < 760); // on a phone the sliders would cover the model
 
   resetButton.addEventListener('click', () => {
     values.clear();

@@ -28,7 +28,7 @@ export function createSection(viewer, { buttons, slider, output, flipButton, onC
   fill.visible = false;
   const outline = new THREE.LineLoop(
     new THREE.BufferGeometry().setFromPoints([[-1, -1], [1, -1], [1, 1], [-1, 1]].map(([a, b]) => new THREE.Vector3(a * EXTENT, b * EXTENT, 0))),
-    new THREE.LineBasicMaterial({ color: 0xf0a040, transparent: true, opacity: 0.7 }),
+    new THREE.LineBasicMaterial({ color: 0xf0a040, transparent: true, opacity: 0.45 }),
   );
   outline.matrixAutoUpdate = false;
   outline.visible = false;
@@ -63,7 +63,13 @@ export function createSection(viewer, { buttons, slider, output, flipButton, onC
   }
 
   for (const b of buttons) {
-    b.addEventListener('click', () => { axis = b.dataset.axis; update(); onChange(true); });
+    b.addEventListener('click', () => {
+      axis = b.dataset.axis;
+      // cut away the half towards the camera, so the cut face looks at the user
+      if (axis) flipped = viewer.camera.position.dot(normal()) < position();
+      update();
+      onChange(true);
+    });
   }
   slider.addEventListener('input', () => { update(); onChange(false); });
   slider.addEventListener('change', () => onChange(true));

@@ -5,6 +5,7 @@
 
 export function createStatus({ compile, mesh, time, message }) {
   let compileMs = 0;
+  let meshText = ''; // what the mesh field said before the request in flight
   const set = (el, text, kind = '') => {
     el.textContent = text;
     el.className = `st ${kind}`.trim();
@@ -25,7 +26,11 @@ export function createStatus({ compile, mesh, time, message }) {
       set(time, `compile ${ms.toFixed(0)} ms`);
       document.body.dataset.compile = result.ok ? 'ok' : 'error';
     },
+    compileFailed() {
+      set(compile, 'Not compiled', 'error');
+    },
     meshing(resolution) {
+      if (!mesh.classList.contains('busy')) meshText = mesh.textContent;
       set(mesh, `Meshing at ${resolution}…`, 'busy');
     },
     meshed(resolution, triangles, ms) {
@@ -46,7 +51,7 @@ export function createStatus({ compile, mesh, time, message }) {
     },
     busy(on) {
       document.body.dataset.busy = on ? 'true' : 'false';
-      if (!on && mesh.classList.contains('busy')) mesh.classList.remove('busy');
+      if (!on && mesh.classList.contains('busy')) set(mesh, meshText);
     },
     message(text, kind = '') {
       set(message, text, `message ${kind}`);

@@ -117,6 +117,8 @@ export function createViewer(container) {
   resize();
   return {
     scene,
+    camera,
+    get hasContent() { return hasContent; },
     clippingPlanes,
     requestRender,
     show,
