@@ -51,6 +51,10 @@ export function createLibrary({ workspace, toggle, modelsList, examplesList, doc
 
   /** On a narrow screen the panel covers the editor: get it out of the way after a choice. */
   const chosen = () => { if (window.innerWidth < 1300) setOpen(false); };
+  const panel = workspace.querySelector('.library');
+  document.addEventListener('pointerdown', (event) => {
+    if (window.innerWidth < 1300 && !panel.contains(event.target) && !toggle.contains(event.target) && !event.target.closest('dialog')) chosen();
+  });
 
   function renderVersions(model) {
     const doc = documents.current;

@@ -148,8 +148,9 @@ for (const button of $('export-menu').querySelectorAll('[data-format]')) {
     status.message(`Exporting ${button.dataset.format.toUpperCase()} at ${request.resolution}…`);
     try {
       const { blob, filename } = await api.exportMesh(request);
-      download(blob, filename.replace(/^model/, fileStem(documents.current.name)));
-      status.message(`Exported ${filename.replace(/^model/, fileStem(documents.current.name))} (${(blob.size / 1024).toFixed(0)} KB)`, 'ok');
+      const named = filename.replace(/^model/, fileStem(documents.current.name));
+      download(blob, named);
+      status.message(`Exported ${named} (${(blob.size / 1024).toFixed(0)} KB)`, 'ok');
     } catch (error) {
       status.message(`export: ${error.message}`, 'error');
     }
@@ -193,6 +194,7 @@ $('theme-toggle').addEventListener('click', () => {
 });
 
 document.addEventListener('keydown', (event) => {
+  if (event.key === 'Escape') for (const m of document.querySelectorAll('.menu.open')) m.classList.remove('open');
   if ((event.ctrlKey || event.metaKey) && event.key.toLowerCase() === 's') {
     event.preventDefault();
     if (event.shiftKey) documents.saveAs();
