@@ -14,8 +14,8 @@ ball(x[3], a[1], s[3])
   array c[3];
   c = [0, 0, 0];
   r = sqrt(x[1]*x[1] + x[2]*x[2] + x[3]*x[3]) / a[1];
-  ball = hfSphere(x, c, a[1]);
   s[1] = min(r, 1); s[2] = 0.2; s[3] = max(1 - r, 0);
+  ball = hfSphere(x, c, a[1]);
 }
 `;
 
