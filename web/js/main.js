@@ -41,6 +41,11 @@ const params = createParams({
   onCommit: () => live.paramsChanged(true),
 });
 
+if (!viewer.drawing) {
+  note.hidden = false;
+  note.textContent = 'This browser cannot draw WebGL, so there is no 3-D view; editing, saving and export still work.';
+}
+
 function showProblems(diagnostics) {
   const list = $('problems');
   list.replaceChildren();
@@ -79,8 +84,10 @@ const live = createLive({
   onCompiled(result) {
     editor.setDiagnostics(result.diagnostics);
     showProblems(result.diagnostics);
-    note.hidden = result.ok || !viewer.hasContent;
-    note.textContent = 'The model does not compile: the view shows the last one that did.';
+    if (viewer.drawing) {
+      note.hidden = result.ok || !viewer.hasContent;
+      note.textContent = 'The model does not compile: the view shows the last one that did.';
+    }
     if (result.ok) {
       params.setSpecs(result.params ?? [], { fresh: freshParams });
       freshParams = false;

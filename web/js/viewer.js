@@ -6,17 +6,28 @@ import { OrbitControls } from '../vendor/OrbitControls.js';
 
 export const DEFAULT_COLOR = new THREE.Color().setRGB(50 / 255, 200 / 255, 80 / 255, THREE.SRGBColorSpace);
 
+/** A WebGL renderer, or null where the browser cannot draw WebGL (the rest of the page still works). */
+function makeRenderer() {
+  try {
+    const renderer = new THREE.WebGLRenderer({ antialias: true, alpha: true, preserveDrawingBuffer: true });
+    renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+    renderer.localClippingEnabled = true;
+    return renderer;
+  } catch {
+    return null;
+  }
+}
+
 export function createViewer(container) {
-  const renderer = new THREE.WebGLRenderer({ antialias: true, alpha: true, preserveDrawingBuffer: true });
-  renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
-  renderer.localClippingEnabled = true;
-  container.appendChild(renderer.domElement);
+  const renderer = makeRenderer();
+  const canvas = renderer?.domElement ?? document.createElement('canvas');
+  container.appendChild(canvas);
 
   const scene = new THREE.Scene();
   const camera = new THREE.PerspectiveCamera(35, 1, 0.05, 500);
   camera.up.set(0, 0, 1);
   camera.position.set(26, -34, 20);
-  const controls = new OrbitControls(camera, renderer.domElement);
+  const controls = new OrbitControls(camera, canvas);
   controls.enableDamping = true;
   controls.dampingFactor = 0.12;
 
@@ -53,7 +64,7 @@ export function createViewer(container) {
   function render() {
     frame = 0;
     if (controls.update()) requestRender(); // still gliding after a drag
-    renderer.render(scene, camera);
+    renderer?.render(scene, camera);
   }
   function requestRender() {
     if (!frame) frame = requestAnimationFrame(render);
@@ -63,7 +74,7 @@ export function createViewer(container) {
   function resize() {
     const { clientWidth: w, clientHeight: h } = container;
     if (!w || !h) return;
-    renderer.setSize(w, h, false);
+    renderer?.setSize(w, h, false);
     camera.aspect = w / h;
     camera.updateProjectionMatrix();
     requestRender();
@@ -118,6 +129,7 @@ export function createViewer(container) {
   return {
     scene,
     camera,
+    drawing: renderer !== null,
     get hasContent() { return hasContent; },
     clippingPlanes,
     requestRender,

@@ -1,9 +1,10 @@
 // Browser tests of the page against one running server: it loads, an example renders, an edit
 // changes the picture, a syntax error is marked at its line, a slider changes the mesh, the
-// cross-section shows the inside, exports download, and a phone-sized screen is usable.
+// cross-section shows the inside, exports download, a phone-sized screen is usable, and a
+// browser without WebGL still edits and compiles.
 import fs from 'node:fs';
 import {
-  openPage, waitForMesh, waitForCompile, setSource, triangles, canvasPixels, centreCoverage,
+  launchBrowser, openPage, waitForMesh, waitForCompile, setSource, triangles, canvasPixels, centreCoverage,
   pixelDifference, assert,
 } from './harness.mjs';
 
@@ -183,5 +184,20 @@ export const tests = [
     assert(canvas.height > 250, `the viewer is only ${canvas.height}px high`);
     assert(centreCoverage(await canvasPixels(page)) > 0.15, 'the model is not drawn');
     return page;
+  }],
+
+  ['without WebGL the page says so, and editing and compiling still work', async ({ url }) => {
+    const browser = await launchBrowser(['--disable-webgl', '--disable-3d-apis']);
+    try {
+      const page = await openPage(browser, url, { hash: '#new' });
+      await waitForCompile(page, 'ok');
+      assert((await page.locator('#viewer-note').innerText()).includes('WebGL'), 'no word about WebGL');
+      await setSource(page, 'ball(x[3], a[1])\n{\n  ball = 1 - x[1] x[2];\n}\n');
+      await waitForCompile(page, 'error');
+      await page.locator('.cm-lint-marker-error').waitFor();
+      return { errors: page.errors };
+    } finally {
+      await browser.close();
+    }
   }],
 ];

@@ -70,7 +70,8 @@ export function browserAvailable() {
   return fs.existsSync(CHROMIUM);
 }
 
-export function launchBrowser() {
+/** Headless Chromium as BROWSER.md launches it, with `extraArgs` (e.g. to take WebGL away). */
+export function launchBrowser(extraArgs = []) {
   const userData = fs.mkdtempSync(path.join(os.tmpdir(), 'wrmr-chromium-'));
   return chromium.launch({
     executablePath: CHROMIUM,
@@ -78,7 +79,7 @@ export function launchBrowser() {
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
       '--disable-background-networking', '--disable-component-update', '--disable-sync',
       '--use-angle=swiftshader', '--enable-unsafe-swiftshader', `--user-data-dir=${userData}`,
-      '--remote-debugging-pipe'],
+      '--remote-debugging-pipe', ...extraArgs],
   });
 }
 
