@@ -1,7 +1,7 @@
 // The server's HTTP API (docs/API.md): JSON requests, errors as ApiError, and the decoders of
 // the binary mesh ("WRMS") and slice ("WRSL") answers.
 
-export class ApiError extends Error {
+class ApiError extends Error {
   constructor(status, message, body) {
     super(message);
     this.status = status;
@@ -72,7 +72,7 @@ function magic(view, text) {
   }
 }
 
-export function decodeMesh(buffer) {
+function decodeMesh(buffer) {
   const view = new DataView(buffer);
   magic(view, 'WRMS');
   if (view.getUint32(4, true) !== 1) throw new Error('unknown mesh format version');
@@ -93,7 +93,7 @@ export function decodeMesh(buffer) {
   return { vertexCount: n, triangleCount: t, bounds: Array.from(bounds), positions, normals, colors, indices };
 }
 
-export function decodeSlice(buffer) {
+function decodeSlice(buffer) {
   const view = new DataView(buffer);
   magic(view, 'WRSL');
   if (view.getUint32(4, true) !== 1) throw new Error('unknown slice format version');

@@ -7,7 +7,7 @@ const KEYWORDS = ['array', 'if', 'then', 'else', 'endif', 'while', 'loop', 'endl
 
 // Every callable name of the library with the kinds of its arguments (crates/hyperfun's
 // library::functions(); crates/cli/tests/browser.rs checks that the two lists agree).
-export const SIGNATURES = [
+const SIGNATURES = [
   'sqrt(real)', 'exp(real)', 'log(real)', 'logd(real)', 'sin(real)', 'cos(real)', 'tan(real)',
   'asin(real)', 'acos(real)', 'atan(real)', 'abs(real)', 'sinh(real)', 'cosh(real)', 'tanh(real)',
   'sign(real)', 'mod(real, real)', 'max(real, real)', 'min(real, real)', 'atan2(real, real)',

@@ -4,10 +4,10 @@
 // Dragging a slider or the section plane asks for one coarse answer at a time, the newest.
 import * as api from './api.js';
 
-export const PAUSE_MS = 400;
-export const COARSE = 32;
+const PAUSE_MS = 400;
+const COARSE = 32;
 export const FINE = 96;
-export const IDLE = 160;
+const IDLE = 160;
 const IDLE_MS = 1200;
 const SLICE_RESOLUTION = { [COARSE]: 128, [FINE]: 256, [IDLE]: 320 };
 

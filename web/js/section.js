@@ -4,7 +4,7 @@
 import * as THREE from '../vendor/three.module.js';
 
 const AXES = { x: [1, 0, 0], y: [0, 1, 0], z: [0, 0, 1] };
-export const EXTENT = 10;
+const EXTENT = 10;
 
 /** The in-plane basis the server uses for a slice (docs/API.md, POST /api/slice). */
 function basis(normal) {
@@ -84,7 +84,7 @@ export function createSection(viewer, { buttons, slider, output, flipButton, onC
       const n = normal();
       return { point: n.clone().multiplyScalar(position()).toArray(), normal: n.toArray(), extent: EXTENT, resolution };
     },
-    /** Shows a decoded slice (api.decodeSlice) as the cut face. */
+    /** Shows a slice from api.slice() as the cut face. */
     show(slice) {
       if (!axis) return;
       const { size, rgba } = slice;

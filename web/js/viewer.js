@@ -4,7 +4,7 @@
 import * as THREE from '../vendor/three.module.js';
 import { OrbitControls } from '../vendor/OrbitControls.js';
 
-export const DEFAULT_COLOR = new THREE.Color().setRGB(50 / 255, 200 / 255, 80 / 255, THREE.SRGBColorSpace);
+const DEFAULT_COLOR = new THREE.Color().setRGB(50 / 255, 200 / 255, 80 / 255, THREE.SRGBColorSpace);
 
 /** A WebGL renderer, or null where the browser cannot draw WebGL (the rest of the page still works). */
 function makeRenderer() {
@@ -144,7 +144,7 @@ export function createViewer(container) {
 // The mesh's colours are sRGB bytes; three.js lights in linear space.
 const SRGB_TO_LINEAR = Float32Array.from({ length: 256 }, (_, i) => new THREE.Color().setRGB(i / 255, 0, 0, THREE.SRGBColorSpace).r);
 
-/** A three.js geometry from a decoded server mesh (api.decodeMesh). */
+/** A three.js geometry from a mesh that api.mesh() decoded. */
 export function geometryFromMesh(mesh) {
   const geometry = new THREE.BufferGeometry();
   geometry.setAttribute('position', new THREE.BufferAttribute(mesh.positions, 3));

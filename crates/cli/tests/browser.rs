@@ -35,7 +35,7 @@ fn browser_tests() {
 #[test]
 fn the_editor_knows_every_library_function() {
     let script = std::fs::read_to_string(web().join("js/hyperfun.js")).expect("web/js/hyperfun.js");
-    let start = script.find("export const SIGNATURES = [").expect("the SIGNATURES list");
+    let start = script.find("const SIGNATURES = [").expect("the SIGNATURES list");
     let end = start + script[start..].find("];").expect("the end of SIGNATURES");
     let listed: Vec<String> = script[start..end].split('\'').skip(1).step_by(2).map(str::to_string).collect();
     let library: Vec<String> = hyperfun::library::functions()
