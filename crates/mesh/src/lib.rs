@@ -2,5 +2,8 @@
 //! import and export in the formats people load elsewhere.
 
 mod types;
+pub mod mc;
+mod mc_tables;
+pub mod topology;
 
 pub use types::Mesh;

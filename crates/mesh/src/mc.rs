@@ -1,0 +1,1347 @@
+//! Marching cubes over a [`Field`]: a closed, consistently oriented manifold mesh of the solid
+//! `f >= iso` inside a box.
+//!
+//! **Grid.** The cells are cubes whose side is the box's longest side over the resolution; the
+//! other axes get as many cells as cover the box, so the grid may reach past the box's upper
+//! faces by less than a cell. Around the grid lies one layer of padding samples that count as
+//! outside and are never evaluated, so a solid that reaches the grid's faces is closed there by
+//! caps lying [`EDGE_MARGIN`] of a cell outside the grid. NaN counts as outside.
+//!
+//! **Why this scheme.** Each cell's surface is built from its faces rather than looked up in
+//! Lorensen's tables, which can disagree with the neighbouring cell on an ambiguous face and
+//! leave a crack. On each face the surface crosses, it runs in segments between the face's
+//! crossing edges; an ambiguous face (inside corners diagonal) is decided by the asymptotic
+//! decider, which reads the face's four samples only, so the two cells sharing the face always
+//! decide alike. The segments of a cell's faces chain into disjoint directed loops
+//! ([`crate::mc_tables`]), and each loop becomes a polygon. Every segment is shared by exactly
+//! the two cells of its face, run in opposite directions; every vertex (one per crossing grid
+//! edge, shared by the four cells around the edge) lies on exactly one loop in each of those
+//! cells; loops are triangulated with chords that no other cell can use. So the mesh is a
+//! closed oriented 2-manifold for any samples, by construction. Marching tetrahedra would be
+//! as sound but makes about twice the triangles and puts vertices on cell diagonals. The 12
+//! loop variants that cannot be triangulated under the chord rule get a centre vertex.
+//!
+//! **Vertices.** Each crossing edge's vertex starts from a regula-falsi (Illinois) search of
+//! [`REFINE_STEPS`] field evaluations along the edge, batched per slab, and is kept at least
+//! [`EDGE_MARGIN`] of the edge from its corners, so vertices never coincide (a sample exactly at
+//! `iso` counts as inside). Normals are `-grad f`, normalised (the edge direction where the
+//! gradient is zero or not finite). Colours, where the field has them, are evaluated a
+//! sixteenth of a cell inside the surface along `+grad f`, or at the inside end of the edge's
+//! last bracket where that point is not inside.
+//!
+//! **Pruning.** The grid is split into blocks of [`BLOCK`]³ cells, and [`Field::classify`]
+//! bounds the field over them (recursively, from the whole grid down). Samples of blocks that
+//! are all inside or all outside are not evaluated: their sign is known. Cells are meshed from
+//! the grid's signs whatever their source, so a wrong classification could cost accuracy but
+//! never closedness; with a correct one the mesh equals the dense mesh exactly.
+//!
+//! **Parallelism.** Z slabs are split into chunks run in parallel; the planes where chunks meet
+//! are evaluated once, before, and shared, and vertices are numbered in slab order, so the mesh
+//! is the same for any number of threads. Cancellation is checked between slabs.
+
+use std::fmt;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
+use crate::mc_tables::{tables, triangulate, EDGE_CORNERS, FACE_CORNERS};
+use crate::Mesh;
+
+/// A scalar field to mesh: the solid is where `f >= iso`; NaN is outside.
+///
+/// The value at a point must not depend on the batch it is evaluated in: neighbouring slabs
+/// and blocks evaluate their shared points separately.
+pub trait Field: Sync {
+    /// Writes `f` at each point `(xs[i], ys[i], zs[i])` to `out[i]`; all slices have the same
+    /// length, any length.
+    fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]);
+
+    /// Writes the gradient of `f` at each point to `out[i]`. The default takes central
+    /// differences `step` apart (the mesher passes an eighth of a cell).
+    fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], step: f32, out: &mut [[f32; 3]]) {
+        let n = xs.len();
+        let mut p: [Vec<f32>; 3] = std::array::from_fn(|_| Vec::with_capacity(6 * n));
+        let mut h = vec![[0f32; 3]; n];
+        for axis in 0..3 {
+            for sign in [1f32, -1f32] {
+                for i in 0..n {
+                    let q = [xs[i], ys[i], zs[i]];
+                    for (k, c) in p.iter_mut().enumerate() {
+                        c.push(if k == axis { q[k] + sign * step } else { q[k] });
+                    }
+                }
+            }
+            for i in 0..n {
+                let q = [xs[i], ys[i], zs[i]][axis];
+                // The spacing the f32 coordinates really have.
+                h[i][axis] = (q + step) - (q - step);
+            }
+        }
+        let mut v = vec![0f32; 6 * n];
+        self.eval_batch(&p[0], &p[1], &p[2], &mut v);
+        for (i, g) in out.iter_mut().enumerate().take(n) {
+            *g = std::array::from_fn(|a| (v[2 * a * n + i] - v[(2 * a + 1) * n + i]) / h[i][a]);
+        }
+    }
+
+    /// Bounds the field over the closed box `lo..=hi`: [`Region::Inside`] only if `f >= iso`
+    /// at every point of it, [`Region::Outside`] only if every point is outside (`f < iso` or
+    /// NaN). The default cannot tell, so every sample is evaluated.
+    fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
+        let _ = (lo, hi, iso);
+        Region::Mixed
+    }
+
+    /// Whether the field has colours; [`Field::color_batch`] is called only if it does.
+    fn has_color(&self) -> bool {
+        false
+    }
+
+    /// Writes the RGB colour at each point to `out[i]` (the mesher clamps it to 0..1, NaN to 0).
+    fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
+        let _ = (xs, ys, zs, out);
+    }
+}
+
+/// What a box holds, as far as [`Field::classify`] can tell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Region {
+    Inside,
+    Outside,
+    /// May hold the surface, or the field cannot tell.
+    Mixed,
+}
+
+/// A field from closures, point by point: `f` and, optionally, a colour.
+pub struct FnField<F, C = fn([f32; 3]) -> [f32; 3]> {
+    f: F,
+    color: Option<C>,
+}
+
+impl<F: Fn([f32; 3]) -> f32 + Sync> FnField<F> {
+    pub fn new(f: F) -> Self {
+        FnField { f, color: None }
+    }
+}
+
+impl<F, C> FnField<F, C> {
+    pub fn with_color<C2: Fn([f32; 3]) -> [f32; 3] + Sync>(self, color: C2) -> FnField<F, C2> {
+        FnField { f: self.f, color: Some(color) }
+    }
+}
+
+impl<F: Fn([f32; 3]) -> f32 + Sync, C: Fn([f32; 3]) -> [f32; 3] + Sync> Field for FnField<F, C> {
+    fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = (self.f)([xs[i], ys[i], zs[i]]);
+        }
+    }
+
+    fn has_color(&self) -> bool {
+        self.color.is_some()
+    }
+
+    fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
+        if let Some(color) = &self.color {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = color([xs[i], ys[i], zs[i]]);
+            }
+        }
+    }
+}
+
+/// The most cells along the box's longest side.
+pub const MAX_RESOLUTION: usize = 1024;
+/// The most triangles a mesh may have (about 50 bytes each while meshing); beyond, meshing
+/// stops with [`McError::TooManyTriangles`].
+pub const MAX_TRIANGLES: usize = 1 << 27;
+/// The side of a pruning block, in cells.
+pub const BLOCK: usize = 8;
+/// Field evaluations spent placing each vertex along its edge.
+pub const REFINE_STEPS: usize = 5;
+/// The least distance of a vertex from its edge's corners, in edges.
+pub const EDGE_MARGIN: f64 = 1.0 / 256.0;
+
+/// What to mesh: the box, the resolution (cells along its longest side), the iso-value, and
+/// a triangle budget (capped at [`MAX_TRIANGLES`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct McOptions {
+    pub lo: [f64; 3],
+    pub hi: [f64; 3],
+    pub resolution: usize,
+    pub iso: f32,
+    pub max_triangles: usize,
+}
+
+impl McOptions {
+    pub fn new(lo: [f64; 3], hi: [f64; 3], resolution: usize) -> Self {
+        McOptions { lo, hi, resolution, iso: 0.0, max_triangles: MAX_TRIANGLES }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum McError {
+    Cancelled,
+    /// The resolution is 0 or above [`MAX_RESOLUTION`].
+    Resolution(usize),
+    /// A box corner or the iso-value is not finite, or the box is empty on some axis.
+    BadBox,
+    /// The cells are too small for f32 coordinates this far from the origin to keep vertices
+    /// apart.
+    Precision { cell: f64, magnitude: f64 },
+    TooManyTriangles { limit: usize },
+}
+
+impl fmt::Display for McError {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        match self {
+            McError::Cancelled => write!(f, "meshing was cancelled"),
+            McError::Resolution(r) => {
+                write!(f, "resolution {r} is not between 1 and {MAX_RESOLUTION} cells")
+            }
+            McError::BadBox => write!(f, "the box must be finite and non-empty on every axis, and the iso-value finite"),
+            McError::Precision { cell, magnitude } => write!(
+                f,
+                "cells of {cell:e} are too small for f32 coordinates of magnitude {magnitude:e}: \
+                 lower the resolution or move the box nearer the origin"
+            ),
+            McError::TooManyTriangles { limit } => {
+                write!(f, "the mesh would have more than {limit} triangles: lower the resolution")
+            }
+        }
+    }
+}
+
+impl std::error::Error for McError {}
+
+/// Meshes `field >= opts.iso` over the box at the given resolution; `cancel` is polled between
+/// slabs. Runs on the current rayon pool.
+pub fn marching_cubes<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &AtomicBool) -> Result<Mesh, McError> {
+    let grid = Grid::new(field, opts)?;
+    let limit = opts.max_triangles.min(MAX_TRIANGLES);
+    let slabs = grid.points[2] - 1;
+    let chunks = (4 * rayon::current_num_threads()).clamp(1, slabs);
+    let start = |c: usize| c * slabs / chunks;
+    // The planes where chunks meet, evaluated once; the first and last are padding.
+    let planes: Vec<Plane> = (0..=chunks)
+        .into_par_iter()
+        .map(|c| {
+            let z = start(c);
+            let mut plane = grid.plane();
+            if z > 0 && z < slabs {
+                grid.sample_plane(field, z, &mut plane, &mut Points::default());
+            }
+            plane
+        })
+        .collect();
+    check(cancel)?;
+    let triangles = AtomicUsize::new(0);
+    let ctx = Ctx { field, grid: &grid, cancel, triangles: &triangles, limit };
+    let mut parts: Vec<Chunk> = (0..chunks)
+        .into_par_iter()
+        .map(|c| ctx.chunk(start(c), start(c + 1), &planes[c], &planes[c + 1]))
+        .collect::<Result<_, _>>()?;
+    drop(planes);
+    Ok(ctx.assemble(&mut parts))
+}
+
+fn check(cancel: &AtomicBool) -> Result<(), McError> {
+    if cancel.load(Ordering::Relaxed) {
+        Err(McError::Cancelled)
+    } else {
+        Ok(())
+    }
+}
+
+/// The sample grid, in padded indices: point `p` on an axis is grid point `p - 1`, and points
+/// `0` and `points - 1` are the padding.
+struct Grid {
+    cells: [usize; 3],
+    points: [usize; 3],
+    cell: f64,
+    coords: [Vec<f32>; 3],
+    iso: f32,
+    blocks: [usize; 3],
+    regions: Vec<Region>,
+    /// u64 words in a bit row of a plane.
+    words: usize,
+}
+
+impl Grid {
+    fn new<F: Field + ?Sized>(field: &F, opts: &McOptions) -> Result<Grid, McError> {
+        let res = opts.resolution;
+        if res == 0 || res > MAX_RESOLUTION {
+            return Err(McError::Resolution(res));
+        }
+        let len: [f64; 3] = std::array::from_fn(|a| opts.hi[a] - opts.lo[a]);
+        let finite = opts.lo.iter().chain(&opts.hi).chain(&len).all(|v| v.is_finite());
+        if !finite || !opts.iso.is_finite() || len.iter().any(|&l| l <= 0.0) {
+            return Err(McError::BadBox);
+        }
+        let longest = len.iter().cloned().fold(0.0, f64::max);
+        let cell = longest / res as f64;
+        // The tolerance keeps rounding in the ratio from adding a cell.
+        let cells: [usize; 3] =
+            std::array::from_fn(|a| ((len[a] / longest * res as f64) * (1.0 - 1e-12)).ceil().max(1.0) as usize);
+        let points = cells.map(|n| n + 3);
+        let coords: [Vec<f32>; 3] = std::array::from_fn(|a| {
+            (0..points[a]).map(|p| (opts.lo[a] + (p as f64 - 1.0) * cell) as f32).collect()
+        });
+        let magnitude = coords.iter().flat_map(|c| [c[0], c[c.len() - 1]]).map(f32::abs).fold(0.0, f32::max);
+        if !magnitude.is_finite() {
+            return Err(McError::BadBox);
+        }
+        // Vertices EDGE_MARGIN from a corner must differ from it in f32.
+        let ulp = f32::from_bits(magnitude.to_bits() + 1) - magnitude;
+        if EDGE_MARGIN * cell < 2.0 * ulp as f64 {
+            return Err(McError::Precision { cell, magnitude: magnitude as f64 });
+        }
+        let blocks = cells.map(|n| n.div_ceil(BLOCK));
+        let mut grid = Grid {
+            cells,
+            points,
+            cell,
+            coords,
+            iso: opts.iso,
+            blocks,
+            regions: Vec::new(),
+            words: points[0].div_ceil(64),
+        };
+        grid.regions = grid.classify_blocks(field);
+        Ok(grid)
+    }
+
+    /// The region of every block, x fastest.
+    fn classify_blocks<F: Field + ?Sized>(&self, field: &F) -> Vec<Region> {
+        let mut leaves = Vec::new();
+        self.classify_range(field, [0; 3], self.blocks, &mut leaves);
+        let [bx, by, _] = self.blocks;
+        let mut regions = vec![Region::Mixed; self.blocks.iter().product()];
+        for (b0, b1, r) in leaves {
+            for z in b0[2]..b1[2] {
+                for y in b0[1]..b1[1] {
+                    regions[(z * by + y) * bx + b0[0]..(z * by + y) * bx + b1[0]].fill(r);
+                }
+            }
+        }
+        regions
+    }
+
+    /// Classifies blocks `b0..b1`, splitting mixed ranges in two along their longest axis.
+    #[allow(clippy::type_complexity)]
+    fn classify_range<F: Field + ?Sized>(
+        &self,
+        field: &F,
+        b0: [usize; 3],
+        b1: [usize; 3],
+        out: &mut Vec<([usize; 3], [usize; 3], Region)>,
+    ) {
+        let lo = std::array::from_fn(|a| self.coords[a][b0[a] * BLOCK + 1]);
+        let hi = std::array::from_fn(|a| self.coords[a][(b1[a] * BLOCK).min(self.cells[a]) + 1]);
+        let region = field.classify(lo, hi, self.iso);
+        let size: [usize; 3] = std::array::from_fn(|a| b1[a] - b0[a]);
+        if region != Region::Mixed || size == [1, 1, 1] {
+            out.push((b0, b1, region));
+            return;
+        }
+        let axis = (0..3).max_by_key(|&a| size[a]).unwrap_or(0);
+        let mid = (b0[axis] + b1[axis]) / 2;
+        let (mut m1, mut m0) = (b1, b0);
+        m1[axis] = mid;
+        m0[axis] = mid;
+        if size.iter().product::<usize>() > 64 {
+            let mut other = Vec::new();
+            rayon::join(|| self.classify_range(field, b0, m1, out), || self.classify_range(field, m0, b1, &mut other));
+            out.append(&mut other);
+        } else {
+            self.classify_range(field, b0, m1, out);
+            self.classify_range(field, m0, b1, out);
+        }
+    }
+
+    /// The blocks along one axis that contain grid point `i`: one, or two on a block boundary.
+    fn blocks_at(&self, axis: usize, i: usize) -> std::ops::RangeInclusive<usize> {
+        let last = self.blocks[axis] - 1;
+        let hi = (i / BLOCK).min(last);
+        let lo = if i.is_multiple_of(BLOCK) && i > 0 { i / BLOCK - 1 } else { hi };
+        lo..=hi
+    }
+
+    /// An empty plane: all outside, nothing evaluated.
+    fn plane(&self) -> Plane {
+        let bits = self.words * self.points[1];
+        Plane { values: Vec::new(), inside: vec![0; bits], known: vec![0; bits] }
+    }
+
+    /// Samples plane `z` (not padding): evaluates the points of mixed blocks and marks the
+    /// others by their block's sign.
+    fn sample_plane<F: Field + ?Sized>(&self, field: &F, z: usize, plane: &mut Plane, pts: &mut Points) {
+        let [nx, ny, _] = self.cells;
+        let [bx, by, _] = self.blocks;
+        plane.values.resize(self.points[0] * self.points[1], 0.0);
+        plane.inside.fill(0);
+        plane.known.fill(0);
+        pts.clear();
+        let combine = |a: Region, b: Region| match (a, b) {
+            (Region::Mixed, _) | (_, Region::Mixed) => Region::Mixed,
+            (Region::Inside, _) | (_, Region::Inside) => Region::Inside,
+            _ => Region::Outside,
+        };
+        // Block columns' regions on this plane, then on each row.
+        let mut columns = vec![Region::Outside; bx * by];
+        for bz in self.blocks_at(2, z - 1) {
+            for (c, r) in columns.iter_mut().zip(&self.regions[bz * bx * by..(bz + 1) * bx * by]) {
+                *c = combine(*c, *r);
+            }
+        }
+        let mut row = vec![Region::Outside; bx];
+        for iy in 0..=ny {
+            row.fill(Region::Outside);
+            for yb in self.blocks_at(1, iy) {
+                for (c, r) in row.iter_mut().zip(&columns[yb * bx..(yb + 1) * bx]) {
+                    *c = combine(*c, *r);
+                }
+            }
+            let bits = &mut plane.inside[(iy + 1) * self.words..(iy + 2) * self.words];
+            for b in 0..bx {
+                // Grid points start..end of this row belong to block b (the first also to b - 1).
+                let start = b * BLOCK;
+                let end = if b + 1 == bx { nx + 1 } else { start + BLOCK };
+                let first_mixed = b > 0 && row[b - 1] == Region::Mixed;
+                match row[b] {
+                    Region::Mixed => (start..end).for_each(|ix| pts.push(self, ix + 1, iy + 1, z)),
+                    r => {
+                        let from = if first_mixed {
+                            pts.push(self, start + 1, iy + 1, z);
+                            start + 1
+                        } else {
+                            start
+                        };
+                        if r == Region::Inside {
+                            set_bits(bits, from + 1, end + 1);
+                        }
+                    }
+                }
+            }
+        }
+        pts.values.resize(pts.index.len(), 0.0);
+        field.eval_batch(&pts.xs, &pts.ys, &pts.zs, &mut pts.values);
+        let width = self.points[0];
+        for (&i, &v) in pts.index.iter().zip(&pts.values) {
+            plane.values[i] = v;
+            let (x, y) = (i % width, i / width);
+            let bit = 1u64 << (x % 64);
+            plane.known[y * self.words + x / 64] |= bit;
+            if v >= self.iso {
+                plane.inside[y * self.words + x / 64] |= bit;
+            }
+        }
+    }
+
+    fn point(&self, x: usize, y: usize, z: usize) -> [f32; 3] {
+        [self.coords[0][x], self.coords[1][y], self.coords[2][z]]
+    }
+
+    fn is_padding(&self, axis: usize, p: usize) -> bool {
+        p == 0 || p == self.points[axis] - 1
+    }
+}
+
+/// Sets bits `from..to`.
+fn set_bits(bits: &mut [u64], from: usize, to: usize) {
+    let mut i = from;
+    while i < to {
+        let n = (64 - i % 64).min(to - i);
+        bits[i / 64] |= (!0u64 >> (64 - n)) << (i % 64);
+        i += n;
+    }
+}
+
+/// One plane of samples. `values` holds the evaluated points (`known`); the others are known
+/// by sign only: inside reads as +inf, outside as NaN, so every reader sees the same value.
+#[derive(Clone)]
+struct Plane {
+    values: Vec<f32>,
+    inside: Vec<u64>,
+    known: Vec<u64>,
+}
+
+impl Plane {
+    fn bit(bits: &[u64], words: usize, x: usize, y: usize) -> bool {
+        bits[y * words + x / 64] >> (x % 64) & 1 == 1
+    }
+
+    fn value(&self, grid: &Grid, x: usize, y: usize) -> f32 {
+        if Plane::bit(&self.known, grid.words, x, y) {
+            self.values[y * grid.points[0] + x]
+        } else if Plane::bit(&self.inside, grid.words, x, y) {
+            f32::INFINITY
+        } else {
+            f32::NAN
+        }
+    }
+
+    fn row(&self, words: usize, y: usize) -> &[u64] {
+        &self.inside[y * words..(y + 1) * words]
+    }
+}
+
+/// Points gathered for one batch evaluation, with where their values go.
+#[derive(Default)]
+struct Points {
+    xs: Vec<f32>,
+    ys: Vec<f32>,
+    zs: Vec<f32>,
+    values: Vec<f32>,
+    index: Vec<usize>,
+}
+
+impl Points {
+    fn clear(&mut self) {
+        self.xs.clear();
+        self.ys.clear();
+        self.zs.clear();
+        self.index.clear();
+    }
+
+    fn push(&mut self, grid: &Grid, x: usize, y: usize, z: usize) {
+        let p = grid.point(x, y, z);
+        self.push_at(p, y * grid.points[0] + x);
+    }
+
+    fn push_at(&mut self, p: [f32; 3], index: usize) {
+        self.xs.push(p[0]);
+        self.ys.push(p[1]);
+        self.zs.push(p[2]);
+        self.index.push(index);
+    }
+
+    fn eval<F: Field + ?Sized>(&mut self, field: &F) {
+        self.values.resize(self.xs.len(), 0.0);
+        field.eval_batch(&self.xs, &self.ys, &self.zs, &mut self.values);
+    }
+}
+
+/// A vertex to place on a crossing edge: from its inside corner `a` to its outside corner `b`,
+/// with `f - iso` there.
+struct Job {
+    a: [f32; 3],
+    b: [f32; 3],
+    ga: f64,
+    gb: f64,
+    /// The outside corner is padding: the vertex closes the solid at the grid's face.
+    padding: bool,
+}
+
+/// The search bracket `t_in..t_out` along an edge, with `f - iso` at its ends.
+#[derive(Clone, Copy)]
+struct Bracket {
+    t_in: f64,
+    t_out: f64,
+    g_in: f64,
+    g_out: f64,
+    /// The end that moved last: +1 inside, -1 outside (for the Illinois halving).
+    last: i8,
+}
+
+impl Bracket {
+    /// The regula-falsi point, or the midpoint where the ends give no usable line.
+    fn estimate(&self) -> f64 {
+        let (g_in, g_out) = (self.g_in, self.g_out);
+        if g_in.is_finite() && g_out.is_finite() && g_in - g_out > 0.0 {
+            (self.t_in + (self.t_out - self.t_in) * g_in / (g_in - g_out)).clamp(self.t_in, self.t_out)
+        } else {
+            0.5 * (self.t_in + self.t_out)
+        }
+    }
+
+    /// The next point to evaluate: strictly inside the bracket.
+    fn probe(&self) -> f64 {
+        let t = self.estimate();
+        if t > self.t_in && t < self.t_out {
+            t
+        } else {
+            0.5 * (self.t_in + self.t_out)
+        }
+    }
+
+    fn update(&mut self, t: f64, g: f64) {
+        if g >= 0.0 {
+            if self.last == 1 {
+                self.g_out *= 0.5;
+            }
+            (self.t_in, self.g_in, self.last) = (t, g, 1);
+        } else {
+            if self.last == -1 {
+                self.g_in *= 0.5;
+            }
+            (self.t_out, self.g_out, self.last) = (t, g, -1);
+        }
+    }
+}
+
+fn lerp(a: [f32; 3], b: [f32; 3], t: f64) -> [f32; 3] {
+    std::array::from_fn(|k| (a[k] as f64 + t * (b[k] as f64 - a[k] as f64)) as f32)
+}
+
+fn normalize(v: [f64; 3]) -> Option<[f32; 3]> {
+    let len = v.iter().map(|c| c * c).sum::<f64>().sqrt();
+    (len > 0.0 && len.is_finite()).then(|| v.map(|c| (c / len) as f32))
+}
+
+/// Vertex indices of a plane's in-plane edges (x and y) or of a slab's z edges, by point
+/// index; meaningful only on crossing edges.
+struct EdgeIndex {
+    x: Vec<u32>,
+    y: Vec<u32>,
+}
+
+/// Marks a vertex index as the `k`-th in-plane vertex of the next chunk's first plane.
+const NEXT_CHUNK: u32 = 1 << 31;
+/// Marks a vertex index as the `k`-th centre vertex of the chunk.
+const CENTRE: u32 = 1 << 31;
+
+/// What one chunk of slabs produced. Its first vertices are those of its first plane's in-plane
+/// edges, in scan order, which is how the chunk before refers to them.
+#[derive(Default)]
+struct Chunk {
+    positions: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    colors: Vec<[f32; 3]>,
+    /// Loops: vertex indices, their cell edges, and each loop's length.
+    loop_verts: Vec<u32>,
+    loop_edges: Vec<u8>,
+    loop_lens: Vec<u8>,
+    triangles: Vec<[u32; 3]>,
+    /// Loops that need a centre vertex, as (start, length) in `loop_verts`.
+    centres: Vec<(usize, usize)>,
+}
+
+struct Ctx<'a, F: ?Sized> {
+    field: &'a F,
+    grid: &'a Grid,
+    cancel: &'a AtomicBool,
+    triangles: &'a AtomicUsize,
+    limit: usize,
+}
+
+impl<F: Field + ?Sized> Ctx<'_, F> {
+    /// Meshes the cells of slabs `za..zb`, given their bounding planes.
+    fn chunk(&self, za: usize, zb: usize, first: &Plane, last: &Plane) -> Result<Chunk, McError> {
+        let g = self.grid;
+        let n = g.points[0] * g.points[1];
+        let index = || EdgeIndex { x: vec![0; n], y: vec![0; n] };
+        let (mut lo_idx, mut hi_idx, mut z_idx) = (index(), index(), vec![0u32; n]);
+        let mut out = Chunk::default();
+        let mut jobs = Vec::new();
+        let mut pts = Points::default();
+        let mut lo = first.clone();
+        let mut hi = g.plane();
+        self.plane_edges(&lo, za, &mut lo_idx, Some((&mut jobs, 0)));
+        self.place(&jobs, &mut out, &mut pts);
+        for z in za..zb {
+            check(self.cancel)?;
+            if z + 1 == zb {
+                hi = last.clone();
+            } else {
+                g.sample_plane(self.field, z + 1, &mut hi, &mut pts);
+            }
+            jobs.clear();
+            let base = out.positions.len();
+            self.z_edges(&lo, &hi, z, &mut z_idx, &mut jobs, base);
+            let next = (z + 1 < zb).then_some((&mut jobs, base));
+            self.plane_edges(&hi, z + 1, &mut hi_idx, next);
+            self.place(&jobs, &mut out, &mut pts);
+            let before = out.loop_lens.len();
+            self.cells(&lo, &hi, &lo_idx, &hi_idx, &z_idx, &mut out);
+            let added: usize = out.loop_lens[before..].iter().map(|&l| l as usize - 2).sum();
+            if self.triangles.fetch_add(added, Ordering::Relaxed) + added > self.limit {
+                return Err(McError::TooManyTriangles { limit: self.limit });
+            }
+            std::mem::swap(&mut lo, &mut hi);
+            std::mem::swap(&mut lo_idx, &mut hi_idx);
+        }
+        Ok(out)
+    }
+
+    /// Numbers the crossing in-plane edges of plane `z` in scan order (rows, then x edges
+    /// before y edges, by x): as new vertices from `base` with a job each, or, without `jobs`,
+    /// as the next chunk's.
+    fn plane_edges(&self, plane: &Plane, z: usize, idx: &mut EdgeIndex, mut jobs: Option<(&mut Vec<Job>, usize)>) {
+        let g = self.grid;
+        let (w, width) = (g.words, g.points[0]);
+        let mut k = 0u32;
+        let mut number = |axis: usize, x: usize, y: usize, jobs: &mut Option<(&mut Vec<Job>, usize)>| -> u32 {
+            let (x1, y1) = if axis == 0 { (x + 1, y) } else { (x, y + 1) };
+            let id = match jobs {
+                Some((jobs, base)) => {
+                    let id = (*base + jobs.len()) as u32;
+                    let padding = g.is_padding(axis, if axis == 0 { x } else { y })
+                        || g.is_padding(axis, if axis == 0 { x1 } else { y1 });
+                    jobs.push(self.job(plane.value(g, x, y), plane.value(g, x1, y1), g.point(x, y, z), g.point(x1, y1, z), padding));
+                    id
+                }
+                None => NEXT_CHUNK | k,
+            };
+            k += 1;
+            id
+        };
+        for y in 0..g.points[1] {
+            let row = plane.row(w, y);
+            for_each_bit(row, |i| row_bit_shift(row, i), |x| {
+                idx.x[y * width + x] = number(0, x, y, &mut jobs);
+            });
+            if y + 1 < g.points[1] {
+                let next = plane.row(w, y + 1);
+                for_each_bit(row, |i| next[i], |x| {
+                    idx.y[y * width + x] = number(1, x, y, &mut jobs);
+                });
+            }
+        }
+    }
+
+    /// Numbers the crossing z edges between planes `z` and `z + 1` as new vertices from `base`.
+    fn z_edges(&self, lo: &Plane, hi: &Plane, z: usize, idx: &mut [u32], jobs: &mut Vec<Job>, base: usize) {
+        let g = self.grid;
+        let padding = g.is_padding(2, z) || g.is_padding(2, z + 1);
+        for y in 0..g.points[1] {
+            let next = hi.row(g.words, y);
+            for_each_bit(lo.row(g.words, y), |i| next[i], |x| {
+                idx[y * g.points[0] + x] = (base + jobs.len()) as u32;
+                jobs.push(self.job(lo.value(g, x, y), hi.value(g, x, y), g.point(x, y, z), g.point(x, y, z + 1), padding));
+            });
+        }
+    }
+
+    fn job(&self, va: f32, vb: f32, pa: [f32; 3], pb: [f32; 3], padding: bool) -> Job {
+        let iso = self.grid.iso as f64;
+        let (ga, gb) = (va as f64 - iso, vb as f64 - iso);
+        if ga >= 0.0 {
+            Job { a: pa, b: pb, ga, gb, padding }
+        } else {
+            Job { a: pb, b: pa, ga: gb, gb: ga, padding }
+        }
+    }
+
+    /// Places the vertices of `jobs` and appends them, with normals and colours, to `out`.
+    fn place(&self, jobs: &[Job], out: &mut Chunk, pts: &mut Points) {
+        let g = self.grid;
+        let inner: Vec<usize> = (0..jobs.len()).filter(|&j| !jobs[j].padding).collect();
+        let mut brackets: Vec<Bracket> = inner
+            .iter()
+            .map(|&j| Bracket { t_in: 0.0, t_out: 1.0, g_in: jobs[j].ga, g_out: jobs[j].gb, last: 0 })
+            .collect();
+        let mut ts = vec![0.0; inner.len()];
+        for _ in 0..REFINE_STEPS {
+            pts.clear();
+            for ((&j, b), t) in inner.iter().zip(&brackets).zip(&mut ts) {
+                *t = b.probe();
+                pts.push_at(lerp(jobs[j].a, jobs[j].b, *t), j);
+            }
+            pts.eval(self.field);
+            for ((b, &t), &v) in brackets.iter_mut().zip(&ts).zip(&pts.values) {
+                b.update(t, v as f64 - g.iso as f64);
+            }
+        }
+        let start = out.positions.len();
+        for job in jobs {
+            // Padding vertices stay EDGE_MARGIN outside the grid; inner ones are set below.
+            out.positions.push(lerp(job.a, job.b, EDGE_MARGIN));
+            out.normals.push(normalize(std::array::from_fn(|k| job.b[k] as f64 - job.a[k] as f64)).unwrap_or([0.0; 3]));
+        }
+        pts.clear();
+        for (&j, b) in inner.iter().zip(&brackets) {
+            let t = b.estimate().clamp(EDGE_MARGIN, 1.0 - EDGE_MARGIN);
+            out.positions[start + j] = lerp(jobs[j].a, jobs[j].b, t);
+            pts.push_at(out.positions[start + j], j);
+        }
+        let mut grads = vec![[0f32; 3]; inner.len()];
+        self.field.gradient_batch(&pts.xs, &pts.ys, &pts.zs, (g.cell / 8.0) as f32, &mut grads);
+        for (&j, grad) in inner.iter().zip(&grads) {
+            if let Some(n) = normalize(grad.map(|c| -(c as f64))) {
+                out.normals[start + j] = n;
+            }
+        }
+        if !self.field.has_color() {
+            return;
+        }
+        // Colour just inside the surface, or at the bracket's inside end where that is not inside.
+        pts.clear();
+        for &j in &inner {
+            let (p, n) = (out.positions[start + j], out.normals[start + j]);
+            pts.push_at(std::array::from_fn(|k| p[k] - n[k] * (g.cell / 16.0) as f32), j);
+        }
+        pts.eval(self.field);
+        let mut at: Vec<[f32; 3]> = jobs.iter().map(|job| job.a).collect();
+        for (i, (&j, b)) in inner.iter().zip(&brackets).enumerate() {
+            at[j] = if pts.values[i] >= g.iso {
+                [pts.xs[i], pts.ys[i], pts.zs[i]]
+            } else {
+                lerp(jobs[j].a, jobs[j].b, b.t_in)
+            };
+        }
+        let [xs, ys, zs]: [Vec<f32>; 3] = std::array::from_fn(|k| at.iter().map(|p| p[k]).collect());
+        let mut colors = vec![[0f32; 3]; jobs.len()];
+        self.field.color_batch(&xs, &ys, &zs, &mut colors);
+        out.colors.extend(colors.iter().map(|c| c.map(|v| if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) })));
+    }
+
+    /// Extracts the loops of the crossing cells of the slab between `lo` and `hi`.
+    fn cells(&self, lo: &Plane, hi: &Plane, lo_idx: &EdgeIndex, hi_idx: &EdgeIndex, z_idx: &[u32], out: &mut Chunk) {
+        let g = self.grid;
+        let (w, width) = (g.words, g.points[0]);
+        let t = tables();
+        let planes = [lo, hi];
+        let iso = g.iso as f64;
+        for y in 0..g.points[1] - 1 {
+            let rows = [lo.row(w, y), lo.row(w, y + 1), hi.row(w, y), hi.row(w, y + 1)];
+            // Per word: points where all four rows are inside, and where any is.
+            let all = |i: usize| if i < w { rows.iter().fold(!0u64, |m, r| m & r[i]) } else { 0 };
+            let any = |i: usize| if i < w { rows.iter().fold(0u64, |m, r| m | r[i]) } else { 0 };
+            // Cell x is crossing unless its corners at x and x + 1 all agree.
+            let mixed = |i: usize| {
+                let all_in = all(i) & (all(i) >> 1 | all(i + 1) << 63);
+                let any_in = any(i) | any(i) >> 1 | any(i + 1) << 63;
+                !all_in & any_in
+            };
+            for_each_word(w, mixed, |x| {
+                let corner = |c: usize| (x + (c & 1), y + (c >> 1 & 1), planes[c >> 2]);
+                let case = (0..8).fold(0u8, |m, c| {
+                    let (cx, cy, p) = corner(c);
+                    m | (Plane::bit(&p.inside, w, cx, cy) as u8) << c
+                });
+                let gv = |c: u8| {
+                    let (cx, cy, p) = corner(c as usize);
+                    p.value(g, cx, cy) as f64 - iso
+                };
+                let mut joined = 0u8;
+                let amb = t.ambiguous[case as usize];
+                for (f, k) in FACE_CORNERS.iter().enumerate().filter(|(f, _)| amb >> f & 1 == 1) {
+                    // The asymptotic decider: the inside corners join across the face where
+                    // the bilinear saddle is inside, i.e. where g_a g_c >= g_b g_d.
+                    let [a, b, c, d] = if case >> k[0] & 1 == 1 { *k } else { [k[1], k[2], k[3], k[0]] };
+                    if gv(a) * gv(c) >= gv(b) * gv(d) {
+                        joined |= 1 << f;
+                    }
+                }
+                for l in t.loops(case, joined).iter() {
+                    for &e in l {
+                        let [c0, _] = EDGE_CORNERS[e as usize];
+                        let (cx, cy, _) = corner(c0 as usize);
+                        let i = cy * width + cx;
+                        let by_plane = if c0 >> 2 == 0 { lo_idx } else { hi_idx };
+                        out.loop_verts.push(match e / 4 {
+                            0 => by_plane.x[i],
+                            1 => by_plane.y[i],
+                            _ => z_idx[i],
+                        });
+                        out.loop_edges.push(e);
+                    }
+                    out.loop_lens.push(l.len() as u8);
+                }
+            });
+        }
+    }
+
+    /// Joins the chunks into one mesh: renumbers vertices, triangulates loops, adds centre
+    /// vertices.
+    fn assemble(&self, parts: &mut [Chunk]) -> Mesh {
+        let mut offsets = Vec::with_capacity(parts.len() + 1);
+        let mut total = 0usize;
+        for p in parts.iter() {
+            offsets.push(total);
+            total += p.positions.len();
+        }
+        offsets.push(total);
+        let mut mesh = Mesh::default();
+        for p in parts.iter_mut() {
+            mesh.positions.append(&mut p.positions);
+            mesh.normals.append(&mut p.normals);
+            mesh.colors.append(&mut p.colors);
+        }
+        let positions = &mesh.positions;
+        parts.par_iter_mut().enumerate().for_each(|(c, p)| {
+            for v in &mut p.loop_verts {
+                *v = if *v & NEXT_CHUNK != 0 {
+                    (offsets[c + 1] + (*v & !NEXT_CHUNK) as usize) as u32
+                } else {
+                    (offsets[c] + *v as usize) as u32
+                };
+            }
+            let mut start = 0;
+            for &len in &p.loop_lens {
+                let len = len as usize;
+                let (verts, edges) = (&p.loop_verts[start..start + len], &p.loop_edges[start..start + len]);
+                if !triangulate(edges, verts, positions, &mut p.triangles) {
+                    let k = p.centres.len() as u32;
+                    p.triangles.extend((0..len).map(|i| [CENTRE | k, verts[i], verts[(i + 1) % len]]));
+                    p.centres.push((start, len));
+                }
+                start += len;
+            }
+        });
+        let mut centre_base = mesh.positions.len();
+        for p in parts.iter_mut() {
+            for tri in &mut p.triangles {
+                for v in tri.iter_mut() {
+                    if *v & CENTRE != 0 {
+                        *v = (centre_base + (*v & !CENTRE) as usize) as u32;
+                    }
+                }
+            }
+            centre_base += p.centres.len();
+            mesh.triangles.append(&mut p.triangles);
+        }
+        let loops: Vec<&[u32]> = parts.iter().flat_map(|p| p.centres.iter().map(|&(s, l)| &p.loop_verts[s..s + l])).collect();
+        self.add_centres(&loops, &mut mesh);
+        mesh
+    }
+
+    /// Appends a vertex for each loop: at the loop's centroid, moved onto the surface by Newton
+    /// steps kept within the loop's bounding box, with the loop's mean colour.
+    fn add_centres(&self, loops: &[&[u32]], mesh: &mut Mesh) {
+        if loops.is_empty() {
+            return;
+        }
+        let mean = |l: &[u32], of: &[[f32; 3]]| -> [f64; 3] {
+            std::array::from_fn(|k| l.iter().map(|&v| of[v as usize][k] as f64).sum::<f64>() / l.len() as f64)
+        };
+        let bounds: Vec<([f32; 3], [f32; 3])> = loops
+            .iter()
+            .map(|l| {
+                let p = |v: &u32| mesh.positions[*v as usize];
+                l.iter().fold((p(&l[0]), p(&l[0])), |(lo, hi), v| {
+                    (std::array::from_fn(|k| lo[k].min(p(v)[k])), std::array::from_fn(|k| hi[k].max(p(v)[k])))
+                })
+            })
+            .collect();
+        let mut at: Vec<[f32; 3]> = loops.iter().map(|l| mean(l, &mesh.positions).map(|c| c as f32)).collect();
+        let mut pts = Points::default();
+        let mut grads = vec![[0f32; 3]; loops.len()];
+        let step = (self.grid.cell / 8.0) as f32;
+        for newton in 0..=REFINE_STEPS {
+            pts.clear();
+            at.iter().enumerate().for_each(|(i, p)| pts.push_at(*p, i));
+            self.field.gradient_batch(&pts.xs, &pts.ys, &pts.zs, step, &mut grads);
+            if newton == REFINE_STEPS {
+                break;
+            }
+            pts.eval(self.field);
+            for (i, p) in at.iter_mut().enumerate() {
+                let gr = grads[i].map(|c| c as f64);
+                let len2: f64 = gr.iter().map(|c| c * c).sum();
+                let s = (pts.values[i] as f64 - self.grid.iso as f64) / len2;
+                if s.is_finite() {
+                    let (lo, hi) = bounds[i];
+                    *p = std::array::from_fn(|k| ((p[k] as f64 - s * gr[k]) as f32).clamp(lo[k], hi[k]));
+                }
+            }
+        }
+        for (i, l) in loops.iter().enumerate() {
+            let n = normalize(grads[i].map(|c| -(c as f64)))
+                .or_else(|| normalize(mean(l, &mesh.normals)))
+                .unwrap_or([0.0, 0.0, 1.0]);
+            mesh.positions.push(at[i]);
+            mesh.normals.push(n);
+            if self.field.has_color() {
+                let c = mean(l, &mesh.colors).map(|c| c as f32);
+                mesh.colors.push(c);
+            }
+        }
+    }
+}
+
+/// The bits of `row` shifted down by one, word `i`: bit x says whether point x + 1 is inside.
+fn row_bit_shift(row: &[u64], i: usize) -> u64 {
+    row[i] >> 1 | row.get(i + 1).map_or(0, |v| v << 63)
+}
+
+/// Calls `f(x)` for each bit x where `row` and `other` differ.
+fn for_each_bit(row: &[u64], other: impl Fn(usize) -> u64, mut f: impl FnMut(usize)) {
+    for_each_word(row.len(), |i| row[i] ^ other(i), &mut f);
+}
+
+/// Calls `f(x)` for each set bit x of the words `word(0..words)`.
+fn for_each_word(words: usize, word: impl Fn(usize) -> u64, mut f: impl FnMut(usize)) {
+    for i in 0..words {
+        let mut bits = word(i);
+        while bits != 0 {
+            f(i * 64 + bits.trailing_zeros() as usize);
+            bits &= bits - 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::topology::{area, check_finite, components, euler_characteristic, is_closed_manifold, volume};
+    use proptest::prelude::*;
+    use std::f64::consts::PI;
+
+    fn mesh_of<F: Field + ?Sized>(field: &F, lo: [f64; 3], hi: [f64; 3], res: usize) -> Mesh {
+        marching_cubes(field, &McOptions::new(lo, hi, res), &AtomicBool::new(false)).unwrap()
+    }
+
+    /// A closed, outward, finite mesh; returns its volume.
+    fn assert_solid(m: &Mesh) -> f64 {
+        is_closed_manifold(m).unwrap();
+        check_finite(m).unwrap();
+        assert_eq!(m.normals.len(), m.positions.len());
+        let v = volume(m);
+        assert!(m.triangles.is_empty() || v > 0.0, "volume {v}");
+        v
+    }
+
+    fn assert_near(got: f64, want: f64, rel: f64, what: &str) {
+        assert!((got - want).abs() <= rel * want.abs(), "{what}: got {got}, want {want}");
+    }
+
+    fn len(p: [f32; 3]) -> f32 {
+        (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()
+    }
+
+    fn sphere(p: [f32; 3]) -> f32 {
+        5.0 - len(p)
+    }
+
+    #[test]
+    fn sphere_is_accurate() {
+        let m = mesh_of(&FnField::new(sphere), [-6.0; 3], [6.0; 3], 128);
+        let v = assert_solid(&m);
+        assert_near(v, 4.0 / 3.0 * PI * 125.0, 0.01, "volume");
+        assert_near(area(&m), 4.0 * PI * 25.0, 0.01, "area");
+        assert_eq!(euler_characteristic(&m), 2);
+        let cell = 12.0 / 128.0;
+        for (p, n) in m.positions.iter().zip(&m.normals) {
+            assert!(sphere(*p).abs() < 1e-3 * cell, "vertex {p:?} is {} off", sphere(*p));
+            let r = len(*p);
+            let radial = (p[0] * n[0] + p[1] * n[1] + p[2] * n[2]) / r;
+            assert!(radial > 0.999, "normal {n:?} at {p:?}");
+        }
+    }
+
+    fn block(p: [f32; 3]) -> f32 {
+        (4.0 - p[0].abs()).min(3.0 - p[1].abs()).min(2.0 - p[2].abs())
+    }
+
+    #[test]
+    fn block_is_accurate() {
+        let m = mesh_of(&FnField::new(block), [-4.5, -3.5, -2.5], [4.5, 3.5, 2.5], 128);
+        let v = assert_solid(&m);
+        assert_near(v, 192.0, 0.01, "volume");
+        assert_near(area(&m), 208.0, 0.01, "area");
+        assert_eq!(euler_characteristic(&m), 2);
+    }
+
+    #[test]
+    fn torus_is_accurate() {
+        let torus = |p: [f32; 3]| 2.0 - (((p[0] * p[0] + p[1] * p[1]).sqrt() - 5.0).powi(2) + p[2] * p[2]).sqrt();
+        let m = mesh_of(&FnField::new(torus), [-7.5, -7.5, -2.5], [7.5, 7.5, 2.5], 128);
+        let v = assert_solid(&m);
+        assert_near(v, 2.0 * PI * PI * 5.0 * 4.0, 0.01, "volume");
+        assert_near(area(&m), 4.0 * PI * PI * 10.0, 0.01, "area");
+        assert_eq!(euler_characteristic(&m), 0);
+        assert_eq!(components(&m), 1);
+    }
+
+    #[test]
+    fn touching_spheres() {
+        let two = |p: [f32; 3]| sphere([p[0] - 5.0, p[1], p[2]]).max(sphere([p[0] + 5.0, p[1], p[2]]));
+        let m = mesh_of(&FnField::new(two), [-10.5, -5.5, -5.5], [10.5, 5.5, 5.5], 128);
+        let v = assert_solid(&m);
+        assert_near(v, 2.0 * 4.0 / 3.0 * PI * 125.0, 0.01, "volume");
+        assert_near(area(&m), 2.0 * 4.0 * PI * 25.0, 0.01, "area");
+    }
+
+    #[test]
+    fn thin_plates() {
+        let (lo, hi) = ([-4.5, -4.5, -0.5], [4.5, 4.5, 0.5]);
+        // The square [-4, 4]^2 grown by r = 0.125 (under two cells): Steiner's formulas.
+        let r = 0.125f32;
+        let rounded = move |p: [f32; 3]| {
+            let (dx, dy) = ((p[0].abs() - 4.0).max(0.0), (p[1].abs() - 4.0).max(0.0));
+            r - (dx * dx + dy * dy + p[2] * p[2]).sqrt()
+        };
+        let m = mesh_of(&FnField::new(rounded), lo, hi, 128);
+        let r = r as f64;
+        assert_near(assert_solid(&m), 128.0 * r + 16.0 * PI * r * r + 4.0 / 3.0 * PI * r.powi(3), 0.01, "volume");
+        assert_near(area(&m), 128.0 + 32.0 * PI * r + 4.0 * PI * r * r, 0.01, "area");
+        // Sharp-edged, and thinner than a cell: one layer of samples inside, still closed.
+        let sharp = |p: [f32; 3]| (4.0 - p[0].abs()).min(4.0 - p[1].abs()).min(0.015 - p[2].abs());
+        let m = mesh_of(&FnField::new(sharp), lo, hi, 128);
+        assert_solid(&m);
+        assert_eq!(components(&m), 1);
+        assert_eq!(euler_characteristic(&m), 2);
+    }
+
+    #[test]
+    fn block_with_a_hole() {
+        let holed = |p: [f32; 3]| {
+            let b = (4.0 - p[0].abs()).min(4.0 - p[1].abs()).min(2.0 - p[2].abs());
+            b.min((p[0] * p[0] + p[1] * p[1]).sqrt() - 2.0)
+        };
+        let m = mesh_of(&FnField::new(holed), [-4.5, -4.5, -2.5], [4.5, 4.5, 2.5], 128);
+        let v = assert_solid(&m);
+        assert_near(v, 256.0 - 16.0 * PI, 0.01, "volume");
+        assert_near(area(&m), 2.0 * (64.0 - 4.0 * PI) + 128.0 + 16.0 * PI, 0.01, "area");
+        assert_eq!(euler_characteristic(&m), 0);
+    }
+
+    /// Period shorter than a few cells: ambiguous faces everywhere.
+    #[test]
+    fn checkerboard_fields_stay_manifold() {
+        let f = |p: [f32; 3]| p[0].sin() * p[1].sin() * p[2].sin();
+        for res in [5, 8, 13, 29, 64] {
+            let m = mesh_of(&FnField::new(f), [0.3; 3], [20.3; 3], res);
+            assert_solid(&m);
+        }
+        let g = |p: [f32; 3]| (3.0 * p[0]).sin() + (3.1 * p[1]).sin() * (2.9 * p[2]).cos() - 0.2;
+        assert_solid(&mesh_of(&FnField::new(g), [-3.0; 3], [3.0, 2.0, 3.0], 17));
+    }
+
+    #[test]
+    fn colours_come_from_inside() {
+        const RED: [f32; 3] = [1.0, 0.0, 0.0];
+        let f = FnField::new(sphere).with_color(|p| if sphere(p) >= 0.0 { RED } else { [0.0, 7.0, -3.0] });
+        for (lo, hi) in [([-6.0; 3], [6.0; 3]), ([-4.0; 3], [4.0; 3])] {
+            let m = mesh_of(&f, lo, hi, 40);
+            assert_solid(&m);
+            assert_eq!(m.colors.len(), m.positions.len());
+            assert!(m.colors.iter().all(|&c| c == RED));
+        }
+    }
+
+    /// A sphere cut by the box is closed by caps on the box faces, just outside them.
+    #[test]
+    fn box_cuts_are_capped() {
+        let m = mesh_of(&FnField::new(sphere), [-4.0; 3], [4.0; 3], 64);
+        let v = assert_solid(&m);
+        assert!(v < 512.0 && v > 400.0, "volume {v}");
+        let cap = 4.0 + EDGE_MARGIN as f32 * 8.0 / 64.0;
+        assert!(m.positions.iter().any(|p| (p[0] - cap).abs() < 1e-5));
+        let full = mesh_of(&FnField::new(|_| 1.0), [0.0; 3], [1.0, 2.0, 3.0], 12);
+        assert_near(assert_solid(&full), 6.0, 0.01, "full box");
+        assert_eq!(euler_characteristic(&full), 2);
+    }
+
+    #[test]
+    fn empty_and_nan_fields() {
+        for f in [|_: [f32; 3]| -1.0, |_: [f32; 3]| f32::NAN] {
+            let m = mesh_of(&FnField::new(f), [-1.0; 3], [1.0; 3], 16);
+            assert!(m.positions.is_empty() && m.triangles.is_empty());
+        }
+        // NaN over half of a sphere: the other half is closed where NaN begins.
+        let half = |p: [f32; 3]| if p[0] > 0.3 { f32::NAN } else { sphere(p) };
+        assert_solid(&mesh_of(&FnField::new(half), [-6.0; 3], [6.0; 3], 32));
+        let inf = |p: [f32; 3]| if p[0] > 0.0 { f32::INFINITY } else { sphere(p) };
+        assert_solid(&mesh_of(&FnField::new(inf), [-6.0; 3], [6.0; 3], 32));
+    }
+
+    #[test]
+    fn bad_options_are_errors() {
+        let f = FnField::new(sphere);
+        let run = |o: McOptions| marching_cubes(&f, &o, &AtomicBool::new(false)).map(|_| ());
+        let ok = McOptions::new([-6.0; 3], [6.0; 3], 8);
+        assert_eq!(run(McOptions { resolution: 0, ..ok.clone() }), Err(McError::Resolution(0)));
+        assert_eq!(run(McOptions { resolution: 1025, ..ok.clone() }), Err(McError::Resolution(1025)));
+        assert_eq!(run(McOptions { lo: [6.0; 3], hi: [-6.0; 3], ..ok.clone() }), Err(McError::BadBox));
+        assert_eq!(run(McOptions { hi: [6.0, -6.0, 6.0], ..ok.clone() }), Err(McError::BadBox));
+        assert_eq!(run(McOptions { lo: [f64::NAN; 3], ..ok.clone() }), Err(McError::BadBox));
+        assert_eq!(run(McOptions { hi: [f64::INFINITY; 3], ..ok.clone() }), Err(McError::BadBox));
+        assert_eq!(run(McOptions { hi: [1e300; 3], ..ok.clone() }), Err(McError::BadBox));
+        assert_eq!(run(McOptions { iso: f32::NAN, ..ok.clone() }), Err(McError::BadBox));
+        let far = McOptions::new([1e6; 3], [1e6 + 1.0; 3], 1024);
+        assert!(matches!(run(far), Err(McError::Precision { .. })));
+        let budget = McOptions { resolution: 64, max_triangles: 1000, ..ok.clone() };
+        assert_eq!(run(budget), Err(McError::TooManyTriangles { limit: 1000 }));
+        assert!(run(McOptions { resolution: 1, ..ok.clone() }).is_ok());
+        let cancelled = marching_cubes(&f, &ok, &AtomicBool::new(true));
+        assert_eq!(cancelled, Err(McError::Cancelled));
+    }
+
+    /// The sphere, with exact bounds over boxes if `prune`, counting evaluations.
+    struct Counted {
+        prune: bool,
+        evals: AtomicUsize,
+    }
+
+    impl Field for Counted {
+        fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+            self.evals.fetch_add(xs.len(), Ordering::Relaxed);
+            FnField::new(sphere).eval_batch(xs, ys, zs, out);
+        }
+
+        fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
+            let near: [f32; 3] = std::array::from_fn(|k| 0f32.clamp(lo[k], hi[k]));
+            let far: [f32; 3] = std::array::from_fn(|k| lo[k].abs().max(hi[k].abs()));
+            if !self.prune {
+                Region::Mixed
+            } else if 5.0 - len(far) >= iso {
+                Region::Inside
+            } else if 5.0 - len(near) < iso {
+                Region::Outside
+            } else {
+                Region::Mixed
+            }
+        }
+    }
+
+    #[test]
+    fn pruning_gives_the_dense_mesh() {
+        for (lo, hi, res) in [([-6.0; 3], [6.0; 3], 100), ([-4.0, -5.5, -3.0], [4.5, 5.5, 6.0], 77)] {
+            let run = |prune| {
+                let field = Counted { prune, evals: AtomicUsize::new(0) };
+                let m = mesh_of(&field, lo, hi, res);
+                (m, field.evals.into_inner())
+            };
+            let ((dense, all), (pruned, some)) = (run(false), run(true));
+            assert_solid(&dense);
+            assert!(dense == pruned, "meshes differ");
+            // Each vertex costs the same evaluations either way: the refinement and the
+            // gradient's six; the rest are grid samples.
+            let refined = dense.positions.iter().filter(|&&p| sphere(p).abs() < 1e-3).count();
+            let per_vertex = (REFINE_STEPS + 6) * refined;
+            let (some, all) = (some - per_vertex, all - per_vertex);
+            assert!(some < all / 2, "{some} samples of {all}");
+        }
+    }
+
+    #[test]
+    fn threads_do_not_change_the_mesh() {
+        let f = FnField::new(|p: [f32; 3]| p[0].sin() * p[1].sin() * p[2].sin() + 0.1);
+        let run = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| mesh_of(&f, [0.3; 3], [12.3, 9.0, 10.0], 40))
+        };
+        let one = run(1);
+        assert_solid(&one);
+        assert!(one == run(2) && one == run(3));
+    }
+
+    /// A field on the integer lattice: the samples at lattice points, trilinear between.
+    struct Lattice {
+        n: usize,
+        v: Vec<f32>,
+    }
+
+    impl Lattice {
+        fn at(&self, i: [usize; 3]) -> f32 {
+            self.v[(i[2] * self.n + i[1]) * self.n + i[0]]
+        }
+
+        fn value(&self, p: [f32; 3]) -> f32 {
+            let m = (self.n - 1) as f32;
+            let p = p.map(|c| c.clamp(0.0, m));
+            if p.iter().all(|c| c.fract() == 0.0) {
+                return self.at(p.map(|c| c as usize));
+            }
+            let i0 = p.map(|c| (c.floor() as usize).min(self.n - 2));
+            let w: [f32; 3] = std::array::from_fn(|k| p[k] - i0[k] as f32);
+            (0..8)
+                .map(|c| {
+                    let i = std::array::from_fn(|k| i0[k] + (c >> k & 1));
+                    let wt: f32 = (0..3).map(|k| if c >> k & 1 == 1 { w[k] } else { 1.0 - w[k] }).product();
+                    wt * self.at(i)
+                })
+                .sum()
+        }
+    }
+
+    impl Field for Lattice {
+        fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = self.value([xs[i], ys[i], zs[i]]);
+            }
+        }
+    }
+
+    fn mesh_lattice(l: &Lattice) -> Mesh {
+        let m = (l.n - 1) as f64;
+        mesh_of(l, [0.0; 3], [m; 3], l.n - 1)
+    }
+
+    /// Every loop that cannot be triangulated gets a centre vertex, and stays manifold.
+    #[test]
+    fn centre_vertices_close_untriangulable_loops() {
+        let t = tables();
+        let mut seed = 12345u64;
+        let mut rand = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 33) as f32 / (1u64 << 31) as f32) * 0.99 + 0.01
+        };
+        let mut found = 0;
+        for case in 0..=255u8 {
+            for joined in (0..64u8).filter(|j| j & !t.ambiguous[case as usize] == 0) {
+                let stuck = t.loops(case, joined).iter().any(|l| {
+                    let verts: Vec<u32> = (0..l.len() as u32).collect();
+                    !triangulate(l, &verts, &[[0.0; 3]; 12], &mut Vec::new())
+                });
+                if !stuck {
+                    continue;
+                }
+                // Corner magnitudes that make the decider choose `joined`.
+                let values = (0..10000).find_map(|_| {
+                    let v: Vec<f32> = (0..8).map(|c| if case >> c & 1 == 1 { rand() } else { -rand() }).collect();
+                    let decided = (0..6).filter(|&f| t.ambiguous[case as usize] >> f & 1 == 1).fold(0u8, |m, f| {
+                        let k = FACE_CORNERS[f].map(|c| v[c as usize] as f64);
+                        let (a, b, c, d) = if case >> FACE_CORNERS[f][0] & 1 == 1 { (k[0], k[1], k[2], k[3]) } else { (k[1], k[2], k[3], k[0]) };
+                        m | ((a * c >= b * d) as u8) << f
+                    });
+                    (decided == joined).then_some(v)
+                });
+                let Some(v) = values else { continue };
+                found += 1;
+                let m = mesh_lattice(&Lattice { n: 2, v });
+                assert_solid(&m);
+                // A vertex per crossing edge of the cell, three per inside corner on the
+                // padding around it, and the centre.
+                let crossing = EDGE_CORNERS.iter().filter(|[a, b]| (case >> a & 1) != (case >> b & 1)).count();
+                let padding = 3 * case.count_ones() as usize;
+                assert_eq!(m.positions.len(), crossing + padding + 1, "case {case} joined {joined}");
+            }
+        }
+        assert!(found > 0);
+    }
+
+    fn sample_value() -> impl Strategy<Value = f32> {
+        prop_oneof![
+            4 => -1.0f32..1.0,
+            1 => Just(0.0f32),
+            1 => Just(f32::NAN),
+            1 => Just(f32::INFINITY),
+            1 => Just(f32::NEG_INFINITY),
+            1 => Just(1e30f32),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// Arbitrary samples, exact iso-values, NaN and infinities included.
+        #[test]
+        fn random_lattices_are_manifold(v in proptest::collection::vec(sample_value(), 125)) {
+            let m = mesh_lattice(&Lattice { n: 5, v });
+            assert_solid(&m);
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(6))]
+
+        #[test]
+        fn random_blobs_are_manifold(
+            blobs in proptest::collection::vec((-2.0f32..2.0, -2.0f32..2.0, -2.0f32..2.0, 0.3f32..1.2), 1..6),
+        ) {
+            let f = move |p: [f32; 3]| {
+                blobs.iter().map(|&(x, y, z, s)| {
+                    let d2 = (p[0] - x).powi(2) + (p[1] - y).powi(2) + (p[2] - z).powi(2);
+                    (-d2 / (s * s)).exp()
+                }).sum::<f32>() - 0.5
+            };
+            let m = mesh_of(&FnField::new(f), [-3.5; 3], [3.5; 3], 48);
+            assert_solid(&m);
+            prop_assert!(!m.triangles.is_empty());
+        }
+    }
+}
