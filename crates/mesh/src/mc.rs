@@ -60,27 +60,26 @@ pub trait Field: Sync {
     /// differences `step` apart (the mesher passes an eighth of a cell).
     fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], step: f32, out: &mut [[f32; 3]]) {
         let n = xs.len();
-        let mut p: [Vec<f32>; 3] = std::array::from_fn(|_| Vec::with_capacity(6 * n));
-        let mut h = vec![[0f32; 3]; n];
-        for axis in 0..3 {
-            for sign in [1f32, -1f32] {
-                for i in 0..n {
-                    let q = [xs[i], ys[i], zs[i]];
-                    for (k, c) in p.iter_mut().enumerate() {
-                        c.push(if k == axis { q[k] + sign * step } else { q[k] });
+        let q = [xs, ys, zs];
+        // Six copies of the points, each moved by +-step along one axis.
+        let p: [Vec<f32>; 3] = std::array::from_fn(|k| {
+            let mut c = Vec::with_capacity(6 * n);
+            for axis in 0..3 {
+                for sign in [1f32, -1f32] {
+                    if k == axis {
+                        c.extend(q[k].iter().map(|&v| v + sign * step));
+                    } else {
+                        c.extend_from_slice(q[k]);
                     }
                 }
             }
-            for i in 0..n {
-                let q = [xs[i], ys[i], zs[i]][axis];
-                // The spacing the f32 coordinates really have.
-                h[i][axis] = (q + step) - (q - step);
-            }
-        }
+            c
+        });
         let mut v = vec![0f32; 6 * n];
         self.eval_batch(&p[0], &p[1], &p[2], &mut v);
         for (i, g) in out.iter_mut().enumerate().take(n) {
-            *g = std::array::from_fn(|a| (v[2 * a * n + i] - v[(2 * a + 1) * n + i]) / h[i][a]);
+            // Divided by the spacing the f32 coordinates really have.
+            *g = std::array::from_fn(|a| (v[2 * a * n + i] - v[(2 * a + 1) * n + i]) / (p[a][2 * a * n + i] - p[a][(2 * a + 1) * n + i]));
         }
     }
 
@@ -229,7 +228,7 @@ pub fn marching_cubes<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &A
             let z = start(c);
             let mut plane = grid.plane();
             if z > 0 && z < slabs {
-                grid.sample_plane(field, z, &mut plane, &mut Points::default());
+                grid.sample_plane(field, z, &mut plane, &mut Scratch::default());
             }
             plane
         })
@@ -262,7 +261,10 @@ struct Grid {
     coords: [Vec<f32>; 3],
     iso: f32,
     blocks: [usize; 3],
-    regions: Vec<Region>,
+    /// Per row of blocks (by z, then y), bit masks over x of the mixed and the inside blocks.
+    mixed: Vec<u64>,
+    inside: Vec<u64>,
+    block_words: usize,
     /// u64 words in a bit row of a plane.
     words: usize,
 }
@@ -304,27 +306,35 @@ impl Grid {
             coords,
             iso: opts.iso,
             blocks,
-            regions: Vec::new(),
+            mixed: Vec::new(),
+            inside: Vec::new(),
+            block_words: blocks[0].div_ceil(64),
             words: points[0].div_ceil(64),
         };
-        grid.regions = grid.classify_blocks(field);
+        grid.classify_blocks(field);
         Ok(grid)
     }
 
-    /// The region of every block, x fastest.
-    fn classify_blocks<F: Field + ?Sized>(&self, field: &F) -> Vec<Region> {
+    /// Classifies every block into the masks.
+    fn classify_blocks<F: Field + ?Sized>(&mut self, field: &F) {
         let mut leaves = Vec::new();
         self.classify_range(field, [0; 3], self.blocks, &mut leaves);
-        let [bx, by, _] = self.blocks;
-        let mut regions = vec![Region::Mixed; self.blocks.iter().product()];
+        let rows = self.blocks[1] * self.blocks[2] * self.block_words;
+        let (mut mixed, mut inside) = (vec![0u64; rows], vec![0u64; rows]);
         for (b0, b1, r) in leaves {
+            let mask = match r {
+                Region::Mixed => &mut mixed,
+                Region::Inside => &mut inside,
+                Region::Outside => continue,
+            };
             for z in b0[2]..b1[2] {
                 for y in b0[1]..b1[1] {
-                    regions[(z * by + y) * bx + b0[0]..(z * by + y) * bx + b1[0]].fill(r);
+                    let at = (z * self.blocks[1] + y) * self.block_words;
+                    set_bits(&mut mask[at..at + self.block_words], b0[0], b1[0], true);
                 }
             }
         }
-        regions
+        (self.mixed, self.inside) = (mixed, inside);
     }
 
     /// Classifies blocks `b0..b1`, splitting mixed ranges in two along their longest axis.
@@ -375,65 +385,59 @@ impl Grid {
 
     /// Samples plane `z` (not padding): evaluates the points of mixed blocks and marks the
     /// others by their block's sign.
-    fn sample_plane<F: Field + ?Sized>(&self, field: &F, z: usize, plane: &mut Plane, pts: &mut Points) {
-        let [nx, ny, _] = self.cells;
-        let [bx, by, _] = self.blocks;
+    fn sample_plane<F: Field + ?Sized>(&self, field: &F, z: usize, plane: &mut Plane, s: &mut Scratch) {
+        let nx = self.cells[0];
+        let bw = self.block_words;
         plane.values.resize(self.points[0] * self.points[1], 0.0);
         plane.inside.fill(0);
         plane.known.fill(0);
-        pts.clear();
-        let combine = |a: Region, b: Region| match (a, b) {
-            (Region::Mixed, _) | (_, Region::Mixed) => Region::Mixed,
-            (Region::Inside, _) | (_, Region::Inside) => Region::Inside,
-            _ => Region::Outside,
-        };
-        // Block columns' regions on this plane, then on each row.
-        let mut columns = vec![Region::Outside; bx * by];
-        for bz in self.blocks_at(2, z - 1) {
-            for (c, r) in columns.iter_mut().zip(&self.regions[bz * bx * by..(bz + 1) * bx * by]) {
-                *c = combine(*c, *r);
-            }
-        }
-        let mut row = vec![Region::Outside; bx];
-        for iy in 0..=ny {
-            row.fill(Region::Outside);
-            for yb in self.blocks_at(1, iy) {
-                for (c, r) in row.iter_mut().zip(&columns[yb * bx..(yb + 1) * bx]) {
-                    *c = combine(*c, *r);
-                }
-            }
-            let bits = &mut plane.inside[(iy + 1) * self.words..(iy + 2) * self.words];
-            for b in 0..bx {
-                // Grid points start..end of this row belong to block b (the first also to b - 1).
-                let start = b * BLOCK;
-                let end = if b + 1 == bx { nx + 1 } else { start + BLOCK };
-                let first_mixed = b > 0 && row[b - 1] == Region::Mixed;
-                match row[b] {
-                    Region::Mixed => (start..end).for_each(|ix| pts.push(self, ix + 1, iy + 1, z)),
-                    r => {
-                        let from = if first_mixed {
-                            pts.push(self, start + 1, iy + 1, z);
-                            start + 1
-                        } else {
-                            start
-                        };
-                        if r == Region::Inside {
-                            set_bits(bits, from + 1, end + 1);
-                        }
+        s.pts.clear();
+        s.runs.clear();
+        // Grid points of block runs b0..b1 in a row: b0 * BLOCK ..= b1 * BLOCK (or the last).
+        let points = |b0: usize, b1: usize| (b0 * BLOCK, (b1 * BLOCK).min(nx) + 1);
+        let [mut mixed, mut inside] = [vec![0u64; bw], vec![0u64; bw]];
+        for iy in 0..=self.cells[1] {
+            mixed.fill(0);
+            inside.fill(0);
+            for bz in self.blocks_at(2, z - 1) {
+                for by in self.blocks_at(1, iy) {
+                    let at = (bz * self.blocks[1] + by) * bw;
+                    for w in 0..bw {
+                        mixed[w] |= self.mixed[at + w];
+                        inside[w] |= self.inside[at + w];
                     }
                 }
             }
+            let y = iy + 1;
+            for_each_run(&mixed, |b0, b1| {
+                let (x0, x1) = points(b0, b1);
+                // Padded points x0 + 1 .. x1 + 1, one run each.
+                s.pts.xs.extend_from_slice(&self.coords[0][x0 + 1..x1 + 1]);
+                s.pts.ys.resize(s.pts.xs.len(), self.coords[1][y]);
+                s.pts.zs.resize(s.pts.xs.len(), self.coords[2][z]);
+                s.runs.push((y, x0 + 1, x1 + 1));
+            });
+            let row = &mut plane.inside[y * self.words..(y + 1) * self.words];
+            for w in 0..bw {
+                inside[w] &= !mixed[w];
+            }
+            for_each_run(&inside, |b0, b1| {
+                let (x0, x1) = points(b0, b1);
+                set_bits(row, x0 + 1, x1 + 1, true);
+            });
         }
-        pts.values.resize(pts.index.len(), 0.0);
-        field.eval_batch(&pts.xs, &pts.ys, &pts.zs, &mut pts.values);
-        let width = self.points[0];
-        for (&i, &v) in pts.index.iter().zip(&pts.values) {
-            plane.values[i] = v;
-            let (x, y) = (i % width, i / width);
-            let bit = 1u64 << (x % 64);
-            plane.known[y * self.words + x / 64] |= bit;
-            if v >= self.iso {
-                plane.inside[y * self.words + x / 64] |= bit;
+        s.pts.eval(field);
+        let mut values = s.pts.values.iter();
+        for &(y, x0, x1) in &s.runs {
+            let row = y * self.words..(y + 1) * self.words;
+            set_bits(&mut plane.known[row.clone()], x0, x1, true);
+            // An evaluated point's sign is its value's, whatever a neighbouring block says.
+            set_bits(&mut plane.inside[row.clone()], x0, x1, false);
+            for (x, &v) in (x0..x1).zip(&mut values) {
+                plane.values[y * self.points[0] + x] = v;
+                if v >= self.iso {
+                    plane.inside[row.start + x / 64] |= 1 << (x % 64);
+                }
             }
         }
     }
@@ -447,13 +451,34 @@ impl Grid {
     }
 }
 
-/// Sets bits `from..to`.
-fn set_bits(bits: &mut [u64], from: usize, to: usize) {
+/// Sets or clears bits `from..to`.
+fn set_bits(bits: &mut [u64], from: usize, to: usize, on: bool) {
     let mut i = from;
     while i < to {
         let n = (64 - i % 64).min(to - i);
-        bits[i / 64] |= (!0u64 >> (64 - n)) << (i % 64);
+        let mask = (!0u64 >> (64 - n)) << (i % 64);
+        if on {
+            bits[i / 64] |= mask;
+        } else {
+            bits[i / 64] &= !mask;
+        }
         i += n;
+    }
+}
+
+/// Calls `f(b0, b1)` for each maximal run `b0..b1` of set bits.
+fn for_each_run(bits: &[u64], mut f: impl FnMut(usize, usize)) {
+    let mut run: Option<(usize, usize)> = None;
+    for_each_word(bits.len(), |i| bits[i], |b| match &mut run {
+        Some((_, end)) if *end == b => *end = b + 1,
+        _ => {
+            if let Some((b0, b1)) = run.replace((b, b + 1)) {
+                f(b0, b1);
+            }
+        }
+    });
+    if let Some((b0, b1)) = run {
+        f(b0, b1);
     }
 }
 
@@ -486,14 +511,13 @@ impl Plane {
     }
 }
 
-/// Points gathered for one batch evaluation, with where their values go.
+/// Points gathered for one batch evaluation.
 #[derive(Default)]
 struct Points {
     xs: Vec<f32>,
     ys: Vec<f32>,
     zs: Vec<f32>,
     values: Vec<f32>,
-    index: Vec<usize>,
 }
 
 impl Points {
@@ -501,19 +525,16 @@ impl Points {
         self.xs.clear();
         self.ys.clear();
         self.zs.clear();
-        self.index.clear();
     }
 
-    fn push(&mut self, grid: &Grid, x: usize, y: usize, z: usize) {
-        let p = grid.point(x, y, z);
-        self.push_at(p, y * grid.points[0] + x);
-    }
-
-    fn push_at(&mut self, p: [f32; 3], index: usize) {
+    fn push(&mut self, p: [f32; 3]) {
         self.xs.push(p[0]);
         self.ys.push(p[1]);
         self.zs.push(p[2]);
-        self.index.push(index);
+    }
+
+    fn point(&self, i: usize) -> [f32; 3] {
+        [self.xs[i], self.ys[i], self.zs[i]]
     }
 
     fn eval<F: Field + ?Sized>(&mut self, field: &F) {
@@ -589,32 +610,63 @@ fn normalize(v: [f64; 3]) -> Option<[f32; 3]> {
     (len > 0.0 && len.is_finite()).then(|| v.map(|c| (c / len) as f32))
 }
 
-/// Vertex indices of a plane's in-plane edges (x and y) or of a slab's z edges, by point
-/// index; meaningful only on crossing edges.
+/// Vertex indices of a plane's in-plane edges (x and y) by point index; meaningful only on
+/// crossing edges.
 struct EdgeIndex {
     x: Vec<u32>,
     y: Vec<u32>,
 }
 
-/// Marks a vertex index as the `k`-th in-plane vertex of the next chunk's first plane.
+/// Flags a vertex index as the next chunk's `k`-th vertex (from its first plane).
 const NEXT_CHUNK: u32 = 1 << 31;
-/// Marks a vertex index as the `k`-th centre vertex of the chunk.
-const CENTRE: u32 = 1 << 31;
+/// Flags a vertex index as the chunk's `k`-th centre vertex.
+const CENTRE: u32 = 1 << 30;
 
-/// What one chunk of slabs produced. Its first vertices are those of its first plane's in-plane
-/// edges, in scan order, which is how the chunk before refers to them.
+/// Buffers a chunk reuses from slab to slab.
 #[derive(Default)]
-struct Chunk {
+struct Scratch {
+    pts: Points,
+    at: Points,
+    /// Evaluated runs of a plane: (row, first x, end x).
+    runs: Vec<(usize, usize, usize)>,
+    /// The jobs that are not padding, their brackets, and the points probed.
+    inner: Vec<usize>,
+    brackets: Vec<Bracket>,
+    ts: Vec<f64>,
+    /// Gradients, then colours.
+    vectors: Vec<[f32; 3]>,
+}
+
+#[derive(Default)]
+struct Vertices {
     positions: Vec<[f32; 3]>,
     normals: Vec<[f32; 3]>,
     colors: Vec<[f32; 3]>,
-    /// Loops: vertex indices, their cell edges, and each loop's length.
-    loop_verts: Vec<u32>,
-    loop_edges: Vec<u8>,
-    loop_lens: Vec<u8>,
+}
+
+/// What one chunk of slabs produced.
+#[derive(Default)]
+struct Chunk {
+    /// Its vertices; the first are those of its first plane's in-plane edges, in scan order,
+    /// which is how the chunk before refers to them.
+    own: Vertices,
+    /// Copies of the next chunk's first vertices, for triangulating the last slab.
+    next: Vertices,
+    centres: Vertices,
     triangles: Vec<[u32; 3]>,
-    /// Loops that need a centre vertex, as (start, length) in `loop_verts`.
-    centres: Vec<(usize, usize)>,
+    /// The vertex ids of loops that need a centre vertex, and their lengths.
+    stuck: Vec<u32>,
+    stuck_lens: Vec<usize>,
+}
+
+impl Chunk {
+    fn vertex(&self, id: u32) -> (&Vertices, usize) {
+        if id & NEXT_CHUNK != 0 {
+            (&self.next, (id & !NEXT_CHUNK) as usize)
+        } else {
+            (&self.own, id as usize)
+        }
+    }
 }
 
 struct Ctx<'a, F: ?Sized> {
@@ -634,80 +686,77 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         let (mut lo_idx, mut hi_idx, mut z_idx) = (index(), index(), vec![0u32; n]);
         let mut out = Chunk::default();
         let mut jobs = Vec::new();
-        let mut pts = Points::default();
+        let mut scratch = Scratch::default();
         let mut lo = first.clone();
         let mut hi = g.plane();
-        self.plane_edges(&lo, za, &mut lo_idx, Some((&mut jobs, 0)));
-        self.place(&jobs, &mut out, &mut pts);
+        self.plane_edges(&lo, za, &mut lo_idx, 0, &mut jobs);
+        self.place(&jobs, &mut out.own, &mut scratch);
         for z in za..zb {
             check(self.cancel)?;
             if z + 1 == zb {
                 hi = last.clone();
             } else {
-                g.sample_plane(self.field, z + 1, &mut hi, &mut pts);
+                g.sample_plane(self.field, z + 1, &mut hi, &mut scratch);
             }
             jobs.clear();
-            let base = out.positions.len();
-            self.z_edges(&lo, &hi, z, &mut z_idx, &mut jobs, base);
-            let next = (z + 1 < zb).then_some((&mut jobs, base));
-            self.plane_edges(&hi, z + 1, &mut hi_idx, next);
-            self.place(&jobs, &mut out, &mut pts);
-            let before = out.loop_lens.len();
-            self.cells(&lo, &hi, &lo_idx, &hi_idx, &z_idx, &mut out);
-            let added: usize = out.loop_lens[before..].iter().map(|&l| l as usize - 2).sum();
+            let base = out.own.positions.len() as u32;
+            self.z_edges(&lo, &hi, z, &mut z_idx, base, &mut jobs);
+            if z + 1 < zb {
+                self.plane_edges(&hi, z + 1, &mut hi_idx, base + jobs.len() as u32, &mut jobs);
+                self.place(&jobs, &mut out.own, &mut scratch);
+            } else {
+                // The next chunk owns the last plane's vertices; place copies to triangulate with.
+                self.place(&jobs, &mut out.own, &mut scratch);
+                jobs.clear();
+                self.plane_edges(&hi, z + 1, &mut hi_idx, NEXT_CHUNK, &mut jobs);
+                self.place(&jobs, &mut out.next, &mut scratch);
+            }
+            let before = out.triangles.len();
+            self.cells([&lo, &hi], [&lo_idx, &hi_idx], &z_idx, &mut out);
+            let added = out.triangles.len() - before;
             if self.triangles.fetch_add(added, Ordering::Relaxed) + added > self.limit {
                 return Err(McError::TooManyTriangles { limit: self.limit });
             }
             std::mem::swap(&mut lo, &mut hi);
             std::mem::swap(&mut lo_idx, &mut hi_idx);
         }
+        self.add_centres(&mut out, &mut scratch);
         Ok(out)
     }
 
-    /// Numbers the crossing in-plane edges of plane `z` in scan order (rows, then x edges
-    /// before y edges, by x): as new vertices from `base` with a job each, or, without `jobs`,
-    /// as the next chunk's.
-    fn plane_edges(&self, plane: &Plane, z: usize, idx: &mut EdgeIndex, mut jobs: Option<(&mut Vec<Job>, usize)>) {
+    /// Numbers the crossing in-plane edges of plane `z` from `first`, in scan order (rows, and
+    /// in each the x edges, then the y edges to the next row, by x), with a job each.
+    fn plane_edges(&self, plane: &Plane, z: usize, idx: &mut EdgeIndex, first: u32, jobs: &mut Vec<Job>) {
         let g = self.grid;
         let (w, width) = (g.words, g.points[0]);
-        let mut k = 0u32;
-        let mut number = |axis: usize, x: usize, y: usize, jobs: &mut Option<(&mut Vec<Job>, usize)>| -> u32 {
-            let (x1, y1) = if axis == 0 { (x + 1, y) } else { (x, y + 1) };
-            let id = match jobs {
-                Some((jobs, base)) => {
-                    let id = (*base + jobs.len()) as u32;
-                    let padding = g.is_padding(axis, if axis == 0 { x } else { y })
-                        || g.is_padding(axis, if axis == 0 { x1 } else { y1 });
-                    jobs.push(self.job(plane.value(g, x, y), plane.value(g, x1, y1), g.point(x, y, z), g.point(x1, y1, z), padding));
-                    id
-                }
-                None => NEXT_CHUNK | k,
-            };
-            k += 1;
-            id
-        };
+        let start = jobs.len();
         for y in 0..g.points[1] {
             let row = plane.row(w, y);
             for_each_bit(row, |i| row_bit_shift(row, i), |x| {
-                idx.x[y * width + x] = number(0, x, y, &mut jobs);
+                idx.x[y * width + x] = first + (jobs.len() - start) as u32;
+                let padding = g.is_padding(0, x) || g.is_padding(0, x + 1);
+                jobs.push(self.job(plane.value(g, x, y), plane.value(g, x + 1, y), g.point(x, y, z), g.point(x + 1, y, z), padding));
             });
             if y + 1 < g.points[1] {
                 let next = plane.row(w, y + 1);
                 for_each_bit(row, |i| next[i], |x| {
-                    idx.y[y * width + x] = number(1, x, y, &mut jobs);
+                    idx.y[y * width + x] = first + (jobs.len() - start) as u32;
+                    let padding = g.is_padding(1, y) || g.is_padding(1, y + 1);
+                    jobs.push(self.job(plane.value(g, x, y), plane.value(g, x, y + 1), g.point(x, y, z), g.point(x, y + 1, z), padding));
                 });
             }
         }
     }
 
-    /// Numbers the crossing z edges between planes `z` and `z + 1` as new vertices from `base`.
-    fn z_edges(&self, lo: &Plane, hi: &Plane, z: usize, idx: &mut [u32], jobs: &mut Vec<Job>, base: usize) {
+    /// Numbers the crossing z edges between planes `z` and `z + 1` from `first`, with a job each.
+    fn z_edges(&self, lo: &Plane, hi: &Plane, z: usize, idx: &mut [u32], first: u32, jobs: &mut Vec<Job>) {
         let g = self.grid;
         let padding = g.is_padding(2, z) || g.is_padding(2, z + 1);
+        let start = jobs.len();
         for y in 0..g.points[1] {
             let next = hi.row(g.words, y);
             for_each_bit(lo.row(g.words, y), |i| next[i], |x| {
-                idx[y * g.points[0] + x] = (base + jobs.len()) as u32;
+                idx[y * g.points[0] + x] = first + (jobs.len() - start) as u32;
                 jobs.push(self.job(lo.value(g, x, y), hi.value(g, x, y), g.point(x, y, z), g.point(x, y, z + 1), padding));
             });
         }
@@ -724,23 +773,23 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
     }
 
     /// Places the vertices of `jobs` and appends them, with normals and colours, to `out`.
-    fn place(&self, jobs: &[Job], out: &mut Chunk, pts: &mut Points) {
+    fn place(&self, jobs: &[Job], out: &mut Vertices, s: &mut Scratch) {
         let g = self.grid;
-        let inner: Vec<usize> = (0..jobs.len()).filter(|&j| !jobs[j].padding).collect();
-        let mut brackets: Vec<Bracket> = inner
-            .iter()
-            .map(|&j| Bracket { t_in: 0.0, t_out: 1.0, g_in: jobs[j].ga, g_out: jobs[j].gb, last: 0 })
-            .collect();
-        let mut ts = vec![0.0; inner.len()];
+        let iso = g.iso as f64;
+        s.inner.clear();
+        s.inner.extend((0..jobs.len()).filter(|&j| !jobs[j].padding));
+        s.brackets.clear();
+        s.brackets.extend(s.inner.iter().map(|&j| Bracket { t_in: 0.0, t_out: 1.0, g_in: jobs[j].ga, g_out: jobs[j].gb, last: 0 }));
+        s.ts.resize(s.inner.len(), 0.0);
         for _ in 0..REFINE_STEPS {
-            pts.clear();
-            for ((&j, b), t) in inner.iter().zip(&brackets).zip(&mut ts) {
+            s.pts.clear();
+            for ((&j, b), t) in s.inner.iter().zip(&s.brackets).zip(&mut s.ts) {
                 *t = b.probe();
-                pts.push_at(lerp(jobs[j].a, jobs[j].b, *t), j);
+                s.pts.push(lerp(jobs[j].a, jobs[j].b, *t));
             }
-            pts.eval(self.field);
-            for ((b, &t), &v) in brackets.iter_mut().zip(&ts).zip(&pts.values) {
-                b.update(t, v as f64 - g.iso as f64);
+            s.pts.eval(self.field);
+            for ((b, &t), &v) in s.brackets.iter_mut().zip(&s.ts).zip(&s.pts.values) {
+                b.update(t, v as f64 - iso);
             }
         }
         let start = out.positions.len();
@@ -749,15 +798,15 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
             out.positions.push(lerp(job.a, job.b, EDGE_MARGIN));
             out.normals.push(normalize(std::array::from_fn(|k| job.b[k] as f64 - job.a[k] as f64)).unwrap_or([0.0; 3]));
         }
-        pts.clear();
-        for (&j, b) in inner.iter().zip(&brackets) {
-            let t = b.estimate().clamp(EDGE_MARGIN, 1.0 - EDGE_MARGIN);
-            out.positions[start + j] = lerp(jobs[j].a, jobs[j].b, t);
-            pts.push_at(out.positions[start + j], j);
+        s.pts.clear();
+        for (&j, b) in s.inner.iter().zip(&s.brackets) {
+            let p = lerp(jobs[j].a, jobs[j].b, b.estimate().clamp(EDGE_MARGIN, 1.0 - EDGE_MARGIN));
+            out.positions[start + j] = p;
+            s.pts.push(p);
         }
-        let mut grads = vec![[0f32; 3]; inner.len()];
-        self.field.gradient_batch(&pts.xs, &pts.ys, &pts.zs, (g.cell / 8.0) as f32, &mut grads);
-        for (&j, grad) in inner.iter().zip(&grads) {
+        s.vectors.resize(s.inner.len(), [0.0; 3]);
+        self.field.gradient_batch(&s.pts.xs, &s.pts.ys, &s.pts.zs, (g.cell / 8.0) as f32, &mut s.vectors);
+        for (&j, grad) in s.inner.iter().zip(&s.vectors) {
             if let Some(n) = normalize(grad.map(|c| -(c as f64))) {
                 out.normals[start + j] = n;
             }
@@ -765,34 +814,36 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         if !self.field.has_color() {
             return;
         }
-        // Colour just inside the surface, or at the bracket's inside end where that is not inside.
-        pts.clear();
-        for &j in &inner {
+        // Colour just inside the surface, or at the bracket's inside end where that is not
+        // inside; padding vertices take the colour of their inside corner.
+        s.pts.clear();
+        for &j in &s.inner {
             let (p, n) = (out.positions[start + j], out.normals[start + j]);
-            pts.push_at(std::array::from_fn(|k| p[k] - n[k] * (g.cell / 16.0) as f32), j);
+            s.pts.push(std::array::from_fn(|k| p[k] - n[k] * (g.cell / 16.0) as f32));
         }
-        pts.eval(self.field);
-        let mut at: Vec<[f32; 3]> = jobs.iter().map(|job| job.a).collect();
-        for (i, (&j, b)) in inner.iter().zip(&brackets).enumerate() {
-            at[j] = if pts.values[i] >= g.iso {
-                [pts.xs[i], pts.ys[i], pts.zs[i]]
-            } else {
-                lerp(jobs[j].a, jobs[j].b, b.t_in)
-            };
+        s.pts.eval(self.field);
+        s.at.clear();
+        let mut inner = s.inner.iter().zip(&s.brackets).enumerate().peekable();
+        for (j, job) in jobs.iter().enumerate() {
+            match inner.next_if(|(_, (&k, _))| k == j) {
+                Some((i, (_, b))) if s.pts.values[i] < g.iso => s.at.push(lerp(job.a, job.b, b.t_in)),
+                Some((i, _)) => s.at.push(s.pts.point(i)),
+                None => s.at.push(job.a),
+            }
         }
-        let [xs, ys, zs]: [Vec<f32>; 3] = std::array::from_fn(|k| at.iter().map(|p| p[k]).collect());
-        let mut colors = vec![[0f32; 3]; jobs.len()];
-        self.field.color_batch(&xs, &ys, &zs, &mut colors);
-        out.colors.extend(colors.iter().map(|c| c.map(|v| if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) })));
+        s.vectors.resize(jobs.len(), [0.0; 3]);
+        self.field.color_batch(&s.at.xs, &s.at.ys, &s.at.zs, &mut s.vectors);
+        out.colors.extend(s.vectors.iter().map(|c| c.map(|v| if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) })));
     }
 
-    /// Extracts the loops of the crossing cells of the slab between `lo` and `hi`.
-    fn cells(&self, lo: &Plane, hi: &Plane, lo_idx: &EdgeIndex, hi_idx: &EdgeIndex, z_idx: &[u32], out: &mut Chunk) {
+    /// Meshes the crossing cells of the slab between `planes`: decides their ambiguous faces,
+    /// and triangulates their loops, or fans the loops that need a centre vertex around it.
+    fn cells(&self, planes: [&Plane; 2], idx: [&EdgeIndex; 2], z_idx: &[u32], out: &mut Chunk) {
         let g = self.grid;
         let (w, width) = (g.words, g.points[0]);
         let t = tables();
-        let planes = [lo, hi];
         let iso = g.iso as f64;
+        let [lo, hi] = planes;
         for y in 0..g.points[1] - 1 {
             let rows = [lo.row(w, y), lo.row(w, y + 1), hi.row(w, y), hi.row(w, y + 1)];
             // Per word: points where all four rows are inside, and where any is.
@@ -805,13 +856,13 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
                 !all_in & any_in
             };
             for_each_word(w, mixed, |x| {
-                let corner = |c: usize| (x + (c & 1), y + (c >> 1 & 1), planes[c >> 2]);
+                let corner = |c: u8| (x + (c & 1) as usize, y + (c >> 1 & 1) as usize, planes[(c >> 2) as usize]);
                 let case = (0..8).fold(0u8, |m, c| {
                     let (cx, cy, p) = corner(c);
                     m | (Plane::bit(&p.inside, w, cx, cy) as u8) << c
                 });
                 let gv = |c: u8| {
-                    let (cx, cy, p) = corner(c as usize);
+                    let (cx, cy, p) = corner(c);
                     p.value(g, cx, cy) as f64 - iso
                 };
                 let mut joined = 0u8;
@@ -825,129 +876,130 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
                     }
                 }
                 for l in t.loops(case, joined).iter() {
-                    for &e in l {
+                    let mut ids = [0u32; 12];
+                    let mut pos = [[0f32; 3]; 12];
+                    for (i, &e) in l.iter().enumerate() {
                         let [c0, _] = EDGE_CORNERS[e as usize];
-                        let (cx, cy, _) = corner(c0 as usize);
-                        let i = cy * width + cx;
-                        let by_plane = if c0 >> 2 == 0 { lo_idx } else { hi_idx };
-                        out.loop_verts.push(match e / 4 {
-                            0 => by_plane.x[i],
-                            1 => by_plane.y[i],
-                            _ => z_idx[i],
-                        });
-                        out.loop_edges.push(e);
+                        let (cx, cy, _) = corner(c0);
+                        let at = cy * width + cx;
+                        ids[i] = match e / 4 {
+                            0 => idx[(c0 >> 2) as usize].x[at],
+                            1 => idx[(c0 >> 2) as usize].y[at],
+                            _ => z_idx[at],
+                        };
+                        let (v, k) = out.vertex(ids[i]);
+                        pos[i] = v.positions[k];
                     }
-                    out.loop_lens.push(l.len() as u8);
+                    let n = l.len();
+                    let tris = &mut out.triangles;
+                    if !triangulate(l, &pos[..n], |[a, b, c]| tris.push([ids[a], ids[b], ids[c]])) {
+                        let k = CENTRE | out.stuck_lens.len() as u32;
+                        tris.extend((0..n).map(|i| [k, ids[i], ids[(i + 1) % n]]));
+                        out.stuck.extend_from_slice(&ids[..n]);
+                        out.stuck_lens.push(n);
+                    }
                 }
             });
         }
     }
 
-    /// Joins the chunks into one mesh: renumbers vertices, triangulates loops, adds centre
-    /// vertices.
-    fn assemble(&self, parts: &mut [Chunk]) -> Mesh {
-        let mut offsets = Vec::with_capacity(parts.len() + 1);
-        let mut total = 0usize;
-        for p in parts.iter() {
-            offsets.push(total);
-            total += p.positions.len();
-        }
-        offsets.push(total);
-        let mut mesh = Mesh::default();
-        for p in parts.iter_mut() {
-            mesh.positions.append(&mut p.positions);
-            mesh.normals.append(&mut p.normals);
-            mesh.colors.append(&mut p.colors);
-        }
-        let positions = &mesh.positions;
-        parts.par_iter_mut().enumerate().for_each(|(c, p)| {
-            for v in &mut p.loop_verts {
-                *v = if *v & NEXT_CHUNK != 0 {
-                    (offsets[c + 1] + (*v & !NEXT_CHUNK) as usize) as u32
-                } else {
-                    (offsets[c] + *v as usize) as u32
-                };
-            }
+    /// Gives each stuck loop its centre vertex: at the loop's centroid, moved onto the surface
+    /// by Newton steps kept within the loop's bounding box, with the loop's mean colour.
+    fn add_centres(&self, out: &mut Chunk, s: &mut Scratch) {
+        let loops: Vec<&[u32]> = {
             let mut start = 0;
-            for &len in &p.loop_lens {
-                let len = len as usize;
-                let (verts, edges) = (&p.loop_verts[start..start + len], &p.loop_edges[start..start + len]);
-                if !triangulate(edges, verts, positions, &mut p.triangles) {
-                    let k = p.centres.len() as u32;
-                    p.triangles.extend((0..len).map(|i| [CENTRE | k, verts[i], verts[(i + 1) % len]]));
-                    p.centres.push((start, len));
-                }
-                start += len;
-            }
-        });
-        let mut centre_base = mesh.positions.len();
-        for p in parts.iter_mut() {
-            for tri in &mut p.triangles {
-                for v in tri.iter_mut() {
-                    if *v & CENTRE != 0 {
-                        *v = (centre_base + (*v & !CENTRE) as usize) as u32;
-                    }
-                }
-            }
-            centre_base += p.centres.len();
-            mesh.triangles.append(&mut p.triangles);
-        }
-        let loops: Vec<&[u32]> = parts.iter().flat_map(|p| p.centres.iter().map(|&(s, l)| &p.loop_verts[s..s + l])).collect();
-        self.add_centres(&loops, &mut mesh);
-        mesh
-    }
-
-    /// Appends a vertex for each loop: at the loop's centroid, moved onto the surface by Newton
-    /// steps kept within the loop's bounding box, with the loop's mean colour.
-    fn add_centres(&self, loops: &[&[u32]], mesh: &mut Mesh) {
+            out.stuck_lens.iter().map(|&n| {
+                start += n;
+                &out.stuck[start - n..start]
+            }).collect()
+        };
         if loops.is_empty() {
             return;
         }
-        let mean = |l: &[u32], of: &[[f32; 3]]| -> [f64; 3] {
-            std::array::from_fn(|k| l.iter().map(|&v| of[v as usize][k] as f64).sum::<f64>() / l.len() as f64)
+        let mean = |l: &[u32], of: fn(&Vertices) -> &Vec<[f32; 3]>| -> [f64; 3] {
+            std::array::from_fn(|k| {
+                l.iter().map(|&id| { let (v, i) = out.vertex(id); of(v)[i][k] as f64 }).sum::<f64>() / l.len() as f64
+            })
         };
         let bounds: Vec<([f32; 3], [f32; 3])> = loops
             .iter()
             .map(|l| {
-                let p = |v: &u32| mesh.positions[*v as usize];
-                l.iter().fold((p(&l[0]), p(&l[0])), |(lo, hi), v| {
-                    (std::array::from_fn(|k| lo[k].min(p(v)[k])), std::array::from_fn(|k| hi[k].max(p(v)[k])))
+                let p = |id: u32| { let (v, i) = out.vertex(id); v.positions[i] };
+                l.iter().fold((p(l[0]), p(l[0])), |(lo, hi), &id| {
+                    (std::array::from_fn(|k| lo[k].min(p(id)[k])), std::array::from_fn(|k| hi[k].max(p(id)[k])))
                 })
             })
             .collect();
-        let mut at: Vec<[f32; 3]> = loops.iter().map(|l| mean(l, &mesh.positions).map(|c| c as f32)).collect();
-        let mut pts = Points::default();
-        let mut grads = vec![[0f32; 3]; loops.len()];
+        let mut at: Vec<[f32; 3]> = loops.iter().map(|l| mean(l, |v| &v.positions).map(|c| c as f32)).collect();
         let step = (self.grid.cell / 8.0) as f32;
+        s.vectors.resize(loops.len(), [0.0; 3]);
         for newton in 0..=REFINE_STEPS {
-            pts.clear();
-            at.iter().enumerate().for_each(|(i, p)| pts.push_at(*p, i));
-            self.field.gradient_batch(&pts.xs, &pts.ys, &pts.zs, step, &mut grads);
+            s.pts.clear();
+            at.iter().for_each(|&p| s.pts.push(p));
+            self.field.gradient_batch(&s.pts.xs, &s.pts.ys, &s.pts.zs, step, &mut s.vectors);
             if newton == REFINE_STEPS {
                 break;
             }
-            pts.eval(self.field);
+            s.pts.eval(self.field);
             for (i, p) in at.iter_mut().enumerate() {
-                let gr = grads[i].map(|c| c as f64);
-                let len2: f64 = gr.iter().map(|c| c * c).sum();
-                let s = (pts.values[i] as f64 - self.grid.iso as f64) / len2;
-                if s.is_finite() {
+                let gr = s.vectors[i].map(|c| c as f64);
+                let step = (s.pts.values[i] as f64 - self.grid.iso as f64) / gr.iter().map(|c| c * c).sum::<f64>();
+                if step.is_finite() {
                     let (lo, hi) = bounds[i];
-                    *p = std::array::from_fn(|k| ((p[k] as f64 - s * gr[k]) as f32).clamp(lo[k], hi[k]));
+                    *p = std::array::from_fn(|k| ((p[k] as f64 - step * gr[k]) as f32).clamp(lo[k], hi[k]));
                 }
             }
         }
+        let mut centres = Vertices::default();
         for (i, l) in loops.iter().enumerate() {
-            let n = normalize(grads[i].map(|c| -(c as f64)))
-                .or_else(|| normalize(mean(l, &mesh.normals)))
+            let n = normalize(s.vectors[i].map(|c| -(c as f64)))
+                .or_else(|| normalize(mean(l, |v| &v.normals)))
                 .unwrap_or([0.0, 0.0, 1.0]);
-            mesh.positions.push(at[i]);
-            mesh.normals.push(n);
+            centres.positions.push(at[i]);
+            centres.normals.push(n);
             if self.field.has_color() {
-                let c = mean(l, &mesh.colors).map(|c| c as f32);
-                mesh.colors.push(c);
+                centres.colors.push(mean(l, |v| &v.colors).map(|c| c as f32));
             }
         }
+        out.centres = centres;
+    }
+
+    /// Joins the chunks into one mesh: their vertices in order, then their centre vertices.
+    fn assemble(&self, parts: &mut [Chunk]) -> Mesh {
+        let mut own = Vec::with_capacity(parts.len() + 1);
+        let mut total = 0usize;
+        for p in parts.iter() {
+            own.push(total);
+            total += p.own.positions.len();
+        }
+        own.push(total);
+        let mut centre = Vec::with_capacity(parts.len());
+        for p in parts.iter() {
+            centre.push(total);
+            total += p.centres.positions.len();
+        }
+        parts.par_iter_mut().enumerate().for_each(|(c, p)| {
+            for v in p.triangles.iter_mut().flatten() {
+                *v = if *v & NEXT_CHUNK != 0 {
+                    own[c + 1] + (*v & !NEXT_CHUNK) as usize
+                } else if *v & CENTRE != 0 {
+                    centre[c] + (*v & !CENTRE) as usize
+                } else {
+                    own[c] + *v as usize
+                } as u32;
+            }
+        });
+        let mut mesh = Mesh::default();
+        let vertices = parts.iter().map(|p| &p.own).chain(parts.iter().map(|p| &p.centres));
+        for v in vertices {
+            mesh.positions.extend_from_slice(&v.positions);
+            mesh.normals.extend_from_slice(&v.normals);
+            mesh.colors.extend_from_slice(&v.colors);
+        }
+        for p in parts.iter() {
+            mesh.triangles.extend_from_slice(&p.triangles);
+        }
+        mesh
     }
 }
 
@@ -1273,10 +1325,7 @@ mod tests {
         let mut found = 0;
         for case in 0..=255u8 {
             for joined in (0..64u8).filter(|j| j & !t.ambiguous[case as usize] == 0) {
-                let stuck = t.loops(case, joined).iter().any(|l| {
-                    let verts: Vec<u32> = (0..l.len() as u32).collect();
-                    !triangulate(l, &verts, &[[0.0; 3]; 12], &mut Vec::new())
-                });
+                let stuck = t.loops(case, joined).iter().any(|l| !triangulate(l, &[[0.0; 3]; 12][..l.len()], |_| ()));
                 if !stuck {
                     continue;
                 }

@@ -225,34 +225,48 @@ fn chord_allowed(edges: &[u8], i: usize, j: usize) -> bool {
         || EDGE_FACES[edges[i] as usize] & EDGE_FACES[edges[j] as usize] & LOW_FACES == 0
 }
 
-/// How close to equilateral a triangle is: 1 for equilateral, 0 for degenerate.
+/// How close to equilateral a triangle is, squared (monotone in the quality, so as good to
+/// compare and without a root): 1 for equilateral, 0 for degenerate.
 fn quality(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> f64 {
     let d = |p: [f32; 3], q: [f32; 3]| -> [f64; 3] { std::array::from_fn(|k| q[k] as f64 - p[k] as f64) };
     let (u, v, w) = (d(a, b), d(a, c), d(b, c));
     let cross = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
-    let area2 = cross.iter().map(|x| x * x).sum::<f64>().sqrt();
     let sq = |x: [f64; 3]| x.iter().map(|c| c * c).sum::<f64>();
     let denom = sq(u) + sq(v) + sq(w);
-    if denom > 0.0 && area2.is_finite() {
-        // 4 sqrt(3) area / sum of squared sides, with area = |cross| / 2.
-        2.0 * 3f64.sqrt() * area2 / denom
+    // (4 sqrt(3) area / sum of squared sides)^2, with area = |cross| / 2.
+    let q = 12.0 * sq(cross) / (denom * denom);
+    if q.is_finite() {
+        q
     } else {
         0.0
     }
 }
 
-/// Triangulates one loop (its cell edges and their vertex indices, in loop order) into `out`,
-/// keeping its orientation, using allowed chords only, and maximising the quality of the worst
-/// triangle. Returns false, writing nothing, where no triangulation uses allowed chords alone:
-/// that depends on the loop's edges only, and happens for 12 of the table's loop variants
-/// (nine-sided loops around a corner through its three ambiguous faces, all low or all high).
-pub(crate) fn triangulate(edges: &[u8], verts: &[u32], positions: &[[f32; 3]], out: &mut Vec<[u32; 3]>) -> bool {
-    let n = verts.len();
+/// Triangulates one loop, given its cell edges and its vertex positions in loop order, calling
+/// `emit` with each triangle's loop positions. Keeps the loop's orientation, uses allowed
+/// chords only, and maximises the quality of the worst triangle. Returns false, emitting
+/// nothing, where no triangulation uses allowed chords alone: that depends on the loop's edges
+/// only, and happens for 12 of the table's loop variants (nine-sided loops around a corner
+/// through its three ambiguous faces, all low or all high).
+pub(crate) fn triangulate(edges: &[u8], pos: &[[f32; 3]], mut emit: impl FnMut([usize; 3])) -> bool {
+    let n = pos.len();
     if n == 3 {
-        out.push([verts[0], verts[1], verts[2]]);
+        emit([0, 1, 2]);
         return true;
     }
-    let pos = |i: usize| positions[verts[i] as usize];
+    let q = |a: usize, b: usize, c: usize| quality(pos[a], pos[b], pos[c]);
+    if n == 4 {
+        // The common quad: the better of its two diagonals (both cross the cell's interior,
+        // as a quad's vertices share faces only with their neighbours).
+        if q(0, 1, 2).min(q(0, 2, 3)) >= q(1, 2, 3).min(q(1, 3, 0)) {
+            emit([0, 1, 2]);
+            emit([0, 2, 3]);
+        } else {
+            emit([1, 2, 3]);
+            emit([1, 3, 0]);
+        }
+        return true;
+    }
     // best[i][j]: the best worst-quality over triangulations of the sub-polygon i..=j, whose
     // closing side (i, j) must be allowed; NONE where there is none.
     const NONE: f64 = -1.0;
@@ -272,9 +286,9 @@ pub(crate) fn triangulate(edges: &[u8], verts: &[u32], positions: &[[f32; 3]], o
                 if worst == NONE {
                     continue;
                 }
-                let q = worst.min(quality(pos(i), pos(k), pos(j)));
-                if q > best[i][j] {
-                    best[i][j] = q;
+                let worst = worst.min(q(i, k, j));
+                if worst > best[i][j] {
+                    best[i][j] = worst;
                     split[i][j] = k as u8;
                 }
             }
@@ -283,13 +297,20 @@ pub(crate) fn triangulate(edges: &[u8], verts: &[u32], positions: &[[f32; 3]], o
     if best[0][n - 1] == NONE {
         return false;
     }
-    let mut stack = vec![(0, n - 1)];
-    while let Some((i, j)) = stack.pop() {
-        if j > i + 1 {
-            let k = split[i][j] as usize;
-            out.push([verts[i], verts[k], verts[j]]);
-            stack.push((i, k));
-            stack.push((k, j));
+    // Each sub-polygon on the stack has a triangle; a loop has at most 10.
+    let mut stack = [(0, 0); 12];
+    stack[0] = (0, n - 1);
+    let mut top = 1;
+    while top > 0 {
+        top -= 1;
+        let (i, j) = stack[top];
+        let k = split[i][j] as usize;
+        emit([i, k, j]);
+        for (a, b) in [(i, k), (k, j)] {
+            if b > a + 1 {
+                stack[top] = (a, b);
+                top += 1;
+            }
         }
     }
     true
@@ -352,9 +373,13 @@ mod tests {
         for case in 0..=255u8 {
             for joined in (0..64u8).filter(|j| j & !t.ambiguous[case as usize] == 0) {
                 for l in t.loops(case, joined).iter() {
-                    let verts: Vec<u32> = l.iter().map(|&e| e as u32).collect();
                     let mut out = Vec::new();
-                    if triangulate(l, &verts, &positions, &mut out) {
+                    if l.len() == 4 {
+                        // The quad shortcut takes either diagonal: both must cross the cell.
+                        assert_eq!(EDGE_FACES[l[0] as usize] & EDGE_FACES[l[2] as usize], 0);
+                        assert_eq!(EDGE_FACES[l[1] as usize] & EDGE_FACES[l[3] as usize], 0);
+                    }
+                    if triangulate(l, &positions[..l.len()], |t| out.push(t)) {
                         assert_eq!(out.len(), l.len() - 2);
                     } else {
                         assert!(out.is_empty());
