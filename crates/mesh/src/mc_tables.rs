@@ -227,11 +227,11 @@ fn chord_allowed(edges: &[u8], i: usize, j: usize) -> bool {
 
 /// How close to equilateral a triangle is, squared (monotone in the quality, so as good to
 /// compare and without a root): 1 for equilateral, 0 for degenerate.
-fn quality(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> f64 {
-    let d = |p: [f32; 3], q: [f32; 3]| -> [f64; 3] { std::array::from_fn(|k| q[k] as f64 - p[k] as f64) };
+fn quality(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> f32 {
+    let d = |p: [f32; 3], q: [f32; 3]| -> [f32; 3] { std::array::from_fn(|k| q[k] - p[k]) };
     let (u, v, w) = (d(a, b), d(a, c), d(b, c));
     let cross = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
-    let sq = |x: [f64; 3]| x.iter().map(|c| c * c).sum::<f64>();
+    let sq = |x: [f32; 3]| x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
     let denom = sq(u) + sq(v) + sq(w);
     // (4 sqrt(3) area / sum of squared sides)^2, with area = |cross| / 2.
     let q = 12.0 * sq(cross) / (denom * denom);
@@ -269,11 +269,11 @@ pub(crate) fn triangulate(edges: &[u8], pos: &[[f32; 3]], mut emit: impl FnMut([
     }
     // best[i][j]: the best worst-quality over triangulations of the sub-polygon i..=j, whose
     // closing side (i, j) must be allowed; NONE where there is none.
-    const NONE: f64 = -1.0;
+    const NONE: f32 = -1.0;
     let mut best = [[NONE; 12]; 12];
     let mut split = [[0u8; 12]; 12];
     for i in 0..n - 1 {
-        best[i][i + 1] = f64::INFINITY;
+        best[i][i + 1] = f32::INFINITY;
     }
     for span in 2..n {
         for i in 0..n - span {
