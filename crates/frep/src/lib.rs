@@ -3,6 +3,7 @@
 //! one point), [`batch`] (f32 over slices) and [`gradient`] (values with d/dx, d/dy, d/dz).
 
 pub mod batch;
+pub mod compile;
 pub mod expand;
 pub mod gradient;
 pub mod ir;
