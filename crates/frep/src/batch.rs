@@ -691,3 +691,384 @@ impl BatchEval {
         self.0.outputs()
     }
 }
+
+/// Test support shared by the evaluator tests: random points, a case per operation, the
+/// shared `.vm` models, and tapes with selects, calls and several outputs.
+#[cfg(test)]
+pub(crate) mod testing {
+    use crate::ir::{BinaryOp, Call, CallArg, Context, NodeId, UnaryOp};
+    use crate::tape::Tape;
+
+    pub const UNARY: [UnaryOp; 22] = [
+        UnaryOp::Neg,
+        UnaryOp::Abs,
+        UnaryOp::Square,
+        UnaryOp::Sqrt,
+        UnaryOp::Exp,
+        UnaryOp::Ln,
+        UnaryOp::Log10,
+        UnaryOp::Sin,
+        UnaryOp::Cos,
+        UnaryOp::Tan,
+        UnaryOp::Asin,
+        UnaryOp::Acos,
+        UnaryOp::Atan,
+        UnaryOp::Sinh,
+        UnaryOp::Cosh,
+        UnaryOp::Tanh,
+        UnaryOp::Floor,
+        UnaryOp::Ceil,
+        UnaryOp::Trunc,
+        UnaryOp::Round,
+        UnaryOp::Not,
+        UnaryOp::IsNan,
+    ];
+
+    pub const BINARY: [BinaryOp; 14] = [
+        BinaryOp::Add,
+        BinaryOp::Sub,
+        BinaryOp::Mul,
+        BinaryOp::Div,
+        BinaryOp::Min,
+        BinaryOp::Max,
+        BinaryOp::Atan2,
+        BinaryOp::Pow,
+        BinaryOp::Mod,
+        BinaryOp::Lt,
+        BinaryOp::Le,
+        BinaryOp::Eq,
+        BinaryOp::And,
+        BinaryOp::Or,
+    ];
+
+    /// A small deterministic generator (xorshift64*).
+    pub struct Rng(u64);
+
+    impl Rng {
+        pub fn new(seed: u64) -> Rng {
+            Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+        }
+
+        pub fn next(&mut self) -> u64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+        }
+
+        /// Uniform in `lo..hi`, as an f32.
+        pub fn uniform(&mut self, lo: f32, hi: f32) -> f32 {
+            lo + (hi - lo) * ((self.next() >> 40) as f32 / (1u64 << 24) as f32)
+        }
+
+        /// Mostly uniform in -10..10, a quarter of the time a value where operations have
+        /// edges: zeros, integers, halves, NaN, infinities.
+        pub fn edgy(&mut self) -> f32 {
+            const EDGES: [f32; 12] = [0.0, -0.0, 1.0, -1.0, 0.5, -0.5, 2.0, 1e-7, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -3.0];
+            if self.next() % 4 == 0 {
+                EDGES[(self.next() % EDGES.len() as u64) as usize]
+            } else {
+                self.uniform(-10.0, 10.0)
+            }
+        }
+
+        /// `n` points of `dims` coordinates, one vector per coordinate.
+        pub fn points(&mut self, dims: usize, n: usize, mut coordinate: impl FnMut(&mut Rng) -> f32) -> Vec<Vec<f32>> {
+            (0..dims).map(|_| (0..n).map(|_| coordinate(self)).collect()).collect()
+        }
+    }
+
+    /// A model of the IR with the outputs to check.
+    pub struct Case {
+        pub name: String,
+        pub ctx: Context,
+        pub roots: Vec<NodeId>,
+    }
+
+    impl Case {
+        pub fn tape(&self) -> Tape {
+            Tape::new(&self.ctx, &self.roots)
+        }
+
+        /// The reference outputs at one point.
+        pub fn expected(&self, point: &[f32], params: &[f32]) -> Vec<f64> {
+            let vars: Vec<f64> = point.iter().map(|&v| v as f64).collect();
+            let params: Vec<f64> = params.iter().map(|&v| v as f64).collect();
+            self.ctx.eval(&self.roots, &vars, &params)
+        }
+
+        /// Whether every intermediate value at the point stays in f32's normal range (or is 0,
+        /// infinite or NaN), so f32 and f64 can be compared: elsewhere f32 underflows or
+        /// overflows where f64 does not, e.g. a soft minimum's `ln(exp(-108))`.
+        pub fn f32_comparable(&self, point: &[f32]) -> bool {
+            let vars: Vec<f64> = point.iter().map(|&v| v as f64).collect();
+            let every: Vec<NodeId> = (0..self.ctx.len() as u32).map(NodeId).collect();
+            self.ctx.eval(&every, &vars, &[]).iter().all(|v| {
+                let m = v.abs();
+                m == 0.0 || !m.is_finite() || (f32::MIN_POSITIVE as f64..=f32::MAX as f64).contains(&m)
+            })
+        }
+    }
+
+    /// Each operation alone on coordinates, and with a constant on either side (the
+    /// register-immediate steps).
+    pub fn op_cases() -> Vec<Case> {
+        let mut cases = Vec::new();
+        for op in UNARY {
+            let mut ctx = Context::new();
+            let x = ctx.var(0);
+            let root = ctx.unary(op, x);
+            cases.push(Case { name: format!("{op:?}(x)"), ctx, roots: vec![root] });
+        }
+        for op in BINARY {
+            for form in ["x, y", "x, c", "c, x", "x, x"] {
+                let mut ctx = Context::new();
+                let (x, y, c) = (ctx.var(0), ctx.var(1), ctx.constant(1.75));
+                let (a, b) = match form {
+                    "x, y" => (x, y),
+                    "x, c" => (x, c),
+                    "c, x" => (c, x),
+                    _ => (x, x),
+                };
+                let root = ctx.binary(op, a, b);
+                cases.push(Case { name: format!("{op:?}({form})"), ctx, roots: vec![root] });
+            }
+        }
+        cases
+    }
+
+    /// Selects on computed conditions, with a constant branch.
+    pub fn select_case() -> Case {
+        let mut ctx = Context::new();
+        let (x, y, z) = (ctx.var(0), ctx.var(1), ctx.var(2));
+        let lt = ctx.binary(BinaryOp::Lt, x, y);
+        let two = ctx.constant(2.0);
+        let xx = ctx.binary(BinaryOp::Mul, x, two);
+        let yz = ctx.binary(BinaryOp::Add, y, z);
+        let inner = ctx.select(lt, xx, yz);
+        let half = ctx.constant(0.5);
+        let far = ctx.binary(BinaryOp::Lt, half, z);
+        let root = ctx.select(far, half, inner);
+        Case { name: "select".into(), ctx, roots: vec![root, inner] }
+    }
+
+    /// Library calls: `hfSphere` with a constant centre and a parameter radius, `hfShift3D`
+    /// writing several outputs, and `hfConeZ` with a radius `floor(y)`, which faults where it
+    /// is 0; outputs are the call values, arithmetic on them, and a coordinate.
+    pub fn call_case() -> Case {
+        let mut ctx = Context::new();
+        let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
+        let zero = ctx.constant(0.0);
+        let r = ctx.param(0);
+        let lib = |name| hyperfun::library::lookup(name).unwrap();
+        let sphere = ctx.add_call(Call {
+            function: lib("hfSphere"),
+            args: vec![CallArg::Array(p.clone()), CallArg::Array(vec![zero; 3]), CallArg::Real(r)],
+        });
+        let sphere = ctx.call_output(sphere, 0);
+        let d = ctx.constant(0.25);
+        let shift = ctx.add_call(Call {
+            function: lib("hfShift3D"),
+            args: vec![CallArg::Array(p.clone()), CallArg::Real(d), CallArg::Real(r), CallArg::Real(zero)],
+        });
+        let moved: Vec<NodeId> = (1..4).map(|k| ctx.call_output(shift, k)).collect();
+        let shifted = ctx.binary(BinaryOp::Mul, moved[0], moved[1]);
+        let radius = ctx.unary(UnaryOp::Floor, p[1]);
+        let cone = ctx.add_call(Call {
+            function: lib("hfConeZ"),
+            args: vec![CallArg::Array(moved), CallArg::Array(vec![zero; 3]), CallArg::Real(radius)],
+        });
+        let cone = ctx.call_output(cone, 0);
+        let blend = ctx.binary(BinaryOp::Max, sphere, cone);
+        Case { name: "calls".into(), ctx, roots: vec![blend, sphere, shifted, cone, p[2]] }
+    }
+
+    /// The shared `.vm` benchmark models, or none (with a message) where they are absent.
+    pub fn vm_models() -> Vec<(String, crate::vm::VmModel)> {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/prospero");
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            eprintln!("skipping the .vm models: {} is absent", dir.display());
+            return Vec::new();
+        };
+        let mut models: Vec<_> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "vm"))
+            .map(|p| {
+                let text = std::fs::read_to_string(&p).unwrap();
+                (p.file_name().unwrap().to_string_lossy().into_owned(), crate::vm::parse(&text).unwrap())
+            })
+            .collect();
+        models.sort_by(|a, b| a.0.cmp(&b.0));
+        models
+    }
+
+    /// Whether an f32 result matches the f64 reference: both NaN, or within `tolerance`
+    /// relative to the reference's magnitude (absolute below 1), after rounding the reference
+    /// to f32 (so values past f32's range compare as infinities).
+    pub fn close(got: f32, expected: f64, tolerance: f32) -> bool {
+        let want = expected as f32;
+        if want.is_nan() || got.is_nan() {
+            return want.is_nan() && got.is_nan();
+        }
+        got == want || (got - want).abs() <= tolerance * want.abs().max(1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::testing::*;
+    use super::*;
+    use crate::ir::Context;
+
+    /// One ulp of f32 and a little: each operation alone on f32 inputs rounds once.
+    const OP_TOLERANCE: f32 = 1e-6;
+    /// Whole models accumulate rounding through thousands of steps (the worst seen on the
+    /// shared models at 20,000 points is 1.6e-6, tanglecube's).
+    const MODEL_TOLERANCE: f32 = 1e-5;
+
+    /// Evaluates every output of `tape` at `points` in one batch call.
+    fn batch(tape: &Tape, points: &[Vec<f32>], params: &[f32]) -> Vec<Vec<f32>> {
+        let n = points.first().map_or(0, Vec::len);
+        let mut out = vec![vec![f32::NAN; n]; tape.outputs.len()];
+        let vars: Vec<&[f32]> = points.iter().map(Vec::as_slice).collect();
+        let mut slices: Vec<&mut [f32]> = out.iter_mut().map(Vec::as_mut_slice).collect();
+        BatchEval::new(tape).eval(&vars, params, &mut slices);
+        out
+    }
+
+    /// Checks every output at every point against `Context::eval`.
+    fn check(case: &Case, points: &[Vec<f32>], params: &[f32], tolerance: f32) {
+        check_where(case, points, params, tolerance, |_| true);
+    }
+
+    /// [`check`] at the points `compare` accepts.
+    fn check_where(case: &Case, points: &[Vec<f32>], params: &[f32], tolerance: f32, compare: impl Fn(&[f32]) -> bool) {
+        let got = batch(&case.tape(), points, params);
+        let n = points.first().map_or(0, Vec::len);
+        for i in 0..n {
+            let point: Vec<f32> = points.iter().map(|c| c[i]).collect();
+            if !compare(&point) {
+                continue;
+            }
+            let expected = case.expected(&point, params);
+            for (j, want) in expected.iter().enumerate() {
+                assert!(
+                    close(got[j][i], *want, tolerance),
+                    "{}: output {j} at {point:?}: batch {} but Context::eval {want}",
+                    case.name,
+                    got[j][i]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn every_operation_matches_the_reference() {
+        let mut rng = Rng::new(1);
+        for case in op_cases() {
+            let points = rng.points(2, 3000, Rng::edgy);
+            check(&case, &points, &[], OP_TOLERANCE);
+        }
+    }
+
+    #[test]
+    fn constants_become_immediates() {
+        let case = &op_cases().into_iter().find(|c| c.name == "Sub(c, x)").unwrap();
+        let program = Program::lower(&case.tape());
+        assert!(matches!(program.steps.as_slice(), [Step::Load { .. }, Step::ImmBinary { op: BinaryOp::Sub, imm, .. }] if *imm == 1.75));
+        let case = &op_cases().into_iter().find(|c| c.name == "Add(c, x)").unwrap();
+        let program = Program::lower(&case.tape());
+        assert!(matches!(program.steps.as_slice(), [Step::Load { .. }, Step::BinaryImm { op: BinaryOp::Add, .. }]));
+    }
+
+    #[test]
+    fn no_step_writes_a_register_it_reads() {
+        let mut cases = vec![select_case(), call_case()];
+        cases.extend(op_cases());
+        for case in &cases {
+            let program = Program::lower(&case.tape());
+            for step in &program.steps {
+                let mut reads = Vec::new();
+                step.reads(|r| reads.push(r));
+                step.writes(|w| assert!(!reads.contains(&w), "{}: {step:?}", case.name));
+            }
+        }
+    }
+
+    #[test]
+    fn selects_calls_and_several_outputs() {
+        let mut rng = Rng::new(2);
+        let points = rng.points(3, 3000, |r| r.uniform(-3.0, 3.0));
+        check(&select_case(), &points, &[], OP_TOLERANCE);
+        check(&call_case(), &points, &[1.5], OP_TOLERANCE);
+        let got = batch(&call_case().tape(), &points, &[1.5]);
+        let faults = got[3].iter().filter(|v| v.is_nan()).count();
+        assert!(faults > 100 && faults < 2000, "hfConeZ faults where floor(y) = 0: {faults} of 3000");
+    }
+
+    #[test]
+    fn the_shared_models_match_the_reference() {
+        for (name, model) in vm_models() {
+            let case = Case { name, ctx: model.ctx, roots: vec![model.root] };
+            let mut rng = Rng::new(3);
+            let points = rng.points(3, 2000, |r| r.uniform(-1.0, 1.0));
+            let comparable = (0..2000).filter(|&i| case.f32_comparable(&[points[0][i], points[1][i], points[2][i]])).count();
+            // bear.vm's soft minima take exp(-k d) for large k: about half its points go
+            // subnormal somewhere; the other models stay in range everywhere.
+            assert!(comparable >= 500, "{}: only {comparable} of 2000 points stay in f32's range", case.name);
+            check_where(&case, &points, &[], MODEL_TOLERANCE, |p| case.f32_comparable(p));
+        }
+    }
+
+    #[test]
+    fn chunk_edges() {
+        let mut rng = Rng::new(4);
+        for n in [0, 1, CHUNK - 1, CHUNK, CHUNK + 1, 3 * CHUNK + 5] {
+            let points = rng.points(3, n, |r| r.uniform(-3.0, 3.0));
+            check(&select_case(), &points, &[], OP_TOLERANCE);
+            check(&call_case(), &points, &[0.75], OP_TOLERANCE);
+        }
+    }
+
+    #[test]
+    fn parallel_equals_serial() {
+        let case = call_case();
+        let tape = case.tape();
+        let n = 3 * PARALLEL_PIECE + 7;
+        let mut rng = Rng::new(5);
+        let points = rng.points(3, n, |r| r.uniform(-3.0, 3.0));
+        let vars: Vec<&[f32]> = points.iter().map(Vec::as_slice).collect();
+        let mut out = vec![vec![0.0f32; n]; tape.outputs.len()];
+        let mut slices: Vec<&mut [f32]> = out.iter_mut().map(Vec::as_mut_slice).collect();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        pool.install(|| BatchEval::new(&tape).eval_parallel(&vars, &[1.0], &mut slices));
+        let serial = batch(&tape, &points, &[1.0]);
+        for (p, s) in out.iter().zip(&serial) {
+            assert!(p.iter().zip(s).all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
+    }
+
+    #[test]
+    fn odd_inputs_do_not_panic() {
+        // No outputs at all.
+        let ctx = Context::new();
+        let mut eval = BatchEval::new(&Tape::new(&ctx, &[]));
+        eval.eval(&[], &[], &mut []);
+        // A constant output, a missing coordinate, a missing parameter, mismatched lengths.
+        let mut ctx = Context::new();
+        let c = ctx.constant(2.5);
+        let z = ctx.var(2);
+        let p = ctx.param(3);
+        let zp = ctx.binary(BinaryOp::Add, z, p);
+        let mut eval = BatchEval::new(&Tape::new(&ctx, &[c, zp]));
+        let (x, y) = (vec![1.0f32; 10], vec![2.0f32; 7]);
+        let (mut a, mut b) = (vec![0.0f32; 9], vec![0.0f32; 9]);
+        eval.eval(&[&x, &y], &[], &mut [&mut a, &mut b]);
+        assert_eq!(&a[..7], &[2.5; 7]);
+        assert_eq!(&b[..7], &[0.0; 7]);
+        assert_eq!(&a[7..], &[0.0; 2], "past the shortest slice nothing is written");
+        // Fewer output slices than outputs.
+        eval.eval(&[&x], &[1.0, 2.0, 3.0, 4.0], &mut [&mut a]);
+        assert_eq!(&a[..], &[2.5; 9]);
+    }
+}
