@@ -765,7 +765,7 @@ pub(crate) mod testing {
         /// edges: zeros, integers, halves, NaN, infinities.
         pub fn edgy(&mut self) -> f32 {
             const EDGES: [f32; 12] = [0.0, -0.0, 1.0, -1.0, 0.5, -0.5, 2.0, 1e-7, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -3.0];
-            if self.next() % 4 == 0 {
+            if self.next().is_multiple_of(4) {
                 EDGES[(self.next() % EDGES.len() as u64) as usize]
             } else {
                 self.uniform(-10.0, 10.0)
@@ -853,8 +853,9 @@ pub(crate) mod testing {
     }
 
     /// Library calls: `hfSphere` with a constant centre and a parameter radius, `hfShift3D`
-    /// writing several outputs, and `hfConeZ` with a radius `floor(y)`, which faults where it
-    /// is 0; outputs are the call values, arithmetic on them, and a coordinate.
+    /// writing several outputs, `hfConeZ` with a radius `floor(y)`, which faults where it is
+    /// 0, and `hfTorusZ` (not a polynomial); outputs are the call values, arithmetic on them,
+    /// and a coordinate.
     pub fn call_case() -> Case {
         let mut ctx = Context::new();
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
@@ -880,7 +881,13 @@ pub(crate) mod testing {
         });
         let cone = ctx.call_output(cone, 0);
         let blend = ctx.binary(BinaryOp::Max, sphere, cone);
-        Case { name: "calls".into(), ctx, roots: vec![blend, sphere, shifted, cone, p[2]] }
+        let two = ctx.constant(2.0);
+        let torus = ctx.add_call(Call {
+            function: lib("hfTorusZ"),
+            args: vec![CallArg::Array(p.clone()), CallArg::Array(vec![zero; 3]), CallArg::Real(two), CallArg::Real(r)],
+        });
+        let torus = ctx.call_output(torus, 0);
+        Case { name: "calls".into(), ctx, roots: vec![blend, sphere, shifted, cone, torus, p[2]] }
     }
 
     /// The shared `.vm` benchmark models, or none (with a message) where they are absent.

@@ -84,7 +84,7 @@ mod tests {
 
     /// Mostly full-precision f64 values, sometimes the edge values.
     fn f64_coordinate(rng: &mut Rng) -> f64 {
-        if rng.next() % 2 == 0 {
+        if rng.next().is_multiple_of(2) {
             rng.edgy() as f64
         } else {
             (rng.next() >> 11) as f64 / (1u64 << 53) as f64 * 20.0 - 10.0
