@@ -18,10 +18,10 @@ use crate::ir::{BinaryOp, UnaryOp};
 use crate::tape::{Op, Tape, TapeCall};
 use hyperfun::library::EPS;
 
-/// Points per chunk of batch evaluation. A register is one block of this many lanes; 256
-/// keeps Prospero's live registers in L2 while amortising each step's dispatch (measured
-/// against 64..2048 in docs/BENCHMARKS.md).
-pub const CHUNK: usize = 256;
+/// Points per chunk of batch evaluation. A register is one block of this many lanes: 512
+/// amortises each step's dispatch while Prospero's 127 registers (254 KB) stay in L2; 128
+/// and 256 measured slower, 1024 the same, 2048 slower (docs/BENCHMARKS.md).
+pub const CHUNK: usize = 512;
 
 /// Points per task of [`BatchEval::eval_parallel`]: enough chunks that a task's dispatch is
 /// negligible, few enough that the work balances across threads.
