@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 
-use hyperfun::library::{self, Function, EPS};
+use hyperfun::library::{self, bool_value, truth, Function, EPS};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct NodeId(pub u32);
@@ -169,14 +169,7 @@ impl Call {
                 CallArg::Str(s) => library::Arg::Str(s.clone()),
             })
             .collect();
-        let v = (self.function.eval)(&mut library::Args(&mut args)).ok()?;
-        let mut outputs = vec![v];
-        for (arg, param) in args.iter().zip(self.function.params) {
-            if let (true, library::Arg::Array(items)) = (param.writes(), arg) {
-                outputs.extend_from_slice(items);
-            }
-        }
-        Some(outputs)
+        library::eval_outputs(self.function, &mut args).ok()
     }
 }
 
@@ -187,18 +180,6 @@ pub struct Context {
     index: HashMap<Key, NodeId>,
     calls: Vec<Call>,
     call_index: HashMap<(&'static str, Vec<CallArg>), CallId>,
-}
-
-fn truth(v: f64) -> bool {
-    v.abs() >= EPS
-}
-
-fn bool_value(b: bool) -> f64 {
-    if b {
-        1.0
-    } else {
-        0.0
-    }
 }
 
 impl UnaryOp {

@@ -67,14 +67,7 @@ impl TapeCall {
                 ArgLayout::Str(s) => hyperfun::library::Arg::Str(s.clone()),
             })
             .collect();
-        let v = (self.function.eval)(&mut hyperfun::library::Args(&mut args)).ok()?;
-        let mut outputs = vec![v];
-        for (arg, param) in args.iter().zip(self.function.params) {
-            if let (true, hyperfun::library::Arg::Array(items)) = (param.writes(), arg) {
-                outputs.extend_from_slice(items);
-            }
-        }
-        Some(outputs)
+        hyperfun::library::eval_outputs(self.function, &mut args).ok()
     }
 }
 

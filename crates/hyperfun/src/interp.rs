@@ -6,7 +6,7 @@
 use crate::ast::{BinaryOp, CompareOp, LogicOp, UnaryOp};
 use crate::checked::{Arg, Expr, ExprKind, Object, Program, Stmt, S};
 use crate::diag::Span;
-use crate::library::{self, Args, Fault, FaultKind, Param, EPS};
+use crate::library::{self, bool_value, truth, Args, Fault, FaultKind, Param, EPS};
 
 /// Bounds on one evaluation, so that no model can run forever or overflow the stack.
 #[derive(Clone, Copy, Debug)]
@@ -67,18 +67,6 @@ pub fn evaluate(program: &Program, object: usize, x: &[f64], a: &[f64], limits: 
     match run {
         Ok((f, s)) => Evaluation { f, s: s.into_iter().map(|v| v.unwrap_or(0.0)).collect(), fault: None },
         Err(fault) => Evaluation { f: f64::NAN, s: vec![f64::NAN; target.s_dim()], fault: Some(*fault) },
-    }
-}
-
-fn truth(v: f64) -> bool {
-    v.abs() >= EPS
-}
-
-fn bool_value(b: bool) -> f64 {
-    if b {
-        1.0
-    } else {
-        0.0
     }
 }
 

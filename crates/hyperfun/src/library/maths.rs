@@ -66,6 +66,20 @@ pub fn r_difference(f1: f64, f2: f64) -> f64 {
     f1 - f2 - (f1 * f1 + f2 * f2).sqrt()
 }
 
+/// HyperFun truth: a value is true when its magnitude is at least [`EPS`].
+pub fn truth(v: f64) -> bool {
+    v.abs() >= EPS
+}
+
+/// 1 for true, 0 for false, as comparisons return.
+pub fn bool_value(b: bool) -> f64 {
+    if b {
+        1.0
+    } else {
+        0.0
+    }
+}
+
 /// `sign`: the documented -1, 0, 1 (the original's always returns 1; docs/COMPATIBILITY.md).
 pub fn sign(v: f64) -> f64 {
     if v > 0.0 {

@@ -20,7 +20,7 @@ mod primitives;
 mod sizes;
 mod transforms;
 
-pub use maths::{divide, hf_round, power, r_difference, r_intersection, r_union, sign};
+pub use maths::{bool_value, divide, hf_round, power, r_difference, r_intersection, r_union, sign, truth};
 
 use std::fmt;
 
@@ -183,6 +183,19 @@ impl fmt::Debug for Function {
 /// A `check_sizes` for functions without array-size constraints.
 pub fn any_sizes(_: &[usize]) -> Result<(), String> {
     Ok(())
+}
+
+/// Runs `function` and collects every output: its value, then the items of the arrays it
+/// writes, in parameter order (how compiled evaluators see a call).
+pub fn eval_outputs(function: &Function, args: &mut [Arg]) -> Result<Vec<f64>, Fault> {
+    let value = (function.eval)(&mut Args(args))?;
+    let mut outputs = vec![value];
+    for (arg, param) in args.iter().zip(function.params) {
+        if let (true, Arg::Array(items)) = (param.writes(), arg) {
+            outputs.extend_from_slice(items);
+        }
+    }
+    Ok(outputs)
 }
 
 /// Every group of functions, in the order of Appendix A.
