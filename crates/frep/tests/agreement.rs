@@ -124,6 +124,7 @@ fn control_flow_faults_and_operators_agree() {
         "m(x[3], a[1]) { m = sqrt(x[1]) + log(x[2] + 2) + asin(x[1] / 2) + tan(x[2]); }",
         // Power in all its cases.
         "m(x[3], a[1]) { m = x[1] ^ 2 + x[2] ^ 3 - x[1] ^ -1 + (x[2] ^ x[1]) + 2 ^ x[1] + x[1] ^ 0.5; }",
+        "m(x[3], a[1]) { m = x[1] ^ 180 / 7 + x[2] ^ 37 - x[1] ^ -25; }",
         "m(x[3], a[1]) { m = -x[1]^2 + (x[1] | x[2]) - (x[1] & x[2]) + (x[1] \\ x[2]) + (x[2] @ x[3]) + ~x[3]; }",
         // Loops: one resolved at compile time, one point-dependent.
         "m(x[3], a[1]) { i = 0; s2 = 0; while i < 5 loop s2 = s2 + i * x[1]; i = i + 1; endloop; m = s2; }",
@@ -167,4 +168,25 @@ fn huge_compile_time_loops_are_refused() {
     let program = compile(&source).program.unwrap();
     let error = compile_model(&program, 0).unwrap_err();
     assert!(error.contains("too large to compile"), "{error}");
+}
+
+#[test]
+fn endless_compile_time_loops_and_deep_nesting_are_refused() {
+    let source = SourceFile::new("t.hf", "m(x[3], a[1]) { while 1 loop endloop; m = 1; }");
+    let program = compile(&source).program.unwrap();
+    assert!(compile_model(&program, 0).unwrap_err().contains("more than"));
+
+    let mut src = String::from("o0(x[3], a[1]) { o0 = x[1]; }\n");
+    for i in 1..30 {
+        src += &format!("o{i}(x[3], a[1]) {{ o{i} = o{}(x, a){}; }}\n", i - 1, " + 0".repeat(900));
+    }
+    let handle = std::thread::Builder::new()
+        .stack_size(2 << 20)
+        .spawn(move || {
+            let program = compile(&SourceFile::new("t.hf", src)).program.unwrap();
+            compile_model(&program, 29).map(|_| ())
+        })
+        .unwrap();
+    let result = handle.join().expect("no stack overflow");
+    assert!(result.unwrap_err().contains("nested too deeply"));
 }
