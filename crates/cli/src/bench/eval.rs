@@ -109,15 +109,34 @@ fn median(mut seconds: Vec<f64>) -> f64 {
     seconds[seconds.len() / 2]
 }
 
-pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
-    if args.threads == 0 || args.runs == 0 {
-        return Err("--threads and --runs must be at least 1".into());
+/// One measurement.
+#[derive(Debug)]
+struct Report {
+    size: usize,
+    dims: usize,
+    points: usize,
+    clauses: usize,
+    tape_instructions: usize,
+    seconds: f64,
+    /// Grid points where f >= 0, a check that the evaluation computed something.
+    inside: usize,
+}
+
+impl Report {
+    fn clause_evals_per_s(&self) -> f64 {
+        (self.clauses * self.points) as f64 / self.seconds
+    }
+}
+
+fn measure(args: &EvalArgs) -> Result<Report, String> {
+    if args.threads == 0 || args.runs == 0 || args.size == Some(0) {
+        return Err("--size, --threads and --runs must be at least 1".into());
     }
     let subject = load(args)?;
     let size = args.size.unwrap_or(if subject.dims >= 3 { 128 } else { 1024 });
+    let points = size.checked_pow(subject.dims.min(3) as u32).ok_or("--size is too large")?;
     let coords = grid(size, subject.dims, subject.bounds);
     let vars: Vec<&[f32]> = coords.iter().map(Vec::as_slice).collect();
-    let points = size.checked_pow(subject.dims.min(3) as u32).ok_or("--size is too large")?;
     let mut f = vec![0.0f32; points];
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build().map_err(|e| e.to_string())?;
     let mut eval = BatchEval::new(&subject.tape);
@@ -132,31 +151,84 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
     };
     timed(); // warm-up: page in the grid and the output
     let seconds = median((0..args.runs).map(|_| timed()).collect());
-    let rate = (subject.clauses * points) as f64 / seconds;
-    let inside = f.iter().filter(|v| **v >= 0.0).count();
+    Ok(Report {
+        size,
+        dims: subject.dims.min(3),
+        points,
+        clauses: subject.clauses,
+        tape_instructions: subject.tape.len(),
+        seconds,
+        inside: f.iter().filter(|v| **v >= 0.0).count(),
+    })
+}
+
+pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
+    let r = measure(args)?;
     if args.json {
         let report = json!({
             "file": args.file.display().to_string(),
             "evaluator": "batch",
-            "size": size,
+            "size": r.size,
             "threads": args.threads,
-            "points": points,
-            "clauses": subject.clauses,
-            "tape_instructions": subject.tape.len(),
-            "seconds": seconds,
-            "clause_evals_per_s": rate,
-            "inside_points": inside,
+            "points": r.points,
+            "clauses": r.clauses,
+            "tape_instructions": r.tape_instructions,
+            "seconds": r.seconds,
+            "clause_evals_per_s": r.clause_evals_per_s(),
+            "inside_points": r.inside,
         });
         println!("{report}");
     } else {
         println!(
-            "batch: {} points ({size}^{}), {} clauses, {} thread(s): {seconds:.4} s (median of {}), {rate:.3e} clause evals/s; {inside} points inside",
-            points,
-            subject.dims.min(3),
-            subject.clauses,
+            "batch: {} points ({}^{}), {} clauses, {} thread(s): {:.4} s (median of {}), {:.3e} clause evals/s; {} points inside",
+            r.points,
+            r.size,
+            r.dims,
+            r.clauses,
             args.threads,
+            r.seconds,
             args.runs,
+            r.clause_evals_per_s(),
+            r.inside,
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(file: PathBuf, size: usize, threads: usize) -> EvalArgs {
+        EvalArgs { file, size: Some(size), threads, runs: 1, bounds: None, object: None, json: false }
+    }
+
+    #[test]
+    fn the_grid_is_cell_centres_with_x_fastest() {
+        let g = grid(2, 2, (-1.0, 1.0));
+        assert_eq!(g, vec![vec![-0.5, 0.5, -0.5, 0.5], vec![-0.5, -0.5, 0.5, 0.5]]);
+        assert_eq!(grid(2, 4, (0.0, 4.0))[3], vec![2.0; 8], "axes past z sit at the centre");
+    }
+
+    #[test]
+    fn a_vm_file_is_measured_over_its_grid() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("circle.vm");
+        std::fs::write(&path, "x var-x\ny var-y\nxx square x\nyy square y\nr add xx yy\none const 1\nf sub r one\n").unwrap();
+        for threads in [1, 2] {
+            let r = measure(&args(path.clone(), 4, threads)).unwrap();
+            assert_eq!((r.points, r.dims, r.clauses), (16, 2, 7));
+            // Cell centres at ±0.25 and ±0.75: only the four corners lie outside the circle.
+            assert_eq!(r.inside, 4);
+            assert!(r.seconds > 0.0);
+        }
+    }
+
+    #[test]
+    fn bad_arguments_are_errors() {
+        assert!(measure(&args("/nonexistent.vm".into(), 4, 1)).unwrap_err().contains("cannot read"));
+        assert!(measure(&args("x.vm".into(), 0, 1)).is_err());
+        assert!(parse_bounds("1,-1").is_err());
+        assert_eq!(parse_bounds("-10, 10"), Ok((-10.0, 10.0)));
+    }
 }
