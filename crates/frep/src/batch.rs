@@ -133,11 +133,11 @@ macro_rules! with_binary_fn {
     };
 }
 
-/// An input of a library call: a register, or a constant of the tape kept in f64.
+/// An input of a library call: a register, or a constant (needing no register).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum CallInput {
     Reg(u32),
-    Const(f64),
+    Const(f32),
 }
 
 /// One step of a [`Program`]. No step writes a register it reads.
@@ -321,7 +321,7 @@ impl Program {
                         .inputs
                         .iter()
                         .map(|&r| match get(&held, r) {
-                            Held::Const(c) => CallInput::Const(c),
+                            Held::Const(c) => CallInput::Const(c as f32),
                             Held::Value(v) => CallInput::Reg(v),
                         })
                         .collect();
@@ -546,7 +546,7 @@ fn run_call<T: Lane>(call: &TapeCall, inputs: &[CallInput], outputs: &[Option<u3
     for lane in 0..len {
         let result = T::call(call, |k| match inputs.get(k) {
             Some(CallInput::Reg(r)) => block(regs, *r)[lane],
-            Some(CallInput::Const(c)) => T::splat(*c as f32),
+            Some(CallInput::Const(c)) => T::splat(*c),
             None => T::nan(),
         });
         for (k, r) in outputs.iter().enumerate() {
