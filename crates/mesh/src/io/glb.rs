@@ -1,0 +1,147 @@
+//! glTF 2.0 binary (`.glb`): the writer, one mesh with one indexed triangle primitive carrying
+//! POSITION, NORMAL and COLOR_0 as float vectors, in a single-node scene.
+
+use std::io::{self, Write};
+
+use serde_json::{json, Value};
+
+use super::{clamped, invalid, normalized, validate, Output};
+use crate::Mesh;
+
+const MAGIC: &[u8; 4] = b"glTF";
+const VERSION: u32 = 2;
+const JSON_CHUNK: &[u8; 4] = b"JSON";
+const BIN_CHUNK: &[u8; 4] = b"BIN\0";
+const HEADER_BYTES: usize = 12;
+const CHUNK_HEADER_BYTES: usize = 8;
+
+const FLOAT: u32 = 5126;
+const UNSIGNED_INT: u32 = 5125;
+const ARRAY_BUFFER: u32 = 34962;
+const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+
+/// Writes a `.glb`. glTF forbids empty accessors, so a mesh without triangles becomes a valid
+/// document with an empty scene and no binary chunk.
+pub fn write_glb<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
+    validate(mesh)?;
+    let (document, binary_length) = document(mesh);
+    let mut json = serde_json::to_vec(&document)?;
+    json.resize(json.len().next_multiple_of(4), b' ');
+    // Every view holds 4-byte components, so the binary data needs no padding at all.
+    debug_assert_eq!(binary_length % 4, 0);
+    let binary_chunk = if binary_length > 0 {
+        CHUNK_HEADER_BYTES + binary_length
+    } else {
+        0
+    };
+    let total = HEADER_BYTES + CHUNK_HEADER_BYTES + json.len() + binary_chunk;
+    let total = u32::try_from(total)
+        .map_err(|_| invalid(format!("{total} bytes are too many for a .glb")))?;
+
+    let mut out = Output::new(writer);
+    out.write_all(MAGIC)?;
+    out.write_all(&VERSION.to_le_bytes())?;
+    out.write_all(&total.to_le_bytes())?;
+    write_chunk_header(&mut out, json.len(), JSON_CHUNK)?;
+    out.write_all(&json)?;
+    if binary_length > 0 {
+        write_chunk_header(&mut out, binary_length, BIN_CHUNK)?;
+        let normals = mesh.normals.iter().copied().map(normalized);
+        let colors = mesh.colors.iter().copied().map(clamped);
+        for vector in mesh.positions.iter().copied().chain(normals).chain(colors) {
+            for component in vector {
+                out.write_all(&component.to_le_bytes())?;
+            }
+        }
+        for index in mesh.triangles.iter().flatten() {
+            out.write_all(&index.to_le_bytes())?;
+        }
+    }
+    out.finish()
+}
+
+fn write_chunk_header<W: Write>(
+    out: &mut Output<W>,
+    length: usize,
+    kind: &[u8; 4],
+) -> io::Result<()> {
+    // The caller has bounded the whole file, and so every chunk, by u32.
+    out.write_all(&(length as u32).to_le_bytes())?;
+    out.write_all(kind)
+}
+
+/// The JSON document and the length of the binary buffer it describes, which holds the
+/// positions, normals, colours and indices one after another.
+fn document(mesh: &Mesh) -> (Value, usize) {
+    let asset = json!({ "version": "2.0", "generator": "wrmr" });
+    let Some((min, max)) = mesh.bounds().filter(|_| !mesh.triangles.is_empty()) else {
+        return (json!({ "asset": asset, "scene": 0, "scenes": [{}] }), 0);
+    };
+    let mut buffer = Buffer::default();
+    let vec3 = |count: usize| json!({ "componentType": FLOAT, "count": count, "type": "VEC3" });
+    let n = mesh.vertex_count();
+    let mut attributes = serde_json::Map::new();
+    let mut position = vec3(n);
+    position["min"] = json!(min);
+    position["max"] = json!(max);
+    attributes.insert(
+        "POSITION".into(),
+        buffer.add(12 * n, ARRAY_BUFFER, position),
+    );
+    if mesh.has_normals() {
+        attributes.insert("NORMAL".into(), buffer.add(12 * n, ARRAY_BUFFER, vec3(n)));
+    }
+    if mesh.has_colors() {
+        attributes.insert("COLOR_0".into(), buffer.add(12 * n, ARRAY_BUFFER, vec3(n)));
+    }
+    let index_count = 3 * mesh.triangle_count();
+    let indices = json!({ "componentType": UNSIGNED_INT, "count": index_count, "type": "SCALAR" });
+    let indices = buffer.add(4 * index_count, ELEMENT_ARRAY_BUFFER, indices);
+    // Vertex colours multiply the base colour, so a coloured mesh takes white.
+    let base = if mesh.has_colors() {
+        [1.0, 1.0, 1.0, 1.0]
+    } else {
+        [0.8, 0.8, 0.8, 1.0]
+    };
+    let document = json!({
+        "asset": asset,
+        "scene": 0,
+        "scenes": [{ "nodes": [0] }],
+        "nodes": [{ "mesh": 0 }],
+        "meshes": [{
+            "primitives": [{ "attributes": attributes, "indices": indices, "material": 0, "mode": 4 }],
+        }],
+        "materials": [{
+            "pbrMetallicRoughness": { "baseColorFactor": base, "metallicFactor": 0.0, "roughnessFactor": 1.0 },
+        }],
+        "accessors": buffer.accessors,
+        "bufferViews": buffer.views,
+        "buffers": [{ "byteLength": buffer.length }],
+    });
+    (document, buffer.length)
+}
+
+/// The buffer views and accessors laid out so far, one view per accessor.
+#[derive(Default)]
+struct Buffer {
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+    length: usize,
+}
+
+impl Buffer {
+    /// Appends a view of `byte_length` bytes for `accessor`, returning the accessor's index.
+    fn add(&mut self, byte_length: usize, target: u32, mut accessor: Value) -> Value {
+        let index = self.accessors.len();
+        self.views.push(json!({
+            "buffer": 0,
+            "byteOffset": self.length,
+            "byteLength": byte_length,
+            "target": target,
+        }));
+        accessor["bufferView"] = json!(index);
+        self.accessors.push(accessor);
+        self.length += byte_length;
+        json!(index)
+    }
+}

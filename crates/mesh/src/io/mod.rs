@@ -1,0 +1,435 @@
+//! Import and export of [`Mesh`]es: the [`Format`] enum and [`write`] dispatch, the reader
+//! [`Limits`] and [`ReadError`], and what every writer shares (mesh validation, byte counting).
+//!
+//! Writers: OBJ, X3D, STL (binary and ASCII), PLY (binary) and glTF binary (`.glb`). Readers:
+//! OBJ and STL. Readers take the whole input as a byte slice and refuse anything beyond their
+//! [`Limits`] before allocating for it, so an upload cannot make them exhaust memory.
+
+mod glb;
+mod obj;
+mod ply;
+mod stl;
+#[cfg(test)]
+mod testing;
+mod x3d;
+
+use std::fmt;
+use std::io::{self, BufWriter, Read, Write};
+
+use crate::Mesh;
+
+pub use glb::write_glb;
+pub use obj::{read_obj, write_obj};
+pub use ply::write_ply;
+pub use stl::{read_stl, write_stl_ascii, write_stl_binary};
+pub use x3d::write_x3d;
+
+/// A file format the writers produce. STL comes in two encodings, which share the extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Format {
+    Obj,
+    X3d,
+    StlBinary,
+    StlAscii,
+    Ply,
+    Glb,
+}
+
+impl Format {
+    pub const ALL: [Format; 6] = [
+        Format::Obj,
+        Format::X3d,
+        Format::StlBinary,
+        Format::StlAscii,
+        Format::Ply,
+        Format::Glb,
+    ];
+
+    /// The format for a file extension or format name, ignoring case and a leading dot:
+    /// `obj`, `x3d`, `stl` (binary), `stl-ascii`, `ply`, `glb`.
+    pub fn from_extension(extension: &str) -> Option<Format> {
+        let name = extension
+            .strip_prefix('.')
+            .unwrap_or(extension)
+            .to_ascii_lowercase();
+        Some(match name.as_str() {
+            "obj" => Format::Obj,
+            "x3d" => Format::X3d,
+            "stl" => Format::StlBinary,
+            "stl-ascii" => Format::StlAscii,
+            "ply" => Format::Ply,
+            "glb" => Format::Glb,
+            _ => return None,
+        })
+    }
+
+    /// The file extension, without the dot.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Obj => "obj",
+            Format::X3d => "x3d",
+            Format::StlBinary | Format::StlAscii => "stl",
+            Format::Ply => "ply",
+            Format::Glb => "glb",
+        }
+    }
+
+    /// The IANA media type; PLY has none registered, so it goes out as plain bytes.
+    pub fn mime_type(self) -> &'static str {
+        match self {
+            Format::Obj => "model/obj",
+            Format::X3d => "model/x3d+xml",
+            Format::StlBinary | Format::StlAscii => "model/stl",
+            Format::Ply => "application/octet-stream",
+            Format::Glb => "model/gltf-binary",
+        }
+    }
+}
+
+impl fmt::Display for Format {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Format::Obj => "OBJ",
+            Format::X3d => "X3D",
+            Format::StlBinary => "binary STL",
+            Format::StlAscii => "ASCII STL",
+            Format::Ply => "PLY",
+            Format::Glb => "glTF binary",
+        })
+    }
+}
+
+/// Writes `mesh` in `format`, returning the number of bytes written. Fails with
+/// `InvalidInput` for a mesh that breaks the [`Mesh`] invariants (an index out of range, a
+/// normal or colour list of the wrong length, a non-finite number) or that is too large for
+/// the format's counters.
+pub fn write<W: Write>(mesh: &Mesh, format: Format, writer: W) -> io::Result<u64> {
+    match format {
+        Format::Obj => write_obj(mesh, writer),
+        Format::X3d => write_x3d(mesh, writer),
+        Format::StlBinary => write_stl_binary(mesh, writer),
+        Format::StlAscii => write_stl_ascii(mesh, writer),
+        Format::Ply => write_ply(mesh, writer),
+        Format::Glb => write_glb(mesh, writer),
+    }
+}
+
+/// Reads an OBJ or STL mesh from `reader`, taking at most `limits.max_input_bytes`.
+pub fn read<R: Read>(format: Format, reader: R, limits: &Limits) -> Result<Mesh, ReadError> {
+    if !matches!(format, Format::Obj | Format::StlBinary | Format::StlAscii) {
+        return Err(ReadError::Unsupported(format));
+    }
+    let mut bytes = Vec::new();
+    // One byte past the limit tells an input at the limit from one beyond it.
+    reader
+        .take(limits.max_input_bytes.saturating_add(1))
+        .read_to_end(&mut bytes)?;
+    match format {
+        Format::Obj => read_obj(&bytes, limits),
+        _ => read_stl(&bytes, limits),
+    }
+}
+
+/// Bounds on what a reader accepts. The defaults allow meshes of ten million vertices and
+/// triangles from inputs of up to 1 GiB, which keeps a reader's peak memory to a few GiB.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    pub max_input_bytes: u64,
+    pub max_vertices: usize,
+    pub max_triangles: usize,
+}
+
+impl Limits {
+    pub const DEFAULT: Limits = Limits {
+        max_input_bytes: 1 << 30,
+        max_vertices: 10_000_000,
+        max_triangles: 10_000_000,
+    };
+
+    fn check_input(&self, bytes: &[u8]) -> Result<(), ReadError> {
+        check_limit(bytes.len() as u64, self.max_input_bytes, "input bytes")
+    }
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits::DEFAULT
+    }
+}
+
+fn check_limit(count: u64, limit: u64, what: &'static str) -> Result<(), ReadError> {
+    if count > limit {
+        return Err(ReadError::TooLarge { what, count, limit });
+    }
+    Ok(())
+}
+
+/// Where in its input a reader found a problem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Location {
+    /// A 1-based line number (OBJ).
+    Line(usize),
+    /// A 0-based byte offset (STL).
+    Byte(usize),
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Location::Line(line) => write!(f, "line {line}"),
+            Location::Byte(offset) => write!(f, "byte {offset}"),
+        }
+    }
+}
+
+/// Why a reader refused its input.
+#[derive(Debug)]
+pub enum ReadError {
+    Io(io::Error),
+    /// The input is well-formed so far but larger than [`Limits`] allow.
+    TooLarge {
+        what: &'static str,
+        count: u64,
+        limit: u64,
+    },
+    Malformed {
+        format: &'static str,
+        at: Location,
+        message: String,
+    },
+    /// There is no reader for this format.
+    Unsupported(Format),
+}
+
+impl ReadError {
+    fn malformed(format: &'static str, at: Location, message: impl Into<String>) -> Self {
+        ReadError::Malformed {
+            format,
+            at,
+            message: message.into(),
+        }
+    }
+}
+
+impl fmt::Display for ReadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ReadError::Io(error) => write!(f, "cannot read the mesh: {error}"),
+            ReadError::TooLarge { what, count, limit } => {
+                write!(
+                    f,
+                    "the mesh is too large: {count} {what}, at most {limit} allowed"
+                )
+            }
+            ReadError::Malformed {
+                format,
+                at,
+                message,
+            } => write!(f, "{format} {at}: {message}"),
+            ReadError::Unsupported(format) => write!(f, "{format} files cannot be read"),
+        }
+    }
+}
+
+impl std::error::Error for ReadError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ReadError::Io(error) => Some(error),
+            _ => None,
+        }
+    }
+}
+
+impl From<io::Error> for ReadError {
+    fn from(error: io::Error) -> Self {
+        ReadError::Io(error)
+    }
+}
+
+/// A number in a text format: finite, since no mesh has use for infinities or NaNs.
+fn number(word: &[u8]) -> Result<f32, String> {
+    std::str::from_utf8(word)
+        .ok()
+        .and_then(|text| text.parse::<f32>().ok())
+        .filter(|value| value.is_finite())
+        .ok_or_else(|| format!("`{}` is not a finite number", excerpt(word)))
+}
+
+/// A bounded, printable rendering of input bytes for error messages.
+fn excerpt(word: &[u8]) -> String {
+    const MAX: usize = 40;
+    let text = String::from_utf8_lossy(&word[..word.len().min(MAX)]);
+    if word.len() > MAX {
+        format!("{text}…")
+    } else {
+        text.into_owned()
+    }
+}
+
+/// Refuses a mesh whose file would be invalid: writers call this before their first byte.
+fn validate(mesh: &Mesh) -> io::Result<()> {
+    let n = mesh.positions.len();
+    for (name, list) in [("normals", &mesh.normals), ("colors", &mesh.colors)] {
+        if !list.is_empty() && list.len() != n {
+            return Err(invalid(format!("{} {name} for {n} vertices", list.len())));
+        }
+    }
+    for (name, list) in [
+        ("position", &mesh.positions),
+        ("normal", &mesh.normals),
+        ("color", &mesh.colors),
+    ] {
+        if let Some(i) = list.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
+            return Err(invalid(format!("vertex {i} has a non-finite {name}")));
+        }
+    }
+    if let Some(t) = mesh
+        .triangles
+        .iter()
+        .position(|t| t.iter().any(|&i| i as usize >= n))
+    {
+        return Err(invalid(format!(
+            "triangle {t} refers past the {n} vertices"
+        )));
+    }
+    Ok(())
+}
+
+fn invalid(message: String) -> io::Error {
+    io::Error::new(io::ErrorKind::InvalidInput, message)
+}
+
+/// A colour clamped into 0..1, since interpolated colours can overshoot by an ulp or so.
+fn clamped(color: [f32; 3]) -> [f32; 3] {
+    color.map(|c| c.clamp(0.0, 1.0))
+}
+
+/// `v` scaled to unit length, or zero when it has none to scale.
+fn normalized(v: [f32; 3]) -> [f32; 3] {
+    let length = v.iter().map(|c| c * c).sum::<f32>().sqrt();
+    if length > 0.0 && length.is_finite() {
+        v.map(|c| c / length)
+    } else {
+        [0.0; 3]
+    }
+}
+
+/// The unit normal of a triangle CCW seen from outside, zero for a degenerate one.
+fn facet_normal(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> [f32; 3] {
+    let u: [f32; 3] = std::array::from_fn(|i| b[i] - a[i]);
+    let v: [f32; 3] = std::array::from_fn(|i| c[i] - a[i]);
+    normalized([
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ])
+}
+
+/// The buffered sink every writer writes through, counting the bytes for the caller.
+struct Output<W: Write> {
+    inner: BufWriter<W>,
+    written: u64,
+}
+
+impl<W: Write> Output<W> {
+    fn new(writer: W) -> Self {
+        Output {
+            inner: BufWriter::new(writer),
+            written: 0,
+        }
+    }
+
+    /// Flushes and returns the byte count: only then has everything reached the writer.
+    fn finish(mut self) -> io::Result<u64> {
+        self.inner.flush()?;
+        Ok(self.written)
+    }
+}
+
+impl<W: Write> Write for Output<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.written += n as u64;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use testing::{cube, icosphere};
+
+    #[test]
+    fn extensions_round_trip_and_names_are_case_blind() {
+        for format in Format::ALL {
+            let back = Format::from_extension(format.extension()).unwrap();
+            assert_eq!(back.extension(), format.extension());
+            assert!(!format.mime_type().is_empty());
+        }
+        assert_eq!(Format::from_extension(".GLB"), Some(Format::Glb));
+        assert_eq!(Format::from_extension("stl-ascii"), Some(Format::StlAscii));
+        assert_eq!(Format::from_extension("3mf"), None);
+    }
+
+    #[test]
+    fn every_format_counts_the_bytes_it_writes() {
+        for format in Format::ALL {
+            for mesh in [cube(), icosphere(1), Mesh::default()] {
+                let mut bytes = Vec::new();
+                let written = write(&mesh, format, &mut bytes).unwrap();
+                assert_eq!(written, bytes.len() as u64, "{format}");
+                assert!(!bytes.is_empty(), "{format}");
+            }
+        }
+    }
+
+    #[test]
+    fn writers_refuse_broken_meshes() {
+        let mut past_end = cube();
+        past_end.triangles[3][1] = 8;
+        let mut short_normals = cube();
+        short_normals.normals.pop();
+        let mut nan = cube();
+        nan.positions[2][0] = f32::NAN;
+        for mesh in [past_end, short_normals, nan] {
+            for format in Format::ALL {
+                let mut bytes = Vec::new();
+                let error = write(&mesh, format, &mut bytes).unwrap_err();
+                assert_eq!(error.kind(), io::ErrorKind::InvalidInput);
+                assert!(bytes.is_empty(), "{format} wrote before validating");
+            }
+        }
+    }
+
+    #[test]
+    fn read_dispatches_and_bounds_the_input() {
+        let mut bytes = Vec::new();
+        write(&cube(), Format::StlBinary, &mut bytes).unwrap();
+        let mesh = read(Format::StlBinary, bytes.as_slice(), &Limits::default()).unwrap();
+        assert_eq!(mesh.triangle_count(), 12);
+
+        let small = Limits {
+            max_input_bytes: 100,
+            ..Limits::default()
+        };
+        let error = read(Format::StlBinary, bytes.as_slice(), &small).unwrap_err();
+        assert!(
+            matches!(
+                error,
+                ReadError::TooLarge {
+                    what: "input bytes",
+                    ..
+                }
+            ),
+            "{error}"
+        );
+        assert!(matches!(
+            read(Format::Ply, &b""[..], &Limits::default()),
+            Err(ReadError::Unsupported(Format::Ply))
+        ));
+    }
+}
