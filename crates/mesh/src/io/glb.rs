@@ -29,11 +29,7 @@ pub fn write_glb<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
     json.resize(json.len().next_multiple_of(4), b' ');
     // Every view holds 4-byte components, so the binary data needs no padding at all.
     debug_assert_eq!(binary_length % 4, 0);
-    let binary_chunk = if binary_length > 0 {
-        CHUNK_HEADER_BYTES + binary_length
-    } else {
-        0
-    };
+    let binary_chunk = if binary_length > 0 { CHUNK_HEADER_BYTES + binary_length } else { 0 };
     let total = HEADER_BYTES + CHUNK_HEADER_BYTES + json.len() + binary_chunk;
     let total = u32::try_from(total)
         .map_err(|_| invalid(format!("{total} bytes are too many for a .glb")))?;
@@ -84,10 +80,7 @@ fn document(mesh: &Mesh) -> (Value, usize) {
     let mut position = vec3(n);
     position["min"] = json!(min);
     position["max"] = json!(max);
-    attributes.insert(
-        "POSITION".into(),
-        buffer.add(12 * n, ARRAY_BUFFER, position),
-    );
+    attributes.insert("POSITION".into(), buffer.add(12 * n, ARRAY_BUFFER, position));
     if mesh.has_normals() {
         attributes.insert("NORMAL".into(), buffer.add(12 * n, ARRAY_BUFFER, vec3(n)));
     }
@@ -98,11 +91,7 @@ fn document(mesh: &Mesh) -> (Value, usize) {
     let indices = json!({ "componentType": UNSIGNED_INT, "count": index_count, "type": "SCALAR" });
     let indices = buffer.add(4 * index_count, ELEMENT_ARRAY_BUFFER, indices);
     // Vertex colours multiply the base colour, so a coloured mesh takes white.
-    let base = if mesh.has_colors() {
-        [1.0, 1.0, 1.0, 1.0]
-    } else {
-        [0.8, 0.8, 0.8, 1.0]
-    };
+    let base = if mesh.has_colors() { [1.0, 1.0, 1.0, 1.0] } else { [0.8, 0.8, 0.8, 1.0] };
     let document = json!({
         "asset": asset,
         "scene": 0,

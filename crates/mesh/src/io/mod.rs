@@ -36,22 +36,13 @@ pub enum Format {
 }
 
 impl Format {
-    pub const ALL: [Format; 6] = [
-        Format::Obj,
-        Format::X3d,
-        Format::StlBinary,
-        Format::StlAscii,
-        Format::Ply,
-        Format::Glb,
-    ];
+    pub const ALL: [Format; 6] =
+        [Format::Obj, Format::X3d, Format::StlBinary, Format::StlAscii, Format::Ply, Format::Glb];
 
     /// The format for a file extension or format name, ignoring case and a leading dot:
     /// `obj`, `x3d`, `stl` (binary), `stl-ascii`, `ply`, `glb`.
     pub fn from_extension(extension: &str) -> Option<Format> {
-        let name = extension
-            .strip_prefix('.')
-            .unwrap_or(extension)
-            .to_ascii_lowercase();
+        let name = extension.strip_prefix('.').unwrap_or(extension).to_ascii_lowercase();
         Some(match name.as_str() {
             "obj" => Format::Obj,
             "x3d" => Format::X3d,
@@ -121,9 +112,7 @@ pub fn read<R: Read>(format: Format, reader: R, limits: &Limits) -> Result<Mesh,
     }
     let mut bytes = Vec::new();
     // One byte past the limit tells an input at the limit from one beyond it.
-    reader
-        .take(limits.max_input_bytes.saturating_add(1))
-        .read_to_end(&mut bytes)?;
+    reader.take(limits.max_input_bytes.saturating_add(1)).read_to_end(&mut bytes)?;
     match format {
         Format::Obj => read_obj(&bytes, limits),
         _ => read_stl(&bytes, limits),
@@ -140,11 +129,8 @@ pub struct Limits {
 }
 
 impl Limits {
-    pub const DEFAULT: Limits = Limits {
-        max_input_bytes: 1 << 30,
-        max_vertices: 10_000_000,
-        max_triangles: 10_000_000,
-    };
+    pub const DEFAULT: Limits =
+        Limits { max_input_bytes: 1 << 30, max_vertices: 10_000_000, max_triangles: 10_000_000 };
 
     fn check_input(&self, bytes: &[u8]) -> Result<(), ReadError> {
         check_limit(bytes.len() as u64, self.max_input_bytes, "input bytes")
@@ -203,11 +189,7 @@ pub enum ReadError {
 
 impl ReadError {
     fn malformed(format: &'static str, at: Location, message: impl Into<String>) -> Self {
-        ReadError::Malformed {
-            format,
-            at,
-            message: message.into(),
-        }
+        ReadError::Malformed { format, at, message: message.into() }
     }
 }
 
@@ -216,16 +198,9 @@ impl fmt::Display for ReadError {
         match self {
             ReadError::Io(error) => write!(f, "cannot read the mesh: {error}"),
             ReadError::TooLarge { what, count, limit } => {
-                write!(
-                    f,
-                    "the mesh is too large: {count} {what}, at most {limit} allowed"
-                )
+                write!(f, "the mesh is too large: {count} {what}, at most {limit} allowed")
             }
-            ReadError::Malformed {
-                format,
-                at,
-                message,
-            } => write!(f, "{format} {at}: {message}"),
+            ReadError::Malformed { format, at, message } => write!(f, "{format} {at}: {message}"),
             ReadError::Unsupported(format) => write!(f, "{format} files cannot be read"),
         }
     }
@@ -274,23 +249,15 @@ fn validate(mesh: &Mesh) -> io::Result<()> {
             return Err(invalid(format!("{} {name} for {n} vertices", list.len())));
         }
     }
-    for (name, list) in [
-        ("position", &mesh.positions),
-        ("normal", &mesh.normals),
-        ("color", &mesh.colors),
-    ] {
+    for (name, list) in
+        [("position", &mesh.positions), ("normal", &mesh.normals), ("color", &mesh.colors)]
+    {
         if let Some(i) = list.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
             return Err(invalid(format!("vertex {i} has a non-finite {name}")));
         }
     }
-    if let Some(t) = mesh
-        .triangles
-        .iter()
-        .position(|t| t.iter().any(|&i| i as usize >= n))
-    {
-        return Err(invalid(format!(
-            "triangle {t} refers past the {n} vertices"
-        )));
+    if let Some(t) = mesh.triangles.iter().position(|t| t.iter().any(|&i| i as usize >= n)) {
+        return Err(invalid(format!("triangle {t} refers past the {n} vertices")));
     }
     Ok(())
 }
@@ -318,11 +285,7 @@ fn normalized(v: [f32; 3]) -> [f32; 3] {
 fn facet_normal(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> [f32; 3] {
     let u: [f32; 3] = std::array::from_fn(|i| b[i] - a[i]);
     let v: [f32; 3] = std::array::from_fn(|i| c[i] - a[i]);
-    normalized([
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ])
+    normalized([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
 }
 
 /// The buffered sink every writer writes through, counting the bytes for the caller.
@@ -333,10 +296,7 @@ struct Output<W: Write> {
 
 impl<W: Write> Output<W> {
     fn new(writer: W) -> Self {
-        Output {
-            inner: BufWriter::new(writer),
-            written: 0,
-        }
+        Output { inner: BufWriter::new(writer), written: 0 }
     }
 
     /// Flushes and returns the byte count: only then has everything reached the writer.
@@ -412,21 +372,9 @@ mod tests {
         let mesh = read(Format::StlBinary, bytes.as_slice(), &Limits::default()).unwrap();
         assert_eq!(mesh.triangle_count(), 12);
 
-        let small = Limits {
-            max_input_bytes: 100,
-            ..Limits::default()
-        };
+        let small = Limits { max_input_bytes: 100, ..Limits::default() };
         let error = read(Format::StlBinary, bytes.as_slice(), &small).unwrap_err();
-        assert!(
-            matches!(
-                error,
-                ReadError::TooLarge {
-                    what: "input bytes",
-                    ..
-                }
-            ),
-            "{error}"
-        );
+        assert!(matches!(error, ReadError::TooLarge { what: "input bytes", .. }), "{error}");
         assert!(matches!(
             read(Format::Ply, &b""[..], &Limits::default()),
             Err(ReadError::Unsupported(Format::Ply))

@@ -13,12 +13,7 @@ pub fn write_obj<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
     validate(mesh)?;
     let mut out = Output::new(writer);
     writeln!(out, "# Wavefront OBJ written by wrmr")?;
-    writeln!(
-        out,
-        "# {} vertices, {} triangles",
-        mesh.vertex_count(),
-        mesh.triangle_count()
-    )?;
+    writeln!(out, "# {} vertices, {} triangles", mesh.vertex_count(), mesh.triangle_count())?;
     for (i, [x, y, z]) in mesh.positions.iter().enumerate() {
         write!(out, "v {x} {y} {z}")?;
         if let Some(&color) = mesh.colors.get(i) {
@@ -146,9 +141,7 @@ struct Parser<'a> {
 
 impl Parser<'_> {
     fn statement(&mut self, line: usize, code: &[u8]) -> Result<(), ReadError> {
-        let mut words = code
-            .split(|b| b.is_ascii_whitespace())
-            .filter(|w| !w.is_empty());
+        let mut words = code.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty());
         let Some(keyword) = words.next() else {
             return Ok(());
         };
@@ -181,11 +174,7 @@ impl Parser<'_> {
                 let count = self.triangles.len() as u64 + self.polygon.len() as u64 - 2;
                 check_limit(count, self.limits.max_triangles as u64, "triangles")?;
                 let first = self.polygon[0];
-                let fan = self
-                    .polygon
-                    .windows(2)
-                    .skip(1)
-                    .map(|pair| [first, pair[0], pair[1]]);
+                let fan = self.polygon.windows(2).skip(1).map(|pair| [first, pair[0], pair[1]]);
                 self.triangles.extend(fan);
                 Ok(())
             }
@@ -212,9 +201,7 @@ impl Parser<'_> {
             6 if self.all_colored => self.colors.push(clamped([r, g, b])),
             6 => {}
             _ => {
-                return Err(format!(
-                    "`v` takes x y z, x y z w or x y z r g b, not {count} numbers"
-                ))
+                return Err(format!("`v` takes x y z, x y z w or x y z r g b, not {count} numbers"))
             }
         }
         Ok(())
@@ -248,20 +235,13 @@ impl Parser<'_> {
             self.polygon.push((position, normal));
         }
         if self.polygon.len() < 3 {
-            return Err(format!(
-                "a face needs at least 3 corners, not {}",
-                self.polygon.len()
-            ));
+            return Err(format!("a face needs at least 3 corners, not {}", self.polygon.len()));
         }
         Ok(())
     }
 
     fn finish(self) -> Result<Mesh, ReadError> {
-        let with_normals = self
-            .triangles
-            .iter()
-            .flatten()
-            .all(|&(_, n)| n != NO_NORMAL);
+        let with_normals = self.triangles.iter().flatten().all(|&(_, n)| n != NO_NORMAL);
         let with_colors = self.all_colored;
         let mut mesh = Mesh::default();
         let mut shared: HashMap<Corner, u32> = HashMap::new();
@@ -274,11 +254,7 @@ impl Parser<'_> {
                     Some(&index) => index,
                     None => {
                         let index = mesh.positions.len() as u32;
-                        check_limit(
-                            index as u64 + 1,
-                            self.limits.max_vertices as u64,
-                            "vertices",
-                        )?;
+                        check_limit(index as u64 + 1, self.limits.max_vertices as u64, "vertices")?;
                         mesh.positions.push(self.positions[position as usize]);
                         if with_normals {
                             mesh.normals.push(self.normals[normal as usize]);
@@ -322,9 +298,7 @@ fn resolve(word: &[u8], count: usize, what: &str) -> Result<u32, String> {
     let count = count as i64;
     let resolved = if index < 0 { count + index } else { index - 1 };
     if index == 0 || !(0..count).contains(&resolved) {
-        return Err(format!(
-            "{what} index {index} is out of range: {count} defined so far"
-        ));
+        return Err(format!("{what} index {index} is out of range: {count} defined so far"));
     }
     Ok(resolved as u32)
 }

@@ -21,10 +21,7 @@ const SOLID_NAME: &str = "wrmr";
 pub fn write_stl_binary<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
     validate(mesh)?;
     let count = u32::try_from(mesh.triangle_count()).map_err(|_| {
-        invalid(format!(
-            "{} triangles are more than STL can count",
-            mesh.triangle_count()
-        ))
+        invalid(format!("{} triangles are more than STL can count", mesh.triangle_count()))
     })?;
     let mut out = Output::new(writer);
     // Padded with spaces, and not starting with `solid`, so no reader takes it for ASCII.
@@ -66,9 +63,7 @@ pub fn write_stl_ascii<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
 }
 
 fn facets(mesh: &Mesh) -> impl Iterator<Item = [[f32; 3]; 3]> + '_ {
-    mesh.triangles
-        .iter()
-        .map(|t| t.map(|i| mesh.positions[i as usize]))
+    mesh.triangles.iter().map(|t| t.map(|i| mesh.positions[i as usize]))
 }
 
 /// Reads binary or ASCII STL into a mesh without normals or colours, vertices at the same
@@ -83,24 +78,13 @@ pub fn read_stl(bytes: &[u8], limits: &Limits) -> Result<Mesh, ReadError> {
     if starts_with_keyword(bytes.trim_ascii_start(), b"solid") {
         return read_ascii(bytes, limits).map_err(|error| match (error, binary_size) {
             // Text that is not text hints at a binary file with a wrong count.
-            (
-                ReadError::Malformed {
-                    format,
-                    at,
-                    message,
-                },
-                Some(size),
-            ) if !bytes.is_ascii() => {
+            (ReadError::Malformed { format, at, message }, Some(size)) if !bytes.is_ascii() => {
                 let message = format!(
                     "{message} (nor is this binary STL: its triangle count needs {size} bytes, \
                      it has {})",
                     bytes.len()
                 );
-                ReadError::Malformed {
-                    format,
-                    at,
-                    message,
-                }
+                ReadError::Malformed { format, at, message }
             }
             (error, _) => error,
         });
@@ -129,17 +113,12 @@ fn declared_binary_size(bytes: &[u8]) -> Option<u64> {
 fn read_binary(bytes: &[u8], limits: &Limits) -> Result<Mesh, ReadError> {
     let facets = bytes[PREAMBLE_BYTES..].chunks_exact(FACET_BYTES);
     // The count matched the length, so it is no larger than the input.
-    check_limit(
-        facets.len() as u64,
-        limits.max_triangles as u64,
-        "triangles",
-    )?;
+    check_limit(facets.len() as u64, limits.max_triangles as u64, "triangles")?;
     let mut welder = Welder::new(limits, facets.len());
     for (index, facet) in facets.enumerate() {
         let mut corners = [[0.0; 3]; 3];
-        let vertices = facet[12..48]
-            .chunks_exact(4)
-            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+        let vertices =
+            facet[12..48].chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]));
         for (component, value) in corners.iter_mut().flatten().zip(vertices) {
             *component = value;
         }
@@ -200,15 +179,8 @@ struct Welder<'a> {
 impl<'a> Welder<'a> {
     /// `triangles` is how many facets the input has been checked to hold (0 if unknown).
     fn new(limits: &'a Limits, triangles: usize) -> Self {
-        let mesh = Mesh {
-            triangles: Vec::with_capacity(triangles),
-            ..Mesh::default()
-        };
-        Welder {
-            limits,
-            mesh,
-            vertices: HashMap::new(),
-        }
+        let mesh = Mesh { triangles: Vec::with_capacity(triangles), ..Mesh::default() };
+        Welder { limits, mesh, vertices: HashMap::new() }
     }
 
     fn add(&mut self, corners: [[f32; 3]; 3], at: Location) -> Result<(), ReadError> {
@@ -225,11 +197,7 @@ impl<'a> Welder<'a> {
                 Some(&index) => index,
                 None => {
                     let index = self.mesh.positions.len();
-                    check_limit(
-                        index as u64 + 1,
-                        self.limits.max_vertices as u64,
-                        "vertices",
-                    )?;
+                    check_limit(index as u64 + 1, self.limits.max_vertices as u64, "vertices")?;
                     self.mesh.positions.push(position);
                     self.vertices.insert(key, index as u32);
                     index as u32
@@ -249,20 +217,14 @@ struct Tokens<'a> {
 
 impl<'a> Tokens<'a> {
     fn peek(&mut self) -> Option<usize> {
-        let skipped = self.bytes[self.at..]
-            .iter()
-            .take_while(|b| b.is_ascii_whitespace())
-            .count();
+        let skipped = self.bytes[self.at..].iter().take_while(|b| b.is_ascii_whitespace()).count();
         self.at += skipped;
         (self.at < self.bytes.len()).then_some(self.at)
     }
 
     fn next(&mut self) -> Option<(Location, &'a [u8])> {
         let start = self.peek()?;
-        let length = self.bytes[start..]
-            .iter()
-            .take_while(|b| !b.is_ascii_whitespace())
-            .count();
+        let length = self.bytes[start..].iter().take_while(|b| !b.is_ascii_whitespace()).count();
         self.at = start + length;
         Some((Location::Byte(start), &self.bytes[start..self.at]))
     }
@@ -281,10 +243,7 @@ impl<'a> Tokens<'a> {
 
     fn ended(&self, expected: &str) -> ReadError {
         let at = Location::Byte(self.bytes.len());
-        malformed(
-            at,
-            format!("expected {expected}, found the end of the file"),
-        )
+        malformed(at, format!("expected {expected}, found the end of the file"))
     }
 
     /// Moves past the end of the line, over a solid's name.
@@ -299,9 +258,7 @@ impl<'a> Tokens<'a> {
 fn starts_with_keyword(bytes: &[u8], keyword: &[u8]) -> bool {
     bytes.len() >= keyword.len()
         && bytes[..keyword.len()].eq_ignore_ascii_case(keyword)
-        && bytes
-            .get(keyword.len())
-            .is_none_or(|b| b.is_ascii_whitespace())
+        && bytes.get(keyword.len()).is_none_or(|b| b.is_ascii_whitespace())
 }
 
 fn malformed(at: Location, message: String) -> ReadError {
@@ -309,8 +266,5 @@ fn malformed(at: Location, message: String) -> ReadError {
 }
 
 fn unexpected(at: Location, expected: &str, word: &[u8]) -> ReadError {
-    malformed(
-        at,
-        format!("expected {expected}, found `{}`", excerpt(word)),
-    )
+    malformed(at, format!("expected {expected}, found `{}`", excerpt(word)))
 }

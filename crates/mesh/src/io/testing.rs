@@ -13,18 +13,9 @@ pub fn cube() -> Mesh {
     let positions: Vec<[f32; 3]> = (0..8)
         .map(|i| std::array::from_fn(|axis| if i >> axis & 1 == 1 { 1.0 } else { -1.0 }))
         .collect();
-    let quads = [
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-    ];
-    let triangles = quads
-        .iter()
-        .flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]])
-        .collect();
+    let quads =
+        [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
+    let triangles = quads.iter().flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]]).collect();
     with_radial_attributes(positions, triangles)
 }
 
@@ -93,10 +84,7 @@ pub fn icosphere(levels: u32) -> Mesh {
 fn with_radial_attributes(positions: Vec<[f32; 3]>, triangles: Vec<[u32; 3]>) -> Mesh {
     Mesh {
         normals: positions.iter().map(|&p| super::normalized(p)).collect(),
-        colors: positions
-            .iter()
-            .map(|p| p.map(|c| (c + 1.0) / 2.0))
-            .collect(),
+        colors: positions.iter().map(|p| p.map(|c| (c + 1.0) / 2.0)).collect(),
         positions,
         triangles,
     }
@@ -123,10 +111,7 @@ pub fn assert_same_corners(expected: &Mesh, actual: &Mesh, color_tolerance: f32)
             let (ei, ai) = (ei as usize, ai as usize);
             assert_eq!(actual.positions[ai], expected.positions[ei], "triangle {t}");
             if actual.has_normals() {
-                assert!(
-                    close(actual.normals[ai], expected.normals[ei], 1e-6),
-                    "triangle {t}"
-                );
+                assert!(close(actual.normals[ai], expected.normals[ei], 1e-6), "triangle {t}");
             }
             if actual.has_colors() {
                 let (a, e) = (actual.colors[ai], expected.colors[ei]);

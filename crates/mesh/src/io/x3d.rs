@@ -36,22 +36,12 @@ pub fn write_x3d<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
         write!(out, "{separator}{a} {b} {c} -1")?;
     }
     writeln!(out, r#"">"#)?;
-    write_vectors(
-        &mut out,
-        "Coordinate",
-        "point",
-        mesh.positions.iter().copied(),
-    )?;
+    write_vectors(&mut out, "Coordinate", "point", mesh.positions.iter().copied())?;
     if mesh.has_normals() {
         write_vectors(&mut out, "Normal", "vector", mesh.normals.iter().copied())?;
     }
     if mesh.has_colors() {
-        write_vectors(
-            &mut out,
-            "Color",
-            "color",
-            mesh.colors.iter().copied().map(clamped),
-        )?;
+        write_vectors(&mut out, "Color", "color", mesh.colors.iter().copied().map(clamped))?;
     }
     writeln!(out, "      </IndexedFaceSet>")?;
     writeln!(out, "    </Shape>")?;
