@@ -302,3 +302,167 @@ fn resolve(word: &[u8], count: usize, what: &str) -> Result<u32, String> {
     }
     Ok(resolved as u32)
 }
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use super::*;
+    use crate::io::testing::{assert_same_corners, bare, cube, edits, icosphere, mutated};
+
+    fn read(text: &str) -> Result<Mesh, ReadError> {
+        read_obj(text.as_bytes(), &Limits::default())
+    }
+
+    fn written(mesh: &Mesh) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        write_obj(mesh, &mut bytes).unwrap();
+        bytes
+    }
+
+    fn error_line(text: &str) -> (usize, String) {
+        match read(text) {
+            Err(ReadError::Malformed { at: Location::Line(line), message, .. }) => (line, message),
+            other => panic!("expected a malformed-line error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn round_trips_with_normals_and_colours() {
+        for mesh in [cube(), icosphere(2)] {
+            let back = read_obj(&written(&mesh), &Limits::default()).unwrap();
+            assert!(back.has_normals() && back.has_colors());
+            assert_eq!(back.vertex_count(), mesh.vertex_count());
+            assert_same_corners(&mesh, &back, 0.0);
+        }
+    }
+
+    #[test]
+    fn round_trips_bare_and_empty_meshes() {
+        for mesh in [bare(cube()), bare(icosphere(1)), Mesh::default()] {
+            let bytes = written(&mesh);
+            assert!(bytes.starts_with(b"# "));
+            let back = read_obj(&bytes, &Limits::default()).unwrap();
+            assert!(!back.has_normals() && !back.has_colors());
+            assert_same_corners(&mesh, &back, 0.0);
+        }
+    }
+
+    #[test]
+    fn writes_the_documented_lines() {
+        let text = String::from_utf8(written(&cube())).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[2], "v -1 -1 -1 0 0 0");
+        assert!(lines.contains(&"f 1//1 5//5 7//7"));
+        assert_eq!(lines.iter().filter(|l| l.starts_with("vn ")).count(), 8);
+        let bare = String::from_utf8(written(&bare(cube()))).unwrap();
+        assert!(bare.lines().any(|l| l == "f 1 5 7") && !bare.contains("vn"));
+    }
+
+    #[test]
+    fn reads_every_corner_form_and_relative_indices() {
+        let text = "# a square and a triangle\nmtllib x.mtl\no thing\ng group\ns 1\nusemtl red\n\
+                    v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0 1.0\nvt 0 0\nvt 1 0\nvn 0 0 1\n\
+                    f 1/1/1 2/2/1 3/1/1 4//1\nf -4 -3/-1 -2\nl 1 2\n";
+        let mesh = read(text).unwrap();
+        assert_eq!(mesh.triangles.len(), 3);
+        // Fan triangulation of the square, then the triangle, whose corners lack normals.
+        assert!(!mesh.has_normals() && !mesh.has_colors());
+        assert_eq!(mesh.vertex_count(), 4);
+        assert_eq!(mesh.triangles, [[0, 1, 2], [0, 2, 3], [0, 1, 2]]);
+    }
+
+    #[test]
+    fn shares_vertices_only_where_position_and_normal_agree() {
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\nvn 1 0 0\n\
+                    f 1//1 2//1 3//1\nf 1//2 3//2 4//2\n";
+        let mesh = read(text).unwrap();
+        assert_eq!(mesh.vertex_count(), 6);
+        assert_eq!(mesh.normals[3], [1.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn keeps_colours_only_when_every_vertex_has_one() {
+        let coloured = read("v 0 0 0 1 0 0\nv 1 0 0 0 2 0\nv 0 1 0 0 0 1\nf 1 2 3\n").unwrap();
+        assert_eq!(coloured.colors, [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+        let partly = read("v 0 0 0 1 0 0\nv 1 0 0\nv 0 1 0 0 0 1\nf 1 2 3\n").unwrap();
+        assert!(!partly.has_colors());
+    }
+
+    #[test]
+    fn joins_continued_lines_and_handles_crlf() {
+        let mesh = read("v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 \\\r\n 2 \\\n3\r\n").unwrap();
+        assert_eq!(mesh.triangles, [[0, 1, 2]]);
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let vertices = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+        for (text, line, fragment) in [
+            ("v 0 0 0\nv 1 zero 0\n", 2, "`zero` is not a finite number"),
+            ("v 0 0\n", 1, "not 2 numbers"),
+            ("v 0 0 0 1 2 3 4\n", 1, "at most 6"),
+            ("v nan 0 0\n", 1, "not a finite number"),
+            ("vn 0 1\n", 1, "3 numbers"),
+            (&format!("{vertices}f 1 2 4\n"), 4, "vertex index 4 is out of range: 3"),
+            (&format!("{vertices}f 0 1 2\n"), 4, "vertex index 0"),
+            (&format!("{vertices}f 1 2 -4\n"), 4, "vertex index -4"),
+            (&format!("{vertices}f 1//1 2 3\n"), 4, "normal index 1 is out of range: 0"),
+            (&format!("{vertices}f 1/1 2 3\n"), 4, "texture coordinate index 1"),
+            (&format!("{vertices}f 1/ 2 3\n"), 4, "lacks its texture index"),
+            (&format!("{vertices}f 1/2/3/4 2 3\n"), 4, "not a face corner"),
+            (&format!("{vertices}f 1 2\n"), 4, "at least 3 corners"),
+            (&format!("{vertices}f 1 2 x\n"), 4, "`x` is not a vertex index"),
+            (&format!("{vertices}\n# comment\nfrobnicate 1\n"), 6, "unknown statement `frobnicate`"),
+        ] {
+            let (at, message) = error_line(text);
+            assert_eq!(at, line, "{text:?}: {message}");
+            assert!(message.contains(fragment), "{text:?}: {message}");
+        }
+        let display = read("v 1 2\n").unwrap_err().to_string();
+        assert!(display.starts_with("OBJ line 1: "), "{display}");
+    }
+
+    #[test]
+    fn enforces_the_limits() {
+        let bytes = written(&icosphere(1));
+        let few_vertices = Limits { max_vertices: 41, ..Limits::default() };
+        let few_triangles = Limits { max_triangles: 79, ..Limits::default() };
+        let few_bytes = Limits { max_input_bytes: bytes.len() as u64 - 1, ..Limits::default() };
+        for (limits, what) in
+            [(few_vertices, "vertices"), (few_triangles, "triangles"), (few_bytes, "input bytes")]
+        {
+            match read_obj(&bytes, &limits) {
+                Err(ReadError::TooLarge { what: found, .. }) => assert_eq!(found, what),
+                other => panic!("expected {what} to be too many, got {other:?}"),
+            }
+        }
+        let exact = Limits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
+        assert!(read_obj(&bytes, &exact).is_ok());
+    }
+
+    proptest! {
+        #[test]
+        fn never_panics_on_random_bytes(bytes in prop::collection::vec(any::<u8>(), 0..512)) {
+            if let Ok(mesh) = read_obj(&bytes, &Limits::default()) {
+                prop_assert!(validate(&mesh).is_ok());
+            }
+        }
+
+        #[test]
+        fn never_panics_on_obj_like_text(text in "(v|vn|f|vt|[-0-9./ ]|\\\\|#|\n){0,300}") {
+            if let Ok(mesh) = read(&text) {
+                prop_assert!(validate(&mesh).is_ok());
+            }
+        }
+
+        #[test]
+        fn never_panics_on_mutated_files(edits in edits(), bare_mesh: bool) {
+            let mesh = if bare_mesh { bare(cube()) } else { cube() };
+            let bytes = mutated(&written(&mesh), &edits);
+            if let Ok(mesh) = read_obj(&bytes, &Limits::default()) {
+                prop_assert!(validate(&mesh).is_ok());
+            }
+        }
+    }
+}
