@@ -268,3 +268,216 @@ fn malformed(at: Location, message: String) -> ReadError {
 fn unexpected(at: Location, expected: &str, word: &[u8]) -> ReadError {
     malformed(at, format!("expected {expected}, found `{}`", excerpt(word)))
 }
+
+#[cfg(test)]
+mod tests {
+    use std::io::Cursor;
+
+    use proptest::prelude::*;
+
+    use super::*;
+    use crate::io::testing::{assert_same_corners, bare, cube, edits, icosphere, mutated};
+
+    fn binary(mesh: &Mesh) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        write_stl_binary(mesh, &mut bytes).unwrap();
+        bytes
+    }
+
+    fn ascii(mesh: &Mesh) -> Vec<u8> {
+        let mut bytes = Vec::new();
+        write_stl_ascii(mesh, &mut bytes).unwrap();
+        bytes
+    }
+
+    fn read(bytes: &[u8]) -> Result<Mesh, ReadError> {
+        read_stl(bytes, &Limits::default())
+    }
+
+    fn error_offset(bytes: &[u8]) -> (usize, String) {
+        match read(bytes) {
+            Err(ReadError::Malformed { at: Location::Byte(offset), message, .. }) => (offset, message),
+            other => panic!("expected a malformed-byte error, got {other:?}"),
+        }
+    }
+
+    /// Checks a file against `mesh` with the independent `stl_io` parser.
+    fn assert_stl_io_agrees(bytes: &[u8], mesh: &Mesh) {
+        let parsed = stl_io::read_stl(&mut Cursor::new(bytes)).unwrap();
+        parsed.validate().unwrap();
+        assert_eq!(parsed.faces.len(), mesh.triangle_count());
+        assert_eq!(parsed.vertices.len(), mesh.vertex_count());
+        for (face, triangle) in parsed.faces.iter().zip(&mesh.triangles) {
+            let corners = triangle.map(|i| mesh.positions[i as usize]);
+            let parsed_corners = face.vertices.map(|i| parsed.vertices[i].0);
+            assert_eq!(parsed_corners, corners);
+            let [a, b, c] = corners;
+            assert_eq!(face.normal.0, facet_normal(a, b, c));
+        }
+    }
+
+    #[test]
+    fn binary_round_trips() {
+        for mesh in [cube(), icosphere(2)] {
+            let bytes = binary(&mesh);
+            assert_eq!(bytes.len(), PREAMBLE_BYTES + FACET_BYTES * mesh.triangle_count());
+            assert!(!bytes.starts_with(b"solid"));
+            assert_eq!(u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize, mesh.triangle_count());
+            assert!(bytes[PREAMBLE_BYTES..].chunks(FACET_BYTES).all(|facet| facet[48..] == [0, 0]));
+            assert_stl_io_agrees(&bytes, &mesh);
+            let back = read(&bytes).unwrap();
+            assert!(!back.has_normals() && !back.has_colors());
+            assert_eq!(back.vertex_count(), mesh.vertex_count());
+            assert_same_corners(&bare(mesh), &back, 0.0);
+        }
+    }
+
+    #[test]
+    fn ascii_round_trips() {
+        for mesh in [cube(), icosphere(2)] {
+            let bytes = ascii(&mesh);
+            let text = std::str::from_utf8(&bytes).unwrap();
+            assert!(text.starts_with("solid wrmr\n") && text.ends_with("endsolid wrmr\n"));
+            assert_eq!(text.matches("endfacet").count(), mesh.triangle_count());
+            assert_stl_io_agrees(&bytes, &mesh);
+            let back = read(&bytes).unwrap();
+            assert_eq!(back.vertex_count(), mesh.vertex_count());
+            assert_same_corners(&bare(mesh), &back, 0.0);
+        }
+    }
+
+    #[test]
+    fn empty_meshes_round_trip() {
+        let empty = binary(&Mesh::default());
+        assert_eq!(empty.len(), PREAMBLE_BYTES);
+        assert_eq!(stl_io::read_stl(&mut Cursor::new(&empty)).unwrap().faces.len(), 0);
+        for bytes in [empty, ascii(&Mesh::default())] {
+            assert_eq!(read(&bytes).unwrap(), Mesh::default());
+        }
+    }
+
+    #[test]
+    fn binary_headers_may_begin_with_solid() {
+        let mut bytes = binary(&cube());
+        bytes[..12].copy_from_slice(b"solid cube  ");
+        assert_eq!(read(&bytes).unwrap().triangle_count(), 12);
+    }
+
+    #[test]
+    fn welds_negative_and_positive_zero() {
+        let text = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n\
+                    endloop\nendfacet\nfacet normal 0 0 1\nouter loop\nvertex -0 0 0\nvertex 0 1 0\n\
+                    vertex -1 0 0\nendloop\nendfacet\nendsolid t\n";
+        let mesh = read(text.as_bytes()).unwrap();
+        assert_eq!(mesh.vertex_count(), 4);
+        assert_eq!(mesh.triangles, [[0, 1, 2], [0, 2, 3]]);
+    }
+
+    #[test]
+    fn reads_loose_ascii_several_solids_and_any_case() {
+        let facet = "FACET NORMAL 0 0 0 OUTER LOOP VERTEX 0 0 0 VERTEX 1 0 0 VERTEX 0 1 0 ENDLOOP ENDFACET";
+        let text = format!("  SOLID\r\n{facet}\r\nENDSOLID\r\nsolid second one\n{facet}\nendsolid second one");
+        let mesh = read(text.as_bytes()).unwrap();
+        assert_eq!((mesh.vertex_count(), mesh.triangle_count()), (3, 2));
+    }
+
+    #[test]
+    fn errors_name_the_byte() {
+        let good = ascii(&cube());
+        let text = std::str::from_utf8(&good).unwrap();
+        let vertex = text.find("vertex").unwrap();
+        let bad_number = text.replacen("vertex -1e0", "vertex -1q0", 1);
+        let (at, message) = error_offset(bad_number.as_bytes());
+        assert_eq!((at, message.as_str()), (vertex + 7, "`-1q0` is not a finite number"));
+
+        let missing_end = &text[..text.find("endsolid").unwrap()];
+        let (at, message) = error_offset(missing_end.as_bytes());
+        assert_eq!(at, missing_end.len());
+        assert!(message.contains("expected `facet` or `endsolid`, found the end"), "{message}");
+
+        let four_corners = text.replacen("endloop", "vertex 0 0 0 endloop", 1);
+        let (_, message) = error_offset(four_corners.as_bytes());
+        assert!(message.contains("expected `endloop`, found `vertex`"), "{message}");
+
+        let (at, message) = error_offset(&binary(&cube())[..300]);
+        assert_eq!(at, PREAMBLE_BYTES);
+        assert!(message.contains("needs 684 bytes, but the file has 300"), "{message}");
+
+        let (at, message) = error_offset(b"ply\n");
+        assert_eq!(at, 4);
+        assert!(message.contains("neither ASCII STL"), "{message}");
+
+        let mut solid_binary = binary(&cube());
+        solid_binary[..6].copy_from_slice(b"solid ");
+        solid_binary.pop();
+        let (_, message) = error_offset(&solid_binary);
+        assert!(message.contains("nor is this binary STL"), "{message}");
+
+        let mut infinite = binary(&cube());
+        let second_facet = PREAMBLE_BYTES + FACET_BYTES;
+        infinite[second_facet + 16..second_facet + 20].copy_from_slice(&f32::INFINITY.to_le_bytes());
+        let (at, message) = error_offset(&infinite);
+        assert_eq!(at, second_facet + 12);
+        assert!(message.contains("not finite"), "{message}");
+        assert!(read(b"ply\n").unwrap_err().to_string().starts_with("STL byte 4: "));
+    }
+
+    #[test]
+    fn enforces_the_limits() {
+        let mesh = icosphere(1);
+        for bytes in [binary(&mesh), ascii(&mesh)] {
+            let few_vertices = Limits { max_vertices: 41, ..Limits::default() };
+            let few_triangles = Limits { max_triangles: 79, ..Limits::default() };
+            let few_bytes = Limits { max_input_bytes: bytes.len() as u64 - 1, ..Limits::default() };
+            for (limits, what) in
+                [(few_vertices, "vertices"), (few_triangles, "triangles"), (few_bytes, "input bytes")]
+            {
+                match read_stl(&bytes, &limits) {
+                    Err(ReadError::TooLarge { what: found, .. }) => assert_eq!(found, what),
+                    other => panic!("expected {what} to be too many, got {other:?}"),
+                }
+            }
+            let exact = Limits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
+            assert!(read_stl(&bytes, &exact).is_ok());
+        }
+    }
+
+    #[test]
+    fn a_huge_declared_count_allocates_nothing() {
+        let mut bytes = vec![0; PREAMBLE_BYTES];
+        bytes[80..84].copy_from_slice(&u32::MAX.to_le_bytes());
+        let (_, message) = error_offset(&bytes);
+        assert!(message.contains("needs 214748364834 bytes"), "{message}");
+    }
+
+    proptest! {
+        #[test]
+        fn never_panics_on_random_bytes(mut bytes in prop::collection::vec(any::<u8>(), 0..512), solid: bool) {
+            if solid {
+                bytes.splice(0..0, *b"solid ");
+            }
+            if let Ok(mesh) = read(&bytes) {
+                prop_assert!(validate(&mesh).is_ok());
+            }
+        }
+
+        #[test]
+        fn never_panics_on_mutated_files(edits in edits(), as_ascii: bool) {
+            let file = if as_ascii { ascii(&cube()) } else { binary(&cube()) };
+            if let Ok(mesh) = read(&mutated(&file, &edits)) {
+                prop_assert!(validate(&mesh).is_ok());
+            }
+        }
+
+        #[test]
+        fn never_panics_on_sized_binary(facets in prop::collection::vec(any::<[u8; FACET_BYTES]>(), 0..16)) {
+            let mut bytes = vec![0; HEADER_BYTES];
+            bytes.extend((facets.len() as u32).to_le_bytes());
+            bytes.extend(facets.iter().flatten());
+            if let Ok(mesh) = read(&bytes) {
+                prop_assert_eq!(mesh.triangle_count(), facets.len());
+                prop_assert!(validate(&mesh).is_ok());
+            }
+        }
+    }
+}
