@@ -366,6 +366,20 @@ mod tests {
     }
 
     #[test]
+    fn files_written_read_back() {
+        let mesh = icosphere(1);
+        for format in [Format::Obj, Format::StlBinary, Format::StlAscii] {
+            let mut file = tempfile::tempfile().unwrap();
+            let written = write(&mesh, format, &mut file).unwrap();
+            assert_eq!(file.metadata().unwrap().len(), written);
+            io::Seek::rewind(&mut file).unwrap();
+            let back = read(format, file, &Limits::default()).unwrap();
+            assert_eq!(back.triangle_count(), mesh.triangle_count(), "{format}");
+            assert_eq!(back.bounds(), mesh.bounds(), "{format}");
+        }
+    }
+
+    #[test]
     fn read_dispatches_and_bounds_the_input() {
         let mut bytes = Vec::new();
         write(&cube(), Format::StlBinary, &mut bytes).unwrap();

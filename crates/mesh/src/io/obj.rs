@@ -413,7 +413,11 @@ mod tests {
             (&format!("{vertices}f 1/2/3/4 2 3\n"), 4, "not a face corner"),
             (&format!("{vertices}f 1 2\n"), 4, "at least 3 corners"),
             (&format!("{vertices}f 1 2 x\n"), 4, "`x` is not a vertex index"),
-            (&format!("{vertices}\n# comment\nfrobnicate 1\n"), 6, "unknown statement `frobnicate`"),
+            (
+                &format!("{vertices}\n# comment\nfrobnicate 1\n"),
+                6,
+                "unknown statement `frobnicate`",
+            ),
         ] {
             let (at, message) = error_line(text);
             assert_eq!(at, line, "{text:?}: {message}");
@@ -437,7 +441,8 @@ mod tests {
                 other => panic!("expected {what} to be too many, got {other:?}"),
             }
         }
-        let exact = Limits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
+        let exact =
+            Limits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
         assert!(read_obj(&bytes, &exact).is_ok());
     }
 

@@ -296,7 +296,9 @@ mod tests {
 
     fn error_offset(bytes: &[u8]) -> (usize, String) {
         match read(bytes) {
-            Err(ReadError::Malformed { at: Location::Byte(offset), message, .. }) => (offset, message),
+            Err(ReadError::Malformed { at: Location::Byte(offset), message, .. }) => {
+                (offset, message)
+            }
             other => panic!("expected a malformed-byte error, got {other:?}"),
         }
     }
@@ -322,7 +324,10 @@ mod tests {
             let bytes = binary(&mesh);
             assert_eq!(bytes.len(), PREAMBLE_BYTES + FACET_BYTES * mesh.triangle_count());
             assert!(!bytes.starts_with(b"solid"));
-            assert_eq!(u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize, mesh.triangle_count());
+            assert_eq!(
+                u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize,
+                mesh.triangle_count()
+            );
             assert!(bytes[PREAMBLE_BYTES..].chunks(FACET_BYTES).all(|facet| facet[48..] == [0, 0]));
             assert_stl_io_agrees(&bytes, &mesh);
             let back = read(&bytes).unwrap();
@@ -375,8 +380,11 @@ mod tests {
 
     #[test]
     fn reads_loose_ascii_several_solids_and_any_case() {
-        let facet = "FACET NORMAL 0 0 0 OUTER LOOP VERTEX 0 0 0 VERTEX 1 0 0 VERTEX 0 1 0 ENDLOOP ENDFACET";
-        let text = format!("  SOLID\r\n{facet}\r\nENDSOLID\r\nsolid second one\n{facet}\nendsolid second one");
+        let facet =
+            "FACET NORMAL 0 0 0 OUTER LOOP VERTEX 0 0 0 VERTEX 1 0 0 VERTEX 0 1 0 ENDLOOP ENDFACET";
+        let text = format!(
+            "  SOLID\r\n{facet}\r\nENDSOLID\r\nsolid second one\n{facet}\nendsolid second one"
+        );
         let mesh = read(text.as_bytes()).unwrap();
         assert_eq!((mesh.vertex_count(), mesh.triangle_count()), (3, 2));
     }
@@ -415,7 +423,8 @@ mod tests {
 
         let mut infinite = binary(&cube());
         let second_facet = PREAMBLE_BYTES + FACET_BYTES;
-        infinite[second_facet + 16..second_facet + 20].copy_from_slice(&f32::INFINITY.to_le_bytes());
+        infinite[second_facet + 16..second_facet + 20]
+            .copy_from_slice(&f32::INFINITY.to_le_bytes());
         let (at, message) = error_offset(&infinite);
         assert_eq!(at, second_facet + 12);
         assert!(message.contains("not finite"), "{message}");
@@ -429,15 +438,18 @@ mod tests {
             let few_vertices = Limits { max_vertices: 41, ..Limits::default() };
             let few_triangles = Limits { max_triangles: 79, ..Limits::default() };
             let few_bytes = Limits { max_input_bytes: bytes.len() as u64 - 1, ..Limits::default() };
-            for (limits, what) in
-                [(few_vertices, "vertices"), (few_triangles, "triangles"), (few_bytes, "input bytes")]
-            {
+            for (limits, what) in [
+                (few_vertices, "vertices"),
+                (few_triangles, "triangles"),
+                (few_bytes, "input bytes"),
+            ] {
                 match read_stl(&bytes, &limits) {
                     Err(ReadError::TooLarge { what: found, .. }) => assert_eq!(found, what),
                     other => panic!("expected {what} to be too many, got {other:?}"),
                 }
             }
-            let exact = Limits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
+            let exact =
+                Limits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
             assert!(read_stl(&bytes, &exact).is_ok());
         }
     }
