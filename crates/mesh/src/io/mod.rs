@@ -1,4 +1,4 @@
-//! Import and export of [`Mesh`]es: the [`Format`] enum and [`write`] dispatch, the reader
+//! Import and export of [`Mesh`]es: the [`Format`] enum and [`write()`] dispatch, the reader
 //! [`Limits`] and [`ReadError`], and what every writer shares (mesh validation, byte counting).
 //!
 //! Writers: OBJ, X3D, STL (binary and ASCII), PLY (binary) and glTF binary (`.glb`). Readers:

@@ -76,19 +76,17 @@ mod tests {
         let mut lines = header.lines();
         assert_eq!(lines.next(), Some("ply"));
         assert_eq!(lines.next(), Some("format binary_little_endian 1.0"));
-        let mut elements: Vec<(String, usize, Vec<(String, String)>)> = Vec::new();
+        /// An element's name, count, and properties as (type, name).
+        type Element<'h> = (&'h str, usize, Vec<(&'h str, &'h str)>);
+        let mut elements: Vec<Element> = Vec::new();
         for line in lines {
             let words: Vec<&str> = line.split(' ').collect();
-            match words.as_slice() {
+            match *words.as_slice() {
                 ["comment", ..] | ["end_header"] => {}
-                ["element", name, count] => {
-                    elements.push((name.to_string(), count.parse().unwrap(), vec![]))
-                }
-                ["property", kind, name] => {
-                    elements.last_mut().unwrap().2.push((kind.to_string(), name.to_string()))
-                }
+                ["element", name, count] => elements.push((name, count.parse().unwrap(), vec![])),
+                ["property", kind, name] => elements.last_mut().unwrap().2.push((kind, name)),
                 ["property", "list", "uchar", "int", name] => {
-                    elements.last_mut().unwrap().2.push(("list".into(), name.to_string()))
+                    elements.last_mut().unwrap().2.push(("list", name))
                 }
                 _ => panic!("unexpected header line {line:?}"),
             }
@@ -103,16 +101,13 @@ mod tests {
         for (element, count, properties) in &elements {
             for _ in 0..*count {
                 let mut values = std::collections::HashMap::new();
-                for (kind, name) in properties {
-                    match kind.as_str() {
+                for &(kind, name) in properties {
+                    match kind {
                         "float" => {
-                            values.insert(
-                                name.as_str(),
-                                f32::from_le_bytes(take(4).try_into().unwrap()),
-                            );
+                            values.insert(name, f32::from_le_bytes(take(4).try_into().unwrap()));
                         }
                         "uchar" => {
-                            values.insert(name.as_str(), f32::from(take(1)[0]) / 255.0);
+                            values.insert(name, f32::from(take(1)[0]) / 255.0);
                         }
                         "list" => {
                             assert_eq!(take(1)[0], 3);
@@ -124,7 +119,7 @@ mod tests {
                         _ => panic!("unexpected property type {kind}"),
                     }
                 }
-                if element == "vertex" {
+                if *element == "vertex" {
                     let vector = |names: [&str; 3]| names.map(|name| values.get(name).copied());
                     mesh.positions.push(vector(["x", "y", "z"]).map(Option::unwrap));
                     if let [Some(x), Some(y), Some(z)] = vector(["nx", "ny", "nz"]) {
