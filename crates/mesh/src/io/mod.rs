@@ -123,8 +123,11 @@ pub fn read<R: Read>(format: Format, reader: R, limits: &Limits) -> Result<Mesh,
 /// triangles from inputs of up to 1 GiB, which keeps a reader's peak memory to a few GiB.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Limits {
+    /// The longest input accepted, checked before parsing starts.
     pub max_input_bytes: u64,
+    /// The most vertices in the file (OBJ `v` and `vn` lines) and in the mesh built from it.
     pub max_vertices: usize,
+    /// The most triangles, counted after polygons are split.
     pub max_triangles: usize,
 }
 
@@ -132,8 +135,14 @@ impl Limits {
     pub const DEFAULT: Limits =
         Limits { max_input_bytes: 1 << 30, max_vertices: 10_000_000, max_triangles: 10_000_000 };
 
+    /// `max_vertices`, but never more than [`Mesh`]'s `u32` indices can number.
+    fn indexable_vertices(&self) -> usize {
+        self.max_vertices.min(u32::MAX as usize)
+    }
+
     fn check_input(&self, bytes: &[u8]) -> Result<(), ReadError> {
-        check_limit(bytes.len() as u64, self.max_input_bytes, "input bytes")
+        let limit = usize::try_from(self.max_input_bytes).unwrap_or(usize::MAX);
+        check_limit(bytes.len(), limit, "input bytes")
     }
 }
 
@@ -143,9 +152,9 @@ impl Default for Limits {
     }
 }
 
-fn check_limit(count: u64, limit: u64, what: &'static str) -> Result<(), ReadError> {
+fn check_limit(count: usize, limit: usize, what: &'static str) -> Result<(), ReadError> {
     if count > limit {
-        return Err(ReadError::TooLarge { what, count, limit });
+        return Err(ReadError::TooLarge { what, count: count as u64, limit: limit as u64 });
     }
     Ok(())
 }

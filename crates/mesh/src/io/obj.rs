@@ -88,42 +88,12 @@ const NO_NORMAL: u32 = u32::MAX;
 type Corner = (u32, u32);
 
 /// Statements that carry nothing a triangle mesh keeps.
+#[rustfmt::skip]
 const IGNORED: &[&[u8]] = &[
-    b"vp",
-    b"o",
-    b"g",
-    b"s",
-    b"mg",
-    b"usemtl",
-    b"mtllib",
-    b"usemap",
-    b"maplib",
-    b"l",
-    b"p",
-    b"cstype",
-    b"deg",
-    b"bmat",
-    b"step",
-    b"curv",
-    b"curv2",
-    b"surf",
-    b"parm",
-    b"trim",
-    b"hole",
-    b"scrv",
-    b"sp",
-    b"end",
-    b"con",
-    b"bevel",
-    b"c_interp",
-    b"d_interp",
-    b"lod",
-    b"shadow_obj",
-    b"trace_obj",
-    b"ctech",
-    b"stech",
-    b"call",
-    b"csh",
+    b"vp", b"o", b"g", b"s", b"mg", b"usemtl", b"mtllib", b"usemap", b"maplib", b"l", b"p",
+    b"cstype", b"deg", b"bmat", b"step", b"curv", b"curv2", b"surf", b"parm", b"trim", b"hole",
+    b"scrv", b"sp", b"end", b"con", b"bevel", b"c_interp", b"d_interp", b"lod", b"shadow_obj",
+    b"trace_obj", b"ctech", b"stech", b"call", b"csh",
 ];
 
 struct Parser<'a> {
@@ -148,19 +118,11 @@ impl Parser<'_> {
         let at = |message: String| ReadError::malformed("OBJ", Location::Line(line), message);
         match keyword {
             b"v" => {
-                check_limit(
-                    self.positions.len() as u64 + 1,
-                    self.limits.max_vertices as u64,
-                    "vertices",
-                )?;
+                check_limit(self.positions.len() + 1, self.limits.max_vertices, "vertices")?;
                 self.vertex(words).map_err(at)
             }
             b"vn" => {
-                check_limit(
-                    self.normals.len() as u64 + 1,
-                    self.limits.max_vertices as u64,
-                    "normals",
-                )?;
+                check_limit(self.normals.len() + 1, self.limits.max_vertices, "normals")?;
                 let normal = numbers::<3>(words).map_err(|_| at("`vn` takes 3 numbers".into()))?;
                 self.normals.push(normal);
                 Ok(())
@@ -171,8 +133,8 @@ impl Parser<'_> {
             }
             b"f" | b"fo" => {
                 self.face(words).map_err(at)?;
-                let count = self.triangles.len() as u64 + self.polygon.len() as u64 - 2;
-                check_limit(count, self.limits.max_triangles as u64, "triangles")?;
+                let count = self.triangles.len() + self.polygon.len() - 2;
+                check_limit(count, self.limits.max_triangles, "triangles")?;
                 let first = self.polygon[0];
                 let fan = self.polygon.windows(2).skip(1).map(|pair| [first, pair[0], pair[1]]);
                 self.triangles.extend(fan);
@@ -253,8 +215,9 @@ impl Parser<'_> {
                 *index = match shared.get(&key) {
                     Some(&index) => index,
                     None => {
+                        let count = mesh.positions.len() + 1;
+                        check_limit(count, self.limits.indexable_vertices(), "vertices")?;
                         let index = mesh.positions.len() as u32;
-                        check_limit(index as u64 + 1, self.limits.max_vertices as u64, "vertices")?;
                         mesh.positions.push(self.positions[position as usize]);
                         if with_normals {
                             mesh.normals.push(self.normals[normal as usize]);

@@ -113,7 +113,7 @@ fn declared_binary_size(bytes: &[u8]) -> Option<u64> {
 fn read_binary(bytes: &[u8], limits: &Limits) -> Result<Mesh, ReadError> {
     let facets = bytes[PREAMBLE_BYTES..].chunks_exact(FACET_BYTES);
     // The count matched the length, so it is no larger than the input.
-    check_limit(facets.len() as u64, limits.max_triangles as u64, "triangles")?;
+    check_limit(facets.len(), limits.max_triangles, "triangles")?;
     let mut welder = Welder::new(limits, facets.len());
     for (index, facet) in facets.enumerate() {
         let mut corners = [[0.0; 3]; 3];
@@ -184,8 +184,7 @@ impl<'a> Welder<'a> {
     }
 
     fn add(&mut self, corners: [[f32; 3]; 3], at: Location) -> Result<(), ReadError> {
-        let count = self.mesh.triangles.len() as u64 + 1;
-        check_limit(count, self.limits.max_triangles as u64, "triangles")?;
+        check_limit(self.mesh.triangles.len() + 1, self.limits.max_triangles, "triangles")?;
         let mut triangle = [0; 3];
         for (index, position) in triangle.iter_mut().zip(corners) {
             if position.iter().any(|c| !c.is_finite()) {
@@ -196,11 +195,12 @@ impl<'a> Welder<'a> {
             *index = match self.vertices.get(&key) {
                 Some(&index) => index,
                 None => {
-                    let index = self.mesh.positions.len();
-                    check_limit(index as u64 + 1, self.limits.max_vertices as u64, "vertices")?;
+                    let count = self.mesh.positions.len() + 1;
+                    check_limit(count, self.limits.indexable_vertices(), "vertices")?;
+                    let index = self.mesh.positions.len() as u32;
                     self.mesh.positions.push(position);
-                    self.vertices.insert(key, index as u32);
-                    index as u32
+                    self.vertices.insert(key, index);
+                    index
                 }
             };
         }
