@@ -25,6 +25,9 @@ pub struct EvalArgs {
     /// Print {"points":[{"x":[..],"f":..,"s":[..]}]}.
     #[arg(long)]
     json: bool,
+    /// Evaluate with the reference interpreter instead of the compiled model.
+    #[arg(long)]
+    reference: bool,
 }
 
 fn numbers(text: &str, what: &str) -> Result<Vec<f64>, String> {
@@ -59,13 +62,26 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
             Ok(x)
         })
         .collect::<Result<Vec<_>, String>>()?;
-    let results: Vec<(Vec<f64>, Evaluation)> = points
-        .into_iter()
-        .map(|x| {
-            let e = interp::evaluate(&program, object, &x, &params, Default::default());
-            (x, e)
-        })
-        .collect();
+    let reference = |x: &[f64]| interp::evaluate(&program, object, x, &params, Default::default());
+    let results: Vec<(Vec<f64>, Evaluation)> = if args.reference {
+        points.into_iter().map(|x| (x.clone(), reference(&x))).collect()
+    } else {
+        let model = frep::compile::compile_model(&program, object)?;
+        let mut eval = frep::point::PointEval::new(&model.tape());
+        points
+            .into_iter()
+            .map(|x| {
+                let out = eval.eval(&x, &params);
+                // A faulted point is described by the interpreter, which knows where and why.
+                let e = if out[model.s_dim + 1] != 0.0 {
+                    reference(&x)
+                } else {
+                    Evaluation { f: out[0], s: out[1..=model.s_dim].to_vec(), fault: None }
+                };
+                (x, e)
+            })
+            .collect()
+    };
     if args.json {
         print_json(&source, &results);
     } else {

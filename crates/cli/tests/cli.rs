@@ -117,3 +117,23 @@ fn eval_of_a_broken_model_prints_the_diagnostics_and_fails() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("bad.hf:1:21: error: expected an expression"));
 }
+
+#[test]
+fn eval_compiled_and_reference_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = write(
+        &dir,
+        "mix.hf",
+        "m(x[3], a[1], s[3]) {\n  array c[3];\n  c = [1, 0, 0];\n  if x[1] > 0 then s = [1, 0, 0]; else s[2] = 1; endif;\n  m = hfSphere(x, c, 2) | hfBlock(x, c, 1, 1, 1) + 1 / x[2];\n}\n",
+    );
+    let run = |extra: &[&str]| {
+        let mut args = vec!["eval", model.as_str(), "--at", "0.5,1,0", "--at", "-1,0.25,2", "--at", "0,0,0", "--json"];
+        args.extend_from_slice(extra);
+        let out = wrmr(&args);
+        assert!(out.status.success());
+        serde_json::from_slice::<Value>(&out.stdout).unwrap()
+    };
+    let (compiled, reference) = (run(&[]), run(&["--reference"]));
+    assert_eq!(compiled, reference);
+    assert_eq!(compiled["points"][2]["fault"]["kind"], "division by zero");
+}
