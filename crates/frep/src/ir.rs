@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 
-use hyperfun::library::{self, Function, EPS};
+use hyperfun::library::{self, bool_value, truth, Function, EPS};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct NodeId(pub u32);
@@ -169,14 +169,7 @@ impl Call {
                 CallArg::Str(s) => library::Arg::Str(s.clone()),
             })
             .collect();
-        let v = (self.function.eval)(&mut library::Args(&mut args)).ok()?;
-        let mut outputs = vec![v];
-        for (arg, param) in args.iter().zip(self.function.params) {
-            if let (true, library::Arg::Array(items)) = (param.writes(), arg) {
-                outputs.extend_from_slice(items);
-            }
-        }
-        Some(outputs)
+        library::eval_outputs(self.function, &mut args).ok()
     }
 }
 
@@ -187,18 +180,6 @@ pub struct Context {
     index: HashMap<Key, NodeId>,
     calls: Vec<Call>,
     call_index: HashMap<(&'static str, Vec<CallArg>), CallId>,
-}
-
-fn truth(v: f64) -> bool {
-    v.abs() >= EPS
-}
-
-fn bool_value(b: bool) -> f64 {
-    if b {
-        1.0
-    } else {
-        0.0
-    }
 }
 
 impl UnaryOp {
@@ -328,8 +309,10 @@ impl Context {
         }
         // Identities that hold for every value, NaN and infinities included.
         match (op, ca, cb) {
-            (BinaryOp::Add, Some(z), _) if z == 0.0 => return b,
-            (BinaryOp::Add | BinaryOp::Sub, _, Some(z)) if z == 0.0 => return a,
+            // x + (-0) is x for every x, but x + (+0) turns -0 into +0; x - (+0) is x.
+            (BinaryOp::Add, Some(z), _) if z == 0.0 && z.is_sign_negative() => return b,
+            (BinaryOp::Add, _, Some(z)) if z == 0.0 && z.is_sign_negative() => return a,
+            (BinaryOp::Sub, _, Some(z)) if z == 0.0 && z.is_sign_positive() => return a,
             (BinaryOp::Mul, Some(o), _) if o == 1.0 => return b,
             (BinaryOp::Mul | BinaryOp::Div, _, Some(o)) if o == 1.0 => return a,
             (BinaryOp::Min | BinaryOp::Max, _, _) if a == b => return a,
@@ -445,7 +428,10 @@ mod tests {
         assert_eq!(ctx.constant_value(six), Some(6.0));
         let x = ctx.var(0);
         let zero = ctx.constant(0.0);
-        assert_eq!(ctx.binary(BinaryOp::Add, x, zero), x);
+        assert_eq!(ctx.binary(BinaryOp::Sub, x, zero), x);
+        let minus_zero = ctx.constant(-0.0);
+        assert_eq!(ctx.binary(BinaryOp::Add, x, minus_zero), x);
+        assert_ne!(ctx.binary(BinaryOp::Add, x, zero), x, "-0 + 0 is +0");
         let one = ctx.constant(1.0);
         assert_eq!(ctx.select(one, x, two), x);
         assert_eq!(ctx.select(zero, x, two), two);
