@@ -1,12 +1,14 @@
-//! Times marching cubes on a sphere of radius 5 in the box -6..6 with a closure field:
-//! `cargo run --release -p mesh --example mc_sphere -- [resolution] [prune]`. With `prune`, the
-//! field bounds itself exactly over boxes, as an interval evaluator would. Threads come from
-//! RAYON_NUM_THREADS.
+//! Times marching cubes on a sphere of radius 5 in the box -6..6:
+//! `cargo run --release -p mesh --example mc_sphere -- [resolution] [closure|bounded|model]`.
+//! `closure` is a closure field; `bounded` adds exact bounds over boxes, as an interval
+//! evaluator would give; `model` is `hfSphere` compiled from HyperFun and run by frep's batch
+//! and gradient evaluators. Threads come from RAYON_NUM_THREADS.
 
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use mesh::mc::{marching_cubes, Field, FnField, McOptions, Region};
+use mesh::field::{Field, FnField, ModelField, Region};
+use mesh::mc::{marching_cubes, McOptions};
 
 fn sphere(p: [f32; 3]) -> f32 {
     5.0 - (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()
@@ -35,10 +37,19 @@ impl Field for Bounded {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let res = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(256);
-    let prune = args.iter().any(|a| a == "prune");
+    let kind = args.get(2).map_or("closure", |s| s.as_str());
+    let field: Box<dyn Field> = match kind {
+        "bounded" => Box::new(Bounded),
+        "model" => {
+            let text = "ball(x[3], a[1]) { array c[3]; c = [0, 0, 0]; ball = hfSphere(x, c, 5); }";
+            let program = hyperfun::compile(&hyperfun::SourceFile::new("ball.hf", text)).program.expect("compiles");
+            let model = frep::compile::compile_model(&program, 0).expect("compiles to IR");
+            Box::new(ModelField::new(&model, &[]))
+        }
+        _ => Box::new(FnField::new(sphere)),
+    };
     let opts = McOptions::new([-6.0; 3], [6.0; 3], res);
     let cancel = AtomicBool::new(false);
-    let field: Box<dyn Field> = if prune { Box::new(Bounded) } else { Box::new(FnField::new(sphere)) };
     let mut best = f64::INFINITY;
     let mut triangles = 0;
     for _ in 0..7 {
@@ -48,7 +59,7 @@ fn main() {
         triangles = m.triangle_count();
     }
     println!(
-        "resolution {res}, {} threads, prune {prune}: {triangles} triangles, best of 7 {:.1} ms",
+        "resolution {res}, {kind}, {} threads: {triangles} triangles, best of 7 {:.1} ms",
         rayon::current_num_threads(),
         best * 1e3
     );

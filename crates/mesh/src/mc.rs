@@ -44,110 +44,9 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
+use crate::field::{Field, Region};
 use crate::mc_tables::{tables, triangulate, EDGE_CORNERS, FACE_CORNERS};
 use crate::Mesh;
-
-/// A scalar field to mesh: the solid is where `f >= iso`; NaN is outside.
-///
-/// The value at a point must not depend on the batch it is evaluated in: neighbouring slabs
-/// and blocks evaluate their shared points separately.
-pub trait Field: Sync {
-    /// Writes `f` at each point `(xs[i], ys[i], zs[i])` to `out[i]`; all slices have the same
-    /// length, any length.
-    fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]);
-
-    /// Writes the gradient of `f` at each point to `out[i]`. The default takes central
-    /// differences `step` apart (the mesher passes an eighth of a cell).
-    fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], step: f32, out: &mut [[f32; 3]]) {
-        let n = xs.len();
-        let q = [xs, ys, zs];
-        // Six copies of the points, each moved by +-step along one axis.
-        let p: [Vec<f32>; 3] = std::array::from_fn(|k| {
-            let mut c = Vec::with_capacity(6 * n);
-            for axis in 0..3 {
-                for sign in [1f32, -1f32] {
-                    if k == axis {
-                        c.extend(q[k].iter().map(|&v| v + sign * step));
-                    } else {
-                        c.extend_from_slice(q[k]);
-                    }
-                }
-            }
-            c
-        });
-        let mut v = vec![0f32; 6 * n];
-        self.eval_batch(&p[0], &p[1], &p[2], &mut v);
-        for (i, g) in out.iter_mut().enumerate().take(n) {
-            // Divided by the spacing the f32 coordinates really have.
-            *g = std::array::from_fn(|a| (v[2 * a * n + i] - v[(2 * a + 1) * n + i]) / (p[a][2 * a * n + i] - p[a][(2 * a + 1) * n + i]));
-        }
-    }
-
-    /// Bounds the field over the closed box `lo..=hi`: [`Region::Inside`] only if `f >= iso`
-    /// at every point of it, [`Region::Outside`] only if every point is outside (`f < iso` or
-    /// NaN). The default cannot tell, so every sample is evaluated.
-    fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
-        let _ = (lo, hi, iso);
-        Region::Mixed
-    }
-
-    /// Whether the field has colours; [`Field::color_batch`] is called only if it does.
-    fn has_color(&self) -> bool {
-        false
-    }
-
-    /// Writes the RGB colour at each point to `out[i]` (the mesher clamps it to 0..1, NaN to 0).
-    fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
-        let _ = (xs, ys, zs, out);
-    }
-}
-
-/// What a box holds, as far as [`Field::classify`] can tell.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Region {
-    Inside,
-    Outside,
-    /// May hold the surface, or the field cannot tell.
-    Mixed,
-}
-
-/// A field from closures, point by point: `f` and, optionally, a colour.
-pub struct FnField<F, C = fn([f32; 3]) -> [f32; 3]> {
-    f: F,
-    color: Option<C>,
-}
-
-impl<F: Fn([f32; 3]) -> f32 + Sync> FnField<F> {
-    pub fn new(f: F) -> Self {
-        FnField { f, color: None }
-    }
-}
-
-impl<F, C> FnField<F, C> {
-    pub fn with_color<C2: Fn([f32; 3]) -> [f32; 3] + Sync>(self, color: C2) -> FnField<F, C2> {
-        FnField { f: self.f, color: Some(color) }
-    }
-}
-
-impl<F: Fn([f32; 3]) -> f32 + Sync, C: Fn([f32; 3]) -> [f32; 3] + Sync> Field for FnField<F, C> {
-    fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = (self.f)([xs[i], ys[i], zs[i]]);
-        }
-    }
-
-    fn has_color(&self) -> bool {
-        self.color.is_some()
-    }
-
-    fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
-        if let Some(color) = &self.color {
-            for (i, o) in out.iter_mut().enumerate() {
-                *o = color([xs[i], ys[i], zs[i]]);
-            }
-        }
-    }
-}
 
 /// The most cells along the box's longest side.
 pub const MAX_RESOLUTION: usize = 1024;
@@ -1027,6 +926,7 @@ fn for_each_word(words: usize, word: impl Fn(usize) -> u64, mut f: impl FnMut(us
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::field::FnField;
     use crate::topology::{area, check_finite, components, euler_characteristic, is_closed_manifold, volume};
     use proptest::prelude::*;
     use std::f64::consts::PI;

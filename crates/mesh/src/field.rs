@@ -1,0 +1,243 @@
+//! The fields meshers sample: the [`Field`] trait (batch values, gradients, bounds over boxes,
+//! colours), [`FnField`] over closures, and [`ModelField`] over a compiled FRep model's batch
+//! and gradient evaluators.
+
+use std::sync::Mutex;
+
+use frep::batch::BatchEval;
+use frep::compile::Model;
+use frep::gradient::{Grad, GradientEval};
+use frep::tape::Tape;
+
+/// A scalar field to mesh: the solid is where `f >= iso`; NaN is outside.
+///
+/// The value at a point must not depend on the batch it is evaluated in: neighbouring slabs
+/// and blocks evaluate their shared points separately.
+pub trait Field: Sync {
+    /// Writes `f` at each point `(xs[i], ys[i], zs[i])` to `out[i]`; all slices have the same
+    /// length, any length.
+    fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]);
+
+    /// Writes the gradient of `f` at each point to `out[i]`. The default takes central
+    /// differences `step` apart (the mesher passes an eighth of a cell).
+    fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], step: f32, out: &mut [[f32; 3]]) {
+        let n = xs.len();
+        let q = [xs, ys, zs];
+        // Six copies of the points, each moved by +-step along one axis.
+        let p: [Vec<f32>; 3] = std::array::from_fn(|k| {
+            let mut c = Vec::with_capacity(6 * n);
+            for axis in 0..3 {
+                for sign in [1f32, -1f32] {
+                    if k == axis {
+                        c.extend(q[k].iter().map(|&v| v + sign * step));
+                    } else {
+                        c.extend_from_slice(q[k]);
+                    }
+                }
+            }
+            c
+        });
+        let mut v = vec![0f32; 6 * n];
+        self.eval_batch(&p[0], &p[1], &p[2], &mut v);
+        for (i, g) in out.iter_mut().enumerate().take(n) {
+            // Divided by the spacing the f32 coordinates really have.
+            *g = std::array::from_fn(|a| (v[2 * a * n + i] - v[(2 * a + 1) * n + i]) / (p[a][2 * a * n + i] - p[a][(2 * a + 1) * n + i]));
+        }
+    }
+
+    /// Bounds the field over the closed box `lo..=hi`: [`Region::Inside`] only if `f >= iso`
+    /// at every point of it, [`Region::Outside`] only if every point is outside (`f < iso` or
+    /// NaN). The default cannot tell, so every sample is evaluated.
+    fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
+        let _ = (lo, hi, iso);
+        Region::Mixed
+    }
+
+    /// Whether the field has colours; [`Field::color_batch`] is called only if it does.
+    fn has_color(&self) -> bool {
+        false
+    }
+
+    /// Writes the RGB colour at each point to `out[i]` (the mesher clamps it to 0..1, NaN to 0).
+    fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
+        let _ = (xs, ys, zs, out);
+    }
+}
+
+/// What a box holds, as far as [`Field::classify`] can tell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Region {
+    Inside,
+    Outside,
+    /// May hold the surface, or the field cannot tell.
+    Mixed,
+}
+
+/// A field from closures, point by point: `f` and, optionally, a colour.
+pub struct FnField<F, C = fn([f32; 3]) -> [f32; 3]> {
+    f: F,
+    color: Option<C>,
+}
+
+impl<F: Fn([f32; 3]) -> f32 + Sync> FnField<F> {
+    pub fn new(f: F) -> Self {
+        FnField { f, color: None }
+    }
+}
+
+impl<F, C> FnField<F, C> {
+    pub fn with_color<C2: Fn([f32; 3]) -> [f32; 3] + Sync>(self, color: C2) -> FnField<F, C2> {
+        FnField { f: self.f, color: Some(color) }
+    }
+}
+
+impl<F: Fn([f32; 3]) -> f32 + Sync, C: Fn([f32; 3]) -> [f32; 3] + Sync> Field for FnField<F, C> {
+    fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = (self.f)([xs[i], ys[i], zs[i]]);
+        }
+    }
+
+    fn has_color(&self) -> bool {
+        self.color.is_some()
+    }
+
+    fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
+        if let Some(color) = &self.color {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = color([xs[i], ys[i], zs[i]]);
+            }
+        }
+    }
+}
+
+/// A compiled model as a field: `f` where the model does not fault, NaN (outside) where it
+/// does; colours from `s[1..3]` where the model has them. Evaluators are pooled, one per
+/// thread that asks at once. Bounds over boxes wait for the interval evaluator, so every
+/// sample is evaluated for now.
+pub struct ModelField {
+    shape: Pool<BatchEval>,
+    gradient: Pool<GradientEval>,
+    color: Option<Pool<BatchEval>>,
+    params: Vec<f32>,
+}
+
+impl ModelField {
+    /// `params` are the model's `a[]`, as its tape reads them (missing ones read 0).
+    pub fn new(model: &Model, params: &[f32]) -> ModelField {
+        let tape = |roots: &[frep::ir::NodeId]| Tape::new(&model.ctx, roots);
+        let color = (model.s_dim >= 3).then(|| Pool::new(BatchEval::new(&tape(&model.s()[..3]))));
+        ModelField {
+            shape: Pool::new(BatchEval::new(&tape(&[model.f(), model.fault()]))),
+            gradient: Pool::new(GradientEval::new(&tape(&[model.f()]))),
+            color,
+            params: params.to_vec(),
+        }
+    }
+}
+
+impl Field for ModelField {
+    fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+        let mut fault = vec![0f32; out.len()];
+        self.shape.with(|e| e.eval(&[xs, ys, zs], &self.params, &mut [&mut *out, &mut fault]));
+        for (o, &fault) in out.iter_mut().zip(&fault) {
+            if fault != 0.0 {
+                *o = f32::NAN;
+            }
+        }
+    }
+
+    fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], _step: f32, out: &mut [[f32; 3]]) {
+        let mut g = vec![Grad::default(); out.len()];
+        self.gradient.with(|e| e.eval(&[xs, ys, zs], &self.params, &mut [&mut g]));
+        for (o, g) in out.iter_mut().zip(&g) {
+            *o = g.d;
+        }
+    }
+
+    fn has_color(&self) -> bool {
+        self.color.is_some()
+    }
+
+    fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
+        let Some(color) = &self.color else { return };
+        let mut rgb: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0f32; out.len()]);
+        let [r, g, b] = &mut rgb;
+        color.with(|e| e.eval(&[xs, ys, zs], &self.params, &mut [r, g, b]));
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = [rgb[0][i], rgb[1][i], rgb[2][i]];
+        }
+    }
+}
+
+/// Evaluators that need `&mut` for their registers, lent out one per caller at a time.
+struct Pool<T> {
+    template: T,
+    free: Mutex<Vec<T>>,
+}
+
+impl<T: Clone> Pool<T> {
+    fn new(template: T) -> Pool<T> {
+        Pool { template, free: Mutex::new(Vec::new()) }
+    }
+
+    fn with<R>(&self, f: impl FnOnce(&mut T) -> R) -> R {
+        // A poisoned lock still guards a valid list of evaluators.
+        let taken = self.free.lock().unwrap_or_else(|e| e.into_inner()).pop();
+        let mut e = taken.unwrap_or_else(|| self.template.clone());
+        let r = f(&mut e);
+        self.free.lock().unwrap_or_else(|e| e.into_inner()).push(e);
+        r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mc::{marching_cubes, McOptions};
+    use crate::topology::{is_closed_manifold, volume};
+    use std::sync::atomic::AtomicBool;
+
+    fn model(text: &str) -> Model {
+        let compiled = hyperfun::compile(&hyperfun::SourceFile::new("test.hf", text));
+        let program = compiled.program.expect("the model compiles");
+        let object = program.select(None).expect("one object");
+        frep::compile::compile_model(&program, object).expect("it compiles to IR")
+    }
+
+    #[test]
+    fn a_model_meshes_like_its_closure() {
+        let m = model("ball(x[3], a[1]) { ball = a[1] * a[1] - x[1]*x[1] - x[2]*x[2] - x[3]*x[3]; }");
+        let field = ModelField::new(&m, &[2.0]);
+        let mut out = [0f32; 2];
+        field.eval_batch(&[0.0, 3.0], &[0.0, 0.0], &[0.0, 0.0], &mut out);
+        assert_eq!(out, [4.0, -5.0]);
+        let mut g = [[0f32; 3]; 1];
+        field.gradient_batch(&[1.0], &[0.5], &[0.0], 0.1, &mut g);
+        assert_eq!(g, [[-2.0, -1.0, 0.0]]);
+        let opts = McOptions::new([-3.0; 3], [3.0; 3], 48);
+        let mesh = marching_cubes(&field, &opts, &AtomicBool::new(false)).unwrap();
+        is_closed_manifold(&mesh).unwrap();
+        let v = volume(&mesh);
+        assert!((v - 32.0 / 3.0 * std::f64::consts::PI).abs() < 0.01 * v, "volume {v}");
+        assert!(!mesh.has_colors());
+    }
+
+    #[test]
+    fn faults_are_outside_and_colours_come_from_s() {
+        // sqrt faults for x[1] < 0, so only the x > 0 half of the ball is solid.
+        let m = model(
+            "half(x[3], a[1], s[3]) { s[1] = 1; s[2] = 0.5; s[3] = 0; \
+             half = sqrt(x[1]) * 0 + 4 - x[1]*x[1] - x[2]*x[2] - x[3]*x[3]; }",
+        );
+        let field = ModelField::new(&m, &[]);
+        let mut out = [0f32; 2];
+        field.eval_batch(&[1.0, -1.0], &[0.0; 2], &[0.0; 2], &mut out);
+        assert_eq!(out[0], 3.0);
+        assert!(out[1].is_nan());
+        let mesh = marching_cubes(&field, &McOptions::new([-3.0; 3], [3.0; 3], 32), &AtomicBool::new(false)).unwrap();
+        is_closed_manifold(&mesh).unwrap();
+        assert!(mesh.positions.iter().all(|p| p[0] > -0.2));
+        assert!(mesh.colors.iter().all(|&c| c == [1.0, 0.5, 0.0]));
+    }
+}
