@@ -5,7 +5,7 @@
 //! other axes get as many cells as cover the box, so the grid may reach past the box's upper
 //! faces by less than a cell. Around the grid lies one layer of padding samples that count as
 //! outside and are never evaluated, so a solid that reaches the grid's faces is closed there by
-//! caps lying [`EDGE_MARGIN`] of a cell outside the grid. NaN counts as outside.
+//! caps lying a vertex margin (below) outside the grid. NaN counts as outside.
 //!
 //! **Why this scheme.** Each cell's surface is built from its faces rather than looked up in
 //! Lorensen's tables, which can disagree with the neighbouring cell on an ambiguous face and
@@ -22,9 +22,10 @@
 //! loop variants that cannot be triangulated under the chord rule get a centre vertex.
 //!
 //! **Vertices.** Each crossing edge's vertex starts from a regula-falsi (Illinois) search of
-//! [`REFINE_STEPS`] field evaluations along the edge, batched per slab, and is kept at least
-//! [`EDGE_MARGIN`] of the edge from its corners, so vertices never coincide (a sample exactly at
-//! `iso` counts as inside). Normals are `-grad f`, normalised (the edge direction where the
+//! [`REFINE_STEPS`] field evaluations along the edge, batched per slab, and is kept a margin
+//! away from the edge's corners, so vertices never coincide (a sample exactly at `iso` counts
+//! as inside): four f32 steps at the box's largest coordinate, about 1e-4 of a cell for a box
+//! near the origin, and an error where that would exceed [`MAX_EDGE_MARGIN`]. Normals are `-grad f`, normalised (the edge direction where the
 //! gradient is zero or not finite). Colours, where the field has them, are evaluated a
 //! sixteenth of a cell inside the surface along `+grad f`, or at the inside end of the edge's
 //! last bracket where that point is not inside.
@@ -57,8 +58,9 @@ pub const MAX_TRIANGLES: usize = 1 << 27;
 pub const BLOCK: usize = 8;
 /// Field evaluations spent placing each vertex along its edge.
 pub const REFINE_STEPS: usize = 5;
-/// The least distance of a vertex from its edge's corners, in edges.
-pub const EDGE_MARGIN: f64 = 1.0 / 256.0;
+/// The largest margin, in edges, that vertices may have to keep from their edge's corners for
+/// f32 coordinates to tell them apart.
+pub const MAX_EDGE_MARGIN: f64 = 1.0 / 64.0;
 
 /// What to mesh: the box, the resolution (cells along its longest side), the iso-value, and
 /// a triangle budget (capped at [`MAX_TRIANGLES`]).
@@ -135,12 +137,12 @@ pub fn marching_cubes<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &A
     check(cancel)?;
     let triangles = AtomicUsize::new(0);
     let ctx = Ctx { field, grid: &grid, cancel, triangles: &triangles, limit };
-    let mut parts: Vec<Chunk> = (0..chunks)
+    let parts: Vec<Chunk> = (0..chunks)
         .into_par_iter()
         .map(|c| ctx.chunk(start(c), start(c + 1), &planes[c], &planes[c + 1]))
         .collect::<Result<_, _>>()?;
     drop(planes);
-    Ok(ctx.assemble(&mut parts))
+    Ok(ctx.assemble(&parts))
 }
 
 fn check(cancel: &AtomicBool) -> Result<(), McError> {
@@ -157,6 +159,8 @@ struct Grid {
     cells: [usize; 3],
     points: [usize; 3],
     cell: f64,
+    /// The least distance of a vertex from its edge's corners, in edges.
+    margin: f64,
     coords: [Vec<f32>; 3],
     iso: f32,
     blocks: [usize; 3],
@@ -192,9 +196,10 @@ impl Grid {
         if !magnitude.is_finite() {
             return Err(McError::BadBox);
         }
-        // Vertices EDGE_MARGIN from a corner must differ from it in f32.
+        // Vertices this far along an edge from a corner differ from it by four f32 steps.
         let ulp = f32::from_bits(magnitude.to_bits() + 1) - magnitude;
-        if EDGE_MARGIN * cell < 2.0 * ulp as f64 {
+        let margin = 4.0 * ulp as f64 / cell;
+        if margin > MAX_EDGE_MARGIN {
             return Err(McError::Precision { cell, magnitude: magnitude as f64 });
         }
         let blocks = cells.map(|n| n.div_ceil(BLOCK));
@@ -202,6 +207,7 @@ impl Grid {
             cells,
             points,
             cell,
+            margin,
             coords,
             iso: opts.iso,
             blocks,
@@ -693,13 +699,13 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         }
         let start = out.positions.len();
         for job in jobs {
-            // Padding vertices stay EDGE_MARGIN outside the grid; inner ones are set below.
-            out.positions.push(lerp(job.a, job.b, EDGE_MARGIN));
+            // Padding vertices stay the margin outside the grid; inner ones are set below.
+            out.positions.push(lerp(job.a, job.b, g.margin));
             out.normals.push(normalize(std::array::from_fn(|k| job.b[k] as f64 - job.a[k] as f64)).unwrap_or([0.0; 3]));
         }
         s.pts.clear();
         for (&j, b) in s.inner.iter().zip(&s.brackets) {
-            let p = lerp(jobs[j].a, jobs[j].b, b.estimate().clamp(EDGE_MARGIN, 1.0 - EDGE_MARGIN));
+            let p = lerp(jobs[j].a, jobs[j].b, b.estimate().clamp(g.margin, 1.0 - g.margin));
             out.positions[start + j] = p;
             s.pts.push(p);
         }
@@ -864,42 +870,59 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
     }
 
     /// Joins the chunks into one mesh: their vertices in order, then their centre vertices.
-    fn assemble(&self, parts: &mut [Chunk]) -> Mesh {
+    fn assemble(&self, parts: &[Chunk]) -> Mesh {
         let mut own = Vec::with_capacity(parts.len() + 1);
         let mut total = 0usize;
-        for p in parts.iter() {
+        for p in parts {
             own.push(total);
             total += p.own.positions.len();
         }
         own.push(total);
         let mut centre = Vec::with_capacity(parts.len());
-        for p in parts.iter() {
+        for p in parts {
             centre.push(total);
             total += p.centres.positions.len();
         }
-        parts.par_iter_mut().enumerate().for_each(|(c, p)| {
-            for v in p.triangles.iter_mut().flatten() {
-                *v = if *v & NEXT_CHUNK != 0 {
-                    own[c + 1] + (*v & !NEXT_CHUNK) as usize
-                } else if *v & CENTRE != 0 {
-                    centre[c] + (*v & !CENTRE) as usize
+        let vertices: Vec<&Vertices> = parts.iter().map(|p| &p.own).chain(parts.iter().map(|p| &p.centres)).collect();
+        let gather = |of: fn(&Vertices) -> &[[f32; 3]]| -> Vec<[f32; 3]> {
+            concat(&vertices.iter().map(|v| of(v)).collect::<Vec<_>>(), |_, x| x)
+        };
+        let remap = |c: usize, t: [u32; 3]| {
+            t.map(|v| {
+                (if v & NEXT_CHUNK != 0 {
+                    own[c + 1] + (v & !NEXT_CHUNK) as usize
+                } else if v & CENTRE != 0 {
+                    centre[c] + (v & !CENTRE) as usize
                 } else {
-                    own[c] + *v as usize
-                } as u32;
-            }
-        });
-        let mut mesh = Mesh::default();
-        let vertices = parts.iter().map(|p| &p.own).chain(parts.iter().map(|p| &p.centres));
-        for v in vertices {
-            mesh.positions.extend_from_slice(&v.positions);
-            mesh.normals.extend_from_slice(&v.normals);
-            mesh.colors.extend_from_slice(&v.colors);
+                    own[c] + v as usize
+                }) as u32
+            })
+        };
+        Mesh {
+            positions: gather(|v| &v.positions),
+            normals: gather(|v| &v.normals),
+            colors: gather(|v| &v.colors),
+            triangles: concat(&parts.iter().map(|p| &p.triangles[..]).collect::<Vec<_>>(), remap),
         }
-        for p in parts.iter() {
-            mesh.triangles.extend_from_slice(&p.triangles);
-        }
-        mesh
     }
+}
+
+/// The parts one after the other, each item mapped by `f(part, item)`, copied in parallel.
+fn concat<T: Copy + Default + Send + Sync>(parts: &[&[T]], f: impl Fn(usize, T) -> T + Sync) -> Vec<T> {
+    let mut out = vec![T::default(); parts.iter().map(|p| p.len()).sum()];
+    let mut slices = Vec::with_capacity(parts.len());
+    let mut rest = &mut out[..];
+    for p in parts {
+        let (head, tail) = rest.split_at_mut(p.len());
+        slices.push(head);
+        rest = tail;
+    }
+    slices.into_par_iter().zip(parts).enumerate().for_each(|(c, (dst, src))| {
+        for (d, &s) in dst.iter_mut().zip(src.iter()) {
+            *d = f(c, s);
+        }
+    });
+    out
 }
 
 /// The bits of `row` shifted down by one, word `i`: bit x says whether point x + 1 is inside.
@@ -970,6 +993,40 @@ mod tests {
             let r = len(*p);
             let radial = (p[0] * n[0] + p[1] * n[1] + p[2] * n[2]) / r;
             assert!(radial > 0.999, "normal {n:?} at {p:?}");
+        }
+    }
+
+    /// Vertices lie on the surface of fields that are far from linear along cell edges: their
+    /// distance from it, |f| / |grad f|, is under 1/500 of a cell, even on the blobs' edges where
+    /// f barely enters the inside and humps before crossing. (The boxes keep grid points off the
+    /// surface, where vertices would sit a margin away.)
+    #[test]
+    fn vertices_lie_on_curved_fields() {
+        let quadric = |p: [f32; 3]| 25.0 - p[0] * p[0] - 2.0 * p[1] * p[1] - 0.5 * p[2] * p[2];
+        let blobs = |p: [f32; 3]| {
+            let g = |c: [f32; 3], s: f32| (-((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)) / (s * s)).exp();
+            g([-1.0, 0.0, 0.0], 1.0) + g([1.2, 0.3, 0.0], 0.8) + g([0.0, 1.0, 1.0], 0.6) - 0.4
+        };
+        let fields: [(&(dyn Fn([f32; 3]) -> f32 + Sync), f64); 2] = [(&quadric, 8.1), (&blobs, 3.1)];
+        for (f, r) in fields {
+            let field = FnField::new(f);
+            let res = 64;
+            let m = mesh_of(&field, [-r; 3], [r; 3], res);
+            assert_solid(&m);
+            let cell = 2.0 * r / res as f64;
+            for p in &m.positions {
+                let at = |d: [f64; 3]| f(std::array::from_fn(|k| (p[k] as f64 + d[k]) as f32)) as f64;
+                let h = 1e-3;
+                let grad: f64 = (0..3)
+                    .map(|k| {
+                        let e: [f64; 3] = std::array::from_fn(|j| if j == k { h } else { 0.0 });
+                        ((at(e) - at(e.map(|c| -c))) / (2.0 * h)).powi(2)
+                    })
+                    .sum::<f64>()
+                    .sqrt();
+                let distance = at([0.0; 3]).abs() / grad;
+                assert!(distance < 2e-3 * cell, "vertex {p:?} is {:.2e} cells off", distance / cell);
+            }
         }
     }
 
@@ -1070,8 +1127,8 @@ mod tests {
         let m = mesh_of(&FnField::new(sphere), [-4.0; 3], [4.0; 3], 64);
         let v = assert_solid(&m);
         assert!(v < 512.0 && v > 400.0, "volume {v}");
-        let cap = 4.0 + EDGE_MARGIN as f32 * 8.0 / 64.0;
-        assert!(m.positions.iter().any(|p| (p[0] - cap).abs() < 1e-5));
+        let cell = 8.0 / 64.0;
+        assert!(m.positions.iter().any(|p| p[0] > 4.0 && p[0] - 4.0 < 1e-3 * cell));
         let full = mesh_of(&FnField::new(|_| 1.0), [0.0; 3], [1.0, 2.0, 3.0], 12);
         assert_near(assert_solid(&full), 6.0, 0.01, "full box");
         assert_eq!(euler_characteristic(&full), 2);

@@ -225,55 +225,44 @@ fn chord_allowed(edges: &[u8], i: usize, j: usize) -> bool {
         || EDGE_FACES[edges[i] as usize] & EDGE_FACES[edges[j] as usize] & LOW_FACES == 0
 }
 
-/// How close to equilateral a triangle is, squared (monotone in the quality, so as good to
-/// compare and without a root): 1 for equilateral, 0 for degenerate.
-fn quality(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> f32 {
-    let d = |p: [f32; 3], q: [f32; 3]| -> [f32; 3] { std::array::from_fn(|k| q[k] - p[k]) };
-    let (u, v, w) = (d(a, b), d(a, c), d(b, c));
-    let cross = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
-    let sq = |x: [f32; 3]| x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
-    let denom = sq(u) + sq(v) + sq(w);
-    // (4 sqrt(3) area / sum of squared sides)^2, with area = |cross| / 2.
-    let q = 12.0 * sq(cross) / (denom * denom);
-    if q.is_finite() {
-        q
-    } else {
-        0.0
-    }
-}
-
 /// Triangulates one loop, given its cell edges and its vertex positions in loop order, calling
 /// `emit` with each triangle's loop positions. Keeps the loop's orientation, uses allowed
-/// chords only, and maximises the quality of the worst triangle. Returns false, emitting
+/// chords only, and among those triangulations takes one of least total chord length (for a
+/// quad, the shorter diagonal), which avoids long thin triangles. Returns false, emitting
 /// nothing, where no triangulation uses allowed chords alone: that depends on the loop's edges
 /// only, and happens for 12 of the table's loop variants (nine-sided loops around a corner
 /// through its three ambiguous faces, all low or all high).
 pub(crate) fn triangulate(edges: &[u8], pos: &[[f32; 3]], mut emit: impl FnMut([usize; 3])) -> bool {
     let n = pos.len();
-    if n == 3 {
-        emit([0, 1, 2]);
-        return true;
-    }
-    let q = |a: usize, b: usize, c: usize| quality(pos[a], pos[b], pos[c]);
-    if n == 4 {
-        // The common quad: the better of its two diagonals (both cross the cell's interior,
-        // as a quad's vertices share faces only with their neighbours).
-        if q(0, 1, 2).min(q(0, 2, 3)) >= q(1, 2, 3).min(q(1, 3, 0)) {
+    let len = |a: usize, b: usize| {
+        let d: [f32; 3] = std::array::from_fn(|k| pos[b][k] - pos[a][k]);
+        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+    };
+    match n {
+        3 => {
             emit([0, 1, 2]);
-            emit([0, 2, 3]);
-        } else {
-            emit([1, 2, 3]);
-            emit([1, 3, 0]);
+            return true;
         }
-        return true;
+        4 => {
+            // Both diagonals of a quad cross the cell's interior, as a quad's vertices share
+            // faces only with their neighbours.
+            if len(0, 2) <= len(1, 3) {
+                emit([0, 1, 2]);
+                emit([0, 2, 3]);
+            } else {
+                emit([1, 2, 3]);
+                emit([1, 3, 0]);
+            }
+            return true;
+        }
+        _ => {}
     }
-    // best[i][j]: the best worst-quality over triangulations of the sub-polygon i..=j, whose
-    // closing side (i, j) must be allowed; NONE where there is none.
-    const NONE: f32 = -1.0;
-    let mut best = [[NONE; 12]; 12];
+    // cost[i][j]: the least chord length of a triangulation of the sub-polygon i..=j, whose
+    // closing side (i, j) must be allowed (infinite where there is none).
+    let mut cost = [[f32::INFINITY; 12]; 12];
     let mut split = [[0u8; 12]; 12];
     for i in 0..n - 1 {
-        best[i][i + 1] = f32::INFINITY;
+        cost[i][i + 1] = 0.0;
     }
     for span in 2..n {
         for i in 0..n - span {
@@ -281,20 +270,17 @@ pub(crate) fn triangulate(edges: &[u8], pos: &[[f32; 3]], mut emit: impl FnMut([
             if !chord_allowed(edges, i, j) {
                 continue;
             }
+            let side = if span == n - 1 { 0.0 } else { len(i, j) };
             for k in i + 1..j {
-                let worst = best[i][k].min(best[k][j]);
-                if worst == NONE {
-                    continue;
-                }
-                let worst = worst.min(q(i, k, j));
-                if worst > best[i][j] {
-                    best[i][j] = worst;
+                let c = cost[i][k] + cost[k][j] + side;
+                if c < cost[i][j] {
+                    cost[i][j] = c;
                     split[i][j] = k as u8;
                 }
             }
         }
     }
-    if best[0][n - 1] == NONE {
+    if cost[0][n - 1] == f32::INFINITY {
         return false;
     }
     // Each sub-polygon on the stack has a triangle; a loop has at most 10.
