@@ -1,0 +1,1022 @@
+//! Interval evaluation: conservative bounds of every tape output over a box of coordinates, and
+//! the operand each `min`, `max` and `select` is known to pick there (the input of
+//! [`crate::simplify`]).
+//!
+//! Bounds are f32 and sound both for the f64 meaning of the IR (`UnaryOp::apply`,
+//! `BinaryOp::apply`) and for the f32 batch evaluator, which computes the same operations in
+//! f32: the IEEE operations (`+ - * / sqrt`) are computed in f32 with round-to-nearest, which is
+//! monotonic, and then stepped one f32 outward, which also covers the exact and the f64 results;
+//! library functions (`sin`, `exp`, `pow`, ...) are bounded in f64 from the f32 ends, rounded
+//! outward and widened by two more f32 steps, for f32 implementations within an ulp or two.
+//! Constants and parameters are bounded by both their f64 value and its f32 rounding.
+//!
+//! NaN is tracked by a flag: [`Interval::maybe_nan`] says the value may be NaN, and
+//! `[lo, hi]` bounds the values that are not. A library call's outputs are unknown
+//! ([`Interval::UNKNOWN`]).
+
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use crate::ir::{BinaryOp, UnaryOp};
+use crate::tape::{Op, Reg, Tape};
+use hyperfun::library::{hf_round, EPS};
+
+/// The values an expression may take over a box: every value that is not NaN lies in
+/// `[lo, hi]` (`lo <= hi`, neither NaN, infinities allowed), and NaN is possible only where
+/// `maybe_nan`. Where the value can only be NaN, the range means nothing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Interval {
+    pub lo: f32,
+    pub hi: f32,
+    pub maybe_nan: bool,
+}
+
+/// Which operand a `min`, `max` or `select` takes everywhere in a box: `Left` is the first
+/// operand of `min`/`max` and the "true" operand of `select`, `Right` the other one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Choice {
+    Both,
+    Left,
+    Right,
+}
+
+/// The truth value of a condition over a box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Truth {
+    True,
+    False,
+    Unknown,
+}
+
+/// One f32 step down, except at zero: a sum, difference or square root that rounds to zero
+/// is exactly zero, so zero needs no widening (which keeps `sqrt(x*x + y*y)` NaN-free).
+fn down(x: f32) -> f32 {
+    if x == 0.0 {
+        x
+    } else {
+        x.next_down()
+    }
+}
+
+fn up(x: f32) -> f32 {
+    if x == 0.0 {
+        x
+    } else {
+        x.next_up()
+    }
+}
+
+fn contains_zero(lo: f32, hi: f32) -> bool {
+    lo <= 0.0 && hi >= 0.0
+}
+
+fn min4(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    a.min(b).min(c.min(d))
+}
+
+fn max4(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    a.max(b).max(c.max(d))
+}
+
+impl Interval {
+    /// Any value, NaN included.
+    pub const UNKNOWN: Interval = Interval { lo: f32::NEG_INFINITY, hi: f32::INFINITY, maybe_nan: true };
+
+    /// The values between `a` and `b` (in either order); a NaN end makes the interval unknown.
+    pub fn new(a: f32, b: f32) -> Interval {
+        if a.is_nan() || b.is_nan() {
+            return Interval::UNKNOWN;
+        }
+        Interval { lo: a.min(b), hi: a.max(b), maybe_nan: false }
+    }
+
+    /// The value `v` as the f64 meaning and the f32 evaluator see it: the f32 values either
+    /// side of `v` (one value where `v` is an f32).
+    pub fn point(v: f64) -> Interval {
+        if v.is_nan() {
+            return Interval::UNKNOWN;
+        }
+        let f = v as f32;
+        let (lo, hi) = match (f as f64).partial_cmp(&v) {
+            Some(std::cmp::Ordering::Greater) => (f.next_down(), f),
+            Some(std::cmp::Ordering::Less) => (f, f.next_up()),
+            _ => (f, f),
+        };
+        Interval { lo, hi, maybe_nan: false }
+    }
+
+    /// Whether `v` is one of the values the interval allows.
+    pub fn contains(&self, v: f64) -> bool {
+        if v.is_nan() {
+            self.maybe_nan
+        } else {
+            self.lo as f64 <= v && v <= self.hi as f64
+        }
+    }
+
+    /// The bounds `lo..hi` and NaN flag, where a NaN bound (say from `inf - inf`) is replaced
+    /// by the infinity on its side and makes NaN possible.
+    fn checked(lo: f32, hi: f32, maybe_nan: bool) -> Interval {
+        let nan = maybe_nan || lo.is_nan() || hi.is_nan();
+        let lo = if lo.is_nan() { f32::NEG_INFINITY } else { lo };
+        let hi = if hi.is_nan() { f32::INFINITY } else { hi };
+        Interval { lo, hi, maybe_nan: nan }
+    }
+
+    /// Bounds computed in f64 from the f32 ends by a library function, rounded outward to f32
+    /// and widened by two f32 steps for the error of an f32 implementation.
+    fn from_f64(lo: f64, hi: f64, maybe_nan: bool) -> Interval {
+        let round_down = |v: f64| {
+            let f = v as f32;
+            let f = if f as f64 > v { f.next_down() } else { f };
+            f.next_down().next_down()
+        };
+        let round_up = |v: f64| {
+            let f = v as f32;
+            let f = if (f as f64) < v { f.next_up() } else { f };
+            f.next_up().next_up()
+        };
+        Interval::checked(round_down(lo), round_up(hi), maybe_nan)
+    }
+
+    /// The same values limited to `[min, max]`, a range the function never leaves.
+    fn clamped(self, min: f32, max: f32) -> Interval {
+        Interval { lo: self.lo.clamp(min, max), hi: self.hi.clamp(min, max), maybe_nan: self.maybe_nan }
+    }
+
+    /// A monotonically increasing library function of the ends.
+    fn increasing(self, f: impl Fn(f64) -> f64) -> Interval {
+        let (a, b) = (f(self.lo as f64), f(self.hi as f64));
+        Interval::from_f64(a, b, self.maybe_nan || a.is_nan() || b.is_nan())
+    }
+
+    fn decreasing(self, f: impl Fn(f64) -> f64) -> Interval {
+        let (a, b) = (f(self.hi as f64), f(self.lo as f64));
+        Interval::from_f64(a, b, self.maybe_nan || a.is_nan() || b.is_nan())
+    }
+
+    /// The part of the interval inside `[min, max]` (a function's domain), and whether some of
+    /// it lies outside (where the function gives NaN).
+    fn domain(self, min: f32, max: f32) -> (Interval, bool) {
+        let outside = self.lo < min || self.hi > max;
+        (Interval { lo: self.lo.clamp(min, max), hi: self.hi.clamp(min, max), maybe_nan: self.maybe_nan }, outside)
+    }
+
+    fn has_infinite_end(self) -> bool {
+        self.lo == f32::NEG_INFINITY || self.hi == f32::INFINITY
+    }
+
+    fn constant(v: f32) -> Interval {
+        Interval { lo: v, hi: v, maybe_nan: false }
+    }
+
+    fn truth(self) -> Truth {
+        let eps = Interval::point(EPS);
+        let magnitude = self.abs();
+        if !self.maybe_nan && magnitude.lo >= eps.hi {
+            Truth::True
+        } else if magnitude.hi < eps.lo {
+            // NaN is false too.
+            Truth::False
+        } else {
+            Truth::Unknown
+        }
+    }
+
+    fn from_truth(t: Truth) -> Interval {
+        match t {
+            Truth::True => Interval::constant(1.0),
+            Truth::False => Interval::constant(0.0),
+            Truth::Unknown => Interval { lo: 0.0, hi: 1.0, maybe_nan: false },
+        }
+    }
+
+    /// The interval of `op` applied to every value of `self`.
+    pub fn unary(self, op: UnaryOp) -> Interval {
+        let nan = self.maybe_nan;
+        match op {
+            UnaryOp::Neg => Interval { lo: -self.hi, hi: -self.lo, maybe_nan: nan },
+            UnaryOp::Abs => self.abs(),
+            UnaryOp::Square => self.square(),
+            UnaryOp::Sqrt => {
+                let (d, outside) = self.domain(0.0, f32::INFINITY);
+                Interval { lo: down(d.lo.sqrt()), hi: up(d.hi.sqrt()), maybe_nan: nan || outside }
+            }
+            UnaryOp::Exp => self.increasing(f64::exp).clamped(0.0, f32::INFINITY),
+            UnaryOp::Ln | UnaryOp::Log10 => {
+                let (d, outside) = self.domain(0.0, f32::INFINITY);
+                let f = if op == UnaryOp::Ln { f64::ln } else { f64::log10 };
+                let r = d.increasing(f);
+                Interval { maybe_nan: r.maybe_nan || outside, ..r }
+            }
+            UnaryOp::Sin => self.periodic(f64::sin, -FRAC_PI_2),
+            UnaryOp::Cos => self.periodic(f64::cos, PI),
+            UnaryOp::Tan => self.tan(),
+            UnaryOp::Asin | UnaryOp::Acos => {
+                let (d, outside) = self.domain(-1.0, 1.0);
+                let r = if op == UnaryOp::Asin { d.increasing(f64::asin) } else { d.decreasing(f64::acos) };
+                Interval { maybe_nan: r.maybe_nan || outside, ..r }
+            }
+            UnaryOp::Atan => {
+                let half_pi = Interval::point(FRAC_PI_2).hi;
+                self.increasing(f64::atan).clamped(-half_pi, half_pi)
+            }
+            UnaryOp::Sinh => self.increasing(f64::sinh),
+            UnaryOp::Cosh => {
+                let a = self.abs();
+                a.increasing(f64::cosh).clamped(1.0, f32::INFINITY)
+            }
+            UnaryOp::Tanh => self.increasing(f64::tanh).clamped(-1.0, 1.0),
+            // Exact in f32 and f64, and monotonic.
+            UnaryOp::Floor => Interval { lo: self.lo.floor(), hi: self.hi.floor(), maybe_nan: nan },
+            UnaryOp::Ceil => Interval { lo: self.lo.ceil(), hi: self.hi.ceil(), maybe_nan: nan },
+            UnaryOp::Trunc => Interval { lo: self.lo.trunc(), hi: self.hi.trunc(), maybe_nan: nan },
+            UnaryOp::Round => {
+                // f32 `hf_round` compares a rounded `ceil(v) - v` with 0.5, so near a half it
+                // may round the other way: bound it by the f64 rounding of values an f32
+                // rounding error of |v| + 1 further out.
+                let margin = |v: f32| (v.abs() as f64 + 1.0) * f32::EPSILON as f64;
+                let lo = hf_round(self.lo as f64 - margin(self.lo));
+                let hi = hf_round(self.hi as f64 + margin(self.hi));
+                Interval::from_f64(lo, hi, nan)
+            }
+            UnaryOp::Not => Interval::from_truth(match self.truth() {
+                Truth::True => Truth::False,
+                Truth::False => Truth::True,
+                Truth::Unknown => Truth::Unknown,
+            }),
+            UnaryOp::IsNan => Interval::from_truth(if nan { Truth::Unknown } else { Truth::False }),
+        }
+    }
+
+    fn abs(self) -> Interval {
+        let nan = self.maybe_nan;
+        if self.lo >= 0.0 {
+            self
+        } else if self.hi <= 0.0 {
+            Interval { lo: -self.hi, hi: -self.lo, maybe_nan: nan }
+        } else {
+            Interval { lo: 0.0, hi: self.hi.max(-self.lo), maybe_nan: nan }
+        }
+    }
+
+    fn square(self) -> Interval {
+        let a = self.abs();
+        // A square is never negative, whatever the rounding.
+        Interval { lo: (a.lo * a.lo).next_down().max(0.0), hi: (a.hi * a.hi).next_up(), maybe_nan: a.maybe_nan }
+    }
+
+    /// `sin` or `cos` (`f`), whose minima are at `min_at + 2k pi`, maxima half a turn later.
+    fn periodic(self, f: fn(f64) -> f64, min_at: f64) -> Interval {
+        if self.has_infinite_end() {
+            return Interval { lo: -1.0, hi: 1.0, maybe_nan: true };
+        }
+        let (lo, hi) = (self.lo as f64, self.hi as f64);
+        // Whether some `at + 2k pi` lies in [lo, hi].
+        let reaches = |at: f64| ((hi - at) / (2.0 * PI)).floor() >= ((lo - at) / (2.0 * PI)).ceil();
+        let (a, b) = (f(lo), f(hi));
+        let min = if reaches(min_at) { -1.0 } else { a.min(b) };
+        let max = if reaches(min_at + PI) { 1.0 } else { a.max(b) };
+        Interval::from_f64(min, max, self.maybe_nan).clamped(-1.0, 1.0)
+    }
+
+    fn tan(self) -> Interval {
+        if self.has_infinite_end() {
+            return Interval::UNKNOWN;
+        }
+        // Between two poles (pi/2 + k pi), tan increases.
+        let pole_index = |v: f32| ((v as f64 - FRAC_PI_2) / PI).floor();
+        if pole_index(self.lo) != pole_index(self.hi) {
+            return Interval { maybe_nan: self.maybe_nan, ..Interval::UNKNOWN };
+        }
+        self.increasing(f64::tan)
+    }
+
+    /// The interval of `op` applied to every pair of values of `self` and `other`.
+    pub fn binary(self, op: BinaryOp, other: Interval) -> Interval {
+        let (a, b) = (self, other);
+        let nan = a.maybe_nan || b.maybe_nan;
+        match op {
+            BinaryOp::Add => {
+                let inf_minus_inf = (a.hi == f32::INFINITY && b.lo == f32::NEG_INFINITY)
+                    || (a.lo == f32::NEG_INFINITY && b.hi == f32::INFINITY);
+                Interval::checked(down(a.lo + b.lo), up(a.hi + b.hi), nan || inf_minus_inf)
+            }
+            BinaryOp::Sub => {
+                let inf_minus_inf = (a.hi == f32::INFINITY && b.hi == f32::INFINITY)
+                    || (a.lo == f32::NEG_INFINITY && b.lo == f32::NEG_INFINITY);
+                Interval::checked(down(a.lo - b.hi), up(a.hi - b.lo), nan || inf_minus_inf)
+            }
+            BinaryOp::Mul => a.mul(b),
+            BinaryOp::Div => a.div(b),
+            BinaryOp::Min => a.min(b).0,
+            BinaryOp::Max => a.max(b).0,
+            BinaryOp::Atan2 => a.atan2(b),
+            BinaryOp::Pow => a.pow(b),
+            BinaryOp::Mod => a.fmod(b),
+            BinaryOp::Lt => Interval::from_truth(if !nan && a.hi < b.lo {
+                Truth::True
+            } else if a.lo >= b.hi {
+                Truth::False
+            } else {
+                Truth::Unknown
+            }),
+            BinaryOp::Le => Interval::from_truth(if !nan && a.hi <= b.lo {
+                Truth::True
+            } else if a.lo > b.hi {
+                Truth::False
+            } else {
+                Truth::Unknown
+            }),
+            BinaryOp::Eq => {
+                // |a - b| < EPS, with the difference rounded as either evaluator rounds it.
+                let d = a.binary(BinaryOp::Sub, b).abs();
+                let eps = Interval::point(EPS);
+                Interval::from_truth(if !d.maybe_nan && d.hi < eps.lo {
+                    Truth::True
+                } else if d.lo >= eps.hi {
+                    Truth::False
+                } else {
+                    Truth::Unknown
+                })
+            }
+            BinaryOp::And => Interval::from_truth(match (a.truth(), b.truth()) {
+                (Truth::False, _) | (_, Truth::False) => Truth::False,
+                (Truth::True, Truth::True) => Truth::True,
+                _ => Truth::Unknown,
+            }),
+            BinaryOp::Or => Interval::from_truth(match (a.truth(), b.truth()) {
+                (Truth::True, _) | (_, Truth::True) => Truth::True,
+                (Truth::False, Truth::False) => Truth::False,
+                _ => Truth::Unknown,
+            }),
+        }
+    }
+
+    /// Whether the product's sign is known from the factors' signs: Some(true) for >= 0.
+    fn product_sign(a: Interval, b: Interval) -> Option<bool> {
+        let (a_pos, a_neg, b_pos, b_neg) = (a.lo >= 0.0, a.hi <= 0.0, b.lo >= 0.0, b.hi <= 0.0);
+        if (a_pos && b_pos) || (a_neg && b_neg) {
+            Some(true)
+        } else if (a_pos && b_neg) || (a_neg && b_pos) {
+            Some(false)
+        } else {
+            None
+        }
+    }
+
+    /// Corner bounds of `a op b` (for `*` and `/`, monotonic in each operand on each sign),
+    /// stepped outward (a product may underflow to zero), kept on the side of zero the
+    /// operands' signs force.
+    fn corners(a: Interval, b: Interval, op: fn(f32, f32) -> f32, nan: bool) -> Interval {
+        let (p, q, r, s) = (op(a.lo, b.lo), op(a.lo, b.hi), op(a.hi, b.lo), op(a.hi, b.hi));
+        // f32::min and max skip NaN corners (0 * inf, inf / inf); `nan` covers them.
+        let mut v = Interval::checked(min4(p, q, r, s).next_down(), max4(p, q, r, s).next_up(), nan);
+        match Interval::product_sign(a, b) {
+            Some(true) => v.lo = v.lo.max(0.0),
+            Some(false) => v.hi = v.hi.min(0.0),
+            None => {}
+        }
+        v
+    }
+
+    fn mul(self, b: Interval) -> Interval {
+        let a = self;
+        let zero_times_inf = (contains_zero(a.lo, a.hi) && b.has_infinite_end())
+            || (contains_zero(b.lo, b.hi) && a.has_infinite_end());
+        Interval::corners(a, b, |x, y| x * y, a.maybe_nan || b.maybe_nan || zero_times_inf)
+    }
+
+    fn div(self, b: Interval) -> Interval {
+        let a = self;
+        let nan = a.maybe_nan || b.maybe_nan;
+        if contains_zero(b.lo, b.hi) {
+            // Division by (either signed) zero: infinities of either sign, NaN for 0 / 0.
+            let zero_by_zero = contains_zero(a.lo, a.hi);
+            let inf_by_inf = a.has_infinite_end() && b.has_infinite_end();
+            return Interval { lo: f32::NEG_INFINITY, hi: f32::INFINITY, maybe_nan: nan || zero_by_zero || inf_by_inf };
+        }
+        let inf_by_inf = a.has_infinite_end() && b.has_infinite_end();
+        Interval::corners(a, b, |x, y| x / y, nan || inf_by_inf)
+    }
+
+    /// `min` and the operand it takes everywhere, if one. `f32::min` and `f64::min` return
+    /// the other operand where one is NaN, so an operand that may be NaN is never chosen.
+    pub fn min(self, b: Interval) -> (Interval, Choice) {
+        let a = self;
+        if !a.maybe_nan && a.hi < b.lo {
+            return (a, Choice::Left);
+        }
+        if !b.maybe_nan && b.hi < a.lo {
+            return (b, Choice::Right);
+        }
+        // Where one is NaN the result is the other, so its whole range is possible.
+        let hi = match (a.maybe_nan, b.maybe_nan) {
+            (false, false) => a.hi.min(b.hi),
+            (true, false) => b.hi,
+            (false, true) => a.hi,
+            (true, true) => a.hi.max(b.hi),
+        };
+        (Interval { lo: a.lo.min(b.lo), hi, maybe_nan: a.maybe_nan && b.maybe_nan }, Choice::Both)
+    }
+
+    pub fn max(self, b: Interval) -> (Interval, Choice) {
+        let a = self;
+        if !a.maybe_nan && a.lo > b.hi {
+            return (a, Choice::Left);
+        }
+        if !b.maybe_nan && b.lo > a.hi {
+            return (b, Choice::Right);
+        }
+        let lo = match (a.maybe_nan, b.maybe_nan) {
+            (false, false) => a.lo.max(b.lo),
+            (true, false) => b.lo,
+            (false, true) => a.lo,
+            (true, true) => a.lo.min(b.lo),
+        };
+        (Interval { lo, hi: a.hi.max(b.hi), maybe_nan: a.maybe_nan && b.maybe_nan }, Choice::Both)
+    }
+
+    /// `select(c, a, b)`: `a` where `c` is not 0 (NaN included), else `b`.
+    pub fn select(c: Interval, a: Interval, b: Interval) -> (Interval, Choice) {
+        if c.lo > 0.0 || c.hi < 0.0 {
+            (a, Choice::Left)
+        } else if c.lo == 0.0 && c.hi == 0.0 && !c.maybe_nan {
+            (b, Choice::Right)
+        } else {
+            let hull = Interval { lo: a.lo.min(b.lo), hi: a.hi.max(b.hi), maybe_nan: a.maybe_nan || b.maybe_nan };
+            (hull, Choice::Both)
+        }
+    }
+
+    /// `atan2(self, x)`: the angle of the point (x, self).
+    fn atan2(self, x: Interval) -> Interval {
+        let y = self;
+        let nan = y.maybe_nan || x.maybe_nan;
+        let pi = Interval::point(PI).hi;
+        // Around the origin, or across the cut along the negative x axis (where signed zeros
+        // give +-pi), every angle is possible; elsewhere the extremes are at corners.
+        if contains_zero(y.lo, y.hi) && x.lo <= 0.0 {
+            return Interval { lo: -pi, hi: pi, maybe_nan: nan };
+        }
+        let corners = [(y.lo, x.lo), (y.lo, x.hi), (y.hi, x.lo), (y.hi, x.hi)].map(|(y, x)| (y as f64).atan2(x as f64));
+        let min = corners.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = corners.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Interval::from_f64(min, max, nan).clamped(-pi, pi)
+    }
+
+    /// IEEE `powf`: for a base >= 0, monotonic in each operand, so the extremes are at
+    /// corners; a negative base gives +-|base|^y for integer y, NaN for the others.
+    fn pow(self, y: Interval) -> Interval {
+        let x = self;
+        let mut nan = x.maybe_nan || y.maybe_nan;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut include = |a: f64, b: f64| {
+            lo = lo.min(a);
+            hi = hi.max(b);
+        };
+        if nan {
+            // pow(NaN, 0) and pow(1, NaN) are 1.
+            include(1.0, 1.0);
+        }
+        // Corner powers of the magnitudes [m0, m1].
+        let magnitude_powers = |m0: f32, m1: f32| {
+            let c = [(m0, y.lo), (m0, y.hi), (m1, y.lo), (m1, y.hi)].map(|(m, e)| (m as f64).powf(e as f64));
+            (c.iter().copied().fold(f64::INFINITY, f64::min), c.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+        };
+        if x.hi >= 0.0 {
+            let (a, b) = magnitude_powers(x.lo.max(0.0), x.hi);
+            include(a, b);
+        }
+        // Zero counts as negative too: pow(-0, -1) is -inf.
+        if x.lo <= 0.0 {
+            let (a, b) = magnitude_powers((-x.hi).max(0.0), -x.lo);
+            let integer = y.lo == y.hi && y.lo.is_finite() && y.lo.fract() == 0.0;
+            if integer && (y.lo as f64) % 2.0 == 0.0 {
+                include(a, b);
+            } else if integer {
+                include(-b, -a);
+            } else {
+                nan = true;
+                include(-b, b);
+            }
+        }
+        Interval::from_f64(lo, hi, nan)
+    }
+
+    /// C `fmod`: the sign of the dividend, smaller in magnitude than the divisor and than
+    /// the dividend; exact, so within one period of a constant divisor it is `a - k d`.
+    fn fmod(self, b: Interval) -> Interval {
+        let a = self;
+        let nan = a.maybe_nan || b.maybe_nan || contains_zero(b.lo, b.hi) || a.has_infinite_end();
+        if b.lo == b.hi && b.lo != 0.0 && b.lo.is_finite() && !a.has_infinite_end() && !contains_zero(a.lo, a.hi) {
+            let (r0, r1) = (a.lo % b.lo, a.hi % b.lo);
+            if r1 as f64 - r0 as f64 == a.hi as f64 - a.lo as f64 {
+                return Interval { lo: r0, hi: r1, maybe_nan: nan };
+            }
+        }
+        let m = b.lo.abs().max(b.hi.abs());
+        let lo = if a.lo >= 0.0 { 0.0 } else { a.lo.max(-m) };
+        let hi = if a.hi <= 0.0 { 0.0 } else { a.hi.min(m) };
+        Interval { lo, hi, maybe_nan: nan }
+    }
+}
+
+/// One tape instruction, prepared for interval evaluation.
+#[derive(Clone, Copy, Debug)]
+enum Step {
+    Const(Interval),
+    Var(u32),
+    Param(u32),
+    Unary(UnaryOp, Reg),
+    Binary(BinaryOp, Reg, Reg),
+    Select(Reg, Reg, Reg),
+    /// A library call, by index into the evaluator's lists of output registers.
+    Call(u32),
+}
+
+/// Evaluates a tape over boxes, remembering for each instruction the [`Choice`] it made.
+#[derive(Clone, Debug)]
+pub struct IntervalEval {
+    steps: Vec<(Reg, Step)>,
+    call_outputs: Vec<Vec<Reg>>,
+    outputs: Vec<Reg>,
+    regs: Vec<Interval>,
+    results: Vec<Interval>,
+    choices: Vec<Choice>,
+    decided: usize,
+}
+
+impl IntervalEval {
+    pub fn new(tape: &Tape) -> IntervalEval {
+        let mut highest = tape.outputs.iter().copied().max().map_or(0, |r| r as usize + 1);
+        let mut reg = |r: Reg| {
+            highest = highest.max(r as usize + 1);
+            r
+        };
+        let mut call_outputs = Vec::new();
+        let steps = tape
+            .instrs
+            .iter()
+            .map(|instr| {
+                let step = match instr.op {
+                    Op::Var(k) => Step::Var(k),
+                    Op::Param(k) => Step::Param(k),
+                    Op::Const(v) => Step::Const(Interval::point(v)),
+                    Op::Unary(op, a) => Step::Unary(op, reg(a)),
+                    Op::Binary(op, a, b) => Step::Binary(op, reg(a), reg(b)),
+                    Op::Select(c, a, b) => Step::Select(reg(c), reg(a), reg(b)),
+                    Op::Call(i) => {
+                        let written = tape.calls.get(i as usize).map_or(Vec::new(), |c| c.outputs.iter().flatten().map(|&r| reg(r)).collect());
+                        call_outputs.push(written);
+                        Step::Call(call_outputs.len() as u32 - 1)
+                    }
+                };
+                (reg(instr.out), step)
+            })
+            .collect::<Vec<_>>();
+        IntervalEval {
+            choices: vec![Choice::Both; steps.len()],
+            steps,
+            call_outputs,
+            outputs: tape.outputs.clone(),
+            // A register read before it is written (only in a malformed tape) is unknown.
+            regs: vec![Interval::UNKNOWN; highest],
+            results: vec![Interval::UNKNOWN; tape.outputs.len()],
+            decided: 0,
+        }
+    }
+
+    /// Bounds every output over the box `vars` (missing coordinates and parameters are 0, as
+    /// in point evaluation), recording each instruction's choice.
+    pub fn eval(&mut self, vars: &[Interval], params: &[f64]) -> &[Interval] {
+        let regs = &mut self.regs;
+        let mut decided = 0;
+        for (i, &(out, step)) in self.steps.iter().enumerate() {
+            let mut choose = |(v, c): (Interval, Choice)| {
+                self.choices[i] = c;
+                decided += (c != Choice::Both) as usize;
+                v
+            };
+            let v = match step {
+                Step::Const(v) => v,
+                Step::Var(k) => vars.get(k as usize).copied().unwrap_or(Interval::constant(0.0)),
+                Step::Param(k) => Interval::point(params.get(k as usize).copied().unwrap_or(0.0)),
+                Step::Unary(op, a) => regs[a as usize].unary(op),
+                Step::Binary(BinaryOp::Min, a, b) => choose(regs[a as usize].min(regs[b as usize])),
+                Step::Binary(BinaryOp::Max, a, b) => choose(regs[a as usize].max(regs[b as usize])),
+                Step::Binary(op, a, b) => regs[a as usize].binary(op, regs[b as usize]),
+                Step::Select(c, a, b) => choose(Interval::select(regs[c as usize], regs[a as usize], regs[b as usize])),
+                Step::Call(i) => {
+                    for &r in &self.call_outputs[i as usize] {
+                        regs[r as usize] = Interval::UNKNOWN;
+                    }
+                    continue;
+                }
+            };
+            regs[out as usize] = v;
+        }
+        self.decided = decided;
+        for (result, &r) in self.results.iter_mut().zip(&self.outputs) {
+            *result = regs[r as usize];
+        }
+        &self.results
+    }
+
+    /// The choice of each tape instruction in the last evaluation (`Both` for instructions
+    /// that choose nothing).
+    pub fn choices(&self) -> &[Choice] {
+        &self.choices
+    }
+
+    /// How many instructions the last evaluation decided (so simplifying would shorten the
+    /// tape where this is not 0).
+    pub fn decided(&self) -> usize {
+        self.decided
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::ir::{Context, NodeId};
+    use crate::vm::{self, VmModel};
+
+    /// A small deterministic generator (SplitMix64), so failures reproduce.
+    pub(crate) struct Rng(pub u64);
+
+    impl Rng {
+        pub(crate) fn next(&mut self) -> u64 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        }
+
+        /// Uniform in [0, 1).
+        pub(crate) fn unit(&mut self) -> f64 {
+            (self.next() >> 11) as f64 / (1u64 << 53) as f64
+        }
+
+        pub(crate) fn range(&mut self, lo: f64, hi: f64) -> f64 {
+            lo + (hi - lo) * self.unit()
+        }
+
+        pub(crate) fn pick<T: Copy>(&mut self, items: &[T]) -> T {
+            items[(self.next() % items.len() as u64) as usize]
+        }
+    }
+
+    /// A Fidget benchmark model from shared/, or `None` (with a note) where it is absent.
+    pub(crate) fn load_vm(name: &str) -> Option<VmModel> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/prospero").join(name);
+        match std::fs::read_to_string(&path) {
+            Ok(text) => Some(vm::parse(&text).unwrap()),
+            Err(_) => {
+                eprintln!("skipping: {} is absent", path.display());
+                None
+            }
+        }
+    }
+
+    /// Ends that exercise the singular places of the operations.
+    const SPECIAL_ENDS: [f64; 27] = [
+        f64::NEG_INFINITY,
+        -1e30,
+        -1e6,
+        -4.0,
+        -3.5,
+        -PI,
+        -2.0,
+        -1.0,
+        -0.5,
+        -1e-6,
+        -1e-30,
+        -0.0,
+        0.0,
+        1e-30,
+        1e-6,
+        0.5,
+        1.0,
+        FRAC_PI_2,
+        2.0,
+        2.5,
+        PI,
+        3.0,
+        10.0,
+        1e6,
+        1e30,
+        f64::INFINITY,
+        1.0 - 1e-7,
+    ];
+
+    /// An interval, with ends from the special list, random or narrow around a special end.
+    fn random_interval(rng: &mut Rng) -> Interval {
+        let end = |rng: &mut Rng| -> f32 {
+            match rng.next() % 4 {
+                0 => rng.pick(&SPECIAL_ENDS) as f32,
+                1 => rng.range(-5.0, 5.0) as f32,
+                2 => (rng.range(-1.0, 1.0) * 10f64.powf(rng.range(-8.0, 8.0))) as f32,
+                _ => (rng.pick(&SPECIAL_ENDS) + rng.range(-1e-3, 1e-3)) as f32,
+            }
+        };
+        let mut v = Interval::new(end(rng), end(rng));
+        if rng.next() % 6 == 0 {
+            v.lo = v.hi;
+        }
+        v.maybe_nan = rng.next() % 8 == 0;
+        v
+    }
+
+    /// Points of an interval: its ends, random f64 and f32 values inside, integers, halves and
+    /// zeros inside, and NaN where allowed.
+    fn points_in(v: Interval, rng: &mut Rng) -> Vec<f64> {
+        let (lo, hi) = (v.lo as f64, v.hi as f64);
+        let mut points = vec![lo, hi];
+        let (a, b) = (lo.max(f32::MIN as f64), hi.min(f32::MAX as f64));
+        for _ in 0..if a <= b { 6 } else { 0 } {
+            let x = rng.range(a, b);
+            points.push(x);
+            points.push((x as f32).clamp(v.lo, v.hi) as f64);
+        }
+        for candidate in [0.0, -0.0, a.ceil(), a.ceil() + 0.5, b.floor() - 0.5, FRAC_PI_2, -FRAC_PI_2, 1.0, -1.0] {
+            if lo <= candidate && candidate <= hi {
+                points.push(candidate);
+            }
+        }
+        if v.maybe_nan {
+            points.push(f64::NAN);
+        }
+        points
+    }
+
+    /// `op` in f32 as the batch evaluator computes it: the basic operations are correctly
+    /// rounded through f64, library functions within rounding of the f64 value.
+    fn unary_f32(op: UnaryOp, v: f32) -> f32 {
+        op.apply(v as f64) as f32
+    }
+
+    fn binary_f32(op: BinaryOp, a: f32, b: f32) -> f32 {
+        op.apply(a as f64, b as f64) as f32
+    }
+
+    fn check(v: Interval) {
+        assert!(!v.lo.is_nan() && !v.hi.is_nan() && v.lo <= v.hi, "malformed {v:?}");
+    }
+
+    const UNARY: [UnaryOp; 22] = [
+        UnaryOp::Neg,
+        UnaryOp::Abs,
+        UnaryOp::Square,
+        UnaryOp::Sqrt,
+        UnaryOp::Exp,
+        UnaryOp::Ln,
+        UnaryOp::Log10,
+        UnaryOp::Sin,
+        UnaryOp::Cos,
+        UnaryOp::Tan,
+        UnaryOp::Asin,
+        UnaryOp::Acos,
+        UnaryOp::Atan,
+        UnaryOp::Sinh,
+        UnaryOp::Cosh,
+        UnaryOp::Tanh,
+        UnaryOp::Floor,
+        UnaryOp::Ceil,
+        UnaryOp::Trunc,
+        UnaryOp::Round,
+        UnaryOp::Not,
+        UnaryOp::IsNan,
+    ];
+
+    const BINARY: [BinaryOp; 14] = [
+        BinaryOp::Add,
+        BinaryOp::Sub,
+        BinaryOp::Mul,
+        BinaryOp::Div,
+        BinaryOp::Min,
+        BinaryOp::Max,
+        BinaryOp::Atan2,
+        BinaryOp::Pow,
+        BinaryOp::Mod,
+        BinaryOp::Lt,
+        BinaryOp::Le,
+        BinaryOp::Eq,
+        BinaryOp::And,
+        BinaryOp::Or,
+    ];
+
+    #[test]
+    fn every_unary_op_bounds_its_values() {
+        let mut rng = Rng(1);
+        for op in UNARY {
+            for _ in 0..3000 {
+                let a = random_interval(&mut rng);
+                let r = a.unary(op);
+                check(r);
+                for x in points_in(a, &mut rng) {
+                    let exact = op.apply(x);
+                    assert!(r.contains(exact), "{op:?} {a:?} at {x}: {exact} outside {r:?}");
+                    if x.is_nan() || (x as f32 as f64) == x {
+                        let single = unary_f32(op, x as f32) as f64;
+                        assert!(r.contains(single), "{op:?} {a:?} at {x} in f32: {single} outside {r:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_binary_op_bounds_its_values() {
+        let mut rng = Rng(2);
+        for op in BINARY {
+            for _ in 0..3000 {
+                let (a, b) = (random_interval(&mut rng), random_interval(&mut rng));
+                let b = if rng.next() % 5 == 0 { Interval { lo: b.lo.round(), hi: b.lo.round(), ..b } } else { b };
+                let r = a.binary(op, b);
+                check(r);
+                let (xs, ys) = (points_in(a, &mut rng), points_in(b, &mut rng));
+                for &x in &xs {
+                    for &y in &ys {
+                        let exact = op.apply(x, y);
+                        assert!(r.contains(exact), "{op:?} {a:?} {b:?} at {x}, {y}: {exact} outside {r:?}");
+                        let (x32, y32) = (x as f32, y as f32);
+                        if (x.is_nan() || x32 as f64 == x) && (y.is_nan() || y32 as f64 == y) {
+                            let single = binary_f32(op, x32, y32) as f64;
+                            assert!(r.contains(single), "{op:?} {a:?} {b:?} at {x}, {y} in f32: {single} outside {r:?}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn choices_pick_the_value_the_operation_takes() {
+        let mut rng = Rng(3);
+        for _ in 0..20000 {
+            let (a, b, c) = (random_interval(&mut rng), random_interval(&mut rng), random_interval(&mut rng));
+            let (xs, ys, cs) = (points_in(a, &mut rng), points_in(b, &mut rng), points_in(c, &mut rng));
+            for (op, (_, choice)) in [(BinaryOp::Min, a.min(b)), (BinaryOp::Max, a.max(b))] {
+                for &x in &xs {
+                    for &y in &ys {
+                        let v = op.apply(x, y);
+                        let ok = match choice {
+                            Choice::Both => true,
+                            Choice::Left => v.to_bits() == x.to_bits(),
+                            Choice::Right => v.to_bits() == y.to_bits(),
+                        };
+                        assert!(ok, "{op:?} {a:?} {b:?} chose {choice:?} at {x}, {y}");
+                    }
+                }
+            }
+            let (_, choice) = Interval::select(c, a, b);
+            for &k in &cs {
+                match choice {
+                    Choice::Left => assert!(k != 0.0, "select {c:?} chose the true side at {k}"),
+                    Choice::Right => assert!(k == 0.0, "select {c:?} chose the false side at {k}"),
+                    Choice::Both => {}
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bounds_are_tight_where_they_can_be() {
+        let v = Interval::new(-1.0, 2.0);
+        assert_eq!(v.unary(UnaryOp::Square), Interval { lo: 0.0, hi: 4.0f32.next_up(), maybe_nan: false });
+        let s = Interval::new(3.0, 4.0).binary(BinaryOp::Add, Interval::new(0.0, 1.0)).unary(UnaryOp::Sqrt);
+        assert!(!s.maybe_nan && s.lo <= 3f32.sqrt() && s.hi >= 5f32.sqrt() && s.hi < 2.24);
+        // A sum of squares stays a valid argument of sqrt.
+        let r = v.unary(UnaryOp::Square).binary(BinaryOp::Add, v.unary(UnaryOp::Square)).unary(UnaryOp::Sqrt);
+        assert!(!r.maybe_nan && r.lo == 0.0);
+        assert_eq!(Interval::new(-1.0, 0.0).unary(UnaryOp::Sqrt).maybe_nan, true);
+        let sin = Interval::new(0.1, 0.2).unary(UnaryOp::Sin);
+        assert!(sin.lo < 0.1f32.sin() && sin.lo > 0.1f32.sin() - 1e-7 && !sin.maybe_nan);
+        assert_eq!(Interval::new(0.0, 7.0).unary(UnaryOp::Sin), Interval { lo: -1.0, hi: 1.0, maybe_nan: false });
+        assert_eq!(Interval::new(1.0, 2.0).binary(BinaryOp::Lt, Interval::new(3.0, 4.0)), Interval::point(1.0));
+        // Within one period of a constant divisor fmod is exact; across a multiple it wraps.
+        let within = Interval::new(4.5, 5.5).binary(BinaryOp::Mod, Interval::point(2.0));
+        assert_eq!(within, Interval::new(0.5, 1.5));
+        let across = Interval::new(5.5, 6.5).binary(BinaryOp::Mod, Interval::point(2.0));
+        assert_eq!(across, Interval::new(0.0, 2.0));
+        assert_eq!(Interval::new(2.0, 3.0).binary(BinaryOp::Pow, Interval::point(2.0)).lo, 4f32.next_down().next_down());
+        assert!(!Interval::new(-2.0, 3.0).binary(BinaryOp::Pow, Interval::point(2.0)).maybe_nan);
+        assert!(Interval::new(-2.0, 3.0).binary(BinaryOp::Pow, Interval::point(0.5)).maybe_nan);
+        assert_eq!(Interval::point(0.1), Interval { lo: 0.1f32.next_down(), hi: 0.1, maybe_nan: false });
+    }
+
+    /// A random DAG over x, y, z using every operation, with its interval and point tests.
+    pub(crate) fn random_dag(rng: &mut Rng, size: usize) -> (Context, NodeId) {
+        let mut ctx = Context::new();
+        let mut nodes: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
+        for c in [0.5, -1.0, 2.0, 0.0, 1.0] {
+            nodes.push(ctx.constant(c));
+        }
+        for _ in 0..size {
+            let pick = |rng: &mut Rng, nodes: &[NodeId]| {
+                // Prefer recent nodes, so the DAG is deep.
+                let k = nodes.len();
+                nodes[k - 1 - (rng.next() as usize % k.min(8))]
+            };
+            let n = match rng.next() % 4 {
+                0 => {
+                    let a = pick(rng, &nodes);
+                    ctx.unary(rng.pick(&UNARY), a)
+                }
+                1 => {
+                    let (a, b) = (pick(rng, &nodes), pick(rng, &nodes));
+                    let op = rng.pick(&[BinaryOp::Min, BinaryOp::Max]);
+                    ctx.binary(op, a, b)
+                }
+                2 => {
+                    let (c, a, b) = (pick(rng, &nodes), pick(rng, &nodes), pick(rng, &nodes));
+                    let cond = ctx.binary(rng.pick(&[BinaryOp::Lt, BinaryOp::Le, BinaryOp::Eq]), c, a);
+                    ctx.select(cond, a, b)
+                }
+                _ => {
+                    let (a, b) = (pick(rng, &nodes), pick(rng, &nodes));
+                    ctx.binary(rng.pick(&BINARY), a, b)
+                }
+            };
+            nodes.push(n);
+        }
+        let root = *nodes.last().unwrap();
+        (ctx, root)
+    }
+
+    /// A random box: 3 coordinates around a centre in [-2, 2]^3, of widths from 1e-4 to 4.
+    pub(crate) fn random_box(rng: &mut Rng, dims: usize) -> Vec<Interval> {
+        let width = 10f64.powf(rng.range(-4.0, 0.6));
+        (0..dims)
+            .map(|_| {
+                let c = rng.range(-2.0, 2.0);
+                Interval::new((c - width / 2.0) as f32, (c + width / 2.0) as f32)
+            })
+            .collect()
+    }
+
+    /// Random points of a box, corners included.
+    pub(crate) fn points_in_box(rng: &mut Rng, area: &[Interval], count: usize) -> Vec<Vec<f64>> {
+        let mut points: Vec<Vec<f64>> = vec![area.iter().map(|v| v.lo as f64).collect(), area.iter().map(|v| v.hi as f64).collect()];
+        for _ in 0..count {
+            points.push(area.iter().map(|v| rng.range(v.lo as f64, v.hi as f64)).collect());
+        }
+        points
+    }
+
+    fn assert_tape_bounds(ctx: &Context, root: NodeId, dims: usize, rng: &mut Rng, boxes: usize) {
+        let tape = Tape::new(ctx, &[root]);
+        let mut eval = IntervalEval::new(&tape);
+        for _ in 0..boxes {
+            let area = random_box(rng, dims);
+            let r = eval.eval(&area, &[])[0];
+            check(r);
+            for p in points_in_box(rng, &area, 20) {
+                let v = ctx.eval(&[root], &p, &[])[0];
+                assert!(r.contains(v), "at {p:?} in {area:?}: {v} outside {r:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn random_models_with_every_op_are_bounded() {
+        let mut rng = Rng(4);
+        for _ in 0..300 {
+            let (ctx, root) = random_dag(&mut rng, 30);
+            assert_tape_bounds(&ctx, root, 3, &mut rng, 20);
+        }
+    }
+
+    #[test]
+    fn the_benchmark_models_are_bounded() {
+        let mut rng = Rng(5);
+        for name in ["quarter.vm", "hi.vm", "tanglecube.vm", "bear.vm", "colonnade.vm", "prospero.vm"] {
+            let Some(m) = load_vm(name) else { continue };
+            assert_tape_bounds(&m.ctx, m.root, if m.is_3d { 3 } else { 2 }, &mut rng, 40);
+        }
+    }
+
+    #[test]
+    fn calls_are_unknown_and_missing_inputs_are_zero() {
+        let mut ctx = Context::new();
+        let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
+        let zero = ctx.constant(0.0);
+        let sphere = hyperfun::library::lookup("hfSphere").unwrap();
+        let call = ctx.add_call(crate::ir::Call {
+            function: sphere,
+            args: vec![crate::ir::CallArg::Array(p), crate::ir::CallArg::Array(vec![zero; 3]), crate::ir::CallArg::Real(zero)],
+        });
+        let f = ctx.call_output(call, 0);
+        let a = ctx.param(0);
+        let y = ctx.var(1);
+        let sum = ctx.binary(BinaryOp::Add, a, y);
+        let tape = Tape::new(&ctx, &[f, sum]);
+        let mut eval = IntervalEval::new(&tape);
+        let r = eval.eval(&[Interval::new(0.0, 1.0)], &[]);
+        assert_eq!(r[0], Interval::UNKNOWN);
+        assert_eq!(r[1], Interval::constant(0.0));
+        let empty = Tape::new(&Context::new(), &[]);
+        assert!(IntervalEval::new(&empty).eval(&[], &[]).is_empty());
+    }
+}
