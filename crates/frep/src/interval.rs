@@ -17,13 +17,15 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use crate::ir::{BinaryOp, UnaryOp};
-use crate::tape::{Op, Reg, Tape};
+use crate::simplify::{Program, PruneScratch, Step, Value};
+use crate::tape::Tape;
 use hyperfun::library::{hf_round, EPS};
 
 /// The values an expression may take over a box: every value that is not NaN lies in
 /// `[lo, hi]` (`lo <= hi`, neither NaN, infinities allowed), and NaN is possible only where
 /// `maybe_nan`. Where the value can only be NaN, the range means nothing.
 #[derive(Clone, Copy, Debug, PartialEq)]
+
 pub struct Interval {
     pub lo: f32,
     pub hi: f32,
@@ -49,6 +51,7 @@ enum Truth {
 
 /// One f32 step down, except at zero: a sum, difference or square root that rounds to zero
 /// is exactly zero, so zero needs no widening (which keeps `sqrt(x*x + y*y)` NaN-free).
+#[inline(always)]
 fn down(x: f32) -> f32 {
     if x == 0.0 {
         x
@@ -57,6 +60,7 @@ fn down(x: f32) -> f32 {
     }
 }
 
+#[inline(always)]
 fn up(x: f32) -> f32 {
     if x == 0.0 {
         x
@@ -115,6 +119,7 @@ impl Interval {
 
     /// The bounds `lo..hi` and NaN flag, where a NaN bound (say from `inf - inf`) is replaced
     /// by the infinity on its side and makes NaN possible.
+    #[inline(always)]
     fn checked(lo: f32, hi: f32, maybe_nan: bool) -> Interval {
         let nan = maybe_nan || lo.is_nan() || hi.is_nan();
         let lo = if lo.is_nan() { f32::NEG_INFINITY } else { lo };
@@ -156,6 +161,7 @@ impl Interval {
 
     /// The part of the interval inside `[min, max]` (a function's domain), and whether some of
     /// it lies outside (where the function gives NaN).
+    #[inline(always)]
     fn domain(self, min: f32, max: f32) -> (Interval, bool) {
         let outside = self.lo < min || self.hi > max;
         (Interval { lo: self.lo.clamp(min, max), hi: self.hi.clamp(min, max), maybe_nan: self.maybe_nan }, outside)
@@ -194,13 +200,10 @@ impl Interval {
     pub fn unary(self, op: UnaryOp) -> Interval {
         let nan = self.maybe_nan;
         match op {
-            UnaryOp::Neg => Interval { lo: -self.hi, hi: -self.lo, maybe_nan: nan },
+            UnaryOp::Neg => self.neg(),
             UnaryOp::Abs => self.abs(),
             UnaryOp::Square => self.square(),
-            UnaryOp::Sqrt => {
-                let (d, outside) = self.domain(0.0, f32::INFINITY);
-                Interval { lo: down(d.lo.sqrt()), hi: up(d.hi.sqrt()), maybe_nan: nan || outside }
-            }
+            UnaryOp::Sqrt => self.sqrt(),
             UnaryOp::Exp => self.increasing(f64::exp).clamped(0.0, f32::INFINITY),
             UnaryOp::Ln | UnaryOp::Log10 => {
                 let (d, outside) = self.domain(0.0, f32::INFINITY);
@@ -248,6 +251,7 @@ impl Interval {
         }
     }
 
+    #[inline(always)]
     fn abs(self) -> Interval {
         let nan = self.maybe_nan;
         if self.lo >= 0.0 {
@@ -259,6 +263,7 @@ impl Interval {
         }
     }
 
+    #[inline(always)]
     fn square(self) -> Interval {
         let a = self.abs();
         // A square is never negative, whatever the rounding.
@@ -296,16 +301,8 @@ impl Interval {
         let (a, b) = (self, other);
         let nan = a.maybe_nan || b.maybe_nan;
         match op {
-            BinaryOp::Add => {
-                let inf_minus_inf = (a.hi == f32::INFINITY && b.lo == f32::NEG_INFINITY)
-                    || (a.lo == f32::NEG_INFINITY && b.hi == f32::INFINITY);
-                Interval::checked(down(a.lo + b.lo), up(a.hi + b.hi), nan || inf_minus_inf)
-            }
-            BinaryOp::Sub => {
-                let inf_minus_inf = (a.hi == f32::INFINITY && b.hi == f32::INFINITY)
-                    || (a.lo == f32::NEG_INFINITY && b.lo == f32::NEG_INFINITY);
-                Interval::checked(down(a.lo - b.hi), up(a.hi - b.lo), nan || inf_minus_inf)
-            }
+            BinaryOp::Add => a.add(b),
+            BinaryOp::Sub => a.sub(b),
             BinaryOp::Mul => a.mul(b),
             BinaryOp::Div => a.div(b),
             BinaryOp::Min => a.min(b).0,
@@ -352,6 +349,33 @@ impl Interval {
         }
     }
 
+    #[inline(always)]
+    fn add(self, b: Interval) -> Interval {
+        let a = self;
+        let inf_minus_inf =
+            (a.hi == f32::INFINITY && b.lo == f32::NEG_INFINITY) || (a.lo == f32::NEG_INFINITY && b.hi == f32::INFINITY);
+        Interval::checked(down(a.lo + b.lo), up(a.hi + b.hi), a.maybe_nan || b.maybe_nan || inf_minus_inf)
+    }
+
+    #[inline(always)]
+    fn sub(self, b: Interval) -> Interval {
+        let a = self;
+        let inf_minus_inf =
+            (a.hi == f32::INFINITY && b.hi == f32::INFINITY) || (a.lo == f32::NEG_INFINITY && b.lo == f32::NEG_INFINITY);
+        Interval::checked(down(a.lo - b.hi), up(a.hi - b.lo), a.maybe_nan || b.maybe_nan || inf_minus_inf)
+    }
+
+    #[inline(always)]
+    fn neg(self) -> Interval {
+        Interval { lo: -self.hi, hi: -self.lo, maybe_nan: self.maybe_nan }
+    }
+
+    #[inline(always)]
+    fn sqrt(self) -> Interval {
+        let (d, outside) = self.domain(0.0, f32::INFINITY);
+        Interval { lo: down(d.lo.sqrt()), hi: up(d.hi.sqrt()), maybe_nan: self.maybe_nan || outside }
+    }
+
     /// Whether the product's sign is known from the factors' signs: Some(true) for >= 0.
     fn product_sign(a: Interval, b: Interval) -> Option<bool> {
         let (a_pos, a_neg, b_pos, b_neg) = (a.lo >= 0.0, a.hi <= 0.0, b.lo >= 0.0, b.hi <= 0.0);
@@ -367,6 +391,7 @@ impl Interval {
     /// Corner bounds of `a op b` (for `*` and `/`, monotonic in each operand on each sign),
     /// stepped outward (a product may underflow to zero), kept on the side of zero the
     /// operands' signs force.
+    #[inline(always)]
     fn corners(a: Interval, b: Interval, op: fn(f32, f32) -> f32, nan: bool) -> Interval {
         let (p, q, r, s) = (op(a.lo, b.lo), op(a.lo, b.hi), op(a.hi, b.lo), op(a.hi, b.hi));
         // f32::min and max skip NaN corners (0 * inf, inf / inf); `nan` covers them.
@@ -379,6 +404,7 @@ impl Interval {
         v
     }
 
+    #[inline(always)]
     fn mul(self, b: Interval) -> Interval {
         let a = self;
         let zero_times_inf = (contains_zero(a.lo, a.hi) && b.has_infinite_end())
@@ -401,6 +427,7 @@ impl Interval {
 
     /// `min` and the operand it takes everywhere, if one. `f32::min` and `f64::min` return
     /// the other operand where one is NaN, so an operand that may be NaN is never chosen.
+    #[inline(always)]
     pub fn min(self, b: Interval) -> (Interval, Choice) {
         let a = self;
         if !a.maybe_nan && a.hi < b.lo {
@@ -419,6 +446,7 @@ impl Interval {
         (Interval { lo: a.lo.min(b.lo), hi, maybe_nan: a.maybe_nan && b.maybe_nan }, Choice::Both)
     }
 
+    #[inline(always)]
     pub fn max(self, b: Interval) -> (Interval, Choice) {
         let a = self;
         if !a.maybe_nan && a.lo > b.hi {
@@ -521,117 +549,125 @@ impl Interval {
     }
 }
 
-/// One tape instruction, prepared for interval evaluation.
-#[derive(Clone, Copy, Debug)]
-enum Step {
-    Const(Interval),
-    Var(u32),
-    Param(u32),
-    Unary(UnaryOp, Reg),
-    Binary(BinaryOp, Reg, Reg),
-    Select(Reg, Reg, Reg),
-    /// A library call, by index into the evaluator's lists of output registers.
-    Call(u32),
-}
-
-/// Evaluates a tape over boxes, remembering for each instruction the [`Choice`] it made.
-#[derive(Clone, Debug)]
+/// Evaluates a tape over boxes, remembering the [`Choice`] each step made; it runs the tape
+/// in SSA form (see [`crate::simplify`]), which it can simplify by those choices.
+#[derive(Clone, Debug, Default)]
 pub struct IntervalEval {
-    steps: Vec<(Reg, Step)>,
-    call_outputs: Vec<Vec<Reg>>,
-    outputs: Vec<Reg>,
-    regs: Vec<Interval>,
-    results: Vec<Interval>,
+    program: Program,
+    /// One slot per value; constants are written once, when the program is loaded.
+    values: Vec<Interval>,
     choices: Vec<Choice>,
+    results: Vec<Interval>,
     decided: usize,
+    scratch: PruneScratch,
 }
 
 impl IntervalEval {
     pub fn new(tape: &Tape) -> IntervalEval {
-        let mut highest = tape.outputs.iter().copied().max().map_or(0, |r| r as usize + 1);
-        let mut reg = |r: Reg| {
-            highest = highest.max(r as usize + 1);
-            r
-        };
-        let mut call_outputs = Vec::new();
-        let steps = tape
-            .instrs
-            .iter()
-            .map(|instr| {
-                let step = match instr.op {
-                    Op::Var(k) => Step::Var(k),
-                    Op::Param(k) => Step::Param(k),
-                    Op::Const(v) => Step::Const(Interval::point(v)),
-                    Op::Unary(op, a) => Step::Unary(op, reg(a)),
-                    Op::Binary(op, a, b) => Step::Binary(op, reg(a), reg(b)),
-                    Op::Select(c, a, b) => Step::Select(reg(c), reg(a), reg(b)),
-                    Op::Call(i) => {
-                        let written = tape.calls.get(i as usize).map_or(Vec::new(), |c| c.outputs.iter().flatten().map(|&r| reg(r)).collect());
-                        call_outputs.push(written);
-                        Step::Call(call_outputs.len() as u32 - 1)
-                    }
-                };
-                (reg(instr.out), step)
-            })
-            .collect::<Vec<_>>();
-        IntervalEval {
-            choices: vec![Choice::Both; steps.len()],
-            steps,
-            call_outputs,
-            outputs: tape.outputs.clone(),
-            // A register read before it is written (only in a malformed tape) is unknown.
-            regs: vec![Interval::UNKNOWN; highest],
-            results: vec![Interval::UNKNOWN; tape.outputs.len()],
-            decided: 0,
+        let mut eval = IntervalEval { program: Program::from_tape(tape), ..IntervalEval::default() };
+        eval.loaded();
+        eval
+    }
+
+    /// Sizes the buffers for a newly loaded program and writes its constants.
+    fn loaded(&mut self) {
+        let p = &self.program;
+        self.values.resize(p.values, Interval::UNKNOWN);
+        for &(v, step) in &p.steps {
+            if let Step::Const(c) = step {
+                self.values[v as usize] = Interval::point(c);
+            }
         }
+        self.choices.clear();
+        self.choices.resize(p.steps.len(), Choice::Both);
+        self.results.resize(p.outputs.len(), Interval::UNKNOWN);
+        self.decided = 0;
     }
 
     /// Bounds every output over the box `vars` (missing coordinates and parameters are 0, as
-    /// in point evaluation), recording each instruction's choice.
+    /// in point evaluation), recording each step's choice.
     pub fn eval(&mut self, vars: &[Interval], params: &[f64]) -> &[Interval] {
-        let regs = &mut self.regs;
+        let values = &mut self.values;
+        let choices = &mut self.choices;
         let mut decided = 0;
-        for (i, &(out, step)) in self.steps.iter().enumerate() {
-            let mut choose = |(v, c): (Interval, Choice)| {
-                self.choices[i] = c;
-                decided += (c != Choice::Both) as usize;
-                v
-            };
-            let v = match step {
-                Step::Const(v) => v,
-                Step::Var(k) => vars.get(k as usize).copied().unwrap_or(Interval::constant(0.0)),
-                Step::Param(k) => Interval::point(params.get(k as usize).copied().unwrap_or(0.0)),
-                Step::Unary(op, a) => regs[a as usize].unary(op),
-                Step::Binary(BinaryOp::Min, a, b) => choose(regs[a as usize].min(regs[b as usize])),
-                Step::Binary(BinaryOp::Max, a, b) => choose(regs[a as usize].max(regs[b as usize])),
-                Step::Binary(op, a, b) => regs[a as usize].binary(op, regs[b as usize]),
-                Step::Select(c, a, b) => choose(Interval::select(regs[c as usize], regs[a as usize], regs[b as usize])),
-                Step::Call(i) => {
-                    for &r in &self.call_outputs[i as usize] {
-                        regs[r as usize] = Interval::UNKNOWN;
+        for (i, &(out, step)) in self.program.steps.iter().enumerate() {
+            let out = out as usize;
+            // Each arm stores its own result, which keeps it in registers.
+            macro_rules! put {
+                ($v:expr) => {{
+                    let v = $v;
+                    values[out] = v;
+                }};
+            }
+            macro_rules! choose {
+                ($e:expr) => {{
+                    let (v, c) = $e;
+                    choices[i] = c;
+                    decided += (c != Choice::Both) as usize;
+                    values[out] = v;
+                }};
+            }
+            let at = |v: Value| values[v as usize];
+            match step {
+                Step::Const(_) => {}
+                Step::Var(k) => put!(vars.get(k as usize).copied().unwrap_or(Interval::constant(0.0))),
+                Step::Param(k) => put!(Interval::point(params.get(k as usize).copied().unwrap_or(0.0))),
+                Step::Neg(a) => put!(at(a).neg()),
+                Step::Square(a) => put!(at(a).square()),
+                Step::Sqrt(a) => put!(at(a).sqrt()),
+                Step::Add(a, b) => put!(at(a).add(at(b))),
+                Step::Sub(a, b) => put!(at(a).sub(at(b))),
+                Step::Mul(a, b) => put!(at(a).mul(at(b))),
+                Step::Min(a, b) => choose!(at(a).min(at(b))),
+                Step::Max(a, b) => choose!(at(a).max(at(b))),
+                Step::Unary(op, a) => put!(at(a).unary(op)),
+                Step::Binary(op, a, b) => put!(at(a).binary(op, at(b))),
+                Step::Select(c, a, b) => choose!(Interval::select(at(c), at(a), at(b))),
+                Step::Call(c) => {
+                    for &v in self.program.calls[c as usize].outputs.iter().flatten() {
+                        values[v as usize] = Interval::UNKNOWN;
                     }
-                    continue;
                 }
-            };
-            regs[out as usize] = v;
+            }
         }
         self.decided = decided;
-        for (result, &r) in self.results.iter_mut().zip(&self.outputs) {
-            *result = regs[r as usize];
+        for (result, &v) in self.results.iter_mut().zip(&self.program.outputs) {
+            *result = values[v as usize];
         }
         &self.results
     }
 
-    /// The choice of each tape instruction in the last evaluation (`Both` for instructions
-    /// that choose nothing).
+    /// The choice of each step in the last evaluation (`Both` for steps that choose nothing).
     pub fn choices(&self) -> &[Choice] {
         &self.choices
     }
 
-    /// How many instructions the last evaluation decided (so simplifying would shorten the
-    /// tape where this is not 0).
+    /// How many steps the last evaluation decided (so simplifying would shorten the tape
+    /// where this is not 0).
     pub fn decided(&self) -> usize {
         self.decided
+    }
+
+    /// How many steps the evaluator runs.
+    pub fn len(&self) -> usize {
+        self.program.steps.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.program.steps.is_empty()
+    }
+
+    /// Loads into `simplified` this evaluator's program simplified by the last evaluation's
+    /// choices (reusing `simplified`'s buffers): over the last box it computes the same
+    /// outputs.
+    pub fn simplify_into(&self, simplified: &mut IntervalEval) {
+        self.program.prune(&self.choices, &mut simplified.program, &mut simplified.scratch);
+        simplified.loaded();
+    }
+
+    /// The evaluator's program as a register tape.
+    pub fn tape(&self) -> Tape {
+        self.program.to_tape()
     }
 }
 

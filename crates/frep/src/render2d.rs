@@ -14,11 +14,14 @@ use rayon::prelude::*;
 use rayon::ThreadPool;
 
 use crate::interval::{Interval, IntervalEval};
-use crate::simplify::Simplifier;
 use crate::tape::{Op, Tape};
 
-/// Tile edges from the top level down; each divides the one before. Fidget's 2-D default.
-const TILE_SIZES: [usize; 3] = [64, 16, 4];
+/// Tile edges from the top level down; each divides the one before. Halving keeps every
+/// level's intervals tight for the tape its parent simplified.
+const TILE_SIZES: [usize; 7] = [256, 128, 64, 32, 16, 8, 4];
+
+/// The edge of the top-level tiles, which threads take one at a time.
+pub const TOP_TILE: usize = TILE_SIZES[0];
 
 /// Which sign of the tape's first output is inside.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -80,32 +83,34 @@ struct Rect {
 }
 
 /// The sign image of `tape`'s first output, by interval pruning, on `pool`'s threads; row-major
-/// `size * size` bytes.
+/// `size * size` bytes. A tape without outputs is outside everywhere.
 pub fn render(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+    let mut image = vec![OUTSIDE; size * size];
+    if tape.outputs.is_empty() {
+        return image;
+    }
     let coords = coordinates(size);
-    let top = TILE_SIZES[0];
-    let per_row = size.div_ceil(top);
+    let per_row = size.div_ceil(TOP_TILE);
     let root = IntervalEval::new(tape);
     let tiles: Vec<(Rect, Vec<u8>)> = pool.install(|| {
         (0..per_row * per_row)
             .into_par_iter()
             .map_init(
                 || {
-                    let worker = Worker { coords: &coords, inside, simplifier: Simplifier::new(), xs: Vec::new(), ys: Vec::new(), fs: Vec::new() };
-                    (root.clone(), worker)
+                    // One evaluator per level below the root, for the simplified programs.
+                    let evals: Vec<IntervalEval> = std::iter::once(root.clone()).chain((0..TILE_SIZES.len()).map(|_| IntervalEval::default())).collect();
+                    (evals, Pixels { coords: &coords, inside, xs: Vec::new(), ys: Vec::new(), fs: Vec::new() })
                 },
-                |(root, worker), t| {
-                    let (x, y) = ((t % per_row) * top, (t / per_row) * top);
-                    let rect = Rect { x, y, w: top.min(size - x), h: top.min(size - y) };
-                    let mut pixels = vec![OUTSIDE; rect.w * rect.h];
-                    let mut tile = TileImage { origin: rect, pixels: &mut pixels };
-                    worker.tile(0, tape, root, rect, &mut tile);
-                    (rect, pixels)
+                |(evals, pixels), t| {
+                    let (x, y) = ((t % per_row) * TOP_TILE, (t / per_row) * TOP_TILE);
+                    let rect = Rect { x, y, w: TOP_TILE.min(size - x), h: TOP_TILE.min(size - y) };
+                    let mut tile = TileImage { origin: rect, pixels: vec![OUTSIDE; rect.w * rect.h] };
+                    render_tile(pixels, evals, 0, rect, &mut tile);
+                    (rect, tile.pixels)
                 },
             )
             .collect()
     });
-    let mut image = vec![OUTSIDE; size * size];
     for (rect, pixels) in tiles {
         for (row, line) in pixels.chunks(rect.w).enumerate() {
             let start = (rect.y + row) * size + rect.x;
@@ -118,8 +123,11 @@ pub fn render(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Ve
 /// The sign image evaluating every pixel with the whole tape, no pruning: the reference for
 /// [`render`] and the baseline of its speed-up.
 pub fn render_brute_force(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
-    let coords = coordinates(size);
     let mut image = vec![OUTSIDE; size * size];
+    if tape.outputs.is_empty() {
+        return image;
+    }
+    let coords = coordinates(size);
     pool.install(|| {
         image.par_chunks_mut(size.max(1)).enumerate().for_each_init(
             || (PixelEval::new(tape), vec![0.0f32; size], vec![0.0f32; size]),
@@ -136,12 +144,12 @@ pub fn render_brute_force(tape: &Tape, size: usize, inside: Inside, pool: &Threa
 }
 
 /// The pixels of one top-level tile.
-struct TileImage<'a> {
+struct TileImage {
     origin: Rect,
-    pixels: &'a mut [u8],
+    pixels: Vec<u8>,
 }
 
-impl TileImage<'_> {
+impl TileImage {
     fn row(&mut self, r: Rect, row: usize) -> &mut [u8] {
         let start = (r.y + row - self.origin.y) * self.origin.w + (r.x - self.origin.x);
         &mut self.pixels[start..start + r.w]
@@ -154,48 +162,50 @@ impl TileImage<'_> {
     }
 }
 
-/// One thread's work space.
-struct Worker<'a> {
+/// Decides tile `r` at `level` with `evals[0]`, whose program is the tape simplified for the
+/// enclosing tile; `evals[1..]` are free for the simplified programs below.
+fn render_tile(pixels: &mut Pixels, evals: &mut [IntervalEval], level: usize, r: Rect, image: &mut TileImage) {
+    let simplified = {
+        let (eval, deeper) = evals.split_first_mut().expect("an evaluator per level");
+        let x = pixels.coords;
+        // Rows go down from y = +1.
+        let area = [Interval::new(x[r.x], x[r.x + r.w - 1]), Interval::new(-x[r.y], -x[r.y + r.h - 1])];
+        let f = eval.eval(&area, &[])[0];
+        if let Some(inside) = pixels.inside.decide(f) {
+            image.fill(r, if inside { INSIDE } else { OUTSIDE });
+            return;
+        }
+        let decided = eval.decided() > 0;
+        if decided {
+            eval.simplify_into(&mut deeper[0]);
+        }
+        decided
+    };
+    // What is below runs the simplified program, or this one where nothing was decided.
+    let evals = if simplified { &mut evals[1..] } else { evals };
+    let Some(&size) = TILE_SIZES.get(level + 1) else {
+        pixels.evaluate(&evals[0].tape(), r, image);
+        return;
+    };
+    for y in (r.y..r.y + r.h).step_by(size) {
+        for x in (r.x..r.x + r.w).step_by(size) {
+            let sub = Rect { x, y, w: size.min(r.x + r.w - x), h: size.min(r.y + r.h - y) };
+            render_tile(pixels, evals, level + 1, sub, image);
+        }
+    }
+}
+
+/// Batch evaluation of the pixels of undecided tiles.
+struct Pixels<'a> {
     coords: &'a [f32],
     inside: Inside,
-    simplifier: Simplifier,
     xs: Vec<f32>,
     ys: Vec<f32>,
     fs: Vec<f32>,
 }
 
-impl Worker<'_> {
-    fn tile(&mut self, level: usize, tape: &Tape, eval: &mut IntervalEval, r: Rect, image: &mut TileImage) {
-        let (x, y) = (self.coords, self.coords);
-        // Rows go down from y = +1.
-        let area = [Interval::new(x[r.x], x[r.x + r.w - 1]), Interval::new(-y[r.y], -y[r.y + r.h - 1])];
-        let Some(&f) = eval.eval(&area, &[]).first() else { return };
-        if let Some(inside) = self.inside.decide(f) {
-            image.fill(r, if inside { INSIDE } else { OUTSIDE });
-            return;
-        }
-        let simplified;
-        let tape = if eval.decided() > 0 {
-            simplified = self.simplifier.simplify(tape, eval.choices());
-            &simplified
-        } else {
-            tape
-        };
-        let Some(&size) = TILE_SIZES.get(level + 1) else {
-            self.pixels(tape, r, image);
-            return;
-        };
-        let mut sub_eval = IntervalEval::new(tape);
-        for sy in (r.y..r.y + r.h).step_by(size) {
-            for sx in (r.x..r.x + r.w).step_by(size) {
-                let sub = Rect { x: sx, y: sy, w: size.min(r.x + r.w - sx), h: size.min(r.y + r.h - sy) };
-                self.tile(level + 1, tape, &mut sub_eval, sub, image);
-            }
-        }
-    }
-
-    /// Evaluates every pixel of `r`.
-    fn pixels(&mut self, tape: &Tape, r: Rect, image: &mut TileImage) {
+impl Pixels<'_> {
+    fn evaluate(&mut self, tape: &Tape, r: Rect, image: &mut TileImage) {
         self.xs.clear();
         self.ys.clear();
         for row in r.y..r.y + r.h {
@@ -261,5 +271,102 @@ impl PixelEval {
                 o[i] = regs[r as usize];
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::interval::tests::load_vm;
+    use crate::ir::{BinaryOp, Context, UnaryOp};
+
+    fn pool(threads: usize) -> ThreadPool {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
+    }
+
+    fn inside_count(image: &[u8]) -> usize {
+        image.iter().filter(|&&p| p == INSIDE).count()
+    }
+
+    #[test]
+    fn pruning_gives_the_brute_force_image() {
+        let pool = pool(2);
+        for name in ["quarter.vm", "hi.vm", "prospero.vm"] {
+            let Some(m) = load_vm(name) else { continue };
+            let tape = Tape::new(&m.ctx, &[m.root]);
+            let sizes: &[usize] = if name == "prospero.vm" { &[256] } else { &[256, 300, 100, 5, 1, 0] };
+            for &size in sizes {
+                let pruned = render(&tape, size, Inside::Negative, &pool);
+                let brute = render_brute_force(&tape, size, Inside::Negative, &pool);
+                assert_eq!(pruned.len(), size * size);
+                let differ = pruned.iter().zip(&brute).filter(|(a, b)| a != b).count();
+                assert_eq!(differ, 0, "{name} at {size}: {differ} pixels differ");
+                if size == 256 {
+                    let count = inside_count(&pruned);
+                    assert!(count > 100 && count < size * size / 2, "{name}: {count} pixels inside");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_quarter_disc_has_its_area() {
+        let Some(m) = load_vm("quarter.vm") else { return };
+        let tape = Tape::new(&m.ctx, &[m.root]);
+        let size = 512;
+        let image = render(&tape, size, Inside::Negative, &pool(1));
+        // x < 0, y < 0, x^2 + y^2 < 0.5: a quarter of a disc of radius sqrt(0.5), in the
+        // lower left. Pixel centres are 2 / (N - 1) apart; the count may be off by about the
+        // boundary's length in pixels.
+        let spacing = 2.0 / (size - 1) as f64;
+        let radius = 0.5f64.sqrt();
+        let area = std::f64::consts::PI * radius * radius / 4.0;
+        let boundary = std::f64::consts::FRAC_PI_2 * radius + 2.0 * radius;
+        let expected = area / (spacing * spacing);
+        let count = inside_count(&image) as f64;
+        assert!((count - expected).abs() <= boundary / spacing, "{count} pixels, expected {expected}");
+        // Lower left: (-0.25, -0.25) is inside, (0.25, 0.25) and (-0.25, 0.25) are not.
+        let at = |x: f64, y: f64| image[((1.0 - y) / spacing).round() as usize * size + ((x + 1.0) / spacing).round() as usize];
+        assert_eq!((at(-0.25, -0.25), at(0.25, 0.25), at(-0.25, 0.25)), (INSIDE, OUTSIDE, OUTSIDE));
+    }
+
+    #[test]
+    fn hyperfun_inside_is_non_negative() {
+        // 0.25 - x^2 - y^2: a disc of radius 0.5, inside where f >= 0; the grid of 5 has its
+        // centre (0, 0), and (0, +-0.5), (+-0.5, 0) on the boundary (f = 0, inside).
+        let mut ctx = Context::new();
+        let (x, y) = (ctx.var(0), ctx.var(1));
+        let (xx, yy) = (ctx.unary(UnaryOp::Square, x), ctx.unary(UnaryOp::Square, y));
+        let r = ctx.binary(BinaryOp::Add, xx, yy);
+        let quarter = ctx.constant(0.25);
+        let f = ctx.binary(BinaryOp::Sub, quarter, r);
+        let tape = Tape::new(&ctx, &[f]);
+        let pool = pool(2);
+        #[rustfmt::skip]
+        let expected = [
+            0, 0, 0, 0, 0,
+            0, 0, 255, 0, 0,
+            0, 255, 255, 255, 0,
+            0, 0, 255, 0, 0,
+            0, 0, 0, 0, 0,
+        ];
+        assert_eq!(render(&tape, 5, Inside::NonNegative, &pool), expected);
+        assert_eq!(render_brute_force(&tape, 5, Inside::NonNegative, &pool), expected);
+        let big = render(&tape, 300, Inside::NonNegative, &pool);
+        assert_eq!(big, render_brute_force(&tape, 300, Inside::NonNegative, &pool));
+        // No outputs: nothing is inside.
+        let none = Tape::new(&ctx, &[]);
+        assert_eq!(inside_count(&render(&none, 8, Inside::NonNegative, &pool)), 0);
+        assert_eq!(inside_count(&render_brute_force(&none, 8, Inside::NonNegative, &pool)), 0);
+    }
+
+    #[test]
+    fn the_grid_is_linspace() {
+        assert_eq!(coordinates(5), vec![-1.0, -0.5, 0.0, 0.5, 1.0]);
+        assert_eq!(coordinates(1), vec![-1.0]);
+        assert!(coordinates(0).is_empty());
+        let c = coordinates(1024);
+        assert_eq!((c[0], c[1023]), (-1.0, 1.0));
+        assert_eq!(c[1], (-1.0 + 2.0 / 1023.0) as f32);
     }
 }

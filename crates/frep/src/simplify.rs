@@ -1,116 +1,377 @@
-//! Tape simplification: given the [`Choice`]s an interval evaluation made over a box, a shorter
-//! tape that computes the same outputs everywhere in that box: each decided `min`, `max` or
-//! `select` becomes the operand it takes, instructions no output needs any more are dropped,
-//! and registers are allocated afresh.
-//!
-//! A forward pass renames registers into values (a decided choice is the value of its chosen
-//! operand, so it costs nothing); a backward pass keeps the instructions whose values are
-//! read and gives each value a register from its last read back to its definition, freeing it
-//! there, so registers are reused as densely as [`Tape::new`] reuses them. The result keeps
-//! the original's `vars` and `params` counts, so callers pass the same slices.
+//! Tape simplification. Interval evaluation runs a tape in SSA form, a [`Program`]: every
+//! register renamed to the value it holds, so each value has one slot. Given the [`Choice`]s
+//! an evaluation made over a box, [`Program::prune`] keeps what the outputs still need there
+//! (a decided `min`, `max` or `select` is its chosen operand's value, and whatever only the
+//! other operand needed goes) in two linear passes, with no register allocation, so a
+//! renderer can simplify tile after tile; [`Program::to_tape`] allocates registers afresh
+//! (each value from its last read back to its definition) and gives a [`Tape`] for the other
+//! evaluators. [`simplify`] is the two together.
 
-use crate::interval::Choice;
-use crate::ir::BinaryOp;
-use crate::tape::{Instr, Op, Reg, Tape, TapeCall};
+use crate::interval::{Choice, IntervalEval};
+use crate::ir::{BinaryOp, UnaryOp};
+use crate::tape::{ArgLayout, Instr, Op, Reg, Tape};
+use hyperfun::library::Function;
 
-/// A value of the forward pass: instruction `i`'s result is value `i`, and a call's outputs
-/// get values after the instructions'.
-type Value = u32;
+/// The tape `eval`'s last evaluation leaves over its box: the same outputs everywhere in the
+/// box, with every decided choice replaced by its operand and what no output needs removed.
+/// It reads the same `vars` and `params` as the original.
+pub fn simplify(eval: &IntervalEval) -> Tape {
+    let mut simplified = IntervalEval::default();
+    eval.simplify_into(&mut simplified);
+    simplified.tape()
+}
 
-/// The value of a register read before anything wrote it (only in a malformed tape); it
-/// becomes a NaN constant.
-const UNDEFINED: Value = Value::MAX;
+pub(crate) type Value = u32;
 
-const NO_REG: Reg = Reg::MAX;
+/// One step of a program; operands are values. The operations Prospero-like models are made
+/// of have their own variants, so interval evaluation dispatches them directly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Step {
+    Const(f64),
+    Var(u32),
+    Param(u32),
+    Neg(Value),
+    Square(Value),
+    Sqrt(Value),
+    Add(Value, Value),
+    Sub(Value, Value),
+    Mul(Value, Value),
+    Min(Value, Value),
+    Max(Value, Value),
+    Unary(UnaryOp, Value),
+    Binary(BinaryOp, Value, Value),
+    Select(Value, Value, Value),
+    /// A library call, by index into [`Program::calls`]; it writes the values listed there.
+    Call(u32),
+}
 
-/// Reusable work space for [`Simplifier::simplify`], so simplifying tile after tile does not
-/// allocate more than the result.
-#[derive(Default)]
-pub struct Simplifier {
-    /// The value each original register holds at the current point of the forward pass.
-    current: Vec<Value>,
-    /// Per instruction: its operand values, or `None` for an instruction replaced by its
-    /// chosen operand. A call's are `[start in call_args, first output value, _]`.
-    args: Vec<Option<[Value; 3]>>,
-    call_args: Vec<Value>,
-    /// The new register of each value that is read (`NO_REG` for the others); the last slot
-    /// is `UNDEFINED`'s.
+impl Step {
+    /// The step of a tape operation whose operands are already values.
+    fn from_op(op: &Op) -> Step {
+        match *op {
+            Op::Var(k) => Step::Var(k),
+            Op::Param(k) => Step::Param(k),
+            Op::Const(v) => Step::Const(v),
+            Op::Unary(UnaryOp::Neg, a) => Step::Neg(a),
+            Op::Unary(UnaryOp::Square, a) => Step::Square(a),
+            Op::Unary(UnaryOp::Sqrt, a) => Step::Sqrt(a),
+            Op::Unary(op, a) => Step::Unary(op, a),
+            Op::Binary(BinaryOp::Add, a, b) => Step::Add(a, b),
+            Op::Binary(BinaryOp::Sub, a, b) => Step::Sub(a, b),
+            Op::Binary(BinaryOp::Mul, a, b) => Step::Mul(a, b),
+            Op::Binary(BinaryOp::Min, a, b) => Step::Min(a, b),
+            Op::Binary(BinaryOp::Max, a, b) => Step::Max(a, b),
+            Op::Binary(op, a, b) => Step::Binary(op, a, b),
+            Op::Select(c, a, b) => Step::Select(c, a, b),
+            Op::Call(i) => Step::Call(i),
+        }
+    }
+
+    /// The tape operation, its operands still values.
+    fn to_op(self) -> Op {
+        match self {
+            Step::Const(v) => Op::Const(v),
+            Step::Var(k) => Op::Var(k),
+            Step::Param(k) => Op::Param(k),
+            Step::Neg(a) => Op::Unary(UnaryOp::Neg, a),
+            Step::Square(a) => Op::Unary(UnaryOp::Square, a),
+            Step::Sqrt(a) => Op::Unary(UnaryOp::Sqrt, a),
+            Step::Unary(op, a) => Op::Unary(op, a),
+            Step::Add(a, b) => Op::Binary(BinaryOp::Add, a, b),
+            Step::Sub(a, b) => Op::Binary(BinaryOp::Sub, a, b),
+            Step::Mul(a, b) => Op::Binary(BinaryOp::Mul, a, b),
+            Step::Min(a, b) => Op::Binary(BinaryOp::Min, a, b),
+            Step::Max(a, b) => Op::Binary(BinaryOp::Max, a, b),
+            Step::Binary(op, a, b) => Op::Binary(op, a, b),
+            Step::Select(c, a, b) => Op::Select(c, a, b),
+            Step::Call(i) => Op::Call(i),
+        }
+    }
+
+    /// The same step reading `rename(v)` for each operand `v`.
+    fn renamed(self, rename: impl Fn(Value) -> Value) -> Step {
+        match self {
+            Step::Const(_) | Step::Var(_) | Step::Param(_) | Step::Call(_) => self,
+            Step::Neg(a) => Step::Neg(rename(a)),
+            Step::Square(a) => Step::Square(rename(a)),
+            Step::Sqrt(a) => Step::Sqrt(rename(a)),
+            Step::Unary(op, a) => Step::Unary(op, rename(a)),
+            Step::Add(a, b) => Step::Add(rename(a), rename(b)),
+            Step::Sub(a, b) => Step::Sub(rename(a), rename(b)),
+            Step::Mul(a, b) => Step::Mul(rename(a), rename(b)),
+            Step::Min(a, b) => Step::Min(rename(a), rename(b)),
+            Step::Max(a, b) => Step::Max(rename(a), rename(b)),
+            Step::Binary(op, a, b) => Step::Binary(op, rename(a), rename(b)),
+            Step::Select(c, a, b) => Step::Select(rename(c), rename(a), rename(b)),
+        }
+    }
+
+    /// Calls `f` on each operand (a call's are in its [`ProgramCall`]).
+    fn for_operands(self, mut f: impl FnMut(Value)) {
+        match self {
+            Step::Const(_) | Step::Var(_) | Step::Param(_) | Step::Call(_) => {}
+            Step::Neg(a) | Step::Square(a) | Step::Sqrt(a) | Step::Unary(_, a) => f(a),
+            Step::Add(a, b) | Step::Sub(a, b) | Step::Mul(a, b) | Step::Min(a, b) | Step::Max(a, b) | Step::Binary(_, a, b) => {
+                f(a);
+                f(b);
+            }
+            Step::Select(c, a, b) => {
+                f(c);
+                f(a);
+                f(b);
+            }
+        }
+    }
+
+    /// The operand a decided `min`, `max` or `select` takes.
+    fn chosen(self, choice: Choice) -> Option<Value> {
+        match (self, choice) {
+            (Step::Min(a, _) | Step::Max(a, _) | Step::Select(_, a, _), Choice::Left) => Some(a),
+            (Step::Min(_, b) | Step::Max(_, b) | Step::Select(_, _, b), Choice::Right) => Some(b),
+            _ => None,
+        }
+    }
+}
+
+/// A library call of a program: what [`crate::tape::TapeCall`] says, with values for
+/// registers.
+#[derive(Clone, Debug)]
+pub(crate) struct ProgramCall {
+    function: &'static Function,
+    layout: Vec<ArgLayout>,
+    inputs: Vec<Value>,
+    /// The values written: the call's value, then the items of the written arrays; `None`
+    /// for an output nothing reads.
+    pub(crate) outputs: Vec<Option<Value>>,
+}
+
+/// A tape in SSA form: each step writes a value of its own (a call writes those its
+/// [`ProgramCall`] lists), so values number `0..values`.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Program {
+    pub(crate) steps: Vec<(Value, Step)>,
+    pub(crate) calls: Vec<ProgramCall>,
+    pub(crate) outputs: Vec<Value>,
+    pub(crate) values: usize,
+    vars: usize,
+    params: usize,
+}
+
+/// `op` with each register operand `r` replaced by `rename(r)`, in operand order.
+fn rename_operands(op: &Op, mut rename: impl FnMut(Reg) -> Reg) -> Op {
+    match *op {
+        Op::Unary(op, a) => Op::Unary(op, rename(a)),
+        Op::Binary(op, a, b) => {
+            let a = rename(a);
+            Op::Binary(op, a, rename(b))
+        }
+        Op::Select(c, a, b) => {
+            let c = rename(c);
+            let a = rename(a);
+            Op::Select(c, a, rename(b))
+        }
+        ref other => other.clone(),
+    }
+}
+
+/// Registers for values, allocated backwards from each value's last read.
+struct Registers {
     reg_of: Vec<Reg>,
     free: Vec<Reg>,
     high_water: Reg,
 }
 
-/// Simplifies `tape` by `choices` (indexed by instruction; missing ones are `Both`).
-pub fn simplify(tape: &Tape, choices: &[Choice]) -> Tape {
-    Simplifier::default().simplify(tape, choices)
+impl Registers {
+    /// The register of `v`, taking one if it has none yet.
+    fn ensure(&mut self, v: Value) -> Reg {
+        if self.reg_of[v as usize] == NO_REG {
+            self.reg_of[v as usize] = self.free.pop().unwrap_or_else(|| {
+                self.high_water += 1;
+                self.high_water - 1
+            });
+        }
+        self.reg_of[v as usize]
+    }
 }
 
-impl Simplifier {
-    pub fn new() -> Simplifier {
-        Simplifier::default()
+/// Work space of [`Program::prune`], kept between calls: a value is live where its entry
+/// equals the current epoch, so nothing needs clearing.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct PruneScratch {
+    live: Vec<u32>,
+    epoch: u32,
+    renamed: Vec<Value>,
+}
+
+const NO_REG: Reg = Reg::MAX;
+
+impl Program {
+    fn new_value(&mut self) -> Value {
+        self.values += 1;
+        self.values as Value - 1
     }
 
-    pub fn simplify(&mut self, tape: &Tape, choices: &[Choice]) -> Tape {
-        let values = self.rename(tape, choices);
-        self.reg_of.clear();
-        self.reg_of.resize(values as usize + 1, NO_REG);
-        self.free.clear();
-        self.high_water = 0;
+    /// Renames the registers of `tape` into values. A register read before anything writes
+    /// it (only in a malformed tape) reads NaN, and a call naming no call of the tape writes
+    /// nothing.
+    pub(crate) fn from_tape(tape: &Tape) -> Program {
+        let mut p = Program { vars: tape.vars, params: tape.params, ..Program::default() };
+        let mut current: Vec<Option<Value>> = vec![None; tape.num_regs];
+        let mut undefined = None;
+        let mut read = |p: &mut Program, current: &[Option<Value>], r: Reg| match current.get(r as usize).copied().flatten() {
+            Some(v) => v,
+            None => *undefined.get_or_insert_with(|| {
+                let v = p.new_value();
+                p.steps.push((v, Step::Const(f64::NAN)));
+                v
+            }),
+        };
+        let set = |current: &mut Vec<Option<Value>>, r: Reg, v: Value| {
+            let r = r as usize;
+            if r >= current.len() {
+                current.resize(r + 1, None);
+            }
+            current[r] = Some(v);
+        };
+        for instr in &tape.instrs {
+            if let Op::Call(c) = instr.op {
+                let Some(call) = tape.calls.get(c as usize) else { continue };
+                let inputs = call.inputs.iter().map(|&r| read(&mut p, &current, r)).collect();
+                let outputs = call
+                    .outputs
+                    .iter()
+                    .map(|r| {
+                        r.map(|r| {
+                            let v = p.new_value();
+                            set(&mut current, r, v);
+                            v
+                        })
+                    })
+                    .collect();
+                p.calls.push(ProgramCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                // A call step's own value slot is unused.
+                p.steps.push((0, Step::Call(p.calls.len() as u32 - 1)));
+                continue;
+            }
+            let step = Step::from_op(&rename_operands(&instr.op, |r| read(&mut p, &current, r)));
+            let v = p.new_value();
+            p.steps.push((v, step));
+            set(&mut current, instr.out, v);
+        }
+        p.outputs = tape.outputs.iter().map(|&r| read(&mut p, &current, r)).collect();
+        p
+    }
 
-        let outputs: Vec<Value> = tape.outputs.iter().map(|&r| self.current_of(r)).collect();
-        for &v in &outputs {
-            self.ensure_reg(v);
+    /// Writes into `out` the steps the outputs need where `choices` (one per step; missing
+    /// ones are `Both`) hold.
+    pub(crate) fn prune(&self, choices: &[Choice], out: &mut Program, scratch: &mut PruneScratch) {
+        let choice = |j: usize| choices.get(j).copied().unwrap_or(Choice::Both);
+        scratch.epoch = scratch.epoch.wrapping_add(1);
+        if scratch.epoch == 0 {
+            scratch.live.fill(0);
+            scratch.epoch = 1;
+        }
+        let epoch = scratch.epoch;
+        scratch.live.resize(self.values, 0);
+        scratch.renamed.resize(self.values, 0);
+        let live = &mut scratch.live;
+        for &v in &self.outputs {
+            live[v as usize] = epoch;
+        }
+        // Backwards: a live step makes what it reads live; a decided one only its choice.
+        for (j, &(v, step)) in self.steps.iter().enumerate().rev() {
+            if let Step::Call(c) = step {
+                let call = &self.calls[c as usize];
+                if call.outputs.iter().flatten().any(|&o| live[o as usize] == epoch) {
+                    for &input in &call.inputs {
+                        live[input as usize] = epoch;
+                    }
+                }
+                continue;
+            }
+            if live[v as usize] != epoch {
+                continue;
+            }
+            match step.chosen(choice(j)) {
+                Some(operand) => live[operand as usize] = epoch,
+                None => step.for_operands(|operand| live[operand as usize] = epoch),
+            }
+        }
+        // Forwards: number the kept values densely; a decided step is its choice's value.
+        out.steps.clear();
+        out.calls.clear();
+        out.values = 0;
+        out.vars = self.vars;
+        out.params = self.params;
+        let renamed = &mut scratch.renamed;
+        for (j, &(v, step)) in self.steps.iter().enumerate() {
+            if let Step::Call(c) = step {
+                let call = &self.calls[c as usize];
+                if !call.outputs.iter().flatten().any(|&o| live[o as usize] == epoch) {
+                    continue;
+                }
+                let inputs = call.inputs.iter().map(|&i| renamed[i as usize]).collect();
+                let outputs = call
+                    .outputs
+                    .iter()
+                    .map(|o| {
+                        o.filter(|&o| live[o as usize] == epoch).map(|o| {
+                            renamed[o as usize] = out.new_value();
+                            renamed[o as usize]
+                        })
+                    })
+                    .collect();
+                out.calls.push(ProgramCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                out.steps.push((0, Step::Call(out.calls.len() as u32 - 1)));
+                continue;
+            }
+            if live[v as usize] != epoch {
+                continue;
+            }
+            if let Some(operand) = step.chosen(choice(j)) {
+                renamed[v as usize] = renamed[operand as usize];
+                continue;
+            }
+            let new = out.new_value();
+            out.steps.push((new, step.renamed(|u| renamed[u as usize])));
+            renamed[v as usize] = new;
+        }
+        out.outputs.clear();
+        out.outputs.extend(self.outputs.iter().map(|&v| renamed[v as usize]));
+    }
+
+    /// The program as a register tape: each value gets a register from its last read back to
+    /// its definition, where the register is freed for earlier values.
+    pub(crate) fn to_tape(&self) -> Tape {
+        let mut regs = Registers { reg_of: vec![NO_REG; self.values], free: Vec::new(), high_water: 0 };
+        for &v in &self.outputs {
+            regs.ensure(v);
         }
         // Built backwards, then reversed.
         let mut instrs: Vec<Instr> = Vec::new();
-        let mut calls: Vec<TapeCall> = Vec::new();
-        let renamed = std::mem::take(&mut self.args);
-        for (i, (instr, args)) in tape.instrs.iter().zip(&renamed).enumerate().rev() {
-            let Some(args) = *args else { continue };
-            if let Op::Call(c) = instr.op {
-                let call = &tape.calls[c as usize];
-                let first = args[1];
-                let outputs: Vec<Option<Reg>> = (0..call.outputs.len() as Value)
-                    .map(|k| Some(self.reg_of[(first + k) as usize]).filter(|&r| r != NO_REG))
-                    .collect();
+        let mut calls = Vec::new();
+        for &(v, step) in self.steps.iter().rev() {
+            if let Step::Call(c) = step {
+                let call = &self.calls[c as usize];
+                let outputs: Vec<Option<Reg>> =
+                    call.outputs.iter().map(|o| o.map(|o| regs.reg_of[o as usize]).filter(|&r| r != NO_REG)).collect();
                 let Some(&Some(out)) = outputs.iter().find(|r| r.is_some()) else { continue };
                 // Inputs take registers while the outputs still hold theirs, so they differ
                 // (a call reads all its inputs before writing, point by point).
-                let start = args[0] as usize;
-                let inputs: Vec<Reg> = (start..start + call.inputs.len()).map(|j| self.ensure_reg(self.call_args[j])).collect();
-                self.free.extend(outputs.iter().flatten());
-                calls.push(TapeCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                let inputs = call.inputs.iter().map(|&i| regs.ensure(i)).collect();
+                regs.free.extend(outputs.iter().flatten());
+                calls.push(crate::tape::TapeCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
                 instrs.push(Instr { out, op: Op::Call(calls.len() as u32 - 1) });
                 continue;
             }
-            let out = self.reg_of[i];
+            let out = regs.reg_of[v as usize];
             if out == NO_REG {
                 continue;
             }
-            // Freed before the operands take registers, so the result may share one of theirs.
-            self.free.push(out);
-            let op = match instr.op {
-                Op::Var(k) => Op::Var(k),
-                Op::Param(k) => Op::Param(k),
-                Op::Const(v) => Op::Const(v),
-                Op::Unary(op, _) => Op::Unary(op, self.ensure_reg(args[0])),
-                Op::Binary(op, _, _) => {
-                    let a = self.ensure_reg(args[0]);
-                    Op::Binary(op, a, self.ensure_reg(args[1]))
-                }
-                Op::Select(..) => {
-                    let c = self.ensure_reg(args[0]);
-                    let a = self.ensure_reg(args[1]);
-                    Op::Select(c, a, self.ensure_reg(args[2]))
-                }
-                Op::Call(_) => unreachable!("handled above"),
-            };
+            // Freed before the operands take registers, so the result may share one.
+            regs.free.push(out);
+            let op = rename_operands(&step.to_op(), |u| regs.ensure(u));
             instrs.push(Instr { out, op });
-        }
-        self.args = renamed;
-        let undefined_reg = self.reg_of[self.slot(UNDEFINED)];
-        if undefined_reg != NO_REG {
-            instrs.push(Instr { out: undefined_reg, op: Op::Const(f64::NAN) });
         }
         instrs.reverse();
         calls.reverse();
@@ -120,101 +381,8 @@ impl Simplifier {
                 *c = call_count - 1 - *c;
             }
         }
-        let outputs = outputs.iter().map(|&v| self.reg_of[self.slot(v)]).collect();
-        Tape { instrs, num_regs: self.high_water as usize, outputs, calls, vars: tape.vars, params: tape.params }
-    }
-
-    /// The forward pass: fills `current`, `args` and `call_args`, and returns how many values
-    /// there are.
-    fn rename(&mut self, tape: &Tape, choices: &[Choice]) -> Value {
-        self.current.clear();
-        self.current.resize(tape.num_regs, UNDEFINED);
-        self.args.clear();
-        self.call_args.clear();
-        let mut values = tape.instrs.len() as Value;
-        for (i, instr) in tape.instrs.iter().enumerate() {
-            let choice = choices.get(i).copied().unwrap_or(Choice::Both);
-            let chosen = |a: Value, b: Value| match choice {
-                Choice::Left => Some(a),
-                Choice::Right => Some(b),
-                Choice::Both => None,
-            };
-            let (args, value) = match instr.op {
-                Op::Var(_) | Op::Param(_) | Op::Const(_) => (Some([0; 3]), i as Value),
-                Op::Unary(_, a) => (Some([self.current_of(a), 0, 0]), i as Value),
-                Op::Binary(op, a, b) => {
-                    let (a, b) = (self.current_of(a), self.current_of(b));
-                    match chosen(a, b).filter(|_| matches!(op, BinaryOp::Min | BinaryOp::Max)) {
-                        Some(v) => (None, v),
-                        None => (Some([a, b, 0]), i as Value),
-                    }
-                }
-                Op::Select(c, a, b) => {
-                    let (c, a, b) = (self.current_of(c), self.current_of(a), self.current_of(b));
-                    match chosen(a, b) {
-                        Some(v) => (None, v),
-                        None => (Some([c, a, b]), i as Value),
-                    }
-                }
-                Op::Call(c) => {
-                    // A call naming no call of the tape writes nothing and is dropped.
-                    let args = tape.calls.get(c as usize).map(|call| {
-                        let start = self.call_args.len() as Value;
-                        for &r in &call.inputs {
-                            let v = self.current_of(r);
-                            self.call_args.push(v);
-                        }
-                        for (k, r) in call.outputs.iter().enumerate() {
-                            if let Some(r) = r {
-                                self.set_current(*r, values + k as Value);
-                            }
-                        }
-                        let first = values;
-                        values += call.outputs.len() as Value;
-                        [start, first, 0]
-                    });
-                    self.args.push(args);
-                    continue;
-                }
-            };
-            self.args.push(args);
-            self.set_current(instr.out, value);
-        }
-        values
-    }
-
-    fn current_of(&self, r: Reg) -> Value {
-        self.current.get(r as usize).copied().unwrap_or(UNDEFINED)
-    }
-
-    fn set_current(&mut self, r: Reg, v: Value) {
-        let r = r as usize;
-        if r >= self.current.len() {
-            self.current.resize(r + 1, UNDEFINED);
-        }
-        self.current[r] = v;
-    }
-
-    /// The index of value `v` in `reg_of`.
-    fn slot(&self, v: Value) -> usize {
-        if v == UNDEFINED {
-            self.reg_of.len() - 1
-        } else {
-            v as usize
-        }
-    }
-
-    /// The register of value `v`, taking one (it is read here for the last time, going
-    /// forward) if it has none yet.
-    fn ensure_reg(&mut self, v: Value) -> Reg {
-        let slot = self.slot(v);
-        if self.reg_of[slot] == NO_REG {
-            self.reg_of[slot] = self.free.pop().unwrap_or_else(|| {
-                self.high_water += 1;
-                self.high_water - 1
-            });
-        }
-        self.reg_of[slot]
+        let outputs = self.outputs.iter().map(|&v| regs.reg_of[v as usize]).collect();
+        Tape { instrs, num_regs: regs.high_water as usize, outputs, calls, vars: self.vars, params: self.params }
     }
 }
 
@@ -222,7 +390,7 @@ impl Simplifier {
 mod tests {
     use super::*;
     use crate::interval::tests::{load_vm, points_in_box, random_box, random_dag, Rng};
-    use crate::interval::{Interval, IntervalEval};
+    use crate::interval::Interval;
     use crate::ir::{Call, CallArg, Context, NodeId};
 
     /// Runs a tape in f64 the plain way.
@@ -256,14 +424,16 @@ mod tests {
         a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x == y || (x.is_nan() && y.is_nan()))
     }
 
-    /// Simplifies over random boxes and compares at points inside; returns the mean ratio of
+    /// Simplifies over random boxes (of edge `width`, or any) and compares the tapes at points
+    /// inside, and a simplification of the simplified program too; returns the mean ratio of
     /// simplified to original length.
     fn assert_same_in_boxes(tape: &Tape, dims: usize, rng: &mut Rng, boxes: usize, width: Option<f64>) -> f64 {
         let mut eval = IntervalEval::new(tape);
-        let mut simplifier = Simplifier::new();
+        let (mut simplified, mut twice) = (IntervalEval::default(), IntervalEval::default());
+        assert!(same(&run(&eval.tape(), &vec![0.5; dims]), &run(tape, &vec![0.5; dims])), "the program's own tape differs");
         let mut ratio = 0.0;
         for _ in 0..boxes {
-            let area = match width {
+            let area: Vec<Interval> = match width {
                 Some(w) => (0..dims)
                     .map(|_| {
                         let c = rng.range(-1.0, 1.0);
@@ -273,14 +443,24 @@ mod tests {
                 None => random_box(rng, dims),
             };
             eval.eval(&area, &[]);
-            let short = simplifier.simplify(tape, eval.choices());
+            eval.simplify_into(&mut simplified);
+            assert_eq!(simplified.len() < eval.len(), eval.decided() > 0, "{area:?}");
+            // Evaluating the simplified program on a smaller box and simplifying again.
+            let inner: Vec<Interval> = area.iter().map(|v| Interval::new(v.lo, v.lo + (v.hi - v.lo) / 2.0)).collect();
+            simplified.eval(&inner, &[]);
+            simplified.simplify_into(&mut twice);
+            let short = simplify(&eval);
             assert!(short.len() <= tape.len());
             assert!(short.num_regs <= tape.num_regs, "{} registers became {}", tape.num_regs, short.num_regs);
-            assert_eq!(short.len() < tape.len(), eval.decided() > 0 || tape.len() == 0, "{area:?}");
             ratio += short.len() as f64 / tape.len().max(1) as f64;
             for p in points_in_box(rng, &area, 10) {
                 let (want, got) = (run(tape, &p), run(&short, &p));
                 assert!(same(&want, &got), "at {p:?} in {area:?}: {want:?} became {got:?}");
+            }
+            let shorter = twice.tape();
+            for p in points_in_box(rng, &inner, 10) {
+                let (want, got) = (run(tape, &p), run(&shorter, &p));
+                assert!(same(&want, &got), "at {p:?} in {inner:?}: {want:?} became {got:?}");
             }
         }
         ratio / boxes as f64
@@ -291,9 +471,9 @@ mod tests {
         let mut rng = Rng(11);
         for _ in 0..300 {
             let (mut ctx, root) = random_dag(&mut rng, 40);
-            // A second output and a shared one keep several outputs right.
+            // A second output and a repeated one keep several outputs right.
             let x = ctx.var(0);
-            let other = ctx.binary(crate::ir::BinaryOp::Min, root, x);
+            let other = ctx.binary(BinaryOp::Min, root, x);
             let tape = Tape::new(&ctx, &[root, other, root]);
             assert_same_in_boxes(&tape, 3, &mut rng, 20, None);
         }
@@ -315,7 +495,7 @@ mod tests {
     }
 
     #[test]
-    fn registers_stay_few_and_calls_survive() {
+    fn calls_survive_with_their_outputs() {
         let mut ctx = Context::new();
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
         let shift = hyperfun::library::lookup("hfShift3D").unwrap();
@@ -325,41 +505,42 @@ mod tests {
             args: vec![CallArg::Array(p.clone()), CallArg::Real(one), CallArg::Real(one), CallArg::Real(one)],
         });
         let (mx, my) = (ctx.call_output(call, 1), ctx.call_output(call, 2));
-        let sum = ctx.binary(crate::ir::BinaryOp::Add, mx, my);
-        // max(x + 10, sum) is the left operand where x > 0; the call is still needed by `sum`
-        // as a second output.
+        let sum = ctx.binary(BinaryOp::Add, mx, my);
+        // max(x + 10, y) is its left operand where x >= 0 and |y| <= 1.
         let ten = ctx.constant(10.0);
-        let x10 = ctx.binary(crate::ir::BinaryOp::Add, p[0], ten);
-        let m = ctx.binary(crate::ir::BinaryOp::Max, x10, p[1]);
+        let x10 = ctx.binary(BinaryOp::Add, p[0], ten);
+        let m = ctx.binary(BinaryOp::Max, x10, p[1]);
         let tape = Tape::new(&ctx, &[m, sum]);
         let mut eval = IntervalEval::new(&tape);
         eval.eval(&[Interval::new(0.0, 1.0), Interval::new(-1.0, 1.0), Interval::new(0.0, 0.0)], &[]);
-        let short = simplify(&tape, eval.choices());
+        assert_eq!(eval.decided(), 1);
+        let short = simplify(&eval);
         assert_eq!(short.len(), tape.len() - 1);
-        assert!(short.num_regs <= tape.num_regs);
         // hfShift3D moves the point by -1 on each axis.
         assert_eq!(run(&short, &[0.5, 0.25, 0.0]), vec![10.5, -1.25]);
+        // A call none of whose outputs is needed goes.
+        let only_m = Tape::new(&ctx, &[m]);
+        assert!(IntervalEval::new(&only_m).tape().calls.is_empty());
     }
 
     #[test]
     fn malformed_and_empty_tapes_do_not_panic() {
         let empty = Tape::new(&Context::new(), &[]);
-        assert!(simplify(&empty, &[]).is_empty());
+        let mut eval = IntervalEval::new(&empty);
+        assert!(eval.eval(&[], &[]).is_empty());
+        assert!(simplify(&eval).is_empty());
         // A register read before it is written, and a call that does not exist.
         let tape = Tape {
-            instrs: vec![
-                Instr { out: 0, op: Op::Binary(crate::ir::BinaryOp::Min, 3, 1) },
-                Instr { out: 1, op: Op::Call(7) },
-            ],
+            instrs: vec![Instr { out: 0, op: Op::Binary(BinaryOp::Min, 3, 1) }, Instr { out: 1, op: Op::Call(7) }],
             num_regs: 2,
             outputs: vec![0, 5],
             calls: Vec::new(),
             vars: 0,
             params: 0,
         };
-        let short = simplify(&tape, &[Choice::Both]);
+        let mut eval = IntervalEval::new(&tape);
+        assert_eq!(eval.eval(&[], &[]), &[Interval::UNKNOWN, Interval::UNKNOWN]);
+        let short = simplify(&eval);
         assert!(run(&short, &[]).iter().all(|v| v.is_nan()));
-        let short = simplify(&tape, &[Choice::Left, Choice::Right, Choice::Left]);
-        assert_eq!(short.outputs.len(), 2);
     }
 }
