@@ -49,23 +49,59 @@ enum Truth {
     Unknown,
 }
 
-/// One f32 step down, except at zero: a sum, difference or square root that rounds to zero
-/// is exactly zero, so zero needs no widening (which keeps `sqrt(x*x + y*y)` NaN-free).
+/// One f32 step toward -inf, except at zero: a sum, difference or square root that rounds to
+/// zero is exactly zero, so zero needs no widening (which keeps `sqrt(x*x + y*y)` NaN-free).
+/// Branch-free: it runs for every bound of every sum.
 #[inline(always)]
 fn down(x: f32) -> f32 {
-    if x == 0.0 {
+    let bits = x.to_bits() as i32;
+    // A positive value's bits step down, a negative one's up (away from zero).
+    let stepped = f32::from_bits(bits.wrapping_sub(1).wrapping_sub((bits >> 31) << 1) as u32);
+    if x == 0.0 || x == f32::NEG_INFINITY {
         x
     } else {
-        x.next_down()
+        stepped
+    }
+}
+
+/// One f32 step toward +inf, except at zero (see [`down`]).
+#[inline(always)]
+fn up(x: f32) -> f32 {
+    let bits = x.to_bits() as i32;
+    let stepped = f32::from_bits(bits.wrapping_add(1).wrapping_add((bits >> 31) << 1) as u32);
+    if x == 0.0 || x == f32::INFINITY {
+        x
+    } else {
+        stepped
+    }
+}
+
+/// The smaller of two numbers that are not NaN (one instruction, unlike `f32::min`).
+#[inline(always)]
+fn lesser(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
     }
 }
 
 #[inline(always)]
-fn up(x: f32) -> f32 {
-    if x == 0.0 {
-        x
+fn greater(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
     } else {
-        x.next_up()
+        b
+    }
+}
+
+/// The choice a comparison of operands made, from "the left is taken" and "the right is".
+#[inline(always)]
+fn choice_of(left: bool, right: bool) -> Choice {
+    match (left, right) {
+        (true, _) => Choice::Left,
+        (false, true) => Choice::Right,
+        (false, false) => Choice::Both,
     }
 }
 
@@ -352,17 +388,28 @@ impl Interval {
     #[inline(always)]
     fn add(self, b: Interval) -> Interval {
         let a = self;
+        let (lo, hi) = (a.lo + b.lo, a.hi + b.hi);
+        let nan = a.maybe_nan | b.maybe_nan;
+        // inf - inf needs an infinite bound on each side, which leaves a bound infinite.
+        if lo.is_finite() & hi.is_finite() {
+            return Interval { lo: down(lo), hi: up(hi), maybe_nan: nan };
+        }
         let inf_minus_inf =
             (a.hi == f32::INFINITY && b.lo == f32::NEG_INFINITY) || (a.lo == f32::NEG_INFINITY && b.hi == f32::INFINITY);
-        Interval::checked(down(a.lo + b.lo), up(a.hi + b.hi), a.maybe_nan || b.maybe_nan || inf_minus_inf)
+        Interval::checked(down(lo), up(hi), nan || inf_minus_inf)
     }
 
     #[inline(always)]
     fn sub(self, b: Interval) -> Interval {
         let a = self;
+        let (lo, hi) = (a.lo - b.hi, a.hi - b.lo);
+        let nan = a.maybe_nan | b.maybe_nan;
+        if lo.is_finite() & hi.is_finite() {
+            return Interval { lo: down(lo), hi: up(hi), maybe_nan: nan };
+        }
         let inf_minus_inf =
             (a.hi == f32::INFINITY && b.hi == f32::INFINITY) || (a.lo == f32::NEG_INFINITY && b.lo == f32::NEG_INFINITY);
-        Interval::checked(down(a.lo - b.hi), up(a.hi - b.lo), a.maybe_nan || b.maybe_nan || inf_minus_inf)
+        Interval::checked(down(lo), up(hi), nan || inf_minus_inf)
     }
 
     #[inline(always)]
@@ -430,6 +477,11 @@ impl Interval {
     #[inline(always)]
     pub fn min(self, b: Interval) -> (Interval, Choice) {
         let a = self;
+        if !(a.maybe_nan | b.maybe_nan) {
+            // Where one operand is taken the hull below is that operand.
+            let v = Interval { lo: lesser(a.lo, b.lo), hi: lesser(a.hi, b.hi), maybe_nan: false };
+            return (v, choice_of(a.hi < b.lo, b.hi < a.lo));
+        }
         if !a.maybe_nan && a.hi < b.lo {
             return (a, Choice::Left);
         }
@@ -438,10 +490,9 @@ impl Interval {
         }
         // Where one is NaN the result is the other, so its whole range is possible.
         let hi = match (a.maybe_nan, b.maybe_nan) {
-            (false, false) => a.hi.min(b.hi),
             (true, false) => b.hi,
             (false, true) => a.hi,
-            (true, true) => a.hi.max(b.hi),
+            _ => a.hi.max(b.hi),
         };
         (Interval { lo: a.lo.min(b.lo), hi, maybe_nan: a.maybe_nan && b.maybe_nan }, Choice::Both)
     }
@@ -449,6 +500,10 @@ impl Interval {
     #[inline(always)]
     pub fn max(self, b: Interval) -> (Interval, Choice) {
         let a = self;
+        if !(a.maybe_nan | b.maybe_nan) {
+            let v = Interval { lo: greater(a.lo, b.lo), hi: greater(a.hi, b.hi), maybe_nan: false };
+            return (v, choice_of(a.lo > b.hi, b.lo > a.hi));
+        }
         if !a.maybe_nan && a.lo > b.hi {
             return (a, Choice::Left);
         }
@@ -456,10 +511,9 @@ impl Interval {
             return (b, Choice::Right);
         }
         let lo = match (a.maybe_nan, b.maybe_nan) {
-            (false, false) => a.lo.max(b.lo),
             (true, false) => b.lo,
             (false, true) => a.lo,
-            (true, true) => a.lo.min(b.lo),
+            _ => a.lo.min(b.lo),
         };
         (Interval { lo, hi: a.hi.max(b.hi), maybe_nan: a.maybe_nan && b.maybe_nan }, Choice::Both)
     }

@@ -82,6 +82,16 @@ struct Rect {
     h: usize,
 }
 
+/// Tiles of this level and below are rendered as independent jobs, spread over the threads;
+/// the levels above split the image into them.
+const JOB_LEVEL: usize = 2;
+
+/// Part of the image: a tile found inside or outside, or a job for the threads.
+enum Job {
+    Fill(Rect, u8),
+    Tile { rect: Rect, level: usize, eval: IntervalEval },
+}
+
 /// The sign image of `tape`'s first output, by interval pruning, on `pool`'s threads; row-major
 /// `size * size` bytes. A tape without outputs is outside everywhere.
 pub fn render(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
@@ -91,27 +101,47 @@ pub fn render(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Ve
     }
     let coords = coordinates(size);
     let per_row = size.div_ceil(TOP_TILE);
+    let tops: Vec<Rect> = (0..per_row * per_row)
+        .map(|t| {
+            let (x, y) = ((t % per_row) * TOP_TILE, (t / per_row) * TOP_TILE);
+            Rect { x, y, w: TOP_TILE.min(size - x), h: TOP_TILE.min(size - y) }
+        })
+        .collect();
     let root = IntervalEval::new(tape);
-    let tiles: Vec<(Rect, Vec<u8>)> = pool.install(|| {
-        (0..per_row * per_row)
-            .into_par_iter()
+    let tiles = Tiles { coords: &coords, inside };
+    let pieces: Vec<(Rect, Vec<u8>)> = pool.install(|| {
+        let jobs: Vec<Job> = tops
+            .par_iter()
+            .map_init(
+                || root.clone(),
+                |root, &rect| {
+                    let mut jobs = Vec::new();
+                    tiles.split(root, 0, rect, &mut jobs);
+                    jobs
+                },
+            )
+            .flatten()
+            .collect();
+        jobs.into_par_iter()
             .map_init(
                 || {
-                    // One evaluator per level below the root, for the simplified programs.
-                    let evals: Vec<IntervalEval> = std::iter::once(root.clone()).chain((0..TILE_SIZES.len()).map(|_| IntervalEval::default())).collect();
-                    (evals, Pixels { coords: &coords, inside, xs: Vec::new(), ys: Vec::new(), fs: Vec::new() })
+                    // An evaluator per level, for the job's program and those simplified from it.
+                    let evals: Vec<IntervalEval> = (0..=TILE_SIZES.len()).map(|_| IntervalEval::default()).collect();
+                    (evals, Pixels { xs: Vec::new(), ys: Vec::new(), fs: Vec::new() })
                 },
-                |(evals, pixels), t| {
-                    let (x, y) = ((t % per_row) * TOP_TILE, (t / per_row) * TOP_TILE);
-                    let rect = Rect { x, y, w: TOP_TILE.min(size - x), h: TOP_TILE.min(size - y) };
-                    let mut tile = TileImage { origin: rect, pixels: vec![OUTSIDE; rect.w * rect.h] };
-                    render_tile(pixels, evals, 0, rect, &mut tile);
-                    (rect, tile.pixels)
+                |(evals, pixels), job| match job {
+                    Job::Fill(rect, value) => (rect, vec![value; rect.w * rect.h]),
+                    Job::Tile { rect, level, eval } => {
+                        evals[0] = eval;
+                        let mut image = TileImage { origin: rect, pixels: vec![OUTSIDE; rect.w * rect.h] };
+                        tiles.render(pixels, evals, level, rect, &mut image);
+                        (rect, image.pixels)
+                    }
                 },
             )
             .collect()
     });
-    for (rect, pixels) in tiles {
+    for (rect, pixels) in pieces {
         for (row, line) in pixels.chunks(rect.w).enumerate() {
             let start = (rect.y + row) * size + rect.x;
             image[start..start + rect.w].copy_from_slice(line);
@@ -162,60 +192,97 @@ impl TileImage {
     }
 }
 
-/// Decides tile `r` at `level` with `evals[0]`, whose program is the tape simplified for the
-/// enclosing tile; `evals[1..]` are free for the simplified programs below.
-fn render_tile(pixels: &mut Pixels, evals: &mut [IntervalEval], level: usize, r: Rect, image: &mut TileImage) {
-    let simplified = {
-        let (eval, deeper) = evals.split_first_mut().expect("an evaluator per level");
-        let x = pixels.coords;
+/// What every tile needs: the grid and which sign is inside.
+#[derive(Clone, Copy)]
+struct Tiles<'a> {
+    coords: &'a [f32],
+    inside: Inside,
+}
+
+impl Tiles<'_> {
+    /// Bounds f over tile `r` with `eval`: whether it is all inside (`Some(INSIDE)`) or all
+    /// outside, else `None` with `eval`'s choices made over the tile.
+    fn decide(&self, eval: &mut IntervalEval, r: Rect) -> Option<u8> {
+        let x = self.coords;
         // Rows go down from y = +1.
         let area = [Interval::new(x[r.x], x[r.x + r.w - 1]), Interval::new(-x[r.y], -x[r.y + r.h - 1])];
         let f = eval.eval(&area, &[])[0];
-        if let Some(inside) = pixels.inside.decide(f) {
-            image.fill(r, if inside { INSIDE } else { OUTSIDE });
+        self.inside.decide(f).map(|inside| if inside { INSIDE } else { OUTSIDE })
+    }
+
+    /// The sub-tiles of `r`, of the next level's size (the pixels themselves below the last).
+    fn subtiles(r: Rect, level: usize) -> Option<impl Iterator<Item = Rect>> {
+        let size = *TILE_SIZES.get(level + 1)?;
+        let rows = (r.y..r.y + r.h).step_by(size);
+        Some(rows.flat_map(move |y| {
+            (r.x..r.x + r.w).step_by(size).map(move |x| Rect { x, y, w: size.min(r.x + r.w - x), h: size.min(r.y + r.h - y) })
+        }))
+    }
+
+    /// Splits tile `r` at `level` (above [`JOB_LEVEL`]) into decided tiles and jobs.
+    fn split(&self, eval: &mut IntervalEval, level: usize, r: Rect, jobs: &mut Vec<Job>) {
+        if let Some(value) = self.decide(eval, r) {
+            jobs.push(Job::Fill(r, value));
             return;
         }
-        let decided = eval.decided() > 0;
-        if decided {
-            eval.simplify_into(&mut deeper[0]);
+        let mut simplified = IntervalEval::default();
+        eval.simplify_into(&mut simplified);
+        let Some(subtiles) = Tiles::subtiles(r, level) else {
+            jobs.push(Job::Tile { rect: r, level, eval: simplified });
+            return;
+        };
+        for sub in subtiles {
+            if level + 1 >= JOB_LEVEL {
+                jobs.push(Job::Tile { rect: sub, level: level + 1, eval: simplified.clone() });
+            } else {
+                self.split(&mut simplified, level + 1, sub, jobs);
+            }
         }
-        decided
-    };
-    // What is below runs the simplified program, or this one where nothing was decided.
-    let evals = if simplified { &mut evals[1..] } else { evals };
-    let Some(&size) = TILE_SIZES.get(level + 1) else {
-        pixels.evaluate(&evals[0].tape(), r, image);
-        return;
-    };
-    for y in (r.y..r.y + r.h).step_by(size) {
-        for x in (r.x..r.x + r.w).step_by(size) {
-            let sub = Rect { x, y, w: size.min(r.x + r.w - x), h: size.min(r.y + r.h - y) };
-            render_tile(pixels, evals, level + 1, sub, image);
+    }
+
+    /// Renders tile `r` at `level` with `evals[0]`, whose program is the tape simplified for
+    /// the enclosing tile; `evals[1..]` are free for the programs simplified below.
+    fn render(&self, pixels: &mut Pixels, evals: &mut [IntervalEval], level: usize, r: Rect, image: &mut TileImage) {
+        let simplified = {
+            let (eval, deeper) = evals.split_first_mut().expect("an evaluator per level");
+            if let Some(value) = self.decide(eval, r) {
+                image.fill(r, value);
+                return;
+            }
+            let decided = eval.decided() > 0;
+            if decided {
+                eval.simplify_into(&mut deeper[0]);
+            }
+            decided
+        };
+        // What is below runs the simplified program, or this one where nothing was decided.
+        let evals = if simplified { &mut evals[1..] } else { evals };
+        match Tiles::subtiles(r, level) {
+            Some(subtiles) => subtiles.for_each(|sub| self.render(pixels, evals, level + 1, sub, image)),
+            None => pixels.evaluate(self, &evals[0].tape(), r, image),
         }
     }
 }
 
-/// Batch evaluation of the pixels of undecided tiles.
-struct Pixels<'a> {
-    coords: &'a [f32],
-    inside: Inside,
+/// Batch evaluation of the pixels of undecided tiles, with its buffers.
+struct Pixels {
     xs: Vec<f32>,
     ys: Vec<f32>,
     fs: Vec<f32>,
 }
 
-impl Pixels<'_> {
-    fn evaluate(&mut self, tape: &Tape, r: Rect, image: &mut TileImage) {
+impl Pixels {
+    fn evaluate(&mut self, tiles: &Tiles, tape: &Tape, r: Rect, image: &mut TileImage) {
         self.xs.clear();
         self.ys.clear();
         for row in r.y..r.y + r.h {
-            self.xs.extend_from_slice(&self.coords[r.x..r.x + r.w]);
-            self.ys.extend(std::iter::repeat_n(-self.coords[row], r.w));
+            self.xs.extend_from_slice(&tiles.coords[r.x..r.x + r.w]);
+            self.ys.extend(std::iter::repeat_n(-tiles.coords[row], r.w));
         }
         self.fs.resize(self.xs.len(), 0.0);
         PixelEval::new(tape).eval(&[&self.xs, &self.ys], &[], &mut [&mut self.fs]);
         for row in 0..r.h {
-            let inside = self.inside;
+            let inside = tiles.inside;
             let fs = &self.fs[row * r.w..(row + 1) * r.w];
             for (p, &f) in image.row(r, row).iter_mut().zip(fs) {
                 *p = inside.pixel(f);

@@ -105,32 +105,6 @@ impl Step {
             Step::Select(c, a, b) => Step::Select(rename(c), rename(a), rename(b)),
         }
     }
-
-    /// Calls `f` on each operand (a call's are in its [`ProgramCall`]).
-    fn for_operands(self, mut f: impl FnMut(Value)) {
-        match self {
-            Step::Const(_) | Step::Var(_) | Step::Param(_) | Step::Call(_) => {}
-            Step::Neg(a) | Step::Square(a) | Step::Sqrt(a) | Step::Unary(_, a) => f(a),
-            Step::Add(a, b) | Step::Sub(a, b) | Step::Mul(a, b) | Step::Min(a, b) | Step::Max(a, b) | Step::Binary(_, a, b) => {
-                f(a);
-                f(b);
-            }
-            Step::Select(c, a, b) => {
-                f(c);
-                f(a);
-                f(b);
-            }
-        }
-    }
-
-    /// The operand a decided `min`, `max` or `select` takes.
-    fn chosen(self, choice: Choice) -> Option<Value> {
-        match (self, choice) {
-            (Step::Min(a, _) | Step::Max(a, _) | Step::Select(_, a, _), Choice::Left) => Some(a),
-            (Step::Min(_, b) | Step::Max(_, b) | Step::Select(_, _, b), Choice::Right) => Some(b),
-            _ => None,
-        }
-    }
 }
 
 /// A library call of a program: what [`crate::tape::TapeCall`] says, with values for
@@ -279,61 +253,79 @@ impl Program {
             live[v as usize] = epoch;
         }
         // Backwards: a live step makes what it reads live; a decided one only its choice.
+        let mut kept = 0;
         for (j, &(v, step)) in self.steps.iter().enumerate().rev() {
-            if let Step::Call(c) = step {
-                let call = &self.calls[c as usize];
-                if call.outputs.iter().flatten().any(|&o| live[o as usize] == epoch) {
-                    for &input in &call.inputs {
-                        live[input as usize] = epoch;
+            macro_rules! mark {
+                ($($operand:expr),*) => {{
+                    $(live[$operand as usize] = epoch;)*
+                }};
+            }
+            match step {
+                Step::Call(c) => {
+                    let call = &self.calls[c as usize];
+                    if call.outputs.iter().flatten().any(|&o| live[o as usize] == epoch) {
+                        call.inputs.iter().for_each(|&i| live[i as usize] = epoch);
+                        kept += 1;
                     }
+                    continue;
                 }
-                continue;
+                _ if live[v as usize] != epoch => continue,
+                Step::Const(_) | Step::Var(_) | Step::Param(_) => {}
+                Step::Neg(a) | Step::Square(a) | Step::Sqrt(a) | Step::Unary(_, a) => mark!(a),
+                Step::Min(a, b) | Step::Max(a, b) => match choice(j) {
+                    Choice::Left => mark!(a),
+                    Choice::Right => mark!(b),
+                    Choice::Both => mark!(a, b),
+                },
+                Step::Select(c, a, b) => match choice(j) {
+                    Choice::Left => mark!(a),
+                    Choice::Right => mark!(b),
+                    Choice::Both => mark!(c, a, b),
+                },
+                Step::Add(a, b) | Step::Sub(a, b) | Step::Mul(a, b) | Step::Binary(_, a, b) => mark!(a, b),
             }
-            if live[v as usize] != epoch {
-                continue;
-            }
-            match step.chosen(choice(j)) {
-                Some(operand) => live[operand as usize] = epoch,
-                None => step.for_operands(|operand| live[operand as usize] = epoch),
-            }
+            kept += 1;
         }
         // Forwards: number the kept values densely; a decided step is its choice's value.
         out.steps.clear();
+        out.steps.reserve(kept);
         out.calls.clear();
         out.values = 0;
         out.vars = self.vars;
         out.params = self.params;
         let renamed = &mut scratch.renamed;
         for (j, &(v, step)) in self.steps.iter().enumerate() {
-            if let Step::Call(c) = step {
-                let call = &self.calls[c as usize];
-                if !call.outputs.iter().flatten().any(|&o| live[o as usize] == epoch) {
+            let step = match step {
+                Step::Call(c) => {
+                    let call = &self.calls[c as usize];
+                    if !call.outputs.iter().flatten().any(|&o| live[o as usize] == epoch) {
+                        continue;
+                    }
+                    let inputs = call.inputs.iter().map(|&i| renamed[i as usize]).collect();
+                    let outputs = call
+                        .outputs
+                        .iter()
+                        .map(|o| {
+                            o.filter(|&o| live[o as usize] == epoch).map(|o| {
+                                renamed[o as usize] = out.new_value();
+                                renamed[o as usize]
+                            })
+                        })
+                        .collect();
+                    out.calls.push(ProgramCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                    out.steps.push((0, Step::Call(out.calls.len() as u32 - 1)));
                     continue;
                 }
-                let inputs = call.inputs.iter().map(|&i| renamed[i as usize]).collect();
-                let outputs = call
-                    .outputs
-                    .iter()
-                    .map(|o| {
-                        o.filter(|&o| live[o as usize] == epoch).map(|o| {
-                            renamed[o as usize] = out.new_value();
-                            renamed[o as usize]
-                        })
-                    })
-                    .collect();
-                out.calls.push(ProgramCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
-                out.steps.push((0, Step::Call(out.calls.len() as u32 - 1)));
-                continue;
-            }
-            if live[v as usize] != epoch {
-                continue;
-            }
-            if let Some(operand) = step.chosen(choice(j)) {
-                renamed[v as usize] = renamed[operand as usize];
-                continue;
-            }
+                _ if live[v as usize] != epoch => continue,
+                Step::Min(a, b) | Step::Max(a, b) | Step::Select(_, a, b) if choice(j) != Choice::Both => {
+                    let operand = if choice(j) == Choice::Left { a } else { b };
+                    renamed[v as usize] = renamed[operand as usize];
+                    continue;
+                }
+                _ => step.renamed(|u| renamed[u as usize]),
+            };
             let new = out.new_value();
-            out.steps.push((new, step.renamed(|u| renamed[u as usize])));
+            out.steps.push((new, step));
             renamed[v as usize] = new;
         }
         out.outputs.clear();
