@@ -13,12 +13,18 @@
 use rayon::prelude::*;
 use rayon::ThreadPool;
 
+use crate::batch::BatchEval;
 use crate::interval::{Interval, IntervalEval};
-use crate::tape::{Op, Tape};
+use crate::tape::Tape;
 
 /// Tile edges from the top level down; each divides the one before. Halving keeps every
 /// level's intervals tight for the tape its parent simplified.
 const TILE_SIZES: [usize; 7] = [256, 128, 64, 32, 16, 8, 4];
+
+/// The level whose undecided tiles are finished with one batch evaluation: below it, tiles
+/// are only culled by intervals of its program, and the pixels left are evaluated together
+/// (the batch evaluator runs 512 points at once, so fewer, larger batches pay).
+const BATCH_LEVEL: usize = 3;
 
 /// The edge of the top-level tiles, which threads take one at a time.
 pub const TOP_TILE: usize = TILE_SIZES[0];
@@ -127,7 +133,7 @@ pub fn render(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Ve
                 || {
                     // An evaluator per level, for the job's program and those simplified from it.
                     let evals: Vec<IntervalEval> = (0..=TILE_SIZES.len()).map(|_| IntervalEval::default()).collect();
-                    (evals, Pixels { xs: Vec::new(), ys: Vec::new(), fs: Vec::new() })
+                    (evals, Pixels::default())
                 },
                 |(evals, pixels), job| match job {
                     Job::Fill(rect, value) => (rect, vec![value; rect.w * rect.h]),
@@ -153,24 +159,15 @@ pub fn render(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Ve
 /// The sign image evaluating every pixel with the whole tape, no pruning: the reference for
 /// [`render`] and the baseline of its speed-up.
 pub fn render_brute_force(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
-    let mut image = vec![OUTSIDE; size * size];
     if tape.outputs.is_empty() {
-        return image;
+        return vec![OUTSIDE; size * size];
     }
     let coords = coordinates(size);
-    pool.install(|| {
-        image.par_chunks_mut(size.max(1)).enumerate().for_each_init(
-            || (PixelEval::new(tape), vec![0.0f32; size], vec![0.0f32; size]),
-            |(eval, ys, fs), (row, line)| {
-                ys.fill(-coords[row]);
-                eval.eval(&[&coords, ys], &[], &mut [fs]);
-                for (p, &f) in line.iter_mut().zip(fs.iter()) {
-                    *p = inside.pixel(f);
-                }
-            },
-        )
-    });
-    image
+    let xs: Vec<f32> = (0..size).flat_map(|_| coords.iter().copied()).collect();
+    let ys: Vec<f32> = coords.iter().flat_map(|&y| std::iter::repeat_n(-y, size)).collect();
+    let mut fs = vec![0.0f32; size * size];
+    pool.install(|| BatchEval::new(tape).eval_parallel(&[&xs, &ys], &[], &mut [&mut fs]));
+    fs.iter().map(|&f| inside.pixel(f)).collect()
 }
 
 /// The pixels of one top-level tile.
@@ -258,86 +255,71 @@ impl Tiles<'_> {
         // What is below runs the simplified program, or this one where nothing was decided.
         let evals = if simplified { &mut evals[1..] } else { evals };
         match Tiles::subtiles(r, level) {
-            Some(subtiles) => subtiles.for_each(|sub| self.render(pixels, evals, level + 1, sub, image)),
-            None => pixels.evaluate(self, &evals[0].tape(), r, image),
+            Some(subtiles) if level < BATCH_LEVEL => subtiles.for_each(|sub| self.render(pixels, evals, level + 1, sub, image)),
+            Some(subtiles) => {
+                for sub in subtiles {
+                    self.cull(pixels, &mut evals[0], level + 1, sub, image);
+                }
+                pixels.evaluate(self, &evals[0].tape(), image);
+            }
+            None => {
+                pixels.add(self, r);
+                pixels.evaluate(self, &evals[0].tape(), image);
+            }
+        }
+    }
+
+    /// Fills the parts of tile `r` that `eval` decides and queues the pixels of the smallest
+    /// tiles it leaves undecided.
+    fn cull(&self, pixels: &mut Pixels, eval: &mut IntervalEval, level: usize, r: Rect, image: &mut TileImage) {
+        if let Some(value) = self.decide(eval, r) {
+            image.fill(r, value);
+            return;
+        }
+        match Tiles::subtiles(r, level) {
+            Some(subtiles) => subtiles.for_each(|sub| self.cull(pixels, eval, level + 1, sub, image)),
+            None => pixels.add(self, r),
         }
     }
 }
 
-/// Batch evaluation of the pixels of undecided tiles, with its buffers.
+/// Batch evaluation of the pixels of undecided tiles: the tiles queued, their coordinates, and
+/// the values.
+#[derive(Default)]
 struct Pixels {
+    tiles: Vec<Rect>,
     xs: Vec<f32>,
     ys: Vec<f32>,
     fs: Vec<f32>,
 }
 
 impl Pixels {
-    fn evaluate(&mut self, tiles: &Tiles, tape: &Tape, r: Rect, image: &mut TileImage) {
-        self.xs.clear();
-        self.ys.clear();
+    fn add(&mut self, tiles: &Tiles, r: Rect) {
+        self.tiles.push(r);
         for row in r.y..r.y + r.h {
             self.xs.extend_from_slice(&tiles.coords[r.x..r.x + r.w]);
             self.ys.extend(std::iter::repeat_n(-tiles.coords[row], r.w));
         }
+    }
+
+    /// Evaluates the queued pixels with `tape` and empties the queue.
+    fn evaluate(&mut self, tiles: &Tiles, tape: &Tape, image: &mut TileImage) {
+        if self.tiles.is_empty() {
+            return;
+        }
         self.fs.resize(self.xs.len(), 0.0);
-        PixelEval::new(tape).eval(&[&self.xs, &self.ys], &[], &mut [&mut self.fs]);
-        for row in 0..r.h {
-            let inside = tiles.inside;
-            let fs = &self.fs[row * r.w..(row + 1) * r.w];
-            for (p, &f) in image.row(r, row).iter_mut().zip(fs) {
-                *p = inside.pixel(f);
+        BatchEval::new(tape).eval(&[&self.xs, &self.ys], &[], &mut [&mut self.fs]);
+        let mut values = self.fs.iter();
+        for &r in &self.tiles {
+            for row in 0..r.h {
+                for (p, &f) in image.row(r, row).iter_mut().zip(values.by_ref()) {
+                    *p = tiles.inside.pixel(f);
+                }
             }
         }
-    }
-}
-
-/// f32 point evaluation of a tape, standing in for the batch evaluator: every operation
-/// through its f64 meaning, rounded to f32.
-struct PixelEval {
-    tape: Tape,
-    regs: Vec<f32>,
-}
-
-impl PixelEval {
-    fn new(tape: &Tape) -> PixelEval {
-        PixelEval { tape: tape.clone(), regs: vec![f32::NAN; tape.num_regs] }
-    }
-
-    fn eval(&mut self, vars: &[&[f32]], params: &[f32], out: &mut [&mut [f32]]) {
-        let n = vars.first().map_or(0, |v| v.len());
-        for i in 0..n {
-            let regs = &mut self.regs;
-            for instr in &self.tape.instrs {
-                let v = match instr.op {
-                    Op::Var(k) => vars.get(k as usize).map_or(0.0, |v| v[i]),
-                    Op::Param(k) => params.get(k as usize).copied().unwrap_or(0.0),
-                    Op::Const(c) => c as f32,
-                    Op::Unary(op, a) => op.apply(regs[a as usize] as f64) as f32,
-                    Op::Binary(op, a, b) => op.apply(regs[a as usize] as f64, regs[b as usize] as f64) as f32,
-                    Op::Select(c, a, b) => {
-                        if regs[c as usize] != 0.0 {
-                            regs[a as usize]
-                        } else {
-                            regs[b as usize]
-                        }
-                    }
-                    Op::Call(c) => {
-                        let call = &self.tape.calls[c as usize];
-                        let values = call.eval(|k| regs[call.inputs[k] as usize] as f64);
-                        for (k, r) in call.outputs.iter().enumerate() {
-                            if let Some(r) = r {
-                                regs[*r as usize] = values.as_ref().map_or(f32::NAN, |v| v[k] as f32);
-                            }
-                        }
-                        continue;
-                    }
-                };
-                regs[instr.out as usize] = v;
-            }
-            for (o, &r) in out.iter_mut().zip(&self.tape.outputs) {
-                o[i] = regs[r as usize];
-            }
-        }
+        self.tiles.clear();
+        self.xs.clear();
+        self.ys.clear();
     }
 }
 
