@@ -76,6 +76,21 @@ fn up(x: f32) -> f32 {
     }
 }
 
+/// The bounds of the squares of `[lo, hi]`: never negative, and stepped up from zero where a
+/// tiny square may have underflowed.
+#[inline(always)]
+fn square_bounds(lo: f32, hi: f32) -> (f32, f32) {
+    let (small, large) = if lo >= 0.0 {
+        (lo, hi)
+    } else if hi <= 0.0 {
+        (-hi, -lo)
+    } else {
+        (0.0, greater(-lo, hi))
+    };
+    let top = large * large;
+    (down(small * small), if top == 0.0 { f32::from_bits(1) } else { up(top) })
+}
+
 /// The smaller of two numbers that are not NaN (one instruction, unlike `f32::min`).
 #[inline(always)]
 fn lesser(a: f32, b: f32) -> f32 {
@@ -301,9 +316,8 @@ impl Interval {
 
     #[inline(always)]
     fn square(self) -> Interval {
-        let a = self.abs();
-        // A square is never negative, whatever the rounding.
-        Interval { lo: (a.lo * a.lo).next_down().max(0.0), hi: (a.hi * a.hi).next_up(), maybe_nan: a.maybe_nan }
+        let (lo, hi) = square_bounds(self.lo, self.hi);
+        Interval { lo, hi, maybe_nan: self.maybe_nan }
     }
 
     /// `sin` or `cos` (`f`), whose minima are at `min_at + 2k pi`, maxima half a turn later.
@@ -603,16 +617,139 @@ impl Interval {
     }
 }
 
-/// Evaluates a tape over boxes, remembering the [`Choice`] each step made; it runs the tape
-/// in SSA form (see [`crate::simplify`]), which it can simplify by those choices.
+/// How many boxes [`IntervalEval::eval_lanes`] evaluates at once: the quarters of a tile.
+pub const LANES: usize = 4;
+
+const ALL_LANES: u8 = (1 << LANES) - 1;
+
+/// An interval per box, lane by lane, so a step runs on every box at once in vector
+/// registers; bit `i` of `nan` is lane `i`'s [`Interval::maybe_nan`]. The common operations
+/// have lane-wise fast paths; everything else, and the rare cases (infinities, NaN), runs
+/// the [`Interval`] operation lane by lane.
+#[derive(Clone, Copy, Debug, Default)]
+struct Lanes {
+    lo: [f32; LANES],
+    hi: [f32; LANES],
+    nan: u8,
+}
+
+fn lanewise(f: impl Fn(usize) -> f32) -> [f32; LANES] {
+    std::array::from_fn(f)
+}
+
+fn all_finite(a: &[f32; LANES], b: &[f32; LANES]) -> bool {
+    a.iter().zip(b).fold(true, |ok, (x, y)| ok & x.is_finite() & y.is_finite())
+}
+
+impl Lanes {
+    fn splat(v: Interval) -> Lanes {
+        Lanes { lo: [v.lo; LANES], hi: [v.hi; LANES], nan: if v.maybe_nan { ALL_LANES } else { 0 } }
+    }
+
+    fn lane(&self, i: usize) -> Interval {
+        Interval { lo: self.lo[i], hi: self.hi[i], maybe_nan: self.nan >> i & 1 != 0 }
+    }
+
+    fn from_fn(f: impl Fn(usize) -> Interval) -> Lanes {
+        let mut v = Lanes::default();
+        for i in 0..LANES {
+            let x = f(i);
+            v.lo[i] = x.lo;
+            v.hi[i] = x.hi;
+            v.nan |= (x.maybe_nan as u8) << i;
+        }
+        v
+    }
+
+    fn map(self, f: impl Fn(Interval) -> Interval) -> Lanes {
+        Lanes::from_fn(|i| f(self.lane(i)))
+    }
+
+    fn zip(self, b: Lanes, f: impl Fn(Interval, Interval) -> Interval) -> Lanes {
+        Lanes::from_fn(|i| f(self.lane(i), b.lane(i)))
+    }
+
+    #[inline(always)]
+    fn add(self, b: Lanes) -> Lanes {
+        let (lo, hi) = (lanewise(|i| self.lo[i] + b.lo[i]), lanewise(|i| self.hi[i] + b.hi[i]));
+        if !all_finite(&lo, &hi) {
+            return self.zip(b, Interval::add);
+        }
+        Lanes { lo: lo.map(down), hi: hi.map(up), nan: self.nan | b.nan }
+    }
+
+    #[inline(always)]
+    fn sub(self, b: Lanes) -> Lanes {
+        let (lo, hi) = (lanewise(|i| self.lo[i] - b.hi[i]), lanewise(|i| self.hi[i] - b.lo[i]));
+        if !all_finite(&lo, &hi) {
+            return self.zip(b, Interval::sub);
+        }
+        Lanes { lo: lo.map(down), hi: hi.map(up), nan: self.nan | b.nan }
+    }
+
+    #[inline(always)]
+    fn neg(self) -> Lanes {
+        Lanes { lo: self.hi.map(|v| -v), hi: self.lo.map(|v| -v), nan: self.nan }
+    }
+
+    #[inline(always)]
+    fn square(self) -> Lanes {
+        let mut v = self;
+        for i in 0..LANES {
+            (v.lo[i], v.hi[i]) = square_bounds(self.lo[i], self.hi[i]);
+        }
+        v
+    }
+
+    #[inline(always)]
+    fn sqrt(self) -> Lanes {
+        if self.lo.iter().any(|&v| v < 0.0) {
+            return self.map(Interval::sqrt);
+        }
+        Lanes { lo: self.lo.map(|v| down(v.sqrt())), hi: self.hi.map(|v| up(v.sqrt())), nan: self.nan }
+    }
+
+    /// `min` and each lane's choice.
+    #[inline(always)]
+    fn min(self, b: Lanes) -> (Lanes, [Choice; LANES]) {
+        if self.nan | b.nan != 0 {
+            return Lanes::choose(|i| self.lane(i).min(b.lane(i)));
+        }
+        // Where one operand is taken, the hull below is that operand.
+        let v = Lanes { lo: lanewise(|i| lesser(self.lo[i], b.lo[i])), hi: lanewise(|i| lesser(self.hi[i], b.hi[i])), nan: 0 };
+        (v, std::array::from_fn(|i| choice_of(self.hi[i] < b.lo[i], b.hi[i] < self.lo[i])))
+    }
+
+    #[inline(always)]
+    fn max(self, b: Lanes) -> (Lanes, [Choice; LANES]) {
+        if self.nan | b.nan != 0 {
+            return Lanes::choose(|i| self.lane(i).max(b.lane(i)));
+        }
+        let v = Lanes { lo: lanewise(|i| greater(self.lo[i], b.lo[i])), hi: lanewise(|i| greater(self.hi[i], b.hi[i])), nan: 0 };
+        (v, std::array::from_fn(|i| choice_of(self.lo[i] > b.hi[i], b.lo[i] > self.hi[i])))
+    }
+
+    /// A choosing operation, lane by lane.
+    fn choose(f: impl Fn(usize) -> (Interval, Choice)) -> (Lanes, [Choice; LANES]) {
+        let results: [(Interval, Choice); LANES] = std::array::from_fn(f);
+        (Lanes::from_fn(|i| results[i].0), results.map(|(_, c)| c))
+    }
+}
+
+/// Evaluates a tape over boxes, one or [`LANES`] at a time, remembering the [`Choice`] each
+/// step made for each box; it runs the tape in SSA form (see [`crate::simplify`]), which it
+/// can simplify by one box's choices.
 #[derive(Clone, Debug, Default)]
 pub struct IntervalEval {
     program: Program,
     /// One slot per value; constants are written once, when the program is loaded.
-    values: Vec<Interval>,
-    choices: Vec<Choice>,
+    values: Vec<Lanes>,
+    choices: Vec<[Choice; LANES]>,
+    decided: [usize; LANES],
+    /// The first lane's outputs, for [`IntervalEval::eval`].
     results: Vec<Interval>,
-    decided: usize,
+    /// Whether `choices` hold an evaluation of the current program.
+    evaluated: bool,
     scratch: PruneScratch,
 }
 
@@ -626,25 +763,38 @@ impl IntervalEval {
     /// Sizes the buffers for a newly loaded program and writes its constants.
     fn loaded(&mut self) {
         let p = &self.program;
-        self.values.resize(p.values, Interval::UNKNOWN);
+        self.values.resize(p.values, Lanes::splat(Interval::UNKNOWN));
         for &(v, step) in &p.steps {
             if let Step::Const(c) = step {
-                self.values[v as usize] = Interval::point(c);
+                self.values[v as usize] = Lanes::splat(Interval::point(c));
             }
         }
-        self.choices.clear();
-        self.choices.resize(p.steps.len(), Choice::Both);
+        self.choices.resize(p.steps.len(), [Choice::Both; LANES]);
         self.results.resize(p.outputs.len(), Interval::UNKNOWN);
-        self.decided = 0;
+        self.evaluated = false;
     }
 
     /// Bounds every output over the box `vars` (missing coordinates and parameters are 0, as
-    /// in point evaluation), recording each step's choice.
+    /// in point evaluation), recording each step's choice as lane 0's.
     pub fn eval(&mut self, vars: &[Interval], params: &[f64]) -> &[Interval] {
+        self.eval_lanes(&[vars], params);
+        for (result, &v) in self.results.iter_mut().zip(&self.program.outputs) {
+            *result = self.values[v as usize].lane(0);
+        }
+        &self.results
+    }
+
+    /// Bounds every output over each of the boxes (at most [`LANES`]; box `i` is lane `i`,
+    /// and lanes past the last box repeat it), recording each step's choices.
+    pub fn eval_lanes(&mut self, boxes: &[&[Interval]], params: &[f64]) {
         let values = &mut self.values;
         let choices = &mut self.choices;
-        let mut decided = 0;
-        for (i, &(out, step)) in self.program.steps.iter().enumerate() {
+        let mut decided = [0; LANES];
+        let coordinate = |k: u32| {
+            let of = |i: usize| boxes.get(i.min(boxes.len().saturating_sub(1))).and_then(|b| b.get(k as usize)).copied();
+            Lanes::from_fn(|i| of(i).unwrap_or(Interval::constant(0.0)))
+        };
+        for (j, &(out, step)) in self.program.steps.iter().enumerate() {
             let out = out as usize;
             // Each arm stores its own result, which keeps it in registers.
             macro_rules! put {
@@ -656,50 +806,62 @@ impl IntervalEval {
             macro_rules! choose {
                 ($e:expr) => {{
                     let (v, c) = $e;
-                    choices[i] = c;
-                    decided += (c != Choice::Both) as usize;
+                    choices[j] = c;
+                    for (d, c) in decided.iter_mut().zip(c) {
+                        *d += (c != Choice::Both) as usize;
+                    }
                     values[out] = v;
                 }};
             }
             let at = |v: Value| values[v as usize];
             match step {
                 Step::Const(_) => {}
-                Step::Var(k) => put!(vars.get(k as usize).copied().unwrap_or(Interval::constant(0.0))),
-                Step::Param(k) => put!(Interval::point(params.get(k as usize).copied().unwrap_or(0.0))),
+                Step::Var(k) => put!(coordinate(k)),
+                Step::Param(k) => put!(Lanes::splat(Interval::point(params.get(k as usize).copied().unwrap_or(0.0)))),
                 Step::Neg(a) => put!(at(a).neg()),
                 Step::Square(a) => put!(at(a).square()),
                 Step::Sqrt(a) => put!(at(a).sqrt()),
                 Step::Add(a, b) => put!(at(a).add(at(b))),
                 Step::Sub(a, b) => put!(at(a).sub(at(b))),
-                Step::Mul(a, b) => put!(at(a).mul(at(b))),
+                Step::Mul(a, b) => put!(at(a).zip(at(b), Interval::mul)),
                 Step::Min(a, b) => choose!(at(a).min(at(b))),
                 Step::Max(a, b) => choose!(at(a).max(at(b))),
-                Step::Unary(op, a) => put!(at(a).unary(op)),
-                Step::Binary(op, a, b) => put!(at(a).binary(op, at(b))),
-                Step::Select(c, a, b) => choose!(Interval::select(at(c), at(a), at(b))),
+                Step::Unary(op, a) => put!(at(a).map(|v| v.unary(op))),
+                Step::Binary(op, a, b) => put!(at(a).zip(at(b), |x, y| x.binary(op, y))),
+                Step::Select(c, a, b) => {
+                    let (c, a, b) = (at(c), at(a), at(b));
+                    choose!(Lanes::choose(|i| Interval::select(c.lane(i), a.lane(i), b.lane(i))))
+                }
                 Step::Call(c) => {
                     for &v in self.program.calls[c as usize].outputs.iter().flatten() {
-                        values[v as usize] = Interval::UNKNOWN;
+                        values[v as usize] = Lanes::splat(Interval::UNKNOWN);
                     }
                 }
             }
         }
         self.decided = decided;
-        for (result, &v) in self.results.iter_mut().zip(&self.program.outputs) {
-            *result = values[v as usize];
+        self.evaluated = true;
+    }
+
+    /// Output `output` of lane `lane` in the last evaluation.
+    pub fn result(&self, lane: usize, output: usize) -> Interval {
+        self.values[self.program.outputs[output] as usize].lane(lane)
+    }
+
+    /// The choice of each step for lane `lane` in the last evaluation (`Both` for steps that
+    /// choose nothing).
+    pub fn choices(&self, lane: usize) -> impl Iterator<Item = Choice> + '_ {
+        self.choices.iter().take(if self.evaluated { self.len() } else { 0 }).map(move |c| c[lane])
+    }
+
+    /// How many steps the last evaluation decided for lane `lane` (so simplifying would
+    /// shorten the tape where this is not 0).
+    pub fn decided(&self, lane: usize) -> usize {
+        if self.evaluated {
+            self.decided[lane]
+        } else {
+            0
         }
-        &self.results
-    }
-
-    /// The choice of each step in the last evaluation (`Both` for steps that choose nothing).
-    pub fn choices(&self) -> &[Choice] {
-        &self.choices
-    }
-
-    /// How many steps the last evaluation decided (so simplifying would shorten the tape
-    /// where this is not 0).
-    pub fn decided(&self) -> usize {
-        self.decided
     }
 
     /// How many steps the evaluator runs.
@@ -711,11 +873,14 @@ impl IntervalEval {
         self.program.steps.is_empty()
     }
 
-    /// Loads into `simplified` this evaluator's program simplified by the last evaluation's
-    /// choices (reusing `simplified`'s buffers): over the last box it computes the same
-    /// outputs.
-    pub fn simplify_into(&self, simplified: &mut IntervalEval) {
-        self.program.prune(&self.choices, &mut simplified.program, &mut simplified.scratch);
+    /// Loads into `simplified` this evaluator's program simplified by lane `lane`'s choices in
+    /// the last evaluation (reusing `simplified`'s buffers): over that lane's box it computes
+    /// the same outputs.
+    pub fn simplify_into(&self, lane: usize, simplified: &mut IntervalEval) {
+        let choices = &self.choices;
+        let evaluated = self.evaluated;
+        let choice = |j: usize| if evaluated { choices[j][lane] } else { Choice::Both };
+        self.program.prune(choice, &mut simplified.program, &mut simplified.scratch);
         simplified.loaded();
     }
 

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use rayon::ThreadPool;
 
 use crate::batch::BatchEval;
-use crate::interval::{Interval, IntervalEval};
+use crate::interval::{Interval, IntervalEval, LANES};
 use crate::tape::Tape;
 
 /// Tile edges from the top level down; each divides the one before. Halving keeps every
@@ -92,10 +92,11 @@ struct Rect {
 /// the levels above split the image into them.
 const JOB_LEVEL: usize = 2;
 
-/// Part of the image: a tile found inside or outside, or a job for the threads.
+/// Part of the image: a tile found inside or outside, or a job for the threads: sibling tiles
+/// (the quarters of `area`) and the program simplified for `area`.
 enum Job {
     Fill(Rect, u8),
-    Tile { rect: Rect, level: usize, eval: IntervalEval },
+    Tiles { area: Rect, tiles: Group, level: usize, eval: IntervalEval },
 }
 
 /// The sign image of `tape`'s first output, by interval pruning, on `pool`'s threads; row-major
@@ -117,12 +118,12 @@ pub fn render(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Ve
     let tiles = Tiles { coords: &coords, inside };
     let pieces: Vec<(Rect, Vec<u8>)> = pool.install(|| {
         let jobs: Vec<Job> = tops
-            .par_iter()
+            .par_chunks(LANES)
             .map_init(
                 || root.clone(),
-                |root, &rect| {
+                |root, tops| {
                     let mut jobs = Vec::new();
-                    tiles.split(root, 0, rect, &mut jobs);
+                    tiles.split(root, 0, &Group::of(tops), &mut jobs);
                     jobs
                 },
             )
@@ -137,11 +138,11 @@ pub fn render(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Ve
                 },
                 |(evals, pixels), job| match job {
                     Job::Fill(rect, value) => (rect, vec![value; rect.w * rect.h]),
-                    Job::Tile { rect, level, eval } => {
+                    Job::Tiles { area, tiles: group, level, eval } => {
                         evals[0] = eval;
-                        let mut image = TileImage { origin: rect, pixels: vec![OUTSIDE; rect.w * rect.h] };
-                        tiles.render(pixels, evals, level, rect, &mut image);
-                        (rect, image.pixels)
+                        let mut image = TileImage { origin: area, pixels: vec![OUTSIDE; area.w * area.h] };
+                        tiles.render(pixels, evals, level, &group, &mut image);
+                        (area, image.pixels)
                     }
                 },
             )
@@ -189,6 +190,25 @@ impl TileImage {
     }
 }
 
+/// Up to [`LANES`] tiles evaluated together.
+#[derive(Clone, Copy, Debug)]
+struct Group {
+    rects: [Rect; LANES],
+    len: usize,
+}
+
+impl Group {
+    fn of(rects: &[Rect]) -> Group {
+        let mut group = Group { rects: [Rect { x: 0, y: 0, w: 0, h: 0 }; LANES], len: rects.len().min(LANES) };
+        group.rects[..group.len].copy_from_slice(&rects[..group.len]);
+        group
+    }
+
+    fn as_slice(&self) -> &[Rect] {
+        &self.rects[..self.len]
+    }
+}
+
 /// What every tile needs: the grid and which sign is inside.
 #[derive(Clone, Copy)]
 struct Tiles<'a> {
@@ -197,88 +217,93 @@ struct Tiles<'a> {
 }
 
 impl Tiles<'_> {
-    /// Bounds f over tile `r` with `eval`: whether it is all inside (`Some(INSIDE)`) or all
-    /// outside, else `None` with `eval`'s choices made over the tile.
-    fn decide(&self, eval: &mut IntervalEval, r: Rect) -> Option<u8> {
+    /// Bounds f over each tile of `group` with `eval` (a lane each): whether each is all
+    /// inside (`Some(INSIDE)`), all outside, or undecided, with `eval`'s choices made for it.
+    fn decide(&self, eval: &mut IntervalEval, group: &Group) -> [Option<u8>; LANES] {
+        if group.len == 0 {
+            return [None; LANES];
+        }
         let x = self.coords;
         // Rows go down from y = +1.
-        let area = [Interval::new(x[r.x], x[r.x + r.w - 1]), Interval::new(-x[r.y], -x[r.y + r.h - 1])];
-        let f = eval.eval(&area, &[])[0];
-        self.inside.decide(f).map(|inside| if inside { INSIDE } else { OUTSIDE })
+        let area = |r: &Rect| [Interval::new(x[r.x], x[r.x + r.w - 1]), Interval::new(-x[r.y], -x[r.y + r.h - 1])];
+        let boxes: [[Interval; 2]; LANES] = std::array::from_fn(|i| area(&group.rects[i.min(group.len - 1)]));
+        let views: [&[Interval]; LANES] = boxes.each_ref().map(|b| b.as_slice());
+        eval.eval_lanes(&views[..group.len], &[]);
+        std::array::from_fn(|lane| {
+            let inside = self.inside.decide(eval.result(lane, 0))?;
+            Some(if inside { INSIDE } else { OUTSIDE })
+        })
     }
 
-    /// The sub-tiles of `r`, of the next level's size (the pixels themselves below the last).
-    fn subtiles(r: Rect, level: usize) -> Option<impl Iterator<Item = Rect>> {
+    /// The quarters of `r`, of the next level's size; `None` below the last level.
+    fn subtiles(r: Rect, level: usize) -> Option<Group> {
         let size = *TILE_SIZES.get(level + 1)?;
-        let rows = (r.y..r.y + r.h).step_by(size);
-        Some(rows.flat_map(move |y| {
-            (r.x..r.x + r.w).step_by(size).map(move |x| Rect { x, y, w: size.min(r.x + r.w - x), h: size.min(r.y + r.h - y) })
-        }))
+        let mut group = Group { rects: [r; LANES], len: 0 };
+        for y in (r.y..r.y + r.h).step_by(size) {
+            for x in (r.x..r.x + r.w).step_by(size) {
+                group.rects[group.len] = Rect { x, y, w: size.min(r.x + r.w - x), h: size.min(r.y + r.h - y) };
+                group.len += 1;
+            }
+        }
+        Some(group)
     }
 
-    /// Splits tile `r` at `level` (above [`JOB_LEVEL`]) into decided tiles and jobs.
-    fn split(&self, eval: &mut IntervalEval, level: usize, r: Rect, jobs: &mut Vec<Job>) {
-        if let Some(value) = self.decide(eval, r) {
-            jobs.push(Job::Fill(r, value));
-            return;
-        }
-        let mut simplified = IntervalEval::default();
-        eval.simplify_into(&mut simplified);
-        let Some(subtiles) = Tiles::subtiles(r, level) else {
-            jobs.push(Job::Tile { rect: r, level, eval: simplified });
-            return;
-        };
-        for sub in subtiles {
-            if level + 1 >= JOB_LEVEL {
-                jobs.push(Job::Tile { rect: sub, level: level + 1, eval: simplified.clone() });
-            } else {
-                self.split(&mut simplified, level + 1, sub, jobs);
+    /// Splits the tiles of `group` at `level` (above [`JOB_LEVEL`]) into decided tiles and
+    /// jobs.
+    fn split(&self, eval: &mut IntervalEval, level: usize, group: &Group, jobs: &mut Vec<Job>) {
+        let outcomes = self.decide(eval, group);
+        for (lane, &r) in group.as_slice().iter().enumerate() {
+            if let Some(value) = outcomes[lane] {
+                jobs.push(Job::Fill(r, value));
+                continue;
+            }
+            let mut simplified = IntervalEval::default();
+            eval.simplify_into(lane, &mut simplified);
+            match Tiles::subtiles(r, level) {
+                Some(subtiles) if level + 1 < JOB_LEVEL => self.split(&mut simplified, level + 1, &subtiles, jobs),
+                Some(subtiles) => jobs.push(Job::Tiles { area: r, tiles: subtiles, level: level + 1, eval: simplified }),
+                None => jobs.push(Job::Tiles { area: r, tiles: Group::of(&[r]), level, eval: simplified }),
             }
         }
     }
 
-    /// Renders tile `r` at `level` with `evals[0]`, whose program is the tape simplified for
-    /// the enclosing tile; `evals[1..]` are free for the programs simplified below.
-    fn render(&self, pixels: &mut Pixels, evals: &mut [IntervalEval], level: usize, r: Rect, image: &mut TileImage) {
-        let simplified = {
-            let (eval, deeper) = evals.split_first_mut().expect("an evaluator per level");
-            if let Some(value) = self.decide(eval, r) {
+    /// Renders the tiles of `group` at `level` with `evals[0]`, whose program is the tape
+    /// simplified for their parent; `evals[1..]` are free for the programs simplified below.
+    fn render(&self, pixels: &mut Pixels, evals: &mut [IntervalEval], level: usize, group: &Group, image: &mut TileImage) {
+        let (eval, deeper) = evals.split_first_mut().expect("an evaluator per level");
+        let outcomes = self.decide(eval, group);
+        for (lane, &r) in group.as_slice().iter().enumerate() {
+            if let Some(value) = outcomes[lane] {
                 image.fill(r, value);
-                return;
+                continue;
             }
-            let decided = eval.decided() > 0;
-            if decided {
-                eval.simplify_into(&mut deeper[0]);
-            }
-            decided
-        };
-        // What is below runs the simplified program, or this one where nothing was decided.
-        let evals = if simplified { &mut evals[1..] } else { evals };
-        match Tiles::subtiles(r, level) {
-            Some(subtiles) if level < BATCH_LEVEL => subtiles.for_each(|sub| self.render(pixels, evals, level + 1, sub, image)),
-            Some(subtiles) => {
-                for sub in subtiles {
-                    self.cull(pixels, &mut evals[0], level + 1, sub, image);
+            // Below runs the program simplified for this tile (the lanes after it still need
+            // this evaluator's choices).
+            eval.simplify_into(lane, &mut deeper[0]);
+            match Tiles::subtiles(r, level) {
+                Some(subtiles) if level < BATCH_LEVEL => self.render(pixels, deeper, level + 1, &subtiles, image),
+                Some(subtiles) => {
+                    self.cull(pixels, &mut deeper[0], level + 1, &subtiles, image);
+                    pixels.evaluate(self, &deeper[0].tape(), image);
                 }
-                pixels.evaluate(self, &evals[0].tape(), image);
-            }
-            None => {
-                pixels.add(self, r);
-                pixels.evaluate(self, &evals[0].tape(), image);
+                None => {
+                    pixels.add(self, r);
+                    pixels.evaluate(self, &deeper[0].tape(), image);
+                }
             }
         }
     }
 
-    /// Fills the parts of tile `r` that `eval` decides and queues the pixels of the smallest
-    /// tiles it leaves undecided.
-    fn cull(&self, pixels: &mut Pixels, eval: &mut IntervalEval, level: usize, r: Rect, image: &mut TileImage) {
-        if let Some(value) = self.decide(eval, r) {
-            image.fill(r, value);
-            return;
-        }
-        match Tiles::subtiles(r, level) {
-            Some(subtiles) => subtiles.for_each(|sub| self.cull(pixels, eval, level + 1, sub, image)),
-            None => pixels.add(self, r),
+    /// Fills the parts of the tiles of `group` that `eval` decides and queues the pixels of
+    /// the smallest tiles it leaves undecided.
+    fn cull(&self, pixels: &mut Pixels, eval: &mut IntervalEval, level: usize, group: &Group, image: &mut TileImage) {
+        let outcomes = self.decide(eval, group);
+        for (lane, &r) in group.as_slice().iter().enumerate() {
+            match (outcomes[lane], Tiles::subtiles(r, level)) {
+                (Some(value), _) => image.fill(r, value),
+                (None, Some(subtiles)) => self.cull(pixels, eval, level + 1, &subtiles, image),
+                (None, None) => pixels.add(self, r),
+            }
         }
     }
 }

@@ -12,12 +12,12 @@ use crate::ir::{BinaryOp, UnaryOp};
 use crate::tape::{ArgLayout, Instr, Op, Reg, Tape};
 use hyperfun::library::Function;
 
-/// The tape `eval`'s last evaluation leaves over its box: the same outputs everywhere in the
+/// The tape `eval`'s last evaluation (lane 0 of it) leaves over its box: the same outputs everywhere in the
 /// box, with every decided choice replaced by its operand and what no output needs removed.
 /// It reads the same `vars` and `params` as the original.
 pub fn simplify(eval: &IntervalEval) -> Tape {
     let mut simplified = IntervalEval::default();
-    eval.simplify_into(&mut simplified);
+    eval.simplify_into(0, &mut simplified);
     simplified.tape()
 }
 
@@ -236,10 +236,9 @@ impl Program {
         p
     }
 
-    /// Writes into `out` the steps the outputs need where `choices` (one per step; missing
-    /// ones are `Both`) hold.
-    pub(crate) fn prune(&self, choices: &[Choice], out: &mut Program, scratch: &mut PruneScratch) {
-        let choice = |j: usize| choices.get(j).copied().unwrap_or(Choice::Both);
+    /// Writes into `out` the steps the outputs need where the choices hold (`choice(j)` is
+    /// step `j`'s).
+    pub(crate) fn prune(&self, choice: impl Fn(usize) -> Choice, out: &mut Program, scratch: &mut PruneScratch) {
         scratch.epoch = scratch.epoch.wrapping_add(1);
         if scratch.epoch == 0 {
             scratch.live.fill(0);
@@ -382,7 +381,7 @@ impl Program {
 mod tests {
     use super::*;
     use crate::interval::tests::{load_vm, points_in_box, random_box, random_dag, Rng};
-    use crate::interval::Interval;
+    use crate::interval::{Interval, LANES};
     use crate::ir::{Call, CallArg, Context, NodeId};
 
     /// Runs a tape in f64 the plain way.
@@ -416,46 +415,57 @@ mod tests {
         a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x == y || (x.is_nan() && y.is_nan()))
     }
 
-    /// Simplifies over random boxes (of edge `width`, or any) and compares the tapes at points
-    /// inside, and a simplification of the simplified program too; returns the mean ratio of
-    /// simplified to original length.
-    fn assert_same_in_boxes(tape: &Tape, dims: usize, rng: &mut Rng, boxes: usize, width: Option<f64>) -> f64 {
+    /// Simplifies over random boxes (of edge `width`, or any; four at a time, one a lane) and
+    /// compares the tapes at points inside, and a simplification of the simplified program
+    /// too; returns the mean ratio of simplified to original length.
+    fn assert_same_in_boxes(tape: &Tape, dims: usize, rng: &mut Rng, rounds: usize, width: Option<f64>) -> f64 {
         let mut eval = IntervalEval::new(tape);
+        let mut single = IntervalEval::new(tape);
         let (mut simplified, mut twice) = (IntervalEval::default(), IntervalEval::default());
         assert!(same(&run(&eval.tape(), &vec![0.5; dims]), &run(tape, &vec![0.5; dims])), "the program's own tape differs");
         let mut ratio = 0.0;
-        for _ in 0..boxes {
-            let area: Vec<Interval> = match width {
-                Some(w) => (0..dims)
-                    .map(|_| {
-                        let c = rng.range(-1.0, 1.0);
-                        Interval::new((c - w / 2.0) as f32, (c + w / 2.0) as f32)
-                    })
-                    .collect(),
-                None => random_box(rng, dims),
-            };
-            eval.eval(&area, &[]);
-            eval.simplify_into(&mut simplified);
-            assert_eq!(simplified.len() < eval.len(), eval.decided() > 0, "{area:?}");
-            // Evaluating the simplified program on a smaller box and simplifying again.
-            let inner: Vec<Interval> = area.iter().map(|v| Interval::new(v.lo, v.lo + (v.hi - v.lo) / 2.0)).collect();
-            simplified.eval(&inner, &[]);
-            simplified.simplify_into(&mut twice);
-            let short = simplify(&eval);
-            assert!(short.len() <= tape.len());
-            assert!(short.num_regs <= tape.num_regs, "{} registers became {}", tape.num_regs, short.num_regs);
-            ratio += short.len() as f64 / tape.len().max(1) as f64;
-            for p in points_in_box(rng, &area, 10) {
-                let (want, got) = (run(tape, &p), run(&short, &p));
-                assert!(same(&want, &got), "at {p:?} in {area:?}: {want:?} became {got:?}");
-            }
-            let shorter = twice.tape();
-            for p in points_in_box(rng, &inner, 10) {
-                let (want, got) = (run(tape, &p), run(&shorter, &p));
-                assert!(same(&want, &got), "at {p:?} in {inner:?}: {want:?} became {got:?}");
+        for _ in 0..rounds {
+            let boxes: Vec<Vec<Interval>> = (0..LANES)
+                .map(|_| match width {
+                    Some(w) => (0..dims)
+                        .map(|_| {
+                            let c = rng.range(-1.0, 1.0);
+                            Interval::new((c - w / 2.0) as f32, (c + w / 2.0) as f32)
+                        })
+                        .collect(),
+                    None => random_box(rng, dims),
+                })
+                .collect();
+            let views: Vec<&[Interval]> = boxes.iter().map(Vec::as_slice).collect();
+            eval.eval_lanes(&views, &[]);
+            for (lane, area) in boxes.iter().enumerate() {
+                // A lane is the box evaluated alone.
+                let alone = single.eval(area, &[]).to_vec();
+                let lanes: Vec<Interval> = (0..alone.len()).map(|k| eval.result(lane, k)).collect();
+                assert_eq!(lanes, alone, "lane {lane} of {boxes:?}");
+                assert!(eval.choices(lane).eq(single.choices(0)), "lane {lane}'s choices");
+                eval.simplify_into(lane, &mut simplified);
+                assert_eq!(simplified.len() < eval.len(), eval.decided(lane) > 0, "{area:?}");
+                // Evaluating the simplified program on a smaller box and simplifying again.
+                let inner: Vec<Interval> = area.iter().map(|v| Interval::new(v.lo, v.lo + (v.hi - v.lo) / 2.0)).collect();
+                simplified.eval(&inner, &[]);
+                simplified.simplify_into(0, &mut twice);
+                let short = simplify(&single);
+                assert!(short.len() <= tape.len());
+                assert!(short.num_regs <= tape.num_regs, "{} registers became {}", tape.num_regs, short.num_regs);
+                ratio += short.len() as f64 / tape.len().max(1) as f64;
+                for p in points_in_box(rng, area, 10) {
+                    let (want, got) = (run(tape, &p), run(&short, &p));
+                    assert!(same(&want, &got), "at {p:?} in {area:?}: {want:?} became {got:?}");
+                }
+                let shorter = twice.tape();
+                for p in points_in_box(rng, &inner, 10) {
+                    let (want, got) = (run(tape, &p), run(&shorter, &p));
+                    assert!(same(&want, &got), "at {p:?} in {inner:?}: {want:?} became {got:?}");
+                }
             }
         }
-        ratio / boxes as f64
+        ratio / (rounds * LANES) as f64
     }
 
     #[test]
@@ -467,7 +477,7 @@ mod tests {
             let x = ctx.var(0);
             let other = ctx.binary(BinaryOp::Min, root, x);
             let tape = Tape::new(&ctx, &[root, other, root]);
-            assert_same_in_boxes(&tape, 3, &mut rng, 20, None);
+            assert_same_in_boxes(&tape, 3, &mut rng, 5, None);
         }
     }
 
@@ -478,8 +488,8 @@ mod tests {
             let Some(m) = load_vm(name) else { continue };
             let tape = Tape::new(&m.ctx, &[m.root]);
             let dims = if m.is_3d { 3 } else { 2 };
-            assert_same_in_boxes(&tape, dims, &mut rng, 20, None);
-            let ratio = assert_same_in_boxes(&tape, dims, &mut rng, 20, Some(1.0 / 64.0));
+            assert_same_in_boxes(&tape, dims, &mut rng, 5, None);
+            let ratio = assert_same_in_boxes(&tape, dims, &mut rng, 5, Some(1.0 / 64.0));
             if name == "prospero.vm" {
                 assert!(ratio < 0.1, "prospero's tape only shrank to {ratio} of its length");
             }
@@ -505,7 +515,7 @@ mod tests {
         let tape = Tape::new(&ctx, &[m, sum]);
         let mut eval = IntervalEval::new(&tape);
         eval.eval(&[Interval::new(0.0, 1.0), Interval::new(-1.0, 1.0), Interval::new(0.0, 0.0)], &[]);
-        assert_eq!(eval.decided(), 1);
+        assert_eq!(eval.decided(0), 1);
         let short = simplify(&eval);
         assert_eq!(short.len(), tape.len() - 1);
         // hfShift3D moves the point by -1 on each axis.

@@ -66,7 +66,7 @@ fn root_costs(tape: &Tape, size: usize) -> (f64, f64) {
             eval.eval(&area, &[]);
             interval += start.elapsed().as_secs_f64();
             let start = Instant::now();
-            eval.simplify_into(&mut simplified);
+            eval.simplify_into(0, &mut simplified);
             simplify += start.elapsed().as_secs_f64();
             tiles += 1;
         }
