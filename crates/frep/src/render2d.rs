@@ -19,7 +19,7 @@ use crate::tape::Tape;
 
 /// Tile edges from the top level down; each divides the one before. Halving keeps every
 /// level's intervals tight for the tape its parent simplified.
-const TILE_SIZES: [usize; 7] = [256, 128, 64, 32, 16, 8, 4];
+const TILE_SIZES: [usize; 5] = [256, 128, 64, 32, 16];
 
 /// The level whose undecided tiles are finished with one batch evaluation: below it, tiles
 /// are only culled by intervals of its program, and the pixels left are evaluated together
