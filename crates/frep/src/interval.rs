@@ -756,19 +756,19 @@ pub struct IntervalEval {
 impl IntervalEval {
     pub fn new(tape: &Tape) -> IntervalEval {
         let mut eval = IntervalEval { program: Program::from_tape(tape), ..IntervalEval::default() };
+        eval.values.resize(eval.program.values, Lanes::default());
+        for (j, &step) in eval.program.steps.iter().enumerate() {
+            if let Step::Const(c) = step {
+                eval.values[j] = Lanes::splat(Interval::point(c));
+            }
+        }
         eval.loaded();
         eval
     }
 
-    /// Sizes the buffers for a newly loaded program and writes its constants.
+    /// Sizes the buffers for a newly loaded program, whose constants are written.
     fn loaded(&mut self) {
         let p = &self.program;
-        self.values.resize(p.values, Lanes::splat(Interval::UNKNOWN));
-        for &(v, step) in &p.steps {
-            if let Step::Const(c) = step {
-                self.values[v as usize] = Lanes::splat(Interval::point(c));
-            }
-        }
         self.choices.resize(p.steps.len(), [Choice::Both; LANES]);
         self.results.resize(p.outputs.len(), Interval::UNKNOWN);
         self.evaluated = false;
@@ -794,8 +794,8 @@ impl IntervalEval {
             let of = |i: usize| boxes.get(i.min(boxes.len().saturating_sub(1))).and_then(|b| b.get(k as usize)).copied();
             Lanes::from_fn(|i| of(i).unwrap_or(Interval::constant(0.0)))
         };
-        for (j, &(out, step)) in self.program.steps.iter().enumerate() {
-            let out = out as usize;
+        for (j, &step) in self.program.steps.iter().enumerate() {
+            let out = j;
             // Each arm stores its own result, which keeps it in registers.
             macro_rules! put {
                 ($v:expr) => {{
@@ -880,7 +880,11 @@ impl IntervalEval {
         let choices = &self.choices;
         let evaluated = self.evaluated;
         let choice = |j: usize| if evaluated { choices[j][lane] } else { Choice::Both };
-        self.program.prune(choice, &mut simplified.program, &mut simplified.scratch);
+        // The simplified program has no more values than this one.
+        let values = &mut simplified.values;
+        values.resize(self.program.values.max(values.len()), Lanes::default());
+        let constant = |v: Value, c: f64| values[v as usize] = Lanes::splat(Interval::point(c));
+        self.program.prune(choice, &mut simplified.program, &mut simplified.scratch, constant);
         simplified.loaded();
     }
 

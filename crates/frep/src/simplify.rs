@@ -119,17 +119,22 @@ pub(crate) struct ProgramCall {
     pub(crate) outputs: Vec<Option<Value>>,
 }
 
-/// A tape in SSA form: each step writes a value of its own (a call writes those its
-/// [`ProgramCall`] lists), so values number `0..values`.
+/// A tape in SSA form: step `j` writes value `j`, and the outputs of library calls are the
+/// values after the steps (a call step's own value is unused), so values number
+/// `0..values`.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Program {
-    pub(crate) steps: Vec<(Value, Step)>,
+    pub(crate) steps: Vec<Step>,
     pub(crate) calls: Vec<ProgramCall>,
     pub(crate) outputs: Vec<Value>,
     pub(crate) values: usize,
     vars: usize,
     params: usize,
 }
+
+/// While a program is read from a tape, call output `k` is `CALL_OUTPUT | k`, renumbered to
+/// follow the steps once they are all known.
+const CALL_OUTPUT: Value = 1 << 31;
 
 /// `op` with each register operand `r` replaced by `rename(r)`, in operand order.
 fn rename_operands(op: &Op, mut rename: impl FnMut(Reg) -> Reg) -> Op {
@@ -180,11 +185,6 @@ pub(crate) struct PruneScratch {
 const NO_REG: Reg = Reg::MAX;
 
 impl Program {
-    fn new_value(&mut self) -> Value {
-        self.values += 1;
-        self.values as Value - 1
-    }
-
     /// Renames the registers of `tape` into values. A register read before anything writes
     /// it (only in a malformed tape) reads NaN, and a call naming no call of the tape writes
     /// nothing.
@@ -195,9 +195,8 @@ impl Program {
         let mut read = |p: &mut Program, current: &[Option<Value>], r: Reg| match current.get(r as usize).copied().flatten() {
             Some(v) => v,
             None => *undefined.get_or_insert_with(|| {
-                let v = p.new_value();
-                p.steps.push((v, Step::Const(f64::NAN)));
-                v
+                p.steps.push(Step::Const(f64::NAN));
+                p.steps.len() as Value - 1
             }),
         };
         let set = |current: &mut Vec<Option<Value>>, r: Reg, v: Value| {
@@ -207,6 +206,7 @@ impl Program {
             }
             current[r] = Some(v);
         };
+        let mut call_outputs = 0;
         for instr in &tape.instrs {
             if let Op::Call(c) = instr.op {
                 let Some(call) = tape.calls.get(c as usize) else { continue };
@@ -216,29 +216,47 @@ impl Program {
                     .iter()
                     .map(|r| {
                         r.map(|r| {
-                            let v = p.new_value();
+                            let v = CALL_OUTPUT | call_outputs;
+                            call_outputs += 1;
                             set(&mut current, r, v);
                             v
                         })
                     })
                     .collect();
                 p.calls.push(ProgramCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
-                // A call step's own value slot is unused.
-                p.steps.push((0, Step::Call(p.calls.len() as u32 - 1)));
+                p.steps.push(Step::Call(p.calls.len() as u32 - 1));
                 continue;
             }
             let step = Step::from_op(&rename_operands(&instr.op, |r| read(&mut p, &current, r)));
-            let v = p.new_value();
-            p.steps.push((v, step));
-            set(&mut current, instr.out, v);
+            p.steps.push(step);
+            set(&mut current, instr.out, p.steps.len() as Value - 1);
         }
         p.outputs = tape.outputs.iter().map(|&r| read(&mut p, &current, r)).collect();
+        let n = p.steps.len() as Value;
+        p.values = (n + call_outputs) as usize;
+        if call_outputs > 0 {
+            let number = |v: Value| if v & CALL_OUTPUT != 0 { n + (v & !CALL_OUTPUT) } else { v };
+            for step in &mut p.steps {
+                *step = step.renamed(number);
+            }
+            for call in &mut p.calls {
+                call.inputs.iter_mut().for_each(|v| *v = number(*v));
+                call.outputs.iter_mut().flatten().for_each(|v| *v = number(*v));
+            }
+            p.outputs.iter_mut().for_each(|v| *v = number(*v));
+        }
         p
     }
 
     /// Writes into `out` the steps the outputs need where the choices hold (`choice(j)` is
-    /// step `j`'s).
-    pub(crate) fn prune(&self, choice: impl Fn(usize) -> Choice, out: &mut Program, scratch: &mut PruneScratch) {
+    /// step `j`'s), telling `constant` each constant it keeps (its new value and number).
+    pub(crate) fn prune(
+        &self,
+        choice: impl Fn(usize) -> Choice,
+        out: &mut Program,
+        scratch: &mut PruneScratch,
+        mut constant: impl FnMut(Value, f64),
+    ) {
         scratch.epoch = scratch.epoch.wrapping_add(1);
         if scratch.epoch == 0 {
             scratch.live.fill(0);
@@ -253,7 +271,7 @@ impl Program {
         }
         // Backwards: a live step makes what it reads live; a decided one only its choice.
         let mut kept = 0;
-        for (j, &(v, step)) in self.steps.iter().enumerate().rev() {
+        for (j, &step) in self.steps.iter().enumerate().rev() {
             macro_rules! mark {
                 ($($operand:expr),*) => {{
                     $(live[$operand as usize] = epoch;)*
@@ -268,32 +286,30 @@ impl Program {
                     }
                     continue;
                 }
-                _ if live[v as usize] != epoch => continue,
+                _ if live[j] != epoch => continue,
                 Step::Const(_) | Step::Var(_) | Step::Param(_) => {}
                 Step::Neg(a) | Step::Square(a) | Step::Sqrt(a) | Step::Unary(_, a) => mark!(a),
-                Step::Min(a, b) | Step::Max(a, b) => match choice(j) {
-                    Choice::Left => mark!(a),
-                    Choice::Right => mark!(b),
-                    Choice::Both => mark!(a, b),
-                },
-                Step::Select(c, a, b) => match choice(j) {
-                    Choice::Left => mark!(a),
-                    Choice::Right => mark!(b),
-                    Choice::Both => mark!(c, a, b),
-                },
+                Step::Min(a, b) | Step::Max(a, b) | Step::Select(_, a, b) if choice(j) != Choice::Both => {
+                    // Replaced by its choice: no step of its own.
+                    mark!(if choice(j) == Choice::Left { a } else { b });
+                    continue;
+                }
+                Step::Min(a, b) | Step::Max(a, b) => mark!(a, b),
+                Step::Select(c, a, b) => mark!(c, a, b),
                 Step::Add(a, b) | Step::Sub(a, b) | Step::Mul(a, b) | Step::Binary(_, a, b) => mark!(a, b),
             }
             kept += 1;
         }
-        // Forwards: number the kept values densely; a decided step is its choice's value.
+        // Forwards: number the kept steps densely (calls' outputs after them); a decided
+        // step is its choice's value.
         out.steps.clear();
         out.steps.reserve(kept);
         out.calls.clear();
-        out.values = 0;
         out.vars = self.vars;
         out.params = self.params;
+        let mut next_output = kept as Value;
         let renamed = &mut scratch.renamed;
-        for (j, &(v, step)) in self.steps.iter().enumerate() {
+        for (j, &step) in self.steps.iter().enumerate() {
             let step = match step {
                 Step::Call(c) => {
                     let call = &self.calls[c as usize];
@@ -306,27 +322,30 @@ impl Program {
                         .iter()
                         .map(|o| {
                             o.filter(|&o| live[o as usize] == epoch).map(|o| {
-                                renamed[o as usize] = out.new_value();
-                                renamed[o as usize]
+                                renamed[o as usize] = next_output;
+                                next_output += 1;
+                                next_output - 1
                             })
                         })
                         .collect();
                     out.calls.push(ProgramCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
-                    out.steps.push((0, Step::Call(out.calls.len() as u32 - 1)));
+                    Step::Call(out.calls.len() as u32 - 1)
+                }
+                _ if live[j] != epoch => continue,
+                Step::Min(a, b) | Step::Max(a, b) | Step::Select(_, a, b) if choice(j) != Choice::Both => {
+                    renamed[j] = renamed[if choice(j) == Choice::Left { a } else { b } as usize];
                     continue;
                 }
-                _ if live[v as usize] != epoch => continue,
-                Step::Min(a, b) | Step::Max(a, b) | Step::Select(_, a, b) if choice(j) != Choice::Both => {
-                    let operand = if choice(j) == Choice::Left { a } else { b };
-                    renamed[v as usize] = renamed[operand as usize];
-                    continue;
+                Step::Const(c) => {
+                    constant(out.steps.len() as Value, c);
+                    step
                 }
                 _ => step.renamed(|u| renamed[u as usize]),
             };
-            let new = out.new_value();
-            out.steps.push((new, step));
-            renamed[v as usize] = new;
+            renamed[j] = out.steps.len() as Value;
+            out.steps.push(step);
         }
+        out.values = next_output as usize;
         out.outputs.clear();
         out.outputs.extend(self.outputs.iter().map(|&v| renamed[v as usize]));
     }
@@ -341,7 +360,7 @@ impl Program {
         // Built backwards, then reversed.
         let mut instrs: Vec<Instr> = Vec::new();
         let mut calls = Vec::new();
-        for &(v, step) in self.steps.iter().rev() {
+        for (v, &step) in self.steps.iter().enumerate().rev() {
             if let Step::Call(c) = step {
                 let call = &self.calls[c as usize];
                 let outputs: Vec<Option<Reg>> =
@@ -355,7 +374,7 @@ impl Program {
                 instrs.push(Instr { out, op: Op::Call(calls.len() as u32 - 1) });
                 continue;
             }
-            let out = regs.reg_of[v as usize];
+            let out = regs.reg_of[v];
             if out == NO_REG {
                 continue;
             }
