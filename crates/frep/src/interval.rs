@@ -877,15 +877,28 @@ impl IntervalEval {
     /// the last evaluation (reusing `simplified`'s buffers): over that lane's box it computes
     /// the same outputs.
     pub fn simplify_into(&self, lane: usize, simplified: &mut IntervalEval) {
-        let choices = &self.choices;
-        let evaluated = self.evaluated;
-        let choice = |j: usize| if evaluated { choices[j][lane] } else { Choice::Both };
-        // The simplified program has no more values than this one.
-        let values = &mut simplified.values;
-        values.resize(self.program.values.max(values.len()), Lanes::default());
-        let constant = |v: Value, c: f64| values[v as usize] = Lanes::splat(Interval::point(c));
-        self.program.prune(choice, &mut simplified.program, &mut simplified.scratch, constant);
-        simplified.loaded();
+        self.simplify_lanes(&mut [(lane, simplified)]);
+    }
+
+    /// [`IntervalEval::simplify_into`] for several lanes at once (`(lane, simplified)` each),
+    /// in one pass over the program.
+    pub fn simplify_lanes(&self, targets: &mut [(usize, &mut IntervalEval)]) {
+        let Some((_, first)) = targets.first_mut() else { return };
+        let mut scratch = std::mem::take(&mut first.scratch);
+        let (choices, evaluated) = (&self.choices, self.evaluated);
+        let choice = |j: usize| if evaluated { choices[j] } else { [Choice::Both; LANES] };
+        let (mut outs, mut values): (Vec<(usize, &mut Program)>, Vec<&mut Vec<Lanes>>) =
+            targets.iter_mut().map(|(lane, eval)| ((*lane, &mut eval.program), &mut eval.values)).unzip();
+        // A simplified program has no more values than this one.
+        for v in values.iter_mut() {
+            v.resize(self.program.values.max(v.len()), Lanes::default());
+        }
+        let constant = |k: usize, v: Value, c: f64| values[k][v as usize] = Lanes::splat(Interval::point(c));
+        self.program.prune(choice, &mut outs, &mut scratch, constant);
+        for (_, eval) in targets.iter_mut() {
+            eval.loaded();
+        }
+        targets[0].1.scratch = scratch;
     }
 
     /// The evaluator's program as a register tape.

@@ -132,16 +132,15 @@ pub fn render(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Ve
         jobs.into_par_iter()
             .map_init(
                 || {
-                    // An evaluator per level, for the job's program and those simplified from it.
-                    let evals: Vec<IntervalEval> = (0..=TILE_SIZES.len()).map(|_| IntervalEval::default()).collect();
-                    (evals, Pixels::default())
+                    // Evaluators for the programs simplified below a job's, a lane each per level.
+                    let below: Vec<[IntervalEval; LANES]> = (0..TILE_SIZES.len()).map(|_| Default::default()).collect();
+                    (below, Pixels::default())
                 },
-                |(evals, pixels), job| match job {
+                |(below, pixels), job| match job {
                     Job::Fill(rect, value) => (rect, vec![value; rect.w * rect.h]),
-                    Job::Tiles { area, tiles: group, level, eval } => {
-                        evals[0] = eval;
+                    Job::Tiles { area, tiles: group, level, mut eval } => {
                         let mut image = TileImage { origin: area, pixels: vec![OUTSIDE; area.w * area.h] };
-                        tiles.render(pixels, evals, level, &group, &mut image);
+                        tiles.render(pixels, &mut eval, below, level, &group, &mut image);
                         (area, image.pixels)
                     }
                 },
@@ -252,13 +251,14 @@ impl Tiles<'_> {
     /// jobs.
     fn split(&self, eval: &mut IntervalEval, level: usize, group: &Group, jobs: &mut Vec<Job>) {
         let outcomes = self.decide(eval, group);
-        for (lane, &r) in group.as_slice().iter().enumerate() {
+        let mut simplified: [IntervalEval; LANES] = Default::default();
+        simplify_undecided(eval, &outcomes, group, &mut simplified);
+        for ((lane, &r), simplified) in group.as_slice().iter().enumerate().zip(simplified) {
             if let Some(value) = outcomes[lane] {
                 jobs.push(Job::Fill(r, value));
                 continue;
             }
-            let mut simplified = IntervalEval::default();
-            eval.simplify_into(lane, &mut simplified);
+            let mut simplified = simplified;
             match Tiles::subtiles(r, level) {
                 Some(subtiles) if level + 1 < JOB_LEVEL => self.split(&mut simplified, level + 1, &subtiles, jobs),
                 Some(subtiles) => jobs.push(Job::Tiles { area: r, tiles: subtiles, level: level + 1, eval: simplified }),
@@ -267,28 +267,36 @@ impl Tiles<'_> {
         }
     }
 
-    /// Renders the tiles of `group` at `level` with `evals[0]`, whose program is the tape
-    /// simplified for their parent; `evals[1..]` are free for the programs simplified below.
-    fn render(&self, pixels: &mut Pixels, evals: &mut [IntervalEval], level: usize, group: &Group, image: &mut TileImage) {
-        let (eval, deeper) = evals.split_first_mut().expect("an evaluator per level");
+    /// Renders the tiles of `group` at `level` with `eval`, whose program is the tape
+    /// simplified for their parent; `below` holds evaluators for the programs simplified for
+    /// each tile and the levels under them.
+    fn render(
+        &self,
+        pixels: &mut Pixels,
+        eval: &mut IntervalEval,
+        below: &mut [[IntervalEval; LANES]],
+        level: usize,
+        group: &Group,
+        image: &mut TileImage,
+    ) {
         let outcomes = self.decide(eval, group);
+        let (simplified, below) = below.split_first_mut().expect("evaluators for every level");
+        simplify_undecided(eval, &outcomes, group, simplified);
         for (lane, &r) in group.as_slice().iter().enumerate() {
             if let Some(value) = outcomes[lane] {
                 image.fill(r, value);
                 continue;
             }
-            // Below runs the program simplified for this tile (the lanes after it still need
-            // this evaluator's choices).
-            eval.simplify_into(lane, &mut deeper[0]);
+            let simplified = &mut simplified[lane];
             match Tiles::subtiles(r, level) {
-                Some(subtiles) if level < BATCH_LEVEL => self.render(pixels, deeper, level + 1, &subtiles, image),
+                Some(subtiles) if level < BATCH_LEVEL => self.render(pixels, simplified, below, level + 1, &subtiles, image),
                 Some(subtiles) => {
-                    self.cull(pixels, &mut deeper[0], level + 1, &subtiles, image);
-                    pixels.evaluate(self, &deeper[0].tape(), image);
+                    self.cull(pixels, simplified, level + 1, &subtiles, image);
+                    pixels.evaluate(self, &simplified.tape(), image);
                 }
                 None => {
                     pixels.add(self, r);
-                    pixels.evaluate(self, &deeper[0].tape(), image);
+                    pixels.evaluate(self, &simplified.tape(), image);
                 }
             }
         }
@@ -306,6 +314,14 @@ impl Tiles<'_> {
             }
         }
     }
+}
+
+/// Loads into `simplified[lane]` the program of `eval` simplified for each undecided tile of
+/// `group` (all in one pass).
+fn simplify_undecided(eval: &IntervalEval, outcomes: &[Option<u8>; LANES], group: &Group, simplified: &mut [IntervalEval; LANES]) {
+    let mut targets: Vec<(usize, &mut IntervalEval)> =
+        simplified.iter_mut().enumerate().take(group.len).filter(|(lane, _)| outcomes[*lane].is_none()).collect();
+    eval.simplify_lanes(&mut targets);
 }
 
 /// Batch evaluation of the pixels of undecided tiles: the tiles queued, their coordinates, and

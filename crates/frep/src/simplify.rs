@@ -7,7 +7,7 @@
 //! (each value from its last read back to its definition) and gives a [`Tape`] for the other
 //! evaluators. [`simplify`] is the two together.
 
-use crate::interval::{Choice, IntervalEval};
+use crate::interval::{Choice, IntervalEval, LANES};
 use crate::ir::{BinaryOp, UnaryOp};
 use crate::tape::{ArgLayout, Instr, Op, Reg, Tape};
 use hyperfun::library::Function;
@@ -173,13 +173,26 @@ impl Registers {
     }
 }
 
-/// Work space of [`Program::prune`], kept between calls: a value is live where its entry
-/// equals the current epoch, so nothing needs clearing.
+/// Work space of [`Program::prune`], kept between calls: for each value, the lanes whose
+/// outputs need it (a bit each) and its number in each lane's program.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct PruneScratch {
-    live: Vec<u32>,
-    epoch: u32,
-    renamed: Vec<Value>,
+    live: Vec<u8>,
+    renamed: Vec<[Value; LANES]>,
+}
+
+/// The lanes (bits) whose choice is `Left`, and those whose choice is `Right`.
+fn sides(choices: [Choice; LANES]) -> (u8, u8) {
+    choices.iter().enumerate().fold((0, 0), |(left, right), (i, c)| match c {
+        Choice::Left => (left | 1 << i, right),
+        Choice::Right => (left, right | 1 << i),
+        Choice::Both => (left, right),
+    })
+}
+
+/// The lanes set in `mask`.
+fn lanes_of(mask: u8) -> impl Iterator<Item = usize> {
+    (0..LANES).filter(move |i| mask >> i & 1 != 0)
 }
 
 const NO_REG: Reg = Reg::MAX;
@@ -232,122 +245,148 @@ impl Program {
             set(&mut current, instr.out, p.steps.len() as Value - 1);
         }
         p.outputs = tape.outputs.iter().map(|&r| read(&mut p, &current, r)).collect();
-        let n = p.steps.len() as Value;
-        p.values = (n + call_outputs) as usize;
-        if call_outputs > 0 {
-            let number = |v: Value| if v & CALL_OUTPUT != 0 { n + (v & !CALL_OUTPUT) } else { v };
-            for step in &mut p.steps {
-                *step = step.renamed(number);
-            }
-            for call in &mut p.calls {
-                call.inputs.iter_mut().for_each(|v| *v = number(*v));
-                call.outputs.iter_mut().flatten().for_each(|v| *v = number(*v));
-            }
-            p.outputs.iter_mut().for_each(|v| *v = number(*v));
-        }
+        p.number_call_outputs(call_outputs);
         p
     }
 
-    /// Writes into `out` the steps the outputs need where the choices hold (`choice(j)` is
-    /// step `j`'s), telling `constant` each constant it keeps (its new value and number).
+    /// Numbers the `count` call outputs, `CALL_OUTPUT | k` so far, after the steps.
+    fn number_call_outputs(&mut self, count: Value) {
+        let n = self.steps.len() as Value;
+        self.values = (n + count) as usize;
+        if count == 0 {
+            return;
+        }
+        let number = |v: Value| if v & CALL_OUTPUT != 0 { n + (v & !CALL_OUTPUT) } else { v };
+        for step in &mut self.steps {
+            *step = step.renamed(number);
+        }
+        for call in &mut self.calls {
+            call.inputs.iter_mut().for_each(|v| *v = number(*v));
+            call.outputs.iter_mut().flatten().for_each(|v| *v = number(*v));
+        }
+        self.outputs.iter_mut().for_each(|v| *v = number(*v));
+    }
+
+    /// Writes into each `outs[k].1` the steps the outputs need where lane `outs[k].0`'s
+    /// choices hold (`choices(j)` are step `j`'s, a lane each), telling `constant` each
+    /// constant kept (`k`, its value there, the number). One backward pass finds what every
+    /// lane needs, one forward pass writes the programs.
     pub(crate) fn prune(
         &self,
-        choice: impl Fn(usize) -> Choice,
-        out: &mut Program,
+        choices: impl Fn(usize) -> [Choice; LANES],
+        outs: &mut [(usize, &mut Program)],
         scratch: &mut PruneScratch,
-        mut constant: impl FnMut(Value, f64),
+        mut constant: impl FnMut(usize, Value, f64),
     ) {
-        scratch.epoch = scratch.epoch.wrapping_add(1);
-        if scratch.epoch == 0 {
-            scratch.live.fill(0);
-            scratch.epoch = 1;
+        let mut slot = [0; LANES];
+        let mut lanes = 0u8;
+        for (k, (lane, _)) in outs.iter().enumerate() {
+            if *lane < LANES {
+                slot[*lane] = k;
+                lanes |= 1 << lane;
+            }
         }
-        let epoch = scratch.epoch;
-        scratch.live.resize(self.values, 0);
-        scratch.renamed.resize(self.values, 0);
         let live = &mut scratch.live;
+        live.clear();
+        live.resize(self.values, 0);
+        scratch.renamed.resize(self.values, [0; LANES]);
         for &v in &self.outputs {
-            live[v as usize] = epoch;
+            live[v as usize] |= lanes;
         }
-        // Backwards: a live step makes what it reads live; a decided one only its choice.
-        let mut kept = 0;
+        let calls_live = |live: &[u8], call: &ProgramCall| call.outputs.iter().flatten().fold(0, |m, &o| m | live[o as usize]);
+        // Backwards: a step makes what it reads live in its lanes; a decided one only its
+        // choice.
         for (j, &step) in self.steps.iter().enumerate().rev() {
+            let m = live[j];
             macro_rules! mark {
-                ($($operand:expr),*) => {{
-                    $(live[$operand as usize] = epoch;)*
+                ($lanes:expr, $($operand:expr),*) => {{
+                    $(live[$operand as usize] |= $lanes;)*
                 }};
             }
             match step {
                 Step::Call(c) => {
                     let call = &self.calls[c as usize];
-                    if call.outputs.iter().flatten().any(|&o| live[o as usize] == epoch) {
-                        call.inputs.iter().for_each(|&i| live[i as usize] = epoch);
-                        kept += 1;
-                    }
-                    continue;
+                    let m = calls_live(live, call);
+                    call.inputs.iter().for_each(|&i| live[i as usize] |= m);
                 }
-                _ if live[j] != epoch => continue,
+                _ if m == 0 => {}
                 Step::Const(_) | Step::Var(_) | Step::Param(_) => {}
-                Step::Neg(a) | Step::Square(a) | Step::Sqrt(a) | Step::Unary(_, a) => mark!(a),
-                Step::Min(a, b) | Step::Max(a, b) | Step::Select(_, a, b) if choice(j) != Choice::Both => {
-                    // Replaced by its choice: no step of its own.
-                    mark!(if choice(j) == Choice::Left { a } else { b });
-                    continue;
+                Step::Neg(a) | Step::Square(a) | Step::Sqrt(a) | Step::Unary(_, a) => mark!(m, a),
+                Step::Min(a, b) | Step::Max(a, b) => {
+                    let (left, right) = sides(choices(j));
+                    mark!(m & !right, a);
+                    mark!(m & !left, b);
                 }
-                Step::Min(a, b) | Step::Max(a, b) => mark!(a, b),
-                Step::Select(c, a, b) => mark!(c, a, b),
-                Step::Add(a, b) | Step::Sub(a, b) | Step::Mul(a, b) | Step::Binary(_, a, b) => mark!(a, b),
+                Step::Select(c, a, b) => {
+                    let (left, right) = sides(choices(j));
+                    mark!(m & !(left | right), c);
+                    mark!(m & !right, a);
+                    mark!(m & !left, b);
+                }
+                Step::Add(a, b) | Step::Sub(a, b) | Step::Mul(a, b) | Step::Binary(_, a, b) => mark!(m, a, b),
             }
-            kept += 1;
         }
-        // Forwards: number the kept steps densely (calls' outputs after them); a decided
-        // step is its choice's value.
-        out.steps.clear();
-        out.steps.reserve(kept);
-        out.calls.clear();
-        out.vars = self.vars;
-        out.params = self.params;
-        let mut next_output = kept as Value;
+        // Forwards: each lane numbers its steps densely (call outputs after them, once
+        // counted); a decided step is its choice's value.
+        for (_, out) in outs.iter_mut() {
+            out.steps.clear();
+            out.calls.clear();
+            out.vars = self.vars;
+            out.params = self.params;
+        }
+        let mut call_outputs = [0; LANES];
         let renamed = &mut scratch.renamed;
         for (j, &step) in self.steps.iter().enumerate() {
-            let step = match step {
-                Step::Call(c) => {
-                    let call = &self.calls[c as usize];
-                    if !call.outputs.iter().flatten().any(|&o| live[o as usize] == epoch) {
-                        continue;
-                    }
-                    let inputs = call.inputs.iter().map(|&i| renamed[i as usize]).collect();
+            if let Step::Call(c) = step {
+                let call = &self.calls[c as usize];
+                for lane in lanes_of(calls_live(live, call)) {
+                    let out = &mut *outs[slot[lane]].1;
+                    let inputs = call.inputs.iter().map(|&i| renamed[i as usize][lane]).collect();
                     let outputs = call
                         .outputs
                         .iter()
                         .map(|o| {
-                            o.filter(|&o| live[o as usize] == epoch).map(|o| {
-                                renamed[o as usize] = next_output;
-                                next_output += 1;
-                                next_output - 1
+                            o.filter(|&o| live[o as usize] >> lane & 1 != 0).map(|o| {
+                                renamed[o as usize][lane] = CALL_OUTPUT | call_outputs[lane];
+                                call_outputs[lane] += 1;
+                                renamed[o as usize][lane]
                             })
                         })
                         .collect();
                     out.calls.push(ProgramCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
-                    Step::Call(out.calls.len() as u32 - 1)
+                    out.steps.push(Step::Call(out.calls.len() as u32 - 1));
                 }
-                _ if live[j] != epoch => continue,
-                Step::Min(a, b) | Step::Max(a, b) | Step::Select(_, a, b) if choice(j) != Choice::Both => {
-                    renamed[j] = renamed[if choice(j) == Choice::Left { a } else { b } as usize];
+                continue;
+            }
+            let m = live[j];
+            if m == 0 {
+                continue;
+            }
+            let ((left, right), chosen) = match step {
+                Step::Min(a, b) | Step::Max(a, b) | Step::Select(_, a, b) => (sides(choices(j)), [a, b]),
+                _ => ((0, 0), [0, 0]),
+            };
+            for lane in lanes_of(m) {
+                if (left | right) >> lane & 1 != 0 {
+                    let operand = chosen[(right >> lane & 1) as usize];
+                    renamed[j][lane] = renamed[operand as usize][lane];
                     continue;
                 }
-                Step::Const(c) => {
-                    constant(out.steps.len() as Value, c);
-                    step
+                let out = &mut *outs[slot[lane]].1;
+                let new = out.steps.len() as Value;
+                if let Step::Const(c) = step {
+                    constant(slot[lane], new, c);
                 }
-                _ => step.renamed(|u| renamed[u as usize]),
-            };
-            renamed[j] = out.steps.len() as Value;
-            out.steps.push(step);
+                out.steps.push(step.renamed(|u| renamed[u as usize][lane]));
+                renamed[j][lane] = new;
+            }
         }
-        out.values = next_output as usize;
-        out.outputs.clear();
-        out.outputs.extend(self.outputs.iter().map(|&v| renamed[v as usize]));
+        for (lane, out) in outs.iter_mut() {
+            let lane = *lane;
+            out.outputs.clear();
+            out.outputs.extend(self.outputs.iter().map(|&v| renamed[v as usize][lane]));
+            out.number_call_outputs(call_outputs[lane]);
+        }
     }
 
     /// The program as a register tape: each value gets a register from its last read back to
