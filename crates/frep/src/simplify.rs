@@ -191,8 +191,12 @@ fn sides(choices: [Choice; LANES]) -> (u8, u8) {
 }
 
 /// The lanes set in `mask`.
-fn lanes_of(mask: u8) -> impl Iterator<Item = usize> {
-    (0..LANES).filter(move |i| mask >> i & 1 != 0)
+fn lanes_of(mut mask: u8) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        let lane = mask.trailing_zeros() as usize;
+        mask &= mask.wrapping_sub(1);
+        (lane < LANES).then_some(lane)
+    })
 }
 
 const NO_REG: Reg = Reg::MAX;
@@ -330,6 +334,7 @@ impl Program {
         // counted); a decided step is its choice's value.
         for (_, out) in outs.iter_mut() {
             out.steps.clear();
+            out.steps.reserve(self.steps.len());
             out.calls.clear();
             out.vars = self.vars;
             out.params = self.params;
