@@ -72,11 +72,35 @@ impl Inside {
     }
 }
 
-/// The N coordinates `linspace(-1, 1, N)` (as NumPy computes them, then in f32); rows use
-/// their negations.
-pub fn coordinates(size: usize) -> Vec<f32> {
-    let step = 2.0 / (size.max(2) - 1) as f64;
-    (0..size).map(|i| if i + 1 == size && size > 1 { 1.0 } else { (-1.0 + i as f64 * step) as f32 }).collect()
+/// The pixels of an image: `size` columns at x = `linspace(lo, hi, size)` and as many rows,
+/// from y = `hi` down to `lo` (as NumPy computes them, then in f32). The Prospero task's is
+/// [`Grid::prospero`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grid {
+    pub size: usize,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl Grid {
+    /// The reference script's grid: `x = linspace(-1, 1, N)`, `y = -linspace(-1, 1, N)`.
+    pub fn prospero(size: usize) -> Grid {
+        Grid { size, lo: -1.0, hi: 1.0 }
+    }
+
+    /// `linspace(from, to, size)`: `from + i * step`, the last exactly `to`.
+    fn linspace(&self, from: f64, to: f64) -> Vec<f32> {
+        let step = (to - from) / (self.size.max(2) - 1) as f64;
+        (0..self.size).map(|i| if i + 1 == self.size && i > 0 { to as f32 } else { (from + i as f64 * step) as f32 }).collect()
+    }
+
+    pub fn columns(&self) -> Vec<f32> {
+        self.linspace(self.lo, self.hi)
+    }
+
+    pub fn rows(&self) -> Vec<f32> {
+        self.linspace(self.hi, self.lo)
+    }
 }
 
 /// A rectangle of pixels: columns `x..x + w`, rows `y..y + h`.
@@ -101,12 +125,13 @@ enum Job {
 
 /// The sign image of `tape`'s first output, by interval pruning, on `pool`'s threads; row-major
 /// `size * size` bytes. A tape without outputs is outside everywhere.
-pub fn render(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+pub fn render(tape: &Tape, grid: &Grid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+    let size = grid.size;
     let mut image = vec![OUTSIDE; size * size];
     if tape.outputs.is_empty() {
         return image;
     }
-    let coords = coordinates(size);
+    let (columns, rows) = (grid.columns(), grid.rows());
     let per_row = size.div_ceil(TOP_TILE);
     let tops: Vec<Rect> = (0..per_row * per_row)
         .map(|t| {
@@ -115,7 +140,7 @@ pub fn render(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Ve
         })
         .collect();
     let root = IntervalEval::new(tape);
-    let tiles = Tiles { coords: &coords, inside };
+    let tiles = Tiles { columns: &columns, rows: &rows, inside };
     let pieces: Vec<(Rect, Vec<u8>)> = pool.install(|| {
         let jobs: Vec<Job> = tops
             .par_chunks(LANES)
@@ -158,13 +183,14 @@ pub fn render(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Ve
 
 /// The sign image evaluating every pixel with the whole tape, no pruning: the reference for
 /// [`render`] and the baseline of its speed-up.
-pub fn render_brute_force(tape: &Tape, size: usize, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+pub fn render_brute_force(tape: &Tape, grid: &Grid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+    let size = grid.size;
     if tape.outputs.is_empty() {
         return vec![OUTSIDE; size * size];
     }
-    let coords = coordinates(size);
-    let xs: Vec<f32> = (0..size).flat_map(|_| coords.iter().copied()).collect();
-    let ys: Vec<f32> = coords.iter().flat_map(|&y| std::iter::repeat_n(-y, size)).collect();
+    let (columns, rows) = (grid.columns(), grid.rows());
+    let xs: Vec<f32> = (0..size).flat_map(|_| columns.iter().copied()).collect();
+    let ys: Vec<f32> = rows.iter().flat_map(|&y| std::iter::repeat_n(y, size)).collect();
     let mut fs = vec![0.0f32; size * size];
     pool.install(|| BatchEval::new(tape).eval_parallel(&[&xs, &ys], &[], &mut [&mut fs]));
     fs.iter().map(|&f| inside.pixel(f)).collect()
@@ -208,10 +234,11 @@ impl Group {
     }
 }
 
-/// What every tile needs: the grid and which sign is inside.
+/// What every tile needs: the grid's coordinates and which sign is inside.
 #[derive(Clone, Copy)]
 struct Tiles<'a> {
-    coords: &'a [f32],
+    columns: &'a [f32],
+    rows: &'a [f32],
     inside: Inside,
 }
 
@@ -222,9 +249,8 @@ impl Tiles<'_> {
         if group.len == 0 {
             return [None; LANES];
         }
-        let x = self.coords;
-        // Rows go down from y = +1.
-        let area = |r: &Rect| [Interval::new(x[r.x], x[r.x + r.w - 1]), Interval::new(-x[r.y], -x[r.y + r.h - 1])];
+        let (x, y) = (self.columns, self.rows);
+        let area = |r: &Rect| [Interval::new(x[r.x], x[r.x + r.w - 1]), Interval::new(y[r.y], y[r.y + r.h - 1])];
         let boxes: [[Interval; 2]; LANES] = std::array::from_fn(|i| area(&group.rects[i.min(group.len - 1)]));
         let views: [&[Interval]; LANES] = boxes.each_ref().map(|b| b.as_slice());
         eval.eval_lanes(&views[..group.len], &[]);
@@ -338,8 +364,8 @@ impl Pixels {
     fn add(&mut self, tiles: &Tiles, r: Rect) {
         self.tiles.push(r);
         for row in r.y..r.y + r.h {
-            self.xs.extend_from_slice(&tiles.coords[r.x..r.x + r.w]);
-            self.ys.extend(std::iter::repeat_n(-tiles.coords[row], r.w));
+            self.xs.extend_from_slice(&tiles.columns[r.x..r.x + r.w]);
+            self.ys.extend(std::iter::repeat_n(tiles.rows[row], r.w));
         }
     }
 
@@ -386,8 +412,9 @@ mod tests {
             let tape = Tape::new(&m.ctx, &[m.root]);
             let sizes: &[usize] = if name == "prospero.vm" { &[256] } else { &[256, 300, 100, 5, 1, 0] };
             for &size in sizes {
-                let pruned = render(&tape, size, Inside::Negative, &pool);
-                let brute = render_brute_force(&tape, size, Inside::Negative, &pool);
+                let grid = Grid::prospero(size);
+                let pruned = render(&tape, &grid, Inside::Negative, &pool);
+                let brute = render_brute_force(&tape, &grid, Inside::Negative, &pool);
                 assert_eq!(pruned.len(), size * size);
                 let differ = pruned.iter().zip(&brute).filter(|(a, b)| a != b).count();
                 assert_eq!(differ, 0, "{name} at {size}: {differ} pixels differ");
@@ -404,7 +431,7 @@ mod tests {
         let Some(m) = load_vm("quarter.vm") else { return };
         let tape = Tape::new(&m.ctx, &[m.root]);
         let size = 512;
-        let image = render(&tape, size, Inside::Negative, &pool(1));
+        let image = render(&tape, &Grid::prospero(size), Inside::Negative, &pool(1));
         // x < 0, y < 0, x^2 + y^2 < 0.5: a quarter of a disc of radius sqrt(0.5), in the
         // lower left. Pixel centres are 2 / (N - 1) apart; the count may be off by about the
         // boundary's length in pixels.
@@ -440,23 +467,44 @@ mod tests {
             0, 0, 255, 0, 0,
             0, 0, 0, 0, 0,
         ];
-        assert_eq!(render(&tape, 5, Inside::NonNegative, &pool), expected);
-        assert_eq!(render_brute_force(&tape, 5, Inside::NonNegative, &pool), expected);
-        let big = render(&tape, 300, Inside::NonNegative, &pool);
-        assert_eq!(big, render_brute_force(&tape, 300, Inside::NonNegative, &pool));
+        let five = Grid::prospero(5);
+        assert_eq!(render(&tape, &five, Inside::NonNegative, &pool), expected);
+        assert_eq!(render_brute_force(&tape, &five, Inside::NonNegative, &pool), expected);
+        // Over [0, 1]^2 the disc covers the lower left corner: (0, 0), (0.25, 0), (0.5, 0),
+        // (0, 0.25), (0.25, 0.25) and (0, 0.5), in the last three rows.
+        let corner = Grid { size: 5, lo: 0.0, hi: 1.0 };
+        let image = render(&tape, &corner, Inside::NonNegative, &pool);
+        assert_eq!(image, render_brute_force(&tape, &corner, Inside::NonNegative, &pool));
+        #[rustfmt::skip]
+        let expected = [
+            0, 0, 0, 0, 0,
+            0, 0, 0, 0, 0,
+            255, 0, 0, 0, 0,
+            255, 255, 0, 0, 0,
+            255, 255, 255, 0, 0,
+        ];
+        assert_eq!(image, expected);
+        let big = Grid { size: 300, lo: -0.7, hi: 0.6 };
+        assert_eq!(render(&tape, &big, Inside::NonNegative, &pool), render_brute_force(&tape, &big, Inside::NonNegative, &pool));
         // No outputs: nothing is inside.
         let none = Tape::new(&ctx, &[]);
-        assert_eq!(inside_count(&render(&none, 8, Inside::NonNegative, &pool)), 0);
-        assert_eq!(inside_count(&render_brute_force(&none, 8, Inside::NonNegative, &pool)), 0);
+        let eight = Grid::prospero(8);
+        assert_eq!(inside_count(&render(&none, &eight, Inside::NonNegative, &pool)), 0);
+        assert_eq!(inside_count(&render_brute_force(&none, &eight, Inside::NonNegative, &pool)), 0);
     }
 
     #[test]
     fn the_grid_is_linspace() {
-        assert_eq!(coordinates(5), vec![-1.0, -0.5, 0.0, 0.5, 1.0]);
-        assert_eq!(coordinates(1), vec![-1.0]);
-        assert!(coordinates(0).is_empty());
-        let c = coordinates(1024);
+        assert_eq!(Grid::prospero(5).columns(), vec![-1.0, -0.5, 0.0, 0.5, 1.0]);
+        assert_eq!(Grid::prospero(5).rows(), vec![1.0, 0.5, 0.0, -0.5, -1.0]);
+        assert_eq!((Grid::prospero(1).columns(), Grid::prospero(1).rows()), (vec![-1.0], vec![1.0]));
+        assert!(Grid::prospero(0).columns().is_empty());
+        let grid = Grid::prospero(1024);
+        let (c, r) = (grid.columns(), grid.rows());
         assert_eq!((c[0], c[1023]), (-1.0, 1.0));
         assert_eq!(c[1], (-1.0 + 2.0 / 1023.0) as f32);
+        // -linspace(-1, 1, N), exactly.
+        assert!(c.iter().zip(&r).all(|(x, y)| *y == -*x));
+        assert_eq!(Grid { size: 3, lo: 2.0, hi: 4.0 }.rows(), vec![4.0, 3.0, 2.0]);
     }
 }

@@ -1,25 +1,30 @@
 //! `wrmr bench render2d`: the Prospero task timed. Renders a model's 2-D sign image over
 //! [-1, 1]^2 (interval pruning, or every pixel with `--brute-force`) several times after a
 //! warm-up and reports the median and fastest run, the inside pixel count, and what one
-//! interval evaluation and one simplification of the whole tape cost per top-level tile.
+//! interval evaluation and one simplification of the whole tape cost per top-level tile
+//! (evaluated four tiles at a time, as the renderer does).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use frep::interval::{Interval, IntervalEval};
-use frep::render2d::{self, Inside, INSIDE};
+use frep::interval::{Interval, IntervalEval, LANES};
+use frep::render2d::{self, Grid, Inside, INSIDE};
 use frep::tape::Tape;
 use serde_json::json;
 
 #[derive(clap::Args)]
 pub struct Render2dArgs {
-    /// A Fidget `.vm` file (inside where f < 0); HyperFun `.hf` models (inside where f >= 0)
-    /// once the compiler is in.
+    /// A Fidget `.vm` file (inside where f < 0) or a HyperFun `.hf` model (inside where
+    /// f >= 0, in the plane z = 0, with its documented default parameters).
     file: PathBuf,
     /// Pixels per side.
     #[arg(long, default_value_t = 1024)]
     size: usize,
+    /// The square drawn, as MIN,MAX on both axes [default: -1,1 for `.vm` (the Prospero
+    /// task), HyperFun's -10,10 for `.hf`].
+    #[arg(long, value_name = "MIN,MAX", allow_hyphen_values = true)]
+    bounds: Option<String>,
     /// Threads to render on [default: all cores].
     #[arg(long)]
     threads: Option<usize>,
@@ -32,46 +37,88 @@ pub struct Render2dArgs {
     /// Write the image as a binary PGM (P5), 255 inside and 0 outside.
     #[arg(short, long, value_name = "OUT.pgm")]
     output: Option<PathBuf>,
+    /// For `.hf` files: the object to draw (default: `my_model`, else the first).
+    #[arg(long)]
+    object: Option<String>,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
 }
 
-/// The tape of a model file and which sign is inside.
-fn load(path: &PathBuf) -> Result<(Tape, Inside), String> {
+/// What is drawn: the tape of a model's shape, which sign is inside, and the default square.
+struct Subject {
+    tape: Tape,
+    inside: Inside,
+    bounds: (f64, f64),
+}
+
+fn load(args: &Render2dArgs) -> Result<Subject, String> {
+    let path = &args.file;
     if path.extension().is_some_and(|e| e == "hf") {
-        return Err(format!("{}: HyperFun models cannot be rendered yet (the compiler to tapes is not built); use a .vm file", path.display()));
+        return load_hyperfun(args);
     }
     let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let model = frep::vm::parse(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     if model.is_3d {
-        return Err(format!("{}: the model reads z; render2d draws 2-D models (z is taken as 0)", path.display()));
+        return Err(format!("{}: the model reads z; render2d draws 2-D models", path.display()));
     }
-    Ok((Tape::new(&model.ctx, &[model.root]), Inside::Negative))
+    Ok(Subject { tape: Tape::new(&model.ctx, &[model.root]), inside: Inside::Negative, bounds: (-1.0, 1.0) })
 }
 
-/// The mean time of one interval evaluation and one simplification of the whole tape over a
-/// top-level tile, in microseconds.
-fn root_costs(tape: &Tape, size: usize) -> (f64, f64) {
-    let coords = render2d::coordinates(size);
-    let tile = render2d::TOP_TILE;
-    let mut eval = IntervalEval::new(tape);
-    let mut simplified = IntervalEval::new(tape);
-    let (mut interval, mut simplify, mut tiles) = (0.0, 0.0, 0);
-    for y in (0..size).step_by(tile) {
-        for x in (0..size).step_by(tile) {
-            let (x1, y1) = ((x + tile).min(size) - 1, (y + tile).min(size) - 1);
-            let area = [Interval::new(coords[x], coords[x1]), Interval::new(-coords[y], -coords[y1])];
-            let start = Instant::now();
-            eval.eval(&area, &[]);
-            interval += start.elapsed().as_secs_f64();
-            let start = Instant::now();
-            eval.simplify_into(0, &mut simplified);
-            simplify += start.elapsed().as_secs_f64();
-            tiles += 1;
+/// A HyperFun model's `f` with its documented default parameters compiled in as constants
+/// (so the pruning sees them); coordinates past x and y read 0.
+fn load_hyperfun(args: &Render2dArgs) -> Result<Subject, String> {
+    let source = crate::read_source(&args.file)?;
+    let compiled = crate::compile_reporting(&source);
+    let program = compiled.program.ok_or_else(|| format!("{} does not compile", args.file.display()))?;
+    let object = program.select(args.object.as_deref())?;
+    let mut params = vec![0.0; program.objects[object].a_dim()];
+    for spec in hyperfun::params::parse(&source.text).0 {
+        if let Some(p) = spec.index.checked_sub(1).and_then(|i| params.get_mut(i)) {
+            *p = spec.default;
         }
     }
-    let per_tile = |total: f64| total * 1e6 / tiles.max(1) as f64;
+    let model = frep::compile::compile_with(&program, object, frep::compile::Params::Fixed(&params))
+        .map_err(|e| format!("{}: {e}", args.file.display()))?;
+    Ok(Subject { tape: model.shape_tape(), inside: Inside::NonNegative, bounds: (-10.0, 10.0) })
+}
+
+fn parse_bounds(text: &str) -> Result<(f64, f64), String> {
+    let parsed = text.split_once(',').and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)));
+    match parsed {
+        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && lo < hi => Ok((lo, hi)),
+        _ => Err(format!("--bounds {text}: expected MIN,MAX with MIN < MAX")),
+    }
+}
+
+/// The mean time of interval evaluation and of simplification of the whole tape per
+/// top-level tile, in microseconds, the tiles taken [`LANES`] at a time as the renderer takes
+/// them.
+fn root_costs(tape: &Tape, grid: &Grid) -> (f64, f64) {
+    let (size, columns, rows) = (grid.size, grid.columns(), grid.rows());
+    let tile = render2d::TOP_TILE;
+    let boxes: Vec<[Interval; 2]> = (0..size)
+        .step_by(tile)
+        .flat_map(|y| (0..size).step_by(tile).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let (x1, y1) = ((x + tile).min(size) - 1, (y + tile).min(size) - 1);
+            [Interval::new(columns[x], columns[x1]), Interval::new(rows[y], rows[y1])]
+        })
+        .collect();
+    let mut eval = IntervalEval::new(tape);
+    let mut simplified: [IntervalEval; LANES] = Default::default();
+    let (mut interval, mut simplify) = (0.0, 0.0);
+    for group in boxes.chunks(LANES) {
+        let views: Vec<&[Interval]> = group.iter().map(|b| b.as_slice()).collect();
+        let start = Instant::now();
+        eval.eval_lanes(&views, &[]);
+        interval += start.elapsed().as_secs_f64();
+        let mut targets: Vec<(usize, &mut IntervalEval)> = simplified.iter_mut().enumerate().take(group.len()).collect();
+        let start = Instant::now();
+        eval.simplify_lanes(&mut targets);
+        simplify += start.elapsed().as_secs_f64();
+    }
+    let per_tile = |total: f64| total * 1e6 / boxes.len().max(1) as f64;
     (per_tile(interval), per_tile(simplify))
 }
 
@@ -86,13 +133,18 @@ pub fn run(args: &Render2dArgs) -> Result<ExitCode, String> {
     if threads == 0 || args.runs == 0 || args.size == 0 {
         return Err("--size, --threads and --runs must be at least 1".into());
     }
-    let (tape, inside) = load(&args.file)?;
+    let Subject { tape, inside, bounds } = load(args)?;
+    let (lo, hi) = match &args.bounds {
+        Some(text) => parse_bounds(text)?,
+        None => bounds,
+    };
+    let grid = Grid { size: args.size, lo, hi };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
     let render = || {
         if args.brute_force {
-            render2d::render_brute_force(&tape, args.size, inside, &pool)
+            render2d::render_brute_force(&tape, &grid, inside, &pool)
         } else {
-            render2d::render(&tape, args.size, inside, &pool)
+            render2d::render(&tape, &grid, inside, &pool)
         }
     };
     let image = render(); // warm-up
@@ -106,7 +158,7 @@ pub fn run(args: &Render2dArgs) -> Result<ExitCode, String> {
     ms.sort_by(f64::total_cmp);
     let (median, min) = (ms[ms.len() / 2], ms[0]);
     let inside_pixels = image.iter().filter(|&&p| p == INSIDE).count();
-    let (interval_us, simplify_us) = root_costs(&tape, args.size);
+    let (interval_us, simplify_us) = root_costs(&tape, &grid);
     if let Some(path) = &args.output {
         write_pgm(path, args.size, &image)?;
     }
@@ -116,6 +168,7 @@ pub fn run(args: &Render2dArgs) -> Result<ExitCode, String> {
             "file": args.file.display().to_string(),
             "method": method,
             "size": args.size,
+            "bounds": [lo, hi],
             "threads": threads,
             "runs": args.runs,
             "median_ms": median,
