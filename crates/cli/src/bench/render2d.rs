@@ -1,10 +1,195 @@
-//! Placeholder until the evaluator lands (replaced as a whole by its author).
+//! `wrmr bench render2d`: the Prospero task timed. Renders a model's 2-D sign image over
+//! [-1, 1]^2 (interval pruning, or every pixel with `--brute-force`) several times after a
+//! warm-up and reports the median and fastest run, the inside pixel count, and what one
+//! interval evaluation and one simplification of the whole tape cost per top-level tile
+//! (evaluated four tiles at a time, as the renderer does).
 
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Instant;
+
+use frep::interval::{Interval, IntervalEval, LANES};
+use frep::render2d::{self, Grid, Inside, INSIDE};
+use frep::tape::Tape;
+use serde_json::json;
 
 #[derive(clap::Args)]
-pub struct Render2dArgs {}
+pub struct Render2dArgs {
+    /// A Fidget `.vm` file (inside where f < 0) or a HyperFun `.hf` model (inside where
+    /// f >= 0, in the plane z = 0, with its documented default parameters).
+    file: PathBuf,
+    /// Pixels per side.
+    #[arg(long, default_value_t = 1024)]
+    size: usize,
+    /// The square drawn, as MIN,MAX on both axes [default: -1,1 for `.vm` (the Prospero
+    /// task), HyperFun's -10,10 for `.hf`].
+    #[arg(long, value_name = "MIN,MAX", allow_hyphen_values = true)]
+    bounds: Option<String>,
+    /// Threads to render on [default: all cores].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Timed runs, after one warm-up.
+    #[arg(long, default_value_t = 10)]
+    runs: usize,
+    /// Evaluate every pixel with the whole tape, without pruning.
+    #[arg(long)]
+    brute_force: bool,
+    /// Write the image as a binary PGM (P5), 255 inside and 0 outside.
+    #[arg(short, long, value_name = "OUT.pgm")]
+    output: Option<PathBuf>,
+    /// For `.hf` files: the object to draw (default: `my_model`, else the first).
+    #[arg(long)]
+    object: Option<String>,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
 
-pub fn run(_: &Render2dArgs) -> Result<ExitCode, String> {
-    Err("not built yet".into())
+/// What is drawn: the tape of a model's shape, which sign is inside, and the default square.
+struct Subject {
+    tape: Tape,
+    inside: Inside,
+    bounds: (f64, f64),
+}
+
+fn load(args: &Render2dArgs) -> Result<Subject, String> {
+    let path = &args.file;
+    if path.extension().is_some_and(|e| e == "hf") {
+        return load_hyperfun(args);
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let model = frep::vm::parse(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    if model.is_3d {
+        return Err(format!("{}: the model reads z; render2d draws 2-D models", path.display()));
+    }
+    Ok(Subject { tape: Tape::new(&model.ctx, &[model.root]), inside: Inside::Negative, bounds: (-1.0, 1.0) })
+}
+
+/// A HyperFun model's `f` with its documented default parameters compiled in as constants
+/// (so the pruning sees them); coordinates past x and y read 0.
+fn load_hyperfun(args: &Render2dArgs) -> Result<Subject, String> {
+    let source = crate::read_source(&args.file)?;
+    let compiled = crate::compile_reporting(&source);
+    let program = compiled.program.ok_or_else(|| format!("{} does not compile", args.file.display()))?;
+    let object = program.select(args.object.as_deref())?;
+    let mut params = vec![0.0; program.objects[object].a_dim()];
+    for spec in hyperfun::params::parse(&source.text).0 {
+        if let Some(p) = spec.index.checked_sub(1).and_then(|i| params.get_mut(i)) {
+            *p = spec.default;
+        }
+    }
+    let model = frep::compile::compile_with(&program, object, frep::compile::Params::Fixed(&params))
+        .map_err(|e| format!("{}: {e}", args.file.display()))?;
+    Ok(Subject { tape: model.shape_tape(), inside: Inside::NonNegative, bounds: (-10.0, 10.0) })
+}
+
+fn parse_bounds(text: &str) -> Result<(f64, f64), String> {
+    let parsed = text.split_once(',').and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)));
+    match parsed {
+        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && lo < hi => Ok((lo, hi)),
+        _ => Err(format!("--bounds {text}: expected MIN,MAX with MIN < MAX")),
+    }
+}
+
+/// The mean time of interval evaluation and of simplification of the whole tape per
+/// top-level tile, in microseconds, the tiles taken [`LANES`] at a time as the renderer takes
+/// them.
+fn root_costs(tape: &Tape, grid: &Grid) -> (f64, f64) {
+    let (size, columns, rows) = (grid.size, grid.columns(), grid.rows());
+    let tile = render2d::TOP_TILE;
+    let boxes: Vec<[Interval; 2]> = (0..size)
+        .step_by(tile)
+        .flat_map(|y| (0..size).step_by(tile).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let (x1, y1) = ((x + tile).min(size) - 1, (y + tile).min(size) - 1);
+            [Interval::new(columns[x], columns[x1]), Interval::new(rows[y], rows[y1])]
+        })
+        .collect();
+    let mut eval = IntervalEval::new(tape);
+    let mut simplified: [IntervalEval; LANES] = Default::default();
+    let (mut interval, mut simplify) = (0.0, 0.0);
+    for group in boxes.chunks(LANES) {
+        let views: Vec<&[Interval]> = group.iter().map(|b| b.as_slice()).collect();
+        let start = Instant::now();
+        eval.eval_lanes(&views, &[]);
+        interval += start.elapsed().as_secs_f64();
+        let mut targets: Vec<(usize, &mut IntervalEval)> = simplified.iter_mut().enumerate().take(group.len()).collect();
+        let start = Instant::now();
+        eval.simplify_lanes(&mut targets);
+        simplify += start.elapsed().as_secs_f64();
+    }
+    let per_tile = |total: f64| total * 1e6 / boxes.len().max(1) as f64;
+    (per_tile(interval), per_tile(simplify))
+}
+
+fn write_pgm(path: &PathBuf, size: usize, pixels: &[u8]) -> Result<(), String> {
+    let mut bytes = format!("P5\n{size} {size}\n255\n").into_bytes();
+    bytes.extend_from_slice(pixels);
+    std::fs::write(path, bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+pub fn run(args: &Render2dArgs) -> Result<ExitCode, String> {
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if threads == 0 || args.runs == 0 || args.size == 0 {
+        return Err("--size, --threads and --runs must be at least 1".into());
+    }
+    let Subject { tape, inside, bounds } = load(args)?;
+    let (lo, hi) = match &args.bounds {
+        Some(text) => parse_bounds(text)?,
+        None => bounds,
+    };
+    let grid = Grid { size: args.size, lo, hi };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+    let render = || {
+        if args.brute_force {
+            render2d::render_brute_force(&tape, &grid, inside, &pool)
+        } else {
+            render2d::render(&tape, &grid, inside, &pool)
+        }
+    };
+    let image = render(); // warm-up
+    let mut ms: Vec<f64> = (0..args.runs)
+        .map(|_| {
+            let start = Instant::now();
+            std::hint::black_box(render());
+            start.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    ms.sort_by(f64::total_cmp);
+    let (median, min) = (ms[ms.len() / 2], ms[0]);
+    let inside_pixels = image.iter().filter(|&&p| p == INSIDE).count();
+    let (interval_us, simplify_us) = root_costs(&tape, &grid);
+    if let Some(path) = &args.output {
+        write_pgm(path, args.size, &image)?;
+    }
+    let method = if args.brute_force { "brute force" } else { "pruned" };
+    if args.json {
+        let report = json!({
+            "file": args.file.display().to_string(),
+            "method": method,
+            "size": args.size,
+            "bounds": [lo, hi],
+            "threads": threads,
+            "runs": args.runs,
+            "median_ms": median,
+            "min_ms": min,
+            "inside_pixels": inside_pixels,
+            "tape_instructions": tape.len(),
+            "root_interval_us": interval_us,
+            "root_simplify_us": simplify_us,
+        });
+        println!("{report}");
+    } else {
+        println!(
+            "{method}: {size} x {size}, {threads} thread(s): median {median:.2} ms, min {min:.2} ms (of {runs}); {inside_pixels} pixels inside",
+            size = args.size,
+            runs = args.runs,
+        );
+        println!(
+            "whole tape ({} instructions) per {tile} x {tile} tile: interval evaluation {interval_us:.1} us, simplification {simplify_us:.1} us",
+            tape.len(),
+            tile = render2d::TOP_TILE,
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }
