@@ -1,8 +1,10 @@
 // Browser tests of the page against one running server: it loads, an example renders, an edit
 // changes the picture, a syntax error is marked at its line, a slider changes the mesh, the
-// cross-section shows the inside, exports download, a phone-sized screen is usable, and a
-// browser without WebGL still edits and compiles.
+// cross-section shows the inside, exports download, models go to files and back, meshes
+// import, a phone-sized screen is usable, and a browser without WebGL still edits and compiles.
 import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
 import {
   launchBrowser, openPage, waitForMesh, waitForCompile, setSource, triangles, canvasPixels, centreCoverage,
   pixelDifference, assert,
@@ -166,6 +168,45 @@ export const tests = [
       assert(check(bytes), `the ${format} download (${download.suggestedFilename()}, ${bytes.length} bytes) is not a ${format} file`);
       assert(download.suggestedFilename().startsWith('untitled.'), `file name ${download.suggestedFilename()}`);
     }
+    return page;
+  }],
+
+  ['a model goes to a .hf file and back, and exported meshes can be viewed', async ({ browser, url }) => {
+    const page = await pageWithModel(browser, url, ball(4));
+    const menu = async (item) => {
+      await page.locator('#act-file').click();
+      await page.locator(item).click();
+    };
+    const [hf] = await Promise.all([page.waitForEvent('download'), menu('#act-download-hf')]);
+    assert(fs.readFileSync(await hf.path(), 'utf8') === ball(4), 'the downloaded .hf is not the editor text');
+
+    const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'wrmr-files-'));
+    fs.writeFileSync(path.join(dir, 'bigger.hf'), ball(7));
+    const count = await meshCount(page);
+    const [hfChooser] = await Promise.all([page.waitForEvent('filechooser'), menu('#act-open-hf')]);
+    await hfChooser.setFiles(path.join(dir, 'bigger.hf'));
+    await page.locator('#dialog-ok', { hasText: 'Discard' }).click(); // the typed model was never saved
+    await nextMesh(page, count, 96);
+    assert((await page.locator('#doc-name').innerText()) === 'bigger', 'the opened file is not the document');
+    assert((await page.locator('.cm-content').innerText()).includes('radius 2..9 = 7'), 'the editor does not show the file');
+
+    await page.locator('#act-export').click();
+    await page.locator('#export-resolution').selectOption('64');
+    const [stl] = await Promise.all([page.waitForEvent('download'), page.locator('[data-format="stl"]').click()]);
+    await page.locator('#act-export').click();
+    const [obj] = await Promise.all([page.waitForEvent('download'), page.locator('[data-format="obj"]').click()]);
+    const stlTriangles = fs.readFileSync(await stl.path()).readUInt32LE(80);
+    for (const download of [stl, obj]) {
+      const file = path.join(dir, download.suggestedFilename());
+      await download.saveAs(file);
+      const [chooser] = await Promise.all([page.waitForEvent('filechooser'), menu('#act-import-mesh')]);
+      await chooser.setFiles(file);
+      await page.locator('#st-compile', { hasText: `Viewing ${download.suggestedFilename()}` }).waitFor();
+      const shown = Number((await page.locator('#st-mesh').innerText()).replace(/\D/g, ''));
+      assert(shown === stlTriangles, `the viewer shows ${shown} triangles of ${download.suggestedFilename()}, the mesh has ${stlTriangles}`);
+      assert(centreCoverage(await canvasPixels(page)) > 0.3, `the imported ${download.suggestedFilename()} is not drawn`);
+    }
+    fs.rmSync(dir, { recursive: true, force: true });
     return page;
   }],
 

@@ -20,6 +20,11 @@ function withTimeout(promise, ms, what) {
 }
 
 async function main() {
+  if (!selected.length) {
+    console.log(`no test name contains "${filter}"`);
+    console.log('0 passed, 1 failed');
+    return 1;
+  }
   if (!browserAvailable()) {
     console.log('chromium is not installed at /usr/bin/chromium (apt-get install chromium)');
     console.log(`0 passed, ${selected.length} failed`);
