@@ -1,0 +1,250 @@
+//! Saved models in SQLite, with their whole history: every save adds a version and nothing is
+//! overwritten; deleting only marks the model. A save is one transaction, committed with WAL
+//! and `synchronous=FULL` before it is acknowledged, so a crash loses no acknowledged save.
+//!
+//! Timestamps are RFC 3339 UTC text made by SQLite (`2024-05-01T12:00:00.123Z`).
+
+use std::path::Path;
+use std::sync::{Mutex, MutexGuard};
+
+use rusqlite::{params, Connection, OptionalExtension, Transaction};
+
+/// The database file inside the data folder.
+pub const DATABASE_FILE: &str = "wrmr.sqlite3";
+
+/// Schema migrations, in order; `schema_version` records how many have run.
+const MIGRATIONS: &[&str] = &[r"
+    CREATE TABLE models (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        name TEXT NOT NULL,
+        created TEXT NOT NULL,
+        deleted TEXT
+    );
+    CREATE TABLE versions (
+        model_id INTEGER NOT NULL REFERENCES models(id),
+        version INTEGER NOT NULL,
+        name TEXT NOT NULL,
+        source TEXT NOT NULL,
+        created TEXT NOT NULL,
+        PRIMARY KEY (model_id, version)
+    );
+"];
+
+const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
+
+pub type ModelId = i64;
+
+/// A model in the list: its latest version.
+#[derive(Debug, serde::Serialize)]
+pub struct Summary {
+    pub id: ModelId,
+    pub name: String,
+    pub version: u32,
+    pub updated: String,
+}
+
+/// One stored version of a model, with the name it was saved under.
+#[derive(Debug)]
+pub struct Version {
+    pub id: ModelId,
+    pub name: String,
+    pub version: u32,
+    pub source: String,
+    pub created: String,
+}
+
+#[derive(Debug, serde::Serialize)]
+pub struct VersionInfo {
+    pub version: u32,
+    pub created: String,
+    pub bytes: usize,
+}
+
+pub struct Store {
+    conn: Mutex<Connection>,
+}
+
+impl Store {
+    /// Opens (creating the folder and the file if needed) and migrates the database.
+    pub fn open(dir: &Path) -> Result<Store, String> {
+        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create the data folder {}: {e}", dir.display()))?;
+        let path = dir.join(DATABASE_FILE);
+        let fail = |e: rusqlite::Error| format!("database {}: {e}", path.display());
+        let mut conn = Connection::open(&path).map_err(fail)?;
+        conn.pragma_update(None, "journal_mode", "WAL").map_err(fail)?;
+        conn.pragma_update(None, "synchronous", "FULL").map_err(fail)?;
+        conn.pragma_update(None, "foreign_keys", true).map_err(fail)?;
+        migrate(&mut conn).map_err(|e| format!("database {}: {e}", path.display()))?;
+        Ok(Store { conn: Mutex::new(conn) })
+    }
+
+    fn conn(&self) -> MutexGuard<'_, Connection> {
+        // A panic while holding the lock left no transaction open (dropping one rolls it
+        // back), so the connection is still good.
+        self.conn.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// The models not deleted, most recently saved first.
+    pub fn list(&self) -> rusqlite::Result<Vec<Summary>> {
+        let conn = self.conn();
+        let mut stmt = conn.prepare(
+            "SELECT m.id, m.name, v.version, v.created FROM models m JOIN versions v ON v.model_id = m.id
+             WHERE m.deleted IS NULL AND v.version = (SELECT MAX(version) FROM versions WHERE model_id = m.id)
+             ORDER BY v.created DESC, m.id DESC",
+        )?;
+        let rows = stmt.query_map([], |r| Ok(Summary { id: r.get(0)?, name: r.get(1)?, version: r.get(2)?, updated: r.get(3)? }))?;
+        rows.collect()
+    }
+
+    /// A new model with its first version.
+    pub fn create(&self, name: &str, source: &str) -> rusqlite::Result<(ModelId, u32)> {
+        let mut conn = self.conn();
+        let tx = conn.transaction()?;
+        tx.execute(&format!("INSERT INTO models (name, created) VALUES (?1, {NOW})"), [name])?;
+        let id = tx.last_insert_rowid();
+        let version = add_version(&tx, id, name, source)?;
+        tx.commit()?;
+        Ok((id, version))
+    }
+
+    /// Saves a new version, renaming the model when `name` is given; `None` if there is no
+    /// such model (or it was deleted).
+    pub fn save(&self, id: ModelId, source: &str, name: Option<&str>) -> rusqlite::Result<Option<u32>> {
+        let mut conn = self.conn();
+        let tx = conn.transaction()?;
+        let Some(current) = live_name(&tx, id)? else { return Ok(None) };
+        let name = name.unwrap_or(&current);
+        if name != current {
+            tx.execute("UPDATE models SET name = ?1 WHERE id = ?2", params![name, id])?;
+        }
+        let version = add_version(&tx, id, name, source)?;
+        tx.commit()?;
+        Ok(Some(version))
+    }
+
+    /// The latest version of a model.
+    pub fn latest(&self, id: ModelId) -> rusqlite::Result<Option<Version>> {
+        self.version_where(id, "v.version = (SELECT MAX(version) FROM versions WHERE model_id = m.id)", None)
+    }
+
+    /// Version `n` of a model.
+    pub fn version(&self, id: ModelId, n: u32) -> rusqlite::Result<Option<Version>> {
+        self.version_where(id, "v.version = ?2", Some(n))
+    }
+
+    fn version_where(&self, id: ModelId, condition: &str, n: Option<u32>) -> rusqlite::Result<Option<Version>> {
+        let conn = self.conn();
+        let sql = format!(
+            "SELECT m.id, m.name, v.version, v.source, v.created FROM models m JOIN versions v ON v.model_id = m.id
+             WHERE m.id = ?1 AND m.deleted IS NULL AND {condition}"
+        );
+        let row = |r: &rusqlite::Row| {
+            Ok(Version { id: r.get(0)?, name: r.get(1)?, version: r.get(2)?, source: r.get(3)?, created: r.get(4)? })
+        };
+        match n {
+            Some(n) => conn.query_row(&sql, params![id, n], row),
+            None => conn.query_row(&sql, params![id], row),
+        }
+        .optional()
+    }
+
+    /// Every version of a model, oldest first; `None` if there is no such model.
+    pub fn versions(&self, id: ModelId) -> rusqlite::Result<Option<Vec<VersionInfo>>> {
+        let mut conn = self.conn();
+        // One read transaction, so a save in between cannot split the answer.
+        let tx = conn.transaction()?;
+        if live_name(&tx, id)?.is_none() {
+            return Ok(None);
+        }
+        let mut stmt = tx.prepare("SELECT version, created, length(CAST(source AS BLOB)) FROM versions WHERE model_id = ?1 ORDER BY version")?;
+        let rows = stmt.query_map([id], |r| Ok(VersionInfo { version: r.get(0)?, created: r.get(1)?, bytes: r.get(2)? }))?;
+        rows.collect::<rusqlite::Result<Vec<_>>>().map(Some)
+    }
+
+    /// Hides a model from the list and from reads; its versions stay in the database. `false`
+    /// if there was no such model.
+    pub fn delete(&self, id: ModelId) -> rusqlite::Result<bool> {
+        let conn = self.conn();
+        let changed = conn.execute(&format!("UPDATE models SET deleted = {NOW} WHERE id = ?1 AND deleted IS NULL"), [id])?;
+        Ok(changed == 1)
+    }
+}
+
+fn migrate(conn: &mut Connection) -> Result<(), String> {
+    let done = schema_version(conn).map_err(|e| e.to_string())?;
+    if done > MIGRATIONS.len() {
+        return Err(format!(
+            "the database has schema version {done}, newer than this wrmr knows ({}); use a newer wrmr",
+            MIGRATIONS.len()
+        ));
+    }
+    for (i, sql) in MIGRATIONS.iter().enumerate().skip(done) {
+        apply(conn, sql, i + 1).map_err(|e| format!("migration {}: {e}", i + 1))?;
+    }
+    Ok(())
+}
+
+fn schema_version(conn: &Connection) -> rusqlite::Result<usize> {
+    conn.execute("CREATE TABLE IF NOT EXISTS schema_version (version INTEGER NOT NULL)", [])?;
+    let done = conn.query_row("SELECT version FROM schema_version", [], |r| r.get(0)).optional()?;
+    Ok(done.unwrap_or(0))
+}
+
+/// Runs one migration and records it, in one transaction.
+fn apply(conn: &mut Connection, sql: &str, version: usize) -> rusqlite::Result<()> {
+    let tx = conn.transaction()?;
+    tx.execute_batch(sql)?;
+    tx.execute("DELETE FROM schema_version", [])?;
+    tx.execute("INSERT INTO schema_version (version) VALUES (?1)", [version])?;
+    tx.commit()
+}
+
+/// The name of a model that exists and is not deleted.
+fn live_name(tx: &Transaction, id: ModelId) -> rusqlite::Result<Option<String>> {
+    tx.query_row("SELECT name FROM models WHERE id = ?1 AND deleted IS NULL", [id], |r| r.get(0)).optional()
+}
+
+fn add_version(tx: &Transaction, id: ModelId, name: &str, source: &str) -> rusqlite::Result<u32> {
+    let version: u32 =
+        tx.query_row("SELECT COALESCE(MAX(version), 0) + 1 FROM versions WHERE model_id = ?1", [id], |r| r.get(0))?;
+    tx.execute(
+        &format!("INSERT INTO versions (model_id, version, name, source, created) VALUES (?1, ?2, ?3, ?4, {NOW})"),
+        params![id, version, name, source],
+    )?;
+    Ok(version)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn saves_add_versions_and_delete_hides() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(dir.path()).unwrap();
+        let (id, v) = store.create("ball", "one").unwrap();
+        assert_eq!(v, 1);
+        assert_eq!(store.save(id, "two", None).unwrap(), Some(2));
+        assert_eq!(store.save(id, "three", Some("sphere")).unwrap(), Some(3));
+        let latest = store.latest(id).unwrap().unwrap();
+        assert_eq!((latest.name.as_str(), latest.version, latest.source.as_str()), ("sphere", 3, "three"));
+        let first = store.version(id, 1).unwrap().unwrap();
+        assert_eq!(first.source, "one");
+        let sizes: Vec<usize> = store.versions(id).unwrap().unwrap().iter().map(|v| v.bytes).collect();
+        assert_eq!(sizes, [3, 3, 5]);
+        assert!(store.delete(id).unwrap());
+        assert!(!store.delete(id).unwrap());
+        assert!(store.latest(id).unwrap().is_none());
+        assert!(store.list().unwrap().is_empty());
+        assert_eq!(store.save(id, "four", None).unwrap(), None);
+    }
+
+    #[test]
+    fn reopening_keeps_everything_and_does_not_migrate_twice() {
+        let dir = tempfile::tempdir().unwrap();
+        let id = Store::open(dir.path()).unwrap().create("m", "é").unwrap().0;
+        let store = Store::open(dir.path()).unwrap();
+        assert_eq!(store.versions(id).unwrap().unwrap()[0].bytes, 2);
+        assert_eq!(store.list().unwrap().len(), 1);
+    }
+}
