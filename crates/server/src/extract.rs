@@ -2,15 +2,20 @@
 //! same JSON error shape as everything else: `Json` (any content type; 400 for malformed JSON,
 //! 422 for wrong types or missing fields, 413 past the body limit) and `Path` (400).
 
-use axum::body::Bytes;
+use axum::body::Body;
 use axum::extract::{FromRequest, FromRequestParts, Request};
+use axum::http::header::CONTENT_LENGTH;
 use axum::http::request::Parts;
-use axum::http::StatusCode;
+use http_body_util::BodyExt;
 use serde::de::DeserializeOwned;
 use serde_json::json;
 
 use crate::error::ApiError;
 use crate::state::SharedState;
+
+/// A body past the limit is still read, up to this many times the limit, and dropped: a client
+/// cut off while sending often loses the 413 that explains why.
+const DRAIN_FACTOR: usize = 8;
 
 /// A JSON body. The content type is not checked: clients that post JSON as text still work.
 pub struct Json<T>(pub T);
@@ -19,20 +24,41 @@ impl<T: DeserializeOwned> FromRequest<SharedState> for Json<T> {
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &SharedState) -> Result<Json<T>, ApiError> {
-        let bytes = Bytes::from_request(req, state).await.map_err(|rejection| {
-            if rejection.status() == StatusCode::PAYLOAD_TOO_LARGE {
-                let limit = state.limits.body_bytes;
-                ApiError::too_large(format!("the request body is larger than the limit of {limit} bytes"))
-                    .with_detail(json!({ "limit_bytes": limit }))
-            } else {
-                ApiError::new(rejection.status(), rejection.body_text())
-            }
-        })?;
+        let bytes = read_limited(req, state.limits.body_bytes).await?;
         serde_json::from_slice(&bytes).map(Json).map_err(|e| match e.classify() {
             serde_json::error::Category::Data => ApiError::invalid(format!("the request does not fit: {e}")),
             _ => ApiError::bad_request(format!("the request body is not valid JSON: {e}")),
         })
     }
+}
+
+async fn read_limited(req: Request, limit: usize) -> Result<Vec<u8>, ApiError> {
+    let too_large = || {
+        ApiError::too_large(format!("the request body is larger than the limit of {limit} bytes"))
+            .with_detail(json!({ "limit_bytes": limit }))
+    };
+    let drain = limit.saturating_mul(DRAIN_FACTOR);
+    let declared = req.headers().get(CONTENT_LENGTH).and_then(|v| v.to_str().ok()?.parse::<usize>().ok());
+    if declared.is_some_and(|n| n > drain) {
+        return Err(too_large());
+    }
+    let mut body: Body = req.into_body();
+    let mut bytes = Vec::new();
+    let mut seen = 0usize;
+    while let Some(frame) = body.frame().await {
+        let frame = frame.map_err(|e| ApiError::bad_request(format!("cannot read the request body: {e}")))?;
+        let Ok(data) = frame.into_data() else { continue };
+        seen += data.len();
+        if seen <= limit {
+            bytes.extend_from_slice(&data);
+        } else if seen > drain {
+            break;
+        }
+    }
+    if seen > limit {
+        return Err(too_large());
+    }
+    Ok(bytes)
 }
 
 /// Path parameters, such as the model id and version number.

@@ -17,7 +17,6 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
-use axum::extract::DefaultBodyLimit;
 use axum::http::StatusCode;
 use axum::Router;
 
@@ -32,7 +31,6 @@ const SHUTDOWN_WAIT: Duration = Duration::from_secs(5);
 
 /// The whole application: every route over the shared state.
 pub fn app(state: SharedState) -> Router {
-    let body_limit = state.limits.body_bytes;
     Router::new()
         .merge(routes::health::router())
         .merge(routes::models::router())
@@ -42,7 +40,6 @@ pub fn app(state: SharedState) -> Router {
         .method_not_allowed_fallback(|| async {
             ApiError::new(StatusCode::METHOD_NOT_ALLOWED, "this route does not take that method")
         })
-        .layer(DefaultBodyLimit::max(body_limit))
         .with_state(state)
 }
 

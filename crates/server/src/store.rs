@@ -135,7 +135,7 @@ impl Store {
     fn version_where(&self, id: ModelId, condition: &str, n: Option<u32>) -> rusqlite::Result<Option<Version>> {
         let conn = self.conn();
         let sql = format!(
-            "SELECT m.id, m.name, v.version, v.source, v.created FROM models m JOIN versions v ON v.model_id = m.id
+            "SELECT m.id, v.name, v.version, v.source, v.created FROM models m JOIN versions v ON v.model_id = m.id
              WHERE m.id = ?1 AND m.deleted IS NULL AND {condition}"
         );
         let row = |r: &rusqlite::Row| {

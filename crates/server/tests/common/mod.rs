@@ -1,0 +1,90 @@
+//! A real server on a free port with a temporary data folder, and a plain HTTP client for it.
+
+#![allow(dead_code)] // each test binary uses its own part of these helpers
+
+use std::net::TcpListener;
+use std::time::Duration;
+
+use serde_json::Value;
+use server::{AppState, Limits, Settings};
+
+pub struct Server {
+    pub base: String,
+    agent: ureq::Agent,
+    _data: tempfile::TempDir,
+}
+
+pub struct Reply {
+    pub status: u16,
+    pub content_type: String,
+    pub disposition: String,
+    pub body: Vec<u8>,
+}
+
+impl Reply {
+    pub fn json(&self) -> Value {
+        serde_json::from_slice(&self.body)
+            .unwrap_or_else(|e| panic!("status {}: not JSON ({e}): {}", self.status, String::from_utf8_lossy(&self.body)))
+    }
+
+    /// The `error` message of a JSON error body, checking its shape.
+    pub fn error(&self) -> String {
+        let body = self.json();
+        body["error"].as_str().unwrap_or_else(|| panic!("no error message in {body}")).to_string()
+    }
+}
+
+pub fn start() -> Server {
+    start_with(Limits::default())
+}
+
+pub fn start_with(limits: Limits) -> Server {
+    let data = tempfile::tempdir().unwrap();
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let base = format!("http://{}", listener.local_addr().unwrap());
+    let state = AppState::open(&Settings { data_dir: data.path().join("wrmr"), limits }).unwrap();
+    std::thread::spawn(move || server::serve(listener, state).unwrap());
+    let agent = ureq::Agent::config_builder()
+        .http_status_as_error(false)
+        .timeout_global(Some(Duration::from_secs(120)))
+        .build()
+        .into();
+    Server { base, agent, _data: data }
+}
+
+impl Server {
+    pub fn get(&self, path: &str) -> Reply {
+        reply(self.agent.get(format!("{}{path}", self.base)).call())
+    }
+
+    pub fn delete(&self, path: &str) -> Reply {
+        reply(self.agent.delete(format!("{}{path}", self.base)).call())
+    }
+
+    pub fn post(&self, path: &str, body: &Value) -> Reply {
+        self.post_raw(path, body.to_string().as_bytes())
+    }
+
+    pub fn post_raw(&self, path: &str, body: &[u8]) -> Reply {
+        let request = self.agent.post(format!("{}{path}", self.base)).header("content-type", "application/json");
+        reply(request.send(body))
+    }
+
+    pub fn put(&self, path: &str, body: &Value) -> Reply {
+        let request = self.agent.put(format!("{}{path}", self.base)).header("content-type", "application/json");
+        reply(request.send(body.to_string().as_bytes()))
+    }
+}
+
+fn reply(result: Result<ureq::http::Response<ureq::Body>, ureq::Error>) -> Reply {
+    let mut response = result.expect("the server answers");
+    let header = |name: &str| {
+        response.headers().get(name).map(|v| v.to_str().unwrap().to_string()).unwrap_or_default()
+    };
+    let (content_type, disposition) = (header("content-type"), header("content-disposition"));
+    let body = response.body_mut().with_config().limit(1 << 30).read_to_vec().unwrap();
+    Reply { status: response.status().as_u16(), content_type, disposition, body }
+}
+
+/// A coloured ball of radius `a[1]` (default 3) at the origin.
+pub const BALL: &str = "-- a ball\n-- @param a[1] radius 1..5 = 3\nball(x[3], a[1], s[3])\n{\n  array c[3];\n  c = [0, 0, 0];\n  s = [1, 0, 0];\n  ball = hfSphere(x, c, a[1]);\n}\n";
