@@ -1,10 +1,234 @@
-//! Placeholder until the evaluator lands (replaced as a whole by its author).
+//! `wrmr bench eval`: brute-force batch throughput of a model over a regular grid (every
+//! point evaluated, no pruning), as the median of a few runs, in clause evaluations per second
+//! (the model's clauses times the points, per second).
 
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Instant;
+
+use frep::batch::BatchEval;
+use frep::tape::Tape;
+use serde_json::json;
 
 #[derive(clap::Args)]
-pub struct EvalArgs {}
+pub struct EvalArgs {
+    /// A Fidget `.vm` file or a HyperFun `.hf` model.
+    file: PathBuf,
+    /// Points per axis: an N x N x N grid (N x N for 2-D `.vm` files) [default: 1024 for 2-D,
+    /// 128 for 3-D].
+    #[arg(long)]
+    size: Option<usize>,
+    /// Threads to evaluate on (each with its own evaluator).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Timed runs; the median is reported.
+    #[arg(long, default_value_t = 5)]
+    runs: usize,
+    /// The cube the grid covers, as MIN,MAX on every axis [default: -1,1 for `.vm`, HyperFun's
+    /// -10,10 for `.hf`].
+    #[arg(long, value_name = "MIN,MAX", allow_hyphen_values = true)]
+    bounds: Option<String>,
+    /// For `.hf` files: the object to measure (default: `my_model`, else the first).
+    #[arg(long)]
+    object: Option<String>,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
 
-pub fn run(_: &EvalArgs) -> Result<ExitCode, String> {
-    Err("not built yet".into())
+/// What is measured: the tape of the shape, how many clauses it counts as, and the grid.
+struct Subject {
+    tape: Tape,
+    clauses: usize,
+    dims: usize,
+    params: Vec<f32>,
+    bounds: (f32, f32),
+}
+
+fn load(args: &EvalArgs) -> Result<Subject, String> {
+    let is_vm = args.file.extension().is_some_and(|e| e == "vm");
+    let mut subject = if is_vm {
+        let text = std::fs::read_to_string(&args.file).map_err(|e| format!("cannot read {}: {e}", args.file.display()))?;
+        let model = frep::vm::parse(&text).map_err(|e| format!("{}: {e}", args.file.display()))?;
+        let tape = Tape::new(&model.ctx, &[model.root]);
+        Subject { tape, clauses: model.clauses, dims: if model.is_3d { 3 } else { 2 }, params: Vec::new(), bounds: (-1.0, 1.0) }
+    } else {
+        load_hyperfun(args)?
+    };
+    if let Some(text) = &args.bounds {
+        subject.bounds = parse_bounds(text)?;
+    }
+    Ok(subject)
+}
+
+/// A HyperFun model's shape with its documented default parameters; its clauses are the
+/// instructions of its tape.
+fn load_hyperfun(args: &EvalArgs) -> Result<Subject, String> {
+    let source = crate::read_source(&args.file)?;
+    let compiled = crate::compile_reporting(&source);
+    let program = compiled.program.ok_or_else(|| format!("{} does not compile", args.file.display()))?;
+    let object = program.select(args.object.as_deref())?;
+    let model = frep::compile::compile_model(&program, object).map_err(|e| format!("{}: {e}", args.file.display()))?;
+    let mut params = vec![0.0f32; model.params];
+    for spec in hyperfun::params::parse(&source.text).0 {
+        if let Some(p) = spec.index.checked_sub(1).and_then(|i| params.get_mut(i)) {
+            *p = spec.default as f32;
+        }
+    }
+    let tape = model.shape_tape();
+    Ok(Subject { clauses: tape.len(), tape, dims: model.dims, params, bounds: (-10.0, 10.0) })
+}
+
+fn parse_bounds(text: &str) -> Result<(f32, f32), String> {
+    let parsed = text.split_once(',').and_then(|(a, b)| Some((a.trim().parse::<f32>().ok()?, b.trim().parse::<f32>().ok()?)));
+    match parsed {
+        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && lo < hi => Ok((lo, hi)),
+        _ => Err(format!("--bounds {text}: expected MIN,MAX with MIN < MAX")),
+    }
+}
+
+/// The coordinates of an N^dims grid of cell centres over the cube, one slice per axis (axis
+/// 0 fastest); axes past the third are fixed at the cube's centre.
+fn grid(size: usize, dims: usize, (lo, hi): (f32, f32)) -> Vec<Vec<f32>> {
+    let axes = dims.min(3);
+    let points = size.pow(axes as u32);
+    let step = (hi - lo) / size as f32;
+    (0..dims)
+        .map(|axis| {
+            if axis >= axes {
+                return vec![(lo + hi) / 2.0; points];
+            }
+            let stride = size.pow(axis as u32);
+            (0..points).map(|i| lo + ((i / stride % size) as f32 + 0.5) * step).collect()
+        })
+        .collect()
+}
+
+fn median(mut seconds: Vec<f64>) -> f64 {
+    seconds.sort_by(f64::total_cmp);
+    seconds[seconds.len() / 2]
+}
+
+/// One measurement.
+#[derive(Debug)]
+struct Report {
+    size: usize,
+    dims: usize,
+    points: usize,
+    clauses: usize,
+    tape_instructions: usize,
+    seconds: f64,
+    /// Grid points where f >= 0, a check that the evaluation computed something.
+    inside: usize,
+}
+
+impl Report {
+    fn clause_evals_per_s(&self) -> f64 {
+        (self.clauses * self.points) as f64 / self.seconds
+    }
+}
+
+fn measure(args: &EvalArgs) -> Result<Report, String> {
+    if args.threads == 0 || args.runs == 0 || args.size == Some(0) {
+        return Err("--size, --threads and --runs must be at least 1".into());
+    }
+    let subject = load(args)?;
+    let size = args.size.unwrap_or(if subject.dims >= 3 { 128 } else { 1024 });
+    let points = size.checked_pow(subject.dims.min(3) as u32).ok_or("--size is too large")?;
+    let coords = grid(size, subject.dims, subject.bounds);
+    let vars: Vec<&[f32]> = coords.iter().map(Vec::as_slice).collect();
+    let mut f = vec![0.0f32; points];
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build().map_err(|e| e.to_string())?;
+    let mut eval = BatchEval::new(&subject.tape);
+    let mut timed = || {
+        let start = Instant::now();
+        if args.threads == 1 {
+            eval.eval(&vars, &subject.params, &mut [&mut f]);
+        } else {
+            pool.install(|| eval.eval_parallel(&vars, &subject.params, &mut [&mut f]));
+        }
+        start.elapsed().as_secs_f64()
+    };
+    timed(); // warm-up: page in the grid and the output
+    let seconds = median((0..args.runs).map(|_| timed()).collect());
+    Ok(Report {
+        size,
+        dims: subject.dims.min(3),
+        points,
+        clauses: subject.clauses,
+        tape_instructions: subject.tape.len(),
+        seconds,
+        inside: f.iter().filter(|v| **v >= 0.0).count(),
+    })
+}
+
+pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
+    let r = measure(args)?;
+    if args.json {
+        let report = json!({
+            "file": args.file.display().to_string(),
+            "evaluator": "batch",
+            "size": r.size,
+            "threads": args.threads,
+            "points": r.points,
+            "clauses": r.clauses,
+            "tape_instructions": r.tape_instructions,
+            "seconds": r.seconds,
+            "clause_evals_per_s": r.clause_evals_per_s(),
+            "inside_points": r.inside,
+        });
+        println!("{report}");
+    } else {
+        println!(
+            "batch: {} points ({}^{}), {} clauses, {} thread(s): {:.4} s (median of {}), {:.3e} clause evals/s; {} points inside",
+            r.points,
+            r.size,
+            r.dims,
+            r.clauses,
+            args.threads,
+            r.seconds,
+            args.runs,
+            r.clause_evals_per_s(),
+            r.inside,
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(file: PathBuf, size: usize, threads: usize) -> EvalArgs {
+        EvalArgs { file, size: Some(size), threads, runs: 1, bounds: None, object: None, json: false }
+    }
+
+    #[test]
+    fn the_grid_is_cell_centres_with_x_fastest() {
+        let g = grid(2, 2, (-1.0, 1.0));
+        assert_eq!(g, vec![vec![-0.5, 0.5, -0.5, 0.5], vec![-0.5, -0.5, 0.5, 0.5]]);
+        assert_eq!(grid(2, 4, (0.0, 4.0))[3], vec![2.0; 8], "axes past z sit at the centre");
+    }
+
+    #[test]
+    fn a_vm_file_is_measured_over_its_grid() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("circle.vm");
+        std::fs::write(&path, "x var-x\ny var-y\nxx square x\nyy square y\nr add xx yy\none const 1\nf sub r one\n").unwrap();
+        for threads in [1, 2] {
+            let r = measure(&args(path.clone(), 4, threads)).unwrap();
+            assert_eq!((r.points, r.dims, r.clauses), (16, 2, 7));
+            // Cell centres at ±0.25 and ±0.75: only the four corners lie outside the circle.
+            assert_eq!(r.inside, 4);
+            assert!(r.seconds > 0.0);
+        }
+    }
+
+    #[test]
+    fn bad_arguments_are_errors() {
+        assert!(measure(&args("/nonexistent.vm".into(), 4, 1)).unwrap_err().contains("cannot read"));
+        assert!(measure(&args("x.vm".into(), 0, 1)).is_err());
+        assert!(parse_bounds("1,-1").is_err());
+        assert_eq!(parse_bounds("-10, 10"), Ok((-10.0, 10.0)));
+    }
 }
