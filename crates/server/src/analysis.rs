@@ -115,9 +115,11 @@ pub struct Prepared {
 }
 
 impl ModelRequest {
-    /// Compiles the model for evaluation: 400 with diagnostics if it does not compile, 422 for
-    /// an unknown object or a model past the complexity limit.
+    /// Compiles the model for evaluation: 413 for a source past the limit, 400 with
+    /// diagnostics if it does not compile, 422 for an unknown object or a model past the
+    /// complexity limit.
     pub fn prepare(&self, limits: &Limits) -> Result<Prepared, ApiError> {
+        limits.check_source(&self.source)?;
         let file = SourceFile::new(SOURCE_NAME, self.source.as_str());
         let compiled = hyperfun::compile(&file);
         let Some(program) = compiled.program else {

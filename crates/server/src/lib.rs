@@ -7,10 +7,13 @@ pub mod analysis;
 pub mod embedded;
 pub mod error;
 pub mod extract;
+pub mod meshing;
+pub mod plane;
 pub mod pool;
 pub mod routes;
 pub mod state;
 pub mod store;
+pub mod wire;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -36,6 +39,8 @@ pub fn app(state: SharedState) -> Router {
         .merge(routes::models::router())
         .merge(routes::examples::router())
         .merge(routes::compile::router())
+        .merge(routes::mesh::router())
+        .merge(routes::slice::router())
         .merge(routes::static_files::router())
         .method_not_allowed_fallback(|| async {
             ApiError::new(StatusCode::METHOD_NOT_ALLOWED, "this route does not take that method")

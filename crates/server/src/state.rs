@@ -45,6 +45,18 @@ impl Default for Limits {
     }
 }
 
+impl Limits {
+    /// Refuses a model source past the size limit.
+    pub fn check_source(&self, source: &str) -> Result<(), ApiError> {
+        let limit = self.source_bytes;
+        if source.len() > limit {
+            return Err(ApiError::too_large(format!("the model source is {} bytes; the limit is {limit}", source.len()))
+                .with_detail(serde_json::json!({ "limit_bytes": limit })));
+        }
+        Ok(())
+    }
+}
+
 /// Where the server keeps its data and how it limits requests.
 #[derive(Clone, Debug)]
 pub struct Settings {
@@ -73,15 +85,5 @@ impl AppState {
     ) -> Result<T, ApiError> {
         let store = self.store.clone();
         tokio::task::spawn_blocking(move || work(&store)).await.map_err(ApiError::internal)?
-    }
-
-    /// Refuses a model source past the size limit.
-    pub fn check_source(&self, source: &str) -> Result<(), ApiError> {
-        let limit = self.limits.source_bytes;
-        if source.len() > limit {
-            return Err(ApiError::too_large(format!("the model source is {} bytes; the limit is {limit}", source.len()))
-                .with_detail(serde_json::json!({ "limit_bytes": limit })));
-        }
-        Ok(())
     }
 }

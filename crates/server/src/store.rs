@@ -57,7 +57,7 @@ pub struct Version {
 pub struct VersionInfo {
     pub version: u32,
     pub created: String,
-    pub bytes: usize,
+    pub bytes: i64,
 }
 
 pub struct Store {
@@ -186,8 +186,8 @@ fn migrate(conn: &mut Connection) -> Result<(), String> {
 
 fn schema_version(conn: &Connection) -> rusqlite::Result<usize> {
     conn.execute("CREATE TABLE IF NOT EXISTS schema_version (version INTEGER NOT NULL)", [])?;
-    let done = conn.query_row("SELECT version FROM schema_version", [], |r| r.get(0)).optional()?;
-    Ok(done.unwrap_or(0))
+    let done: Option<i64> = conn.query_row("SELECT version FROM schema_version", [], |r| r.get(0)).optional()?;
+    Ok(done.map_or(0, |v| v as usize))
 }
 
 /// Runs one migration and records it, in one transaction.
@@ -195,7 +195,7 @@ fn apply(conn: &mut Connection, sql: &str, version: usize) -> rusqlite::Result<(
     let tx = conn.transaction()?;
     tx.execute_batch(sql)?;
     tx.execute("DELETE FROM schema_version", [])?;
-    tx.execute("INSERT INTO schema_version (version) VALUES (?1)", [version])?;
+    tx.execute("INSERT INTO schema_version (version) VALUES (?1)", [version as i64])?;
     tx.commit()
 }
 
@@ -230,7 +230,7 @@ mod tests {
         assert_eq!((latest.name.as_str(), latest.version, latest.source.as_str()), ("sphere", 3, "three"));
         let first = store.version(id, 1).unwrap().unwrap();
         assert_eq!(first.source, "one");
-        let sizes: Vec<usize> = store.versions(id).unwrap().unwrap().iter().map(|v| v.bytes).collect();
+        let sizes: Vec<i64> = store.versions(id).unwrap().unwrap().iter().map(|v| v.bytes).collect();
         assert_eq!(sizes, [3, 3, 5]);
         assert!(store.delete(id).unwrap());
         assert!(!store.delete(id).unwrap());

@@ -22,7 +22,7 @@ struct CompileRequest {
 }
 
 async fn compile(State(state): State<SharedState>, Json(req): Json<CompileRequest>) -> Result<axum::Json<Report>, ApiError> {
-    state.check_source(&req.source)?;
+    state.limits.check_source(&req.source)?;
     let report = tokio::task::spawn_blocking(move || analysis::report(&req.source)).await.map_err(ApiError::internal)?;
     Ok(axum::Json(report))
 }

@@ -3,5 +3,7 @@
 pub mod compile;
 pub mod examples;
 pub mod health;
+pub mod mesh;
 pub mod models;
+pub mod slice;
 pub mod static_files;

@@ -45,7 +45,7 @@ async fn list(State(state): State<SharedState>) -> Result<axum::Json<Value>, Api
 
 async fn create(State(state): State<SharedState>, Json(body): Json<NewModel>) -> Result<impl IntoResponse, ApiError> {
     let name = valid_name(&body.name)?;
-    state.check_source(&body.source)?;
+    state.limits.check_source(&body.source)?;
     let (id, version) = state.db(move |store| Ok(store.create(&name, &body.source)?)).await?;
     let location = [(LOCATION, format!("/api/models/{id}"))];
     Ok((StatusCode::CREATED, location, axum::Json(json!({ "id": id, "version": version }))))
@@ -62,7 +62,7 @@ async fn save(
     Json(body): Json<Save>,
 ) -> Result<axum::Json<Value>, ApiError> {
     let name = body.name.as_deref().map(valid_name).transpose()?;
-    state.check_source(&body.source)?;
+    state.limits.check_source(&body.source)?;
     let version = state.db(move |store| store.save(id, &body.source, name.as_deref())?.ok_or_else(|| no_model(id))).await?;
     Ok(axum::Json(json!({ "id": id, "version": version })))
 }

@@ -88,3 +88,33 @@ fn reply(result: Result<ureq::http::Response<ureq::Body>, ureq::Error>) -> Reply
 
 /// A coloured ball of radius `a[1]` (default 3) at the origin.
 pub const BALL: &str = "-- a ball\n-- @param a[1] radius 1..5 = 3\nball(x[3], a[1], s[3])\n{\n  array c[3];\n  c = [0, 0, 0];\n  s = [1, 0, 0];\n  ball = hfSphere(x, c, a[1]);\n}\n";
+
+/// A model whose every point costs tens of thousands of operations.
+pub fn heavy_model() -> String {
+    "heavy(x[3], a[1])\n{\n  r = 0;\n  i = 0;\n  while i < 20000 loop\n    r = r + sin(x[1] * i + x[2]);\n    i = i + 1;\n  endloop;\n  heavy = r;\n}\n".to_string()
+}
+
+/// A decoded `WRSL` slice: its size, axes and RGBA pixels.
+pub struct Slice {
+    pub size: usize,
+    pub u: [f32; 3],
+    pub v: [f32; 3],
+    pub pixels: Vec<[u8; 4]>,
+}
+
+impl Slice {
+    pub fn parse(bytes: &[u8]) -> Slice {
+        assert_eq!(&bytes[..4], b"WRSL");
+        let word = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().unwrap());
+        let float = |i: usize| f32::from_le_bytes(bytes[i..i + 4].try_into().unwrap());
+        assert_eq!(word(4), 1);
+        let size = word(8) as usize;
+        assert_eq!(bytes.len(), 36 + 4 * size * size);
+        let pixels = bytes[36..].chunks(4).map(|p| p.try_into().unwrap()).collect();
+        Slice { size, u: [float(12), float(16), float(20)], v: [float(24), float(28), float(32)], pixels }
+    }
+
+    pub fn pixel(&self, row: usize, col: usize) -> [u8; 4] {
+        self.pixels[row * self.size + col]
+    }
+}

@@ -1,0 +1,105 @@
+//! Slices and the evaluation limits against a real server: pictures where the model is, bad
+//! values, models that do not compile, the time limit, the full pool, and that a heavy
+//! evaluation stalls neither health nor compile requests.
+
+mod common;
+
+use std::time::{Duration, Instant};
+
+use common::{heavy_model, start, start_with, Slice, BALL};
+use serde_json::json;
+use server::Limits;
+
+#[test]
+fn a_slice_is_coloured_inside_and_clear_outside() {
+    let server = start();
+    let reply = server.post("/api/slice", &json!({ "source": BALL, "point": [0, 0, 0], "normal": [0, 0, 1], "extent": 5, "resolution": 16 }));
+    assert_eq!(reply.status, 200, "{}", String::from_utf8_lossy(&reply.body));
+    assert_eq!(reply.content_type, "application/octet-stream");
+    let slice = Slice::parse(&reply.body);
+    assert_eq!(slice.size, 16);
+    assert_eq!((slice.u, slice.v), ([0.0, -1.0, 0.0], [1.0, 0.0, 0.0]));
+    // The ball has radius 3 in a square of half-size 5: red in the middle, clear at corners.
+    assert_eq!(slice.pixel(8, 8), [255, 0, 0, 255]);
+    assert_eq!(slice.pixel(0, 0)[3], 0);
+    assert_eq!(slice.pixel(15, 15)[3], 0);
+    let inside = slice.pixels.iter().filter(|p| p[3] == 255).count() as f64;
+    // Pixels of 10/16 units: the disc of radius 3 covers about pi * 9 / 0.39 of them.
+    assert!((inside - std::f64::consts::PI * 9.0 / 0.390625).abs() < 8.0, "{inside}");
+
+    // A larger radius from the parameters, and the default colour without s[3].
+    let wide = Slice::parse(&server.post("/api/slice", &json!({ "source": BALL, "params": [4.9], "extent": 5, "resolution": 16 })).body);
+    assert!(wide.pixels.iter().filter(|p| p[3] == 255).count() as f64 > inside * 2.0);
+    let plain = "m(x[3], a[1]) { m = 4 - x[1]*x[1] - x[2]*x[2] - x[3]*x[3]; }";
+    let green = Slice::parse(&server.post("/api/slice", &json!({ "source": plain, "resolution": 8 })).body);
+    assert_eq!(green.pixel(4, 4), [50, 200, 80, 255]);
+}
+
+#[test]
+fn slice_values_out_of_range_are_422() {
+    let server = start();
+    for bad in [
+        json!({ "source": BALL, "resolution": 7 }),
+        json!({ "source": BALL, "resolution": 513 }),
+        json!({ "source": BALL, "resolution": 16, "normal": [0, 0, 0] }),
+        json!({ "source": BALL, "resolution": 16, "extent": -1 }),
+        json!({ "source": BALL, "resolution": "many" }),
+        json!({ "source": BALL, "resolution": 16, "object": "nothing" }),
+    ] {
+        let reply = server.post("/api/slice", &bad);
+        assert_eq!(reply.status, 422, "{bad}");
+        reply.error();
+    }
+}
+
+#[test]
+fn evaluating_a_broken_model_is_400_with_diagnostics() {
+    let server = start();
+    for route in ["/api/slice", "/api/mesh", "/api/export"] {
+        let reply = server.post(route, &json!({ "source": "m(x[3], a[1]) {\n  m = q;\n}", "resolution": 16, "format": "obj" }));
+        assert_eq!(reply.status, 400, "{route}");
+        let body = reply.json();
+        assert_eq!(body["error"], "the model does not compile");
+        assert_eq!((body["diagnostics"][0]["line"].as_u64(), body["diagnostics"][0]["col"].as_u64()), (Some(2), Some(7)));
+    }
+}
+
+#[test]
+fn models_past_the_complexity_limit_are_422() {
+    let server = start_with(Limits { operations: 1000, ..Limits::default() });
+    let reply = server.post("/api/slice", &json!({ "source": heavy_model(), "resolution": 8 }));
+    assert_eq!(reply.status, 422);
+    assert!(reply.error().contains("too complex"));
+}
+
+#[test]
+fn evaluation_past_the_time_limit_is_504() {
+    let server = start_with(Limits { time: Duration::from_millis(500), ..Limits::default() });
+    let started = Instant::now();
+    let reply = server.post("/api/slice", &json!({ "source": heavy_model(), "resolution": 512 }));
+    assert_eq!(reply.status, 504, "{}", String::from_utf8_lossy(&reply.body));
+    assert!(reply.error().contains("limit"));
+    assert!(started.elapsed() < Duration::from_secs(10));
+    assert_eq!(server.get("/api/health").status, 200);
+}
+
+#[test]
+fn a_heavy_evaluation_stalls_neither_health_nor_compile_and_a_full_pool_is_503() {
+    let server = std::sync::Arc::new(start_with(Limits { workers: 1, queue: 0, time: Duration::from_secs(4), ..Limits::default() }));
+    let heavy = {
+        let server = server.clone();
+        std::thread::spawn(move || server.post("/api/slice", &json!({ "source": heavy_model(), "resolution": 512 })).status)
+    };
+    // Let the heavy request reach its worker.
+    std::thread::sleep(Duration::from_millis(500));
+    let started = Instant::now();
+    assert_eq!(server.get("/api/health").status, 200);
+    assert_eq!(server.post("/api/compile", &json!({ "source": BALL })).json()["ok"], true);
+    assert!(started.elapsed() < Duration::from_secs(1), "{:?}", started.elapsed());
+    let refused = server.post("/api/slice", &json!({ "source": BALL, "resolution": 8 }));
+    assert_eq!(refused.status, 503);
+    refused.error();
+    assert_eq!(heavy.join().unwrap(), 504);
+    // The worker is free again.
+    assert_eq!(server.post("/api/slice", &json!({ "source": BALL, "resolution": 8 })).status, 200);
+}
