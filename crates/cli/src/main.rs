@@ -3,6 +3,7 @@
 mod bench;
 mod eval;
 
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -28,6 +29,15 @@ enum Command {
     /// Measure the evaluators.
     #[command(subcommand)]
     Bench(bench::Bench),
+    /// Run the web environment: the editor and viewer at http://ADDR/ and the JSON API.
+    Serve {
+        /// The address to listen on; port 0 picks a free one.
+        #[arg(long, default_value = "127.0.0.1:8080")]
+        addr: SocketAddr,
+        /// The folder of the model database (default: the user's data folder, `.../wrmr`).
+        #[arg(long)]
+        data: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -36,6 +46,7 @@ fn main() -> ExitCode {
         Command::Check { files } => check(&files),
         Command::Eval(args) => eval::run(&args),
         Command::Bench(bench) => bench::run(&bench),
+        Command::Serve { addr, data } => server::run(addr, data).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,
