@@ -48,7 +48,14 @@ pub struct ParamJson {
 
 impl From<ParamSpec> for ParamJson {
     fn from(p: ParamSpec) -> ParamJson {
-        ParamJson { index: p.index, name: p.name, min: p.min, max: p.max, default: p.default, description: p.description }
+        ParamJson {
+            index: p.index,
+            name: p.name,
+            min: p.min,
+            max: p.max,
+            default: p.default,
+            description: p.description,
+        }
     }
 }
 
@@ -74,7 +81,13 @@ pub fn report(source: &str) -> Report {
         }
         None => (Vec::new(), 0),
     };
-    Report { ok: compiled.program.is_some(), diagnostics, params: specs.into_iter().map(Into::into).collect(), objects, s_dim }
+    Report {
+        ok: compiled.program.is_some(),
+        diagnostics,
+        params: specs.into_iter().map(Into::into).collect(),
+        objects,
+        s_dim,
+    }
 }
 
 fn to_json(file: &SourceFile, diagnostics: &[Diagnostic]) -> Vec<DiagnosticJson> {

@@ -60,6 +60,9 @@ impl ApiError {
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
+        if self.status.is_server_error() {
+            tracing::warn!("{}: {}", self.status, self.message);
+        }
         let mut body = json!({ "error": self.message });
         if let Some(detail) = self.detail {
             body["detail"] = detail;

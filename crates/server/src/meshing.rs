@@ -1,6 +1,7 @@
 //! Meshes of models: the grid a request asks for (a box and the cells along its longest side)
 //! and the polygonisation of a prepared model over it.
 
+use axum::http::StatusCode;
 use mesh::Mesh;
 use serde::Deserialize;
 
@@ -54,9 +55,13 @@ impl MeshRequest {
     }
 }
 
-/// The surface `f = 0` of the model over the grid, with normals and, where the model has
-/// RGB attributes, colours.
+/// The surface `f = 0` of the model over the grid. The marching cubes of `mesh::mc` are not in
+/// this build yet, so every mesh answers 501 once the request has been validated.
 pub fn polygonise(prepared: &Prepared, grid: &Grid, deadline: &Deadline, limits: &Limits) -> Result<Mesh, ApiError> {
     let _ = (prepared, grid, deadline, limits);
-    Err(ApiError::new(axum::http::StatusCode::NOT_IMPLEMENTED, "meshing is not built into this server yet"))
+    Err(ApiError::new(
+        StatusCode::NOT_IMPLEMENTED,
+        "meshing is not built into this server yet: /api/mesh and /api/export answer 501 until it is",
+    )
+    .with_detail(serde_json::json!({ "feature": "mesh" })))
 }

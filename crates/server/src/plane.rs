@@ -69,16 +69,14 @@ pub fn render(prepared: &Prepared, plane: &Plane, deadline: &Deadline) -> Result
     let mut coords = [vec![0f32; n], vec![0f32; n], vec![0f32; n]];
     for row in 0..n {
         deadline.check()?;
-        for col in 0..n {
-            let p = plane.at(row, col);
-            for k in 0..3 {
-                coords[k][col] = p[k] as f32;
-            }
+        let [xs, ys, zs] = &mut coords;
+        for (col, ((x, y), z)) in xs.iter_mut().zip(ys.iter_mut()).zip(zs.iter_mut()).enumerate() {
+            [*x, *y, *z] = as_f32(plane.at(row, col));
         }
         let mut outputs: Vec<&mut [f32]> = values.iter_mut().map(Vec::as_mut_slice).collect();
         eval.eval(&[&coords[0], &coords[1], &coords[2]], &[], &mut outputs);
-        for col in 0..n {
-            let inside = values[0][col] >= 0.0 && values[s_dim + 1][col] == 0.0;
+        for (col, (&f, &fault)) in values[0].iter().zip(&values[s_dim + 1]).enumerate() {
+            let inside = f >= 0.0 && fault == 0.0;
             if !inside {
                 out.extend_from_slice(&[0; 4]);
                 continue;

@@ -107,10 +107,41 @@ impl Pool {
                     .or_else(|| payload.downcast_ref::<String>().cloned())
                     .unwrap_or_default();
                 tracing::error!("an evaluation panicked: {message}");
-                Err(ApiError::new(axum::http::StatusCode::INTERNAL_SERVER_ERROR, "the evaluation failed inside the server")
-                    .with_detail(message))
+                Err(ApiError::new(
+                    axum::http::StatusCode::INTERNAL_SERVER_ERROR,
+                    "the evaluation failed inside the server",
+                )
+                .with_detail(message))
             }
             Ok(Err(join)) => Err(ApiError::internal(join)),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[tokio::test]
+    async fn a_panicking_job_answers_500_and_frees_its_worker() {
+        let pool = Pool::new(&Limits { workers: 1, queue: 0, ..Limits::default() });
+        let panicked = pool.run(|_| -> Result<(), ApiError> { panic!("index out of bounds") }).await.unwrap_err();
+        assert_eq!(panicked.status, axum::http::StatusCode::INTERNAL_SERVER_ERROR);
+        assert_eq!(panicked.detail, Some("index out of bounds".into()));
+        assert_eq!(pool.run(|_| Ok(7)).await.unwrap(), 7);
+    }
+
+    #[tokio::test]
+    async fn a_job_that_never_looks_at_its_deadline_still_times_out() {
+        let limits = Limits { workers: 1, time: Duration::from_millis(50), ..Limits::default() };
+        let pool = Pool::new(&limits);
+        let started = std::time::Instant::now();
+        let sleeper = |_: &Deadline| {
+            std::thread::sleep(GRACE + Duration::from_millis(300));
+            Ok(())
+        };
+        let late = pool.run(sleeper).await.unwrap_err();
+        assert_eq!(late.status, axum::http::StatusCode::GATEWAY_TIMEOUT);
+        assert!(started.elapsed() < Duration::from_millis(50) + GRACE + Duration::from_millis(500));
     }
 }

@@ -50,8 +50,11 @@ impl Limits {
     pub fn check_source(&self, source: &str) -> Result<(), ApiError> {
         let limit = self.source_bytes;
         if source.len() > limit {
-            return Err(ApiError::too_large(format!("the model source is {} bytes; the limit is {limit}", source.len()))
-                .with_detail(serde_json::json!({ "limit_bytes": limit })));
+            return Err(ApiError::too_large(format!(
+                "the model source is {} bytes; the limit is {limit}",
+                source.len()
+            ))
+            .with_detail(serde_json::json!({ "limit_bytes": limit })));
         }
         Ok(())
     }

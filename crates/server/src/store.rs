@@ -92,7 +92,9 @@ impl Store {
              WHERE m.deleted IS NULL AND v.version = (SELECT MAX(version) FROM versions WHERE model_id = m.id)
              ORDER BY v.created DESC, m.id DESC",
         )?;
-        let rows = stmt.query_map([], |r| Ok(Summary { id: r.get(0)?, name: r.get(1)?, version: r.get(2)?, updated: r.get(3)? }))?;
+        let rows = stmt.query_map([], |r| {
+            Ok(Summary { id: r.get(0)?, name: r.get(1)?, version: r.get(2)?, updated: r.get(3)? })
+        })?;
         rows.collect()
     }
 
@@ -148,6 +150,14 @@ impl Store {
         .optional()
     }
 
+    /// Whether there is a model `id` that is not deleted.
+    pub fn exists(&self, id: ModelId) -> rusqlite::Result<bool> {
+        let conn = self.conn();
+        conn.query_row("SELECT 1 FROM models WHERE id = ?1 AND deleted IS NULL", [id], |_| Ok(()))
+            .optional()
+            .map(|r| r.is_some())
+    }
+
     /// Every version of a model, oldest first; `None` if there is no such model.
     pub fn versions(&self, id: ModelId) -> rusqlite::Result<Option<Vec<VersionInfo>>> {
         let mut conn = self.conn();
@@ -156,8 +166,11 @@ impl Store {
         if live_name(&tx, id)?.is_none() {
             return Ok(None);
         }
-        let mut stmt = tx.prepare("SELECT version, created, length(CAST(source AS BLOB)) FROM versions WHERE model_id = ?1 ORDER BY version")?;
-        let rows = stmt.query_map([id], |r| Ok(VersionInfo { version: r.get(0)?, created: r.get(1)?, bytes: r.get(2)? }))?;
+        let mut stmt = tx.prepare(
+            "SELECT version, created, length(CAST(source AS BLOB)) FROM versions WHERE model_id = ?1 ORDER BY version",
+        )?;
+        let rows =
+            stmt.query_map([id], |r| Ok(VersionInfo { version: r.get(0)?, created: r.get(1)?, bytes: r.get(2)? }))?;
         rows.collect::<rusqlite::Result<Vec<_>>>().map(Some)
     }
 
@@ -165,7 +178,8 @@ impl Store {
     /// if there was no such model.
     pub fn delete(&self, id: ModelId) -> rusqlite::Result<bool> {
         let conn = self.conn();
-        let changed = conn.execute(&format!("UPDATE models SET deleted = {NOW} WHERE id = ?1 AND deleted IS NULL"), [id])?;
+        let changed =
+            conn.execute(&format!("UPDATE models SET deleted = {NOW} WHERE id = ?1 AND deleted IS NULL"), [id])?;
         Ok(changed == 1)
     }
 }

@@ -13,7 +13,10 @@ use server::Limits;
 #[test]
 fn a_slice_is_coloured_inside_and_clear_outside() {
     let server = start();
-    let reply = server.post("/api/slice", &json!({ "source": BALL, "point": [0, 0, 0], "normal": [0, 0, 1], "extent": 5, "resolution": 16 }));
+    let reply = server.post(
+        "/api/slice",
+        &json!({ "source": BALL, "point": [0, 0, 0], "normal": [0, 0, 1], "extent": 5, "resolution": 16 }),
+    );
     assert_eq!(reply.status, 200, "{}", String::from_utf8_lossy(&reply.body));
     assert_eq!(reply.content_type, "application/octet-stream");
     let slice = Slice::parse(&reply.body);
@@ -28,7 +31,9 @@ fn a_slice_is_coloured_inside_and_clear_outside() {
     assert!((inside - std::f64::consts::PI * 9.0 / 0.390625).abs() < 8.0, "{inside}");
 
     // A larger radius from the parameters, and the default colour without s[3].
-    let wide = Slice::parse(&server.post("/api/slice", &json!({ "source": BALL, "params": [4.9], "extent": 5, "resolution": 16 })).body);
+    let wide = Slice::parse(
+        &server.post("/api/slice", &json!({ "source": BALL, "params": [4.9], "extent": 5, "resolution": 16 })).body,
+    );
     assert!(wide.pixels.iter().filter(|p| p[3] == 255).count() as f64 > inside * 2.0);
     let plain = "m(x[3], a[1]) { m = 4 - x[1]*x[1] - x[2]*x[2] - x[3]*x[3]; }";
     let green = Slice::parse(&server.post("/api/slice", &json!({ "source": plain, "resolution": 8 })).body);
@@ -56,11 +61,15 @@ fn slice_values_out_of_range_are_422() {
 fn evaluating_a_broken_model_is_400_with_diagnostics() {
     let server = start();
     for route in ["/api/slice", "/api/mesh", "/api/export"] {
-        let reply = server.post(route, &json!({ "source": "m(x[3], a[1]) {\n  m = q;\n}", "resolution": 16, "format": "obj" }));
+        let reply =
+            server.post(route, &json!({ "source": "m(x[3], a[1]) {\n  m = q;\n}", "resolution": 16, "format": "obj" }));
         assert_eq!(reply.status, 400, "{route}");
         let body = reply.json();
         assert_eq!(body["error"], "the model does not compile");
-        assert_eq!((body["diagnostics"][0]["line"].as_u64(), body["diagnostics"][0]["col"].as_u64()), (Some(2), Some(7)));
+        assert_eq!(
+            (body["diagnostics"][0]["line"].as_u64(), body["diagnostics"][0]["col"].as_u64()),
+            (Some(2), Some(7))
+        );
     }
 }
 
@@ -73,33 +82,70 @@ fn models_past_the_complexity_limit_are_422() {
 }
 
 #[test]
-fn evaluation_past_the_time_limit_is_504() {
-    let server = start_with(Limits { time: Duration::from_millis(500), ..Limits::default() });
-    let started = Instant::now();
-    let reply = server.post("/api/slice", &json!({ "source": heavy_model(), "resolution": 512 }));
-    assert_eq!(reply.status, 504, "{}", String::from_utf8_lossy(&reply.body));
-    assert!(reply.error().contains("limit"));
-    assert!(started.elapsed() < Duration::from_secs(10));
-    assert_eq!(server.get("/api/health").status, 200);
+fn evaluation_past_the_time_limit_is_504_and_frees_its_worker() {
+    let server = start_with(Limits { time: Duration::from_millis(500), workers: 1, ..Limits::default() });
+    for (route, resolution) in [("/api/slice", 512)] {
+        let started = Instant::now();
+        let reply = server.post(route, &json!({ "source": heavy_model(), "resolution": resolution, "format": "glb" }));
+        assert_eq!(reply.status, 504, "{route}: {}", String::from_utf8_lossy(&reply.body));
+        assert!(reply.error().contains("limit"));
+        assert!(started.elapsed() < Duration::from_secs(3), "{route}: {:?}", started.elapsed());
+        // The single worker is free again at once: the job stopped, it was not abandoned.
+        let next = server.post("/api/slice", &json!({ "source": BALL, "resolution": 8 }));
+        assert_eq!(next.status, 200, "after {route}: {}", String::from_utf8_lossy(&next.body));
+    }
 }
 
 #[test]
-fn a_heavy_evaluation_stalls_neither_health_nor_compile_and_a_full_pool_is_503() {
-    let server = std::sync::Arc::new(start_with(Limits { workers: 1, queue: 0, time: Duration::from_secs(4), ..Limits::default() }));
+fn a_heavy_slice_stalls_neither_health_nor_compile_and_a_full_pool_is_503() {
+    let limits = Limits { workers: 1, queue: 0, time: Duration::from_secs(4), ..Limits::default() };
+    let server = std::sync::Arc::new(start_with(limits));
     let heavy = {
         let server = server.clone();
-        std::thread::spawn(move || server.post("/api/slice", &json!({ "source": heavy_model(), "resolution": 512 })).status)
+        std::thread::spawn(move || {
+            server.post("/api/slice", &json!({ "source": heavy_model(), "resolution": 512 })).status
+        })
     };
     // Let the heavy request reach its worker.
     std::thread::sleep(Duration::from_millis(500));
-    let started = Instant::now();
-    assert_eq!(server.get("/api/health").status, 200);
-    assert_eq!(server.post("/api/compile", &json!({ "source": BALL })).json()["ok"], true);
-    assert!(started.elapsed() < Duration::from_secs(1), "{:?}", started.elapsed());
+    for _ in 0..5 {
+        let started = Instant::now();
+        assert_eq!(server.get("/api/health").status, 200);
+        assert_eq!(server.post("/api/compile", &json!({ "source": BALL })).json()["ok"], true);
+        assert!(started.elapsed() < Duration::from_millis(500), "{:?}", started.elapsed());
+    }
     let refused = server.post("/api/slice", &json!({ "source": BALL, "resolution": 8 }));
     assert_eq!(refused.status, 503);
     refused.error();
     assert_eq!(heavy.join().unwrap(), 504);
-    // The worker is free again.
     assert_eq!(server.post("/api/slice", &json!({ "source": BALL, "resolution": 8 })).status, 200);
+}
+
+#[test]
+fn deeply_nested_models_are_answered_not_crashed() {
+    let server = start();
+    let nested = |depth: usize| {
+        let expr = format!("{}1 - x[1]*x[1]{}", "sin(".repeat(depth), ")".repeat(depth));
+        format!("m(x[3], a[1]) {{ m = {expr}; }}")
+    };
+    // Each object calls the one before: the compiler inlines the whole chain.
+    let chain = |depth: usize| {
+        let mut source = "o0(x[3], a[1]) { o0 = 1 - x[1]*x[1]; }\n".to_string();
+        for i in 1..depth {
+            source += &format!("o{i}(x[3], a[1]) {{ o{i} = o{}(x, a); }}\n", i - 1);
+        }
+        source + &format!("my_model(x[3], a[1]) {{ my_model = o{}(x, a); }}\n", depth - 1)
+    };
+    for (source, expected) in [(nested(150), 200), (nested(100_000), 400), (chain(1000), 200), (chain(3000), 422)] {
+        for route in ["/api/slice"] {
+            let reply = server.post(route, &json!({ "source": source, "resolution": 8 }));
+            assert_eq!(
+                reply.status,
+                expected,
+                "{route}: {}",
+                String::from_utf8_lossy(&reply.body[..reply.body.len().min(300)])
+            );
+        }
+    }
+    assert_eq!(server.get("/api/health").status, 200);
 }

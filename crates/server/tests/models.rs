@@ -17,7 +17,10 @@ fn create_read_save_list_versions_delete() {
     assert_eq!(created.json()["version"], 1);
 
     let read = server.get(&format!("/api/models/{id}")).json();
-    assert_eq!((read["name"].as_str(), read["version"].as_u64(), read["source"].as_str()), (Some("ball"), Some(1), Some(BALL)));
+    assert_eq!(
+        (read["name"].as_str(), read["version"].as_u64(), read["source"].as_str()),
+        (Some("ball"), Some(1), Some(BALL))
+    );
     assert!(read["updated"].as_str().unwrap().ends_with('Z'));
 
     let saved = server.put(&format!("/api/models/{id}"), &json!({ "source": "two" }));
@@ -29,7 +32,10 @@ fn create_read_save_list_versions_delete() {
     let list = server.get("/api/models").json();
     let models = list["models"].as_array().unwrap();
     assert_eq!(models.len(), 1);
-    assert_eq!((models[0]["id"].as_i64(), models[0]["name"].as_str(), models[0]["version"].as_u64()), (Some(id), Some("sphere"), Some(3)));
+    assert_eq!(
+        (models[0]["id"].as_i64(), models[0]["name"].as_str(), models[0]["version"].as_u64()),
+        (Some(id), Some("sphere"), Some(3))
+    );
 
     let versions = server.get(&format!("/api/models/{id}/versions")).json();
     let versions = versions["versions"].as_array().unwrap();
@@ -39,7 +45,10 @@ fn create_read_save_list_versions_delete() {
     assert!(versions[2]["created"].is_string());
 
     let first = server.get(&format!("/api/models/{id}/versions/1")).json();
-    assert_eq!((first["source"].as_str(), first["name"].as_str(), first["version"].as_u64()), (Some(BALL), Some("ball"), Some(1)));
+    assert_eq!(
+        (first["source"].as_str(), first["name"].as_str(), first["version"].as_u64()),
+        (Some(BALL), Some("ball"), Some(1))
+    );
     assert!(first["created"].is_string());
     assert_eq!(server.get(&format!("/api/models/{id}")).json()["source"], "three");
 
@@ -62,7 +71,9 @@ fn unknown_ids_and_versions() {
     let missing = server.get(&format!("/api/models/{id}/versions/7"));
     assert_eq!(missing.status, 404);
     assert!(missing.error().contains("no version 7"));
-    for bad in [format!("/api/models/{id}/versions/-1"), format!("/api/models/{id}/versions/x"), "/api/models/abc".to_string()] {
+    for bad in
+        [format!("/api/models/{id}/versions/-1"), format!("/api/models/{id}/versions/x"), "/api/models/abc".to_string()]
+    {
         let reply = server.get(&bad);
         assert_eq!(reply.status, 400, "{bad}");
         reply.error();

@@ -51,7 +51,9 @@ fn compile_reports_diagnostics_at_line_and_column() {
 #[test]
 fn compile_survives_hostile_sources() {
     let server = start();
-    for source in ["(".repeat(200_000), "m(x[3]) { m = ".to_string() + &"-".repeat(100_000) + "1; }", "\u{0}\u{feff}é".into()] {
+    for source in
+        ["(".repeat(200_000), "m(x[3]) { m = ".to_string() + &"-".repeat(100_000) + "1; }", "\u{0}\u{feff}é".into()]
+    {
         let reply = server.post("/api/compile", &json!({ "source": source }));
         assert_eq!(reply.status, 200);
         assert_eq!(reply.json()["ok"], false);

@@ -21,8 +21,12 @@ struct CompileRequest {
     source: String,
 }
 
-async fn compile(State(state): State<SharedState>, Json(req): Json<CompileRequest>) -> Result<axum::Json<Report>, ApiError> {
+async fn compile(
+    State(state): State<SharedState>,
+    Json(req): Json<CompileRequest>,
+) -> Result<axum::Json<Report>, ApiError> {
     state.limits.check_source(&req.source)?;
-    let report = tokio::task::spawn_blocking(move || analysis::report(&req.source)).await.map_err(ApiError::internal)?;
+    let report =
+        tokio::task::spawn_blocking(move || analysis::report(&req.source)).await.map_err(ApiError::internal)?;
     Ok(axum::Json(report))
 }

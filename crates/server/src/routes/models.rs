@@ -63,7 +63,8 @@ async fn save(
 ) -> Result<axum::Json<Value>, ApiError> {
     let name = body.name.as_deref().map(valid_name).transpose()?;
     state.limits.check_source(&body.source)?;
-    let version = state.db(move |store| store.save(id, &body.source, name.as_deref())?.ok_or_else(|| no_model(id))).await?;
+    let version =
+        state.db(move |store| store.save(id, &body.source, name.as_deref())?.ok_or_else(|| no_model(id))).await?;
     Ok(axum::Json(json!({ "id": id, "version": version })))
 }
 
@@ -88,7 +89,7 @@ async fn version(
     let found = state
         .db(move |store| match store.version(id, n)? {
             Some(v) => Ok(v),
-            None if store.latest(id)?.is_some() => Err(ApiError::not_found(format!("model {id} has no version {n}"))),
+            None if store.exists(id)? => Err(ApiError::not_found(format!("model {id} has no version {n}"))),
             None => Err(no_model(id)),
         })
         .await?;

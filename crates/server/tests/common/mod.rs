@@ -23,8 +23,9 @@ pub struct Reply {
 
 impl Reply {
     pub fn json(&self) -> Value {
-        serde_json::from_slice(&self.body)
-            .unwrap_or_else(|e| panic!("status {}: not JSON ({e}): {}", self.status, String::from_utf8_lossy(&self.body)))
+        serde_json::from_slice(&self.body).unwrap_or_else(|e| {
+            panic!("status {}: not JSON ({e}): {}", self.status, String::from_utf8_lossy(&self.body))
+        })
     }
 
     /// The `error` message of a JSON error body, checking its shape.
@@ -78,9 +79,7 @@ impl Server {
 
 fn reply(result: Result<ureq::http::Response<ureq::Body>, ureq::Error>) -> Reply {
     let mut response = result.expect("the server answers");
-    let header = |name: &str| {
-        response.headers().get(name).map(|v| v.to_str().unwrap().to_string()).unwrap_or_default()
-    };
+    let header = |name: &str| response.headers().get(name).map(|v| v.to_str().unwrap().to_string()).unwrap_or_default();
     let (content_type, disposition) = (header("content-type"), header("content-disposition"));
     let body = response.body_mut().with_config().limit(1 << 30).read_to_vec().unwrap();
     Reply { status: response.status().as_u16(), content_type, disposition, body }
