@@ -84,16 +84,14 @@ fn models_past_the_complexity_limit_are_422() {
 #[test]
 fn evaluation_past_the_time_limit_is_504_and_frees_its_worker() {
     let server = start_with(Limits { time: Duration::from_millis(500), workers: 1, ..Limits::default() });
-    for (route, resolution) in [("/api/slice", 512)] {
-        let started = Instant::now();
-        let reply = server.post(route, &json!({ "source": heavy_model(), "resolution": resolution, "format": "glb" }));
-        assert_eq!(reply.status, 504, "{route}: {}", String::from_utf8_lossy(&reply.body));
-        assert!(reply.error().contains("limit"));
-        assert!(started.elapsed() < Duration::from_secs(3), "{route}: {:?}", started.elapsed());
-        // The single worker is free again at once: the job stopped, it was not abandoned.
-        let next = server.post("/api/slice", &json!({ "source": BALL, "resolution": 8 }));
-        assert_eq!(next.status, 200, "after {route}: {}", String::from_utf8_lossy(&next.body));
-    }
+    let started = Instant::now();
+    let reply = server.post("/api/slice", &json!({ "source": heavy_model(), "resolution": 512 }));
+    assert_eq!(reply.status, 504, "{}", String::from_utf8_lossy(&reply.body));
+    assert!(reply.error().contains("limit"));
+    assert!(started.elapsed() < Duration::from_secs(3), "{:?}", started.elapsed());
+    // The single worker is free again at once: the job stopped, it was not abandoned.
+    let next = server.post("/api/slice", &json!({ "source": BALL, "resolution": 8 }));
+    assert_eq!(next.status, 200, "{}", String::from_utf8_lossy(&next.body));
 }
 
 #[test]
@@ -137,15 +135,8 @@ fn deeply_nested_models_are_answered_not_crashed() {
         source + &format!("my_model(x[3], a[1]) {{ my_model = o{}(x, a); }}\n", depth - 1)
     };
     for (source, expected) in [(nested(150), 200), (nested(100_000), 400), (chain(1000), 200), (chain(3000), 422)] {
-        for route in ["/api/slice"] {
-            let reply = server.post(route, &json!({ "source": source, "resolution": 8 }));
-            assert_eq!(
-                reply.status,
-                expected,
-                "{route}: {}",
-                String::from_utf8_lossy(&reply.body[..reply.body.len().min(300)])
-            );
-        }
+        let reply = server.post("/api/slice", &json!({ "source": source, "resolution": 8 }));
+        assert_eq!(reply.status, expected, "{}", String::from_utf8_lossy(&reply.body[..reply.body.len().min(300)]));
     }
     assert_eq!(server.get("/api/health").status, 200);
 }
