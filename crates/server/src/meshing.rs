@@ -1,7 +1,11 @@
 //! Meshes of models: the grid a request asks for (a box and the cells along its longest side)
-//! and the polygonisation of a prepared model over it.
+//! and the polygonisation of a prepared model over it by `mesh::mc`, within the deadline.
 
-use axum::http::StatusCode;
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use mesh::field::{Field, ModelField, Region};
+use mesh::mc::{marching_cubes, McError, McOptions};
 use mesh::Mesh;
 use serde::Deserialize;
 
@@ -55,13 +59,70 @@ impl MeshRequest {
     }
 }
 
-/// The surface `f = 0` of the model over the grid. The marching cubes of `mesh::mc` are not in
-/// this build yet, so every mesh answers 501 once the request has been validated.
+/// The surface `f = 0` of the model over the grid, with normals and, where the model has
+/// RGB attributes, colours; 504 once the deadline passes, 422 past the triangle limit.
 pub fn polygonise(prepared: &Prepared, grid: &Grid, deadline: &Deadline, limits: &Limits) -> Result<Mesh, ApiError> {
-    let _ = (prepared, grid, deadline, limits);
-    Err(ApiError::new(
-        StatusCode::NOT_IMPLEMENTED,
-        "meshing is not built into this server yet: /api/mesh and /api/export answer 501 until it is",
-    )
-    .with_detail(serde_json::json!({ "feature": "mesh" })))
+    let field = Cancellable { field: ModelField::new(&prepared.model, &[]), cancel: deadline.flag() };
+    let options = McOptions { max_triangles: limits.triangles, ..McOptions::new(grid.lo, grid.hi, grid.resolution) };
+    // A pool of its own per mesh: in a shared one, a small mesh would queue behind the long
+    // tasks of a big one, and a cancelled mesh wait to be told.
+    let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("wrmr-mesh-{i}"))
+        .build()
+        .map_err(ApiError::internal)?;
+    pool.install(|| marching_cubes(&field, &options, deadline.flag())).map_err(|e| match e {
+        McError::Cancelled => deadline.check().err().unwrap_or_else(|| ApiError::internal("meshing stopped early")),
+        other => ApiError::invalid(other.to_string()),
+    })
+}
+
+/// A field that stops evaluating once `cancel` is raised, looking at it every [`PIECE`]
+/// points: the mesher looks only between slabs, and one slab of a heavy model can take far
+/// longer than the time limit. What is left unevaluated reads NaN (outside), and the mesher
+/// then reports the cancellation.
+struct Cancellable<'a, F> {
+    field: F,
+    cancel: &'a AtomicBool,
+}
+
+/// Points evaluated between two looks at the cancel flag.
+const PIECE: usize = 512;
+
+impl<F> Cancellable<'_, F> {
+    /// Runs `work` on consecutive ranges of `0..len` until cancelled.
+    fn pieces(&self, len: usize, mut work: impl FnMut(Range<usize>)) {
+        for start in (0..len).step_by(PIECE) {
+            if self.cancel.load(Ordering::Relaxed) {
+                return;
+            }
+            work(start..len.min(start + PIECE));
+        }
+    }
+}
+
+impl<F: Field> Field for Cancellable<'_, F> {
+    fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+        out.fill(f32::NAN);
+        self.pieces(out.len(), |r| self.field.eval_batch(&xs[r.clone()], &ys[r.clone()], &zs[r.clone()], &mut out[r]));
+    }
+
+    fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], step: f32, out: &mut [[f32; 3]]) {
+        self.pieces(out.len(), |r| {
+            self.field.gradient_batch(&xs[r.clone()], &ys[r.clone()], &zs[r.clone()], step, &mut out[r])
+        });
+    }
+
+    fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
+        self.field.classify(lo, hi, iso)
+    }
+
+    fn has_color(&self) -> bool {
+        self.field.has_color()
+    }
+
+    fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
+        self.pieces(out.len(), |r| self.field.color_batch(&xs[r.clone()], &ys[r.clone()], &zs[r.clone()], &mut out[r]));
+    }
 }

@@ -1,6 +1,6 @@
 //! Slices and the evaluation limits against a real server: pictures where the model is, bad
-//! values, models that do not compile, the time limit, the full pool, and that a heavy
-//! evaluation stalls neither health nor compile requests.
+//! values, models that do not compile, the time limit, the full pool, and that a heavy mesh
+//! stalls neither health nor compile requests.
 
 mod common;
 
@@ -84,24 +84,26 @@ fn models_past_the_complexity_limit_are_422() {
 #[test]
 fn evaluation_past_the_time_limit_is_504_and_frees_its_worker() {
     let server = start_with(Limits { time: Duration::from_millis(500), workers: 1, ..Limits::default() });
-    let started = Instant::now();
-    let reply = server.post("/api/slice", &json!({ "source": heavy_model(), "resolution": 512 }));
-    assert_eq!(reply.status, 504, "{}", String::from_utf8_lossy(&reply.body));
-    assert!(reply.error().contains("limit"));
-    assert!(started.elapsed() < Duration::from_secs(3), "{:?}", started.elapsed());
-    // The single worker is free again at once: the job stopped, it was not abandoned.
-    let next = server.post("/api/slice", &json!({ "source": BALL, "resolution": 8 }));
-    assert_eq!(next.status, 200, "{}", String::from_utf8_lossy(&next.body));
+    for (route, resolution) in [("/api/mesh", 512), ("/api/slice", 512), ("/api/export", 256)] {
+        let started = Instant::now();
+        let reply = server.post(route, &json!({ "source": heavy_model(), "resolution": resolution, "format": "glb" }));
+        assert_eq!(reply.status, 504, "{route}: {}", String::from_utf8_lossy(&reply.body));
+        assert!(reply.error().contains("limit"));
+        assert!(started.elapsed() < Duration::from_secs(3), "{route}: {:?}", started.elapsed());
+        // The single worker is free again at once: the job stopped, it was not abandoned.
+        let next = server.post("/api/slice", &json!({ "source": BALL, "resolution": 8 }));
+        assert_eq!(next.status, 200, "after {route}: {}", String::from_utf8_lossy(&next.body));
+    }
 }
 
 #[test]
-fn a_heavy_slice_stalls_neither_health_nor_compile_and_a_full_pool_is_503() {
+fn a_heavy_mesh_stalls_neither_health_nor_compile_and_a_full_pool_is_503() {
     let limits = Limits { workers: 1, queue: 0, time: Duration::from_secs(4), ..Limits::default() };
     let server = std::sync::Arc::new(start_with(limits));
     let heavy = {
         let server = server.clone();
         std::thread::spawn(move || {
-            server.post("/api/slice", &json!({ "source": heavy_model(), "resolution": 512 })).status
+            server.post("/api/mesh", &json!({ "source": heavy_model(), "resolution": 512 })).status
         })
     };
     // Let the heavy request reach its worker.
@@ -112,11 +114,11 @@ fn a_heavy_slice_stalls_neither_health_nor_compile_and_a_full_pool_is_503() {
         assert_eq!(server.post("/api/compile", &json!({ "source": BALL })).json()["ok"], true);
         assert!(started.elapsed() < Duration::from_millis(500), "{:?}", started.elapsed());
     }
-    let refused = server.post("/api/slice", &json!({ "source": BALL, "resolution": 8 }));
+    let refused = server.post("/api/mesh", &json!({ "source": BALL, "resolution": 8 }));
     assert_eq!(refused.status, 503);
     refused.error();
     assert_eq!(heavy.join().unwrap(), 504);
-    assert_eq!(server.post("/api/slice", &json!({ "source": BALL, "resolution": 8 })).status, 200);
+    assert_eq!(server.post("/api/mesh", &json!({ "source": BALL, "resolution": 8 })).status, 200);
 }
 
 #[test]
@@ -135,8 +137,15 @@ fn deeply_nested_models_are_answered_not_crashed() {
         source + &format!("my_model(x[3], a[1]) {{ my_model = o{}(x, a); }}\n", depth - 1)
     };
     for (source, expected) in [(nested(150), 200), (nested(100_000), 400), (chain(1000), 200), (chain(3000), 422)] {
-        let reply = server.post("/api/slice", &json!({ "source": source, "resolution": 8 }));
-        assert_eq!(reply.status, expected, "{}", String::from_utf8_lossy(&reply.body[..reply.body.len().min(300)]));
+        for route in ["/api/slice", "/api/mesh"] {
+            let reply = server.post(route, &json!({ "source": source, "resolution": 8 }));
+            assert_eq!(
+                reply.status,
+                expected,
+                "{route}: {}",
+                String::from_utf8_lossy(&reply.body[..reply.body.len().min(300)])
+            );
+        }
     }
     assert_eq!(server.get("/api/health").status, 200);
 }

@@ -117,3 +117,39 @@ impl Slice {
         self.pixels[row * self.size + col]
     }
 }
+
+/// A decoded `WRMS` mesh.
+pub struct WireMesh {
+    pub flags: u32,
+    pub bounds: [f32; 6],
+    pub positions: Vec<[f32; 3]>,
+    pub normals: Vec<[f32; 3]>,
+    pub colours: Vec<[u8; 4]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl WireMesh {
+    /// Parses the format of docs/API.md, checking its sizes exactly.
+    pub fn parse(bytes: &[u8]) -> WireMesh {
+        assert_eq!(&bytes[..4], b"WRMS");
+        let word = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().unwrap());
+        let float = |i: usize| f32::from_le_bytes(bytes[i..i + 4].try_into().unwrap());
+        assert_eq!(word(4), 1);
+        let (n, t, flags) = (word(8) as usize, word(12) as usize, word(16));
+        let bounds = std::array::from_fn(|k| float(20 + 4 * k));
+        let mut at = 44;
+        let mut vectors = |count: usize| -> Vec<[f32; 3]> {
+            let v = (0..count).map(|i| std::array::from_fn(|k| float(at + 12 * i + 4 * k))).collect();
+            at += 12 * count;
+            v
+        };
+        let positions = vectors(n);
+        let normals = vectors(if flags & 1 != 0 { n } else { 0 });
+        let colour_count = if flags & 2 != 0 { n } else { 0 };
+        let colours = bytes[at..at + 4 * colour_count].chunks(4).map(|c| c.try_into().unwrap()).collect();
+        at += 4 * colour_count;
+        let triangles = (0..t).map(|i| std::array::from_fn(|k| word(at + 12 * i + 4 * k))).collect();
+        assert_eq!(bytes.len(), at + 12 * t);
+        WireMesh { flags, bounds, positions, normals, colours, triangles }
+    }
+}
