@@ -6,14 +6,18 @@
 //! the points or more (the rest are ill-conditioned in f32: hash-like noise such as
 //! `frac(big * sin(..))`, or fault thresholds that fall differently); gradients 2e-2 relative
 //! to max(1, |grad|) against central differences of the f64 evaluation, where the field is
-//! smooth there, at 99% of those points or more.
+//! smooth there, at 99% of those points or more. Interval bounds over random boxes contain
+//! every point value sampled in the box, and the tape simplified for a box gives exactly the
+//! same values there.
 
 use std::path::{Path, PathBuf};
 
 use frep::batch::BatchEval;
 use frep::compile::{compile_model, Model};
 use frep::gradient::{Grad, GradientEval};
+use frep::interval::{Interval, IntervalEval};
 use frep::ir::NodeId;
+use frep::simplify::simplify;
 use frep::point::PointEval;
 use hyperfun::checked::Program;
 use hyperfun::interp::{evaluate, Limits};
@@ -190,5 +194,39 @@ fn gradients_match_finite_differences() {
         }
         assert!(off.len() * 100 <= checked.max(1), "{}: {} of {checked} gradients differ, e.g. {:?}", case.name, off.len(), off.first());
         eprintln!("{}: {checked} gradients checked, {} ill-conditioned", case.name, off.len());
+    }
+}
+
+#[test]
+fn interval_bounds_contain_the_values_and_simplified_tapes_agree() {
+    for case in cases() {
+        let tape = case.model.tape();
+        let mut interval = IntervalEval::new(&tape);
+        let mut point = PointEval::new(&tape);
+        let dims = case.program.objects[case.object].x_dim();
+        let mut rng = Lcg(0xb0c5);
+        let (mut shorter, mut boxes) = (0, 0);
+        for _ in 0..60 {
+            let centre: Vec<f64> = (0..dims).map(|_| (2.0 * rng.unit() - 1.0) * case.scale).collect();
+            let half = case.scale * 10f64.powf(-3.0 + 3.0 * rng.unit());
+            let bounds: Vec<Interval> = centre.iter().map(|c| Interval::new((c - half) as f32, (c + half) as f32)).collect();
+            let outputs = interval.eval(&bounds, &case.params).to_vec();
+            let simplified = simplify(&interval);
+            shorter += usize::from(simplified.len() < tape.len());
+            boxes += 1;
+            let mut simple = PointEval::new(&simplified);
+            for _ in 0..40 {
+                let x: Vec<f64> = bounds.iter().map(|b| (b.lo as f64 + (b.hi as f64 - b.lo as f64) * rng.unit()) as f32 as f64).collect();
+                let values = point.eval(&x, &case.params).to_vec();
+                for (k, (v, b)) in values.iter().zip(&outputs).enumerate() {
+                    assert!(b.contains(*v), "{}: output {k} = {v} at {x:?} outside {b:?} over {bounds:?}", case.name);
+                }
+                let again = simple.eval(&x, &case.params);
+                for (v, w) in values.iter().zip(again) {
+                    assert!(v == w || (v.is_nan() && w.is_nan()), "{}: simplified {w} vs {v} at {x:?}", case.name);
+                }
+            }
+        }
+        eprintln!("{}: {shorter} of {boxes} boxes simplified the tape", case.name);
     }
 }
