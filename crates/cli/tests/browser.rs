@@ -19,7 +19,11 @@ fn browser_tests() {
     ];
     let missing: Vec<&str> = needed.iter().filter(|(_, path)| !path.exists()).map(|(what, _)| *what).collect();
     if !missing.is_empty() {
-        assert!(std::env::var_os("CI").is_none(), "CI must run the browser tests, but these are missing: {}", missing.join(", "));
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must run the browser tests, but these are missing: {}",
+            missing.join(", ")
+        );
         println!("skipping browser tests: missing {}", missing.join(", "));
         return;
     }
