@@ -1,10 +1,11 @@
 // The model being edited: its name, whether and as which version it is saved, unsaved changes
-// (the title, the dot, a draft kept in localStorage across reloads), the banner shown for an
-// old version, and the storage actions: save, save as, delete, open a version, restore one.
+// (the title and its dot), the session kept in localStorage so a reload reopens it as it was,
+// the banner shown for an old version, and the storage actions: save, save as, delete, open a
+// version, restore one.
 import * as api from './api.js';
 import { promptName, confirmAction } from './dialogs.js';
 
-const DRAFT_KEY = 'wrmr.draft';
+const SESSION_KEY = 'wrmr.session';
 const NEW_MODEL = `-- A new model: the solid is where the function is >= 0.
 -- @param a[1] radius 1..9 = 6  (radius of the ball)
 
@@ -37,9 +38,8 @@ export function createDocuments({ editor, onOpened, onStored, status }) {
     el('act-delete').disabled = doc.id === null;
   }
 
-  function keepDraft() {
-    if (dirty()) localStorage.setItem(DRAFT_KEY, JSON.stringify({ doc, savedSource, source: editor.getSource() }));
-    else localStorage.removeItem(DRAFT_KEY);
+  function keepSession() {
+    localStorage.setItem(SESSION_KEY, JSON.stringify({ doc, savedSource, source: editor.getSource() }));
   }
 
   /** Puts a model into the editor; `saved` is the text that counts as unchanged. */
@@ -48,7 +48,7 @@ export function createDocuments({ editor, onOpened, onStored, status }) {
     savedSource = saved;
     editor.setSource(source);
     render();
-    keepDraft();
+    keepSession();
     onOpened();
   }
 
@@ -60,7 +60,7 @@ export function createDocuments({ editor, onOpened, onStored, status }) {
     doc = { name, id: result.id, latest: result.version, version: result.version };
     savedSource = editor.getSource();
     render();
-    keepDraft();
+    keepSession();
     status.message(`Saved “${name}” as version ${result.version}`, 'ok');
     onStored();
   }
@@ -82,14 +82,14 @@ export function createDocuments({ editor, onOpened, onStored, status }) {
 
   return {
     get current() { return doc; },
-    /** Restores the draft of the last session, if it left one; true when it did. */
-    restoreDraft() {
-      const draft = JSON.parse(localStorage.getItem(DRAFT_KEY) ?? 'null');
-      if (!draft) return false;
-      load(draft.doc, draft.source, draft.savedSource);
+    /** Reopens what the last session had open, unsaved changes included; true when there was one. */
+    restoreSession() {
+      const session = JSON.parse(localStorage.getItem(SESSION_KEY) ?? 'null');
+      if (!session) return false;
+      load(session.doc, session.source, session.savedSource);
       return true;
     },
-    edited() { render(); keepDraft(); },
+    edited() { render(); keepSession(); },
     newModel: guard(async () => {
       if (!(await discardChanges())) return;
       load({ name: 'untitled', id: null, latest: null, version: null }, NEW_MODEL);
@@ -128,7 +128,7 @@ export function createDocuments({ editor, onOpened, onStored, status }) {
           onOpened();
         }
         render();
-        keepDraft();
+        keepSession();
       }
       status.message(`Restored version ${n} of “${old.name}” as version ${result.version}`, 'ok');
       onStored();
@@ -141,7 +141,7 @@ export function createDocuments({ editor, onOpened, onStored, status }) {
       doc = { name: doc.name, id: null, latest: null, version: null };
       savedSource = '';
       render();
-      keepDraft();
+      keepSession();
       onStored();
     }),
   };

@@ -232,15 +232,18 @@ splitter.addEventListener('pointerdown', (event) => {
   splitter.addEventListener('pointerup', up, { once: true });
 });
 
-// ---- start: a link's #new, #example=FILE or #model=ID, else the last session's draft, else an example ----
+// ---- start: the last session, then what a link asks for: #new, #example=FILE or #model=ID
+// (asking first if that would drop unsaved changes); with neither, an example ----
 async function start() {
   const [examples] = await Promise.all([library.loadExamples(), library.refresh()]);
+  const restored = documents.restoreSession();
   const hash = new URLSearchParams(location.hash.slice(1));
+  history.replaceState(null, '', location.pathname); // a reload reopens the session, not the link
   const linked = examples.find((e) => e.file === hash.get('example'));
   if (hash.has('new')) await documents.newModel();
   else if (hash.get('model')) await documents.openModel(hash.get('model'));
   else if (linked) await documents.openExample(linked);
-  else if (!documents.restoreDraft()) {
+  else if (!restored) {
     const first = examples.find((e) => e.file === DEFAULT_EXAMPLE) ?? examples[0];
     if (first) await documents.openExample(first);
     else await documents.newModel();

@@ -1,7 +1,8 @@
 // Browser tests of the page against one running server: it loads, an example renders, an edit
 // changes the picture, a syntax error is marked at its line, a slider changes the mesh, the
 // cross-section shows the inside, exports download, models go to files and back, meshes
-// import, a phone-sized screen is usable, and a browser without WebGL still edits and compiles.
+// import, a reload keeps the work, a phone-sized screen is usable, and a browser without WebGL
+// still edits and compiles.
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
@@ -207,6 +208,16 @@ export const tests = [
       assert(centreCoverage(await canvasPixels(page)) > 0.3, `the imported ${download.suggestedFilename()} is not drawn`);
     }
     fs.rmSync(dir, { recursive: true, force: true });
+    return page;
+  }],
+
+  ['a reload reopens the model being edited, unsaved changes included', async ({ browser, url }) => {
+    const page = await pageWithModel(browser, url, ball(5));
+    await page.reload();
+    await waitForMesh(page, 96);
+    assert((await page.locator('.cm-content').innerText()).includes('radius 2..9 = 5'), 'the edited text is gone');
+    assert(await page.locator('#doc-dirty').isVisible(), 'the changes are not marked as unsaved');
+    assert(!page.url().includes('#'), `the link stays in the address: ${page.url()}`);
     return page;
   }],
 
