@@ -448,15 +448,37 @@ impl Points {
     }
 }
 
-/// A vertex to place on a crossing edge: from its inside corner `a` to its outside corner `b`,
-/// with `f - iso` there.
+/// A vertex to place on a crossing edge along `axis`: from its inside corner `a` to its
+/// outside corner, whose coordinate on the axis is `b`, with `f - iso` at both.
 struct Job {
     a: [f32; 3],
-    b: [f32; 3],
+    axis: usize,
+    b: f32,
     ga: f64,
     gb: f64,
     /// The outside corner is padding: the vertex closes the solid at the grid's face.
     padding: bool,
+}
+
+impl Job {
+    /// The edge's coordinate on its axis at `t` from the inside corner.
+    fn coord(&self, t: f64) -> f32 {
+        let a = self.a[self.axis] as f64;
+        (a + t * (self.b as f64 - a)) as f32
+    }
+
+    fn at(&self, t: f64) -> [f32; 3] {
+        let mut p = self.a;
+        p[self.axis] = self.coord(t);
+        p
+    }
+
+    /// The unit vector from the inside corner to the outside one.
+    fn outward(&self) -> [f32; 3] {
+        let mut d = [0.0; 3];
+        d[self.axis] = if self.b > self.a[self.axis] { 1.0 } else { -1.0 };
+        d
+    }
 }
 
 /// The search bracket `t_in..t_out` along an edge, with `f - iso` at its ends.
@@ -504,10 +526,6 @@ impl Bracket {
             (self.t_out, self.g_out, self.last) = (t, g, -1);
         }
     }
-}
-
-fn lerp(a: [f32; 3], b: [f32; 3], t: f64) -> [f32; 3] {
-    std::array::from_fn(|k| (a[k] as f64 + t * (b[k] as f64 - a[k] as f64)) as f32)
 }
 
 fn normalize(v: [f64; 3]) -> Option<[f32; 3]> {
@@ -640,14 +658,14 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
             for_each_bit(row, |i| row_bit_shift(row, i), |x| {
                 idx.x[y * width + x] = first + (jobs.len() - start) as u32;
                 let padding = g.is_padding(0, x) || g.is_padding(0, x + 1);
-                jobs.push(self.job(plane.value(g, x, y), plane.value(g, x + 1, y), g.point(x, y, z), g.point(x + 1, y, z), padding));
+                jobs.push(self.job(plane.value(g, x, y), plane.value(g, x + 1, y), g.point(x, y, z), g.point(x + 1, y, z), 0, padding));
             });
             if y + 1 < g.points[1] {
                 let next = plane.row(w, y + 1);
                 for_each_bit(row, |i| next[i], |x| {
                     idx.y[y * width + x] = first + (jobs.len() - start) as u32;
                     let padding = g.is_padding(1, y) || g.is_padding(1, y + 1);
-                    jobs.push(self.job(plane.value(g, x, y), plane.value(g, x, y + 1), g.point(x, y, z), g.point(x, y + 1, z), padding));
+                    jobs.push(self.job(plane.value(g, x, y), plane.value(g, x, y + 1), g.point(x, y, z), g.point(x, y + 1, z), 1, padding));
                 });
             }
         }
@@ -662,18 +680,18 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
             let next = hi.row(g.words, y);
             for_each_bit(lo.row(g.words, y), |i| next[i], |x| {
                 idx[y * g.points[0] + x] = first + (jobs.len() - start) as u32;
-                jobs.push(self.job(lo.value(g, x, y), hi.value(g, x, y), g.point(x, y, z), g.point(x, y, z + 1), padding));
+                jobs.push(self.job(lo.value(g, x, y), hi.value(g, x, y), g.point(x, y, z), g.point(x, y, z + 1), 2, padding));
             });
         }
     }
 
-    fn job(&self, va: f32, vb: f32, pa: [f32; 3], pb: [f32; 3], padding: bool) -> Job {
+    fn job(&self, va: f32, vb: f32, pa: [f32; 3], pb: [f32; 3], axis: usize, padding: bool) -> Job {
         let iso = self.grid.iso as f64;
         let (ga, gb) = (va as f64 - iso, vb as f64 - iso);
         if ga >= 0.0 {
-            Job { a: pa, b: pb, ga, gb, padding }
+            Job { a: pa, axis, b: pb[axis], ga, gb, padding }
         } else {
-            Job { a: pb, b: pa, ga: gb, gb: ga, padding }
+            Job { a: pb, axis, b: pa[axis], ga: gb, gb: ga, padding }
         }
     }
 
@@ -686,11 +704,21 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         s.brackets.clear();
         s.brackets.extend(s.inner.iter().map(|&j| Bracket { t_in: 0.0, t_out: 1.0, g_in: jobs[j].ga, g_out: jobs[j].gb, last: 0 }));
         s.ts.resize(s.inner.len(), 0.0);
+        // Probes move along each edge's axis only.
+        s.pts.clear();
+        s.inner.iter().for_each(|&j| s.pts.push(jobs[j].a));
+        let set = |pts: &mut Points, i: usize, job: &Job, t: f64| {
+            let c = job.coord(t);
+            match job.axis {
+                0 => pts.xs[i] = c,
+                1 => pts.ys[i] = c,
+                _ => pts.zs[i] = c,
+            }
+        };
         for _ in 0..REFINE_STEPS {
-            s.pts.clear();
-            for ((&j, b), t) in s.inner.iter().zip(&s.brackets).zip(&mut s.ts) {
-                *t = b.probe();
-                s.pts.push(lerp(jobs[j].a, jobs[j].b, *t));
+            for (i, (&j, b)) in s.inner.iter().zip(&s.brackets).enumerate() {
+                s.ts[i] = b.probe();
+                set(&mut s.pts, i, &jobs[j], s.ts[i]);
             }
             s.pts.eval(self.field);
             for ((b, &t), &v) in s.brackets.iter_mut().zip(&s.ts).zip(&s.pts.values) {
@@ -700,14 +728,13 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         let start = out.positions.len();
         for job in jobs {
             // Padding vertices stay the margin outside the grid; inner ones are set below.
-            out.positions.push(lerp(job.a, job.b, g.margin));
-            out.normals.push(normalize(std::array::from_fn(|k| job.b[k] as f64 - job.a[k] as f64)).unwrap_or([0.0; 3]));
+            out.positions.push(job.at(g.margin));
+            out.normals.push(job.outward());
         }
-        s.pts.clear();
-        for (&j, b) in s.inner.iter().zip(&s.brackets) {
-            let p = lerp(jobs[j].a, jobs[j].b, b.estimate().clamp(g.margin, 1.0 - g.margin));
-            out.positions[start + j] = p;
-            s.pts.push(p);
+        for (i, (&j, b)) in s.inner.iter().zip(&s.brackets).enumerate() {
+            let t = b.estimate().clamp(g.margin, 1.0 - g.margin);
+            set(&mut s.pts, i, &jobs[j], t);
+            out.positions[start + j] = s.pts.point(i);
         }
         s.vectors.resize(s.inner.len(), [0.0; 3]);
         self.field.gradient_batch(&s.pts.xs, &s.pts.ys, &s.pts.zs, (g.cell / 8.0) as f32, &mut s.vectors);
@@ -731,7 +758,7 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         let mut inner = s.inner.iter().zip(&s.brackets).enumerate().peekable();
         for (j, job) in jobs.iter().enumerate() {
             match inner.next_if(|(_, (&k, _))| k == j) {
-                Some((i, (_, b))) if s.pts.values[i] < g.iso => s.at.push(lerp(job.a, job.b, b.t_in)),
+                Some((i, (_, b))) if s.pts.values[i] < g.iso => s.at.push(job.at(b.t_in)),
                 Some((i, _)) => s.at.push(s.pts.point(i)),
                 None => s.at.push(job.a),
             }
