@@ -13,7 +13,7 @@
 //! crossing edges; an ambiguous face (inside corners diagonal) is decided by the asymptotic
 //! decider, which reads the face's four samples only, so the two cells sharing the face always
 //! decide alike. The segments of a cell's faces chain into disjoint directed loops
-//! ([`crate::mc_tables`]), and each loop becomes a polygon. Every segment is shared by exactly
+//! (the `mc_tables` module), and each loop becomes a polygon. Every segment is shared by exactly
 //! the two cells of its face, run in opposite directions; every vertex (one per crossing grid
 //! edge, shared by the four cells around the edge) lies on exactly one loop in each of those
 //! cells; loops are triangulated with chords that no other cell can use. So the mesh is a
@@ -1034,7 +1034,8 @@ mod tests {
             let g = |c: [f32; 3], s: f32| (-((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)) / (s * s)).exp();
             g([-1.0, 0.0, 0.0], 1.0) + g([1.2, 0.3, 0.0], 0.8) + g([0.0, 1.0, 1.0], 0.6) - 0.4
         };
-        let fields: [(&(dyn Fn([f32; 3]) -> f32 + Sync), f64); 2] = [(&quadric, 8.1), (&blobs, 3.1)];
+        type Scalar<'a> = &'a (dyn Fn([f32; 3]) -> f32 + Sync);
+        let fields: [(Scalar, f64); 2] = [(&quadric, 8.1), (&blobs, 3.1)];
         for (f, r) in fields {
             let field = FnField::new(f);
             let res = 64;
