@@ -52,14 +52,15 @@ fn main() {
     let cancel = AtomicBool::new(false);
     let mut best = f64::INFINITY;
     let mut triangles = 0;
-    for _ in 0..7 {
+    let runs = if res > 512 { 1 } else { 7 };
+    for _ in 0..runs {
         let start = Instant::now();
         let m = marching_cubes(field.as_ref(), &opts, &cancel).expect("meshing");
         best = best.min(start.elapsed().as_secs_f64());
         triangles = m.triangle_count();
     }
     println!(
-        "resolution {res}, {kind}, {} threads: {triangles} triangles, best of 7 {:.1} ms",
+        "resolution {res}, {kind}, {} threads: {triangles} triangles, best of {runs} {:.1} ms",
         rayon::current_num_threads(),
         best * 1e3
     );
