@@ -1,12 +1,13 @@
 //! The fields meshers sample: the [`Field`] trait (batch values, gradients, bounds over boxes,
-//! colours), [`FnField`] over closures, and [`ModelField`] over a compiled FRep model's batch
-//! and gradient evaluators.
+//! colours), [`FnField`] over closures, and [`ModelField`] over a compiled FRep model's batch,
+//! gradient and interval evaluators.
 
 use std::sync::Mutex;
 
 use frep::batch::BatchEval;
 use frep::compile::Model;
 use frep::gradient::{Grad, GradientEval};
+use frep::interval::{Interval, IntervalEval};
 use frep::tape::Tape;
 
 /// A scalar field to mesh: the solid is where `f >= iso`; NaN is outside.
@@ -112,14 +113,15 @@ impl<F: Fn([f32; 3]) -> f32 + Sync, C: Fn([f32; 3]) -> [f32; 3] + Sync> Field fo
 }
 
 /// A compiled model as a field: `f` where the model does not fault, NaN (outside) where it
-/// does; colours from `s[1..3]` where the model has them. Evaluators are pooled, one per
-/// thread that asks at once. Bounds over boxes wait for the interval evaluator, so every
-/// sample is evaluated for now.
+/// does; colours from `s[1..3]` where the model has them; bounds over boxes from interval
+/// evaluation of `f` and `fault`. Evaluators are pooled, one per thread that asks at once.
 pub struct ModelField {
     shape: Pool<BatchEval>,
     gradient: Pool<GradientEval>,
+    bounds: Pool<IntervalEval>,
     color: Option<Pool<BatchEval>>,
     params: Vec<f32>,
+    params_f64: Vec<f64>,
 }
 
 impl ModelField {
@@ -127,11 +129,14 @@ impl ModelField {
     pub fn new(model: &Model, params: &[f32]) -> ModelField {
         let tape = |roots: &[frep::ir::NodeId]| Tape::new(&model.ctx, roots);
         let color = (model.s_dim >= 3).then(|| Pool::new(BatchEval::new(&tape(&model.s()[..3]))));
+        let shape = tape(&[model.f(), model.fault()]);
         ModelField {
-            shape: Pool::new(BatchEval::new(&tape(&[model.f(), model.fault()]))),
+            shape: Pool::new(BatchEval::new(&shape)),
             gradient: Pool::new(GradientEval::new(&tape(&[model.f()]))),
+            bounds: Pool::new(IntervalEval::new(&shape)),
             color,
             params: params.to_vec(),
+            params_f64: params.iter().map(|&p| p as f64).collect(),
         }
     }
 }
@@ -152,6 +157,25 @@ impl Field for ModelField {
         self.gradient.with(|e| e.eval(&[xs, ys, zs], &self.params, &mut [&mut g]));
         for (o, g) in out.iter_mut().zip(&g) {
             *o = g.d;
+        }
+    }
+
+    /// Sound for the batch evaluator's f32 values, so pruning changes no sample's sign.
+    fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
+        let vars: [Interval; 3] = std::array::from_fn(|k| Interval::new(lo[k], hi[k]));
+        let (f, fault) = self.bounds.with(|e| {
+            let out = e.eval(&vars, &self.params_f64);
+            (out[0], out[1])
+        });
+        let never_faults = !fault.maybe_nan && fault.lo == 0.0 && fault.hi == 0.0;
+        let always_faults = !fault.maybe_nan && (fault.lo > 0.0 || fault.hi < 0.0);
+        // NaN is outside, so values below iso or NaN everywhere are outside.
+        if always_faults || f.hi < iso {
+            Region::Outside
+        } else if never_faults && !f.maybe_nan && f.lo >= iso {
+            Region::Inside
+        } else {
+            Region::Mixed
         }
     }
 
@@ -221,6 +245,53 @@ mod tests {
         let v = volume(&mesh);
         assert!((v - 32.0 / 3.0 * std::f64::consts::PI).abs() < 0.01 * v, "volume {v}");
         assert!(!mesh.has_colors());
+    }
+
+    /// Interval pruning changes no mesh: of a ball, where it saves most samples, and of a
+    /// model with R-function unions and intersections, a torus and a faulting half-space,
+    /// where the bounds are too wide to prune much.
+    #[test]
+    fn pruned_models_mesh_as_dense() {
+        let ball = "ball(x[3], a[1]) { array c[3]; c = [0.3, 0, 0]; ball = hfSphere(x, c, 2.5); }";
+        let mixed = "m(x[3], a[1]) { array c[3], d[3]; c = [1, 0, 0]; d = [-1.5, 0.5, 0]; \
+             t = hfTorusZ(x, c, 2, 0.6) | hfSphere(x, d, 1.2); \
+             m = t & (sqrt(x[3] + 1.5) - 0.5); }";
+        let opts = McOptions::new([-4.0, -3.0, -2.0], [4.0, 3.0, 2.0], 96);
+        let cancel = AtomicBool::new(false);
+        for (text, saves) in [(ball, true), (mixed, false)] {
+            let field = ModelField::new(&model(text), &[]);
+            let pruned_field = Counting(&field, Default::default(), true);
+            let pruned = marching_cubes(&pruned_field, &opts, &cancel).unwrap();
+            let dense_field = Counting(&field, Default::default(), false);
+            let dense = marching_cubes(&dense_field, &opts, &cancel).unwrap();
+            is_closed_manifold(&pruned).unwrap();
+            assert!(pruned.triangle_count() > 1000);
+            assert!(pruned == dense, "pruning changed the mesh");
+            let (some, all) = (pruned_field.1.into_inner(), dense_field.1.into_inner());
+            assert!(!saves || some < all / 2, "{some} evaluations of {all}");
+        }
+    }
+
+    /// The model, with its bounds if `.2`, counting evaluations.
+    struct Counting<'a>(&'a ModelField, std::sync::atomic::AtomicUsize, bool);
+
+    impl Field for Counting<'_> {
+        fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+            self.1.fetch_add(xs.len(), std::sync::atomic::Ordering::Relaxed);
+            self.0.eval_batch(xs, ys, zs, out)
+        }
+
+        fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], step: f32, out: &mut [[f32; 3]]) {
+            self.0.gradient_batch(xs, ys, zs, step, out)
+        }
+
+        fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
+            if self.2 {
+                self.0.classify(lo, hi, iso)
+            } else {
+                Region::Mixed
+            }
+        }
     }
 
     #[test]
