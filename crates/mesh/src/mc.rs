@@ -153,6 +153,9 @@ fn check(cancel: &AtomicBool) -> Result<(), McError> {
     }
 }
 
+/// A range of blocks `b0..b1` and what they hold.
+type Leaf = ([usize; 3], [usize; 3], Region);
+
 /// The sample grid, in padded indices: point `p` on an axis is grid point `p - 1`, and points
 /// `0` and `points - 1` are the padding.
 struct Grid {
@@ -243,14 +246,7 @@ impl Grid {
     }
 
     /// Classifies blocks `b0..b1`, splitting mixed ranges in two along their longest axis.
-    #[allow(clippy::type_complexity)]
-    fn classify_range<F: Field + ?Sized>(
-        &self,
-        field: &F,
-        b0: [usize; 3],
-        b1: [usize; 3],
-        out: &mut Vec<([usize; 3], [usize; 3], Region)>,
-    ) {
+    fn classify_range<F: Field + ?Sized>(&self, field: &F, b0: [usize; 3], b1: [usize; 3], out: &mut Vec<Leaf>) {
         let lo = std::array::from_fn(|a| self.coords[a][b0[a] * BLOCK + 1]);
         let hi = std::array::from_fn(|a| self.coords[a][(b1[a] * BLOCK).min(self.cells[a]) + 1]);
         let region = field.classify(lo, hi, self.iso);
