@@ -114,8 +114,9 @@ impl fmt::Display for McError {
 
 impl std::error::Error for McError {}
 
-/// Meshes `field >= opts.iso` over the box at the given resolution; `cancel` is polled between
-/// slabs. Runs on the current rayon pool.
+/// Meshes `field >= opts.iso` over the box at the given resolution. `cancel` is polled between
+/// slabs and once all are done, so a cancellation raised before then always gives
+/// [`McError::Cancelled`]. Runs on the current rayon pool.
 pub fn marching_cubes<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &AtomicBool) -> Result<Mesh, McError> {
     let grid = Grid::new(field, opts)?;
     let limit = opts.max_triangles.min(MAX_TRIANGLES);
@@ -142,6 +143,8 @@ pub fn marching_cubes<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &A
         .map(|c| ctx.chunk(start(c), start(c + 1), &planes[c], &planes[c + 1]))
         .collect::<Result<_, _>>()?;
     drop(planes);
+    // A field may stop evaluating once cancelled (reading NaN); the last slabs must not pass.
+    check(cancel)?;
     Ok(ctx.assemble(&parts))
 }
 
