@@ -42,7 +42,9 @@ pub trait Field: Sync {
         self.eval_batch(&p[0], &p[1], &p[2], &mut v);
         for (i, g) in out.iter_mut().enumerate().take(n) {
             // Divided by the spacing the f32 coordinates really have.
-            *g = std::array::from_fn(|a| (v[2 * a * n + i] - v[(2 * a + 1) * n + i]) / (p[a][2 * a * n + i] - p[a][(2 * a + 1) * n + i]));
+            *g = std::array::from_fn(|a| {
+                (v[2 * a * n + i] - v[(2 * a + 1) * n + i]) / (p[a][2 * a * n + i] - p[a][(2 * a + 1) * n + i])
+            });
         }
     }
 

@@ -88,8 +88,13 @@ pub enum McError {
     BadBox,
     /// The cells are too small for f32 coordinates this far from the origin to keep vertices
     /// apart.
-    Precision { cell: f64, magnitude: f64 },
-    TooManyTriangles { limit: usize },
+    Precision {
+        cell: f64,
+        magnitude: f64,
+    },
+    TooManyTriangles {
+        limit: usize,
+    },
 }
 
 impl fmt::Display for McError {
@@ -99,7 +104,9 @@ impl fmt::Display for McError {
             McError::Resolution(r) => {
                 write!(f, "resolution {r} is not between 1 and {MAX_RESOLUTION} cells")
             }
-            McError::BadBox => write!(f, "the box must be finite and non-empty on every axis, and the iso-value finite"),
+            McError::BadBox => {
+                write!(f, "the box must be finite and non-empty on every axis, and the iso-value finite")
+            }
             McError::Precision { cell, magnitude } => write!(
                 f,
                 "cells of {cell:e} are too small for f32 coordinates of magnitude {magnitude:e}: \
@@ -195,9 +202,8 @@ impl Grid {
         let cells: [usize; 3] =
             std::array::from_fn(|a| ((len[a] / longest * res as f64) * (1.0 - 1e-12)).ceil().max(1.0) as usize);
         let points = cells.map(|n| n + 3);
-        let coords: [Vec<f32>; 3] = std::array::from_fn(|a| {
-            (0..points[a]).map(|p| (opts.lo[a] + (p as f64 - 1.0) * cell) as f32).collect()
-        });
+        let coords: [Vec<f32>; 3] =
+            std::array::from_fn(|a| (0..points[a]).map(|p| (opts.lo[a] + (p as f64 - 1.0) * cell) as f32).collect());
         let magnitude = coords.iter().flat_map(|c| [c[0], c[c.len() - 1]]).map(f32::abs).fold(0.0, f32::max);
         if !magnitude.is_finite() {
             return Err(McError::BadBox);
@@ -373,14 +379,18 @@ fn set_bits(bits: &mut [u64], from: usize, to: usize, on: bool) {
 /// Calls `f(b0, b1)` for each maximal run `b0..b1` of set bits.
 fn for_each_run(bits: &[u64], mut f: impl FnMut(usize, usize)) {
     let mut run: Option<(usize, usize)> = None;
-    for_each_word(bits.len(), |i| bits[i], |b| match &mut run {
-        Some((_, end)) if *end == b => *end = b + 1,
-        _ => {
-            if let Some((b0, b1)) = run.replace((b, b + 1)) {
-                f(b0, b1);
+    for_each_word(
+        bits.len(),
+        |i| bits[i],
+        |b| match &mut run {
+            Some((_, end)) if *end == b => *end = b + 1,
+            _ => {
+                if let Some((b0, b1)) = run.replace((b, b + 1)) {
+                    f(b0, b1);
+                }
             }
-        }
-    });
+        },
+    );
     if let Some((b0, b1)) = run {
         f(b0, b1);
     }
@@ -654,18 +664,40 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         let start = jobs.len();
         for y in 0..g.points[1] {
             let row = plane.row(w, y);
-            for_each_bit(row, |i| row_bit_shift(row, i), |x| {
-                idx.x[y * width + x] = first + (jobs.len() - start) as u32;
-                let padding = g.is_padding(0, x) || g.is_padding(0, x + 1);
-                jobs.push(self.job(plane.value(g, x, y), plane.value(g, x + 1, y), g.point(x, y, z), g.point(x + 1, y, z), 0, padding));
-            });
+            for_each_bit(
+                row,
+                |i| row_bit_shift(row, i),
+                |x| {
+                    idx.x[y * width + x] = first + (jobs.len() - start) as u32;
+                    let padding = g.is_padding(0, x) || g.is_padding(0, x + 1);
+                    jobs.push(self.job(
+                        plane.value(g, x, y),
+                        plane.value(g, x + 1, y),
+                        g.point(x, y, z),
+                        g.point(x + 1, y, z),
+                        0,
+                        padding,
+                    ));
+                },
+            );
             if y + 1 < g.points[1] {
                 let next = plane.row(w, y + 1);
-                for_each_bit(row, |i| next[i], |x| {
-                    idx.y[y * width + x] = first + (jobs.len() - start) as u32;
-                    let padding = g.is_padding(1, y) || g.is_padding(1, y + 1);
-                    jobs.push(self.job(plane.value(g, x, y), plane.value(g, x, y + 1), g.point(x, y, z), g.point(x, y + 1, z), 1, padding));
-                });
+                for_each_bit(
+                    row,
+                    |i| next[i],
+                    |x| {
+                        idx.y[y * width + x] = first + (jobs.len() - start) as u32;
+                        let padding = g.is_padding(1, y) || g.is_padding(1, y + 1);
+                        jobs.push(self.job(
+                            plane.value(g, x, y),
+                            plane.value(g, x, y + 1),
+                            g.point(x, y, z),
+                            g.point(x, y + 1, z),
+                            1,
+                            padding,
+                        ));
+                    },
+                );
             }
         }
     }
@@ -677,10 +709,21 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         let start = jobs.len();
         for y in 0..g.points[1] {
             let next = hi.row(g.words, y);
-            for_each_bit(lo.row(g.words, y), |i| next[i], |x| {
-                idx[y * g.points[0] + x] = first + (jobs.len() - start) as u32;
-                jobs.push(self.job(lo.value(g, x, y), hi.value(g, x, y), g.point(x, y, z), g.point(x, y, z + 1), 2, padding));
-            });
+            for_each_bit(
+                lo.row(g.words, y),
+                |i| next[i],
+                |x| {
+                    idx[y * g.points[0] + x] = first + (jobs.len() - start) as u32;
+                    jobs.push(self.job(
+                        lo.value(g, x, y),
+                        hi.value(g, x, y),
+                        g.point(x, y, z),
+                        g.point(x, y, z + 1),
+                        2,
+                        padding,
+                    ));
+                },
+            );
         }
     }
 
@@ -701,7 +744,13 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         s.inner.clear();
         s.inner.extend((0..jobs.len()).filter(|&j| !jobs[j].padding));
         s.brackets.clear();
-        s.brackets.extend(s.inner.iter().map(|&j| Bracket { t_in: 0.0, t_out: 1.0, g_in: jobs[j].ga, g_out: jobs[j].gb, last: 0 }));
+        s.brackets.extend(s.inner.iter().map(|&j| Bracket {
+            t_in: 0.0,
+            t_out: 1.0,
+            g_in: jobs[j].ga,
+            g_out: jobs[j].gb,
+            last: 0,
+        }));
         s.ts.resize(s.inner.len(), 0.0);
         // Probes move along each edge's axis only.
         s.pts.clear();
@@ -839,23 +888,35 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
     fn add_centres(&self, out: &mut Chunk, s: &mut Scratch) {
         let loops: Vec<&[u32]> = {
             let mut start = 0;
-            out.stuck_lens.iter().map(|&n| {
-                start += n;
-                &out.stuck[start - n..start]
-            }).collect()
+            out.stuck_lens
+                .iter()
+                .map(|&n| {
+                    start += n;
+                    &out.stuck[start - n..start]
+                })
+                .collect()
         };
         if loops.is_empty() {
             return;
         }
         let mean = |l: &[u32], of: fn(&Vertices) -> &Vec<[f32; 3]>| -> [f64; 3] {
             std::array::from_fn(|k| {
-                l.iter().map(|&id| { let (v, i) = out.vertex(id); of(v)[i][k] as f64 }).sum::<f64>() / l.len() as f64
+                l.iter()
+                    .map(|&id| {
+                        let (v, i) = out.vertex(id);
+                        of(v)[i][k] as f64
+                    })
+                    .sum::<f64>()
+                    / l.len() as f64
             })
         };
         let bounds: Vec<([f32; 3], [f32; 3])> = loops
             .iter()
             .map(|l| {
-                let p = |id: u32| { let (v, i) = out.vertex(id); v.positions[i] };
+                let p = |id: u32| {
+                    let (v, i) = out.vertex(id);
+                    v.positions[i]
+                };
                 l.iter().fold((p(l[0]), p(l[0])), |(lo, hi), &id| {
                     (std::array::from_fn(|k| lo[k].min(p(id)[k])), std::array::from_fn(|k| hi[k].max(p(id)[k])))
                 })
@@ -1030,7 +1091,9 @@ mod tests {
     fn vertices_lie_on_curved_fields() {
         let quadric = |p: [f32; 3]| 25.0 - p[0] * p[0] - 2.0 * p[1] * p[1] - 0.5 * p[2] * p[2];
         let blobs = |p: [f32; 3]| {
-            let g = |c: [f32; 3], s: f32| (-((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)) / (s * s)).exp();
+            let g = |c: [f32; 3], s: f32| {
+                (-((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)) / (s * s)).exp()
+            };
             g([-1.0, 0.0, 0.0], 1.0) + g([1.2, 0.3, 0.0], 0.8) + g([0.0, 1.0, 1.0], 0.6) - 0.4
         };
         type Scalar<'a> = &'a (dyn Fn([f32; 3]) -> f32 + Sync);
@@ -1196,6 +1259,38 @@ mod tests {
         assert_eq!(cancelled, Err(McError::Cancelled));
     }
 
+    /// Raises `cancel` once it has evaluated `after` points.
+    struct CancelAfter<'a> {
+        cancel: &'a AtomicBool,
+        after: usize,
+        done: AtomicUsize,
+    }
+
+    impl Field for CancelAfter<'_> {
+        fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+            if self.done.fetch_add(xs.len(), Ordering::Relaxed) + xs.len() >= self.after {
+                self.cancel.store(true, Ordering::Relaxed);
+            }
+            FnField::new(sphere).eval_batch(xs, ys, zs, out);
+        }
+    }
+
+    /// However late the flag goes up, while meshing runs, the answer is Cancelled.
+    #[test]
+    fn late_cancellation_is_reported() {
+        let opts = McOptions::new([-6.0; 3], [6.0; 3], 24);
+        let count = |after| {
+            let cancel = AtomicBool::new(false);
+            let field = CancelAfter { cancel: &cancel, after, done: AtomicUsize::new(0) };
+            (marching_cubes(&field, &opts, &cancel), field.done.into_inner())
+        };
+        let (full, total) = count(usize::MAX);
+        assert!(full.is_ok());
+        for after in [1, total / 2, total] {
+            assert_eq!(count(after).0, Err(McError::Cancelled), "cancelled after {after} of {total}");
+        }
+    }
+
     /// The sphere, with exact bounds over boxes if `prune`, counting evaluations.
     struct Counted {
         prune: bool,
@@ -1318,7 +1413,11 @@ mod tests {
                     let v: Vec<f32> = (0..8).map(|c| if case >> c & 1 == 1 { rand() } else { -rand() }).collect();
                     let decided = (0..6).filter(|&f| t.ambiguous[case as usize] >> f & 1 == 1).fold(0u8, |m, f| {
                         let k = FACE_CORNERS[f].map(|c| v[c as usize] as f64);
-                        let (a, b, c, d) = if case >> FACE_CORNERS[f][0] & 1 == 1 { (k[0], k[1], k[2], k[3]) } else { (k[1], k[2], k[3], k[0]) };
+                        let (a, b, c, d) = if case >> FACE_CORNERS[f][0] & 1 == 1 {
+                            (k[0], k[1], k[2], k[3])
+                        } else {
+                            (k[1], k[2], k[3], k[0])
+                        };
                         m | ((a * c >= b * d) as u8) << f
                     });
                     (decided == joined).then_some(v)

@@ -69,11 +69,8 @@ const fn face_corners() -> [[u8; 4]; 6] {
         // u x v = axis, so (0,0), (1,0), (1,1), (0,1) in (u, v) is counter-clockwise about
         // +axis; the low face, whose outward normal is -axis, takes the reverse order.
         let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
-        let uv: [(u8, u8); 4] = if side == 1 {
-            [(0, 0), (1, 0), (1, 1), (0, 1)]
-        } else {
-            [(0, 0), (0, 1), (1, 1), (1, 0)]
-        };
+        let uv: [(u8, u8); 4] =
+            if side == 1 { [(0, 0), (1, 0), (1, 1), (0, 1)] } else { [(0, 0), (0, 1), (1, 1), (1, 0)] };
         let mut i = 0;
         while i < 4 {
             out[f][i] = (side << axis) | (uv[i].0 << u) | (uv[i].1 << v);
@@ -139,9 +136,7 @@ pub(crate) fn tables() -> &'static Tables {
         let mut ambiguous = [0u8; 256];
         let mut loops = vec![Loops::default(); 256 * 64];
         for case in 0..256usize {
-            ambiguous[case] = (0..6)
-                .filter(|&f| face_is_ambiguous(case as u8, f))
-                .fold(0, |m, f| m | 1 << f);
+            ambiguous[case] = (0..6).filter(|&f| face_is_ambiguous(case as u8, f)).fold(0, |m, f| m | 1 << f);
             for joined in 0..64u8 {
                 if joined & !ambiguous[case] == 0 {
                     loops[case * 64 + joined as usize] = build_loops(case as u8, joined);
