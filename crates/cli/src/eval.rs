@@ -30,12 +30,6 @@ pub struct EvalArgs {
     reference: bool,
 }
 
-fn numbers(text: &str, what: &str) -> Result<Vec<f64>, String> {
-    text.split(',')
-        .map(|t| t.trim().parse::<f64>().map_err(|_| format!("{what} `{text}`: `{t}` is not a number")))
-        .collect()
-}
-
 pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
     let source = crate::read_source(&args.file)?;
     let compiled = crate::compile_reporting(&source);
@@ -45,7 +39,7 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
     let object = program.select(args.object.as_deref())?;
     let target = &program.objects[object];
     let params = match &args.params {
-        Some(text) => numbers(text, "-a")?,
+        Some(text) => crate::numbers(text, "-a")?,
         None => Vec::new(),
     };
     if params.len() > target.a_dim() {
@@ -55,7 +49,7 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
         .at
         .iter()
         .map(|text| {
-            let x = numbers(text, "--at")?;
+            let x = crate::numbers(text, "--at")?;
             if x.len() != target.x_dim() {
                 return Err(format!("--at {text}: `{}` takes x[{}], so give {} coordinates", target.name, target.x_dim(), target.x_dim()));
             }

@@ -2,6 +2,7 @@
 
 mod bench;
 mod eval;
+mod mesh;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -26,6 +27,8 @@ enum Command {
     },
     /// Evaluate a model at points: f and the attributes s.
     Eval(eval::EvalArgs),
+    /// Polygonise a model and write the mesh (OBJ, X3D, STL, PLY or glTF binary).
+    Mesh(mesh::MeshArgs),
     /// Measure the evaluators.
     #[command(subcommand)]
     Bench(bench::Bench),
@@ -45,6 +48,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { files } => check(&files),
         Command::Eval(args) => eval::run(&args),
+        Command::Mesh(args) => mesh::run(&args),
         Command::Bench(bench) => bench::run(&bench),
         Command::Serve { addr, data } => server::run(addr, data).map(|()| ExitCode::SUCCESS),
     };
@@ -71,6 +75,39 @@ pub(crate) fn compile_reporting(source: &SourceFile) -> Compiled {
     let compiled = compile(source);
     eprint!("{}", source.render_all(&compiled.diagnostics));
     compiled
+}
+
+/// Comma-separated numbers of an option; the error names the option.
+pub(crate) fn numbers(text: &str, what: &str) -> Result<Vec<f64>, String> {
+    text.split(',')
+        .map(|t| t.trim().parse::<f64>().map_err(|_| format!("{what} `{text}`: `{t}` is not a number")))
+        .collect()
+}
+
+/// Compiles a model file for the fast evaluators, with its parameters: those given as
+/// `A1,A2,...`, else the model's `@param` defaults. `None` when it does not compile (the
+/// diagnostics are printed).
+pub(crate) fn load_model(
+    path: &PathBuf,
+    object: Option<&str>,
+    params: Option<&str>,
+) -> Result<Option<(frep::compile::Model, Vec<f64>)>, String> {
+    let source = read_source(path)?;
+    let Some(program) = compile_reporting(&source).program else { return Ok(None) };
+    let object = program.select(object)?;
+    let a_dim = program.objects[object].a_dim();
+    let params = match params {
+        Some(text) => {
+            let values = numbers(text, "-a")?;
+            if values.len() > a_dim {
+                return Err(format!("the model takes a[{a_dim}], but -a gives {} values", values.len()));
+            }
+            values
+        }
+        None => hyperfun::params::defaults(&hyperfun::params::parse(&source.text).0, a_dim),
+    };
+    let model = frep::compile::compile_model(&program, object).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(Some((model, params)))
 }
 
 fn check(files: &[PathBuf]) -> Result<ExitCode, String> {

@@ -137,3 +137,32 @@ fn eval_compiled_and_reference_agree() {
     assert_eq!(compiled, reference);
     assert_eq!(compiled["points"][2]["fault"]["kind"], "division by zero");
 }
+
+#[test]
+fn mesh_writes_the_format_of_the_extension_and_reports_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let ball = write(&dir, "ball.hf", BALL);
+    let obj = dir.path().join("ball.obj").display().to_string();
+    let out = wrmr(&["mesh", &ball, "-r", "16", "-a", "5", "-o", &obj, "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let text = std::fs::read_to_string(&obj).unwrap();
+    let vertices = text.lines().filter(|l| l.starts_with("v ")).count();
+    let faces = text.lines().filter(|l| l.starts_with("f ")).count();
+    assert_eq!(summary["vertices"].as_u64(), Some(vertices as u64));
+    assert_eq!(summary["triangles"].as_u64(), Some(faces as u64));
+    assert_eq!(summary["bytes"].as_u64(), Some(text.len() as u64));
+    assert!(faces > 100);
+    // Every vertex of the radius-5 ball lies near its surface, with the ball's colour.
+    for line in text.lines().filter(|l| l.starts_with("v ")) {
+        let v: Vec<f64> = line[2..].split_whitespace().map(|t| t.parse().unwrap()).collect();
+        let r = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        assert!((r - 5.0).abs() < 0.05, "vertex at radius {r}");
+        assert_eq!(&v[3..], &[1.0, 0.5, 0.0]);
+    }
+    let bad = wrmr(&["mesh", &ball, "-o", &dir.path().join("ball.txt").display().to_string()]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("the extension must be obj, x3d, stl, ply or glb"));
+    let bad = wrmr(&["mesh", &ball, "-r", "0", "-o", &obj]);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("resolution 0"));
+}
