@@ -1,0 +1,9 @@
+//! The routes, one module per feature, each with its own `router()`.
+
+pub mod compile;
+pub mod examples;
+pub mod health;
+pub mod mesh;
+pub mod models;
+pub mod slice;
+pub mod static_files;
