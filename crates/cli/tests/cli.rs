@@ -166,3 +166,18 @@ fn mesh_writes_the_format_of_the_extension_and_reports_counts() {
     let bad = wrmr(&["mesh", &ball, "-r", "0", "-o", &obj]);
     assert!(String::from_utf8_lossy(&bad.stderr).contains("resolution 0"));
 }
+
+#[test]
+fn bench_mesh_reports_pruned_and_dense_times() {
+    let dir = tempfile::tempdir().unwrap();
+    let ball = write(&dir, "ball.hf", BALL);
+    let out = wrmr(&["bench", "mesh", &ball, "--sizes", "8,12", "--threads", "1", "--runs", "1", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let lines: Vec<Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 2);
+    for line in &lines {
+        assert!(line["triangles"].as_u64().unwrap() > 0);
+        assert!(line["ms"].as_f64().unwrap() > 0.0 && line["dense_ms"].as_f64().unwrap() > 0.0);
+    }
+    assert_eq!(lines[1]["size"], 12);
+}

@@ -1,6 +1,7 @@
 //! `wrmr bench`: reproducible measurements of the evaluators (figures for docs/BENCHMARKS.md).
 
 mod eval;
+mod mesh;
 mod render2d;
 
 use std::process::ExitCode;
@@ -11,6 +12,8 @@ use clap::Subcommand;
 pub enum Bench {
     /// Batch and interval throughput on an N x N x N grid (N x N for 2-D `.vm` files).
     Eval(eval::EvalArgs),
+    /// Marching cubes at several resolutions and thread counts, beside dense passes.
+    Mesh(mesh::MeshArgs),
     /// The Prospero task: a 2-D sign image over [-1, 1]^2 with interval pruning.
     Render2d(render2d::Render2dArgs),
 }
@@ -18,6 +21,7 @@ pub enum Bench {
 pub fn run(bench: &Bench) -> Result<ExitCode, String> {
     match bench {
         Bench::Eval(args) => eval::run(args),
+        Bench::Mesh(args) => mesh::run(args),
         Bench::Render2d(args) => render2d::run(args),
     }
 }
