@@ -115,6 +115,10 @@ impl<F: Field> Field for Cancellable<'_, F> {
     }
 
     fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
+        // Once cancelled, the remaining blocks are skipped: the mesh is thrown away anyway.
+        if self.cancel.load(Ordering::Relaxed) {
+            return Region::Outside;
+        }
         self.field.classify(lo, hi, iso)
     }
 

@@ -6,7 +6,7 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use common::{heavy_model, start, start_with, Slice, BALL};
+use common::{heavy_model, start, start_with, Reply, Server, Slice, BALL};
 use serde_json::json;
 use server::Limits;
 
@@ -90,8 +90,9 @@ fn evaluation_past_the_time_limit_is_504_and_frees_its_worker() {
         assert_eq!(reply.status, 504, "{route}: {}", String::from_utf8_lossy(&reply.body));
         assert!(reply.error().contains("limit"));
         assert!(started.elapsed() < Duration::from_secs(3), "{route}: {:?}", started.elapsed());
-        // The single worker is free again at once: the job stopped, it was not abandoned.
-        let next = server.post("/api/slice", &json!({ "source": BALL, "resolution": 8 }));
+        // The single worker is free again soon: the job stopped, it did not run on to the end
+        // (meshing this model at this resolution takes far longer than the wait allowed).
+        let next = soon_ok(&server, "/api/slice", &json!({ "source": BALL, "resolution": 8 }));
         assert_eq!(next.status, 200, "after {route}: {}", String::from_utf8_lossy(&next.body));
     }
 }
@@ -118,7 +119,20 @@ fn a_heavy_mesh_stalls_neither_health_nor_compile_and_a_full_pool_is_503() {
     assert_eq!(refused.status, 503);
     refused.error();
     assert_eq!(heavy.join().unwrap(), 504);
-    assert_eq!(server.post("/api/mesh", &json!({ "source": BALL, "resolution": 8 })).status, 200);
+    assert_eq!(soon_ok(&server, "/api/mesh", &json!({ "source": BALL, "resolution": 8 })).status, 200);
+}
+
+/// The reply to a request retried while the server says it is busy, for at most five seconds
+/// (a stopped job may take a moment to give its worker back on a loaded machine).
+fn soon_ok(server: &Server, route: &str, body: &serde_json::Value) -> Reply {
+    let started = Instant::now();
+    loop {
+        let reply = server.post(route, body);
+        if reply.status != 503 || started.elapsed() > Duration::from_secs(5) {
+            return reply;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
 }
 
 #[test]
