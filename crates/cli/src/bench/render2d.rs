@@ -128,7 +128,8 @@ fn write_pgm(path: &PathBuf, size: usize, pixels: &[u8]) -> Result<(), String> {
     std::fs::write(path, bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
-pub fn run(args: &Render2dArgs) -> Result<ExitCode, String> {
+/// The figures of a measurement, as `--json` prints them.
+fn measure(args: &Render2dArgs) -> Result<serde_json::Value, String> {
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     if threads == 0 || args.runs == 0 || args.size == 0 {
         return Err("--size, --threads and --runs must be at least 1".into());
@@ -156,40 +157,121 @@ pub fn run(args: &Render2dArgs) -> Result<ExitCode, String> {
         })
         .collect();
     ms.sort_by(f64::total_cmp);
-    let (median, min) = (ms[ms.len() / 2], ms[0]);
-    let inside_pixels = image.iter().filter(|&&p| p == INSIDE).count();
     let (interval_us, simplify_us) = root_costs(&tape, &grid);
     if let Some(path) = &args.output {
         write_pgm(path, args.size, &image)?;
     }
-    let method = if args.brute_force { "brute force" } else { "pruned" };
+    Ok(json!({
+        "file": args.file.display().to_string(),
+        "method": if args.brute_force { "brute force" } else { "pruned" },
+        "size": args.size,
+        "bounds": [lo, hi],
+        "threads": threads,
+        "runs": args.runs,
+        "median_ms": ms[ms.len() / 2],
+        "min_ms": ms[0],
+        "inside_pixels": image.iter().filter(|&&p| p == INSIDE).count(),
+        "tape_instructions": tape.len(),
+        "root_interval_us": interval_us,
+        "root_simplify_us": simplify_us,
+    }))
+}
+
+pub fn run(args: &Render2dArgs) -> Result<ExitCode, String> {
+    let report = measure(args)?;
     if args.json {
-        let report = json!({
-            "file": args.file.display().to_string(),
-            "method": method,
-            "size": args.size,
-            "bounds": [lo, hi],
-            "threads": threads,
-            "runs": args.runs,
-            "median_ms": median,
-            "min_ms": min,
-            "inside_pixels": inside_pixels,
-            "tape_instructions": tape.len(),
-            "root_interval_us": interval_us,
-            "root_simplify_us": simplify_us,
-        });
         println!("{report}");
     } else {
+        let number = |key: &str| report[key].as_f64().unwrap_or(f64::NAN);
         println!(
-            "{method}: {size} x {size}, {threads} thread(s): median {median:.2} ms, min {min:.2} ms (of {runs}); {inside_pixels} pixels inside",
+            "{}: {size} x {size}, {} thread(s): median {:.2} ms, min {:.2} ms (of {}); {} pixels inside",
+            report["method"].as_str().unwrap_or_default(),
+            report["threads"],
+            number("median_ms"),
+            number("min_ms"),
+            report["runs"],
+            report["inside_pixels"],
             size = args.size,
-            runs = args.runs,
         );
         println!(
-            "whole tape ({} instructions) per {tile} x {tile} tile: interval evaluation {interval_us:.1} us, simplification {simplify_us:.1} us",
-            tape.len(),
+            "whole tape ({} instructions) per {tile} x {tile} tile: interval evaluation {:.1} us, simplification {:.1} us",
+            report["tape_instructions"],
+            number("root_interval_us"),
+            number("root_simplify_us"),
             tile = render2d::TOP_TILE,
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Command {
+        #[command(flatten)]
+        args: Render2dArgs,
+    }
+
+    fn args(words: &[&str]) -> Render2dArgs {
+        Command::try_parse_from(std::iter::once("render2d").chain(words.iter().copied())).unwrap().args
+    }
+
+    fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path.display().to_string()
+    }
+
+    /// x^2 + y^2 - 0.25 (.vm, inside where negative) and 0.25 - x^2 - y^2 (HyperFun, inside
+    /// where non-negative): the same disc of radius 0.5.
+    const DISC_VM: &str = "x var-x\ny var-y\nxx square x\nyy square y\nr add xx yy\nq const 0.25\nf sub r q\n";
+    const DISC_HF: &str = "disc(x[3], a[1])\n{\n  disc = 0.25 - x[1]^2 - x[2]^2;\n}\n";
+
+    #[test]
+    fn writes_the_image_and_counts_what_is_inside() {
+        let dir = tempfile::tempdir().unwrap();
+        let (vm, hf) = (write(&dir, "disc.vm", DISC_VM), write(&dir, "disc.hf", DISC_HF));
+        let out = dir.path().join("disc.pgm").display().to_string();
+        let report = measure(&args(&[&vm, "--size", "64", "--runs", "2", "--threads", "2", "-o", &out])).unwrap();
+        let pgm = std::fs::read(&out).unwrap();
+        let header = b"P5\n64 64\n255\n";
+        assert_eq!(&pgm[..header.len()], header);
+        let pixels = &pgm[header.len()..];
+        assert_eq!(pixels.len(), 64 * 64);
+        assert!(pixels.iter().all(|&p| p == 0 || p == 255));
+        let inside = pixels.iter().filter(|&&p| p == 255).count();
+        assert_eq!(report["inside_pixels"], inside);
+        // About pi r^2 / spacing^2 pixels, off by at most the circumference in pixels.
+        let spacing = 2.0 / 63.0;
+        let (area, circumference) = (std::f64::consts::PI * 0.25, std::f64::consts::PI);
+        assert!((inside as f64 - area / (spacing * spacing)).abs() < circumference / spacing, "{inside}");
+        assert_eq!((report["size"].as_u64(), report["threads"].as_u64(), report["runs"].as_u64()), (Some(64), Some(2), Some(2)));
+        assert!(report["median_ms"].as_f64().unwrap() >= report["min_ms"].as_f64().unwrap());
+        // The HyperFun disc over the same square, and by brute force.
+        let hf_report = measure(&args(&[&hf, "--size", "64", "--runs", "1", "--bounds", "-1,1", "--brute-force"])).unwrap();
+        assert_eq!(hf_report["inside_pixels"], inside);
+        assert_eq!(hf_report["method"], "brute force");
+        // HyperFun's default square is -10..10: the disc is a few pixels.
+        let wide = measure(&args(&[&hf, "--size", "64", "--runs", "1"])).unwrap();
+        assert!(wide["inside_pixels"].as_u64().unwrap() < 10);
+    }
+
+    #[test]
+    fn bad_arguments_are_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let vm = write(&dir, "disc.vm", DISC_VM);
+        let z = write(&dir, "z.vm", "z var-z\n");
+        for (words, expected) in [
+            (vec![vm.as_str(), "--size", "0"], "at least 1"),
+            (vec![vm.as_str(), "--bounds", "1,-1"], "MIN < MAX"),
+            (vec![z.as_str()], "reads z"),
+            (vec!["/nonexistent.vm"], "cannot read"),
+        ] {
+            let message = measure(&args(&words)).unwrap_err();
+            assert!(message.contains(expected), "{words:?}: {message}");
+        }
+    }
 }
