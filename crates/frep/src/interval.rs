@@ -993,10 +993,10 @@ pub(crate) mod tests {
             }
         };
         let mut v = Interval::new(end(rng), end(rng));
-        if rng.next() % 6 == 0 {
+        if rng.next().is_multiple_of(6) {
             v.lo = v.hi;
         }
-        v.maybe_nan = rng.next() % 8 == 0;
+        v.maybe_nan = rng.next().is_multiple_of(8);
         v
     }
 
@@ -1104,7 +1104,7 @@ pub(crate) mod tests {
         for op in BINARY {
             for _ in 0..3000 {
                 let (a, b) = (random_interval(&mut rng), random_interval(&mut rng));
-                let b = if rng.next() % 5 == 0 { Interval { lo: b.lo.round(), hi: b.lo.round(), ..b } } else { b };
+                let b = if rng.next().is_multiple_of(5) { Interval { lo: b.lo.round(), hi: b.lo.round(), ..b } } else { b };
                 let r = a.binary(op, b);
                 check(r);
                 let (xs, ys) = (points_in(a, &mut rng), points_in(b, &mut rng));
@@ -1162,7 +1162,7 @@ pub(crate) mod tests {
         // A sum of squares stays a valid argument of sqrt.
         let r = v.unary(UnaryOp::Square).binary(BinaryOp::Add, v.unary(UnaryOp::Square)).unary(UnaryOp::Sqrt);
         assert!(!r.maybe_nan && r.lo == 0.0);
-        assert_eq!(Interval::new(-1.0, 0.0).unary(UnaryOp::Sqrt).maybe_nan, true);
+        assert!(Interval::new(-1.0, 0.0).unary(UnaryOp::Sqrt).maybe_nan);
         let sin = Interval::new(0.1, 0.2).unary(UnaryOp::Sin);
         assert!(sin.lo < 0.1f32.sin() && sin.lo > 0.1f32.sin() - 1e-7 && !sin.maybe_nan);
         assert_eq!(Interval::new(0.0, 7.0).unary(UnaryOp::Sin), Interval { lo: -1.0, hi: 1.0, maybe_nan: false });

@@ -1,14 +1,18 @@
-//! 2-D sign images (the Prospero task): which pixels of an N x N grid over [-1, 1]^2 are inside
-//! a shape, by interval pruning on nested tiles and batch evaluation of what is left.
+//! 2-D sign images (the Prospero task): which pixels of an N x N [`Grid`] are inside a shape,
+//! by interval pruning on nested tiles and batch evaluation of what is left.
 //!
-//! The grid is the reference script's: `x = linspace(-1, 1, N)` across and
-//! `y = -linspace(-1, 1, N)` down, so row 0 is y = +1; a pixel is 255 inside, 0 outside. A
-//! tile is bounded by interval evaluation over the box of its pixel centres: entirely inside
-//! or outside, it is filled; otherwise its tape is simplified by the choices made over it and
-//! its sub-tiles are treated the same way, and the pixels of the smallest undecided tiles are
-//! evaluated by the batch evaluator on the shortest tape. Intervals bound the f32 values the
-//! batch evaluator computes, and a simplified tape computes exactly those values, so the
-//! image is the one evaluating every pixel gives ([`render_brute_force`]).
+//! The Prospero grid is the reference script's: `x = linspace(-1, 1, N)` across and
+//! `y = -linspace(-1, 1, N)` down, so row 0 is y = +1; a pixel is 255 inside, 0 outside.
+//! Tiles halve from 256 pixels down to 16. Four sibling tiles are bounded at once by interval
+//! evaluation over the boxes of their pixel centres: a tile entirely inside or outside is
+//! filled; the others get the tape simplified by the choices made over them (all in one
+//! pass) and their quarters are treated the same way, down to 32-pixel tiles, whose
+//! undecided 16-pixel quarters are evaluated by the batch evaluator in one call on the
+//! 32-pixel tile's tape. The top levels split the image into jobs that the threads share.
+//!
+//! Intervals bound the f32 values the batch evaluator computes, and a simplified tape
+//! computes exactly those values in its box, so the image is the one evaluating every pixel
+//! with the whole tape gives ([`render_brute_force`]).
 
 use rayon::prelude::*;
 use rayon::ThreadPool;
@@ -26,7 +30,7 @@ const TILE_SIZES: [usize; 5] = [256, 128, 64, 32, 16];
 /// (the batch evaluator runs 512 points at once, so fewer, larger batches pay).
 const BATCH_LEVEL: usize = 3;
 
-/// The edge of the top-level tiles, which threads take one at a time.
+/// The edge of the top-level tiles, which the image is cut into first.
 pub const TOP_TILE: usize = TILE_SIZES[0];
 
 /// Which sign of the tape's first output is inside.
@@ -120,7 +124,7 @@ const JOB_LEVEL: usize = 2;
 /// (the quarters of `area`) and the program simplified for `area`.
 enum Job {
     Fill(Rect, u8),
-    Tiles { area: Rect, tiles: Group, level: usize, eval: IntervalEval },
+    Tiles { area: Rect, tiles: Group, level: usize, eval: Box<IntervalEval> },
 }
 
 /// The sign image of `tape`'s first output, by interval pruning, on `pool`'s threads; row-major
@@ -196,7 +200,7 @@ pub fn render_brute_force(tape: &Tape, grid: &Grid, inside: Inside, pool: &Threa
     fs.iter().map(|&f| inside.pixel(f)).collect()
 }
 
-/// The pixels of one top-level tile.
+/// The pixels of one job's area.
 struct TileImage {
     origin: Rect,
     pixels: Vec<u8>,
@@ -279,16 +283,15 @@ impl Tiles<'_> {
         let outcomes = self.decide(eval, group);
         let mut simplified: [IntervalEval; LANES] = Default::default();
         simplify_undecided(eval, &outcomes, group, &mut simplified);
-        for ((lane, &r), simplified) in group.as_slice().iter().enumerate().zip(simplified) {
+        for ((lane, &r), mut simplified) in group.as_slice().iter().enumerate().zip(simplified) {
             if let Some(value) = outcomes[lane] {
                 jobs.push(Job::Fill(r, value));
                 continue;
             }
-            let mut simplified = simplified;
             match Tiles::subtiles(r, level) {
                 Some(subtiles) if level + 1 < JOB_LEVEL => self.split(&mut simplified, level + 1, &subtiles, jobs),
-                Some(subtiles) => jobs.push(Job::Tiles { area: r, tiles: subtiles, level: level + 1, eval: simplified }),
-                None => jobs.push(Job::Tiles { area: r, tiles: Group::of(&[r]), level, eval: simplified }),
+                Some(subtiles) => jobs.push(Job::Tiles { area: r, tiles: subtiles, level: level + 1, eval: Box::new(simplified) }),
+                None => jobs.push(Job::Tiles { area: r, tiles: Group::of(&[r]), level, eval: Box::new(simplified) }),
             }
         }
     }
