@@ -952,7 +952,9 @@ pub(crate) mod tests {
     }
 
     /// Ends that exercise the singular places of the operations.
-    const SPECIAL_ENDS: [f64; 27] = [
+    const SPECIAL_ENDS: [f64; 28] = [
+        // The f32 below 0.5, where f32 `hf_round` rounds up (1 - v rounds to 0.5).
+        0.5 - 1.0 / (1u64 << 25) as f64,
         f64::NEG_INFINITY,
         -1e30,
         -1e6,
@@ -1011,7 +1013,8 @@ pub(crate) mod tests {
             points.push(x);
             points.push((x as f32).clamp(v.lo, v.hi) as f64);
         }
-        for candidate in [0.0, -0.0, a.ceil(), a.ceil() + 0.5, b.floor() - 0.5, FRAC_PI_2, -FRAC_PI_2, 1.0, -1.0] {
+        let half = (a.ceil() + 0.5) as f32;
+        for candidate in [0.0, -0.0, a.ceil(), half as f64, half.next_down() as f64, half.next_up() as f64, b.floor() - 0.5, FRAC_PI_2, -FRAC_PI_2, 1.0, -1.0] {
             if lo <= candidate && candidate <= hi {
                 points.push(candidate);
             }
@@ -1020,16 +1023,6 @@ pub(crate) mod tests {
             points.push(f64::NAN);
         }
         points
-    }
-
-    /// `op` in f32 as the batch evaluator computes it: the basic operations are correctly
-    /// rounded through f64, library functions within rounding of the f64 value.
-    fn unary_f32(op: UnaryOp, v: f32) -> f32 {
-        op.apply(v as f64) as f32
-    }
-
-    fn binary_f32(op: BinaryOp, a: f32, b: f32) -> f32 {
-        op.apply(a as f64, b as f64) as f32
     }
 
     fn check(v: Interval) {
@@ -1090,7 +1083,7 @@ pub(crate) mod tests {
                     let exact = op.apply(x);
                     assert!(r.contains(exact), "{op:?} {a:?} at {x}: {exact} outside {r:?}");
                     if x.is_nan() || (x as f32 as f64) == x {
-                        let single = unary_f32(op, x as f32) as f64;
+                        let single = crate::batch::unary_f32(op, x as f32) as f64;
                         assert!(r.contains(single), "{op:?} {a:?} at {x} in f32: {single} outside {r:?}");
                     }
                 }
@@ -1114,7 +1107,7 @@ pub(crate) mod tests {
                         assert!(r.contains(exact), "{op:?} {a:?} {b:?} at {x}, {y}: {exact} outside {r:?}");
                         let (x32, y32) = (x as f32, y as f32);
                         if (x.is_nan() || x32 as f64 == x) && (y.is_nan() || y32 as f64 == y) {
-                            let single = binary_f32(op, x32, y32) as f64;
+                            let single = crate::batch::binary_f32(op, x32, y32) as f64;
                             assert!(r.contains(single), "{op:?} {a:?} {b:?} at {x}, {y} in f32: {single} outside {r:?}");
                         }
                     }

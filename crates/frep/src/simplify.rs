@@ -446,32 +446,11 @@ mod tests {
     use crate::interval::tests::{load_vm, points_in_box, random_box, random_dag, Rng};
     use crate::interval::{Interval, LANES};
     use crate::ir::{Call, CallArg, Context, NodeId};
+    use crate::point::PointEval;
 
-    /// Runs a tape in f64 the plain way.
+    /// The tape's outputs at a point, in f64.
     fn run(tape: &Tape, vars: &[f64]) -> Vec<f64> {
-        let mut regs = vec![f64::NAN; tape.num_regs];
-        for instr in &tape.instrs {
-            let v = match instr.op {
-                Op::Var(k) => vars[k as usize],
-                Op::Param(_) => 0.0,
-                Op::Const(v) => v,
-                Op::Unary(op, a) => op.apply(regs[a as usize]),
-                Op::Binary(op, a, b) => op.apply(regs[a as usize], regs[b as usize]),
-                Op::Select(c, a, b) => regs[if regs[c as usize] != 0.0 { a } else { b } as usize],
-                Op::Call(i) => {
-                    let call = &tape.calls[i as usize];
-                    let outputs = call.eval(|k| regs[call.inputs[k] as usize]);
-                    for (k, r) in call.outputs.iter().enumerate() {
-                        if let Some(r) = r {
-                            regs[*r as usize] = outputs.as_ref().map_or(f64::NAN, |o| o[k]);
-                        }
-                    }
-                    continue;
-                }
-            };
-            regs[instr.out as usize] = v;
-        }
-        tape.outputs.iter().map(|&r| regs[r as usize]).collect()
+        PointEval::new(tape).eval(vars, &[]).to_vec()
     }
 
     fn same(a: &[f64], b: &[f64]) -> bool {
