@@ -13,6 +13,10 @@
 //! NaN is tracked by a flag: [`Interval::maybe_nan`] says the value may be NaN, and
 //! `[lo, hi]` bounds the values that are not. A library call's outputs are unknown
 //! ([`Interval::UNKNOWN`]).
+//!
+//! [`IntervalEval`] runs a tape over up to [`LANES`] boxes at once (one dispatch per step for
+//! all of them, the common operations lane-wise in vector registers), which is how a renderer
+//! bounds the four quarters of a tile.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -25,7 +29,6 @@ use hyperfun::library::{hf_round, EPS};
 /// `[lo, hi]` (`lo <= hi`, neither NaN, infinities allowed), and NaN is possible only where
 /// `maybe_nan`. Where the value can only be NaN, the range means nothing.
 #[derive(Clone, Copy, Debug, PartialEq)]
-
 pub struct Interval {
     pub lo: f32,
     pub hi: f32,
@@ -179,8 +182,10 @@ impl Interval {
     }
 
     /// Bounds computed in f64 from the f32 ends by a library function, rounded outward to f32
-    /// and widened by two f32 steps for the error of an f32 implementation.
+    /// and widened by two f32 steps for the error of an f32 implementation (in either order:
+    /// a library function need not be exactly monotonic between close ends).
     fn from_f64(lo: f64, hi: f64, maybe_nan: bool) -> Interval {
+        let (lo, hi) = if lo > hi { (hi, lo) } else { (lo, hi) };
         let round_down = |v: f64| {
             let f = v as f32;
             let f = if f as f64 > v { f.next_down() } else { f };
@@ -738,7 +743,7 @@ impl Lanes {
 
 /// Evaluates a tape over boxes, one or [`LANES`] at a time, remembering the [`Choice`] each
 /// step made for each box; it runs the tape in SSA form (see [`crate::simplify`]), which it
-/// can simplify by one box's choices.
+/// can simplify by each box's choices.
 #[derive(Clone, Debug, Default)]
 pub struct IntervalEval {
     program: Program,
