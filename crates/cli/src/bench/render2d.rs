@@ -108,15 +108,21 @@ fn root_costs(tape: &Tape, grid: &Grid) -> (f64, f64) {
     let mut eval = IntervalEval::new(tape);
     let mut simplified: [IntervalEval; LANES] = Default::default();
     let (mut interval, mut simplify) = (0.0, 0.0);
-    for group in boxes.chunks(LANES) {
-        let views: Vec<&[Interval]> = group.iter().map(|b| b.as_slice()).collect();
-        let start = Instant::now();
-        eval.eval_lanes(&views, &[]);
-        interval += start.elapsed().as_secs_f64();
-        let mut targets: Vec<(usize, &mut IntervalEval)> = simplified.iter_mut().enumerate().take(group.len()).collect();
-        let start = Instant::now();
-        eval.simplify_lanes(&mut targets);
-        simplify += start.elapsed().as_secs_f64();
+    // The first pass sizes the buffers; the second is timed.
+    for timed in [false, true] {
+        for group in boxes.chunks(LANES) {
+            let views: Vec<&[Interval]> = group.iter().map(|b| b.as_slice()).collect();
+            let start = Instant::now();
+            eval.eval_lanes(&views, &[]);
+            let evaluated = start.elapsed().as_secs_f64();
+            let mut targets: Vec<(usize, &mut IntervalEval)> = simplified.iter_mut().enumerate().take(group.len()).collect();
+            let start = Instant::now();
+            eval.simplify_lanes(&mut targets);
+            if timed {
+                interval += evaluated;
+                simplify += start.elapsed().as_secs_f64();
+            }
+        }
     }
     let per_tile = |total: f64| total * 1e6 / boxes.len().max(1) as f64;
     (per_tile(interval), per_tile(simplify))
