@@ -755,12 +755,21 @@ pub struct IntervalEval {
     results: Vec<Interval>,
     /// Whether `choices` hold an evaluation of the current program.
     evaluated: bool,
+    /// See [`IntervalEval::program_id`].
+    program_id: u64,
     scratch: PruneScratch,
+}
+
+/// The next [`IntervalEval::program_id`] to hand out.
+static NEXT_PROGRAM_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
+fn new_program_id() -> u64 {
+    NEXT_PROGRAM_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 impl IntervalEval {
     pub fn new(tape: &Tape) -> IntervalEval {
-        let mut eval = IntervalEval { program: Program::from_tape(tape), ..IntervalEval::default() };
+        let mut eval = IntervalEval { program: Program::from_tape(tape), program_id: new_program_id(), ..IntervalEval::default() };
         eval.values.resize(eval.program.values, Lanes::default());
         for (j, &step) in eval.program.steps.iter().enumerate() {
             if let Step::Const(c) = step {
@@ -900,10 +909,19 @@ impl IntervalEval {
         }
         let constant = |k: usize, v: Value, c: f64| values[k][v as usize] = Lanes::splat(Interval::point(c));
         self.program.prune(choice, &mut outs, &mut scratch, constant);
-        for (_, eval) in targets.iter_mut() {
+        for (lane, eval) in targets.iter_mut() {
             eval.loaded();
+            // Deciding nothing removes nothing from a tape's program, or only dead code.
+            eval.program_id = if self.decided(*lane) > 0 { new_program_id() } else { self.program_id };
         }
         targets[0].1.scratch = scratch;
+    }
+
+    /// Evaluators with the same id run programs that compute the same outputs everywhere: a
+    /// simplification that decided nothing keeps its source's id (so a renderer can reuse what
+    /// it built for one tile for the next).
+    pub fn program_id(&self) -> u64 {
+        self.program_id
     }
 
     /// The evaluator's program as a register tape.

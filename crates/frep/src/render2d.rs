@@ -321,11 +321,11 @@ impl Tiles<'_> {
                 Some(subtiles) if level < BATCH_LEVEL => self.render(pixels, simplified, below, level + 1, &subtiles, image),
                 Some(subtiles) => {
                     self.cull(pixels, simplified, level + 1, &subtiles, image);
-                    pixels.evaluate(self, &simplified.tape(), image);
+                    pixels.evaluate(self, simplified, image);
                 }
                 None => {
                     pixels.add(self, r);
-                    pixels.evaluate(self, &simplified.tape(), image);
+                    pixels.evaluate(self, simplified, image);
                 }
             }
         }
@@ -353,14 +353,16 @@ fn simplify_undecided(eval: &IntervalEval, outcomes: &[Option<u8>; LANES], group
     eval.simplify_lanes(&mut targets);
 }
 
-/// Batch evaluation of the pixels of undecided tiles: the tiles queued, their coordinates, and
-/// the values.
+/// Batch evaluation of the pixels of undecided tiles: the tiles queued, their coordinates, the
+/// values, and the batch evaluator of the last program (by [`IntervalEval::program_id`]:
+/// where intervals decide nothing, tile after tile runs the same one).
 #[derive(Default)]
 struct Pixels {
     tiles: Vec<Rect>,
     xs: Vec<f32>,
     ys: Vec<f32>,
     fs: Vec<f32>,
+    batch: Option<(u64, BatchEval)>,
 }
 
 impl Pixels {
@@ -372,13 +374,17 @@ impl Pixels {
         }
     }
 
-    /// Evaluates the queued pixels with `tape` and empties the queue.
-    fn evaluate(&mut self, tiles: &Tiles, tape: &Tape, image: &mut TileImage) {
+    /// Evaluates the queued pixels with `eval`'s program and empties the queue.
+    fn evaluate(&mut self, tiles: &Tiles, eval: &IntervalEval, image: &mut TileImage) {
         if self.tiles.is_empty() {
             return;
         }
         self.fs.resize(self.xs.len(), 0.0);
-        BatchEval::new(tape).eval(&[&self.xs, &self.ys], &[], &mut [&mut self.fs]);
+        let batch = match &mut self.batch {
+            Some((id, batch)) if *id == eval.program_id() => batch,
+            cached => &mut cached.insert((eval.program_id(), BatchEval::new(&eval.tape()))).1,
+        };
+        batch.eval(&[&self.xs, &self.ys], &[], &mut [&mut self.fs]);
         let mut values = self.fs.iter();
         for &r in &self.tiles {
             for row in 0..r.h {

@@ -463,6 +463,7 @@ mod tests {
     fn assert_same_in_boxes(tape: &Tape, dims: usize, rng: &mut Rng, rounds: usize, width: Option<f64>) -> f64 {
         let mut eval = IntervalEval::new(tape);
         let mut single = IntervalEval::new(tape);
+        assert_ne!(eval.program_id(), single.program_id());
         let (mut simplified, mut twice) = (IntervalEval::default(), IntervalEval::default());
         assert!(same(&run(&eval.tape(), &vec![0.5; dims]), &run(tape, &vec![0.5; dims])), "the program's own tape differs");
         let mut ratio = 0.0;
@@ -488,6 +489,8 @@ mod tests {
                 assert!(eval.choices(lane).eq(single.choices(0)), "lane {lane}'s choices");
                 eval.simplify_into(lane, &mut simplified);
                 assert_eq!(simplified.len() < eval.len(), eval.decided(lane) > 0, "{area:?}");
+                // The same function everywhere keeps the id.
+                assert_eq!(simplified.program_id() == eval.program_id(), eval.decided(lane) == 0);
                 // Evaluating the simplified program on a smaller box and simplifying again.
                 let inner: Vec<Interval> = area.iter().map(|v| Interval::new(v.lo, v.lo + (v.hi - v.lo) / 2.0)).collect();
                 simplified.eval(&inner, &[]);
