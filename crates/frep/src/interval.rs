@@ -13,6 +13,10 @@
 //! NaN is tracked by a flag: [`Interval::maybe_nan`] says the value may be NaN, and
 //! `[lo, hi]` bounds the values that are not. A library call's outputs are unknown
 //! ([`Interval::UNKNOWN`]).
+//!
+//! [`IntervalEval`] runs a tape over up to [`LANES`] boxes at once (one dispatch per step for
+//! all of them, the common operations lane-wise in vector registers), which is how a renderer
+//! bounds the four quarters of a tile.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -25,7 +29,6 @@ use hyperfun::library::{hf_round, EPS};
 /// `[lo, hi]` (`lo <= hi`, neither NaN, infinities allowed), and NaN is possible only where
 /// `maybe_nan`. Where the value can only be NaN, the range means nothing.
 #[derive(Clone, Copy, Debug, PartialEq)]
-
 pub struct Interval {
     pub lo: f32,
     pub hi: f32,
@@ -179,8 +182,10 @@ impl Interval {
     }
 
     /// Bounds computed in f64 from the f32 ends by a library function, rounded outward to f32
-    /// and widened by two f32 steps for the error of an f32 implementation.
+    /// and widened by two f32 steps for the error of an f32 implementation (in either order:
+    /// a library function need not be exactly monotonic between close ends).
     fn from_f64(lo: f64, hi: f64, maybe_nan: bool) -> Interval {
+        let (lo, hi) = if lo > hi { (hi, lo) } else { (lo, hi) };
         let round_down = |v: f64| {
             let f = v as f32;
             let f = if f as f64 > v { f.next_down() } else { f };
@@ -738,7 +743,7 @@ impl Lanes {
 
 /// Evaluates a tape over boxes, one or [`LANES`] at a time, remembering the [`Choice`] each
 /// step made for each box; it runs the tape in SSA form (see [`crate::simplify`]), which it
-/// can simplify by one box's choices.
+/// can simplify by each box's choices.
 #[derive(Clone, Debug, Default)]
 pub struct IntervalEval {
     program: Program,
@@ -750,12 +755,21 @@ pub struct IntervalEval {
     results: Vec<Interval>,
     /// Whether `choices` hold an evaluation of the current program.
     evaluated: bool,
+    /// See [`IntervalEval::program_id`].
+    program_id: u64,
     scratch: PruneScratch,
+}
+
+/// The next [`IntervalEval::program_id`] to hand out.
+static NEXT_PROGRAM_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
+fn new_program_id() -> u64 {
+    NEXT_PROGRAM_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 impl IntervalEval {
     pub fn new(tape: &Tape) -> IntervalEval {
-        let mut eval = IntervalEval { program: Program::from_tape(tape), ..IntervalEval::default() };
+        let mut eval = IntervalEval { program: Program::from_tape(tape), program_id: new_program_id(), ..IntervalEval::default() };
         eval.values.resize(eval.program.values, Lanes::default());
         for (j, &step) in eval.program.steps.iter().enumerate() {
             if let Step::Const(c) = step {
@@ -895,10 +909,19 @@ impl IntervalEval {
         }
         let constant = |k: usize, v: Value, c: f64| values[k][v as usize] = Lanes::splat(Interval::point(c));
         self.program.prune(choice, &mut outs, &mut scratch, constant);
-        for (_, eval) in targets.iter_mut() {
+        for (lane, eval) in targets.iter_mut() {
             eval.loaded();
+            // Deciding nothing removes nothing from a tape's program, or only dead code.
+            eval.program_id = if self.decided(*lane) > 0 { new_program_id() } else { self.program_id };
         }
         targets[0].1.scratch = scratch;
+    }
+
+    /// Evaluators with the same id run programs that compute the same outputs everywhere: a
+    /// simplification that decided nothing keeps its source's id (so a renderer can reuse what
+    /// it built for one tile for the next).
+    pub fn program_id(&self) -> u64 {
+        self.program_id
     }
 
     /// The evaluator's program as a register tape.
@@ -952,7 +975,9 @@ pub(crate) mod tests {
     }
 
     /// Ends that exercise the singular places of the operations.
-    const SPECIAL_ENDS: [f64; 27] = [
+    const SPECIAL_ENDS: [f64; 28] = [
+        // The f32 below 0.5, where f32 `hf_round` rounds up (1 - v rounds to 0.5).
+        0.5 - 1.0 / (1u64 << 25) as f64,
         f64::NEG_INFINITY,
         -1e30,
         -1e6,
@@ -993,10 +1018,10 @@ pub(crate) mod tests {
             }
         };
         let mut v = Interval::new(end(rng), end(rng));
-        if rng.next() % 6 == 0 {
+        if rng.next().is_multiple_of(6) {
             v.lo = v.hi;
         }
-        v.maybe_nan = rng.next() % 8 == 0;
+        v.maybe_nan = rng.next().is_multiple_of(8);
         v
     }
 
@@ -1011,7 +1036,8 @@ pub(crate) mod tests {
             points.push(x);
             points.push((x as f32).clamp(v.lo, v.hi) as f64);
         }
-        for candidate in [0.0, -0.0, a.ceil(), a.ceil() + 0.5, b.floor() - 0.5, FRAC_PI_2, -FRAC_PI_2, 1.0, -1.0] {
+        let half = (a.ceil() + 0.5) as f32;
+        for candidate in [0.0, -0.0, a.ceil(), half as f64, half.next_down() as f64, half.next_up() as f64, b.floor() - 0.5, FRAC_PI_2, -FRAC_PI_2, 1.0, -1.0] {
             if lo <= candidate && candidate <= hi {
                 points.push(candidate);
             }
@@ -1020,16 +1046,6 @@ pub(crate) mod tests {
             points.push(f64::NAN);
         }
         points
-    }
-
-    /// `op` in f32 as the batch evaluator computes it: the basic operations are correctly
-    /// rounded through f64, library functions within rounding of the f64 value.
-    fn unary_f32(op: UnaryOp, v: f32) -> f32 {
-        op.apply(v as f64) as f32
-    }
-
-    fn binary_f32(op: BinaryOp, a: f32, b: f32) -> f32 {
-        op.apply(a as f64, b as f64) as f32
     }
 
     fn check(v: Interval) {
@@ -1090,7 +1106,7 @@ pub(crate) mod tests {
                     let exact = op.apply(x);
                     assert!(r.contains(exact), "{op:?} {a:?} at {x}: {exact} outside {r:?}");
                     if x.is_nan() || (x as f32 as f64) == x {
-                        let single = unary_f32(op, x as f32) as f64;
+                        let single = crate::batch::unary_f32(op, x as f32) as f64;
                         assert!(r.contains(single), "{op:?} {a:?} at {x} in f32: {single} outside {r:?}");
                     }
                 }
@@ -1104,7 +1120,7 @@ pub(crate) mod tests {
         for op in BINARY {
             for _ in 0..3000 {
                 let (a, b) = (random_interval(&mut rng), random_interval(&mut rng));
-                let b = if rng.next() % 5 == 0 { Interval { lo: b.lo.round(), hi: b.lo.round(), ..b } } else { b };
+                let b = if rng.next().is_multiple_of(5) { Interval { lo: b.lo.round(), hi: b.lo.round(), ..b } } else { b };
                 let r = a.binary(op, b);
                 check(r);
                 let (xs, ys) = (points_in(a, &mut rng), points_in(b, &mut rng));
@@ -1114,7 +1130,7 @@ pub(crate) mod tests {
                         assert!(r.contains(exact), "{op:?} {a:?} {b:?} at {x}, {y}: {exact} outside {r:?}");
                         let (x32, y32) = (x as f32, y as f32);
                         if (x.is_nan() || x32 as f64 == x) && (y.is_nan() || y32 as f64 == y) {
-                            let single = binary_f32(op, x32, y32) as f64;
+                            let single = crate::batch::binary_f32(op, x32, y32) as f64;
                             assert!(r.contains(single), "{op:?} {a:?} {b:?} at {x}, {y} in f32: {single} outside {r:?}");
                         }
                     }
@@ -1162,7 +1178,7 @@ pub(crate) mod tests {
         // A sum of squares stays a valid argument of sqrt.
         let r = v.unary(UnaryOp::Square).binary(BinaryOp::Add, v.unary(UnaryOp::Square)).unary(UnaryOp::Sqrt);
         assert!(!r.maybe_nan && r.lo == 0.0);
-        assert_eq!(Interval::new(-1.0, 0.0).unary(UnaryOp::Sqrt).maybe_nan, true);
+        assert!(Interval::new(-1.0, 0.0).unary(UnaryOp::Sqrt).maybe_nan);
         let sin = Interval::new(0.1, 0.2).unary(UnaryOp::Sin);
         assert!(sin.lo < 0.1f32.sin() && sin.lo > 0.1f32.sin() - 1e-7 && !sin.maybe_nan);
         assert_eq!(Interval::new(0.0, 7.0).unary(UnaryOp::Sin), Interval { lo: -1.0, hi: 1.0, maybe_nan: false });

@@ -1,14 +1,18 @@
-//! 2-D sign images (the Prospero task): which pixels of an N x N grid over [-1, 1]^2 are inside
-//! a shape, by interval pruning on nested tiles and batch evaluation of what is left.
+//! 2-D sign images (the Prospero task): which pixels of an N x N [`Grid`] are inside a shape,
+//! by interval pruning on nested tiles and batch evaluation of what is left.
 //!
-//! The grid is the reference script's: `x = linspace(-1, 1, N)` across and
-//! `y = -linspace(-1, 1, N)` down, so row 0 is y = +1; a pixel is 255 inside, 0 outside. A
-//! tile is bounded by interval evaluation over the box of its pixel centres: entirely inside
-//! or outside, it is filled; otherwise its tape is simplified by the choices made over it and
-//! its sub-tiles are treated the same way, and the pixels of the smallest undecided tiles are
-//! evaluated by the batch evaluator on the shortest tape. Intervals bound the f32 values the
-//! batch evaluator computes, and a simplified tape computes exactly those values, so the
-//! image is the one evaluating every pixel gives ([`render_brute_force`]).
+//! The Prospero grid is the reference script's: `x = linspace(-1, 1, N)` across and
+//! `y = -linspace(-1, 1, N)` down, so row 0 is y = +1; a pixel is 255 inside, 0 outside.
+//! Tiles halve from 256 pixels down to 16. Four sibling tiles are bounded at once by interval
+//! evaluation over the boxes of their pixel centres: a tile entirely inside or outside is
+//! filled; the others get the tape simplified by the choices made over them (all in one
+//! pass) and their quarters are treated the same way, down to 32-pixel tiles, whose
+//! undecided 16-pixel quarters are evaluated by the batch evaluator in one call on the
+//! 32-pixel tile's tape. The top levels split the image into jobs that the threads share.
+//!
+//! Intervals bound the f32 values the batch evaluator computes, and a simplified tape
+//! computes exactly those values in its box, so the image is the one evaluating every pixel
+//! with the whole tape gives ([`render_brute_force`]).
 
 use rayon::prelude::*;
 use rayon::ThreadPool;
@@ -26,7 +30,7 @@ const TILE_SIZES: [usize; 5] = [256, 128, 64, 32, 16];
 /// (the batch evaluator runs 512 points at once, so fewer, larger batches pay).
 const BATCH_LEVEL: usize = 3;
 
-/// The edge of the top-level tiles, which threads take one at a time.
+/// The edge of the top-level tiles, which the image is cut into first.
 pub const TOP_TILE: usize = TILE_SIZES[0];
 
 /// Which sign of the tape's first output is inside.
@@ -120,7 +124,7 @@ const JOB_LEVEL: usize = 2;
 /// (the quarters of `area`) and the program simplified for `area`.
 enum Job {
     Fill(Rect, u8),
-    Tiles { area: Rect, tiles: Group, level: usize, eval: IntervalEval },
+    Tiles { area: Rect, tiles: Group, level: usize, eval: Box<IntervalEval> },
 }
 
 /// The sign image of `tape`'s first output, by interval pruning, on `pool`'s threads; row-major
@@ -196,7 +200,7 @@ pub fn render_brute_force(tape: &Tape, grid: &Grid, inside: Inside, pool: &Threa
     fs.iter().map(|&f| inside.pixel(f)).collect()
 }
 
-/// The pixels of one top-level tile.
+/// The pixels of one job's area.
 struct TileImage {
     origin: Rect,
     pixels: Vec<u8>,
@@ -279,16 +283,15 @@ impl Tiles<'_> {
         let outcomes = self.decide(eval, group);
         let mut simplified: [IntervalEval; LANES] = Default::default();
         simplify_undecided(eval, &outcomes, group, &mut simplified);
-        for ((lane, &r), simplified) in group.as_slice().iter().enumerate().zip(simplified) {
+        for ((lane, &r), mut simplified) in group.as_slice().iter().enumerate().zip(simplified) {
             if let Some(value) = outcomes[lane] {
                 jobs.push(Job::Fill(r, value));
                 continue;
             }
-            let mut simplified = simplified;
             match Tiles::subtiles(r, level) {
                 Some(subtiles) if level + 1 < JOB_LEVEL => self.split(&mut simplified, level + 1, &subtiles, jobs),
-                Some(subtiles) => jobs.push(Job::Tiles { area: r, tiles: subtiles, level: level + 1, eval: simplified }),
-                None => jobs.push(Job::Tiles { area: r, tiles: Group::of(&[r]), level, eval: simplified }),
+                Some(subtiles) => jobs.push(Job::Tiles { area: r, tiles: subtiles, level: level + 1, eval: Box::new(simplified) }),
+                None => jobs.push(Job::Tiles { area: r, tiles: Group::of(&[r]), level, eval: Box::new(simplified) }),
             }
         }
     }
@@ -318,11 +321,11 @@ impl Tiles<'_> {
                 Some(subtiles) if level < BATCH_LEVEL => self.render(pixels, simplified, below, level + 1, &subtiles, image),
                 Some(subtiles) => {
                     self.cull(pixels, simplified, level + 1, &subtiles, image);
-                    pixels.evaluate(self, &simplified.tape(), image);
+                    pixels.evaluate(self, simplified, image);
                 }
                 None => {
                     pixels.add(self, r);
-                    pixels.evaluate(self, &simplified.tape(), image);
+                    pixels.evaluate(self, simplified, image);
                 }
             }
         }
@@ -350,14 +353,16 @@ fn simplify_undecided(eval: &IntervalEval, outcomes: &[Option<u8>; LANES], group
     eval.simplify_lanes(&mut targets);
 }
 
-/// Batch evaluation of the pixels of undecided tiles: the tiles queued, their coordinates, and
-/// the values.
+/// Batch evaluation of the pixels of undecided tiles: the tiles queued, their coordinates, the
+/// values, and the batch evaluator of the last program (by [`IntervalEval::program_id`]:
+/// where intervals decide nothing, tile after tile runs the same one).
 #[derive(Default)]
 struct Pixels {
     tiles: Vec<Rect>,
     xs: Vec<f32>,
     ys: Vec<f32>,
     fs: Vec<f32>,
+    batch: Option<(u64, BatchEval)>,
 }
 
 impl Pixels {
@@ -369,13 +374,17 @@ impl Pixels {
         }
     }
 
-    /// Evaluates the queued pixels with `tape` and empties the queue.
-    fn evaluate(&mut self, tiles: &Tiles, tape: &Tape, image: &mut TileImage) {
+    /// Evaluates the queued pixels with `eval`'s program and empties the queue.
+    fn evaluate(&mut self, tiles: &Tiles, eval: &IntervalEval, image: &mut TileImage) {
         if self.tiles.is_empty() {
             return;
         }
         self.fs.resize(self.xs.len(), 0.0);
-        BatchEval::new(tape).eval(&[&self.xs, &self.ys], &[], &mut [&mut self.fs]);
+        let batch = match &mut self.batch {
+            Some((id, batch)) if *id == eval.program_id() => batch,
+            cached => &mut cached.insert((eval.program_id(), BatchEval::new(&eval.tape()))).1,
+        };
+        batch.eval(&[&self.xs, &self.ys], &[], &mut [&mut self.fs]);
         let mut values = self.fs.iter();
         for &r in &self.tiles {
             for row in 0..r.h {

@@ -446,32 +446,11 @@ mod tests {
     use crate::interval::tests::{load_vm, points_in_box, random_box, random_dag, Rng};
     use crate::interval::{Interval, LANES};
     use crate::ir::{Call, CallArg, Context, NodeId};
+    use crate::point::PointEval;
 
-    /// Runs a tape in f64 the plain way.
+    /// The tape's outputs at a point, in f64.
     fn run(tape: &Tape, vars: &[f64]) -> Vec<f64> {
-        let mut regs = vec![f64::NAN; tape.num_regs];
-        for instr in &tape.instrs {
-            let v = match instr.op {
-                Op::Var(k) => vars[k as usize],
-                Op::Param(_) => 0.0,
-                Op::Const(v) => v,
-                Op::Unary(op, a) => op.apply(regs[a as usize]),
-                Op::Binary(op, a, b) => op.apply(regs[a as usize], regs[b as usize]),
-                Op::Select(c, a, b) => regs[if regs[c as usize] != 0.0 { a } else { b } as usize],
-                Op::Call(i) => {
-                    let call = &tape.calls[i as usize];
-                    let outputs = call.eval(|k| regs[call.inputs[k] as usize]);
-                    for (k, r) in call.outputs.iter().enumerate() {
-                        if let Some(r) = r {
-                            regs[*r as usize] = outputs.as_ref().map_or(f64::NAN, |o| o[k]);
-                        }
-                    }
-                    continue;
-                }
-            };
-            regs[instr.out as usize] = v;
-        }
-        tape.outputs.iter().map(|&r| regs[r as usize]).collect()
+        PointEval::new(tape).eval(vars, &[]).to_vec()
     }
 
     fn same(a: &[f64], b: &[f64]) -> bool {
@@ -484,6 +463,7 @@ mod tests {
     fn assert_same_in_boxes(tape: &Tape, dims: usize, rng: &mut Rng, rounds: usize, width: Option<f64>) -> f64 {
         let mut eval = IntervalEval::new(tape);
         let mut single = IntervalEval::new(tape);
+        assert_ne!(eval.program_id(), single.program_id());
         let (mut simplified, mut twice) = (IntervalEval::default(), IntervalEval::default());
         assert!(same(&run(&eval.tape(), &vec![0.5; dims]), &run(tape, &vec![0.5; dims])), "the program's own tape differs");
         let mut ratio = 0.0;
@@ -509,6 +489,8 @@ mod tests {
                 assert!(eval.choices(lane).eq(single.choices(0)), "lane {lane}'s choices");
                 eval.simplify_into(lane, &mut simplified);
                 assert_eq!(simplified.len() < eval.len(), eval.decided(lane) > 0, "{area:?}");
+                // The same function everywhere keeps the id.
+                assert_eq!(simplified.program_id() == eval.program_id(), eval.decided(lane) == 0);
                 // Evaluating the simplified program on a smaller box and simplifying again.
                 let inner: Vec<Interval> = area.iter().map(|v| Interval::new(v.lo, v.lo + (v.hi - v.lo) / 2.0)).collect();
                 simplified.eval(&inner, &[]);
