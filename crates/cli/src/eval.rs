@@ -30,7 +30,7 @@ pub struct EvalArgs {
     reference: bool,
 }
 
-fn numbers(text: &str, what: &str) -> Result<Vec<f64>, String> {
+pub(crate) fn numbers(text: &str, what: &str) -> Result<Vec<f64>, String> {
     text.split(',')
         .map(|t| t.trim().parse::<f64>().map_err(|_| format!("{what} `{text}`: `{t}` is not a number")))
         .collect()

@@ -1,6 +1,7 @@
 //! The `wrmr` command line: argument parsing and output, over the library crates.
 
 mod bench;
+mod convert;
 mod eval;
 
 use std::path::PathBuf;
@@ -25,6 +26,8 @@ enum Command {
     },
     /// Evaluate a model at points: f and the attributes s.
     Eval(eval::EvalArgs),
+    /// Convert a model to a JavaScript module or a GLSL ray-marching shader.
+    Convert(convert::ConvertArgs),
     /// Measure the evaluators.
     #[command(subcommand)]
     Bench(bench::Bench),
@@ -35,6 +38,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { files } => check(&files),
         Command::Eval(args) => eval::run(&args),
+        Command::Convert(args) => convert::run(&args),
         Command::Bench(bench) => bench::run(&bench),
     };
     match result {

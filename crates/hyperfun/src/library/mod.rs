@@ -20,6 +20,7 @@ mod primitives;
 mod sizes;
 mod transforms;
 
+pub use perlin::tables as perlin_tables;
 pub use maths::{bool_value, divide, hf_round, power, r_difference, r_intersection, r_union, sign, truth};
 
 use std::fmt;

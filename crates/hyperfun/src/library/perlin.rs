@@ -117,6 +117,13 @@ fn lerp(t: f64, a: f64, b: f64) -> f64 {
     a + t * (b - a)
 }
 
+/// The permutation (`0..256` shuffled, then its first 258 items again) and the unit gradient
+/// vectors (repeated likewise) `noise3` reads, for ports of it to other languages.
+pub fn tables() -> (&'static [usize], &'static [[f64; 3]]) {
+    let Tables { perm, grad } = &*TABLES;
+    (perm, grad)
+}
+
 /// Perlin's `noise3` at `v`: 0 at lattice points, continuous, within ±√3/2.
 pub fn noise3(v: [f64; 3]) -> f64 {
     let Tables { perm, grad } = &*TABLES;

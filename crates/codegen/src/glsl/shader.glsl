@@ -1,0 +1,122 @@
+//@ declarations
+// Camera: u_inverseViewProjection maps clip space to world space; a pixel's ray runs from its
+// point on the near plane (clip z = -1) to its point on the far plane (z = 1).
+uniform mat4 u_inverseViewProjection;
+uniform vec2 u_resolution;
+// The model's parameters a[1..]: set them without recompiling.
+uniform float u_a[$PARAM_SLOTS];
+// The cross-section: where enabled, points with dot(normal, p) > offset are cut away.
+uniform vec3 u_planeNormal;
+uniform float u_planeOffset;
+uniform bool u_planeEnabled;
+// Direction towards the light, in world space.
+uniform vec3 u_light;
+// The step bound L (step = |f| / L); 0 or less uses the estimate LIPSCHITZ.
+uniform float u_lipschitz;
+
+out vec4 fragColor;
+
+// The box traced, and L estimated from the field's gradient over it (docs/CODEGEN.md).
+const vec3 BOX_MIN = $BOX_MIN;
+const vec3 BOX_MAX = $BOX_MAX;
+const float LIPSCHITZ = $LIPSCHITZ;
+const int MAX_STEPS = 1024;
+const int BISECTIONS = 24;
+
+//@ main
+// The ray's parameter interval inside the box and on the kept side of the plane, and which
+// boundary it enters through (0: box face, 1: plane); false if empty.
+bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out int entry) {
+  vec3 inv = 1.0 / rd;
+  vec3 ta = (BOX_MIN - ro) * inv, tb = (BOX_MAX - ro) * inv;
+  vec3 lo = min(ta, tb), hi = max(ta, tb);
+  t0 = max(max(lo.x, lo.y), max(lo.z, 0.0));
+  t1 = min(hi.x, min(hi.y, hi.z));
+  entry = 0;
+  if (u_planeEnabled) {
+    float d = dot(u_planeNormal, rd);
+    float room = u_planeOffset - dot(u_planeNormal, ro);
+    if (abs(d) < 1e-12) {
+      if (room < 0.0) return false;
+    } else if (d > 0.0) {
+      t1 = min(t1, room / d);
+    } else if (room / d > t0) {
+      t0 = room / d;
+      entry = 1;
+    }
+  }
+  return t0 < t1;
+}
+
+// The outward normal of the box face a point on it lies on.
+vec3 box_normal(vec3 p) {
+  vec3 size = BOX_MAX - BOX_MIN;
+  vec3 a = abs(p - BOX_MIN) / size, b = abs(p - BOX_MAX) / size;
+  vec3 n = vec3(0.0);
+  float best = 1e30;
+  for (int k = 0; k < 3; k++) {
+    if (a[k] < best) { best = a[k]; n = vec3(0.0); n[k] = -1.0; }
+    if (b[k] < best) { best = b[k]; n = vec3(0.0); n[k] = 1.0; }
+  }
+  return n;
+}
+
+void main() {
+  vec2 ndc = gl_FragCoord.xy / u_resolution * 2.0 - 1.0;
+  vec4 near = u_inverseViewProjection * vec4(ndc, -1.0, 1.0);
+  vec4 far = u_inverseViewProjection * vec4(ndc, 1.0, 1.0);
+  vec3 ro = near.xyz / near.w;
+  vec3 rd = normalize(far.xyz / far.w - ro);
+  float t0, t1;
+  int entry;
+  fragColor = vec4(0.0);
+  if (!clip_ray(ro, rd, t0, t1, entry)) return;
+  float lipschitz = u_lipschitz > 0.0 ? u_lipschitz : LIPSCHITZ;
+  float diagonal = length(BOX_MAX - BOX_MIN);
+  // The smallest step keeps a ray moving where |f| is tiny without a crossing; the largest
+  // bounds what a discontinuity of the field can hide.
+  float minStep = diagonal * 1e-5, maxStep = diagonal / 64.0;
+  float t = t0;
+  float f = shape(ro + rd * t);
+  float inside = -1.0;
+  vec3 normal = vec3(0.0);
+  if (f >= 0.0) {
+    // The solid is cut open by the box or the plane here.
+    inside = t;
+    normal = entry == 1 ? u_planeNormal : box_normal(ro + rd * t);
+  } else {
+    for (int i = 0; i < MAX_STEPS; i++) {
+      float next = min(t + clamp(abs(f) / lipschitz, minStep, maxStep), t1);
+      float g = shape(ro + rd * next);
+      if (g >= 0.0) {
+        // A sign change: bisect it down to the surface.
+        float outside = t;
+        inside = next;
+        for (int k = 0; k < BISECTIONS; k++) {
+          float mid = 0.5 * (outside + inside);
+          if (shape(ro + rd * mid) >= 0.0) inside = mid; else outside = mid;
+        }
+        break;
+      }
+      if (next >= t1) break;
+      t = next;
+      f = g;
+    }
+    if (inside < 0.0) return;
+    // The field grows inwards, so the outward normal is minus its gradient.
+    vec3 p = ro + rd * inside;
+    float h = diagonal * 1e-4;
+    vec3 gradient = vec3(
+      shape(p + vec3(h, 0.0, 0.0)) - shape(p - vec3(h, 0.0, 0.0)),
+      shape(p + vec3(0.0, h, 0.0)) - shape(p - vec3(0.0, h, 0.0)),
+      shape(p + vec3(0.0, 0.0, h)) - shape(p - vec3(0.0, 0.0, h)));
+    normal = length(gradient) > 0.0 ? -normalize(gradient) : -rd;
+  }
+  vec3 colour;
+  model(ro + rd * inside, colour);
+  if (dot(normal, rd) > 0.0) normal = -normal;
+  vec3 l = normalize(u_light);
+  float diffuse = max(dot(normal, l), 0.0);
+  float specular = pow(max(dot(normal, normalize(l - rd)), 0.0), 32.0);
+  fragColor = vec4(colour * (0.25 + 0.75 * diffuse) + 0.2 * specular, 1.0);
+}

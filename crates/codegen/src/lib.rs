@@ -1,0 +1,76 @@
+//! HyperFun models compiled for the browser, from the same IR the native evaluators run
+//! (`frep::compile::Model`): [`js`] writes a self-contained ES module that evaluates the model
+//! in f64, [`glsl`] a GLSL ES 3.00 fragment shader that ray-marches it, with the step bound
+//! that [`lipschitz`] estimates. docs/CODEGEN.md describes both.
+
+pub mod glsl;
+pub mod js;
+pub mod lipschitz;
+mod lower;
+mod pieces;
+
+use std::fmt;
+
+/// A back end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Target {
+    JavaScript,
+    Glsl,
+}
+
+impl fmt::Display for Target {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Target::JavaScript => "JavaScript",
+            Target::Glsl => "GLSL",
+        })
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Error {
+    /// The model calls a library function the back end has no port of.
+    Unsupported { function: &'static str, target: Target },
+    /// The model cannot be compiled for the back end for another reason.
+    Model(String),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Unsupported { function, target } => write!(f, "{function} is not available in {target} yet"),
+            Error::Model(message) => f.write_str(message),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// What every back end is told besides the model.
+#[derive(Clone, Debug, Default)]
+pub struct Options {
+    /// Short names and minimal whitespace instead of readable output.
+    pub compact: bool,
+    /// The source file and object, named in the output's header.
+    pub source: Option<String>,
+    pub object: Option<String>,
+}
+
+/// The variable name of step `i`: readable names say what it computes (`t12_sqrt`),
+/// compact ones are `t` and the index in base 36.
+fn step_name(lowered: &lower::Lowered, i: usize, compact: bool) -> String {
+    if compact {
+        let mut digits = Vec::new();
+        let mut n = i;
+        loop {
+            digits.push(std::char::from_digit((n % 36) as u32, 36).expect("a base-36 digit"));
+            n /= 36;
+            if n == 0 {
+                break;
+            }
+        }
+        format!("t{}", digits.iter().rev().collect::<String>())
+    } else {
+        format!("t{i}_{}", lowered.steps[i].describe(&lowered.calls))
+    }
+}
