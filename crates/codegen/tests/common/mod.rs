@@ -1,0 +1,128 @@
+//! What the codegen tests share: the example and corpus models, running tools that may be
+//! missing (skipped with a message, but required where the CI variable is set), a small
+//! random generator, and numbers in JSON (non-finite ones as strings).
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use frep::compile::{compile_model, Model};
+use hyperfun::params::ParamSpec;
+use hyperfun::{compile, params, SourceFile};
+use serde_json::Value;
+
+pub struct Case {
+    pub name: String,
+    pub is_example: bool,
+    pub model: Model,
+    pub specs: Vec<ParamSpec>,
+    /// The parameter defaults the model documents (0 elsewhere).
+    pub params: Vec<f64>,
+    /// Random points are drawn from -scale..scale on every axis.
+    pub scale: f64,
+}
+
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Every example, then every corpus model (the corpus is skipped with a message if absent).
+pub fn cases() -> Vec<Case> {
+    let mut files: Vec<(PathBuf, bool)> = Vec::new();
+    for (dir, is_example) in [("examples", true), ("../shared/hyperfun/corpus", false)] {
+        match std::fs::read_dir(root().join(dir)) {
+            Ok(entries) => {
+                let mut found: Vec<PathBuf> = entries.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "hf")).collect();
+                found.sort();
+                files.extend(found.into_iter().map(|p| (p, is_example)));
+            }
+            Err(_) => eprintln!("skipping {dir}: absent"),
+        }
+    }
+    files
+        .into_iter()
+        .map(|(path, is_example)| {
+            let source = SourceFile::new(path.display().to_string(), std::fs::read_to_string(&path).unwrap());
+            let program = compile(&source).program.unwrap_or_else(|| panic!("{} does not compile", path.display()));
+            let object = program.select(None).unwrap();
+            let model = compile_model(&program, object).unwrap();
+            let (specs, _) = params::parse(&source.text);
+            let params = params::defaults(&specs, model.params);
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            Case { name, is_example, model, specs, params, scale: if is_example { 10.0 } else { 2.0 } }
+        })
+        .collect()
+}
+
+/// Whether `tool` runs; if not, says so and returns false, or panics where CI is set.
+pub fn tool_available(tool: &str, version_flag: &str) -> bool {
+    if Command::new(tool).arg(version_flag).output().is_ok_and(|o| o.status.success()) {
+        return true;
+    }
+    if std::env::var_os("CI").is_some() {
+        panic!("`{tool}` is required where CI is set, but it does not run");
+    }
+    eprintln!("skipping: `{tool}` is not installed");
+    false
+}
+
+/// Runs `node SCRIPT ARGS...` and returns its standard output; panics with its standard error.
+pub fn node(script: &Path, args: &[&Path]) -> String {
+    let output = Command::new("node").arg(script).args(args).output().expect("node runs");
+    assert!(output.status.success(), "node {}: {}", script.display(), String::from_utf8_lossy(&output.stderr));
+    String::from_utf8(output.stdout).unwrap()
+}
+
+pub struct Lcg(pub u64);
+
+impl Lcg {
+    pub fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    pub fn below(&mut self, n: usize) -> usize {
+        ((self.unit() * n as f64) as usize).min(n - 1)
+    }
+}
+
+/// A number for JSON: finite ones as numbers, the rest as "NaN", "Infinity", "-Infinity"
+/// (which JavaScript's `Number()` reads back).
+pub fn enc(v: f64) -> Value {
+    if v.is_finite() {
+        serde_json::json!(v)
+    } else if v.is_nan() {
+        "NaN".into()
+    } else if v > 0.0 {
+        "Infinity".into()
+    } else {
+        "-Infinity".into()
+    }
+}
+
+pub fn dec(v: &Value) -> f64 {
+    match v {
+        Value::Number(n) => n.as_f64().unwrap(),
+        Value::String(s) => match s.as_str() {
+            "NaN" => f64::NAN,
+            "Infinity" => f64::INFINITY,
+            "-Infinity" => f64::NEG_INFINITY,
+            other => panic!("not a number: {other}"),
+        },
+        other => panic!("not a number: {other}"),
+    }
+}
+
+/// `a` and `b` agree within `tolerance` relative to max(1, |b|); NaN agrees with NaN and
+/// infinities with themselves.
+pub fn close(a: f64, b: f64, tolerance: f64) -> bool {
+    (a.is_nan() && b.is_nan()) || a == b || (a - b).abs() <= tolerance * b.abs().max(1.0)
+}
+
+/// The JavaScript helpers every driver uses to read and write numbers.
+pub const JS_NUMBERS: &str = "const num = (v) => (typeof v === 'string' ? Number(v) : v);\nconst enc = (v) => (Number.isFinite(v) ? v : String(v));\n";
