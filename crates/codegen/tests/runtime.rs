@@ -26,35 +26,6 @@ const results = calls.map(({ name, args, writes }) => {
 console.log(JSON.stringify(results));
 "#;
 
-/// The array sizes of a call of `name` (0 for reals) with `n` items (segments, points,
-/// triangles, bands) of `d` components each where the function has such counts.
-fn sizes(name: &str, n: usize, d: usize) -> Vec<usize> {
-    match name {
-        "hfConvPoint" => vec![3, 3 * n, n, 0],
-        "hfConvLine" => vec![3, 3 * n, 3 * n, n, 0],
-        "hfConvCurve" => vec![3, 3 * n + 3, n, 0],
-        "hfConvLineR" => vec![3, 3 * n, 3 * n, 0],
-        "hfConvArc" => vec![3, 3 * n, n, n, 3 * n, n, n, 0],
-        "hfConvTriangle" => vec![3, 9 * n, n, 0],
-        "hfConvMesh" => vec![3, 3 * (n + 2), 3 * n, n, 0],
-        "hfBezierVolume" => vec![3, 0, 0, 0, 6, 64],
-        "hfDConeX" | "hfDConeY" | "hfDConeZ" => vec![3, 3, 0],
-        "hfDTorusX" | "hfDTorusY" | "hfDTorusZ" => vec![3, 3, 0, 0],
-        "hfDCylinder" => vec![3, 3, 3, 0],
-        "hfDEllipsoid" => vec![3, 3, 0, 0, 0],
-        "hfA_CheckerBoard" => vec![3, 3, 3, d + n % 2, d, if n == 4 { d + 1 } else { d }],
-        "hfA_Crackles" => vec![3, d, 0, d * n + n % 2, n + 1],
-        "hfA_Circles" => vec![3, d, d * n + n % 2, n + 1],
-        "hfA_NoiseG" => vec![3 + n % 2, 0, 0],
-        "hfA_NoiseP" => vec![3],
-        "hfA_Turbulence" => vec![3, 0],
-        "hfA_LookUpTable" | "hfA_SmoothLookUpTable" => vec![0, d, d * n + n % 2, n],
-        "hfA_Spline" => vec![d, d * (3 + n) + n % 2, 0, 0, 0],
-        "hfA_RGBToHSV" | "hfA_HSVToRGB" => vec![3, 3],
-        _ => library::lookup(name).unwrap().params.iter().map(|_| 0).collect(),
-    }
-}
-
 /// A value: mostly ordinary, sometimes a special one.
 fn value(rng: &mut Lcg, lo: f64, hi: f64) -> f64 {
     const SPECIAL: [f64; 9] = [0.0, -0.0, 1.0, -1.0, 0.5, 1e12, f64::INFINITY, f64::NEG_INFINITY, f64::NAN];

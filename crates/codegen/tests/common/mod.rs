@@ -124,5 +124,34 @@ pub fn close(a: f64, b: f64, tolerance: f64) -> bool {
     (a.is_nan() && b.is_nan()) || a == b || (a - b).abs() <= tolerance * b.abs().max(1.0)
 }
 
+/// The array sizes of a call of `name` (0 for reals) with `n` items (segments, points,
+/// triangles, bands) of `d` components each where the function has such counts.
+pub fn sizes(name: &str, n: usize, d: usize) -> Vec<usize> {
+    match name {
+        "hfConvPoint" => vec![3, 3 * n, n, 0],
+        "hfConvLine" => vec![3, 3 * n, 3 * n, n, 0],
+        "hfConvCurve" => vec![3, 3 * n + 3, n, 0],
+        "hfConvLineR" => vec![3, 3 * n, 3 * n, 0],
+        "hfConvArc" => vec![3, 3 * n, n, n, 3 * n, n, n, 0],
+        "hfConvTriangle" => vec![3, 9 * n, n, 0],
+        "hfConvMesh" => vec![3, 3 * (n + 2), 3 * n, n, 0],
+        "hfBezierVolume" => vec![3, 0, 0, 0, 6, 64],
+        "hfDConeX" | "hfDConeY" | "hfDConeZ" => vec![3, 3, 0],
+        "hfDTorusX" | "hfDTorusY" | "hfDTorusZ" => vec![3, 3, 0, 0],
+        "hfDCylinder" => vec![3, 3, 3, 0],
+        "hfDEllipsoid" => vec![3, 3, 0, 0, 0],
+        "hfA_CheckerBoard" => vec![3, 3, 3, d + n % 2, d, if n == 4 { d + 1 } else { d }],
+        "hfA_Crackles" => vec![3, d, 0, d * n + n % 2, n + 1],
+        "hfA_Circles" => vec![3, d, d * n + n % 2, n + 1],
+        "hfA_NoiseG" => vec![3 + n % 2, 0, 0],
+        "hfA_NoiseP" => vec![3],
+        "hfA_Turbulence" => vec![3, 0],
+        "hfA_LookUpTable" | "hfA_SmoothLookUpTable" => vec![0, d, d * n + n % 2, n],
+        "hfA_Spline" => vec![d, d * (3 + n) + n % 2, 0, 0, 0],
+        "hfA_RGBToHSV" | "hfA_HSVToRGB" => vec![3, 3],
+        _ => hyperfun::library::lookup(name).unwrap().params.iter().map(|_| 0).collect(),
+    }
+}
+
 /// The JavaScript helpers every driver uses to read and write numbers.
 pub const JS_NUMBERS: &str = "const num = (v) => (typeof v === 'string' ? Number(v) : v);\nconst enc = (v) => (Number.isFinite(v) ? v : String(v));\n";
