@@ -50,7 +50,8 @@ pub fn run(args: &ConvertArgs) -> Result<ExitCode, String> {
         To::Js => js::generate(&model, &options),
         To::Glsl => {
             let bbox = crate::eval::numbers(&args.bbox, "--bbox")?;
-            let bbox: [f64; 6] = bbox.try_into().map_err(|_| "--bbox takes six numbers: X0,Y0,Z0,X1,Y1,Z1".to_string())?;
+            let bbox: [f64; 6] =
+                bbox.try_into().map_err(|_| "--bbox takes six numbers: X0,Y0,Z0,X1,Y1,Z1".to_string())?;
             let (params, _) = hyperfun::params::parse(&source.text);
             glsl::generate(&model, &options, &glsl::Scene { bbox, params })
         }

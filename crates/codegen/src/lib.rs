@@ -57,7 +57,8 @@ pub struct Options {
 }
 
 /// The variable name of step `i`: readable names say what it computes (`t12_sqrt`),
-/// compact ones are `t` and the index in base 36.
+/// compact ones are `_` and the index in base 36 (a letter prefix could spell a keyword or a
+/// built-in, such as `try` or `tan`).
 fn step_name(lowered: &lower::Lowered, i: usize, compact: bool) -> String {
     if compact {
         let mut digits = Vec::new();
@@ -69,8 +70,28 @@ fn step_name(lowered: &lower::Lowered, i: usize, compact: bool) -> String {
                 break;
             }
         }
-        format!("t{}", digits.iter().rev().collect::<String>())
+        format!("_{}", digits.iter().rev().collect::<String>())
     } else {
         format!("t{i}_{}", lowered.steps[i].describe(&lowered.calls))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use frep::ir::{BinaryOp, Context};
+
+    #[test]
+    fn step_names_are_readable_or_short() {
+        let mut ctx = Context::new();
+        let x = ctx.var(0);
+        let mut v = x;
+        for _ in 0..1300 {
+            v = ctx.binary(BinaryOp::Add, v, x);
+        }
+        let lowered = lower::Lowered::new(&ctx, &[v]);
+        assert_eq!(step_name(&lowered, 12, false), "t12_add");
+        assert_eq!(step_name(&lowered, 0, true), "_0");
+        assert_eq!(step_name(&lowered, 1297, true), "_101");
     }
 }

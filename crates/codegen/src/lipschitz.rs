@@ -1,12 +1,14 @@
-//! An estimate of a model's Lipschitz constant over a box, for the ray marcher's step
-//! `|f| / L`: HyperFun fields are not distance fields, so the step needs a bound on how fast
-//! f can change.
+//! Estimates of a model's Lipschitz constant over the cells of a box, for the ray marcher's
+//! step `|f| / L`: HyperFun fields are not distance fields, so the step needs a bound on how
+//! fast f can change where the ray is.
 //!
-//! Sampled on a grid with frep's `GradientEval` for every parameter setting given: the
-//! largest gradient magnitude at the samples, and the largest difference quotient
-//! |f(p) - f(q)| / |p - q| between neighbouring samples (which also sees jumps of the field
-//! the gradient does not), times [`SAFETY`] for what lies between the samples.
-//! docs/CODEGEN.md gives the argument and its limits.
+//! f is sampled on a grid with frep's `GradientEval`, for every parameter setting given.
+//! A cell's slope is the largest gradient magnitude at the samples on it and the largest
+//! difference quotient |f(p) - f(q)| / |p - q| between neighbouring samples in it (which
+//! also sees jumps of the field that gradients do not). Its bound is [`SAFETY`] times the
+//! largest slope of the cell and its neighbours, so a step no longer than a cell, from
+//! anywhere in the cell, stays where the bound holds. docs/CODEGEN.md gives the argument
+//! and its limits.
 
 use frep::compile::Model;
 use frep::gradient::{Grad, GradientEval};
@@ -14,59 +16,124 @@ use frep::gradient::{Grad, GradientEval};
 /// The padding over the largest sampled slope.
 pub const SAFETY: f64 = 2.0;
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Cells per axis.
+pub const CELLS: usize = 8;
+
+/// Sample intervals per cell and axis.
+const SAMPLES_PER_CELL: usize = 4;
+
+#[derive(Clone, Debug, PartialEq)]
 pub struct Estimate {
-    /// The bound to step with: `SAFETY` times the largest slope sampled (1 where the field
-    /// is flat or nothing finite was sampled).
+    /// The bound of cell (i, j, k) at `(i * CELLS + j) * CELLS + k`, i along x; 0 where the
+    /// field is flat there (or nothing finite was sampled).
+    pub cells: Vec<f64>,
+    /// The largest of them.
     pub bound: f64,
     pub largest_gradient: f64,
     pub largest_difference: f64,
+    /// How many parameter settings and points in all were sampled.
+    pub settings: usize,
     pub samples: usize,
 }
 
-/// Samples `model`'s f on `n`³ grid points spanning `bbox` (x0, y0, z0, x1, y1, z1) for each
-/// parameter setting in `settings`.
-pub fn estimate(model: &Model, bbox: [f64; 6], settings: &[Vec<f64>], n: usize) -> Estimate {
-    let n = n.max(2);
+/// Samples `model`'s f on the grid of `CELLS * 4 + 1` points per axis spanning `bbox`
+/// (x0, y0, z0, x1, y1, z1), for each parameter setting in `settings`.
+pub fn estimate(model: &Model, bbox: [f64; 6], settings: &[Vec<f64>]) -> Estimate {
+    let n = CELLS * SAMPLES_PER_CELL + 1;
     let mut eval = GradientEval::new(&model.shape_tape());
     let step: Vec<f64> = (0..3).map(|k| (bbox[k + 3] - bbox[k]) / (n - 1) as f64).collect();
-    let axis = |k: usize, i: usize| (bbox[k] + step[k] * i as f64) as f32;
-    // Point (i, j, l) is at index (i * n + j) * n + l.
-    let mut columns = vec![Vec::with_capacity(n * n * n); 3];
+    let index = |i: usize, j: usize, l: usize| (i * n + j) * n + l;
+    let mut columns: Vec<Vec<f32>> = (0..3).map(|_| Vec::with_capacity(n * n * n)).collect();
     for i in 0..n {
         for j in 0..n {
             for l in 0..n {
-                columns[0].push(axis(0, i));
-                columns[1].push(axis(1, j));
-                columns[2].push(axis(2, l));
+                for (k, c) in [i, j, l].into_iter().enumerate() {
+                    columns[k].push((bbox[k] + step[k] * c as f64) as f32);
+                }
             }
         }
     }
     let vars: Vec<&[f32]> = columns.iter().map(Vec::as_slice).collect();
     let mut values = vec![Grad::default(); n * n * n];
+    let mut slope = vec![0.0f64; CELLS * CELLS * CELLS];
+    let cell = |c: [usize; 3]| (c[0] * CELLS + c[1]) * CELLS + c[2];
     let (mut largest_gradient, mut largest_difference) = (0.0f64, 0.0f64);
     for setting in settings {
         let params: Vec<f32> = setting.iter().map(|&v| v as f32).collect();
         eval.eval(&vars, &params, &mut [values.as_mut_slice()]);
-        for (index, g) in values.iter().enumerate() {
-            let magnitude = g.d.iter().map(|&d| (d as f64) * (d as f64)).sum::<f64>().sqrt();
-            if magnitude.is_finite() {
-                largest_gradient = largest_gradient.max(magnitude);
-            }
-            let (i, j, l) = (index / (n * n), index / n % n, index % n);
-            for (k, (position, stride)) in [(i, n * n), (j, n), (l, 1)].into_iter().enumerate() {
-                if position + 1 < n {
-                    let quotient = ((values[index + stride].v - g.v) as f64).abs() / step[k];
-                    if quotient.is_finite() {
-                        largest_difference = largest_difference.max(quotient);
+        for i in 0..n {
+            for j in 0..n {
+                for l in 0..n {
+                    let at = [i, j, l];
+                    let g = values[index(i, j, l)];
+                    let magnitude = g.d.iter().map(|&d| (d as f64) * (d as f64)).sum::<f64>().sqrt();
+                    if magnitude.is_finite() {
+                        largest_gradient = largest_gradient.max(magnitude);
+                        // A sample on a cell border counts for the cells on both sides.
+                        let owners = at.map(|c| {
+                            let c = c / SAMPLES_PER_CELL;
+                            (c.saturating_sub(1), c.min(CELLS - 1))
+                        });
+                        for a in owners[0].0..=owners[0].1 {
+                            for b in owners[1].0..=owners[1].1 {
+                                for c in owners[2].0..=owners[2].1 {
+                                    let sample_in = |k: usize, c: usize| {
+                                        (c * SAMPLES_PER_CELL..=(c + 1) * SAMPLES_PER_CELL).contains(&at[k])
+                                    };
+                                    if sample_in(0, a) && sample_in(1, b) && sample_in(2, c) {
+                                        let s = &mut slope[cell([a, b, c])];
+                                        *s = s.max(magnitude);
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    // The edges from this sample to its next neighbours lie in one cell each.
+                    for k in 0..3 {
+                        if at[k] + 1 == n {
+                            continue;
+                        }
+                        let mut next = at;
+                        next[k] += 1;
+                        let quotient = ((values[index(next[0], next[1], next[2])].v - g.v) as f64).abs() / step[k];
+                        if quotient.is_finite() {
+                            largest_difference = largest_difference.max(quotient);
+                            let owner = at.map(|c| (c / SAMPLES_PER_CELL).min(CELLS - 1));
+                            let s = &mut slope[cell(owner)];
+                            *s = s.max(quotient);
+                        }
                     }
                 }
             }
         }
     }
-    let slope = largest_gradient.max(largest_difference);
-    let bound = if slope > 0.0 { SAFETY * slope } else { 1.0 };
-    Estimate { bound, largest_gradient, largest_difference, samples: settings.len() * n * n * n }
+    // Each cell's bound covers its neighbours too.
+    let mut cells = vec![0.0f64; slope.len()];
+    for i in 0..CELLS {
+        for j in 0..CELLS {
+            for l in 0..CELLS {
+                let around = |c: usize| c.saturating_sub(1)..=(c + 1).min(CELLS - 1);
+                let mut largest = 0.0f64;
+                for a in around(i) {
+                    for b in around(j) {
+                        for c in around(l) {
+                            largest = largest.max(slope[cell([a, b, c])]);
+                        }
+                    }
+                }
+                cells[cell([i, j, l])] = SAFETY * largest;
+            }
+        }
+    }
+    let bound = cells.iter().copied().fold(0.0, f64::max);
+    Estimate {
+        cells,
+        bound,
+        largest_gradient,
+        largest_difference,
+        settings: settings.len(),
+        samples: settings.len() * n * n * n,
+    }
 }
 
 /// The parameter settings to sample: the defaults, then each documented parameter at the
@@ -93,25 +160,39 @@ mod tests {
         frep::compile::compile_model(&program, 0).unwrap()
     }
 
+    const BOX: [f64; 6] = [-1.0, -1.0, -1.0, 1.0, 1.0, 1.0];
+
     #[test]
-    fn a_linear_field_has_its_slope_padded() {
+    fn a_linear_field_has_its_slope_padded_everywhere() {
         let m = model("m(x[3], a[1]) { m = 3 * x[1] - 4 * x[2] * a[1]; }");
-        let e = estimate(&m, [-1.0, -1.0, -1.0, 1.0, 1.0, 1.0], &[vec![1.0]], 8);
+        let e = estimate(&m, BOX, &[vec![1.0]]);
         assert!((e.largest_gradient - 5.0).abs() < 1e-5, "{e:?}");
-        assert!((e.bound - 10.0).abs() < 1e-4, "{e:?}");
+        assert!(e.cells.iter().all(|&c| (c - 10.0).abs() < 1e-4), "{e:?}");
         // A parameter setting with a steeper field raises the bound.
-        let e = estimate(&m, [-1.0, -1.0, -1.0, 1.0, 1.0, 1.0], &[vec![1.0], vec![2.0]], 8);
-        assert!((e.largest_gradient - 73f64.sqrt()).abs() < 1e-4, "{e:?}");
-        assert_eq!(e.samples, 2 * 512);
+        let e = estimate(&m, BOX, &[vec![1.0], vec![2.0]]);
+        assert!((e.bound - 2.0 * 73f64.sqrt()).abs() < 1e-4, "{e:?}");
+        assert_eq!(e.samples, 2 * 33 * 33 * 33);
+    }
+
+    #[test]
+    fn cells_see_their_neighbours_and_no_further() {
+        // Slope 2|x|, 2 at the x = 1 end: the last two layers of cells along x see the
+        // last samples, the first layers only the gentle middle of the box.
+        let m = model("m(x[3], a[1]) { m = x[1] * x[1]; }");
+        let e = estimate(&m, BOX, &[vec![]]);
+        let at = |i: usize| e.cells[(i * CELLS + 3) * CELLS + 3];
+        assert!((at(CELLS - 1) - 4.0).abs() < 1e-4 && (at(CELLS - 2) - 4.0).abs() < 1e-4, "{e:?}");
+        // Cell 3 spans x in -0.25..0; with its neighbours, up to |x| = 0.5: slope 1.
+        assert!((at(3) - 2.0).abs() < 1e-4, "{e:?}");
     }
 
     #[test]
     fn jumps_count_through_the_differences() {
-        // A step of height 1 between samples 0.25 apart: a slope of at least 4.
-        let m = model("m(x[3], a[1]) { m = floor(x[1] + 0.1); }");
-        let e = estimate(&m, [-1.0, -1.0, -1.0, 1.0, 1.0, 1.0], &[vec![]], 9);
+        // A step of height 1 between samples 1/16 apart: a slope of at least 16.
+        let m = model("m(x[3], a[1]) { m = floor(x[1] + 0.01); }");
+        let e = estimate(&m, BOX, &[vec![]]);
         assert_eq!(e.largest_gradient, 0.0);
-        assert!((e.largest_difference - 4.0).abs() < 1e-5, "{e:?}");
+        assert!((e.largest_difference - 16.0).abs() < 1e-4, "{e:?}");
     }
 
     #[test]

@@ -73,7 +73,10 @@ pub enum Step {
     /// Runs `calls[i]`; its outputs are read by `Output` steps.
     Call(usize),
     /// Output `k` of `calls[call]`, as [`Call::output_source`] numbers them.
-    Output { call: usize, k: u32 },
+    Output {
+        call: usize,
+        k: u32,
+    },
 }
 
 impl Step {

@@ -17,10 +17,15 @@ fn generated_shaders_compile() {
     let dir = tempfile::tempdir().unwrap();
     let mut unsupported = Vec::new();
     for case in cases() {
-        let scene = codegen::glsl::Scene { bbox: [-case.scale, -case.scale, -case.scale, case.scale, case.scale, case.scale], params: case.specs.clone() };
+        let scene = codegen::glsl::Scene {
+            bbox: [-case.scale, -case.scale, -case.scale, case.scale, case.scale, case.scale],
+            params: case.specs.clone(),
+        };
+        let settings = codegen::lipschitz::settings(&case.specs, case.model.params);
+        let estimate = codegen::lipschitz::estimate(&case.model, scene.bbox, &settings);
         for compact in [false, true] {
             let options = codegen::Options { compact, source: Some(case.name.clone()), ..Default::default() };
-            let shader = match codegen::glsl::generate(&case.model, &options, &scene) {
+            let shader = match codegen::glsl::shader(&case.model, &options, &scene, &estimate) {
                 Ok(shader) => shader,
                 Err(e @ codegen::Error::Unsupported { .. }) if !case.is_example => {
                     unsupported.push(format!("{}: {e}", case.name));
@@ -48,13 +53,16 @@ fn the_step_bound_covers_the_field() {
     let source = hyperfun::SourceFile::new("ball.hf", "ball(x[3], a[1]) { ball = 4 - x[1]^2 - x[2]^2 - x[3]^2; }");
     let program = hyperfun::compile(&source).program.unwrap();
     let model = frep::compile::compile_model(&program, 0).unwrap();
-    let estimate = codegen::lipschitz::estimate(&model, [-3.0, -3.0, -3.0, 3.0, 3.0, 3.0], &[vec![0.0]], 16);
+    let estimate = codegen::lipschitz::estimate(&model, [-3.0, -3.0, -3.0, 3.0, 3.0, 3.0], &[vec![0.0]]);
     let corner = 2.0 * 27f64.sqrt();
     assert!((estimate.largest_gradient - corner).abs() < 1e-4, "{estimate:?}");
     assert!((estimate.bound - codegen::lipschitz::SAFETY * corner).abs() < 1e-3, "{estimate:?}");
+    // The centre cells see |grad f| = 2r up to r = √3 · 3/4 · 3/2 (their neighbours' corners).
+    let centre = estimate.cells[(3 * 8 + 3) * 8 + 3];
+    assert!((centre - codegen::lipschitz::SAFETY * 2.0 * 3f64.sqrt() * 1.5).abs() < 1e-3, "{centre}");
     let scene = codegen::glsl::Scene { bbox: [-3.0, -3.0, -3.0, 3.0, 3.0, 3.0], params: Vec::new() };
     let shader = codegen::glsl::generate(&model, &Default::default(), &scene).unwrap();
-    assert!(shader.contains("const float LIPSCHITZ = "), "{shader}");
+    assert!(shader.contains("const float CELL_LIPSCHITZ[512] = float[512]("), "{shader}");
     assert!(shader.contains("float model(vec3 p, out vec3 colour)") && shader.contains("uniform float u_a[1];"));
 }
 
@@ -109,7 +117,11 @@ fn every_library_function_left_as_a_call_compiles_in_glsl() {
         let path = dir.path().join(format!("{name}.frag"));
         std::fs::write(&path, &shader).unwrap();
         let output = Command::new("glslangValidator").arg("-S").arg("frag").arg(&path).output().unwrap();
-        assert!(output.status.success(), "{name} does not compile:\n{}\n{shader}", String::from_utf8_lossy(&output.stdout));
+        assert!(
+            output.status.success(),
+            "{name} does not compile:\n{}\n{shader}",
+            String::from_utf8_lossy(&output.stdout)
+        );
     }
 }
 

@@ -1,10 +1,11 @@
 //! The generated JavaScript, run in Node, against the native f64 `PointEval` on every example
 //! and corpus model, with the documented parameters and with `a` all zeros, at 2000 random
-//! points each (representable in f32, so the batch function sees the same points):
+//! points each, readable and compact (representable in f32, so the batch function sees the same points):
 //! - `evaluate`: fault flags equal, f and s within 1e-9 relative to max(1, |value|);
 //! - `evaluateBatch`: f and s within 2^-22 relative to max(1, |value|) of the native f64
 //!   value rounded to f32 (the module computes in f64 and rounds once when it stores, so
 //!   it is off by at most one f32 rounding more than that).
+//!
 //! Models calling a function the runtime has not ported are listed and skipped; an example
 //! may not be.
 
@@ -52,23 +53,32 @@ fn generated_javascript_matches_the_native_evaluator() {
     let mut skipped = Vec::new();
     let mut checked = 0;
     for case in cases() {
-        let options = codegen::Options { source: Some(case.name.clone()), ..Default::default() };
-        let module = match codegen::js::generate(&case.model, &options) {
-            Ok(module) => module,
-            Err(e @ codegen::Error::Unsupported { .. }) => {
-                eprintln!("skipping {}: {e}", case.name);
-                skipped.push((case.name.clone(), case.is_example, e.to_string()));
-                continue;
+        let mut modules = Vec::new();
+        for compact in [false, true] {
+            let options = codegen::Options { compact, source: Some(case.name.clone()), ..Default::default() };
+            match codegen::js::generate(&case.model, &options) {
+                Ok(module) => {
+                    let path = dir.path().join(case.name.replace(".hf", if compact { ".min.mjs" } else { ".mjs" }));
+                    std::fs::write(&path, module).unwrap();
+                    modules.push(path);
+                }
+                Err(e @ codegen::Error::Unsupported { .. }) => {
+                    eprintln!("skipping {}: {e}", case.name);
+                    skipped.push((case.name.clone(), case.is_example, e.to_string()));
+                    break;
+                }
+                Err(e) => panic!("{}: {e}", case.name),
             }
-            Err(e) => panic!("{}: {e}", case.name),
-        };
-        let module_path = dir.path().join(case.name.replace(".hf", ".mjs"));
-        std::fs::write(&module_path, module).unwrap();
+        }
+        if modules.is_empty() {
+            continue;
+        }
 
         let mut rng = Lcg(0x5eed ^ case.name.len() as u64);
         let dims = case.model.dims;
-        let points: Vec<Vec<f64>> =
-            (0..POINTS).map(|_| (0..dims).map(|_| rng.uniform(-case.scale, case.scale) as f32 as f64).collect()).collect();
+        let points: Vec<Vec<f64>> = (0..POINTS)
+            .map(|_| (0..dims).map(|_| rng.uniform(-case.scale, case.scale) as f32 as f64).collect())
+            .collect();
         let settings = [case.params.clone(), vec![0.0; case.model.params]];
         let input = json!({
             "settings": settings.iter().map(|a| a.iter().map(|&v| enc(v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
@@ -76,26 +86,43 @@ fn generated_javascript_matches_the_native_evaluator() {
         });
         let input_path = dir.path().join("input.json");
         std::fs::write(&input_path, input.to_string()).unwrap();
-        let output: Vec<Value> = serde_json::from_str(&node(&driver, &[&module_path, &input_path])).unwrap();
-
         let mut native = PointEval::new(&case.model.tape());
         let s_dim = case.model.s_dim;
-        for (a, result) in settings.iter().zip(&output) {
-            for (i, x) in points.iter().enumerate() {
-                let want = native.eval(x, a).to_vec();
-                let got = &result["single"][i];
-                let at = || format!("{} at {x:?} with a = {a:?}", case.name);
-                assert_eq!(got[2].as_bool().unwrap(), want[s_dim + 1] != 0.0, "{}: fault flags differ", at());
-                let f = dec(&got[0]);
-                assert!(close(f, want[0], F64_TOLERANCE), "{}: evaluate's f is {f}, native {}", at(), want[0]);
-                let batch_f = dec(&result["f"][i]);
-                assert!(close(batch_f, want[0] as f32 as f64, F32_TOLERANCE), "{}: evaluateBatch's f is {batch_f}, native {}", at(), want[0]);
-                for j in 0..s_dim {
-                    let s = dec(&got[1][j]);
-                    assert!(close(s, want[1 + j], F64_TOLERANCE), "{}: evaluate's s[{}] is {s}, native {}", at(), j + 1, want[1 + j]);
-                    let batch_s = dec(&result["s"][j][i]);
-                    let native_s = want[1 + j] as f32 as f64;
-                    assert!(close(batch_s, native_s, F32_TOLERANCE), "{}: evaluateBatch's s[{}] is {batch_s}, native {native_s}", at(), j + 1);
+        for module in &modules {
+            let output: Vec<Value> = serde_json::from_str(&node(&driver, &[module, &input_path])).unwrap();
+            for (a, result) in settings.iter().zip(&output) {
+                for (i, x) in points.iter().enumerate() {
+                    let want = native.eval(x, a).to_vec();
+                    let got = &result["single"][i];
+                    let at = || format!("{} at {x:?} with a = {a:?}", module.display());
+                    assert_eq!(got[2].as_bool().unwrap(), want[s_dim + 1] != 0.0, "{}: fault flags differ", at());
+                    let f = dec(&got[0]);
+                    assert!(close(f, want[0], F64_TOLERANCE), "{}: evaluate's f is {f}, native {}", at(), want[0]);
+                    let batch_f = dec(&result["f"][i]);
+                    assert!(
+                        close(batch_f, want[0] as f32 as f64, F32_TOLERANCE),
+                        "{}: evaluateBatch's f is {batch_f}, native {}",
+                        at(),
+                        want[0]
+                    );
+                    for j in 0..s_dim {
+                        let s = dec(&got[1][j]);
+                        assert!(
+                            close(s, want[1 + j], F64_TOLERANCE),
+                            "{}: evaluate's s[{}] is {s}, native {}",
+                            at(),
+                            j + 1,
+                            want[1 + j]
+                        );
+                        let batch_s = dec(&result["s"][j][i]);
+                        let native_s = want[1 + j] as f32 as f64;
+                        assert!(
+                            close(batch_s, native_s, F32_TOLERANCE),
+                            "{}: evaluateBatch's s[{}] is {batch_s}, native {native_s}",
+                            at(),
+                            j + 1
+                        );
+                    }
                 }
             }
         }

@@ -56,7 +56,9 @@ fn arguments(name: &str, rng: &mut Lcg) -> Vec<Arg> {
         .enumerate()
         .map(|(i, (&size, param))| match (name, i) {
             // Triangle k on vertices k+1, k+2, k+3 (plus a fraction), or anything.
-            ("hfConvMesh", 2) if rng.unit() < 0.5 => Arg::Array((0..size).map(|j| (j / 3 + j % 3 + 1) as f64 + rng.uniform(0.0, 0.9)).collect()),
+            ("hfConvMesh", 2) if rng.unit() < 0.5 => {
+                Arg::Array((0..size).map(|j| (j / 3 + j % 3 + 1) as f64 + rng.uniform(0.0, 0.9)).collect())
+            }
             ("hfConvMesh", 2) => Arg::Array((0..size).map(|_| rng.uniform(0.0, (n + 3) as f64)).collect()),
             ("hfSawtooth", 1) => Arg::Real(rng.uniform(-2.0, 40.0)),
             ("hfBezierVolume", 1..=3) => Arg::Real(rng.uniform(-1.0, 5.0)),
@@ -67,7 +69,9 @@ fn arguments(name: &str, rng: &mut Lcg) -> Vec<Arg> {
             ("hfA_LookUpTable" | "hfA_SmoothLookUpTable", 0) | ("hfA_Spline", 2) => Arg::Real(value(rng, -0.2, 1.2)),
             ("hfA_Spline", 3) => Arg::Real(0.0),
             ("hfA_Spline", 4) => Arg::Real(if rng.unit() < 0.1 { 0.0 } else { 1.0 }),
-            ("hfA_HSVToRGB", 0) => Arg::Array(vec![value(rng, -1000.0, 1000.0), value(rng, 0.0, 1.0), value(rng, 0.0, 1.0)]),
+            ("hfA_HSVToRGB", 0) => {
+                Arg::Array(vec![value(rng, -1000.0, 1000.0), value(rng, 0.0, 1.0), value(rng, 0.0, 1.0)])
+            }
             ("hfA_Turbulence", 1) => Arg::Real(value(rng, 0.0, 40.0)),
             (_, _) if *param == Param::Real => Arg::Real(value(rng, -3.0, 3.0)),
             (_, _) => Arg::Array((0..size).map(|_| value(rng, -3.0, 3.0)).collect()),
@@ -93,7 +97,11 @@ fn runtime_functions_match_the_reference_implementations() {
     let names = codegen::js::runtime::functions();
     let dir = tempfile::tempdir().unwrap();
     let module = dir.path().join("runtime.mjs");
-    std::fs::write(&module, format!("{}export {{ {} }};\n", codegen::js::runtime::code(&names, false), names.join(", "))).unwrap();
+    std::fs::write(
+        &module,
+        format!("{}export {{ {} }};\n", codegen::js::runtime::code(&names, false), names.join(", ")),
+    )
+    .unwrap();
     let driver = dir.path().join("driver.mjs");
     std::fs::write(&driver, format!("{JS_NUMBERS}{DRIVER}")).unwrap();
 
@@ -102,7 +110,8 @@ fn runtime_functions_match_the_reference_implementations() {
     let mut inputs = Vec::new();
     for name in &names {
         let function = library::lookup(name).unwrap();
-        let writes: Vec<usize> = function.params.iter().enumerate().filter(|(_, p)| p.writes()).map(|(i, _)| i).collect();
+        let writes: Vec<usize> =
+            function.params.iter().enumerate().filter(|(_, p)| p.writes()).map(|(i, _)| i).collect();
         for _ in 0..CALLS {
             let args = arguments(name, &mut rng);
             inputs.push(json!({ "name": name, "args": to_json(&args), "writes": writes }));

@@ -11,15 +11,17 @@ uniform float u_planeOffset;
 uniform bool u_planeEnabled;
 // Direction towards the light, in world space.
 uniform vec3 u_light;
-// The step bound L (step = |f| / L); 0 or less uses the estimate LIPSCHITZ.
+// The step bound L (step = |f| / L) everywhere; 0 or less uses the estimates per cell.
 uniform float u_lipschitz;
 
 out vec4 fragColor;
 
-// The box traced, and L estimated from the field's gradient over it (docs/CODEGEN.md).
+// The box traced, and L estimated from the field's slopes in each of CELLS³ cells of it
+// and their neighbours (docs/CODEGEN.md).
 const vec3 BOX_MIN = $BOX_MIN;
 const vec3 BOX_MAX = $BOX_MAX;
-const float LIPSCHITZ = $LIPSCHITZ;
+const int CELLS = $CELLS;
+const float CELL_LIPSCHITZ[$CELL_COUNT] = float[$CELL_COUNT]($CELL_LIPSCHITZ);
 const int MAX_STEPS = 1024;
 const int BISECTIONS = 24;
 
@@ -48,6 +50,13 @@ bool clip_ray(vec3 ro, vec3 rd, out float t0, out float t1, out int entry) {
   return t0 < t1;
 }
 
+// L at p: valid for steps up to a cell's size from there.
+float lipschitz_at(vec3 p) {
+  if (u_lipschitz > 0.0) return u_lipschitz;
+  ivec3 c = clamp(ivec3(floor((p - BOX_MIN) / (BOX_MAX - BOX_MIN) * float(CELLS))), ivec3(0), ivec3(CELLS - 1));
+  return CELL_LIPSCHITZ[(c.x * CELLS + c.y) * CELLS + c.z];
+}
+
 // The outward normal of the box face a point on it lies on.
 vec3 box_normal(vec3 p) {
   vec3 size = BOX_MAX - BOX_MIN;
@@ -71,11 +80,11 @@ void main() {
   int entry;
   fragColor = vec4(0.0);
   if (!clip_ray(ro, rd, t0, t1, entry)) return;
-  float lipschitz = u_lipschitz > 0.0 ? u_lipschitz : LIPSCHITZ;
   float diagonal = length(BOX_MAX - BOX_MIN);
+  vec3 cell = (BOX_MAX - BOX_MIN) / float(CELLS);
   // The smallest step keeps a ray moving where |f| is tiny without a crossing; the largest
-  // bounds what a discontinuity of the field can hide.
-  float minStep = diagonal * 1e-5, maxStep = diagonal / 64.0;
+  // keeps the step within the cells a bound covers and bounds what a jump can hide.
+  float minStep = diagonal * 1e-5, maxStep = min(diagonal / 64.0, min(cell.x, min(cell.y, cell.z)));
   float t = t0;
   float f = shape(ro + rd * t);
   float inside = -1.0;
@@ -86,7 +95,8 @@ void main() {
     normal = entry == 1 ? u_planeNormal : box_normal(ro + rd * t);
   } else {
     for (int i = 0; i < MAX_STEPS; i++) {
-      float next = min(t + clamp(abs(f) / lipschitz, minStep, maxStep), t1);
+      vec3 at = ro + rd * t;
+      float next = min(t + clamp(abs(f) / lipschitz_at(at), minStep, maxStep), t1);
       float g = shape(ro + rd * next);
       if (g >= 0.0) {
         // A sign change: bisect it down to the surface.

@@ -250,7 +250,8 @@ impl Writer {
         let (n, s) = (lowered.outputs.len(), model.s_dim);
         let sep = if self.compact { "," } else { ", " };
         let point: Vec<String> = (0..lowered.vars).map(|k| format!("x[{k}] ?? 0")).collect();
-        let batch: Vec<String> = (0..lowered.vars).map(|k| ["xs[i]", "ys[i]", "zs[i]"].get(k).unwrap_or(&"0").to_string()).collect();
+        let batch: Vec<String> =
+            (0..lowered.vars).map(|k| ["xs[i]", "ys[i]", "zs[i]"].get(k).unwrap_or(&"0").to_string()).collect();
         let args = |coordinates: Vec<String>| {
             let mut all = coordinates;
             all.extend(["a".to_string(), "out".to_string()]);
@@ -261,7 +262,11 @@ impl Writer {
         self.line("export function evaluate(x, a = []) {");
         self.stmt(&format!("const out = new Float64Array({n});"));
         self.stmt(&format!("model({});", args(point)));
-        self.stmt(&format!("return {{ f: out[0], s: Array.from(out.subarray(1, {})), fault: out[{}] !== 0 }};", 1 + s, 1 + s));
+        self.stmt(&format!(
+            "return {{ f: out[0], s: Array.from(out.subarray(1, {})), fault: out[{}] !== 0 }};",
+            1 + s,
+            1 + s
+        ));
         self.line("}");
         self.comment("");
         self.comment("The model at the points (xs[i], ys[i], zs[i]): f into outF, and s[j] into outS[j] if given.");

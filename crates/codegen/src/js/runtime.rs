@@ -29,7 +29,11 @@ pub fn has(name: &str) -> bool {
 
 /// The names of every library function the runtime ports.
 pub fn functions() -> Vec<&'static str> {
-    all().into_iter().map(|p| p.name).filter(|name| hyperfun::library::lookup(name).is_some_and(|f| f.name == *name)).collect()
+    all()
+        .into_iter()
+        .map(|p| p.name)
+        .filter(|name| hyperfun::library::lookup(name).is_some_and(|f| f.name == *name))
+        .collect()
 }
 
 /// The code of the pieces `names` and everything they need; `compact` drops comment lines

@@ -33,7 +33,8 @@ pub fn cases() -> Vec<Case> {
     for (dir, is_example) in [("examples", true), ("../shared/hyperfun/corpus", false)] {
         match std::fs::read_dir(root().join(dir)) {
             Ok(entries) => {
-                let mut found: Vec<PathBuf> = entries.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "hf")).collect();
+                let mut found: Vec<PathBuf> =
+                    entries.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "hf")).collect();
                 found.sort();
                 files.extend(found.into_iter().map(|p| (p, is_example)));
             }
@@ -154,4 +155,5 @@ pub fn sizes(name: &str, n: usize, d: usize) -> Vec<usize> {
 }
 
 /// The JavaScript helpers every driver uses to read and write numbers.
-pub const JS_NUMBERS: &str = "const num = (v) => (typeof v === 'string' ? Number(v) : v);\nconst enc = (v) => (Number.isFinite(v) ? v : String(v));\n";
+pub const JS_NUMBERS: &str =
+    "const num = (v) => (typeof v === 'string' ? Number(v) : v);\nconst enc = (v) => (Number.isFinite(v) ? v : String(v));\n";
