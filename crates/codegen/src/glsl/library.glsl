@@ -79,19 +79,20 @@ float $NAME(float x[$0], float block[$1], float gap[$2], inout float outc[$3], f
 // Perlin's noise3 with the reference's tables. The cell is floor(v) & 255, which is the
 // reference's trunc(v + 4096) & 255 for v > -4096, without rounding v + 4096 in f32.
 $PERLIN_TABLES
-vec3 perlin_cell(float v) {
+// The cell's index and the offset from its lower corner.
+vec2 perlin_cell(float v) {
   float whole = floor(v);
-  return vec3(float(int(mod(whole, 256.0))), 0.0, v - whole);
+  return vec2(mod(whole, 256.0), v - whole);
 }
 float perlin_at(int corner, float rx, float ry, float rz) {
   vec3 q = PERLIN_GRAD[corner];
   return rx * q.x + ry * q.y + rz * q.z;
 }
 float noise3(float x, float y, float z) {
-  vec3 cx = perlin_cell(x), cy = perlin_cell(y), cz = perlin_cell(z);
+  vec2 cx = perlin_cell(x), cy = perlin_cell(y), cz = perlin_cell(z);
   int bx0 = int(cx.x), by0 = int(cy.x), bz0 = int(cz.x);
   int bx1 = (bx0 + 1) % 256, by1 = (by0 + 1) % 256, bz1 = (bz0 + 1) % 256;
-  float rx0 = cx.z, ry0 = cy.z, rz0 = cz.z;
+  float rx0 = cx.y, ry0 = cy.y, rz0 = cz.y;
   float rx1 = rx0 - 1.0, ry1 = ry0 - 1.0, rz1 = rz0 - 1.0;
   int i = PERLIN_PERM[bx0], j = PERLIN_PERM[bx1];
   int b00 = PERLIN_PERM[i + by0], b10 = PERLIN_PERM[j + by0], b01 = PERLIN_PERM[i + by1], b11 = PERLIN_PERM[j + by1];
