@@ -66,44 +66,6 @@ fn the_step_bound_covers_the_field() {
     assert!(shader.contains("float model(vec3 p, out vec3 colour)") && shader.contains("uniform float u_a[1];"));
 }
 
-/// A model whose f is the sum of every output of one call of `function`, on arguments of
-/// the sizes `sizes` gives: the point is x, other items and reals are constants or depend
-/// on x, so both shared constant arrays and per-point arrays occur.
-fn model_calling(function: &'static hyperfun::library::Function) -> frep::compile::Model {
-    use frep::ir::{BinaryOp, Call, CallArg, Context};
-    let mut ctx = Context::new();
-    let p: Vec<_> = (0..3).map(|i| ctx.var(i)).collect();
-    let varying = ctx.binary(BinaryOp::Add, p[0], p[1]);
-    let args = sizes(function.name, 2, 3)
-        .iter()
-        .zip(function.params)
-        .enumerate()
-        .map(|(j, (&size, param))| {
-            if *param == hyperfun::library::Param::Real {
-                return CallArg::Real(if j % 2 == 0 { varying } else { ctx.constant(1.5) });
-            }
-            let items = (0..size)
-                .map(|i| match (j, i) {
-                    (0, 0..=2) => p[i],
-                    _ if j % 2 == 1 && i == 0 => varying,
-                    _ => ctx.constant(0.25 * (i + j) as f64 + 0.5),
-                })
-                .collect();
-            CallArg::Array(items)
-        })
-        .collect();
-    let call = Call { function, args };
-    let count = call.output_count() as u32;
-    let id = ctx.add_call(call);
-    let mut f = ctx.call_output(id, 0);
-    for k in 1..count {
-        let item = ctx.call_output(id, k);
-        f = ctx.binary(BinaryOp::Add, f, item);
-    }
-    let fault = ctx.constant(0.0);
-    frep::compile::Model { ctx, outputs: vec![f, fault], dims: 3, params: 0, s_dim: 0 }
-}
-
 #[test]
 fn every_library_function_left_as_a_call_compiles_in_glsl() {
     if !tool_available("glslangValidator", "--version") {

@@ -82,9 +82,9 @@ void main() {
   if (!clip_ray(ro, rd, t0, t1, entry)) return;
   float diagonal = length(BOX_MAX - BOX_MIN);
   vec3 cell = (BOX_MAX - BOX_MIN) / float(CELLS);
-  // The smallest step keeps a ray moving where |f| is tiny without a crossing; the largest
-  // keeps the step within the cells a bound covers and bounds what a jump can hide.
-  float minStep = diagonal * 1e-5, maxStep = min(diagonal / 64.0, min(cell.x, min(cell.y, cell.z)));
+  // The smallest step samples f densely where |f| / L is smaller, so MAX_STEPS steps always
+  // reach the end of the ray; the largest keeps a step within the cells its bound covers.
+  float minStep = diagonal / float(MAX_STEPS - 24), maxStep = min(diagonal / 64.0, min(cell.x, min(cell.y, cell.z)));
   float t = t0;
   float f = shape(ro + rd * t);
   float inside = -1.0;
@@ -95,8 +95,9 @@ void main() {
     normal = entry == 1 ? u_planeNormal : box_normal(ro + rd * t);
   } else {
     for (int i = 0; i < MAX_STEPS; i++) {
-      vec3 at = ro + rd * t;
-      float next = min(t + clamp(abs(f) / lipschitz_at(at), minStep, maxStep), t1);
+      // Written so that a NaN f (where the model faults) or a flat cell's L of 0 still steps.
+      float stride = abs(f) / max(lipschitz_at(ro + rd * t), 1e-20);
+      float next = min(t + (stride > minStep ? min(stride, maxStep) : minStep), t1);
       float g = shape(ro + rd * next);
       if (g >= 0.0) {
         // A sign change: bisect it down to the surface.
@@ -122,9 +123,10 @@ void main() {
       shape(p + vec3(0.0, 0.0, h)) - shape(p - vec3(0.0, 0.0, h)));
     normal = length(gradient) > 0.0 ? -normalize(gradient) : -rd;
   }
-  vec3 colour;
-  model(ro + rd * inside, colour);
   if (dot(normal, rd) > 0.0) normal = -normal;
+  // Attributes are written inside the solid: sample them just below the surface.
+  vec3 colour;
+  model(ro + rd * inside - normal * (diagonal * 2e-4), colour);
   vec3 l = normalize(u_light);
   float diffuse = max(dot(normal, l), 0.0);
   float specular = pow(max(dot(normal, normalize(l - rd)), 0.0), 32.0);

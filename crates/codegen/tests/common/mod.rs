@@ -12,6 +12,7 @@ use hyperfun::params::ParamSpec;
 use hyperfun::{compile, params, SourceFile};
 use serde_json::Value;
 
+#[derive(Clone)]
 pub struct Case {
     pub name: String,
     pub is_example: bool,
@@ -152,6 +153,51 @@ pub fn sizes(name: &str, n: usize, d: usize) -> Vec<usize> {
         "hfA_RGBToHSV" | "hfA_HSVToRGB" => vec![3, 3],
         _ => hyperfun::library::lookup(name).unwrap().params.iter().map(|_| 0).collect(),
     }
+}
+
+/// A model whose f is the sum of every output of one call of `function`, on arguments of
+/// the sizes `sizes` gives: the point is x, the first real and the first item of every
+/// other array depend on x, the rest are constants (so both shared constant arrays and
+/// per-point arrays occur).
+pub fn model_calling(function: &'static hyperfun::library::Function) -> frep::compile::Model {
+    use frep::ir::{BinaryOp, Call, CallArg, Context};
+    let mut ctx = Context::new();
+    let p: Vec<_> = (0..3).map(|i| ctx.var(i)).collect();
+    let varying = ctx.binary(BinaryOp::Add, p[0], p[1]);
+    // Scattered constants, so that points are not collinear and bounds not equal.
+    let scattered =
+        |ctx: &mut Context, i: usize, j: usize| ctx.constant(((i * 7 + j * 5) % 11) as f64 * 0.35 - 1.5);
+    let args = sizes(function.name, 2, 3)
+        .iter()
+        .zip(function.params)
+        .enumerate()
+        .map(|(j, (&size, param))| {
+            if *param == hyperfun::library::Param::Real {
+                let first_real = function.params[..j].iter().all(|p| p.is_array());
+                return CallArg::Real(if first_real { varying } else { scattered(&mut ctx, 0, j) });
+            }
+            let items = (0..size)
+                .map(|i| match (function.name, j, i) {
+                    (_, 0, 0..=2) => p[i],
+                    // Triangle k of a mesh on vertices k+1, k+2, k+3.
+                    ("hfConvMesh", 2, _) => ctx.constant((i / 3 + i % 3 + 1) as f64),
+                    _ if j % 2 == 1 && i == 0 => varying,
+                    _ => scattered(&mut ctx, i, j),
+                })
+                .collect();
+            CallArg::Array(items)
+        })
+        .collect();
+    let call = Call { function, args };
+    let count = call.output_count() as u32;
+    let id = ctx.add_call(call);
+    let mut f = ctx.call_output(id, 0);
+    for k in 1..count {
+        let item = ctx.call_output(id, k);
+        f = ctx.binary(BinaryOp::Add, f, item);
+    }
+    let fault = ctx.constant(0.0);
+    frep::compile::Model { ctx, outputs: vec![f, fault], dims: 3, params: 0, s_dim: 0 }
 }
 
 /// The JavaScript helpers every driver uses to read and write numbers.
