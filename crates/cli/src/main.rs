@@ -1,6 +1,7 @@
 //! The `wrmr` command line: argument parsing and output, over the library crates.
 
 mod bench;
+mod convert;
 mod eval;
 mod mesh;
 
@@ -29,6 +30,8 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Polygonise a model and write the mesh (OBJ, X3D, STL, PLY or glTF binary).
     Mesh(mesh::MeshArgs),
+    /// Convert a model to a JavaScript module or a GLSL ray-marching shader.
+    Convert(convert::ConvertArgs),
     /// Measure the evaluators.
     #[command(subcommand)]
     Bench(bench::Bench),
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Check { files } => check(&files),
         Command::Eval(args) => eval::run(&args),
         Command::Mesh(args) => mesh::run(&args),
+        Command::Convert(args) => convert::run(&args),
         Command::Bench(bench) => bench::run(&bench),
         Command::Serve { addr, data } => server::run(addr, data).map(|()| ExitCode::SUCCESS),
     };
