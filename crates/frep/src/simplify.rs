@@ -1,20 +1,20 @@
 //! Tape simplification. Interval evaluation runs a tape in SSA form, a [`Program`]: every
 //! register renamed to the value it holds, so each value has one slot. Given the [`Choice`]s
-//! an evaluation made over a box, [`Program::prune`] keeps what the outputs still need there
-//! (a decided `min`, `max` or `select` is its chosen operand's value, and whatever only the
-//! other operand needed goes) in two linear passes, with no register allocation, so a
-//! renderer can simplify tile after tile; [`Program::to_tape`] allocates registers afresh
-//! (each value from its last read back to its definition) and gives a [`Tape`] for the other
-//! evaluators. [`simplify`] is the two together.
+//! an evaluation made over its boxes, [`Program::prune`] keeps what the outputs still need in
+//! each box (a decided `min`, `max` or `select` is its chosen operand's value, and whatever
+//! only the other operand needed goes), for up to four boxes in two linear passes and with no
+//! register allocation, so a renderer can simplify tile after tile; [`Program::to_tape`]
+//! allocates registers afresh (each value from its last read back to its definition) and gives
+//! a [`Tape`] for the other evaluators. [`simplify`] is the two together.
 
 use crate::interval::{Choice, IntervalEval, LANES};
 use crate::ir::{BinaryOp, UnaryOp};
 use crate::tape::{ArgLayout, Instr, Op, Reg, Tape};
 use hyperfun::library::Function;
 
-/// The tape `eval`'s last evaluation (lane 0 of it) leaves over its box: the same outputs everywhere in the
-/// box, with every decided choice replaced by its operand and what no output needs removed.
-/// It reads the same `vars` and `params` as the original.
+/// The tape `eval`'s last evaluation (its lane 0) leaves over its box: the same outputs
+/// everywhere in the box, with every decided choice replaced by its operand and what no output
+/// needs removed. It reads the same `vars` and `params` as the original.
 pub fn simplify(eval: &IntervalEval) -> Tape {
     let mut simplified = IntervalEval::default();
     eval.simplify_into(0, &mut simplified);
