@@ -13,7 +13,7 @@
 //! crossing edges; an ambiguous face (inside corners diagonal) is decided by the asymptotic
 //! decider, which reads the face's four samples only, so the two cells sharing the face always
 //! decide alike. The segments of a cell's faces chain into disjoint directed loops
-//! ([`crate::mc_tables`]), and each loop becomes a polygon. Every segment is shared by exactly
+//! (the `mc_tables` module), and each loop becomes a polygon. Every segment is shared by exactly
 //! the two cells of its face, run in opposite directions; every vertex (one per crossing grid
 //! edge, shared by the four cells around the edge) lies on exactly one loop in each of those
 //! cells; loops are triangulated with chords that no other cell can use. So the mesh is a
@@ -88,8 +88,13 @@ pub enum McError {
     BadBox,
     /// The cells are too small for f32 coordinates this far from the origin to keep vertices
     /// apart.
-    Precision { cell: f64, magnitude: f64 },
-    TooManyTriangles { limit: usize },
+    Precision {
+        cell: f64,
+        magnitude: f64,
+    },
+    TooManyTriangles {
+        limit: usize,
+    },
 }
 
 impl fmt::Display for McError {
@@ -99,7 +104,9 @@ impl fmt::Display for McError {
             McError::Resolution(r) => {
                 write!(f, "resolution {r} is not between 1 and {MAX_RESOLUTION} cells")
             }
-            McError::BadBox => write!(f, "the box must be finite and non-empty on every axis, and the iso-value finite"),
+            McError::BadBox => {
+                write!(f, "the box must be finite and non-empty on every axis, and the iso-value finite")
+            }
             McError::Precision { cell, magnitude } => write!(
                 f,
                 "cells of {cell:e} are too small for f32 coordinates of magnitude {magnitude:e}: \
@@ -114,8 +121,9 @@ impl fmt::Display for McError {
 
 impl std::error::Error for McError {}
 
-/// Meshes `field >= opts.iso` over the box at the given resolution; `cancel` is polled between
-/// slabs. Runs on the current rayon pool.
+/// Meshes `field >= opts.iso` over the box at the given resolution. `cancel` is polled between
+/// slabs and once all are done, so a cancellation raised before then always gives
+/// [`McError::Cancelled`]. Runs on the current rayon pool.
 pub fn marching_cubes<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &AtomicBool) -> Result<Mesh, McError> {
     let grid = Grid::new(field, opts)?;
     let limit = opts.max_triangles.min(MAX_TRIANGLES);
@@ -142,6 +150,8 @@ pub fn marching_cubes<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &A
         .map(|c| ctx.chunk(start(c), start(c + 1), &planes[c], &planes[c + 1]))
         .collect::<Result<_, _>>()?;
     drop(planes);
+    // A field may stop evaluating once cancelled (reading NaN); the last slabs must not pass.
+    check(cancel)?;
     Ok(ctx.assemble(&parts))
 }
 
@@ -152,6 +162,9 @@ fn check(cancel: &AtomicBool) -> Result<(), McError> {
         Ok(())
     }
 }
+
+/// A range of blocks `b0..b1` and what they hold.
+type Leaf = ([usize; 3], [usize; 3], Region);
 
 /// The sample grid, in padded indices: point `p` on an axis is grid point `p - 1`, and points
 /// `0` and `points - 1` are the padding.
@@ -189,9 +202,8 @@ impl Grid {
         let cells: [usize; 3] =
             std::array::from_fn(|a| ((len[a] / longest * res as f64) * (1.0 - 1e-12)).ceil().max(1.0) as usize);
         let points = cells.map(|n| n + 3);
-        let coords: [Vec<f32>; 3] = std::array::from_fn(|a| {
-            (0..points[a]).map(|p| (opts.lo[a] + (p as f64 - 1.0) * cell) as f32).collect()
-        });
+        let coords: [Vec<f32>; 3] =
+            std::array::from_fn(|a| (0..points[a]).map(|p| (opts.lo[a] + (p as f64 - 1.0) * cell) as f32).collect());
         let magnitude = coords.iter().flat_map(|c| [c[0], c[c.len() - 1]]).map(f32::abs).fold(0.0, f32::max);
         if !magnitude.is_finite() {
             return Err(McError::BadBox);
@@ -243,14 +255,7 @@ impl Grid {
     }
 
     /// Classifies blocks `b0..b1`, splitting mixed ranges in two along their longest axis.
-    #[allow(clippy::type_complexity)]
-    fn classify_range<F: Field + ?Sized>(
-        &self,
-        field: &F,
-        b0: [usize; 3],
-        b1: [usize; 3],
-        out: &mut Vec<([usize; 3], [usize; 3], Region)>,
-    ) {
+    fn classify_range<F: Field + ?Sized>(&self, field: &F, b0: [usize; 3], b1: [usize; 3], out: &mut Vec<Leaf>) {
         let lo = std::array::from_fn(|a| self.coords[a][b0[a] * BLOCK + 1]);
         let hi = std::array::from_fn(|a| self.coords[a][(b1[a] * BLOCK).min(self.cells[a]) + 1]);
         let region = field.classify(lo, hi, self.iso);
@@ -374,14 +379,18 @@ fn set_bits(bits: &mut [u64], from: usize, to: usize, on: bool) {
 /// Calls `f(b0, b1)` for each maximal run `b0..b1` of set bits.
 fn for_each_run(bits: &[u64], mut f: impl FnMut(usize, usize)) {
     let mut run: Option<(usize, usize)> = None;
-    for_each_word(bits.len(), |i| bits[i], |b| match &mut run {
-        Some((_, end)) if *end == b => *end = b + 1,
-        _ => {
-            if let Some((b0, b1)) = run.replace((b, b + 1)) {
-                f(b0, b1);
+    for_each_word(
+        bits.len(),
+        |i| bits[i],
+        |b| match &mut run {
+            Some((_, end)) if *end == b => *end = b + 1,
+            _ => {
+                if let Some((b0, b1)) = run.replace((b, b + 1)) {
+                    f(b0, b1);
+                }
             }
-        }
-    });
+        },
+    );
     if let Some((b0, b1)) = run {
         f(b0, b1);
     }
@@ -448,15 +457,37 @@ impl Points {
     }
 }
 
-/// A vertex to place on a crossing edge: from its inside corner `a` to its outside corner `b`,
-/// with `f - iso` there.
+/// A vertex to place on a crossing edge along `axis`: from its inside corner `a` to its
+/// outside corner, whose coordinate on the axis is `b`, with `f - iso` at both.
 struct Job {
     a: [f32; 3],
-    b: [f32; 3],
+    axis: usize,
+    b: f32,
     ga: f64,
     gb: f64,
     /// The outside corner is padding: the vertex closes the solid at the grid's face.
     padding: bool,
+}
+
+impl Job {
+    /// The edge's coordinate on its axis at `t` from the inside corner.
+    fn coord(&self, t: f64) -> f32 {
+        let a = self.a[self.axis] as f64;
+        (a + t * (self.b as f64 - a)) as f32
+    }
+
+    fn at(&self, t: f64) -> [f32; 3] {
+        let mut p = self.a;
+        p[self.axis] = self.coord(t);
+        p
+    }
+
+    /// The unit vector from the inside corner to the outside one.
+    fn outward(&self) -> [f32; 3] {
+        let mut d = [0.0; 3];
+        d[self.axis] = if self.b > self.a[self.axis] { 1.0 } else { -1.0 };
+        d
+    }
 }
 
 /// The search bracket `t_in..t_out` along an edge, with `f - iso` at its ends.
@@ -504,10 +535,6 @@ impl Bracket {
             (self.t_out, self.g_out, self.last) = (t, g, -1);
         }
     }
-}
-
-fn lerp(a: [f32; 3], b: [f32; 3], t: f64) -> [f32; 3] {
-    std::array::from_fn(|k| (a[k] as f64 + t * (b[k] as f64 - a[k] as f64)) as f32)
 }
 
 fn normalize(v: [f64; 3]) -> Option<[f32; 3]> {
@@ -637,18 +664,40 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         let start = jobs.len();
         for y in 0..g.points[1] {
             let row = plane.row(w, y);
-            for_each_bit(row, |i| row_bit_shift(row, i), |x| {
-                idx.x[y * width + x] = first + (jobs.len() - start) as u32;
-                let padding = g.is_padding(0, x) || g.is_padding(0, x + 1);
-                jobs.push(self.job(plane.value(g, x, y), plane.value(g, x + 1, y), g.point(x, y, z), g.point(x + 1, y, z), padding));
-            });
+            for_each_bit(
+                row,
+                |i| row_bit_shift(row, i),
+                |x| {
+                    idx.x[y * width + x] = first + (jobs.len() - start) as u32;
+                    let padding = g.is_padding(0, x) || g.is_padding(0, x + 1);
+                    jobs.push(self.job(
+                        plane.value(g, x, y),
+                        plane.value(g, x + 1, y),
+                        g.point(x, y, z),
+                        g.point(x + 1, y, z),
+                        0,
+                        padding,
+                    ));
+                },
+            );
             if y + 1 < g.points[1] {
                 let next = plane.row(w, y + 1);
-                for_each_bit(row, |i| next[i], |x| {
-                    idx.y[y * width + x] = first + (jobs.len() - start) as u32;
-                    let padding = g.is_padding(1, y) || g.is_padding(1, y + 1);
-                    jobs.push(self.job(plane.value(g, x, y), plane.value(g, x, y + 1), g.point(x, y, z), g.point(x, y + 1, z), padding));
-                });
+                for_each_bit(
+                    row,
+                    |i| next[i],
+                    |x| {
+                        idx.y[y * width + x] = first + (jobs.len() - start) as u32;
+                        let padding = g.is_padding(1, y) || g.is_padding(1, y + 1);
+                        jobs.push(self.job(
+                            plane.value(g, x, y),
+                            plane.value(g, x, y + 1),
+                            g.point(x, y, z),
+                            g.point(x, y + 1, z),
+                            1,
+                            padding,
+                        ));
+                    },
+                );
             }
         }
     }
@@ -660,20 +709,31 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         let start = jobs.len();
         for y in 0..g.points[1] {
             let next = hi.row(g.words, y);
-            for_each_bit(lo.row(g.words, y), |i| next[i], |x| {
-                idx[y * g.points[0] + x] = first + (jobs.len() - start) as u32;
-                jobs.push(self.job(lo.value(g, x, y), hi.value(g, x, y), g.point(x, y, z), g.point(x, y, z + 1), padding));
-            });
+            for_each_bit(
+                lo.row(g.words, y),
+                |i| next[i],
+                |x| {
+                    idx[y * g.points[0] + x] = first + (jobs.len() - start) as u32;
+                    jobs.push(self.job(
+                        lo.value(g, x, y),
+                        hi.value(g, x, y),
+                        g.point(x, y, z),
+                        g.point(x, y, z + 1),
+                        2,
+                        padding,
+                    ));
+                },
+            );
         }
     }
 
-    fn job(&self, va: f32, vb: f32, pa: [f32; 3], pb: [f32; 3], padding: bool) -> Job {
+    fn job(&self, va: f32, vb: f32, pa: [f32; 3], pb: [f32; 3], axis: usize, padding: bool) -> Job {
         let iso = self.grid.iso as f64;
         let (ga, gb) = (va as f64 - iso, vb as f64 - iso);
         if ga >= 0.0 {
-            Job { a: pa, b: pb, ga, gb, padding }
+            Job { a: pa, axis, b: pb[axis], ga, gb, padding }
         } else {
-            Job { a: pb, b: pa, ga: gb, gb: ga, padding }
+            Job { a: pb, axis, b: pa[axis], ga: gb, gb: ga, padding }
         }
     }
 
@@ -684,13 +744,29 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         s.inner.clear();
         s.inner.extend((0..jobs.len()).filter(|&j| !jobs[j].padding));
         s.brackets.clear();
-        s.brackets.extend(s.inner.iter().map(|&j| Bracket { t_in: 0.0, t_out: 1.0, g_in: jobs[j].ga, g_out: jobs[j].gb, last: 0 }));
+        s.brackets.extend(s.inner.iter().map(|&j| Bracket {
+            t_in: 0.0,
+            t_out: 1.0,
+            g_in: jobs[j].ga,
+            g_out: jobs[j].gb,
+            last: 0,
+        }));
         s.ts.resize(s.inner.len(), 0.0);
+        // Probes move along each edge's axis only.
+        s.pts.clear();
+        s.inner.iter().for_each(|&j| s.pts.push(jobs[j].a));
+        let set = |pts: &mut Points, i: usize, job: &Job, t: f64| {
+            let c = job.coord(t);
+            match job.axis {
+                0 => pts.xs[i] = c,
+                1 => pts.ys[i] = c,
+                _ => pts.zs[i] = c,
+            }
+        };
         for _ in 0..REFINE_STEPS {
-            s.pts.clear();
-            for ((&j, b), t) in s.inner.iter().zip(&s.brackets).zip(&mut s.ts) {
-                *t = b.probe();
-                s.pts.push(lerp(jobs[j].a, jobs[j].b, *t));
+            for (i, (&j, b)) in s.inner.iter().zip(&s.brackets).enumerate() {
+                s.ts[i] = b.probe();
+                set(&mut s.pts, i, &jobs[j], s.ts[i]);
             }
             s.pts.eval(self.field);
             for ((b, &t), &v) in s.brackets.iter_mut().zip(&s.ts).zip(&s.pts.values) {
@@ -700,14 +776,13 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         let start = out.positions.len();
         for job in jobs {
             // Padding vertices stay the margin outside the grid; inner ones are set below.
-            out.positions.push(lerp(job.a, job.b, g.margin));
-            out.normals.push(normalize(std::array::from_fn(|k| job.b[k] as f64 - job.a[k] as f64)).unwrap_or([0.0; 3]));
+            out.positions.push(job.at(g.margin));
+            out.normals.push(job.outward());
         }
-        s.pts.clear();
-        for (&j, b) in s.inner.iter().zip(&s.brackets) {
-            let p = lerp(jobs[j].a, jobs[j].b, b.estimate().clamp(g.margin, 1.0 - g.margin));
-            out.positions[start + j] = p;
-            s.pts.push(p);
+        for (i, (&j, b)) in s.inner.iter().zip(&s.brackets).enumerate() {
+            let t = b.estimate().clamp(g.margin, 1.0 - g.margin);
+            set(&mut s.pts, i, &jobs[j], t);
+            out.positions[start + j] = s.pts.point(i);
         }
         s.vectors.resize(s.inner.len(), [0.0; 3]);
         self.field.gradient_batch(&s.pts.xs, &s.pts.ys, &s.pts.zs, (g.cell / 8.0) as f32, &mut s.vectors);
@@ -731,7 +806,7 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         let mut inner = s.inner.iter().zip(&s.brackets).enumerate().peekable();
         for (j, job) in jobs.iter().enumerate() {
             match inner.next_if(|(_, (&k, _))| k == j) {
-                Some((i, (_, b))) if s.pts.values[i] < g.iso => s.at.push(lerp(job.a, job.b, b.t_in)),
+                Some((i, (_, b))) if s.pts.values[i] < g.iso => s.at.push(job.at(b.t_in)),
                 Some((i, _)) => s.at.push(s.pts.point(i)),
                 None => s.at.push(job.a),
             }
@@ -813,23 +888,35 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
     fn add_centres(&self, out: &mut Chunk, s: &mut Scratch) {
         let loops: Vec<&[u32]> = {
             let mut start = 0;
-            out.stuck_lens.iter().map(|&n| {
-                start += n;
-                &out.stuck[start - n..start]
-            }).collect()
+            out.stuck_lens
+                .iter()
+                .map(|&n| {
+                    start += n;
+                    &out.stuck[start - n..start]
+                })
+                .collect()
         };
         if loops.is_empty() {
             return;
         }
         let mean = |l: &[u32], of: fn(&Vertices) -> &Vec<[f32; 3]>| -> [f64; 3] {
             std::array::from_fn(|k| {
-                l.iter().map(|&id| { let (v, i) = out.vertex(id); of(v)[i][k] as f64 }).sum::<f64>() / l.len() as f64
+                l.iter()
+                    .map(|&id| {
+                        let (v, i) = out.vertex(id);
+                        of(v)[i][k] as f64
+                    })
+                    .sum::<f64>()
+                    / l.len() as f64
             })
         };
         let bounds: Vec<([f32; 3], [f32; 3])> = loops
             .iter()
             .map(|l| {
-                let p = |id: u32| { let (v, i) = out.vertex(id); v.positions[i] };
+                let p = |id: u32| {
+                    let (v, i) = out.vertex(id);
+                    v.positions[i]
+                };
                 l.iter().fold((p(l[0]), p(l[0])), |(lo, hi), &id| {
                     (std::array::from_fn(|k| lo[k].min(p(id)[k])), std::array::from_fn(|k| hi[k].max(p(id)[k])))
                 })
@@ -1004,10 +1091,13 @@ mod tests {
     fn vertices_lie_on_curved_fields() {
         let quadric = |p: [f32; 3]| 25.0 - p[0] * p[0] - 2.0 * p[1] * p[1] - 0.5 * p[2] * p[2];
         let blobs = |p: [f32; 3]| {
-            let g = |c: [f32; 3], s: f32| (-((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)) / (s * s)).exp();
+            let g = |c: [f32; 3], s: f32| {
+                (-((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)) / (s * s)).exp()
+            };
             g([-1.0, 0.0, 0.0], 1.0) + g([1.2, 0.3, 0.0], 0.8) + g([0.0, 1.0, 1.0], 0.6) - 0.4
         };
-        let fields: [(&(dyn Fn([f32; 3]) -> f32 + Sync), f64); 2] = [(&quadric, 8.1), (&blobs, 3.1)];
+        type Scalar<'a> = &'a (dyn Fn([f32; 3]) -> f32 + Sync);
+        let fields: [(Scalar, f64); 2] = [(&quadric, 8.1), (&blobs, 3.1)];
         for (f, r) in fields {
             let field = FnField::new(f);
             let res = 64;
@@ -1169,6 +1259,38 @@ mod tests {
         assert_eq!(cancelled, Err(McError::Cancelled));
     }
 
+    /// Raises `cancel` once it has evaluated `after` points.
+    struct CancelAfter<'a> {
+        cancel: &'a AtomicBool,
+        after: usize,
+        done: AtomicUsize,
+    }
+
+    impl Field for CancelAfter<'_> {
+        fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+            if self.done.fetch_add(xs.len(), Ordering::Relaxed) + xs.len() >= self.after {
+                self.cancel.store(true, Ordering::Relaxed);
+            }
+            FnField::new(sphere).eval_batch(xs, ys, zs, out);
+        }
+    }
+
+    /// However late the flag goes up, while meshing runs, the answer is Cancelled.
+    #[test]
+    fn late_cancellation_is_reported() {
+        let opts = McOptions::new([-6.0; 3], [6.0; 3], 24);
+        let count = |after| {
+            let cancel = AtomicBool::new(false);
+            let field = CancelAfter { cancel: &cancel, after, done: AtomicUsize::new(0) };
+            (marching_cubes(&field, &opts, &cancel), field.done.into_inner())
+        };
+        let (full, total) = count(usize::MAX);
+        assert!(full.is_ok());
+        for after in [1, total / 2, total] {
+            assert_eq!(count(after).0, Err(McError::Cancelled), "cancelled after {after} of {total}");
+        }
+    }
+
     /// The sphere, with exact bounds over boxes if `prune`, counting evaluations.
     struct Counted {
         prune: bool,
@@ -1291,7 +1413,11 @@ mod tests {
                     let v: Vec<f32> = (0..8).map(|c| if case >> c & 1 == 1 { rand() } else { -rand() }).collect();
                     let decided = (0..6).filter(|&f| t.ambiguous[case as usize] >> f & 1 == 1).fold(0u8, |m, f| {
                         let k = FACE_CORNERS[f].map(|c| v[c as usize] as f64);
-                        let (a, b, c, d) = if case >> FACE_CORNERS[f][0] & 1 == 1 { (k[0], k[1], k[2], k[3]) } else { (k[1], k[2], k[3], k[0]) };
+                        let (a, b, c, d) = if case >> FACE_CORNERS[f][0] & 1 == 1 {
+                            (k[0], k[1], k[2], k[3])
+                        } else {
+                            (k[1], k[2], k[3], k[0])
+                        };
                         m | ((a * c >= b * d) as u8) << f
                     });
                     (decided == joined).then_some(v)
