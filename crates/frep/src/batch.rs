@@ -699,30 +699,7 @@ pub(crate) mod testing {
     use crate::ir::{BinaryOp, Call, CallArg, Context, NodeId, UnaryOp};
     use crate::tape::Tape;
 
-    pub const UNARY: [UnaryOp; 22] = [
-        UnaryOp::Neg,
-        UnaryOp::Abs,
-        UnaryOp::Square,
-        UnaryOp::Sqrt,
-        UnaryOp::Exp,
-        UnaryOp::Ln,
-        UnaryOp::Log10,
-        UnaryOp::Sin,
-        UnaryOp::Cos,
-        UnaryOp::Tan,
-        UnaryOp::Asin,
-        UnaryOp::Acos,
-        UnaryOp::Atan,
-        UnaryOp::Sinh,
-        UnaryOp::Cosh,
-        UnaryOp::Tanh,
-        UnaryOp::Floor,
-        UnaryOp::Ceil,
-        UnaryOp::Trunc,
-        UnaryOp::Round,
-        UnaryOp::Not,
-        UnaryOp::IsNan,
-    ];
+    pub const UNARY: [UnaryOp; 22] = UnaryOp::ALL;
 
     pub const BINARY: [BinaryOp; 14] = [
         BinaryOp::Add,

@@ -1052,30 +1052,7 @@ pub(crate) mod tests {
         assert!(!v.lo.is_nan() && !v.hi.is_nan() && v.lo <= v.hi, "malformed {v:?}");
     }
 
-    const UNARY: [UnaryOp; 22] = [
-        UnaryOp::Neg,
-        UnaryOp::Abs,
-        UnaryOp::Square,
-        UnaryOp::Sqrt,
-        UnaryOp::Exp,
-        UnaryOp::Ln,
-        UnaryOp::Log10,
-        UnaryOp::Sin,
-        UnaryOp::Cos,
-        UnaryOp::Tan,
-        UnaryOp::Asin,
-        UnaryOp::Acos,
-        UnaryOp::Atan,
-        UnaryOp::Sinh,
-        UnaryOp::Cosh,
-        UnaryOp::Tanh,
-        UnaryOp::Floor,
-        UnaryOp::Ceil,
-        UnaryOp::Trunc,
-        UnaryOp::Round,
-        UnaryOp::Not,
-        UnaryOp::IsNan,
-    ];
+    const UNARY: [UnaryOp; 22] = UnaryOp::ALL;
 
     const BINARY: [BinaryOp; 14] = [
         BinaryOp::Add,
