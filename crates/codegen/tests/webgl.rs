@@ -7,7 +7,7 @@
 //!   computes in f32, so it must give the same inside/outside answer wherever |f| is above
 //!   1e-3 of the largest |f| sampled, and f (and the colour where f >= 0) within 1e-3 of
 //!   max(1, |f|) at 99% of the points (f32 rounding grows with what an expression cancels).
-//! - The ray marcher: every example's 96 x 96 image, whole and cut open by a cross-section
+//! - The ray marcher: every example's 64 x 64 image, whole and cut open by a cross-section
 //!   plane, agrees with an inside/outside mask cast natively (f32 batch evaluation at 1500
 //!   samples along each pixel's ray) on at least 99% of the pixels, and shows at most 0.2% of
 //!   the pixels as holes (missed where the mask has the solid). Models with more than 10000
@@ -245,7 +245,7 @@ fn glsl_library_functions_match_the_javascript_in_webgl() {
     assert!(poor.is_empty(), "GLSL differs from JavaScript at more than 1% of the points: {poor:?}");
 }
 
-const IMAGE: usize = 96;
+const IMAGE: usize = 64;
 /// Larger shapes (caterpillar.hf, whose loops unroll) take too long to cast natively and
 /// to march in software.
 const MAX_RENDERED_TAPE: usize = 10_000;

@@ -268,7 +268,12 @@ impl Writer<'_> {
                     Some((arg, item)) => format!("c{call}_{arg}[{item}]"),
                 },
             };
-            body.push(format!("float {name} = {expr};"));
+            // Step expressions hold no string, so compact output can drop every space.
+            body.push(if self.compact {
+                format!("float {name}={};", expr.replace(' ', ""))
+            } else {
+                format!("float {name} = {expr};")
+            });
         }
         let outputs: Vec<String> = lowered.outputs.iter().map(|o| self.value(*o, lowered)).collect();
         body.extend(end(&outputs[0], &outputs[1..]).lines().map(str::to_string));

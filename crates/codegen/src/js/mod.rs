@@ -226,7 +226,12 @@ impl Writer {
                     Some((arg, item)) => format!("c{call} === null ? NaN : c{call}_{arg}[{item}]"),
                 },
             };
-            body.push(format!("const {name} = {expr};"));
+            // Step expressions hold no string, so compact output can drop every space.
+            body.push(if self.compact {
+                format!("const {name}={};", expr.replace(' ', ""))
+            } else {
+                format!("const {name} = {expr};")
+            });
         }
         for (j, out) in lowered.outputs.iter().enumerate() {
             body.push(format!("out[{j}] = {};", value(*out, lowered, self.compact)));
