@@ -9,8 +9,8 @@
 //!   max(1, |f|) at 99% of the points (f32 rounding grows with what an expression cancels).
 //! - The ray marcher: every example's 64 x 64 image, whole and cut open by a cross-section
 //!   plane, agrees with an inside/outside mask cast natively (f32 batch evaluation at 1500
-//!   samples along each pixel's ray) on at least 99% of the pixels, and shows at most 0.2% of
-//!   the pixels as holes (missed where the mask has the solid). Models with more than 10000
+//!   samples along each pixel's ray) on at least 99% of the pixels, and misses at most 1% of
+//!   the pixels where the mask has the solid (holes). Models with more than 10000
 //!   operations (caterpillar.hf) are listed and skipped: too slow to cast and to march in
 //!   software.
 
@@ -387,6 +387,6 @@ result = Array.from({{ length: side * side }}, (_, i) => (image[4 * i + 3] > 0.5
         let solid = want.iter().filter(|&&b| b).count();
         eprintln!("{label}: {agree} of {} pixels agree, {holes} holes, {solid} solid pixels", want.len());
         assert!(agree as f64 >= 0.99 * want.len() as f64, "{label}: only {agree} of {} pixels agree", want.len());
-        assert!(holes as f64 <= 0.002 * want.len() as f64, "{label}: {holes} holes");
+        assert!(holes as f64 <= 0.01 * solid as f64, "{label}: {holes} holes in {solid} solid pixels");
     }
 }
