@@ -4,9 +4,8 @@
 //! operand) and an interpreter that runs each step as one tight loop over a chunk of points,
 //! compiled once per instruction set and picked at run time.
 //!
-//! The f32 meaning of every operation is the f64 one of [`UnaryOp::apply`] and
-//! [`BinaryOp::apply`] computed in f32 (`min`/`max` are `f32::min`/`f32::max`, like
-//! `f64::min`/`f64::max` there). Library calls run their f64 reference implementation point
+//! The f32 meaning of every operation is [`UnaryOp::apply`] and [`BinaryOp::apply`] computed
+//! in f32 (the one generic definition of each operation, `crate::float`). Library calls run their f64 reference implementation point
 //! by point; a fault gives NaN in all of the call's outputs.
 
 use std::collections::HashMap;
@@ -16,7 +15,6 @@ use rayon::prelude::*;
 
 use crate::ir::{BinaryOp, UnaryOp};
 use crate::tape::{Op, Tape, TapeCall};
-use hyperfun::library::EPS;
 
 /// Points per chunk of batch evaluation. A register is one block of this many lanes: 512
 /// amortises each step's dispatch while Prospero's 127 registers (254 KB) stay in L2; 128
@@ -26,78 +24,6 @@ pub const CHUNK: usize = 512;
 /// Points per task of [`BatchEval::eval_parallel`]: enough chunks that a task's dispatch is
 /// negligible, few enough that the work balances across threads.
 const PARALLEL_PIECE: usize = 16 * CHUNK;
-
-const EPS_F32: f32 = EPS as f32;
-
-fn truth(v: f32) -> bool {
-    v.abs() >= EPS_F32
-}
-
-fn bool_value(b: bool) -> f32 {
-    if b {
-        1.0
-    } else {
-        0.0
-    }
-}
-
-/// [`UnaryOp::apply`] in f32.
-#[inline(always)]
-pub(crate) fn unary_f32(op: UnaryOp, v: f32) -> f32 {
-    match op {
-        UnaryOp::Neg => -v,
-        UnaryOp::Abs => v.abs(),
-        UnaryOp::Square => v * v,
-        UnaryOp::Sqrt => v.sqrt(),
-        UnaryOp::Exp => v.exp(),
-        UnaryOp::Ln => v.ln(),
-        UnaryOp::Log10 => v.log10(),
-        UnaryOp::Sin => v.sin(),
-        UnaryOp::Cos => v.cos(),
-        UnaryOp::Tan => v.tan(),
-        UnaryOp::Asin => v.asin(),
-        UnaryOp::Acos => v.acos(),
-        UnaryOp::Atan => v.atan(),
-        UnaryOp::Sinh => v.sinh(),
-        UnaryOp::Cosh => v.cosh(),
-        UnaryOp::Tanh => v.tanh(),
-        UnaryOp::Floor => v.floor(),
-        UnaryOp::Ceil => v.ceil(),
-        UnaryOp::Trunc => v.trunc(),
-        UnaryOp::Round => {
-            // `hf_round`: half up.
-            let c = v.ceil();
-            if c - v > 0.5 {
-                c - 1.0
-            } else {
-                c
-            }
-        }
-        UnaryOp::Not => bool_value(!truth(v)),
-        UnaryOp::IsNan => bool_value(v.is_nan()),
-    }
-}
-
-/// [`BinaryOp::apply`] in f32.
-#[inline(always)]
-pub(crate) fn binary_f32(op: BinaryOp, a: f32, b: f32) -> f32 {
-    match op {
-        BinaryOp::Add => a + b,
-        BinaryOp::Sub => a - b,
-        BinaryOp::Mul => a * b,
-        BinaryOp::Div => a / b,
-        BinaryOp::Min => a.min(b),
-        BinaryOp::Max => a.max(b),
-        BinaryOp::Atan2 => a.atan2(b),
-        BinaryOp::Pow => a.powf(b),
-        BinaryOp::Mod => a % b,
-        BinaryOp::Lt => bool_value(a < b),
-        BinaryOp::Le => bool_value(a <= b),
-        BinaryOp::Eq => bool_value((a - b).abs() < EPS_F32),
-        BinaryOp::And => bool_value(truth(a) && truth(b)),
-        BinaryOp::Or => bool_value(truth(a) || truth(b)),
-    }
-}
 
 /// Binds `$f` to a closure computing `$apply(op, a)` for the one `op` matched, then evaluates
 /// `$body`: the op is a constant inside each arm, so the loop in `$body` is specialised to
@@ -121,7 +47,7 @@ macro_rules! with_unary_fn {
 macro_rules! with_binary_fn {
     ($op:expr, $apply:path, |$f:ident| $body:expr) => {
         with_binary_fn!(@arms $op, $apply, $f, $body, Add Sub Mul Div Min Max Atan2 Pow Mod Lt Le Eq
-            And Or)
+            And Or RUnion RIntersection)
     };
     (@arms $op:expr, $apply:path, $f:ident, $body:expr, $($name:ident)*) => {
         match $op {
@@ -277,10 +203,7 @@ impl SsaBuilder {
     }
 
     fn binary(&mut self, op: BinaryOp, a: Held, b: Held) -> u32 {
-        let commutes = matches!(
-            op,
-            BinaryOp::Add | BinaryOp::Mul | BinaryOp::Min | BinaryOp::Max | BinaryOp::Eq | BinaryOp::And | BinaryOp::Or
-        );
+        let commutes = op.commutes();
         match (a, b) {
             (Held::Value(a), Held::Const(imm)) => self.push(|out| Step::BinaryImm { out, op, a, imm: imm as f32 }),
             (Held::Const(imm), Held::Value(a)) if commutes => {
@@ -419,11 +342,11 @@ impl Lane for f32 {
     }
     #[inline(always)]
     fn unary(op: UnaryOp, a: f32) -> f32 {
-        unary_f32(op, a)
+        op.apply(a)
     }
     #[inline(always)]
     fn binary(op: BinaryOp, a: f32, b: f32) -> f32 {
-        binary_f32(op, a, b)
+        op.apply(a, b)
     }
     #[inline(always)]
     fn is_nonzero(self) -> bool {
@@ -701,22 +624,7 @@ pub(crate) mod testing {
 
     pub const UNARY: [UnaryOp; 22] = UnaryOp::ALL;
 
-    pub const BINARY: [BinaryOp; 14] = [
-        BinaryOp::Add,
-        BinaryOp::Sub,
-        BinaryOp::Mul,
-        BinaryOp::Div,
-        BinaryOp::Min,
-        BinaryOp::Max,
-        BinaryOp::Atan2,
-        BinaryOp::Pow,
-        BinaryOp::Mod,
-        BinaryOp::Lt,
-        BinaryOp::Le,
-        BinaryOp::Eq,
-        BinaryOp::And,
-        BinaryOp::Or,
-    ];
+    pub const BINARY: [BinaryOp; 16] = BinaryOp::ALL;
 
     /// A small deterministic generator (xorshift64*).
     pub struct Rng(u64);

@@ -481,28 +481,14 @@ impl<'p> Compiler<'p> {
                 self.ctx.binary(BinaryOp::Div, l, r)
             }
             HfBinary::Pow => self.power(l, r),
-            HfBinary::Union => self.r_function(BinaryOp::Add, l, r),
-            HfBinary::Intersection | HfBinary::Product => self.r_function(BinaryOp::Sub, l, r),
+            HfBinary::Union => self.ctx.binary(BinaryOp::RUnion, l, r),
+            HfBinary::Intersection | HfBinary::Product => self.ctx.binary(BinaryOp::RIntersection, l, r),
+            // `l - r - sqrt(l² + r²)` is `l + (-r) - sqrt(l² + (-r)²)` bit for bit.
             HfBinary::Difference => {
-                let difference = self.ctx.binary(BinaryOp::Sub, l, r);
-                let root = self.root_of_squares(l, r);
-                self.ctx.binary(BinaryOp::Sub, difference, root)
+                let minus_r = self.ctx.unary(UnaryOp::Neg, r);
+                self.ctx.binary(BinaryOp::RIntersection, l, minus_r)
             }
         }
-    }
-
-    /// `l + r ± sqrt(l² + r²)`, the R-functions with α = 0.
-    fn r_function(&mut self, sign: BinaryOp, l: NodeId, r: NodeId) -> NodeId {
-        let sum = self.ctx.binary(BinaryOp::Add, l, r);
-        let root = self.root_of_squares(l, r);
-        self.ctx.binary(sign, sum, root)
-    }
-
-    fn root_of_squares(&mut self, l: NodeId, r: NodeId) -> NodeId {
-        let ll = self.ctx.unary(UnaryOp::Square, l);
-        let rr = self.ctx.unary(UnaryOp::Square, r);
-        let s = self.ctx.binary(BinaryOp::Add, ll, rr);
-        self.ctx.unary(UnaryOp::Sqrt, s)
     }
 
     /// 1 where |v| < EPS.

@@ -10,7 +10,7 @@
 //! zero gradient at `a[1] = 0`). Library calls are differentiated by central finite
 //! differences of their f64 reference implementation along each axis's direction.
 
-use crate::batch::{binary_f32, unary_f32, ChunkedEval, Lane};
+use crate::batch::{ChunkedEval, Lane};
 use crate::ir::{BinaryOp, UnaryOp};
 use crate::tape::{Tape, TapeCall};
 
@@ -72,13 +72,13 @@ fn unary_slope(op: UnaryOp, a: f32, v: f32) -> f32 {
 
 #[inline(always)]
 fn unary_grad(op: UnaryOp, a: Grad) -> Grad {
-    let v = unary_f32(op, a.v);
+    let v = op.apply(a.v);
     Grad { v, d: chain(a.d, unary_slope(op, a.v, v)) }
 }
 
 #[inline(always)]
 fn binary_grad(op: BinaryOp, a: Grad, b: Grad) -> Grad {
-    let v = binary_f32(op, a.v, b.v);
+    let v = op.apply(a.v, b.v);
     let (x, y) = (a.v, b.v);
     // The slopes of `op` in its first and second operand.
     let (sa, sb) = match op {
@@ -97,6 +97,18 @@ fn binary_grad(op: BinaryOp, a: Grad, b: Grad) -> Grad {
         BinaryOp::Pow => (y * x.powf(y - 1.0), v * x.ln()),
         BinaryOp::Mod => (1.0, -(x / y).trunc()),
         BinaryOp::Lt | BinaryOp::Le | BinaryOp::Eq | BinaryOp::And | BinaryOp::Or => (0.0, 0.0),
+        BinaryOp::RUnion | BinaryOp::RIntersection => {
+            // 1 ± f_i / r. At r = 0 the root contributes nothing to the value (it is
+            // f1 + f2 there), and its slope is taken as 0 too: (1, 1), the mean of the
+            // one-sided slopes along either operand (2 and 0).
+            let r = (x * x + y * y).sqrt();
+            let (cx, cy) = if r == 0.0 { (0.0, 0.0) } else { (x / r, y / r) };
+            if op == BinaryOp::RUnion {
+                (1.0 + cx, 1.0 + cy)
+            } else {
+                (1.0 - cx, 1.0 - cy)
+            }
+        }
     };
     Grad { v, d: chain2(a.d, sa, b.d, sb) }
 }

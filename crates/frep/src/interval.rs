@@ -79,6 +79,28 @@ fn up(x: f32) -> f32 {
     }
 }
 
+/// The largest f32 at or below `v` (NaN stays NaN).
+#[inline(always)]
+fn f32_below(v: f64) -> f32 {
+    let f = v as f32;
+    if f as f64 > v {
+        f.next_down()
+    } else {
+        f
+    }
+}
+
+/// The smallest f32 at or above `v`.
+#[inline(always)]
+fn f32_above(v: f64) -> f32 {
+    let f = v as f32;
+    if (f as f64) < v {
+        f.next_up()
+    } else {
+        f
+    }
+}
+
 /// The bounds of the squares of `[lo, hi]`: never negative, and stepped up from zero where a
 /// tiny square may have underflowed.
 #[inline(always)]
@@ -186,17 +208,7 @@ impl Interval {
     /// a library function need not be exactly monotonic between close ends).
     fn from_f64(lo: f64, hi: f64, maybe_nan: bool) -> Interval {
         let (lo, hi) = if lo > hi { (hi, lo) } else { (lo, hi) };
-        let round_down = |v: f64| {
-            let f = v as f32;
-            let f = if f as f64 > v { f.next_down() } else { f };
-            f.next_down().next_down()
-        };
-        let round_up = |v: f64| {
-            let f = v as f32;
-            let f = if (f as f64) < v { f.next_up() } else { f };
-            f.next_up().next_up()
-        };
-        Interval::checked(round_down(lo), round_up(hi), maybe_nan)
+        Interval::checked(f32_below(lo).next_down().next_down(), f32_above(hi).next_up().next_up(), maybe_nan)
     }
 
     /// The same values limited to `[min, max]`, a range the function never leaves.
@@ -401,7 +413,37 @@ impl Interval {
                 (Truth::False, Truth::False) => Truth::False,
                 _ => Truth::Unknown,
             }),
+            BinaryOp::RUnion => a.r_union(b),
+            // a + b - r(a, b) = -((-a) + (-b) + r(-a, -b)), with the same roundings.
+            BinaryOp::RIntersection => a.neg().r_union(b.neg()).neg(),
         }
+    }
+
+    /// The R-union `a + b + sqrt(a² + b²)`. Its slopes 1 + a/r and 1 + b/r lie in [0, 2], so
+    /// it is non-decreasing in each operand and its exact range over the box is
+    /// `[u(a.lo, b.lo), u(a.hi, b.hi)]` (this is what makes HyperFun's set operations prune:
+    /// bounded term by term, `a + b` and the root would cancel nothing).
+    ///
+    /// Rounding: while no f32 square overflows, a value computed in f32 (or f64) is within
+    /// 6.2 u (|a| + |b|) of the exact one (u = 2^-24; two roundings of the sum, two of the
+    /// root's argument, halved by the root, one of the root and one of the result), plus
+    /// 2^-74 for squares that underflow; the corners are computed in f64 and widened by
+    /// [`R_ROUNDING`] times the operands' largest magnitudes plus [`R_UNDERFLOW`]. Where
+    /// magnitudes reach [`R_OVERFLOW`], f32 squares may overflow and the value be +inf; it is
+    /// NaN where an operand is -inf or the sum `a + b` overflows to it (-inf + inf).
+    fn r_union(self, b: Interval) -> Interval {
+        let a = self;
+        let nan = a.maybe_nan || b.maybe_nan || !(a.lo + b.lo > f32::NEG_INFINITY);
+        let magnitude = |v: Interval| v.lo.abs().max(v.hi.abs()) as f64;
+        let (ma, mb) = (magnitude(a), magnitude(b));
+        let widen = R_ROUNDING * (ma + mb) + R_UNDERFLOW;
+        let exact = |x: f32, y: f32| {
+            let (x, y) = (x as f64, y as f64);
+            x + y + (x * x + y * y).sqrt()
+        };
+        let lo = if widen.is_finite() { exact(a.lo, b.lo) - widen } else { f64::NEG_INFINITY };
+        let hi = if ma.max(mb) < R_OVERFLOW { exact(a.hi, b.hi) + widen } else { f64::INFINITY };
+        Interval { lo: f32_below(lo), hi: f32_above(hi), maybe_nan: nan }
     }
 
     #[inline(always)]
@@ -621,6 +663,14 @@ impl Interval {
         Interval { lo, hi, maybe_nan: nan }
     }
 }
+
+/// The rounding margin of [`Interval::r_union`] per unit of operand magnitude: 8 u, over the
+/// 6.2 u an f32 evaluation may be off and the f64 corner's own error.
+const R_ROUNDING: f64 = 4.0 * f32::EPSILON as f64;
+/// What squares underflowing to zero may take from an f32 root (at most 2^-74).
+const R_UNDERFLOW: f64 = 1e-21;
+/// Below this magnitude neither f32 square nor their sum overflows (2 * 1.3e19² < f32::MAX).
+const R_OVERFLOW: f64 = 1.3e19;
 
 /// How many boxes [`IntervalEval::eval_lanes`] evaluates at once: the quarters of a tile.
 pub const LANES: usize = 4;
@@ -1054,22 +1104,7 @@ pub(crate) mod tests {
 
     const UNARY: [UnaryOp; 22] = UnaryOp::ALL;
 
-    const BINARY: [BinaryOp; 14] = [
-        BinaryOp::Add,
-        BinaryOp::Sub,
-        BinaryOp::Mul,
-        BinaryOp::Div,
-        BinaryOp::Min,
-        BinaryOp::Max,
-        BinaryOp::Atan2,
-        BinaryOp::Pow,
-        BinaryOp::Mod,
-        BinaryOp::Lt,
-        BinaryOp::Le,
-        BinaryOp::Eq,
-        BinaryOp::And,
-        BinaryOp::Or,
-    ];
+    const BINARY: [BinaryOp; 16] = BinaryOp::ALL;
 
     #[test]
     fn every_unary_op_bounds_its_values() {
@@ -1083,7 +1118,7 @@ pub(crate) mod tests {
                     let exact = op.apply(x);
                     assert!(r.contains(exact), "{op:?} {a:?} at {x}: {exact} outside {r:?}");
                     if x.is_nan() || (x as f32 as f64) == x {
-                        let single = crate::batch::unary_f32(op, x as f32) as f64;
+                        let single = op.apply(x as f32) as f64;
                         assert!(r.contains(single), "{op:?} {a:?} at {x} in f32: {single} outside {r:?}");
                     }
                 }
@@ -1107,7 +1142,7 @@ pub(crate) mod tests {
                         assert!(r.contains(exact), "{op:?} {a:?} {b:?} at {x}, {y}: {exact} outside {r:?}");
                         let (x32, y32) = (x as f32, y as f32);
                         if (x.is_nan() || x32 as f64 == x) && (y.is_nan() || y32 as f64 == y) {
-                            let single = crate::batch::binary_f32(op, x32, y32) as f64;
+                            let single = op.apply(x32, y32) as f64;
                             assert!(r.contains(single), "{op:?} {a:?} {b:?} at {x}, {y} in f32: {single} outside {r:?}");
                         }
                     }

@@ -1,10 +1,12 @@
 //! The SSA IR: a DAG of operations on f64 values, hash-consed (common subexpressions are one
 //! node) and constant-folded as it is built. HyperFun models and `.vm` files compile into it;
-//! tapes are made from it. The f64 meaning of every operation is defined here, once.
+//! tapes are made from it. The meaning of every operation is defined here, once, generically
+//! over the [`Float`] it is computed in: f64 is the IR's meaning, f32 the batch evaluator's.
 
 use std::collections::HashMap;
 
-use hyperfun::library::{self, bool_value, truth, Function, EPS};
+use crate::float::{bool_value, hf_round, truth, Float};
+use hyperfun::library::{self, Function};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct NodeId(pub u32);
@@ -63,6 +65,12 @@ pub enum BinaryOp {
     /// 1 where both are true (|v| >= EPS), else 0.
     And,
     Or,
+    /// `a + b + sqrt(a² + b²)`: HyperFun's `|`, the R-union with α = 0 (`library::r_union`).
+    /// Non-decreasing in each operand (its slopes 1 + a/r and 1 + b/r lie in [0, 2]).
+    RUnion,
+    /// `a + b - sqrt(a² + b²)`: HyperFun's `&`, the R-intersection with α = 0; `a \ b` is
+    /// `a & -b`. Non-decreasing in each operand (slopes 1 - a/r and 1 - b/r).
+    RIntersection,
 }
 
 /// One operation. `Select(c, a, b)` is `a` where `c` is not 0, else `b`.
@@ -209,7 +217,8 @@ impl UnaryOp {
         UnaryOp::IsNan,
     ];
 
-    pub fn apply(self, v: f64) -> f64 {
+    #[inline(always)]
+    pub fn apply<F: Float>(self, v: F) -> F {
         match self {
             UnaryOp::Neg => -v,
             UnaryOp::Abs => v.abs(),
@@ -230,7 +239,7 @@ impl UnaryOp {
             UnaryOp::Floor => v.floor(),
             UnaryOp::Ceil => v.ceil(),
             UnaryOp::Trunc => v.trunc(),
-            UnaryOp::Round => library::hf_round(v),
+            UnaryOp::Round => hf_round(v),
             UnaryOp::Not => bool_value(!truth(v)),
             UnaryOp::IsNan => bool_value(v.is_nan()),
         }
@@ -238,7 +247,28 @@ impl UnaryOp {
 }
 
 impl BinaryOp {
-    pub fn apply(self, a: f64, b: f64) -> f64 {
+    /// Every binary operation, for tests that cover them all.
+    pub const ALL: [BinaryOp; 16] = [
+        BinaryOp::Add,
+        BinaryOp::Sub,
+        BinaryOp::Mul,
+        BinaryOp::Div,
+        BinaryOp::Min,
+        BinaryOp::Max,
+        BinaryOp::Atan2,
+        BinaryOp::Pow,
+        BinaryOp::Mod,
+        BinaryOp::Lt,
+        BinaryOp::Le,
+        BinaryOp::Eq,
+        BinaryOp::And,
+        BinaryOp::Or,
+        BinaryOp::RUnion,
+        BinaryOp::RIntersection,
+    ];
+
+    #[inline(always)]
+    pub fn apply<F: Float>(self, a: F, b: F) -> F {
         match self {
             BinaryOp::Add => a + b,
             BinaryOp::Sub => a - b,
@@ -251,14 +281,29 @@ impl BinaryOp {
             BinaryOp::Mod => a % b,
             BinaryOp::Lt => bool_value(a < b),
             BinaryOp::Le => bool_value(a <= b),
-            BinaryOp::Eq => bool_value((a - b).abs() < EPS),
+            BinaryOp::Eq => bool_value((a - b).abs() < F::EPS),
             BinaryOp::And => bool_value(truth(a) && truth(b)),
             BinaryOp::Or => bool_value(truth(a) || truth(b)),
+            // The reference's order of operations, so results agree bit for bit.
+            BinaryOp::RUnion => a + b + (a * a + b * b).sqrt(),
+            BinaryOp::RIntersection => a + b - (a * a + b * b).sqrt(),
         }
     }
 
-    fn commutes(self) -> bool {
-        matches!(self, BinaryOp::Add | BinaryOp::Mul | BinaryOp::Min | BinaryOp::Max | BinaryOp::Eq | BinaryOp::And | BinaryOp::Or)
+    /// Whether `op(a, b)` is `op(b, a)` bit for bit (IEEE `+` and `*` commute).
+    pub(crate) fn commutes(self) -> bool {
+        matches!(
+            self,
+            BinaryOp::Add
+                | BinaryOp::Mul
+                | BinaryOp::Min
+                | BinaryOp::Max
+                | BinaryOp::Eq
+                | BinaryOp::And
+                | BinaryOp::Or
+                | BinaryOp::RUnion
+                | BinaryOp::RIntersection
+        )
     }
 }
 

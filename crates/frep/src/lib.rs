@@ -1,5 +1,5 @@
 //! FRep models compiled for speed: the SSA [`ir`] that HyperFun programs and Fidget `.vm`
-//! files compile into, register [`tape`]s, and the evaluators that run them: [`point`] (f64,
+//! files compile into (its operations generic over the [`float`] type), register [`tape`]s, and the evaluators that run them: [`point`] (f64,
 //! one point), [`batch`] (f32 over slices), [`gradient`] (values with d/dx, d/dy, d/dz) and
 //! [`interval`] (bounds over boxes, which [`simplify`] uses to shorten tapes); [`render2d`]
 //! draws 2-D sign images with them.
@@ -7,6 +7,7 @@
 pub mod batch;
 pub mod compile;
 pub mod expand;
+pub mod float;
 pub mod gradient;
 pub mod interval;
 pub mod ir;

@@ -349,6 +349,8 @@ fn binary(op: BinaryOp, a: &str, b: &str) -> String {
         BinaryOp::Eq => format!("abs({a} - {b}) < 1e-6 ? 1.0 : 0.0"),
         BinaryOp::And => format!("abs({a}) >= 1e-6 && abs({b}) >= 1e-6 ? 1.0 : 0.0"),
         BinaryOp::Or => format!("abs({a}) >= 1e-6 || abs({b}) >= 1e-6 ? 1.0 : 0.0"),
+        BinaryOp::RUnion => format!("{a} + {b} + sqrt({a} * {a} + {b} * {b})"),
+        BinaryOp::RIntersection => format!("{a} + {b} - sqrt({a} * {a} + {b} * {b})"),
     }
 }
 

@@ -331,6 +331,9 @@ fn binary(op: BinaryOp, a: &str, b: &str) -> String {
         BinaryOp::Eq => format!("Math.abs({a} - {b}) < 1e-6 ? 1 : 0"),
         BinaryOp::And => format!("hf_truth({a}) && hf_truth({b}) ? 1 : 0"),
         BinaryOp::Or => format!("hf_truth({a}) || hf_truth({b}) ? 1 : 0"),
+        // The reference's order of operations, so the f64 results are the same bits.
+        BinaryOp::RUnion => format!("{a} + {b} + Math.sqrt({a} * {a} + {b} * {b})"),
+        BinaryOp::RIntersection => format!("{a} + {b} - Math.sqrt({a} * {a} + {b} * {b})"),
     }
 }
 

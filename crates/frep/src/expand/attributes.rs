@@ -47,7 +47,7 @@ pub(super) fn union(ctx: &mut Context, args: &Args) -> Option<Expansion> {
     let op = args.real(5)?;
     let out = args.array(2)?;
     let (c1, c2) = (args.items(3, out.len())?, args.items(4, out.len())?);
-    let u = ctx.r_function(f1, f2, BinaryOp::Add);
+    let u = ctx.bin(BinaryOp::RUnion, f1, f2);
     let minus_eps = ctx.num(-EPS);
     let claimed = ctx.lt(minus_eps, u);
     let zero = ctx.num(0.0);

@@ -73,8 +73,8 @@ const EXPANSIONS: &[(&str, Expander)] = &[
     ("hfMetaBall", primitives::metaball),
     ("hfSoft", primitives::soft),
     ("hfNoiseG", primitives::noise_g),
-    ("hfBlendUni", |c, a| primitives::blend(c, a, BinaryOp::Add)),
-    ("hfBlendInt", |c, a| primitives::blend(c, a, BinaryOp::Sub)),
+    ("hfBlendUni", |c, a| primitives::blend(c, a, BinaryOp::RUnion)),
+    ("hfBlendInt", |c, a| primitives::blend(c, a, BinaryOp::RIntersection)),
     ("hfShift3D", transforms::shift),
     ("hfScale3D", transforms::scale),
     ("hfRotate3DX", |c, a| transforms::rotate(c, a, 0)),
@@ -237,14 +237,6 @@ trait Build {
             let t2 = self.square(t);
             self.bin(op, f, t2)
         })
-    }
-    /// `f1 + f2 ± √(f1² + f2²)`: the R-union for `Add`, the R-intersection for `Sub`.
-    fn r_function(&mut self, f1: NodeId, f2: NodeId, root_sign: BinaryOp) -> NodeId {
-        let sum = self.add(f1, f2);
-        let (s1, s2) = (self.square(f1), self.square(f2));
-        let squares = self.add(s1, s2);
-        let root = self.sqrt(squares);
-        self.bin(root_sign, sum, root)
     }
 }
 

@@ -107,8 +107,8 @@ pub(super) fn block(ctx: &mut Context, args: &Args) -> Option<Expansion> {
         let high = ctx.sub(top, x[k]);
         ctx.mul(low, high)
     });
-    let f = ctx.r_function(slabs[0], slabs[1], BinaryOp::Sub);
-    let f = ctx.r_function(f, slabs[2], BinaryOp::Sub);
+    let f = ctx.bin(BinaryOp::RIntersection, slabs[0], slabs[1]);
+    let f = ctx.bin(BinaryOp::RIntersection, f, slabs[2]);
     let zero = ctx.num(0.0);
     let negative = size.map(|s| ctx.lt(s, zero));
     let degenerate = ctx.any(&negative);
@@ -262,15 +262,17 @@ pub(super) fn noise_g(ctx: &mut Context, args: &Args) -> Option<Expansion> {
     value(ctx.mul(f, sz))
 }
 
-/// `combine(f1, f2) + a0 / (1 + (f1/a1)² + (f2/a2)²)`, `combine` the R-union for `Add` and
-/// the R-intersection for `Sub`; a1 or a2 exactly 0 faults.
-pub(super) fn blend(ctx: &mut Context, args: &Args, root_sign: BinaryOp) -> Option<Expansion> {
+/// `combine(f1, f2) + a0 / (1 + (f1/a1)² + (f2/a2)²)`, `combine` the R-union or the
+/// R-intersection; a1 or a2 exactly 0 faults. Interval evaluation bounds the displacement
+/// exactly as it stands: each of f1 and f2 occurs once in it and the denominator is at least 1,
+/// so over a box it lies between 0 and a0.
+pub(super) fn blend(ctx: &mut Context, args: &Args, combine: BinaryOp) -> Option<Expansion> {
     let [f1, f2, a0, a1, a2] = args.reals(0)?;
     let u = quotients(ctx, [f1, f2], [a1, a2]);
     let one = ctx.num(1.0);
     let denominator = ctx.fold_squares(one, BinaryOp::Add, &u);
     let displacement = ctx.div(a0, denominator);
-    let combined = ctx.r_function(f1, f2, root_sign);
+    let combined = ctx.bin(combine, f1, f2);
     let f = ctx.add(combined, displacement);
     let zero = [ctx.is_zero(a1), ctx.is_zero(a2)];
     let fault = ctx.any(&zero);
