@@ -307,6 +307,23 @@ mod tests {
     }
 
     #[test]
+    fn r_functions_pass_each_gradient_once_at_the_origin() {
+        let mut ctx = crate::ir::Context::new();
+        let (x, y) = (ctx.var(0), ctx.var(1));
+        let union = ctx.binary(BinaryOp::RUnion, x, y);
+        let intersection = ctx.binary(BinaryOp::RIntersection, x, y);
+        let tape = Tape::new(&ctx, &[union, intersection]);
+        let got = gradients(&tape, &[vec![0.0, 3.0], vec![0.0, 4.0], vec![0.0, 0.0]], &[]);
+        // At f1 = f2 = 0: the slopes (1, 1) of f1 + f2, the value there.
+        assert_eq!(got[0][0], Grad { v: 0.0, d: [1.0, 1.0, 0.0] });
+        assert_eq!(got[1][0], Grad { v: 0.0, d: [1.0, 1.0, 0.0] });
+        // At (3, 4), r = 5: 1 + (0.6, 0.8) and 1 - (0.6, 0.8).
+        let near = |g: Grad, want: [f32; 2]| (g.d[0] - want[0]).abs() < 1e-6 && (g.d[1] - want[1]).abs() < 1e-6 && g.d[2] == 0.0;
+        assert!(near(got[0][1], [1.6, 1.8]) && got[0][1].v == 12.0, "{:?}", got[0][1]);
+        assert!(near(got[1][1], [0.4, 0.2]) && got[1][1].v == 2.0, "{:?}", got[1][1]);
+    }
+
+    #[test]
     fn constant_operands_contribute_nothing() {
         let mut ctx = crate::ir::Context::new();
         let (x, p) = (ctx.var(0), ctx.param(0));

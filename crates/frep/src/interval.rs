@@ -1206,6 +1206,56 @@ pub(crate) mod tests {
         assert_eq!(Interval::point(0.1), Interval { lo: 0.1f32.next_down(), hi: 0.1, maybe_nan: false });
     }
 
+    /// The R-functions over random boxes of every scale: every value computed in f64 or f32
+    /// lies inside the bounds, and the bounds are the exact values at the (lo, lo) and
+    /// (hi, hi) corners within the rounding margin.
+    #[test]
+    fn r_functions_are_bounded_by_their_corners() {
+        let mut rng = Rng(6);
+        for op in [BinaryOp::RUnion, BinaryOp::RIntersection] {
+            for _ in 0..20000 {
+                let scale = 10f64.powf(rng.range(-6.0, 6.0));
+                let mut end = || (rng.range(-1.0, 1.0) * scale) as f32;
+                let (a, b) = (Interval::new(end(), end()), Interval::new(end(), end()));
+                let r = a.binary(op, b);
+                assert!(!r.maybe_nan, "{op:?} {a:?} {b:?}: {r:?}");
+                let exact = |x: f32, y: f32| op.apply(x as f64, y as f64);
+                let magnitudes = a.lo.abs().max(a.hi.abs()) as f64 + b.lo.abs().max(b.hi.abs()) as f64;
+                let slack = 1e-6 * magnitudes + 1e-20;
+                let (low, high) = (exact(a.lo, b.lo), exact(a.hi, b.hi));
+                assert!((r.lo as f64) <= low && low - r.lo as f64 <= slack, "{op:?} {a:?} {b:?}: {r:?}, corner {low}");
+                assert!((r.hi as f64) >= high && r.hi as f64 - high <= slack, "{op:?} {a:?} {b:?}: {r:?}, corner {high}");
+                for _ in 0..20 {
+                    let (x, y) = (rng.range(a.lo as f64, a.hi as f64), rng.range(b.lo as f64, b.hi as f64));
+                    assert!(r.contains(op.apply(x, y)), "{op:?} {a:?} {b:?} at {x}, {y}: outside {r:?}");
+                    let (x32, y32) = ((x as f32).clamp(a.lo, a.hi), (y as f32).clamp(b.lo, b.hi));
+                    let single = op.apply(x32, y32) as f64;
+                    assert!(r.contains(single), "{op:?} {a:?} {b:?} at {x32}, {y32} in f32: {single} outside {r:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn r_functions_are_tighter_than_their_terms() {
+        // Over [1, 2] x [-3, -2] the union runs from u(1, -3) = -2 + sqrt(10) to u(2, -2) =
+        // sqrt(8); bounded term by term, [-2, 0] + [sqrt(5), sqrt(8)] reaches down to 0.24.
+        let (a, b) = (Interval::new(1.0, 2.0), Interval::new(-3.0, -2.0));
+        let u = a.binary(BinaryOp::RUnion, b);
+        assert!((u.lo as f64 - (10f64.sqrt() - 2.0)).abs() < 1e-5 && (u.hi as f64 - 8f64.sqrt()).abs() < 1e-5, "{u:?}");
+        let root = a.square().add(b.square()).sqrt();
+        let terms = a.add(b).add(root);
+        assert!(terms.lo < 0.25 && terms.lo < u.lo - 0.9, "{terms:?}");
+        // The intersection of two negative ranges stays negative, its exact range.
+        let i = Interval::new(-2.0, -1.0).binary(BinaryOp::RIntersection, Interval::new(-4.0, -3.0));
+        assert!((i.lo as f64 - (-6.0 - 20f64.sqrt())).abs() < 1e-5 && (i.hi as f64 - (-4.0 - 10f64.sqrt())).abs() < 1e-5, "{i:?}");
+        // Infinite and huge ends: sound, NaN where -inf + inf can happen.
+        let huge = Interval::new(-1e30, 1e30).binary(BinaryOp::RUnion, Interval::new(0.0, 1.0));
+        assert!(huge.hi == f32::INFINITY && !huge.maybe_nan, "{huge:?}");
+        assert!(Interval::new(f32::NEG_INFINITY, 0.0).binary(BinaryOp::RUnion, Interval::new(0.0, 1.0)).maybe_nan);
+        assert!(Interval::new(0.0, f32::INFINITY).binary(BinaryOp::RIntersection, Interval::new(0.0, 1.0)).maybe_nan);
+    }
+
     /// A random DAG over x, y, z using every operation, with its interval and point tests.
     pub(crate) fn random_dag(rng: &mut Rng, size: usize) -> (Context, NodeId) {
         let mut ctx = Context::new();
