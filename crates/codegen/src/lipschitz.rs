@@ -9,6 +9,13 @@
 //! largest slope of the cell and its neighbours, so a step no longer than a cell, from
 //! anywhere in the cell, stays where the bound holds. docs/CODEGEN.md gives the argument
 //! and its limits.
+//!
+//! HyperFun's set operations are differentiated exactly (frep's `RUnion`, `RIntersection`):
+//! `f1 + f2 ± r`, r = sqrt(f1² + f2²), has slopes 1 ± f_i / r in [0, 2] and, with
+//! (f1, f2) = r (cos t, sin t), a gradient in (f1, f2) of length sqrt(3 ± 2 (cos t + sin t))
+//! <= 1 + √2. So a union or intersection of operands with Lipschitz constants L1 and L2 has
+//! one of at most (1 + √2) sqrt(L1² + L2²), and (2 + √2) L for parallel gradients of L each
+//! (`x | x` is 2x + √2 |x|): steeper than either operand, which the samples see.
 
 use frep::compile::Model;
 use frep::gradient::{Grad, GradientEval};
@@ -184,6 +191,17 @@ mod tests {
         assert!((at(CELLS - 1) - 4.0).abs() < 1e-4 && (at(CELLS - 2) - 4.0).abs() < 1e-4, "{e:?}");
         // Cell 3 spans x in -0.25..0; with its neighbours, up to |x| = 0.5: slope 1.
         assert!((at(3) - 2.0).abs() < 1e-4, "{e:?}");
+    }
+
+    #[test]
+    fn set_operations_reach_their_derived_slopes() {
+        // Along x = y (> 0 for the union, < 0 for the intersection), orthogonal unit gradients
+        // give 1 + √2; one gradient twice gives 2 + √2. The grid has points on those lines.
+        let cases = [("x[1] | x[2]", 1.0 + 2f64.sqrt()), ("x[1] & x[2]", 1.0 + 2f64.sqrt()), ("x[1] | x[1]", 2.0 + 2f64.sqrt())];
+        for (body, slope) in cases {
+            let e = estimate(&model(&format!("m(x[3], a[1]) {{ m = {body}; }}")), BOX, &[vec![]]);
+            assert!(e.largest_gradient <= slope + 1e-5 && e.largest_gradient >= slope - 1e-5, "{body}: {e:?}");
+        }
     }
 
     #[test]
