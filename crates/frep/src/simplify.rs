@@ -6,6 +6,10 @@
 //! register allocation, so a renderer can simplify tile after tile; [`Program::to_tape`]
 //! allocates registers afresh (each value from its last read back to its definition) and gives
 //! a [`Tape`] for the other evaluators. [`simplify`] is the two together.
+//!
+//! The R-functions (`RUnion`, `RIntersection`) decide nothing: `a + b + sqrt(a² + b²)` is `a`
+//! only where `a = 0` and `b <= 0` (the intersection likewise), so over no box with volume is
+//! it exactly an operand; their steps stay, bounded exactly by interval evaluation.
 
 use crate::interval::{Choice, IntervalEval, LANES};
 use crate::ir::{BinaryOp, UnaryOp};
