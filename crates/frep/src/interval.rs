@@ -101,6 +101,21 @@ fn f32_above(v: f64) -> f32 {
     }
 }
 
+/// The R-union of two f32 values, in f64.
+#[inline(always)]
+fn r_union_exact(x: f32, y: f32) -> f64 {
+    let (x, y) = (x as f64, y as f64);
+    x + y + (x * x + y * y).sqrt()
+}
+
+/// [`Interval::r_union`]'s bounds where neither operand reaches [`R_OVERFLOW`] in magnitude:
+/// the corners, widened for rounding.
+#[inline(always)]
+fn r_union_bounds(a: Interval, b: Interval) -> (f32, f32) {
+    let widen = R_ROUNDING * (a.magnitude() + b.magnitude()) + R_UNDERFLOW;
+    (f32_below(r_union_exact(a.lo, b.lo) - widen), f32_above(r_union_exact(a.hi, b.hi) + widen))
+}
+
 /// The bounds of the squares of `[lo, hi]`: never negative, and stepped up from zero where a
 /// tiny square may have underflowed.
 #[inline(always)]
@@ -434,16 +449,20 @@ impl Interval {
     fn r_union(self, b: Interval) -> Interval {
         let a = self;
         let nan = a.maybe_nan || b.maybe_nan || !(a.lo + b.lo > f32::NEG_INFINITY);
-        let magnitude = |v: Interval| v.lo.abs().max(v.hi.abs()) as f64;
-        let (ma, mb) = (magnitude(a), magnitude(b));
+        let (ma, mb) = (a.magnitude(), b.magnitude());
+        if ma.max(mb) < R_OVERFLOW as f64 {
+            let (lo, hi) = r_union_bounds(a, b);
+            return Interval { lo, hi, maybe_nan: nan };
+        }
         let widen = R_ROUNDING * (ma + mb) + R_UNDERFLOW;
-        let exact = |x: f32, y: f32| {
-            let (x, y) = (x as f64, y as f64);
-            x + y + (x * x + y * y).sqrt()
-        };
-        let lo = if widen.is_finite() { exact(a.lo, b.lo) - widen } else { f64::NEG_INFINITY };
-        let hi = if ma.max(mb) < R_OVERFLOW { exact(a.hi, b.hi) + widen } else { f64::INFINITY };
-        Interval { lo: f32_below(lo), hi: f32_above(hi), maybe_nan: nan }
+        let lo = if widen.is_finite() { r_union_exact(a.lo, b.lo) - widen } else { f64::NEG_INFINITY };
+        Interval { lo: f32_below(lo), hi: f32::INFINITY, maybe_nan: nan }
+    }
+
+    /// The largest magnitude of the values, in f64.
+    #[inline(always)]
+    fn magnitude(self) -> f64 {
+        self.lo.abs().max(self.hi.abs()) as f64
     }
 
     #[inline(always)]
@@ -670,7 +689,7 @@ const R_ROUNDING: f64 = 4.0 * f32::EPSILON as f64;
 /// What squares underflowing to zero may take from an f32 root (at most 2^-74).
 const R_UNDERFLOW: f64 = 1e-21;
 /// Below this magnitude neither f32 square nor their sum overflows (2 * 1.3e19² < f32::MAX).
-const R_OVERFLOW: f64 = 1.3e19;
+const R_OVERFLOW: f32 = 1.3e19;
 
 /// How many boxes [`IntervalEval::eval_lanes`] evaluates at once: the quarters of a tile.
 pub const LANES: usize = 4;
@@ -740,6 +759,22 @@ impl Lanes {
             return self.zip(b, Interval::sub);
         }
         Lanes { lo: lo.map(down), hi: hi.map(up), nan: self.nan | b.nan }
+    }
+
+    /// [`Interval::r_union`], lane-wise where no operand reaches [`R_OVERFLOW`] in magnitude.
+    #[inline(always)]
+    fn r_union(self, b: Lanes) -> Lanes {
+        let small = (0..LANES).fold(true, |ok, i| {
+            ok & (self.lo[i].abs() < R_OVERFLOW)
+                & (self.hi[i].abs() < R_OVERFLOW)
+                & (b.lo[i].abs() < R_OVERFLOW)
+                & (b.hi[i].abs() < R_OVERFLOW)
+        });
+        if !small {
+            return self.zip(b, Interval::r_union);
+        }
+        let bounds: [(f32, f32); LANES] = std::array::from_fn(|i| r_union_bounds(self.lane(i), b.lane(i)));
+        Lanes { lo: bounds.map(|(lo, _)| lo), hi: bounds.map(|(_, hi)| hi), nan: self.nan | b.nan }
     }
 
     #[inline(always)]
@@ -887,6 +922,8 @@ impl IntervalEval {
                 Step::Sqrt(a) => put!(at(a).sqrt()),
                 Step::Add(a, b) => put!(at(a).add(at(b))),
                 Step::Sub(a, b) => put!(at(a).sub(at(b))),
+                Step::RUnion(a, b) => put!(at(a).r_union(at(b))),
+                Step::RIntersection(a, b) => put!(at(a).neg().r_union(at(b).neg()).neg()),
                 Step::Mul(a, b) => put!(at(a).zip(at(b), Interval::mul)),
                 Step::Min(a, b) => choose!(at(a).min(at(b))),
                 Step::Max(a, b) => choose!(at(a).max(at(b))),

@@ -27,8 +27,9 @@ pub fn simplify(eval: &IntervalEval) -> Tape {
 
 pub(crate) type Value = u32;
 
-/// One step of a program; operands are values. The operations Prospero-like models are made
-/// of have their own variants, so interval evaluation dispatches them directly.
+/// One step of a program; operands are values. The operations Prospero-like models and
+/// HyperFun's set operations are made of have their own variants, so interval evaluation
+/// dispatches them directly.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Step {
     Const(f64),
@@ -42,6 +43,8 @@ pub(crate) enum Step {
     Mul(Value, Value),
     Min(Value, Value),
     Max(Value, Value),
+    RUnion(Value, Value),
+    RIntersection(Value, Value),
     Unary(UnaryOp, Value),
     Binary(BinaryOp, Value, Value),
     Select(Value, Value, Value),
@@ -65,6 +68,8 @@ impl Step {
             Op::Binary(BinaryOp::Mul, a, b) => Step::Mul(a, b),
             Op::Binary(BinaryOp::Min, a, b) => Step::Min(a, b),
             Op::Binary(BinaryOp::Max, a, b) => Step::Max(a, b),
+            Op::Binary(BinaryOp::RUnion, a, b) => Step::RUnion(a, b),
+            Op::Binary(BinaryOp::RIntersection, a, b) => Step::RIntersection(a, b),
             Op::Binary(op, a, b) => Step::Binary(op, a, b),
             Op::Select(c, a, b) => Step::Select(c, a, b),
             Op::Call(i) => Step::Call(i),
@@ -86,6 +91,8 @@ impl Step {
             Step::Mul(a, b) => Op::Binary(BinaryOp::Mul, a, b),
             Step::Min(a, b) => Op::Binary(BinaryOp::Min, a, b),
             Step::Max(a, b) => Op::Binary(BinaryOp::Max, a, b),
+            Step::RUnion(a, b) => Op::Binary(BinaryOp::RUnion, a, b),
+            Step::RIntersection(a, b) => Op::Binary(BinaryOp::RIntersection, a, b),
             Step::Binary(op, a, b) => Op::Binary(op, a, b),
             Step::Select(c, a, b) => Op::Select(c, a, b),
             Step::Call(i) => Op::Call(i),
@@ -105,6 +112,8 @@ impl Step {
             Step::Mul(a, b) => Step::Mul(rename(a), rename(b)),
             Step::Min(a, b) => Step::Min(rename(a), rename(b)),
             Step::Max(a, b) => Step::Max(rename(a), rename(b)),
+            Step::RUnion(a, b) => Step::RUnion(rename(a), rename(b)),
+            Step::RIntersection(a, b) => Step::RIntersection(rename(a), rename(b)),
             Step::Binary(op, a, b) => Step::Binary(op, rename(a), rename(b)),
             Step::Select(c, a, b) => Step::Select(rename(c), rename(a), rename(b)),
         }
@@ -331,7 +340,12 @@ impl Program {
                     mark!(m & !right, a);
                     mark!(m & !left, b);
                 }
-                Step::Add(a, b) | Step::Sub(a, b) | Step::Mul(a, b) | Step::Binary(_, a, b) => mark!(m, a, b),
+                Step::Add(a, b)
+                | Step::Sub(a, b)
+                | Step::Mul(a, b)
+                | Step::RUnion(a, b)
+                | Step::RIntersection(a, b)
+                | Step::Binary(_, a, b) => mark!(m, a, b),
             }
         }
         // Forwards: each lane numbers its steps densely (call outputs after them, once
