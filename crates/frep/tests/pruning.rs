@@ -97,3 +97,28 @@ fn set_operations_prune_far_more_blocks_than_their_terms() {
     assert!(after > before, "{after} <= {before}");
     assert!(after * 5 >= total * 4, "only {after} of {total} blocks decided");
 }
+
+#[test]
+fn a_blend_adds_at_most_its_bump_to_the_union_bounds() {
+    let (_, blend) = model("my_model(x[3], a[1]) { my_model = hfBlendUni(x[1], x[2], 0.5, 1, 2); }");
+    let (_, union) = model("my_model(x[3], a[1]) { my_model = x[1] | x[2]; }");
+    let mut bounds = [&blend, &union].map(|m| IntervalEval::new(&Tape::new(&m.ctx, &[m.f()])));
+    let mut seed = 1u64;
+    let mut next = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64 * 40.0 - 20.0) as f32
+    };
+    for _ in 0..2000 {
+        let area: Vec<Interval> = (0..3).map(|_| Interval::new(next(), next())).collect();
+        let [b, u] = [0, 1].map(|k| bounds[k].eval(&area, &[])[0]);
+        // The bump 0.5 / (1 + x² + (y/2)²) lies in [0, 0.5]: up to rounding, the blend's
+        // bounds are the union's, its upper one raised by at most 0.5.
+        let slack = 1e-5 * (1.0 + u.lo.abs().max(u.hi.abs()));
+        assert!(!b.maybe_nan && b.lo >= u.lo - slack && b.hi <= u.hi + 0.5 + slack && b.hi >= u.hi - slack, "{area:?}: {b:?} vs {u:?}");
+    }
+    // Away from both surfaces the bump's bound is as small as the bump: here at most
+    // 0.5 / (1 + 10² + 5²).
+    let far = [Interval::new(10.0, 20.0), Interval::new(-20.0, -10.0), Interval::new(-1.0, 1.0)];
+    let [b, u] = [0, 1].map(|k| bounds[k].eval(&far, &[])[0]);
+    assert!(b.hi - u.hi <= 0.5 / 126.0 + 1e-4 && b.lo >= u.lo, "{b:?} vs {u:?}");
+}
