@@ -289,7 +289,7 @@ impl<'p> Compiler<'p> {
             let v = self.expr(frame, cond)?;
             let c = self.truth(v);
             match self.ctx.constant_value(c) {
-                Some(v) if v == 0.0 => return Ok(()),
+                Some(0.0) => return Ok(()),
                 Some(_) => {
                     self.static_iterations += 1;
                     if self.static_iterations > MAX_STATIC_ITERATIONS {

@@ -448,7 +448,8 @@ impl Interval {
     /// NaN where an operand is -inf or the sum `a + b` overflows to it (-inf + inf).
     fn r_union(self, b: Interval) -> Interval {
         let a = self;
-        let nan = a.maybe_nan || b.maybe_nan || !(a.lo + b.lo > f32::NEG_INFINITY);
+        let lowest_sum = a.lo + b.lo;
+        let nan = a.maybe_nan || b.maybe_nan || lowest_sum.is_nan() || lowest_sum == f32::NEG_INFINITY;
         let (ma, mb) = (a.magnitude(), b.magnitude());
         if ma.max(mb) < R_OVERFLOW as f64 {
             let (lo, hi) = r_union_bounds(a, b);
