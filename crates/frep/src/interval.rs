@@ -8,6 +8,8 @@
 //! monotonic, and then stepped one f32 outward, which also covers the exact and the f64 results;
 //! library functions (`sin`, `exp`, `pow`, ...) are bounded in f64 from the f32 ends, rounded
 //! outward and widened by two more f32 steps, for f32 implementations within an ulp or two.
+//! The R-functions (HyperFun's `|`, `&`, `\`) are monotone, so they are bounded by their
+//! values at two corners, widened by a rounding analysis (see `Interval::r_union`).
 //! Constants and parameters are bounded by both their f64 value and its f32 rounding.
 //!
 //! NaN is tracked by a flag: [`Interval::maybe_nan`] says the value may be NaN, and
