@@ -53,31 +53,19 @@ impl Decider {
         let (mode, reason) = self.next(&a);
         let switched = self.current != Some(mode);
         self.current = Some(mode);
-        Update {
-            decision: a.decision_for(mode, reason),
-            switched,
-        }
+        Update { decision: a.decision_for(mode, reason), switched }
     }
 
     fn next(&mut self, a: &Assessment) -> (Mode, String) {
         if let Some(pin) = self.pinned {
             return match a.fit(pin) {
-                Fit::Impossible(why) => (
-                    a.chosen,
-                    format!("You chose {pin}, but {why}. {}", a.reason(a.chosen)),
-                ),
-                _ => (
-                    pin,
-                    format!("You chose {pin}: {}", lower_first(&a.reason(pin))),
-                ),
+                Fit::Impossible(why) => (a.chosen, format!("You chose {pin}, but {why}. {}", a.reason(a.chosen))),
+                _ => (pin, format!("You chose {pin}: {}", lower_first(&a.reason(pin)))),
             };
         }
         let target = a.chosen;
         let fresh = std::mem::take(&mut self.fresh);
-        let Some(current) = self
-            .current
-            .filter(|&m| !fresh && !matches!(a.fit(m), Fit::Impossible(_)))
-        else {
+        let Some(current) = self.current.filter(|&m| !fresh && !matches!(a.fit(m), Fit::Impossible(_))) else {
             self.pending = None;
             return (target, a.reason(target));
         };
@@ -110,9 +98,7 @@ impl Decider {
 
 fn lower_first(text: &str) -> String {
     let mut chars = text.chars();
-    chars
-        .next()
-        .map_or_else(String::new, |c| c.to_lowercase().chain(chars).collect())
+    chars.next().map_or_else(String::new, |c| c.to_lowercase().chain(chars).collect())
 }
 
 #[cfg(test)]
@@ -121,10 +107,7 @@ mod tests {
     use crate::estimate::tests::{strong, typical};
 
     fn at(mbps: f64) -> Profile {
-        Profile {
-            bandwidth_mbps: mbps,
-            ..strong()
-        }
+        Profile { bandwidth_mbps: mbps, ..strong() }
     }
 
     #[test]
@@ -142,15 +125,9 @@ mod tests {
     fn alternating_noisy_profiles_do_not_flap() {
         // Pictures over a 0.5 Mbit/s link for a weak client, the server's mesh over 20: a
         // measurement that jumps between the two every time must not move the mode.
-        let weak = |mbps: f64| Profile {
-            renderer: "llvmpipe".into(),
-            ..at(mbps)
-        };
+        let weak = |mbps: f64| Profile { renderer: "llvmpipe".into(), ..at(mbps) };
         let cost = typical();
-        assert_ne!(
-            Assessment::new(&weak(0.5), &cost).chosen,
-            Assessment::new(&weak(20.0), &cost).chosen
-        );
+        assert_ne!(Assessment::new(&weak(0.5), &cost).chosen, Assessment::new(&weak(20.0), &cost).chosen);
         let mut d = Decider::new();
         let first = d.update(&weak(20.0), &cost).decision.mode;
         for i in 0..20 {
@@ -162,10 +139,7 @@ mod tests {
 
     #[test]
     fn a_lasting_change_switches_after_the_confirmations() {
-        let weak = |mbps: f64| Profile {
-            renderer: "llvmpipe".into(),
-            ..at(mbps)
-        };
+        let weak = |mbps: f64| Profile { renderer: "llvmpipe".into(), ..at(mbps) };
         let cost = typical();
         let mut d = Decider::new();
         assert_eq!(d.update(&weak(20.0), &cost).decision.mode, Mode::ServerMesh);
@@ -173,11 +147,7 @@ mod tests {
             let u = d.update(&weak(0.5), &cost);
             assert!(!u.switched, "after {n}");
             assert_eq!(u.decision.mode, Mode::ServerMesh);
-            assert!(
-                u.decision.reason.contains("server-images looks better"),
-                "{}",
-                u.decision.reason
-            );
+            assert!(u.decision.reason.contains("server-images looks better"), "{}", u.decision.reason);
         }
         let u = d.update(&weak(0.5), &cost);
         assert!(u.switched);
@@ -199,17 +169,8 @@ mod tests {
     #[test]
     fn losing_webgl_switches_at_once() {
         let mut d = Decider::new();
-        assert_eq!(
-            d.update(&at(1.0), &typical()).decision.mode,
-            Mode::ClientRaymarch
-        );
-        let u = d.update(
-            &Profile {
-                webgl: 0,
-                ..at(1.0)
-            },
-            &typical(),
-        );
+        assert_eq!(d.update(&at(1.0), &typical()).decision.mode, Mode::ClientRaymarch);
+        let u = d.update(&Profile { webgl: 0, ..at(1.0) }, &typical());
         assert!(u.switched);
         assert_eq!(u.decision.mode, Mode::ServerImages);
     }
@@ -223,39 +184,22 @@ mod tests {
         assert!(pinned.switched);
         assert_eq!(pinned.decision.mode, Mode::ServerMesh);
         assert!(
-            pinned
-                .decision
-                .reason
-                .starts_with("You chose server-mesh: the server makes the mesh"),
+            pinned.decision.reason.starts_with("You chose server-mesh: the server makes the mesh"),
             "{}",
             pinned.decision.reason
         );
         for mbps in [0.5, 100.0, 0.5] {
-            assert_eq!(
-                d.update(&at(mbps), &typical()).decision.mode,
-                Mode::ServerMesh
-            );
+            assert_eq!(d.update(&at(mbps), &typical()).decision.mode, Mode::ServerMesh);
         }
         // An impossible choice is not followed, and says why.
-        let u = d.update(
-            &Profile {
-                webgl: 0,
-                ..at(1.0)
-            },
-            &typical(),
-        );
+        let u = d.update(&Profile { webgl: 0, ..at(1.0) }, &typical());
         assert_eq!(u.decision.mode, Mode::ServerImages);
         assert!(
-            u.decision
-                .reason
-                .starts_with("You chose server-mesh, but the browser cannot draw 3-D"),
+            u.decision.reason.starts_with("You chose server-mesh, but the browser cannot draw 3-D"),
             "{}",
             u.decision.reason
         );
         d.set_override(None);
-        assert_eq!(
-            d.update(&at(1.0), &typical()).decision.mode,
-            Mode::ClientRaymarch
-        );
+        assert_eq!(d.update(&at(1.0), &typical()).decision.mode, Mode::ClientRaymarch);
     }
 }

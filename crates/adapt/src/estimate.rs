@@ -58,18 +58,13 @@ pub struct Estimates([Option<Estimate>; 4]);
 impl Estimates {
     pub fn of(profile: &Profile, cost: &ModelCost) -> Estimates {
         let hw = Hardware::assess(profile);
-        let net = Network {
-            mbps: profile.bandwidth_mbps,
-            rtt: profile.latency_ms,
-        };
+        let net = Network { mbps: profile.bandwidth_mbps, rtt: profile.latency_ms };
         let three_d = |e: Estimate| hw.draws_3d.then_some(e);
         Estimates([
             Some(server_images(profile, cost, &net)),
             three_d(server_mesh(cost, &net)),
-            cost.js_bytes
-                .and_then(|bytes| three_d(client_mesh(profile, cost, bytes, &net))),
-            cost.shader_bytes
-                .and_then(|bytes| three_d(client_raymarch(profile, cost, bytes, &net))),
+            cost.js_bytes.and_then(|bytes| three_d(client_mesh(profile, cost, bytes, &net))),
+            cost.shader_bytes.and_then(|bytes| three_d(client_raymarch(profile, cost, bytes, &net))),
         ])
     }
 
@@ -84,8 +79,7 @@ impl Estimates {
 
     /// What modes are ranked by: the first frame and [`LATER_VIEWS`] more views.
     pub fn score(&self, mode: Mode) -> f64 {
-        self.get(mode)
-            .map_or(f64::INFINITY, |e| e.total_ms + LATER_VIEWS * e.view_ms)
+        self.get(mode).map_or(f64::INFINITY, |e| e.total_ms + LATER_VIEWS * e.view_ms)
     }
 }
 
@@ -94,10 +88,7 @@ impl Serialize for Estimates {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         let mut map = serializer.serialize_map(Some(4))?;
         for mode in Mode::ALL {
-            map.serialize_entry(
-                mode.name(),
-                &self.get(mode).map(|e| (e.total_ms * 10.0).round() / 10.0),
-            )?;
+            map.serialize_entry(mode.name(), &self.get(mode).map(|e| (e.total_ms * 10.0).round() / 10.0))?;
         }
         map.end()
     }
@@ -126,13 +117,7 @@ fn server_images(profile: &Profile, cost: &ModelCost, net: &Network) -> Estimate
     let render = cost.server_render_ms_per_mpx * pixels / 1e6;
     let transfer_ms = net.fetch_ms(bytes);
     let total_ms = render + transfer_ms;
-    Estimate {
-        total_ms,
-        bytes,
-        transfer_ms,
-        frame_ms: render,
-        view_ms: total_ms,
-    }
+    Estimate { total_ms, bytes, transfer_ms, frame_ms: render, view_ms: total_ms }
 }
 
 fn server_mesh(cost: &ModelCost, net: &Network) -> Estimate {
@@ -156,13 +141,7 @@ fn client_mesh(profile: &Profile, cost: &ModelCost, js_bytes: u64, net: &Network
     let compute = ops / (profile.js_score * 1000.0);
     let bytes = js_bytes as f64;
     let transfer_ms = net.fetch_ms(bytes);
-    Estimate {
-        total_ms: transfer_ms + compute,
-        bytes,
-        transfer_ms,
-        frame_ms: compute,
-        view_ms: 0.0,
-    }
+    Estimate { total_ms: transfer_ms + compute, bytes, transfer_ms, frame_ms: compute, view_ms: 0.0 }
 }
 
 /// One ray-marched frame of the model over the viewer, scaled from the probe's GPU frame.
@@ -171,23 +150,12 @@ pub fn raymarch_frame_ms(profile: &Profile, cost: &ModelCost) -> f64 {
     profile.gpu_frame_ms * ops / GPU_BENCH_OPS
 }
 
-fn client_raymarch(
-    profile: &Profile,
-    cost: &ModelCost,
-    shader_bytes: u64,
-    net: &Network,
-) -> Estimate {
+fn client_raymarch(profile: &Profile, cost: &ModelCost, shader_bytes: u64, net: &Network) -> Estimate {
     let bytes = shader_bytes as f64;
     let transfer_ms = net.fetch_ms(bytes);
     let compile = SHADER_COMPILE_MS + SHADER_COMPILE_MS_PER_KB * bytes / 1000.0;
     let frame_ms = raymarch_frame_ms(profile, cost);
-    Estimate {
-        total_ms: transfer_ms + compile + frame_ms,
-        bytes,
-        transfer_ms,
-        frame_ms,
-        view_ms: frame_ms,
-    }
+    Estimate { total_ms: transfer_ms + compile + frame_ms, bytes, transfer_ms, frame_ms, view_ms: frame_ms }
 }
 
 #[cfg(test)]
@@ -227,21 +195,9 @@ pub(crate) mod tests {
     #[test]
     fn every_estimate_falls_as_bandwidth_rises() {
         let cost = typical();
-        let mut last = Estimates::of(
-            &Profile {
-                bandwidth_mbps: 0.1,
-                ..strong()
-            },
-            &cost,
-        );
+        let mut last = Estimates::of(&Profile { bandwidth_mbps: 0.1, ..strong() }, &cost);
         for mbps in [0.5, 1.0, 2.0, 4.0, 8.0, 14.0, 100.0, 1000.0] {
-            let next = Estimates::of(
-                &Profile {
-                    bandwidth_mbps: mbps,
-                    ..strong()
-                },
-                &cost,
-            );
+            let next = Estimates::of(&Profile { bandwidth_mbps: mbps, ..strong() }, &cost);
             for mode in Mode::ALL {
                 assert!(
                     next.ms(mode) < last.ms(mode),
@@ -258,21 +214,8 @@ pub(crate) mod tests {
     fn estimates_rise_with_latency_and_the_tape() {
         let cost = typical();
         let base = Estimates::of(&strong(), &cost);
-        let far = Estimates::of(
-            &Profile {
-                latency_ms: 300.0,
-                ..strong()
-            },
-            &cost,
-        );
-        let heavy = Estimates::of(
-            &strong(),
-            &ModelCost {
-                tape_ops: 3000,
-                shape_ops: 2000,
-                ..cost.clone()
-            },
-        );
+        let far = Estimates::of(&Profile { latency_ms: 300.0, ..strong() }, &cost);
+        let heavy = Estimates::of(&strong(), &ModelCost { tape_ops: 3000, shape_ops: 2000, ..cost.clone() });
         for mode in Mode::ALL {
             assert!(far.ms(mode) > base.ms(mode), "{mode}");
         }
@@ -281,24 +224,15 @@ pub(crate) mod tests {
             assert!(heavy.ms(mode) > base.ms(mode), "{mode}");
         }
         assert!(
-            raymarch_frame_ms(
-                &strong(),
-                &ModelCost {
-                    shape_ops: 2000,
-                    ..cost.clone()
-                }
-            ) > 9.0 * raymarch_frame_ms(&strong(), &cost)
+            raymarch_frame_ms(&strong(), &ModelCost { shape_ops: 2000, ..cost.clone() })
+                > 9.0 * raymarch_frame_ms(&strong(), &cost)
         );
     }
 
     #[test]
     fn transfers_are_bytes_over_bandwidth_plus_a_round_trip() {
         let cost = typical();
-        let p = Profile {
-            bandwidth_mbps: 1.0,
-            latency_ms: 100.0,
-            ..strong()
-        };
+        let p = Profile { bandwidth_mbps: 1.0, latency_ms: 100.0, ..strong() };
         let e = Estimates::of(&p, &cost);
         let mesh = e.get(Mode::ServerMesh).unwrap();
         // 2.6 MB at 1 Mbit/s is 20.8 s.
@@ -310,47 +244,19 @@ pub(crate) mod tests {
 
     #[test]
     fn modes_that_cannot_run_have_no_estimate() {
-        let cost = ModelCost {
-            js_bytes: None,
-            ..typical()
-        };
+        let cost = ModelCost { js_bytes: None, ..typical() };
         let e = Estimates::of(&strong(), &cost);
         assert!(e.get(Mode::ClientMesh).is_none() && e.get(Mode::ClientRaymarch).is_some());
-        let no_webgl = Estimates::of(
-            &Profile {
-                webgl: 0,
-                ..strong()
-            },
-            &typical(),
-        );
-        assert_eq!(
-            Mode::ALL.map(|m| no_webgl.get(m).is_some()),
-            [true, false, false, false]
-        );
-        assert_eq!(
-            serde_json::to_value(&no_webgl).unwrap()["client-mesh"],
-            serde_json::Value::Null
-        );
+        let no_webgl = Estimates::of(&Profile { webgl: 0, ..strong() }, &typical());
+        assert_eq!(Mode::ALL.map(|m| no_webgl.get(m).is_some()), [true, false, false, false]);
+        assert_eq!(serde_json::to_value(&no_webgl).unwrap()["client-mesh"], serde_json::Value::Null);
     }
 
     #[test]
     fn a_bigger_screen_costs_more_pictures_and_frames() {
         let cost = typical();
-        let small = Estimates::of(
-            &Profile {
-                screen_width: 640,
-                screen_height: 480,
-                ..strong()
-            },
-            &cost,
-        );
-        let large = Estimates::of(
-            &Profile {
-                pixel_ratio: 2.0,
-                ..strong()
-            },
-            &cost,
-        );
+        let small = Estimates::of(&Profile { screen_width: 640, screen_height: 480, ..strong() }, &cost);
+        let large = Estimates::of(&Profile { pixel_ratio: 2.0, ..strong() }, &cost);
         for mode in [Mode::ServerImages, Mode::ClientRaymarch] {
             assert!(large.ms(mode) > small.ms(mode), "{mode}");
         }

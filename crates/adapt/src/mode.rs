@@ -18,12 +18,7 @@ pub enum Mode {
 }
 
 impl Mode {
-    pub const ALL: [Mode; 4] = [
-        Mode::ServerImages,
-        Mode::ServerMesh,
-        Mode::ClientMesh,
-        Mode::ClientRaymarch,
-    ];
+    pub const ALL: [Mode; 4] = [Mode::ServerImages, Mode::ServerMesh, Mode::ClientMesh, Mode::ClientRaymarch];
 
     /// The name on the wire, `server-images` ...
     pub fn name(self) -> &'static str {

@@ -66,21 +66,12 @@ impl Assessment {
             .filter(|&m| suitable(m))
             .min_by(|a, b| estimates.score(*a).total_cmp(&estimates.score(*b)))
             .unwrap_or(Mode::ServerImages);
-        let chosen = if suitable(classic)
-            && estimates.score(classic) <= TABLE_MARGIN * estimates.score(fastest)
-        {
+        let chosen = if suitable(classic) && estimates.score(classic) <= TABLE_MARGIN * estimates.score(fastest) {
             classic
         } else {
             fastest
         };
-        Assessment {
-            profile: profile.clone(),
-            hardware,
-            estimates,
-            fits,
-            classic,
-            chosen,
-        }
+        Assessment { profile: profile.clone(), hardware, estimates, fits, classic, chosen }
     }
 
     pub fn fit(&self, mode: Mode) -> &Fit {
@@ -92,11 +83,7 @@ impl Assessment {
     }
 
     pub fn decision_for(&self, mode: Mode, reason: String) -> Decision {
-        Decision {
-            mode,
-            reason,
-            estimates: self.estimates.clone(),
-        }
+        Decision { mode, reason, estimates: self.estimates.clone() }
     }
 
     /// Why the chosen mode is the right one for this client, in a sentence; for another
@@ -145,22 +132,11 @@ impl Assessment {
             return "it cannot run here".into();
         };
         let link = mbps(self.profile.bandwidth_mbps);
-        let Estimate {
-            total_ms,
-            bytes,
-            frame_ms,
-            ..
-        } = e;
+        let Estimate { total_ms, bytes, frame_ms, .. } = e;
         let first = duration(total_ms);
         match mode {
-            Mode::ServerImages => format!(
-                "each {} picture crosses the {link} link, the first in {first}",
-                size(bytes)
-            ),
-            Mode::ServerMesh => format!(
-                "the {} mesh crosses the {link} link, the first frame in {first}",
-                size(bytes)
-            ),
+            Mode::ServerImages => format!("each {} picture crosses the {link} link, the first in {first}", size(bytes)),
+            Mode::ServerMesh => format!("the {} mesh crosses the {link} link, the first frame in {first}", size(bytes)),
             Mode::ClientMesh => format!(
                 "its {} module crosses the {link} link and meshes in {}, the first frame in {first}",
                 size(bytes),
@@ -180,13 +156,7 @@ pub fn decide(profile: &Profile, cost: &ModelCost) -> Decision {
     Assessment::new(profile, cost).decision()
 }
 
-fn fit(
-    mode: Mode,
-    profile: &Profile,
-    hw: &Hardware,
-    cost: &ModelCost,
-    estimates: &Estimates,
-) -> Fit {
+fn fit(mode: Mode, profile: &Profile, hw: &Hardware, cost: &ModelCost, estimates: &Estimates) -> Fit {
     if mode == Mode::ServerImages {
         return Fit::Suitable;
     }
@@ -200,8 +170,7 @@ fn fit(
         });
     }
     let mesh_memory = 3.0 * cost.mesh_bytes as f64;
-    if matches!(mode, Mode::ServerMesh | Mode::ClientMesh)
-        && mesh_memory > MESH_MEMORY_SHARE * profile.memory_gb * 1e9
+    if matches!(mode, Mode::ServerMesh | Mode::ClientMesh) && mesh_memory > MESH_MEMORY_SHARE * profile.memory_gb * 1e9
     {
         return Fit::Unsuitable(format!(
             "the {} mesh is too big for {} GB of memory",
@@ -214,10 +183,7 @@ fn fit(
     }
     let frame = estimates.get(mode).map_or(0.0, |e| e.frame_ms);
     if mode == Mode::ClientRaymarch && frame > RAYMARCH_FRAME_BUDGET_MS {
-        return Fit::Unsuitable(format!(
-            "the GPU would take {} a frame to ray-march this model",
-            duration(frame)
-        ));
+        return Fit::Unsuitable(format!("the GPU would take {} a frame to ray-march this model", duration(frame)));
     }
     Fit::Suitable
 }
@@ -233,9 +199,7 @@ fn join(items: &[impl ToString]) -> String {
 
 fn capitalise(text: &str) -> String {
     let mut chars = text.chars();
-    chars
-        .next()
-        .map_or_else(String::new, |c| c.to_uppercase().chain(chars).collect())
+    chars.next().map_or_else(String::new, |c| c.to_uppercase().chain(chars).collect())
 }
 
 /// `14 kB`, `2.6 MB`.
@@ -271,10 +235,7 @@ mod tests {
     use crate::estimate::tests::{strong, typical};
 
     fn weak(p: Profile) -> Profile {
-        Profile {
-            renderer: "ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device (Subzero)))".into(),
-            ..p
-        }
+        Profile { renderer: "ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device (Subzero)))".into(), ..p }
     }
 
     #[test]
@@ -282,30 +243,20 @@ mod tests {
         for draws_3d in [false, true] {
             for is_strong in [false, true] {
                 for good in [false, true] {
-                    let mut p = Profile {
-                        webgl: if draws_3d { 2 } else { 0 },
-                        ..strong()
-                    };
+                    let mut p = Profile { webgl: if draws_3d { 2 } else { 0 }, ..strong() };
                     p.bandwidth_mbps = if good { 20.0 } else { 1.0 };
                     if !is_strong {
                         p = weak(p);
                     }
                     let hw = Hardware::assess(&p);
-                    assert_eq!(
-                        (hw.draws_3d, hw.strong(), hw.good_bandwidth),
-                        (draws_3d, is_strong, good)
-                    );
+                    assert_eq!((hw.draws_3d, hw.strong(), hw.good_bandwidth), (draws_3d, is_strong, good));
                     let expected = match (draws_3d, is_strong, good) {
                         (false, _, _) => Mode::ServerImages,
                         (true, false, _) => Mode::ServerMesh,
                         (true, true, true) => Mode::ClientMesh,
                         (true, true, false) => Mode::ClientRaymarch,
                     };
-                    assert_eq!(
-                        classic(&hw),
-                        expected,
-                        "3D {draws_3d}, strong {is_strong}, good link {good}"
-                    );
+                    assert_eq!(classic(&hw), expected, "3D {draws_3d}, strong {is_strong}, good link {good}");
                 }
             }
         }
@@ -316,165 +267,80 @@ mod tests {
         for webgl in [0, 1] {
             let d = decide(&Profile { webgl, ..strong() }, &typical());
             assert_eq!(d.mode, Mode::ServerImages);
-            let expected = if webgl == 0 {
-                "WebGL is not available, so the server sends pictures"
-            } else {
-                "Only WebGL 1"
-            };
+            let expected =
+                if webgl == 0 { "WebGL is not available, so the server sends pictures" } else { "Only WebGL 1" };
             assert!(d.reason.starts_with(expected), "{}", d.reason);
         }
     }
 
     #[test]
     fn weak_hardware_gets_the_servers_mesh_and_says_why() {
-        let d = decide(
-            &weak(Profile {
-                bandwidth_mbps: 20.0,
-                ..strong()
-            }),
-            &typical(),
-        );
+        let d = decide(&weak(Profile { bandwidth_mbps: 20.0, ..strong() }), &typical());
         assert_eq!(d.mode, Mode::ServerMesh);
         assert!(
-            d.reason.starts_with(
-                "The GPU is a software renderer (swiftshader), so the server makes the mesh"
-            ),
+            d.reason.starts_with("The GPU is a software renderer (swiftshader), so the server makes the mesh"),
             "{}",
             d.reason
         );
         // Pictures win over a slow link when the mesh is big.
-        let slow = decide(
-            &weak(Profile {
-                bandwidth_mbps: 0.5,
-                ..strong()
-            }),
-            &typical(),
-        );
+        let slow = decide(&weak(Profile { bandwidth_mbps: 0.5, ..strong() }), &typical());
         assert_eq!(slow.mode, Mode::ServerImages, "{}", slow.reason);
     }
 
     #[test]
     fn a_strong_client_on_a_slow_link_ray_marches() {
-        let d = decide(
-            &Profile {
-                bandwidth_mbps: 1.0,
-                ..strong()
-            },
-            &typical(),
-        );
+        let d = decide(&Profile { bandwidth_mbps: 1.0, ..strong() }, &typical());
         assert_eq!(d.mode, Mode::ClientRaymarch);
-        assert!(
-            d.reason
-                .contains("only 14 kB cross the 1 Mbit/s link and the GPU draws a frame in"),
-            "{}",
-            d.reason
-        );
+        assert!(d.reason.contains("only 14 kB cross the 1 Mbit/s link and the GPU draws a frame in"), "{}", d.reason);
     }
 
     #[test]
     fn the_estimates_overrule_the_table_when_clearly_faster() {
         // Strong and a good link: the table says client-mesh, but a slow JavaScript engine
         // and a model that cannot become a shader change the ranking.
-        let good = Profile {
-            bandwidth_mbps: 20.0,
-            ..strong()
-        };
+        let good = Profile { bandwidth_mbps: 20.0, ..strong() };
         assert_eq!(classic(&Hardware::assess(&good)), Mode::ClientMesh);
-        let heavy = ModelCost {
-            tape_ops: 20_000,
-            shader_bytes: None,
-            ..typical()
-        };
+        let heavy = ModelCost { tape_ops: 20_000, shader_bytes: None, ..typical() };
         let d = decide(&good, &heavy);
         assert_eq!(d.mode, Mode::ServerMesh, "{}", d.reason);
-        assert!(
-            d.reason.contains("clearly the fastest here"),
-            "{}",
-            d.reason
-        );
+        assert!(d.reason.contains("clearly the fastest here"), "{}", d.reason);
         // A model JavaScript cannot run leaves ray marching even on a good link.
-        let no_js = decide(
-            &good,
-            &ModelCost {
-                js_bytes: None,
-                ..typical()
-            },
-        );
+        let no_js = decide(&good, &ModelCost { js_bytes: None, ..typical() });
         assert_eq!(no_js.mode, Mode::ClientRaymarch, "{}", no_js.reason);
-        assert!(
-            no_js
-                .reason
-                .starts_with("The model cannot be written in JavaScript yet"),
-            "{}",
-            no_js.reason
-        );
+        assert!(no_js.reason.starts_with("The model cannot be written in JavaScript yet"), "{}", no_js.reason);
     }
 
     #[test]
     fn ray_marching_a_model_too_heavy_for_the_gpu_is_unsuitable() {
-        let p = Profile {
-            bandwidth_mbps: 1.0,
-            gpu_frame_ms: 20.0,
-            ..strong()
-        };
-        let a = Assessment::new(
-            &p,
-            &ModelCost {
-                shape_ops: 5000,
-                ..typical()
-            },
-        );
-        assert!(
-            matches!(a.fit(Mode::ClientRaymarch), Fit::Unsuitable(why) if why.contains("a frame"))
-        );
+        let p = Profile { bandwidth_mbps: 1.0, gpu_frame_ms: 20.0, ..strong() };
+        let a = Assessment::new(&p, &ModelCost { shape_ops: 5000, ..typical() });
+        assert!(matches!(a.fit(Mode::ClientRaymarch), Fit::Unsuitable(why) if why.contains("a frame")));
         assert_ne!(a.chosen, Mode::ClientRaymarch);
     }
 
     #[test]
     fn the_chosen_mode_is_never_much_slower_than_the_fastest_suitable() {
         for mbps in [0.5, 1.0, 2.0, 4.0, 8.0, 14.0, 50.0] {
-            for p in [
-                Profile {
-                    bandwidth_mbps: mbps,
-                    ..strong()
-                },
-                weak(Profile {
-                    bandwidth_mbps: mbps,
-                    ..strong()
-                }),
-            ] {
+            for p in [Profile { bandwidth_mbps: mbps, ..strong() }, weak(Profile { bandwidth_mbps: mbps, ..strong() })]
+            {
                 let a = Assessment::new(&p, &typical());
                 let best = Mode::ALL
                     .into_iter()
                     .filter(|&m| *a.fit(m) == Fit::Suitable)
                     .map(|m| a.estimates.score(m))
                     .fold(f64::INFINITY, f64::min);
-                assert!(
-                    a.estimates.score(a.chosen) <= TABLE_MARGIN * best,
-                    "{mbps} Mbit/s: {}",
-                    a.reason(a.chosen)
-                );
+                assert!(a.estimates.score(a.chosen) <= TABLE_MARGIN * best, "{mbps} Mbit/s: {}", a.reason(a.chosen));
             }
         }
     }
 
     #[test]
     fn numbers_read_as_people_write_them() {
-        assert_eq!(
-            (size(14_000.0), size(2_600_000.0)),
-            ("14 kB".to_string(), "2.6 MB".to_string())
-        );
-        assert_eq!(
-            (duration(9.2), duration(2300.0)),
-            ("9 ms".to_string(), "2.3 s".to_string())
-        );
+        assert_eq!((size(14_000.0), size(2_600_000.0)), ("14 kB".to_string(), "2.6 MB".to_string()));
+        assert_eq!((duration(9.2), duration(2300.0)), ("9 ms".to_string(), "2.3 s".to_string()));
         assert_eq!(
             (mbps(1.0), mbps(0.5), mbps(14.2)),
-            (
-                "1 Mbit/s".to_string(),
-                "0.5 Mbit/s".to_string(),
-                "14 Mbit/s".to_string()
-            )
+            ("1 Mbit/s".to_string(), "0.5 Mbit/s".to_string(), "14 Mbit/s".to_string())
         );
         assert_eq!(join(&["a", "b", "c"]), "a, b and c");
     }

@@ -65,14 +65,8 @@ pub const WEAK_MEMORY_GB: f64 = 2.0;
 pub const WEAK_JS_SCORE: f64 = 50.0;
 
 /// Renderer strings of GPUs that run on the CPU.
-const SOFTWARE_RENDERERS: [&str; 6] = [
-    "swiftshader",
-    "llvmpipe",
-    "softpipe",
-    "software",
-    "microsoft basic render",
-    "apple software renderer",
-];
+const SOFTWARE_RENDERERS: [&str; 6] =
+    ["swiftshader", "llvmpipe", "softpipe", "software", "microsoft basic render", "apple software renderer"];
 
 impl Default for Profile {
     fn default() -> Profile {
@@ -91,9 +85,7 @@ impl Profile {
     /// The software renderer the renderer string names, if it names one.
     pub fn software_renderer(&self) -> Option<&'static str> {
         let renderer = self.renderer.to_lowercase();
-        SOFTWARE_RENDERERS
-            .into_iter()
-            .find(|name| renderer.contains(name))
+        SOFTWARE_RENDERERS.into_iter().find(|name| renderer.contains(name))
     }
 }
 
@@ -151,11 +143,7 @@ impl Hardware {
         if p.js_score < WEAK_JS_SCORE {
             weaknesses.push(Weakness::SlowJavaScript(p.js_score));
         }
-        Hardware {
-            draws_3d: p.webgl >= 2,
-            weaknesses,
-            good_bandwidth: p.bandwidth_mbps >= GOOD_BANDWIDTH_MBPS,
-        }
+        Hardware { draws_3d: p.webgl >= 2, weaknesses, good_bandwidth: p.bandwidth_mbps >= GOOD_BANDWIDTH_MBPS }
     }
 
     pub fn strong(&self) -> bool {
@@ -197,9 +185,7 @@ impl TryFrom<RawProfile> for Profile {
         }
         let screen = |name: &str, value: Option<u32>, default: u32| match value.unwrap_or(default) {
             v @ 1..=MAX_SCREEN => Ok(v),
-            v => Err(format!(
-                "`{name}` must be 1 to {MAX_SCREEN} CSS pixels, not {v}"
-            )),
+            v => Err(format!("`{name}` must be 1 to {MAX_SCREEN} CSS pixels, not {v}")),
         };
         let cores = raw.cores.unwrap_or(2);
         if cores == 0 {
@@ -241,9 +227,7 @@ fn positive(name: &str, value: Option<f64>, default: f64) -> Result<f64, String>
 fn at_least_zero(name: &str, value: Option<f64>, default: f64) -> Result<f64, String> {
     match value.unwrap_or(default) {
         v if v.is_finite() && v >= 0.0 => Ok(v),
-        v => Err(format!(
-            "`{name}` must be zero or a positive number, not {v}"
-        )),
+        v => Err(format!("`{name}` must be zero or a positive number, not {v}")),
     }
 }
 
@@ -259,10 +243,7 @@ mod tests {
     fn missing_and_null_fields_take_the_weak_defaults() {
         let p = parse(r#"{"webgl": null, "device": null}"#).unwrap();
         assert_eq!(p, Profile::default());
-        assert_eq!(
-            (p.webgl, p.cores, p.bandwidth_mbps, p.device),
-            (0, 2, 1.0, Device::Desktop)
-        );
+        assert_eq!((p.webgl, p.cores, p.bandwidth_mbps, p.device), (0, 2, 1.0, Device::Desktop));
         let hw = Hardware::assess(&p);
         assert!(!hw.draws_3d && !hw.strong() && !hw.good_bandwidth);
     }
@@ -276,10 +257,7 @@ mod tests {
                 "os": "Linux", "browser": "Chromium 140", "extra": [1, 2]}"#,
         )
         .unwrap();
-        assert_eq!(
-            (p.webgl, p.device, p.cores, p.pixel_ratio),
-            (2, Device::Tablet, 8, 2.0)
-        );
+        assert_eq!((p.webgl, p.device, p.cores, p.pixel_ratio), (2, Device::Tablet, 8, 2.0));
         assert_eq!(p.viewer_pixels(), 1920.0 * 1080.0 * 4.0 * 0.5);
         let again: Profile = serde_json::from_value(serde_json::to_value(&p).unwrap()).unwrap();
         assert_eq!(again, p);
@@ -305,48 +283,22 @@ mod tests {
 
     #[test]
     fn software_renderers_and_slow_parts_are_weak() {
-        let strong = Profile {
-            webgl: 2,
-            cores: 8,
-            memory_gb: 8.0,
-            gpu_frame_ms: 2.0,
-            js_score: 300.0,
-            ..Profile::default()
-        };
+        let strong =
+            Profile { webgl: 2, cores: 8, memory_gb: 8.0, gpu_frame_ms: 2.0, js_score: 300.0, ..Profile::default() };
         assert!(Hardware::assess(&strong).strong());
         let swiftshader = Profile {
-            renderer: "ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device (Subzero) (0x0000C0DE)), SwiftShader driver)".into(),
+            renderer: "ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device (Subzero) (0x0000C0DE)), SwiftShader driver)"
+                .into(),
             ..strong.clone()
         };
-        assert_eq!(
-            Hardware::assess(&swiftshader).weaknesses,
-            [Weakness::SoftwareRenderer("swiftshader")]
-        );
-        let llvmpipe = Profile {
-            renderer: "llvmpipe (LLVM 15.0.6, 256 bits)".into(),
-            ..strong.clone()
-        };
-        assert_eq!(
-            Hardware::assess(&llvmpipe).weaknesses,
-            [Weakness::SoftwareRenderer("llvmpipe")]
-        );
+        assert_eq!(Hardware::assess(&swiftshader).weaknesses, [Weakness::SoftwareRenderer("swiftshader")]);
+        let llvmpipe = Profile { renderer: "llvmpipe (LLVM 15.0.6, 256 bits)".into(), ..strong.clone() };
+        assert_eq!(Hardware::assess(&llvmpipe).weaknesses, [Weakness::SoftwareRenderer("llvmpipe")]);
         for weak in [
-            Profile {
-                gpu_frame_ms: 60.0,
-                ..strong.clone()
-            },
-            Profile {
-                cores: 2,
-                ..strong.clone()
-            },
-            Profile {
-                memory_gb: 1.0,
-                ..strong.clone()
-            },
-            Profile {
-                js_score: 10.0,
-                ..strong.clone()
-            },
+            Profile { gpu_frame_ms: 60.0, ..strong.clone() },
+            Profile { cores: 2, ..strong.clone() },
+            Profile { memory_gb: 1.0, ..strong.clone() },
+            Profile { js_score: 10.0, ..strong.clone() },
         ] {
             assert_eq!(Hardware::assess(&weak).weaknesses.len(), 1, "{weak:?}");
         }

@@ -4,6 +4,7 @@
 //! listener of their own and tighter [`Limits`].
 
 pub mod analysis;
+pub mod cost;
 pub mod embedded;
 pub mod error;
 pub mod extract;
@@ -41,6 +42,9 @@ pub fn app(state: SharedState) -> Router {
         .merge(routes::compile::router())
         .merge(routes::mesh::router())
         .merge(routes::slice::router())
+        .merge(routes::adapt::router())
+        .merge(routes::probe::router())
+        .merge(routes::session::router())
         .merge(routes::static_files::router())
         .method_not_allowed_fallback(|| async {
             ApiError::new(StatusCode::METHOD_NOT_ALLOWED, "this route does not take that method")

@@ -1,9 +1,12 @@
 //! The routes, one module per feature, each with its own `router()`.
 
+pub mod adapt;
 pub mod compile;
 pub mod examples;
 pub mod health;
 pub mod mesh;
 pub mod models;
+pub mod probe;
+pub mod session;
 pub mod slice;
 pub mod static_files;

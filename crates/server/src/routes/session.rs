@@ -1,0 +1,164 @@
+//! `/api/session`: the adaptive engine over a WebSocket (web/js/adaptive.js). The client
+//! sends its profile whenever it measures, the model it shows, the user's override and
+//! pings; the server answers every ping at once and, whenever it has both a profile and a
+//! model, a decision from one `adapt::Decider` per connection, so hysteresis holds across
+//! the session. A model's cost is measured on the evaluation pool while pings go on being
+//! answered; a newer model cancels the measurement of the older one.
+
+use adapt::{Decider, Mode, ModelCost, Profile};
+use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::State;
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use axum::Router;
+use serde::Deserialize;
+use serde_json::{json, Value};
+use tokio::task::JoinHandle;
+
+use super::adapt::{model_cost, profile, ModelChoice};
+use crate::error::ApiError;
+use crate::state::SharedState;
+
+pub fn router() -> Router<SharedState> {
+    Router::new().route("/api/session", get(upgrade))
+}
+
+async fn upgrade(
+    State(state): State<SharedState>,
+    ws: Result<WebSocketUpgrade, axum::extract::ws::rejection::WebSocketUpgradeRejection>,
+) -> Response {
+    match ws {
+        Ok(ws) => {
+            let limit = state.limits.body_bytes;
+            ws.max_message_size(limit).on_upgrade(move |socket| session(socket, state)).into_response()
+        }
+        Err(e) => ApiError::bad_request(format!("/api/session is a WebSocket: {}", e.body_text())).into_response(),
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase")]
+enum ClientMessage {
+    Profile {
+        profile: Value,
+    },
+    Model {
+        #[serde(flatten)]
+        model: ModelChoice,
+    },
+    Override {
+        #[serde(default)]
+        mode: Option<String>,
+    },
+    Ping {
+        #[serde(default)]
+        t: Value,
+    },
+}
+
+#[derive(Default)]
+struct Session {
+    decider: Decider,
+    profile: Option<Profile>,
+    cost: Option<ModelCost>,
+}
+
+impl Session {
+    /// The decision for what is known, once there is a profile and a model.
+    fn decision(&mut self) -> Option<Value> {
+        let (profile, cost) = (self.profile.as_ref()?, self.cost.as_ref()?);
+        let update = self.decider.update(profile, cost);
+        let d = update.decision;
+        Some(json!({
+            "type": "decision", "mode": d.mode, "reason": d.reason, "estimates": d.estimates,
+            "switched": update.switched,
+        }))
+    }
+
+    /// Handles one text message: what to answer with, and a model to measure.
+    fn receive(&mut self, text: &str) -> (Option<Value>, Option<ModelChoice>) {
+        let message = match serde_json::from_str::<ClientMessage>(text) {
+            Ok(message) => message,
+            Err(e) => return (Some(error(&format!("the message is not understood: {e}"), 400)), None),
+        };
+        match message {
+            ClientMessage::Ping { t } => (Some(json!({ "type": "pong", "t": t })), None),
+            ClientMessage::Profile { profile: value } => match profile(&value) {
+                Ok(p) => {
+                    self.profile = Some(p);
+                    (self.decision(), None)
+                }
+                Err(e) => (Some(error(&e.message, 400)), None),
+            },
+            ClientMessage::Model { model } => (None, Some(model)),
+            ClientMessage::Override { mode } => {
+                let pinned = match mode.as_deref().map(|name| Mode::parse(name).ok_or(name)).transpose() {
+                    Ok(pinned) => pinned,
+                    Err(name) => {
+                        let names: Vec<&str> = Mode::ALL.iter().map(|m| m.name()).collect();
+                        let message = format!("there is no mode `{name}`; the modes are {}", names.join(", "));
+                        return (Some(error(&message, 400)), None);
+                    }
+                };
+                self.decider.set_override(pinned);
+                (self.decision(), None)
+            }
+        }
+    }
+}
+
+fn error(message: &str, status: u16) -> Value {
+    json!({ "type": "error", "error": message, "status": status })
+}
+
+fn api_error(e: ApiError) -> Value {
+    let mut value = error(&e.message, e.status.as_u16());
+    if let Some(diagnostics) = e.diagnostics {
+        value["diagnostics"] = diagnostics;
+    }
+    value
+}
+
+async fn session(mut socket: WebSocket, state: SharedState) {
+    let mut session = Session::default();
+    let mut measuring: Option<JoinHandle<Result<ModelCost, ApiError>>> = None;
+    loop {
+        let answer = tokio::select! {
+            message = socket.recv() => match message {
+                Some(Ok(Message::Text(text))) => {
+                    let (answer, model) = session.receive(text.as_str());
+                    if let Some(model) = model {
+                        if let Some(old) = measuring.take() {
+                            old.abort();
+                        }
+                        let state = state.clone();
+                        measuring = Some(tokio::spawn(async move { model_cost(&state, model).await }));
+                    }
+                    answer
+                }
+                Some(Ok(Message::Binary(_))) => Some(error("the session takes JSON text messages", 400)),
+                Some(Ok(Message::Ping(_) | Message::Pong(_))) => None,
+                Some(Ok(Message::Close(_)) | Err(_)) | None => break,
+            },
+            measured = async { measuring.as_mut().expect("guarded by the branch condition").await }, if measuring.is_some() => {
+                measuring = None;
+                match measured {
+                    Ok(Ok(cost)) => {
+                        session.cost = Some(cost);
+                        session.decision()
+                    }
+                    Ok(Err(e)) => Some(api_error(e)),
+                    Err(join) => Some(api_error(ApiError::internal(join))),
+                }
+            }
+        };
+        if let Some(answer) = answer {
+            if socket.send(Message::Text(answer.to_string().into())).await.is_err() {
+                break;
+            }
+        }
+    }
+    if let Some(task) = measuring {
+        task.abort();
+    }
+}
