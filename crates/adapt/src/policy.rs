@@ -114,6 +114,13 @@ impl Assessment {
             return format!("{why}, so {}: {how}.", mode.describe());
         }
         match self.fit(self.classic) {
+            Fit::Suitable if !hw.strong() => format!(
+                "{}, so the work stays on the server, and {}, clearly the fastest here: {how} ({} for {}).",
+                capitalise(&join(&hw.weaknesses)),
+                mode.describe(),
+                duration(self.estimates.ms(self.classic)),
+                self.classic
+            ),
             Fit::Suitable => format!(
                 "{}, clearly the fastest here: {how} ({} for {}).",
                 capitalise(mode.describe()),
@@ -282,9 +289,15 @@ mod tests {
             "{}",
             d.reason
         );
-        // Pictures win over a slow link when the mesh is big.
+        // Pictures win over a slow link when the mesh is big, and the reason still says why
+        // the browser does not do the work.
         let slow = decide(&weak(Profile { bandwidth_mbps: 0.5, ..strong() }), &typical());
         assert_eq!(slow.mode, Mode::ServerImages, "{}", slow.reason);
+        assert!(
+            slow.reason.starts_with("The GPU is a software renderer (swiftshader), so the work stays on the server, and the server sends pictures, clearly the fastest here: each 115 kB picture crosses the 0.5 Mbit/s link"),
+            "{}",
+            slow.reason
+        );
     }
 
     #[test]
