@@ -17,6 +17,17 @@ pub enum Device {
     Desktop,
 }
 
+impl Device {
+    /// A common screen of the class, in CSS pixels, for a profile that does not say.
+    pub fn typical_screen(self) -> (u32, u32) {
+        match self {
+            Device::Mobile => (390, 844),
+            Device::Tablet => (820, 1180),
+            Device::Desktop => (1280, 720),
+        }
+    }
+}
+
 /// A client's measurements, validated, with defaults filled in.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawProfile")]
@@ -33,13 +44,13 @@ pub struct Profile {
     pub cores: u32,
     /// Device memory in GB (browsers round it, at most 8); default 1.
     pub memory_gb: f64,
-    /// Default desktop: it only chooses the default screen, and claims no strength.
+    /// Default desktop. It chooses the default screen and claims no strength.
     pub device: Device,
     /// The probe's GPU benchmark frame in ms ([`GPU_BENCH_OPS`] shader operations); default 100.
     pub gpu_frame_ms: f64,
     /// The probe's JavaScript benchmark in millions of model operations a second; default 20.
     pub js_score: f64,
-    /// The screen in CSS pixels; default 1280 x 720.
+    /// The screen in CSS pixels; default the device's [`Device::typical_screen`].
     pub screen_width: u32,
     pub screen_height: u32,
     /// Device pixels per CSS pixel; default 1.
@@ -187,6 +198,8 @@ impl TryFrom<RawProfile> for Profile {
             v @ 1..=MAX_SCREEN => Ok(v),
             v => Err(format!("`{name}` must be 1 to {MAX_SCREEN} CSS pixels, not {v}")),
         };
+        let device = raw.device.unwrap_or(Device::Desktop);
+        let (width, height) = device.typical_screen();
         let cores = raw.cores.unwrap_or(2);
         if cores == 0 {
             return Err("`cores` must be at least 1".into());
@@ -198,11 +211,11 @@ impl TryFrom<RawProfile> for Profile {
             latency_ms: at_least_zero("latency_ms", raw.latency_ms, 150.0)?,
             cores,
             memory_gb: positive("memory_gb", raw.memory_gb, 1.0)?,
-            device: raw.device.unwrap_or(Device::Desktop),
+            device,
             gpu_frame_ms: positive("gpu_frame_ms", raw.gpu_frame_ms, 100.0)?,
             js_score: positive("js_score", raw.js_score, 20.0)?,
-            screen_width: screen("screen_width", raw.screen_width, 1280)?,
-            screen_height: screen("screen_height", raw.screen_height, 720)?,
+            screen_width: screen("screen_width", raw.screen_width, width)?,
+            screen_height: screen("screen_height", raw.screen_height, height)?,
             pixel_ratio: match positive("pixel_ratio", raw.pixel_ratio, 1.0)? {
                 r if r <= 8.0 => r,
                 r => return Err(format!("`pixel_ratio` must be at most 8, not {r}")),
@@ -244,6 +257,9 @@ mod tests {
         let p = parse(r#"{"webgl": null, "device": null}"#).unwrap();
         assert_eq!(p, Profile::default());
         assert_eq!((p.webgl, p.cores, p.bandwidth_mbps, p.device), (0, 2, 1.0, Device::Desktop));
+        assert_eq!((p.screen_width, p.screen_height), (1280, 720));
+        let phone = parse(r#"{"device": "mobile", "screen_height": 800}"#).unwrap();
+        assert_eq!((phone.screen_width, phone.screen_height), (390, 800));
         let hw = Hardware::assess(&p);
         assert!(!hw.draws_3d && !hw.strong() && !hw.good_bandwidth);
     }
