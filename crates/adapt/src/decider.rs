@@ -36,10 +36,6 @@ impl Decider {
         Decider::default()
     }
 
-    pub fn current(&self) -> Option<Mode> {
-        self.current
-    }
-
     /// Pins `mode` (the user chose it), or with `None` goes back to deciding, at once.
     pub fn set_override(&mut self, mode: Option<Mode>) {
         self.fresh = self.pinned.is_some() && mode.is_none();

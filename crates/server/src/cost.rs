@@ -7,7 +7,7 @@
 use std::time::Instant;
 
 use adapt::ModelCost;
-use codegen::{glsl, js, Options};
+use codegen::{glsl, js, lipschitz, Options};
 use frep::batch::BatchEval;
 
 use crate::analysis::{ModelRequest, Prepared};
@@ -38,8 +38,7 @@ pub fn measure(req: &ModelRequest, deadline: &Deadline, limits: &Limits) -> Resu
     let js_bytes = js::generate(model, &options).ok().map(|text| text.len() as u64);
     deadline.check()?;
     let (specs, _) = hyperfun::params::parse(&req.source);
-    let scene = glsl::Scene { bbox: DEFAULT_BOUNDS, params: specs };
-    let shader_bytes = glsl::generate(model, &options, &scene).ok().map(|text| text.len() as u64);
+    let shader_bytes = shader_bytes(model, &options, glsl::Scene { bbox: DEFAULT_BOUNDS, params: specs });
     deadline.check()?;
 
     let [lo, hi] = [
@@ -67,6 +66,26 @@ pub fn measure(req: &ModelRequest, deadline: &Deadline, limits: &Limits) -> Resu
         server_mesh_ms: coarse_ms * area,
         server_render_ms_per_mpx: point_ms * RENDER_EVALUATIONS_PER_PIXEL * 1e6 / cores,
     })
+}
+
+/// A step bound as long as the bundled examples' typical ones once printed.
+const TYPICAL_BOUND: f64 = 12.345678;
+
+/// The size of the model's shader. Its table of step bounds is written with a typical bound in
+/// every cell: the real ones sample the model's gradient at 36,000 points per parameter setting,
+/// which for a heavy model takes longer than a cost measurement may, and without a way to stop
+/// it; the size differs by the bounds' digits only, within 4 % on the bundled examples.
+fn shader_bytes(model: &frep::compile::Model, options: &Options, scene: glsl::Scene) -> Option<u64> {
+    let cells = lipschitz::CELLS.pow(3);
+    let typical = lipschitz::Estimate {
+        cells: vec![TYPICAL_BOUND; cells],
+        bound: TYPICAL_BOUND,
+        largest_gradient: 0.0,
+        largest_difference: 0.0,
+        settings: 1,
+        samples: 0,
+    };
+    glsl::shader(model, options, &scene, &typical).ok().map(|text| text.len() as u64)
 }
 
 /// Milliseconds per evaluation of f on one core, timed over points spread through the box.

@@ -10,10 +10,11 @@ use serde_json::{json, Value};
 use tungstenite::stream::MaybeTlsStream;
 use tungstenite::{Message, WebSocket};
 
-/// A client with a fast GPU and JavaScript engine, on a link of `mbps`.
+/// A client with a fast GPU and a JavaScript engine fast enough to count as strong (but slow
+/// enough that meshing even the ball takes it longer than ray marching), on a link of `mbps`.
 fn strong(mbps: f64) -> Value {
     json!({ "webgl": 2, "renderer": "ANGLE (NVIDIA GeForce RTX 3060)", "bandwidth_mbps": mbps, "latency_ms": 20,
-            "cores": 8, "memory_gb": 8, "device": "desktop", "gpu_frame_ms": 0.5, "js_score": 400 })
+            "cores": 8, "memory_gb": 8, "device": "desktop", "gpu_frame_ms": 0.5, "js_score": 100 })
 }
 
 fn adapt(server: &Server, body: Value) -> Value {
@@ -82,8 +83,10 @@ fn the_cost_matches_the_real_mesh_and_code() {
     assert_eq!(cost["js_bytes"], codegen::js::generate(&model, &options).unwrap().len());
     assert_eq!(cost["tape_ops"], model.tape().len());
     assert_eq!(cost["attributes"], 3);
-    let shader = cost["shader_bytes"].as_u64().unwrap();
-    assert!((2_000..100_000).contains(&shader), "{shader}");
+    let scene = codegen::glsl::Scene { bbox: [-10.0, -10.0, -10.0, 10.0, 10.0, 10.0], params: Vec::new() };
+    let shader = codegen::glsl::generate(&model, &options, &scene).unwrap().len() as f64;
+    let ratio = cost["shader_bytes"].as_f64().unwrap() / shader;
+    assert!((0.9..1.1).contains(&ratio), "estimated {} shader bytes, generated {shader}", cost["shader_bytes"]);
     assert!(cost["server_mesh_ms"].as_f64().unwrap() > 0.0 && cost["server_render_ms_per_mpx"].as_f64().unwrap() > 0.0);
 }
 
@@ -265,4 +268,19 @@ fn the_session_route_without_a_websocket_is_a_json_400() {
     let reply = start().get("/api/session");
     assert_eq!(reply.status, 400);
     assert!(reply.error().contains("WebSocket"));
+}
+
+#[test]
+fn a_model_too_slow_to_measure_stops_at_the_time_limit() {
+    let server = common::start_with(server::Limits { time: Duration::from_secs(1), ..server::Limits::default() });
+    let started = std::time::Instant::now();
+    let reply = server.post("/api/adapt", &json!({ "profile": {}, "source": common::heavy_model() }));
+    assert_eq!(reply.status, 504, "{}", String::from_utf8_lossy(&reply.body));
+    assert!(started.elapsed() < Duration::from_secs(10), "{:?}", started.elapsed());
+    // The measurement let go of its worker: the next request is answered.
+    assert_eq!(server.post("/api/adapt", &json!({ "profile": {}, "source": BALL })).status, 200);
+    let mut socket = connect(&server);
+    send(&mut socket, json!({ "type": "model", "source": common::heavy_model() }));
+    let answer = receive(&mut socket);
+    assert_eq!((answer["type"].as_str(), answer["status"].as_u64()), (Some("error"), Some(504)), "{answer}");
 }
