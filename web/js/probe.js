@@ -12,7 +12,9 @@ const GPU_BENCH_BUDGET_MS = 150;
 /** Operations of one point of the JavaScript benchmark, counted as the model's tape counts. */
 const JS_OPS_PER_POINT = 21;
 const JS_POINTS = 4096;
-const JS_BENCH_MS = 60;
+const JS_WARM_UP_MS = 40;
+const JS_SLICES = 4;
+const JS_SLICE_MS = 15;
 /** A download is grown until one takes this long, to be long enough to time. */
 const TRANSFER_TARGET_MS = 400;
 const FIRST_TRANSFER_BYTES = 64 << 10;
@@ -176,14 +178,19 @@ export function jsBenchmark() {
       out[i] = v * v - u;
     }
   };
-  kernel(); // let the engine compile it
-  let rounds = 0;
-  const started = now();
-  while (now() - started < JS_BENCH_MS) {
-    kernel();
-    rounds += 1;
-  }
-  return (rounds * JS_POINTS * JS_OPS_PER_POINT) / ((now() - started) * 1000);
+  // Run until the engine has compiled it at its top tier, then take the best of a few
+  // slices: another tab or a garbage collection only ever slows one down.
+  const run = (ms) => {
+    let rounds = 0;
+    const started = now();
+    while (now() - started < ms) {
+      kernel();
+      rounds += 1;
+    }
+    return (rounds * JS_POINTS * JS_OPS_PER_POINT) / ((now() - started) * 1000);
+  };
+  run(JS_WARM_UP_MS);
+  return Math.max(...Array.from({ length: JS_SLICES }, () => run(JS_SLICE_MS)));
 }
 
 /** mobile, tablet or desktop, from UA data, touch and the screen's shorter side. */

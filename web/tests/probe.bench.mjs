@@ -1,7 +1,8 @@
 // Benchmark of the adaptive engine's inputs (docs/BENCHMARKS.md, "Adaptive delivery"):
-// 1. the client probe's bandwidth and latency under CDP-emulated networks, against the
+// 1. the client probe's GPU and JavaScript benchmarks in this Chromium (SwiftShader);
+// 2. the client probe's bandwidth and latency under CDP-emulated networks, against the
 //    throttle (the anchor), and how long one probe takes;
-// 2. the server's model costs (POST /api/adapt) against what they estimate, measured in the
+// 3. the server's model costs (POST /api/adapt) against what they estimate, measured in the
 //    same run: the triangles and time of the real /api/mesh at the resolution shown.
 // `WRMR_BIN=target/release/wrmr node web/tests/probe.bench.mjs [ROUNDS]` prints Markdown tables.
 import fs from 'node:fs';
@@ -42,6 +43,25 @@ async function probeTable(browser, url) {
   }
 }
 
+/** The probe's hardware benchmarks, each in a fresh page (they run once per page). */
+async function hardwareTable(browser, url) {
+  console.log(`| round | gpu_frame_ms | js_score Mop/s | whole probe s |`);
+  console.log('|---|---|---|---|');
+  for (let i = 1; i <= ROUNDS; i++) {
+    const context = await browser.newContext();
+    const page = await context.newPage();
+    await page.goto(`${url}/api/health`);
+    const r = await page.evaluate(async () => {
+      const probe = await import('/js/probe.js');
+      const started = performance.now();
+      const profile = await probe.measure();
+      return { ...profile, seconds: (performance.now() - started) / 1000 };
+    });
+    console.log(`| ${i} | ${r.gpu_frame_ms.toFixed(1)} | ${r.js_score.toFixed(0)} | ${r.seconds.toFixed(2)} |`);
+    await context.close();
+  }
+}
+
 async function post(url, route, body) {
   const started = performance.now();
   const response = await fetch(`${url}${route}`, { method: 'POST', body: JSON.stringify(body) });
@@ -77,6 +97,8 @@ const server = await startServer({ port: await freePort(), data: work });
 const browser = await launchBrowser();
 try {
   console.log(`wrmr probe benchmark: ${os.cpus().length} cores, ${process.env.WRMR_BIN ?? 'cargo run'}, repo ${repoRoot}\n`);
+  await hardwareTable(browser, server.url);
+  console.log('');
   await probeTable(browser, server.url);
   console.log('');
   await costTable(server.url);
