@@ -58,6 +58,7 @@ export function connectAdaptive({ onDecision = () => {}, onError = () => {}, onP
   }
 
   function connect() {
+    if (closed) return; // a reconnection planned before close()
     socket = new WebSocket(url);
     socket.addEventListener('open', () => {
       attempts = 0;
