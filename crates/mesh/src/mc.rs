@@ -42,9 +42,11 @@
 
 use std::fmt;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 
 use rayon::prelude::*;
 
+use crate::dc;
 use crate::field::{Field, Region};
 use crate::mc_tables::{tables, triangulate, EDGE_CORNERS, FACE_CORNERS};
 use crate::Mesh;
@@ -62,20 +64,61 @@ pub const REFINE_STEPS: usize = 5;
 /// f32 coordinates to tell them apart.
 pub const MAX_EDGE_MARGIN: f64 = 1.0 / 64.0;
 
-/// What to mesh: the box, the resolution (cells along its longest side), the iso-value, and
-/// a triangle budget (capped at [`MAX_TRIANGLES`]).
-#[derive(Clone, Debug, PartialEq)]
+/// What to mesh: the box, the resolution (cells along its longest side), the iso-value, a
+/// triangle budget (capped at [`MAX_TRIANGLES`]), the method, and where to report progress.
+#[derive(Clone, Debug)]
 pub struct McOptions {
     pub lo: [f64; 3],
     pub hi: [f64; 3],
     pub resolution: usize,
     pub iso: f32,
     pub max_triangles: usize,
+    pub method: Method,
+    pub progress: Option<Arc<Progress>>,
 }
 
 impl McOptions {
     pub fn new(lo: [f64; 3], hi: [f64; 3], resolution: usize) -> Self {
-        McOptions { lo, hi, resolution, iso: 0.0, max_triangles: MAX_TRIANGLES }
+        McOptions { lo, hi, resolution, iso: 0.0, max_triangles: MAX_TRIANGLES, method: Method::Mc, progress: None }
+    }
+}
+
+/// How the surface is built from the grid.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Method {
+    /// Marching cubes: vertices on the grid's edges (this module).
+    #[default]
+    Mc,
+    /// Dual contouring: vertices inside the cells, keeping sharp edges ([`crate::dc`]).
+    Dc,
+}
+
+/// How far a meshing run has got, for a progress display: [`Progress::done`] of
+/// [`Progress::total`] units, one per z slab of cells (its samples, vertices and cells) and
+/// one for joining the slabs into the mesh. The total is 0 until the blocks are classified,
+/// which comes first; `done` only grows, and reaches `total` when the mesh is made.
+#[derive(Debug, Default)]
+pub struct Progress {
+    done: AtomicUsize,
+    total: AtomicUsize,
+}
+
+impl Progress {
+    pub fn done(&self) -> usize {
+        self.done.load(Ordering::Relaxed)
+    }
+
+    pub fn total(&self) -> usize {
+        self.total.load(Ordering::Relaxed)
+    }
+
+    fn start(&self, total: usize) {
+        self.done.store(0, Ordering::Relaxed);
+        self.total.store(total, Ordering::Relaxed);
+    }
+
+    fn advance(&self) {
+        self.done.fetch_add(1, Ordering::Relaxed);
     }
 }
 
@@ -121,10 +164,16 @@ impl fmt::Display for McError {
 
 impl std::error::Error for McError {}
 
-/// Meshes `field >= opts.iso` over the box at the given resolution. `cancel` is polled between
-/// slabs and once all are done, so a cancellation raised before then always gives
-/// [`McError::Cancelled`]. Runs on the current rayon pool.
+/// Meshes `field >= opts.iso` over the box at the given resolution by marching cubes,
+/// whatever `opts.method` says.
 pub fn marching_cubes<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &AtomicBool) -> Result<Mesh, McError> {
+    polygonise(field, &McOptions { method: Method::Mc, ..opts.clone() }, cancel)
+}
+
+/// Meshes `field >= opts.iso` over the box at the given resolution by `opts.method`. `cancel`
+/// is polled between slabs and once all are done, so a cancellation raised before then always
+/// gives [`McError::Cancelled`]. Runs on the current rayon pool.
+pub fn polygonise<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &AtomicBool) -> Result<Mesh, McError> {
     let grid = Grid::new(field, opts)?;
     let limit = opts.max_triangles.min(MAX_TRIANGLES);
     let slabs = grid.points[2] - 1;
@@ -144,7 +193,9 @@ pub fn marching_cubes<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &A
         .collect();
     check(cancel)?;
     let triangles = AtomicUsize::new(0);
-    let ctx = Ctx { field, grid: &grid, cancel, triangles: &triangles, limit };
+    let progress = opts.progress.as_deref();
+    let dual = opts.method == Method::Dc;
+    let ctx = Ctx { field, grid: &grid, cancel, triangles: &triangles, limit, progress, dual };
     let parts: Vec<Chunk> = (0..chunks)
         .into_par_iter()
         .map(|c| ctx.chunk(start(c), start(c + 1), &planes[c], &planes[c + 1]))
@@ -152,7 +203,19 @@ pub fn marching_cubes<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &A
     drop(planes);
     // A field may stop evaluating once cancelled (reading NaN); the last slabs must not pass.
     check(cancel)?;
-    Ok(ctx.assemble(&parts))
+    let mesh = ctx.assemble(&parts);
+    let mesh = if dual {
+        let loops = assemble_loops(&parts);
+        drop(parts);
+        let cells = dc::Cells { coords: &grid.coords, margin: grid.margin, cell: grid.cell, iso: grid.iso };
+        dc::contour(field, &mesh, &loops, &cells, limit)?
+    } else {
+        mesh
+    };
+    if let Some(p) = progress {
+        p.advance();
+    }
+    Ok(mesh)
 }
 
 fn check(cancel: &AtomicBool) -> Result<(), McError> {
@@ -186,6 +249,7 @@ struct Grid {
 }
 
 impl Grid {
+    /// Checks the options and classifies the blocks; starts `opts.progress` once they are.
     fn new<F: Field + ?Sized>(field: &F, opts: &McOptions) -> Result<Grid, McError> {
         let res = opts.resolution;
         if res == 0 || res > MAX_RESOLUTION {
@@ -229,6 +293,9 @@ impl Grid {
             words: points[0].div_ceil(64),
         };
         grid.classify_blocks(field);
+        if let Some(p) = &opts.progress {
+            p.start(points[2] - 1 + 1);
+        }
         Ok(grid)
     }
 
@@ -537,7 +604,7 @@ impl Bracket {
     }
 }
 
-fn normalize(v: [f64; 3]) -> Option<[f32; 3]> {
+pub(crate) fn normalize(v: [f64; 3]) -> Option<[f32; 3]> {
     let len = v.iter().map(|c| c * c).sum::<f64>().sqrt();
     (len > 0.0 && len.is_finite()).then(|| v.map(|c| (c / len) as f32))
 }
@@ -589,6 +656,8 @@ struct Chunk {
     /// The vertex ids of loops that need a centre vertex, and their lengths.
     stuck: Vec<u32>,
     stuck_lens: Vec<usize>,
+    /// For dual contouring, the cells' loops instead of triangles.
+    loops: dc::CellLoops,
 }
 
 impl Chunk {
@@ -607,6 +676,9 @@ struct Ctx<'a, F: ?Sized> {
     cancel: &'a AtomicBool,
     triangles: &'a AtomicUsize,
     limit: usize,
+    progress: Option<&'a Progress>,
+    /// Record the cells' loops for dual contouring rather than triangulate them.
+    dual: bool,
 }
 
 impl<F: Field + ?Sized> Ctx<'_, F> {
@@ -643,11 +715,14 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
                 self.plane_edges(&hi, z + 1, &mut hi_idx, NEXT_CHUNK, &mut jobs);
                 self.place(&jobs, &mut out.next, &mut scratch);
             }
-            let before = out.triangles.len();
-            self.cells([&lo, &hi], [&lo_idx, &hi_idx], &z_idx, &mut out);
-            let added = out.triangles.len() - before;
+            let before = out.triangles.len() + out.loops.triangles();
+            self.cells([&lo, &hi], [&lo_idx, &hi_idx], &z_idx, z, &mut out);
+            let added = out.triangles.len() + out.loops.triangles() - before;
             if self.triangles.fetch_add(added, Ordering::Relaxed) + added > self.limit {
                 return Err(McError::TooManyTriangles { limit: self.limit });
+            }
+            if let Some(p) = self.progress {
+                p.advance();
             }
             std::mem::swap(&mut lo, &mut hi);
             std::mem::swap(&mut lo_idx, &mut hi_idx);
@@ -816,9 +891,10 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         out.colors.extend(s.vectors.iter().map(|c| c.map(|v| if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) })));
     }
 
-    /// Meshes the crossing cells of the slab between `planes`: decides their ambiguous faces,
-    /// and triangulates their loops, or fans the loops that need a centre vertex around it.
-    fn cells(&self, planes: [&Plane; 2], idx: [&EdgeIndex; 2], z_idx: &[u32], out: &mut Chunk) {
+    /// Meshes the crossing cells of slab `z`, between `planes`: decides their ambiguous faces,
+    /// and triangulates their loops, or fans the loops that need a centre vertex around it;
+    /// for dual contouring, records the loops instead.
+    fn cells(&self, planes: [&Plane; 2], idx: [&EdgeIndex; 2], z_idx: &[u32], z: usize, out: &mut Chunk) {
         let g = self.grid;
         let (w, width) = (g.words, g.points[0]);
         let t = tables();
@@ -867,10 +943,17 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
                             1 => idx[(c0 >> 2) as usize].y[at],
                             _ => z_idx[at],
                         };
-                        let (v, k) = out.vertex(ids[i]);
-                        pos[i] = v.positions[k];
+                        if !self.dual {
+                            let (v, k) = out.vertex(ids[i]);
+                            pos[i] = v.positions[k];
+                        }
                     }
                     let n = l.len();
+                    if self.dual {
+                        let lower_inside = l.iter().map(|&e| case >> EDGE_CORNERS[e as usize][0] & 1 == 1);
+                        out.loops.push([x, y, z], &ids[..n], l, lower_inside);
+                        continue;
+                    }
                     let tris = &mut out.triangles;
                     if !triangulate(l, &pos[..n], |[a, b, c]| tris.push([ids[a], ids[b], ids[c]])) {
                         let k = CENTRE | out.stuck_lens.len() as u32;
@@ -994,8 +1077,22 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
     }
 }
 
+/// The chunks' loops in one list, their vertex ids numbered as in [`Ctx::assemble`]'s mesh
+/// (dual contouring makes no centre vertices).
+fn assemble_loops(parts: &[Chunk]) -> dc::CellLoops {
+    let mut own = Vec::with_capacity(parts.len() + 1);
+    let mut total = 0u32;
+    for p in parts {
+        own.push(total);
+        total += p.own.positions.len() as u32;
+    }
+    own.push(total);
+    let remap = |c: usize, v: u32| if v & NEXT_CHUNK != 0 { own[c + 1] + (v & !NEXT_CHUNK) } else { own[c] + v };
+    dc::CellLoops::concat(&parts.iter().map(|p| &p.loops).collect::<Vec<_>>(), remap)
+}
+
 /// The parts one after the other, each item mapped by `f(part, item)`, copied in parallel.
-fn concat<T: Copy + Default + Send + Sync>(parts: &[&[T]], f: impl Fn(usize, T) -> T + Sync) -> Vec<T> {
+pub(crate) fn concat<T: Copy + Default + Send + Sync>(parts: &[&[T]], f: impl Fn(usize, T) -> T + Sync) -> Vec<T> {
     let mut out = vec![T::default(); parts.iter().map(|p| p.len()).sum()];
     let mut slices = Vec::with_capacity(parts.len());
     let mut rest = &mut out[..];
@@ -1037,35 +1134,10 @@ fn for_each_word(words: usize, word: impl Fn(usize) -> u64, mut f: impl FnMut(us
 mod tests {
     use super::*;
     use crate::field::FnField;
-    use crate::topology::{area, check_finite, components, euler_characteristic, is_closed_manifold, volume};
+    use crate::testing::{assert_near, assert_solid, block, len, mesh_lattice, mesh_of, sample_value, sphere, Counted, Lattice};
+    use crate::topology::{area, components, euler_characteristic};
     use proptest::prelude::*;
     use std::f64::consts::PI;
-
-    fn mesh_of<F: Field + ?Sized>(field: &F, lo: [f64; 3], hi: [f64; 3], res: usize) -> Mesh {
-        marching_cubes(field, &McOptions::new(lo, hi, res), &AtomicBool::new(false)).unwrap()
-    }
-
-    /// A closed, outward, finite mesh; returns its volume.
-    fn assert_solid(m: &Mesh) -> f64 {
-        is_closed_manifold(m).unwrap();
-        check_finite(m).unwrap();
-        assert_eq!(m.normals.len(), m.positions.len());
-        let v = volume(m);
-        assert!(m.triangles.is_empty() || v > 0.0, "volume {v}");
-        v
-    }
-
-    fn assert_near(got: f64, want: f64, rel: f64, what: &str) {
-        assert!((got - want).abs() <= rel * want.abs(), "{what}: got {got}, want {want}");
-    }
-
-    fn len(p: [f32; 3]) -> f32 {
-        (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()
-    }
-
-    fn sphere(p: [f32; 3]) -> f32 {
-        5.0 - len(p)
-    }
 
     #[test]
     fn sphere_is_accurate() {
@@ -1118,10 +1190,6 @@ mod tests {
                 assert!(distance < 2e-3 * cell, "vertex {p:?} is {:.2e} cells off", distance / cell);
             }
         }
-    }
-
-    fn block(p: [f32; 3]) -> f32 {
-        (4.0 - p[0].abs()).min(3.0 - p[1].abs()).min(2.0 - p[2].abs())
     }
 
     #[test]
@@ -1291,33 +1359,6 @@ mod tests {
         }
     }
 
-    /// The sphere, with exact bounds over boxes if `prune`, counting evaluations.
-    struct Counted {
-        prune: bool,
-        evals: AtomicUsize,
-    }
-
-    impl Field for Counted {
-        fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
-            self.evals.fetch_add(xs.len(), Ordering::Relaxed);
-            FnField::new(sphere).eval_batch(xs, ys, zs, out);
-        }
-
-        fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
-            let near: [f32; 3] = std::array::from_fn(|k| 0f32.clamp(lo[k], hi[k]));
-            let far: [f32; 3] = std::array::from_fn(|k| lo[k].abs().max(hi[k].abs()));
-            if !self.prune {
-                Region::Mixed
-            } else if 5.0 - len(far) >= iso {
-                Region::Inside
-            } else if 5.0 - len(near) < iso {
-                Region::Outside
-            } else {
-                Region::Mixed
-            }
-        }
-    }
-
     #[test]
     fn pruning_gives_the_dense_mesh() {
         for (lo, hi, res) in [([-6.0; 3], [6.0; 3], 100), ([-4.0, -5.5, -3.0], [4.5, 5.5, 6.0], 77)] {
@@ -1348,48 +1389,6 @@ mod tests {
         let one = run(1);
         assert_solid(&one);
         assert!(one == run(2) && one == run(3));
-    }
-
-    /// A field on the integer lattice: the samples at lattice points, trilinear between.
-    struct Lattice {
-        n: usize,
-        v: Vec<f32>,
-    }
-
-    impl Lattice {
-        fn at(&self, i: [usize; 3]) -> f32 {
-            self.v[(i[2] * self.n + i[1]) * self.n + i[0]]
-        }
-
-        fn value(&self, p: [f32; 3]) -> f32 {
-            let m = (self.n - 1) as f32;
-            let p = p.map(|c| c.clamp(0.0, m));
-            if p.iter().all(|c| c.fract() == 0.0) {
-                return self.at(p.map(|c| c as usize));
-            }
-            let i0 = p.map(|c| (c.floor() as usize).min(self.n - 2));
-            let w: [f32; 3] = std::array::from_fn(|k| p[k] - i0[k] as f32);
-            (0..8)
-                .map(|c| {
-                    let i = std::array::from_fn(|k| i0[k] + (c >> k & 1));
-                    let wt: f32 = (0..3).map(|k| if c >> k & 1 == 1 { w[k] } else { 1.0 - w[k] }).product();
-                    wt * self.at(i)
-                })
-                .sum()
-        }
-    }
-
-    impl Field for Lattice {
-        fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
-            for (i, o) in out.iter_mut().enumerate() {
-                *o = self.value([xs[i], ys[i], zs[i]]);
-            }
-        }
-    }
-
-    fn mesh_lattice(l: &Lattice) -> Mesh {
-        let m = (l.n - 1) as f64;
-        mesh_of(l, [0.0; 3], [m; 3], l.n - 1)
     }
 
     /// Every loop that cannot be triangulated gets a centre vertex, and stays manifold.
@@ -1434,17 +1433,6 @@ mod tests {
             }
         }
         assert!(found > 0);
-    }
-
-    fn sample_value() -> impl Strategy<Value = f32> {
-        prop_oneof![
-            4 => -1.0f32..1.0,
-            1 => Just(0.0f32),
-            1 => Just(f32::NAN),
-            1 => Just(f32::INFINITY),
-            1 => Just(f32::NEG_INFINITY),
-            1 => Just(1e30f32),
-        ]
     }
 
     proptest! {

@@ -5,11 +5,29 @@ use std::collections::HashMap;
 
 use crate::Mesh;
 
-/// Checks that the mesh bounds a solid: indices in range, no degenerate triangle (repeated
-/// vertex or zero area), no two vertices at the same position, every vertex used, every edge
-/// used by exactly two triangles in opposite directions, and the triangles around each vertex
-/// forming a single fan (no pinched vertices). Says what is wrong first.
+/// Checks that the mesh bounds a solid: [`is_closed_manifold_surface`], no triangle of zero
+/// area and no two vertices at the same position. Says what is wrong first.
 pub fn is_closed_manifold(mesh: &Mesh) -> Result<(), String> {
+    is_closed_manifold_surface(mesh)?;
+    if let Some((t, tri)) = mesh.triangles.iter().enumerate().find(|(_, tri)| triangle_area(mesh, tri) == 0.0) {
+        return Err(format!("triangle {t} {tri:?} has no area"));
+    }
+    let mut at: HashMap<[u32; 3], usize> = HashMap::with_capacity(mesh.positions.len());
+    for (v, p) in mesh.positions.iter().enumerate() {
+        // +0.0 and -0.0 are the same position.
+        let key = p.map(|c| (c + 0.0).to_bits());
+        if let Some(w) = at.insert(key, v) {
+            return Err(format!("vertices {w} and {v} are both at {p:?}"));
+        }
+    }
+    Ok(())
+}
+
+/// Checks the mesh's connectivity alone, whatever the positions: indices in range, no
+/// triangle repeating a vertex, every vertex used, every edge used by exactly two triangles
+/// in opposite directions, and the triangles around each vertex forming a single fan (no
+/// pinched vertices). Says what is wrong first.
+pub fn is_closed_manifold_surface(mesh: &Mesh) -> Result<(), String> {
     let n = mesh.positions.len();
     let mut used = vec![false; n];
     for (t, tri) in mesh.triangles.iter().enumerate() {
@@ -19,21 +37,10 @@ pub fn is_closed_manifold(mesh: &Mesh) -> Result<(), String> {
         if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
             return Err(format!("triangle {t} {tri:?} repeats a vertex"));
         }
-        if triangle_area(mesh, tri) == 0.0 {
-            return Err(format!("triangle {t} {tri:?} has no area"));
-        }
         tri.iter().for_each(|&v| used[v as usize] = true);
     }
     if let Some(v) = used.iter().position(|u| !u) {
         return Err(format!("vertex {v} is used by no triangle"));
-    }
-    let mut at: HashMap<[u32; 3], usize> = HashMap::with_capacity(n);
-    for (v, p) in mesh.positions.iter().enumerate() {
-        // +0.0 and -0.0 are the same position.
-        let key = p.map(|c| (c + 0.0).to_bits());
-        if let Some(w) = at.insert(key, v) {
-            return Err(format!("vertices {w} and {v} are both at {p:?}"));
-        }
     }
     // Each directed edge once, so each vertex's outgoing edges name its fan's triangles.
     let mut next: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * mesh.triangles.len());
@@ -212,9 +219,13 @@ mod tests {
         duplicate.triangles.push([8, 8, 8]);
         assert!(is_closed_manifold(&duplicate).unwrap_err().contains("repeats"));
 
+        // Positions alone: the connectivity is still a closed manifold.
         let mut flat = cube();
         flat.positions[1] = [0.0, 1.0, 0.0];
-        assert!(is_closed_manifold(&flat).is_err());
+        assert!(is_closed_manifold(&flat).unwrap_err().contains("both at"));
+        assert_eq!(is_closed_manifold_surface(&flat), Ok(()));
+        flat.positions[1] = [0.5, 0.5, 0.0];
+        assert!(is_closed_manifold(&flat).unwrap_err().contains("no area"));
 
         let mut nan = cube();
         nan.positions[3][1] = f32::NAN;

@@ -1,5 +1,6 @@
 //! Every bundled example meshes into a closed, consistently oriented manifold with no NaN,
-//! coloured exactly when the model has colour attributes.
+//! coloured exactly when the model has colour attributes, by marching cubes and by dual
+//! contouring.
 
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -7,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 use frep::compile::compile_model;
 use hyperfun::{compile, params, SourceFile};
 use mesh::field::ModelField;
-use mesh::mc::{marching_cubes, McOptions};
+use mesh::mc::{polygonise, McOptions, Method};
 use mesh::topology::{check_finite, is_closed_manifold, volume};
 
 #[test]
@@ -23,13 +24,16 @@ fn every_example_meshes_into_a_closed_manifold() {
         let model = compile_model(&program, object).unwrap();
         let a: Vec<f32> = params::defaults(&params::parse(&source.text).0, model.params).iter().map(|&v| v as f32).collect();
         let field = ModelField::new(&model, &a);
-        let mesh = marching_cubes(&field, &McOptions::new([-10.0; 3], [10.0; 3], 40), &AtomicBool::new(false)).unwrap();
-        let name = path.display();
-        assert!(mesh.triangle_count() > 50, "{name}: {} triangles", mesh.triangle_count());
-        is_closed_manifold(&mesh).unwrap_or_else(|e| panic!("{name}: {e}"));
-        check_finite(&mesh).unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert!(volume(&mesh) > 0.0, "{name}: the mesh is inside out");
-        assert_eq!(mesh.has_colors(), model.s_dim >= 3, "{name}");
-        assert!(mesh.colors.iter().flatten().all(|c| (0.0..=1.0).contains(c)), "{name}");
+        for method in [Method::Mc, Method::Dc] {
+            let options = McOptions { method, ..McOptions::new([-10.0; 3], [10.0; 3], 40) };
+            let mesh = polygonise(&field, &options, &AtomicBool::new(false)).unwrap();
+            let name = format!("{} ({method:?})", path.display());
+            assert!(mesh.triangle_count() > 50, "{name}: {} triangles", mesh.triangle_count());
+            is_closed_manifold(&mesh).unwrap_or_else(|e| panic!("{name}: {e}"));
+            check_finite(&mesh).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(volume(&mesh) > 0.0, "{name}: the mesh is inside out");
+            assert_eq!(mesh.has_colors(), model.s_dim >= 3, "{name}");
+            assert!(mesh.colors.iter().flatten().all(|c| (0.0..=1.0).contains(c)), "{name}");
+        }
     }
 }
