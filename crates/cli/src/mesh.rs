@@ -1,17 +1,45 @@
-//! `wrmr mesh`: polygonises a model and writes the mesh in a format chosen by the output's
-//! extension, with a progress display on a terminal and a summary (text or JSON).
+//! `wrmr mesh`: polygonises a model by marching cubes or dual contouring and writes the mesh
+//! in a format chosen by the output's extension, with a progress bar on a terminal and a
+//! summary (text or JSON).
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use clap::Args;
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
 use mesh::field::ModelField;
 use mesh::io::Format;
-use mesh::mc::{marching_cubes, McOptions};
+use mesh::mc::{polygonise, McOptions, Method, Progress};
 use serde_json::json;
+
+/// The meshing methods by their command-line names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// Marching cubes: vertices on the grid's edges, smooth surfaces.
+    Mc,
+    /// Dual contouring: vertices inside the cells, sharp edges and corners kept.
+    Dc,
+}
+
+impl MethodArg {
+    pub fn method(self) -> Method {
+        match self {
+            MethodArg::Mc => Method::Mc,
+            MethodArg::Dc => Method::Dc,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            MethodArg::Mc => "mc",
+            MethodArg::Dc => "dc",
+        }
+    }
+}
 
 #[derive(Args)]
 pub struct MeshArgs {
@@ -29,6 +57,9 @@ pub struct MeshArgs {
     /// The object to mesh (default: `my_model`, else the first object).
     #[arg(long)]
     object: Option<String>,
+    /// The method: marching cubes or dual contouring.
+    #[arg(long, value_enum, default_value = "mc")]
+    method: MethodArg,
     /// The iso-value: the surface is f = ISO.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     iso: f32,
@@ -70,21 +101,18 @@ pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
     }
     let params: Vec<f32> = params.iter().map(|&v| v as f32).collect();
     let field = ModelField::new(&model, &params);
-    let mut options = McOptions::new(lo, hi, args.resolution);
-    options.iso = args.iso;
-
-    let progress = std::io::stderr().is_terminal().then(|| {
-        let bar = indicatif::ProgressBar::new_spinner();
-        bar.set_message(format!("meshing {} at {} cells", args.file.display(), args.resolution));
-        bar.enable_steady_tick(Duration::from_millis(100));
-        bar
-    });
+    let progress = Arc::new(Progress::default());
+    let options = McOptions {
+        iso: args.iso,
+        method: args.method.method(),
+        progress: Some(progress.clone()),
+        ..McOptions::new(lo, hi, args.resolution)
+    };
+    let name = args.file.file_name().map_or_else(|| args.file.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let message = format!("{name}, {} cells, {}", args.resolution, args.method.name());
     let started = Instant::now();
-    let result = marching_cubes(&field, &options, &AtomicBool::new(false));
+    let result = with_progress_bar(&progress, message, || polygonise(&field, &options, &AtomicBool::new(false)));
     let seconds = started.elapsed().as_secs_f64();
-    if let Some(bar) = progress {
-        bar.finish_and_clear();
-    }
     let mesh = result.map_err(|e| format!("{}: {e}", args.file.display()))?;
 
     let file = std::fs::File::create(&args.output).map_err(|e| format!("cannot create {}: {e}", args.output.display()))?;
@@ -107,4 +135,33 @@ pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Runs `work`, showing `progress` as a bar with the fraction, elapsed time and ETA while it
+/// runs when stderr is a terminal, and nothing otherwise.
+fn with_progress_bar<T>(progress: &Progress, message: String, work: impl FnOnce() -> T) -> T {
+    if !std::io::stderr().is_terminal() {
+        return work();
+    }
+    let style = ProgressStyle::with_template("{msg} [{wide_bar}] {percent:>3}% {elapsed}, ETA {eta}")
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    let bar = ProgressBar::new(1).with_style(style).with_message(message);
+    let done = AtomicBool::new(false);
+    let result = std::thread::scope(|s| {
+        let drawer = s.spawn(|| {
+            // The mesher counts; the bar follows, ten times a second.
+            while !done.load(Ordering::Acquire) {
+                bar.set_length(progress.total().max(1) as u64);
+                bar.set_position(progress.done() as u64);
+                std::thread::park_timeout(Duration::from_millis(100));
+            }
+        });
+        let result = work();
+        done.store(true, Ordering::Release);
+        drawer.thread().unpark();
+        result
+    });
+    bar.finish_and_clear();
+    result
 }

@@ -145,6 +145,8 @@ fn mesh_writes_the_format_of_the_extension_and_reports_counts() {
     let obj = dir.path().join("ball.obj").display().to_string();
     let out = wrmr(&["mesh", &ball, "-r", "16", "-a", "5", "-o", &obj, "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // stderr is a pipe here, not a terminal: no progress bar.
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     let text = std::fs::read_to_string(&obj).unwrap();
     let vertices = text.lines().filter(|l| l.starts_with("v ")).count();
@@ -165,6 +167,30 @@ fn mesh_writes_the_format_of_the_extension_and_reports_counts() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("the extension must be obj, x3d, stl, ply or glb"));
     let bad = wrmr(&["mesh", &ball, "-r", "0", "-o", &obj]);
     assert!(String::from_utf8_lossy(&bad.stderr).contains("resolution 0"));
+    let bad = wrmr(&["mesh", &ball, "--method", "sn", "-o", &obj]);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("possible values: mc, dc"));
+}
+
+/// A block by dual contouring: its eight corners are vertices of the mesh, which marching
+/// cubes cuts off.
+#[test]
+fn mesh_by_dual_contouring_keeps_corners() {
+    let dir = tempfile::tempdir().unwrap();
+    let block = write(&dir, "block.hf", "block(x[3], a[1]) { block = (4 - abs(x[1])) & (3 - abs(x[2])) & (2 - abs(x[3])); }");
+    let corner_gap = |method: &str| {
+        let obj = dir.path().join(format!("block-{method}.obj")).display().to_string();
+        let out = wrmr(&["mesh", &block, "-r", "32", "-b", "-4.3,-3.3,-2.3,4.6,3.6,2.6", "--method", method, "-o", &obj]);
+        assert!(out.status.success() && out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+        let text = std::fs::read_to_string(&obj).unwrap();
+        let vertices: Vec<Vec<f64>> =
+            text.lines().filter(|l| l.starts_with("v ")).map(|l| l[2..].split_whitespace().map(|t| t.parse().unwrap()).collect()).collect();
+        let corner = |c: [f64; 3]| vertices.iter().map(|v| (0..3).map(|k| (v[k] - c[k]).powi(2)).sum::<f64>().sqrt()).fold(f64::INFINITY, f64::min);
+        (0..8).map(|i| corner(std::array::from_fn(|k| if i >> k & 1 == 1 { 1.0 } else { -1.0 } * [4.0, 3.0, 2.0][k]))).fold(0.0, f64::max)
+    };
+    let cell = 8.9 / 32.0;
+    let (mc, dc) = (corner_gap("mc"), corner_gap("dc"));
+    assert!(dc < 1e-3 * cell, "dual contouring: a corner is {dc} from the nearest vertex");
+    assert!(mc > 0.1 * cell, "marching cubes: {mc}");
 }
 
 #[test]

@@ -1327,6 +1327,34 @@ mod tests {
         assert_eq!(cancelled, Err(McError::Cancelled));
     }
 
+    /// The progress counter only grows, and reaches its total, a slab of cells at a time plus
+    /// one for the assembly, by either method.
+    #[test]
+    fn progress_is_monotone_and_reaches_its_total() {
+        for method in [Method::Mc, Method::Dc] {
+            let progress = Arc::new(Progress::default());
+            let opts = McOptions { method, progress: Some(progress.clone()), ..McOptions::new([-6.0; 3], [6.0; 3], 48) };
+            let finished = AtomicBool::new(false);
+            let readings = std::thread::scope(|s| {
+                let watcher = s.spawn(|| {
+                    let mut seen = Vec::new();
+                    while !finished.load(Ordering::Acquire) {
+                        seen.push((progress.done(), progress.total()));
+                        std::thread::yield_now();
+                    }
+                    seen
+                });
+                polygonise(&FnField::new(sphere), &opts, &AtomicBool::new(false)).unwrap();
+                finished.store(true, Ordering::Release);
+                watcher.join().unwrap()
+            });
+            // 48 cells, the padding's two, and the assembly.
+            assert_eq!((progress.done(), progress.total()), (51, 51));
+            assert!(readings.windows(2).all(|w| w[0].0 <= w[1].0), "{method:?}: not monotone");
+            assert!(readings.iter().all(|&(done, total)| total == 0 || (total == 51 && done <= total)));
+        }
+    }
+
     /// Raises `cancel` once it has evaluated `after` points.
     struct CancelAfter<'a> {
         cancel: &'a AtomicBool,
