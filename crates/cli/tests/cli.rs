@@ -200,12 +200,23 @@ fn bench_mesh_reports_pruned_and_dense_times() {
     let out = wrmr(&["bench", "mesh", &ball, "--sizes", "8,12", "--threads", "1", "--runs", "1", "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let lines: Vec<Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-    assert_eq!(lines.len(), 2);
+    assert_eq!(lines.len(), 4);
     for line in &lines {
         assert!(line["triangles"].as_u64().unwrap() > 0);
         assert!(line["ms"].as_f64().unwrap() > 0.0 && line["dense_ms"].as_f64().unwrap() > 0.0);
     }
-    assert_eq!(lines[1]["size"], 12);
+    let methods: Vec<&str> = lines.iter().map(|l| l["method"].as_str().unwrap()).collect();
+    assert_eq!(methods, ["mc", "dc", "mc", "dc"]);
+    assert_eq!(lines[3]["size"], 12);
+
+    let out = wrmr(&["bench", "mesh", &ball, "--sizes", "8", "--threads", "1,2", "--runs", "1", "--markdown"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let table = String::from_utf8(out.stdout).unwrap();
+    let rows: Vec<Vec<&str>> = table.lines().map(|l| l.trim_matches('|').split('|').map(str::trim).collect()).collect();
+    assert_eq!(rows.len(), 4, "{table}");
+    assert_eq!(rows[0], ["model", "cells", "threads", "mc ms", "mc dense ms", "mc triangles", "dc ms", "dc dense ms", "dc triangles"]);
+    assert_eq!(rows[3][..3], ["ball.hf", "8", "2"]);
+    assert!(rows[2..].iter().all(|r| r.len() == 9 && r[3..].iter().all(|v| v.parse::<f64>().unwrap() > 0.0)), "{table}");
 }
 
 #[test]

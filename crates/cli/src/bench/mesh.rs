@@ -1,6 +1,7 @@
-//! `wrmr bench mesh`: marching-cubes times of models at several resolutions and thread
-//! counts, each beside a dense pass at the same resolution (every sample evaluated, no
-//! interval pruning), as the median of a few runs.
+//! `wrmr bench mesh`: meshing times of models by marching cubes and dual contouring at several
+//! resolutions and thread counts, each beside a dense pass at the same resolution (every
+//! sample evaluated, no interval pruning), as the median of a few runs; as text, JSON lines or
+//! a markdown table.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -10,7 +11,7 @@ use std::time::Instant;
 use frep::compile::Model;
 use frep::ir::UnaryOp;
 use mesh::field::{Field, ModelField};
-use mesh::mc::{marching_cubes, McOptions};
+use mesh::mc::{polygonise, McOptions};
 use serde_json::json;
 
 #[derive(clap::Args)]
@@ -27,9 +28,16 @@ pub struct MeshArgs {
     /// Timed runs per figure; the median is reported.
     #[arg(long, default_value_t = 3)]
     runs: usize,
+    /// Methods: mc (marching cubes), dc (dual contouring).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "mc,dc")]
+    methods: Vec<crate::mesh::MethodArg>,
     /// Print one JSON object per measurement, a line each.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "markdown")]
     json: bool,
+    /// Print a markdown table: a row per model, resolution and thread count, the methods'
+    /// figures side by side.
+    #[arg(long)]
+    markdown: bool,
 }
 
 /// A field with its interval bounds hidden, so marching cubes samples every grid point.
@@ -81,32 +89,52 @@ fn median_ms(runs: usize, mut once: impl FnMut() -> Result<usize, String>) -> Re
 }
 
 pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
+    if args.markdown {
+        let mut header = String::from("| model | cells | threads |");
+        let mut rule = String::from("|---|---:|---:|");
+        for m in &args.methods {
+            let m = m.name();
+            header += &format!(" {m} ms | {m} dense ms | {m} triangles |");
+            rule += "---:|---:|---:|";
+        }
+        println!("{header}\n{rule}");
+    }
     for path in &args.files {
         let (model, params, half) = load(path)?;
         let field = ModelField::new(&model, &params);
+        let name = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
         for &size in &args.sizes {
-            let options = McOptions::new([-half; 3], [half; 3], size);
             for &threads in &args.threads {
                 let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| e.to_string())?;
-                let mesh_with = |f: &dyn Field| {
-                    pool.install(|| marching_cubes(f, &options, &AtomicBool::new(false)))
-                        .map(|m| m.triangle_count())
-                        .map_err(|e| format!("{}: {e}", path.display()))
-                };
-                let (pruned, triangles) = median_ms(args.runs, || mesh_with(&field))?;
-                let (dense, _) = median_ms(args.runs, || mesh_with(&Dense(&field)))?;
-                if args.json {
-                    let line = json!({
-                        "file": path.display().to_string(), "size": size, "threads": threads,
-                        "ms": pruned, "dense_ms": dense, "triangles": triangles,
-                    });
-                    println!("{line}");
-                } else {
-                    println!(
-                        "{} at {size}, {threads} thread{}: {pruned:.1} ms, {triangles} triangles (dense {dense:.1} ms)",
-                        path.display(),
-                        if threads == 1 { "" } else { "s" }
-                    );
+                let mut row = format!("| {name} | {size} | {threads} |");
+                for &method in &args.methods {
+                    let options = McOptions { method: method.method(), ..McOptions::new([-half; 3], [half; 3], size) };
+                    let mesh_with = |f: &dyn Field| {
+                        pool.install(|| polygonise(f, &options, &AtomicBool::new(false)))
+                            .map(|m| m.triangle_count())
+                            .map_err(|e| format!("{}: {e}", path.display()))
+                    };
+                    let (ms, triangles) = median_ms(args.runs, || mesh_with(&field))?;
+                    let (dense_ms, _) = median_ms(args.runs, || mesh_with(&Dense(&field)))?;
+                    let method = method.name();
+                    if args.markdown {
+                        row += &format!(" {ms:.1} | {dense_ms:.1} | {triangles} |");
+                    } else if args.json {
+                        let line = json!({
+                            "file": path.display().to_string(), "size": size, "threads": threads, "method": method,
+                            "ms": ms, "dense_ms": dense_ms, "triangles": triangles,
+                        });
+                        println!("{line}");
+                    } else {
+                        println!(
+                            "{} at {size}, {threads} thread{}, {method}: {ms:.1} ms, {triangles} triangles (dense {dense_ms:.1} ms)",
+                            path.display(),
+                            if threads == 1 { "" } else { "s" }
+                        );
+                    }
+                }
+                if args.markdown {
+                    println!("{row}");
                 }
             }
         }

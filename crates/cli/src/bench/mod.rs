@@ -12,7 +12,8 @@ use clap::Subcommand;
 pub enum Bench {
     /// Batch and interval throughput on an N x N x N grid (N x N for 2-D `.vm` files).
     Eval(eval::EvalArgs),
-    /// Marching cubes at several resolutions and thread counts, beside dense passes.
+    /// Marching cubes and dual contouring at several resolutions and thread counts, beside
+    /// dense passes.
     Mesh(mesh::MeshArgs),
     /// The Prospero task: a 2-D sign image over [-1, 1]^2 with interval pruning.
     Render2d(render2d::Render2dArgs),
