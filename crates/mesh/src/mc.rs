@@ -38,7 +38,11 @@
 //!
 //! **Parallelism.** Z slabs are split into chunks run in parallel; the planes where chunks meet
 //! are evaluated once, before, and shared, and vertices are numbered in slab order, so the mesh
-//! is the same for any number of threads. Cancellation is checked between slabs.
+//! is the same for any number of threads. Cancellation is checked between slabs, and a
+//! [`Progress`] in the options counts the slabs done.
+//!
+//! **Dual contouring.** With [`Method::Dc`] the same pass records each cell's loops instead of
+//! triangulating them, and [`crate::dc`] builds the dual mesh from them and the edge vertices.
 
 use std::fmt;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
