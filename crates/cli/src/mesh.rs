@@ -80,7 +80,7 @@ pub fn parse_bounds(text: &str) -> Result<([f64; 3], [f64; 3]), String> {
         [a, b, c, d, e, f] => ([*a, *b, *c], [*d, *e, *f]),
         _ => return Err(format!("-b {text}: give 1, 3 or 6 numbers")),
     };
-    if (0..3).any(|i| !(lo[i] < hi[i])) {
+    if (0..3).any(|i| lo[i].partial_cmp(&hi[i]) != Some(std::cmp::Ordering::Less)) {
         return Err(format!("-b {text}: every minimum must be below its maximum"));
     }
     Ok((lo, hi))

@@ -13,10 +13,12 @@
 //! edges' points, solved by an eigendecomposition of the 3x3 normal equations with the
 //! directions of eigenvalues under [`TRUNCATION`] of the largest left at the points' mean (a
 //! flat patch gives the mean moved onto its plane, a crease a point on the crease nearest the
-//! mean, a corner the corner), then clamped into the cell, a vertex margin inside its faces.
-//! The normal is the mean of the loop's edge normals; the colour is sampled a sixteenth of a
-//! cell inside along it, or is the mean of the loop's edge colours (sampled inside by marching
-//! cubes) where that point is not inside.
+//! mean, a corner the corner), then clamped into the box of the edges' points, which keeps a
+//! bad fit near its data, and a vertex margin inside the cell's faces. Two loops of one cell
+//! whose vertices come within [`SHEET_GAP`] of a cell (sheets meeting near a saddle) take their
+//! points' means instead, so the sheets stay apart. The normal is the mean of the loop's edge
+//! normals; the colour is sampled a sixteenth of a cell inside along it, or is the mean of the
+//! loop's edge colours (sampled inside by marching cubes) where that point is not inside.
 //!
 //! **Guarantees.** The mesh is the dual of the marching-cubes mesh, which is a closed oriented
 //! 2-manifold for any samples: each crossing edge's quad winds around the edge with the normal
@@ -24,11 +26,12 @@
 //! exactly one other quad. The one exception is a face whose two surface segments belong to
 //! the same loop in both cells that share it (a tunnel through both cells): the two vertices
 //! would be joined by one side of four quads, so each segment there gets a vertex of its own on
-//! the face, at its middle, and the four quads become pentagons. Each quad is split along the
-//! diagonal whose triangles both face the quad's outward axis; as its vertices lie strictly
-//! inside the four cells around the edge, one always does, so no triangle has zero area. What
-//! dual contouring does not promise: triangles may fold or intersect near features thinner than
-//! a cell, since vertices are placed per cell.
+//! the face, at its middle, and the four quads become pentagons, fanned from it. Each quad is
+//! split along the diagonal whose triangles both face the quad's outward axis; as its vertices
+//! lie strictly inside the four cells around the edge, one always does, so no triangle of a
+//! quad has zero area. What dual contouring does not promise: triangles may fold or intersect
+//! near features thinner than a cell, since vertices are placed per cell (the tests check the
+//! connectivity alone on random samples, and everything on smooth and sharp models).
 
 use std::collections::HashMap;
 use std::ops::Range;
@@ -369,7 +372,7 @@ fn dual_colors<F: Field + ?Sized>(
         field.eval_batch(&xs, &ys, &zs, &mut f);
         field.color_batch(&xs, &ys, &zs, out);
         for (i, (c, &f)) in out.iter_mut().zip(&f).enumerate() {
-            if !(f >= cells.iso) {
+            if f < cells.iso || f.is_nan() {
                 let ids = &loops.ids[loops.range(range.start + i)];
                 *c = std::array::from_fn(|a| {
                     ids.iter().map(|&v| hermite.colors[v as usize][a]).sum::<f32>() / ids.len() as f32
@@ -431,21 +434,15 @@ fn symmetric_eigen(mut a: [[f64; 3]; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
             let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
             let c = 1.0 / (t * t + 1.0).sqrt();
             let s = t * c;
-            for k in 0..3 {
-                let (kp, kq) = (a[k][p], a[k][q]);
-                a[k][p] = c * kp - s * kq;
-                a[k][q] = s * kp + c * kq;
-            }
-            for k in 0..3 {
-                let (pk, qk) = (a[p][k], a[q][k]);
-                a[p][k] = c * pk - s * qk;
-                a[q][k] = s * pk + c * qk;
-            }
-            for row in &mut v {
+            // A J, then J^T (A J), and V J.
+            for row in a.iter_mut().chain(v.iter_mut()) {
                 let (kp, kq) = (row[p], row[q]);
                 row[p] = c * kp - s * kq;
                 row[q] = s * kp + c * kq;
             }
+            let (rp, rq) = (a[p], a[q]);
+            a[p] = std::array::from_fn(|k| c * rp[k] - s * rq[k]);
+            a[q] = std::array::from_fn(|k| s * rp[k] + c * rq[k]);
         }
     }
     ([a[0][0], a[1][1], a[2][2]], v)
