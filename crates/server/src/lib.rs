@@ -39,6 +39,7 @@ pub fn app(state: SharedState) -> Router {
         .merge(routes::models::router())
         .merge(routes::examples::router())
         .merge(routes::compile::router())
+        .merge(routes::convert::router())
         .merge(routes::mesh::router())
         .merge(routes::slice::router())
         .merge(routes::static_files::router())

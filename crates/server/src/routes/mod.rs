@@ -1,6 +1,7 @@
 //! The routes, one module per feature, each with its own `router()`.
 
 pub mod compile;
+pub mod convert;
 pub mod examples;
 pub mod health;
 pub mod mesh;
