@@ -101,3 +101,9 @@ function decodeSlice(buffer) {
   const axes = new Float32Array(buffer, 12, 6);
   return { size, u: Array.from(axes.slice(0, 3)), v: Array.from(axes.slice(3, 6)), rgba: new Uint8Array(buffer, 36, 4 * size * size) };
 }
+
+/** The model as code (POST /api/convert): the JavaScript module's or the GLSL shader's text. */
+export async function convert(request, signal) {
+  const response = await call('POST', '/api/convert', { json: request, signal });
+  return response.text();
+}

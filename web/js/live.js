@@ -2,6 +2,8 @@
 // asks for meshes of rising resolution, coarse first, finer next, the finest once the user is
 // idle, each followed by the cross-section's slice. A new edit aborts everything in flight.
 // Dragging a slider or the section plane asks for one coarse answer at a time, the newest.
+// That is the server-mesh display mode; a mode with an `update` (modes.js) is handed the
+// compiled model instead, with the server's slice of the section after it if it wants one.
 import * as api from './api.js';
 
 const PAUSE_MS = 400;
@@ -11,7 +13,7 @@ const IDLE = 160;
 const IDLE_MS = 1200;
 const SLICE_RESOLUTION = { [COARSE]: 128, [FINE]: 256, [IDLE]: 320 };
 
-export function createLive({ getSource, getParams, getObject, section, onCompiled, onMesh, onSlice, status }) {
+export function createLive({ getSource, getParams, getObject, getMode, section, onCompiled, onMesh, onSlice, status }) {
   let pauseTimer = 0;
   let idleTimer = 0;
   let controller = null; // of the current job: an edit, a committed slider, a section move
@@ -82,6 +84,27 @@ export function createLive({ getSource, getParams, getObject, section, onCompile
     if (shownResolution < IDLE) idleTimer = setTimeout(() => refine([IDLE], signal), IDLE_MS);
   }
 
+  /** Hands the model to a display mode of its own, then slices it if the mode wants that. */
+  async function showIn(mode, change, commit, signal) {
+    status.busy(true);
+    try {
+      await mode.update({ model: model(), change, commit, signal });
+      if (signal.aborted) return;
+      if (mode.slices) await slice(commit ? FINE : COARSE, signal);
+    } catch (error) {
+      failed(error, mode.label.toLowerCase());
+      return;
+    }
+    if (!signal.aborted) status.busy(false);
+  }
+
+  /** Shows the compiled model in the current display mode. */
+  function display(signal) {
+    const mode = getMode();
+    if (mode.update) showIn(mode, 'model', true, signal);
+    else refine([COARSE, FINE], signal);
+  }
+
   async function rebuild() {
     clearTimeout(pauseTimer);
     const signal = newJob();
@@ -101,7 +124,7 @@ export function createLive({ getSource, getParams, getObject, section, onCompile
     compiled = { source, ok: result.ok };
     onCompiled(result);
     status.compiled(result, performance.now() - started);
-    if (result.ok) refine([COARSE, FINE], signal);
+    if (result.ok) display(signal);
     else status.busy(false);
   }
 
@@ -131,19 +154,33 @@ export function createLive({ getSource, getParams, getObject, section, onCompile
     /** A parameter moved: coarse while dragging, fine on release. */
     paramsChanged(commit) {
       if (!compiled?.ok) return;
-      if (commit) refine([FINE], newJob());
+      const mode = getMode();
+      if (mode.update) {
+        if (commit) showIn(mode, 'params', true, newJob());
+        else dragStep('mesh', (signal) => mode.update({ model: model(), change: 'params', commit: false, signal }));
+      } else if (commit) refine([FINE], newJob());
       else dragStep('mesh', (signal) => mesh(COARSE, signal));
     },
     /** The section plane moved or changed axis: a coarse slice while dragging, a fine one after. */
     sectionChanged(commit) {
       if (!compiled?.ok) return;
-      if (commit) {
+      const mode = getMode();
+      if (mode.update && !mode.slices) {
+        mode.update({ model: model(), change: 'section', commit, signal: newJob() }).catch((error) => failed(error, mode.label));
+      } else if (mode.update) {
+        if (commit) slice(FINE, newJob()).catch((error) => failed(error, 'slice'));
+        else dragStep('slice', (signal) => slice(COARSE, signal));
+      } else if (commit) {
         const signal = newJob();
         slice(Math.max(shownResolution, FINE), signal).catch((error) => failed(error, 'slice'));
         if (shownResolution < IDLE) refine([], signal);
       } else {
         dragStep('slice', (signal) => slice(COARSE, signal));
       }
+    },
+    /** Shows the last compiled model again, in a display mode just switched to. */
+    redisplay() {
+      if (compiled?.ok) display(newJob());
     },
     /** Stops everything in flight (an imported mesh replaced the model in the view). */
     stop() {

@@ -1,6 +1,6 @@
 // The client's entry point: builds the editor, the viewer and its section, the sliders, the
-// live pipeline, the documents and the library, and wires them to each other and to the page's
-// buttons, menus, keyboard shortcuts, theme switch and splitter.
+// display modes, the live pipeline, the documents and the library, and wires them to each
+// other and to the page's buttons, menus, keyboard shortcuts, theme switch and splitter.
 import * as api from './api.js';
 import { createEditor } from './editor.js';
 import { createViewer, geometryFromMesh } from './viewer.js';
@@ -11,6 +11,9 @@ import { createStatus } from './status.js';
 import { createDocuments } from './documents.js';
 import { createLibrary } from './library.js';
 import { pickFile, download, readMeshFile, fileStem } from './files.js';
+import { createModes } from './modes.js';
+import { createClientMesh } from './client-mesh.js';
+import { createRaymarch } from './raymarch.js';
 
 const $ = (id) => document.getElementById(id);
 const DEFAULT_EXAMPLE = 'toy_car.hf';
@@ -40,6 +43,19 @@ const params = createParams({
   onInput: () => live.paramsChanged(false),
   onCommit: () => live.paramsChanged(true),
 });
+
+const modes = createModes({
+  container: $('display-modes'),
+  onSwitch(mode) {
+    localStorage.setItem('wrmr.mode', mode.name);
+    live.redisplay();
+  },
+});
+modes.register({ name: 'server-mesh', label: 'Server mesh', title: 'Meshed by the server, coarse first, then finer' });
+modes.register(createClientMesh({ viewer, status }));
+if (viewer.drawing) modes.register(createRaymarch({ viewer, status }));
+if (modes.names.includes(localStorage.getItem('wrmr.mode'))) modes.setMode(localStorage.getItem('wrmr.mode'));
+window.wrmr = { viewer, modes }; // for the browser tests, and for engines that pick the mode
 
 if (!viewer.drawing) {
   note.hidden = false;
@@ -79,6 +95,7 @@ const live = createLive({
   getSource: () => editor.getSource(),
   getParams: () => params.values(),
   getObject: () => (objectSelect.hidden ? null : objectSelect.value),
+  getMode: () => modes.current,
   section,
   status,
   onCompiled(result) {

@@ -1,6 +1,7 @@
 // The 3-D view: a three.js scene (z up) with orbit controls, lights, axes and the -10..10 box,
 // the displayed mesh in one of three looks (smooth, flat-shaded facets with their edges, edges
-// only), vertex colours when the mesh has them, and rendering on demand.
+// only), vertex colours when the mesh has them, and rendering on demand. Display modes that
+// draw the model another way add a pass drawn after the scene and may hide the mesh.
 import * as THREE from '../vendor/three.module.js';
 import { OrbitControls } from '../vendor/OrbitControls.js';
 
@@ -60,11 +61,14 @@ export function createViewer(container) {
   let hasContent = false;
   let bounds = null;
   let frame = 0;
+  const passes = [];
 
   function render() {
     frame = 0;
     if (controls.update()) requestRender(); // still gliding after a drag
-    renderer?.render(scene, camera);
+    if (!renderer) return;
+    renderer.render(scene, camera);
+    for (const pass of passes) pass(renderer, camera);
   }
   function requestRender() {
     if (!frame) frame = requestAnimationFrame(render);
@@ -129,6 +133,8 @@ export function createViewer(container) {
   return {
     scene,
     camera,
+    controls,
+    element: container,
     drawing: renderer !== null,
     get hasContent() { return hasContent; },
     clippingPlanes,
@@ -137,6 +143,9 @@ export function createViewer(container) {
     fit,
     setLook(name) { look = name; applyLook(); },
     setHelpers(visible) { helpers.visible = visible; requestRender(); },
+    /** Adds `pass(renderer, camera)`, drawn after the scene at every frame. */
+    addPass(pass) { passes.push(pass); requestRender(); },
+    setModelVisible(visible) { modelGroup.visible = visible; requestRender(); },
     themeChanged: applyLook,
   };
 }

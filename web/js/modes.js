@@ -1,0 +1,66 @@
+// The viewer's display modes and the control that switches them. A mode decides how the
+// current model reaches the screen: `server-mesh` (meshes from /api/mesh, the live
+// pipeline's own), `client-mesh` (the model's JavaScript meshed in a worker), and
+// `client-raymarch` (its GLSL traced on a full-screen pass). All share the viewer, its camera
+// and the cross-section, so switching keeps the view.
+//
+// A mode is an object { name, label, title, activate(), deactivate(), update(job) } where
+// every member but name and label may be left out; one without `update` is drawn by the live
+// pipeline itself (the server mesh). `update({ model, change, commit, signal })` is called
+// with the compiled model's request ({ source, params, object? }) when the model, its
+// parameters or the section changed (change 'model' | 'params' | 'section'); `commit` is
+// false while a slider is dragged. More modes (server-rendered images) join with register(),
+// and anything (an adaptive engine) may call setMode(); a 'change' event tells of a switch.
+
+export function createModes({ container, onSwitch }) {
+  const modes = new Map();
+  const events = new EventTarget();
+  let current = null;
+
+  function button(mode) {
+    const b = Object.assign(document.createElement('button'), { textContent: mode.label, title: mode.title ?? mode.label });
+    b.dataset.mode = mode.name;
+    b.setAttribute('role', 'radio');
+    b.addEventListener('click', () => setMode(mode.name));
+    return b;
+  }
+
+  function showCurrent() {
+    for (const b of container.querySelectorAll('[data-mode]')) {
+      const on = b.dataset.mode === current?.name;
+      b.classList.toggle('on', on);
+      b.setAttribute('aria-checked', String(on));
+    }
+    container.dataset.current = current?.name ?? '';
+  }
+
+  /** Switches to the mode called `name`; an unknown name is an error, the same one does nothing. */
+  function setMode(name) {
+    const next = modes.get(name);
+    if (!next) throw new Error(`there is no display mode "${name}"`);
+    if (next === current) return;
+    const previous = current;
+    previous?.deactivate?.();
+    current = next;
+    next.activate?.();
+    showCurrent();
+    onSwitch?.(next, previous);
+    events.dispatchEvent(new CustomEvent('change', { detail: { mode: name, previous: previous?.name ?? null } }));
+  }
+
+  return {
+    /** Adds a mode, with its button in the control; the first one registered is the current. */
+    register(mode) {
+      if (modes.has(mode.name)) throw new Error(`the display mode "${mode.name}" is registered twice`);
+      modes.set(mode.name, mode);
+      container.append(button(mode));
+      if (!current) { current = mode; mode.activate?.(); }
+      showCurrent();
+    },
+    setMode,
+    get current() { return current; },
+    get names() { return [...modes.keys()]; },
+    addEventListener: (...args) => events.addEventListener(...args),
+    removeEventListener: (...args) => events.removeEventListener(...args),
+  };
+}

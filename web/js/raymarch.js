@@ -1,0 +1,86 @@
+// The client-raymarch display mode: the model's GLSL fragment shader (POST /api/convert, to
+// "glsl") traced on a full-screen pass drawn over the viewer's scene in the same canvas, with
+// the uniforms the shader reads (docs/CODEGEN.md) taken from the three.js camera, the
+// section's clipping plane and the key light at every frame. The parameters a[] are the
+// uniform array u_a, so a slider sets numbers and never compiles a shader; only a new model
+// (or object) fetches and compiles a new one.
+import * as THREE from '../vendor/three.module.js';
+import * as api from './api.js';
+
+const VERTEX = 'in vec3 position;\nvoid main() { gl_Position = vec4(position.xy, 0.0, 1.0); }\n';
+/** The viewer's key light, in camera space (viewer.js). */
+const KEY_LIGHT = new THREE.Vector3(0.6, -0.8, 1.4);
+
+export function createRaymarch({ viewer, status }) {
+  const uniforms = {
+    u_inverseViewProjection: { value: new THREE.Matrix4() },
+    u_resolution: { value: new THREE.Vector2() },
+    u_a: { value: [0] },
+    u_planeNormal: { value: new THREE.Vector3(0, 0, 1) },
+    u_planeOffset: { value: 0 },
+    u_planeEnabled: { value: false },
+    u_light: { value: new THREE.Vector3() },
+    u_lipschitz: { value: 0 },
+  };
+  const material = new THREE.RawShaderMaterial({
+    glslVersion: THREE.GLSL3, vertexShader: VERTEX, fragmentShader: 'out vec4 c;\nvoid main() { c = vec4(0.0); }\n',
+    uniforms, transparent: true, premultipliedAlpha: true, depthTest: false, depthWrite: false,
+  });
+  const quad = new THREE.Mesh(new THREE.PlaneGeometry(2, 2), material);
+  quad.frustumCulled = false;
+  const pass = new THREE.Scene().add(quad);
+  const screen = new THREE.Camera();
+  let active = false;
+  let shader = null; // { key } of the model whose shader is loaded
+  let frames = 0;
+
+  function draw(renderer, camera) {
+    if (!active || !shader) return;
+    uniforms.u_inverseViewProjection.value.multiplyMatrices(camera.matrixWorld, camera.projectionMatrixInverse);
+    renderer.getDrawingBufferSize(uniforms.u_resolution.value);
+    // three.js keeps n·p + c >= 0; the shader cuts away dot(normal, p) > offset.
+    const plane = viewer.clippingPlanes[0];
+    uniforms.u_planeEnabled.value = !!plane;
+    if (plane) {
+      uniforms.u_planeNormal.value.copy(plane.normal).negate();
+      uniforms.u_planeOffset.value = plane.constant;
+    }
+    uniforms.u_light.value.copy(KEY_LIGHT).transformDirection(camera.matrixWorld);
+    const clear = renderer.autoClear;
+    renderer.autoClear = false;
+    renderer.render(pass, screen);
+    renderer.autoClear = clear;
+    viewer.element.dataset.frames = ++frames;
+  }
+  viewer.addPass(draw);
+
+  async function load(model, signal) {
+    const key = JSON.stringify([model.source, model.object ?? null]);
+    if (shader?.key === key) return;
+    status.message('Converting the model to GLSL…');
+    const text = await api.convert({ source: model.source, object: model.object, to: 'glsl' }, signal);
+    if (signal.aborted) return;
+    const slots = Number(/uniform float u_a\[(\d+)\]/.exec(text)?.[1] ?? 1);
+    material.fragmentShader = text.replace(/^#version[^\n]*\n/, '');
+    material.needsUpdate = true;
+    uniforms.u_a.value = new Array(slots).fill(0);
+    shader = { key };
+    viewer.element.dataset.shaders = Number(viewer.element.dataset.shaders ?? 0) + 1;
+    status.message(`Ray-marching a ${(text.length / 1024).toFixed(0)} KB shader`, 'ok');
+  }
+
+  return {
+    name: 'client-raymarch',
+    label: 'Ray march',
+    title: 'Ray-marched on the GPU from the model’s GLSL; sliders only set uniforms',
+    slices: false,
+    activate() { active = true; viewer.setModelVisible(false); },
+    deactivate() { active = false; viewer.setModelVisible(true); },
+    async update({ model, signal }) {
+      await load(model, signal);
+      if (signal.aborted) return;
+      model.params.forEach((v, i) => { if (i < uniforms.u_a.value.length) uniforms.u_a.value[i] = v; });
+      viewer.requestRender();
+    },
+  };
+}
