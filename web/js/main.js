@@ -11,6 +11,7 @@ import { createStatus } from './status.js';
 import { createDocuments } from './documents.js';
 import { createLibrary } from './library.js';
 import { pickFile, download, readMeshFile, fileStem } from './files.js';
+import { showProblems } from './problems.js';
 import { createModes } from './modes.js';
 import { createClientMesh } from './client-mesh.js';
 import { createRaymarch } from './raymarch.js';
@@ -62,27 +63,6 @@ if (!viewer.drawing) {
   note.textContent = 'This browser cannot draw WebGL, so there is no 3-D view; editing, saving and export still work.';
 }
 
-function showProblems(diagnostics) {
-  const list = $('problems');
-  list.replaceChildren();
-  $('problem-count').textContent = diagnostics.length;
-  if (!diagnostics.length) {
-    list.append(Object.assign(document.createElement('li'), { className: 'none', textContent: 'No problems.' }));
-  }
-  for (const d of diagnostics) {
-    const li = document.createElement('li');
-    li.className = d.severity === 'warning' ? 'warning' : 'error';
-    li.append(
-      Object.assign(document.createElement('span'), { className: 'sev', textContent: d.severity === 'warning' ? '⚠' : '✖' }),
-      Object.assign(document.createElement('span'), { className: 'at', textContent: `${d.line}:${d.col}` }),
-      Object.assign(document.createElement('span'), { className: 'text', textContent: d.message }),
-    );
-    li.dataset.line = d.line;
-    li.addEventListener('click', () => editor.jumpTo(d.line, d.col));
-    list.append(li);
-  }
-}
-
 function showObjects(objects) {
   const previous = objectSelect.value;
   objectSelect.hidden = objects.length < 2;
@@ -100,7 +80,7 @@ const live = createLive({
   status,
   onCompiled(result) {
     editor.setDiagnostics(result.diagnostics);
-    showProblems(result.diagnostics);
+    showProblems($('problems'), $('problem-count'), result.diagnostics, editor.jumpTo);
     if (viewer.drawing) {
       note.hidden = result.ok || !viewer.hasContent;
       note.textContent = 'The model does not compile: the view shows the last one that did.';

@@ -57,7 +57,7 @@ export function createRaymarch({ viewer, status }) {
   async function load(model, signal) {
     const key = JSON.stringify([model.source, model.object ?? null]);
     if (shader?.key === key) return;
-    status.message('Converting the model to GLSL…');
+    status.showing('Converting to GLSL…');
     const text = await api.convert({ source: model.source, object: model.object, to: 'glsl' }, signal);
     if (signal.aborted) return;
     const slots = Number(/uniform float u_a\[(\d+)\]/.exec(text)?.[1] ?? 1);
@@ -66,7 +66,7 @@ export function createRaymarch({ viewer, status }) {
     uniforms.u_a.value = new Array(slots).fill(0);
     shader = { key };
     viewer.element.dataset.shaders = Number(viewer.element.dataset.shaders ?? 0) + 1;
-    status.message(`Ray-marching a ${(text.length / 1024).toFixed(0)} KB shader`, 'ok');
+    status.showing(`Ray-marched · ${(text.length / 1024).toFixed(0)} KB shader`);
   }
 
   return {

@@ -40,6 +40,10 @@ export function createStatus({ compile, mesh, time, message }) {
       mesh.dataset.triangles = triangles;
       mesh.dataset.count = Number(mesh.dataset.count ?? 0) + 1;
     },
+    /** The view shows the model some other way than as a mesh (a display mode): say how. */
+    showing(text) {
+      set(mesh, text);
+    },
     sliced(size, ms) {
       set(time, `compile ${compileMs.toFixed(0)} ms · section ${size}² ${ms.toFixed(0)} ms`);
       mesh.dataset.slices = Number(mesh.dataset.slices ?? 0) + 1;
