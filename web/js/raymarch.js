@@ -64,9 +64,8 @@ export function createRaymarch({ viewer, status }) {
     material.fragmentShader = text.replace(/^#version[^\n]*\n/, '');
     material.needsUpdate = true;
     uniforms.u_a.value = new Array(slots).fill(0);
-    shader = { key };
+    shader = { key, kb: text.length / 1024 };
     viewer.element.dataset.shaders = Number(viewer.element.dataset.shaders ?? 0) + 1;
-    status.showing(`Ray-marched · ${(text.length / 1024).toFixed(0)} KB shader`);
   }
 
   return {
@@ -79,6 +78,7 @@ export function createRaymarch({ viewer, status }) {
     async update({ model, signal }) {
       await load(model, signal);
       if (signal.aborted) return;
+      status.showing(`Ray-marched · ${shader.kb.toFixed(0)} KB shader`);
       model.params.forEach((v, i) => { if (i < uniforms.u_a.value.length) uniforms.u_a.value[i] = v; });
       viewer.requestRender();
     },

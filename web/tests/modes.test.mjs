@@ -1,0 +1,275 @@
+// Browser tests of the JavaScript and GLSL back ends in the client: the converter page and its
+// download, the client mesher's meshes (closed and oriented, checked in Node), the client-mesh
+// and client-raymarch display modes against the server mesh's silhouette, the camera across
+// mode switches, sliders that only set uniforms, and broken models in every mode. Images are
+// small (SwiftShader draws in software).
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { pathToFileURL } from 'node:url';
+import { openPage, waitForMesh, waitForCompile, setSource, canvasPixels, centreCoverage, pixelDifference, assert } from './harness.mjs';
+import { ball } from './client.test.mjs';
+import { polygonise } from '../js/mesher.js';
+
+const SMALL = { width: 560, height: 420 };
+const MODES = ['server-mesh', 'client-mesh', 'client-raymarch'];
+
+/** hfSphere's field and the test ball's colours at x, by hand (client.test.mjs's `ball`). */
+function ballAt(x, radius) {
+  const r = Math.hypot(...x) / radius;
+  return { f: radius * radius - (x[0] ** 2 + x[1] ** 2 + x[2] ** 2), s: [Math.min(r, 1), 0.2, Math.max(1 - r, 0)] };
+}
+
+/** Which of the 64x48 pixels are drawn (not background). */
+const silhouette = (pixels) => Array.from({ length: pixels.length / 4 }, (_, i) => pixels[4 * i + 3] > 128);
+
+/** Pixels drawn in one silhouette and not the other, over the pixels drawn in the first. */
+function mismatch(a, b) {
+  let differ = 0;
+  let drawn = 0;
+  for (let i = 0; i < a.length; i++) {
+    if (a[i] !== b[i]) differ += 1;
+    if (a[i]) drawn += 1;
+  }
+  return differ / Math.max(drawn, 1);
+}
+
+async function convert(url, source, to) {
+  const response = await fetch(`${url}/api/convert`, { method: 'POST', body: JSON.stringify({ source, to }) });
+  const text = await response.text();
+  assert(response.ok, `convert: ${response.status} ${text}`);
+  return text;
+}
+
+/** The main page on `hash` with the axes off, the server's idle mesh on screen. */
+async function quietPage(browser, url, hash) {
+  const page = await openPage(browser, url, { hash, viewport: SMALL });
+  await waitForMesh(page, 160);
+  await page.click('#toggle-axes');
+  await page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))));
+  return page;
+}
+
+/** Types `source` over the model and waits for its server mesh of 96 or finer. */
+async function typeModel(page, source) {
+  const shown = () => page.evaluate(() => Number(document.getElementById('st-mesh').dataset.count ?? 0));
+  const count = await shown();
+  await setSource(page, source);
+  await page.waitForFunction((c) => Number(document.getElementById('st-mesh').dataset.count ?? 0) > c, count, { timeout: 60_000 });
+  await waitForMesh(page, 96);
+}
+
+/** Switches mode with the control and waits until the mode has drawn the model. */
+async function switchTo(page, mode) {
+  const before = await page.evaluate(() => ({
+    count: Number(document.getElementById('st-mesh').dataset.count ?? 0),
+    shaders: Number(document.getElementById('viewer').dataset.shaders ?? 0),
+  }));
+  await page.click(`[data-mode="${mode}"]`);
+  const current = await page.locator('#display-modes').getAttribute('data-current');
+  assert(current === mode, `the control shows ${current}, not ${mode}`);
+  if (mode === 'client-raymarch') {
+    await page.waitForFunction((n) => Number(document.getElementById('viewer').dataset.shaders ?? 0) > n || document.getElementById('st-mesh').textContent.startsWith('Ray-marched'), before.shaders, { timeout: 60_000 });
+  } else {
+    await page.waitForFunction((n) => Number(document.getElementById('st-mesh').dataset.count ?? 0) > n, before.count, { timeout: 60_000 });
+  }
+  await page.waitForFunction(() => document.body.dataset.busy === 'false', null, { timeout: 60_000, polling: 100 });
+  await page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))));
+}
+
+export const tests = [
+  ['the client mesher makes closed, oriented meshes of the examples (in Node)', async ({ url }) => {
+    const examples = (await (await fetch(`${url}/api/examples`)).json()).examples;
+    const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'wrmr-mesher-'));
+    for (const file of ['csg_colours.hf', 'rabbit.hf', 'gear.hf']) {
+      const example = examples.find((e) => e.file === file);
+      const modulePath = path.join(dir, file.replace('.hf', '.mjs'));
+      fs.writeFileSync(modulePath, await convert(url, example.source, 'js'));
+      const model = await import(pathToFileURL(modulePath));
+      const mesh = polygonise(model, { resolution: 32 });
+      assert(mesh.triangleCount > 500, `${file}: only ${mesh.triangleCount} triangles`);
+      // Closed and oriented: every directed edge once, and its reverse once.
+      const edges = new Set();
+      for (let t = 0; t < mesh.triangleCount; t++) {
+        for (let e = 0; e < 3; e++) {
+          const key = `${mesh.indices[3 * t + e]},${mesh.indices[3 * t + ((e + 1) % 3)]}`;
+          assert(!edges.has(key), `${file}: the edge ${key} is used twice in one direction`);
+          edges.add(key);
+        }
+      }
+      for (const key of edges) {
+        const [a, b] = key.split(',');
+        assert(edges.has(`${b},${a}`), `${file}: the edge ${key} has no twin`);
+      }
+      // Outward: the enclosed volume is positive, and vertices lie on the surface.
+      let volume = 0;
+      const p = mesh.positions;
+      for (let t = 0; t < mesh.triangleCount; t++) {
+        const [a, b, c] = [0, 1, 2].map((e) => 3 * mesh.indices[3 * t + e]);
+        volume += (p[a] * (p[b + 1] * p[c + 2] - p[b + 2] * p[c + 1]) - p[a + 1] * (p[b] * p[c + 2] - p[b + 2] * p[c]) + p[a + 2] * (p[b] * p[c + 1] - p[b + 1] * p[c])) / 6;
+      }
+      assert(volume > 0, `${file}: the volume is ${volume}`);
+      assert(mesh.colors && mesh.colors.length === 4 * mesh.vertexCount, `${file}: no colour per vertex`);
+    }
+    // A ball's mesh: its volume and its colours by hand.
+    const model = await import(`data:text/javascript,${encodeURIComponent(await convert(url, ball(5), 'js'))}`);
+    const mesh = polygonise(model, { params: [5], resolution: 48 });
+    let volume = 0;
+    const p = mesh.positions;
+    for (let t = 0; t < mesh.triangleCount; t++) {
+      const [a, b, c] = [0, 1, 2].map((e) => 3 * mesh.indices[3 * t + e]);
+      volume += (p[a] * (p[b + 1] * p[c + 2] - p[b + 2] * p[c + 1]) - p[a + 1] * (p[b] * p[c + 2] - p[b + 2] * p[c]) + p[a + 2] * (p[b] * p[c + 1] - p[b + 1] * p[c])) / 6;
+    }
+    const exact = (4 / 3) * Math.PI * 125;
+    assert(Math.abs(volume - exact) / exact < 0.01, `ball volume ${volume}, not ${exact}`);
+    for (let i = 0; i < mesh.vertexCount; i += 97) {
+      const x = [p[3 * i], p[3 * i + 1], p[3 * i + 2]];
+      assert(Math.abs(Math.hypot(...x) - 5) < 0.01, `vertex ${i} at radius ${Math.hypot(...x)}`);
+      // sampled a sixteenth of a cell inside: r / a just below 1, so red 255, blue about 0
+      const { s } = ballAt(x.map((v) => v * (1 - 20 / 48 / 16 / 5)), 5);
+      const expected = s.map((v) => Math.round(Math.min(1, Math.max(0, v)) * 255));
+      for (let k = 0; k < 3; k++) assert(Math.abs(mesh.colors[4 * i + k] - expected[k]) <= 2, `vertex ${i}: colour ${mesh.colors.slice(4 * i, 4 * i + 3)}, not ${expected}`);
+    }
+    return { errors: [] };
+  }],
+
+  ['the converter page converts an example, and its download is a module that evaluates', async ({ browser, url }) => {
+    const page = await openPage(browser, url, { hash: 'convert.html#example=rabbit.hf', viewport: SMALL });
+    await page.waitForFunction(() => document.body.dataset.converted === 'true' && document.body.dataset.busy === 'false');
+    const js = await page.locator('#cv-output').innerText();
+    assert(js.includes('export function evaluate(') && js.includes('export function evaluateBatch('), 'the output is not the module');
+    // GLSL, then back
+    await page.click('[data-to="glsl"]');
+    await page.waitForFunction(() => document.getElementById('cv-output').textContent.includes('void main()') && document.body.dataset.busy === 'false');
+    await page.click('[data-to="js"]');
+    // a model with values known by hand, typed in
+    await setSource(page, ball(4));
+    await page.waitForFunction(() => document.getElementById('cv-output').textContent.includes('object `ball`') && document.body.dataset.busy === 'false');
+    const readable = (await page.locator('#cv-output').innerText()).length;
+    await page.check('#cv-compact');
+    await page.waitForFunction((n) => document.getElementById('cv-output').textContent.length < n && document.body.dataset.busy === 'false', readable);
+    const [download] = await Promise.all([page.waitForEvent('download'), page.click('#cv-download')]);
+    assert(download.suggestedFilename().endsWith('.mjs'), `the file is ${download.suggestedFilename()}`);
+    const code = fs.readFileSync(await download.path(), 'utf8');
+    const points = [[1, 2, 2], [0, 0, 0], [3.5, -1, 0.25], [6, 0, 0]];
+    const values = await page.evaluate(async ([text, xs]) => {
+      const url = URL.createObjectURL(new Blob([text], { type: 'text/javascript' }));
+      const model = await import(url);
+      return xs.map((x) => model.evaluate(x, [4]));
+    }, [code, points]);
+    points.forEach((x, i) => {
+      const expected = ballAt(x, 4);
+      assert(Math.abs(values[i].f - expected.f) < 1e-9, `f at ${x}: ${values[i].f}, not ${expected.f}`);
+      expected.s.forEach((v, k) => assert(Math.abs(values[i].s[k] - v) < 1e-9, `s[${k + 1}] at ${x}: ${values[i].s[k]}, not ${v}`));
+    });
+    // a broken model: its problem listed and marked, the old code kept but shown as stale
+    await page.locator('.cm-content').click();
+    await page.keyboard.press('ControlOrMeta+End');
+    await page.keyboard.type('oops');
+    await page.waitForFunction(() => document.body.dataset.converted === 'false' && document.body.dataset.busy === 'false');
+    assert(await page.locator('#problems li.error').count() > 0, 'no problem is listed');
+    assert(await page.locator('.cm-lint-marker-error').count() > 0, 'no error is marked in the editor');
+    assert(await page.locator('#cv-output.stale').count() === 1, 'the stale code is not marked');
+    assert((await page.locator('#cv-status').innerText()).includes('does not compile'), await page.locator('#cv-status').innerText());
+    return page;
+  }],
+
+  ['client-mesh draws the silhouette the server mesh draws', async ({ browser, url }) => {
+    const page = await quietPage(browser, url, '#example=csg_colours.hf');
+    const server = await canvasPixels(page);
+    await switchTo(page, 'client-mesh');
+    await page.waitForFunction(() => Number(document.getElementById('st-mesh').dataset.resolution) === 128 && document.body.dataset.busy === 'false', null, { timeout: 60_000 });
+    await page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))));
+    const client = await canvasPixels(page);
+    const off = mismatch(silhouette(server), silhouette(client));
+    assert(centreCoverage(client) > 0.2, `the client mesh covers ${centreCoverage(client)} of the centre`);
+    assert(off < 0.03, `${(off * 100).toFixed(1)}% of the silhouette differs`);
+    // the same colours: the pictures differ little where both are drawn
+    const difference = pixelDifference(server, client);
+    assert(difference < 6, `the pictures differ by ${difference.toFixed(1)} per channel`);
+    return page;
+  }],
+
+  ['client-raymarch draws the silhouette the server mesh draws', async ({ browser, url }) => {
+    const page = await quietPage(browser, url, '#example=csg_colours.hf');
+    const server = await canvasPixels(page);
+    await switchTo(page, 'client-raymarch');
+    const traced = await canvasPixels(page);
+    const off = mismatch(silhouette(server), silhouette(traced));
+    assert(centreCoverage(traced) > 0.2, `the ray march covers ${centreCoverage(traced)} of the centre`);
+    assert(off < 0.03, `${(off * 100).toFixed(1)}% of the silhouette differs`);
+    return page;
+  }],
+
+  ['switching display modes keeps the camera', async ({ browser, url }) => {
+    const page = await quietPage(browser, url, '#example=csg_colours.hf');
+    const box = await page.locator('#viewer canvas').boundingBox();
+    await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+    await page.mouse.down();
+    await page.mouse.move(box.x + box.width / 2 + 80, box.y + box.height / 2 + 30, { steps: 5 });
+    await page.mouse.up();
+    await page.waitForTimeout(800); // the orbit's damping glides to rest
+    const camera = () => page.evaluate(() => ({ position: wrmr.viewer.camera.position.toArray(), target: wrmr.viewer.controls.target.toArray() }));
+    const start = await camera();
+    assert(Math.hypot(...start.position.map((v, k) => v - [26, -34, 20][k])) > 1, 'the drag did not move the camera');
+    for (const mode of ['client-mesh', 'client-raymarch', 'server-mesh']) {
+      await switchTo(page, mode);
+      const now = await camera();
+      const moved = Math.hypot(...now.position.map((v, k) => v - start.position[k]), ...now.target.map((v, k) => v - start.target[k]));
+      assert(moved < 1e-9, `the camera moved by ${moved} on switching to ${mode}`);
+    }
+    return page;
+  }],
+
+  ['a slider in ray-marching mode changes the picture without compiling a shader', async ({ browser, url }) => {
+    const page = await openPage(browser, url, { hash: '#new', viewport: SMALL });
+    await page.evaluate(() => {
+      window.links = 0;
+      const link = WebGL2RenderingContext.prototype.linkProgram;
+      WebGL2RenderingContext.prototype.linkProgram = function counted(...args) { window.links += 1; return link.apply(this, args); };
+    });
+    await waitForMesh(page, 96);
+    await page.click('#toggle-axes');
+    await typeModel(page, ball(3));
+    await switchTo(page, 'client-raymarch');
+    const before = await canvasPixels(page);
+    const state = () => page.evaluate(() => ({ links: window.links, shaders: document.getElementById('viewer').dataset.shaders, frames: Number(document.getElementById('viewer').dataset.frames) }));
+    const was = await state();
+    await page.click('#params-fold'); // folded on a screen this narrow
+    await page.locator('#param-1').focus();
+    await page.keyboard.press('End'); // to the maximum, 9
+    await page.waitForFunction((n) => Number(document.getElementById('viewer').dataset.frames) > n && document.body.dataset.busy === 'false', was.frames);
+    await page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))));
+    const after = await canvasPixels(page);
+    const now = await state();
+    assert(now.links === was.links && now.shaders === was.shaders, `a shader was compiled: ${JSON.stringify([was, now])}`);
+    const grown = centreCoverage(after) - centreCoverage(before);
+    assert(grown > 0.1, `the radius 3 to 9 grew the centre's coverage by only ${grown.toFixed(2)}`);
+    assert(pixelDifference(before, after) > 10, 'the picture hardly changed');
+    return page;
+  }],
+
+  ['a broken model shows its error in every display mode', async ({ browser, url }) => {
+    const page = await openPage(browser, url, { hash: '#new', viewport: SMALL });
+    await waitForMesh(page, 96);
+    await typeModel(page, ball(3));
+    for (const [i, mode] of MODES.entries()) {
+      if (i) await switchTo(page, mode);
+      await setSource(page, `${ball(3 + i)}oops(`);
+      await waitForCompile(page, 'error');
+      assert(await page.locator('#problems li.error').count() > 0, `${mode}: no problem is listed`);
+      assert(await page.locator('.cm-lint-marker-error').count() > 0, `${mode}: no error is marked`);
+      const note = page.locator('#viewer-note');
+      assert(await note.isVisible() && (await note.innerText()).includes('does not compile'), `${mode}: the viewer does not say the model is broken`);
+      await setSource(page, ball(3 + i));
+      await waitForCompile(page, 'ok');
+    }
+    // A model that compiles but the shader refuses (too heavy to bound) says why in ray marching.
+    const heavy = 'heavy(x[3], a[1])\n{\n  r = 0;\n  i = 0;\n  while i < 9000 loop\n    r = r + sin(x[1] * i + x[2]);\n    i = i + 1;\n  endloop;\n  heavy = r;\n}\n';
+    await setSource(page, heavy);
+    await page.waitForFunction(() => document.getElementById('st-message').classList.contains('error'), null, { timeout: 60_000 });
+    const message = await page.locator('#st-message').innerText();
+    assert(message.includes('too complex'), `the status says: ${message}`);
+    return page;
+  }],
+];
