@@ -86,7 +86,10 @@ export const tests = [
       const modulePath = path.join(dir, file.replace('.hf', '.mjs'));
       fs.writeFileSync(modulePath, await convert(url, example.source, 'js'));
       const model = await import(pathToFileURL(modulePath));
-      const mesh = polygonise(model, { resolution: 32 });
+      const compiled = await (await fetch(`${url}/api/compile`, { method: 'POST', body: JSON.stringify({ source: example.source }) })).json();
+      const params = [];
+      for (const p of compiled.params) params[p.index - 1] = p.default;
+      const mesh = polygonise(model, { params: Array.from(params, (v) => v ?? 0), resolution: 32 });
       assert(mesh.triangleCount > 500, `${file}: only ${mesh.triangleCount} triangles`);
       // Closed and oriented: every directed edge once, and its reverse once.
       const edges = new Set();
