@@ -1,0 +1,557 @@
+//! The ray caster. Every pixel's ray is clipped to the model's box and to the kept side of the
+//! cross-section plane, then sampled at depths `t_in + j * dz` (`dz` = the box's diagonal over
+//! `steps`); the first sample inside (`f >= 0`, no fault) is the hit, refined by bisection
+//! between it and the sample before. A ray whose very first sample is inside hits the clipping
+//! face there: the cut face, or a cap where the solid leaves the box.
+//!
+//! [`render`] skips empty space: the image is cut into 16 x 16 pixel tiles and each tile's
+//! depth range into segments; the rays of a tile through a segment lie in a frustum piece whose
+//! corners' bounding box (clipped to the model's box) is conservative, so interval evaluation
+//! over it tells segments that are all outside, which are not sampled. An undecided segment
+//! gets the tape simplified by the choices made over it and is split into sub-segments, culled
+//! the same way with the simplified tape, which then evaluates the samples of those left.
+//! Intervals bound the f32 values the batch evaluator computes and a simplified tape computes
+//! exactly those values in its box, so the samples that decide a pixel have the values
+//! [`render_dense`] (every sample, the whole tape) gives them, and the two images agree.
+//!
+//! Normals come from the gradient evaluator at the hit (the clipping face's at a cap); the
+//! colour is `s[1..3]` a quarter step inside the surface (at the hit where that point is not
+//! inside), clamped to 0..1 with NaN as 0, as the mesher colours its vertices.
+
+use rayon::prelude::*;
+
+use frep::batch::BatchEval;
+use frep::compile::Model;
+use frep::gradient::{Grad, GradientEval};
+use frep::interval::{Interval, IntervalEval, LANES};
+use frep::tape::Tape;
+
+use crate::camera::{dot, length, normalize, View};
+use crate::shade::Lights;
+use crate::{Error, Settings, Stop, DEFAULT_COLOUR};
+
+/// The edge of a tile, in pixels.
+const TILE: usize = 16;
+/// Depth segments per tile, bounded [`LANES`] at a time.
+const SEGMENTS: usize = 4 * LANES;
+/// Sub-segments of an undecided segment.
+const SPLIT: usize = LANES;
+/// Bisection steps of a hit: the depth is known to `dz / 2^14`.
+const BISECTIONS: usize = 14;
+/// The nearest depth drawn (the viewer's near plane).
+const NEAR: f64 = 0.05;
+/// The largest image side.
+pub const MAX_SIDE: usize = 8192;
+/// The most samples along the box's diagonal.
+pub const MAX_STEPS: usize = 8192;
+
+/// A rendered image: RGB bytes, row-major from the top left, and the depth of each pixel's
+/// hit along the view axis (infinite where the ray hits nothing).
+#[derive(Clone, Debug)]
+pub struct Frame {
+    pub width: usize,
+    pub height: usize,
+    pub rgb: Vec<u8>,
+    pub depth: Vec<f32>,
+}
+
+impl Frame {
+    /// Whether each pixel shows the model.
+    pub fn mask(&self) -> Vec<bool> {
+        self.depth.iter().map(|d| d.is_finite()).collect()
+    }
+
+    pub fn pixel(&self, col: usize, row: usize) -> [u8; 3] {
+        let i = 3 * (row * self.width + col);
+        [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
+    }
+}
+
+/// The image of `model` with interval-pruned tiles, on the current rayon pool's threads.
+pub fn render(model: &Model, settings: &Settings, stop: &Stop) -> Result<Frame, Error> {
+    Tracer::new(model, settings)?.run(stop, true)
+}
+
+/// The same image sampling every ray everywhere with the whole tape: the reference that
+/// [`render`] is tested and measured against.
+pub fn render_dense(model: &Model, settings: &Settings, stop: &Stop) -> Result<Frame, Error> {
+    Tracer::new(model, settings)?.run(stop, false)
+}
+
+/// What every tile shares: the frame, the clipping, the sample spacing and the evaluators
+/// (templates that each thread clones).
+struct Tracer {
+    view: View,
+    lights: Lights,
+    bounds: [[f64; 3]; 2],
+    /// The unit normal `n` and offset `d` of the cut: points with `n . x > d` are cut away.
+    cut: Option<([f64; 3], f64)>,
+    dz: f64,
+    background: [u8; 3],
+    /// `f` and `fault`.
+    shape: IntervalEval,
+    batch: BatchEval,
+    gradient: GradientEval,
+    /// `s[1..3]`, `f` and `fault`, for models with colours.
+    colour: Option<BatchEval>,
+    params32: Vec<f32>,
+    params64: Vec<f64>,
+}
+
+/// A pixel's ray: its direction, the depths where it enters and leaves what is drawn, the
+/// outward normal of the face it enters through, and what it hit.
+#[derive(Clone, Copy)]
+struct Ray {
+    dir: [f64; 3],
+    t_in: f64,
+    t_out: f64,
+    face: [f64; 3],
+    hit: Hit,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Hit {
+    /// Still to be sampled (a miss if it is still so at the end).
+    Pending,
+    Miss,
+    /// Inside at its entry: the clipping face.
+    Cap,
+    /// Outside at the first depth, inside at the second.
+    Bracket(f64, f64),
+}
+
+impl Ray {
+    fn sample(&self, dz: f64, j: usize) -> f64 {
+        self.t_in + j as f64 * dz
+    }
+
+    /// The first sample at or after depth `za`.
+    fn first_from(&self, dz: f64, za: f64) -> usize {
+        let mut j = if za <= self.t_in { 0 } else { ((za - self.t_in) / dz).ceil() as usize };
+        while j > 0 && self.sample(dz, j - 1) >= za {
+            j -= 1;
+        }
+        while self.sample(dz, j) < za {
+            j += 1;
+        }
+        j
+    }
+}
+
+/// A thread's evaluators and buffers.
+struct Scratch {
+    root: IntervalEval,
+    segments: [IntervalEval; LANES],
+    /// The batch evaluator of the last simplified program, by program id.
+    cached: Option<(u64, BatchEval)>,
+    batch: BatchEval,
+    gradient: GradientEval,
+    colour: Option<BatchEval>,
+    rays: Vec<Ray>,
+    samples: Samples,
+}
+
+/// Points to evaluate and, for each, the ray and sample index it belongs to.
+#[derive(Default)]
+struct Samples {
+    owners: Vec<(usize, usize)>,
+    xyz: [Vec<f32>; 3],
+    f: Vec<f32>,
+    fault: Vec<f32>,
+}
+
+impl Samples {
+    fn clear(&mut self) {
+        self.owners.clear();
+        self.xyz.iter_mut().for_each(Vec::clear);
+    }
+
+    fn push(&mut self, owner: (usize, usize), p: [f64; 3]) {
+        self.owners.push(owner);
+        for k in 0..3 {
+            self.xyz[k].push(p[k] as f32);
+        }
+    }
+
+    /// Evaluates `f` and `fault` at every point: whether each is inside.
+    fn evaluate(&mut self, batch: &mut BatchEval, params: &[f32]) -> impl Iterator<Item = ((usize, usize), bool)> + '_ {
+        let n = self.owners.len();
+        self.f.resize(n, 0.0);
+        self.fault.resize(n, 0.0);
+        let [x, y, z] = &self.xyz;
+        batch.eval(&[x, y, z], params, &mut [&mut self.f, &mut self.fault]);
+        self.owners.iter().zip(self.f.iter().zip(&self.fault)).map(|(&o, (&f, &fault))| (o, inside(f, fault)))
+    }
+}
+
+fn inside(f: f32, fault: f32) -> bool {
+    f >= 0.0 && fault == 0.0
+}
+
+/// Whether an interval evaluation of `f` and `fault` shows no point of its box inside.
+fn outside(f: Interval, fault: Interval) -> bool {
+    let always_faults = !fault.maybe_nan && (fault.lo > 0.0 || fault.hi < 0.0);
+    f.hi < 0.0 || always_faults
+}
+
+/// The f32 just below (`down`) or above an f64, with room for its rounding.
+fn outward(v: f64, down: bool) -> f32 {
+    let slack = 1e-9 * (1.0 + v.abs());
+    let v = if down { v - slack } else { v + slack };
+    let f = v as f32;
+    match (down, (f as f64).partial_cmp(&v)) {
+        (true, Some(std::cmp::Ordering::Greater)) => f.next_down(),
+        (false, Some(std::cmp::Ordering::Less)) => f.next_up(),
+        _ => f,
+    }
+}
+
+impl Tracer {
+    fn new(model: &Model, s: &Settings) -> Result<Tracer, Error> {
+        let invalid = |m: &str| Error::Invalid(m.to_string());
+        if s.width > MAX_SIDE || s.height > MAX_SIDE {
+            return Err(Error::Invalid(format!("the image may be at most {MAX_SIDE} pixels on a side")));
+        }
+        if !(1..=MAX_STEPS).contains(&s.steps) {
+            return Err(Error::Invalid(format!("the samples along a ray must be 1 to {MAX_STEPS}")));
+        }
+        let view = s.camera.view(s.width, s.height).map_err(Error::Invalid)?;
+        let [lo, hi] = s.bounds;
+        if !(lo.iter().chain(&hi).all(|v| v.is_finite()) && (0..3).all(|k| lo[k] < hi[k])) {
+            return Err(invalid("the box must be finite with each min below its max"));
+        }
+        let cut = match s.cut {
+            None => None,
+            Some(cut) => {
+                let n = normalize(cut.normal).ok_or_else(|| invalid("the plane's normal must be a finite, non-zero vector"))?;
+                if !cut.point.iter().all(|c| c.is_finite()) {
+                    return Err(invalid("the plane's point must be finite"));
+                }
+                Some((n, dot(n, cut.point)))
+            }
+        };
+        let tape = |roots: &[frep::ir::NodeId]| Tape::new(&model.ctx, roots);
+        let shape = tape(&[model.f(), model.fault()]);
+        let colour = (model.s_dim >= 3).then(|| {
+            let s = model.s();
+            BatchEval::new(&tape(&[s[0], s[1], s[2], model.f(), model.fault()]))
+        });
+        Ok(Tracer {
+            view,
+            lights: Lights::new(&view),
+            bounds: s.bounds,
+            cut,
+            dz: length(std::array::from_fn(|k| hi[k] - lo[k])) / s.steps as f64,
+            background: s.background,
+            shape: IntervalEval::new(&shape),
+            batch: BatchEval::new(&shape),
+            gradient: GradientEval::new(&tape(&[model.f()])),
+            colour,
+            params32: s.params.iter().map(|&v| v as f32).collect(),
+            params64: s.params.clone(),
+        })
+    }
+
+    fn run(&self, stop: &Stop, prune: bool) -> Result<Frame, Error> {
+        let (w, h) = (self.view.width, self.view.height);
+        let tiles: Vec<[usize; 4]> = (0..h.div_ceil(TILE))
+            .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE)))
+            .map(|(x, y)| [x, y, TILE.min(w - x), TILE.min(h - y)])
+            .collect();
+        let scratch = || Scratch {
+            root: self.shape.clone(),
+            segments: Default::default(),
+            cached: None,
+            batch: self.batch.clone(),
+            gradient: self.gradient.clone(),
+            colour: self.colour.clone(),
+            rays: Vec::new(),
+            samples: Samples::default(),
+        };
+        let pieces: Vec<Option<Vec<([u8; 3], f32)>>> = tiles
+            .par_iter()
+            .map_init(scratch, |s, &tile| (!stop.stopped()).then(|| self.tile(s, tile, prune)))
+            .collect();
+        let mut frame = Frame { width: w, height: h, rgb: vec![0; 3 * w * h], depth: vec![f32::INFINITY; w * h] };
+        for (&[x, y, tw, _], piece) in tiles.iter().zip(pieces) {
+            for (i, (rgb, depth)) in piece.ok_or(Error::Stopped)?.into_iter().enumerate() {
+                let at = (y + i / tw) * w + x + i % tw;
+                frame.rgb[3 * at..3 * at + 3].copy_from_slice(&rgb);
+                frame.depth[at] = depth;
+            }
+        }
+        Ok(frame)
+    }
+
+    /// The pixels of the tile at (`x`, `y`) of `w` x `h` pixels, row by row.
+    fn tile(&self, s: &mut Scratch, [x, y, w, h]: [usize; 4], prune: bool) -> Vec<([u8; 3], f32)> {
+        s.rays.clear();
+        for row in y..y + h {
+            for col in x..x + w {
+                s.rays.push(self.clip(self.view.ray(col, row)));
+            }
+        }
+        let drawn = s.rays.iter().filter(|r| r.hit == Hit::Pending);
+        let (zmin, zmax) = drawn.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r.t_in), b.max(r.t_out)));
+        if zmin <= zmax {
+            if prune {
+                let corners = [(x, y), (x + w - 1, y), (x, y + h - 1), (x + w - 1, y + h - 1)].map(|(c, r)| self.view.ray(c, r));
+                self.prune(s, &corners, zmin, zmax);
+            } else {
+                self.march(&mut s.rays, &mut s.samples, &mut s.batch, zmin, zmax, true);
+            }
+        }
+        self.finish(s)
+    }
+
+    /// The ray along `dir` clipped to the box and to the kept side of the cut.
+    fn clip(&self, dir: [f64; 3]) -> Ray {
+        let eye = self.view.eye;
+        let [lo, hi] = self.bounds;
+        let mut ray = Ray { dir, t_in: NEAR, t_out: f64::INFINITY, face: normalize(dir.map(|c| -c)).unwrap_or([0.0; 3]), hit: Hit::Pending };
+        for k in 0..3 {
+            if dir[k] == 0.0 {
+                if eye[k] < lo[k] || eye[k] > hi[k] {
+                    ray.hit = Hit::Miss;
+                }
+                continue;
+            }
+            let (a, b) = ((lo[k] - eye[k]) / dir[k], (hi[k] - eye[k]) / dir[k]);
+            if a.min(b) > ray.t_in {
+                ray.t_in = a.min(b);
+                ray.face = [0.0; 3];
+                ray.face[k] = -dir[k].signum();
+            }
+            ray.t_out = ray.t_out.min(a.max(b));
+        }
+        if let Some((n, d)) = self.cut {
+            let (a, b) = (dot(n, dir), d - dot(n, eye));
+            if a > 0.0 {
+                ray.t_out = ray.t_out.min(b / a);
+            } else if a < 0.0 && b / a > ray.t_in {
+                ray.t_in = b / a;
+                ray.face = n;
+            } else if a == 0.0 && b < 0.0 {
+                ray.hit = Hit::Miss;
+            }
+        }
+        if !(ray.t_in <= ray.t_out) {
+            ray.hit = Hit::Miss;
+        }
+        ray
+    }
+
+    /// The box of the points of rays between the tile's `corners` at depths `za..=zb`, within
+    /// the model's box; `None` if there are none.
+    fn piece(&self, corners: &[[f64; 3]; 4], za: f64, zb: f64) -> Option<[Interval; 3]> {
+        let [blo, bhi] = self.bounds;
+        let mut bounds = [[f64::INFINITY, f64::NEG_INFINITY]; 3];
+        for dir in corners {
+            for z in [za, zb] {
+                let p = self.view.at(*dir, z);
+                for k in 0..3 {
+                    bounds[k] = [bounds[k][0].min(p[k]), bounds[k][1].max(p[k])];
+                }
+            }
+        }
+        let mut out = [Interval::new(0.0, 0.0); 3];
+        for k in 0..3 {
+            let (lo, hi) = (bounds[k][0].max(blo[k]), bounds[k][1].min(bhi[k]));
+            if lo > hi {
+                return None;
+            }
+            out[k] = Interval::new(outward(lo, true), outward(hi, false));
+        }
+        Some(out)
+    }
+
+    /// Depth segment `k` of `n` between `za` and `zb`, as its two ends.
+    fn split(za: f64, zb: f64, k: usize, n: usize) -> (f64, f64) {
+        let at = |i: usize| if i == n { zb } else { za + (zb - za) * i as f64 / n as f64 };
+        (at(k), at(k + 1))
+    }
+
+    /// Samples the tile's rays over the segments that intervals leave undecided, front to
+    /// back, until every ray has hit or left.
+    fn prune(&self, s: &mut Scratch, corners: &[[f64; 3]; 4], zmin: f64, zmax: f64) {
+        for group in (0..SEGMENTS).step_by(LANES) {
+            if !s.rays.iter().any(|r| r.hit == Hit::Pending) {
+                return;
+            }
+            let ends: [(f64, f64); LANES] = std::array::from_fn(|lane| Tracer::split(zmin, zmax, group + lane, SEGMENTS));
+            let undecided = self.cull(&mut s.root, corners, &ends);
+            let mut targets: Vec<(usize, &mut IntervalEval)> =
+                s.segments.iter_mut().enumerate().filter(|(lane, _)| undecided[*lane]).collect();
+            s.root.simplify_lanes(&mut targets);
+            for lane in (0..LANES).filter(|&lane| undecided[lane]) {
+                let (za, zb) = ends[lane];
+                let subs: [(f64, f64); SPLIT] = std::array::from_fn(|m| Tracer::split(za, zb, m, SPLIT));
+                let segment = &mut s.segments[lane];
+                let left = self.cull(segment, corners, &subs);
+                let batch = match &mut s.cached {
+                    Some((id, batch)) if *id == segment.program_id() => batch,
+                    cached => &mut cached.insert((segment.program_id(), BatchEval::new(&segment.tape()))).1,
+                };
+                for (m, &(a, b)) in subs.iter().enumerate().filter(|(m, _)| left[*m]) {
+                    let last = group + lane == SEGMENTS - 1 && m == SPLIT - 1;
+                    self.march(&mut s.rays, &mut s.samples, batch, a, b, last);
+                }
+            }
+        }
+    }
+
+    /// Bounds the model over the frustum pieces of the depth ranges `ends` with `eval` (a lane
+    /// each): whether each may hold a point inside.
+    fn cull(&self, eval: &mut IntervalEval, corners: &[[f64; 3]; 4], ends: &[(f64, f64); LANES]) -> [bool; LANES] {
+        let boxes = ends.map(|(a, b)| self.piece(corners, a, b));
+        // Empty pieces are evaluated over a stand-in box and ignored.
+        let any = boxes.iter().flatten().next().copied().unwrap_or([Interval::new(0.0, 0.0); 3]);
+        let filled = boxes.map(|b| b.unwrap_or(any));
+        let views: [&[Interval]; LANES] = filled.each_ref().map(|b| b.as_slice());
+        eval.eval_lanes(&views, &self.params64);
+        std::array::from_fn(|lane| boxes[lane].is_some() && !outside(eval.result(lane, 0), eval.result(lane, 1)))
+    }
+
+    /// Evaluates with `batch` the samples of the pending rays at depths `za..zb` (`..=zb` if
+    /// `closed`), and records the hits.
+    fn march(&self, rays: &mut [Ray], samples: &mut Samples, batch: &mut BatchEval, za: f64, zb: f64, closed: bool) {
+        samples.clear();
+        for (i, ray) in rays.iter().enumerate().filter(|(_, r)| r.hit == Hit::Pending) {
+            let mut j = ray.first_from(self.dz, za);
+            loop {
+                let z = ray.sample(self.dz, j);
+                if z > ray.t_out || z > zb || (z == zb && !closed) {
+                    break;
+                }
+                samples.push((i, j), self.view.at(ray.dir, z));
+                j += 1;
+            }
+        }
+        if samples.owners.is_empty() {
+            return;
+        }
+        for ((i, j), hit) in samples.evaluate(batch, &self.params32) {
+            let ray = &mut rays[i];
+            if hit && ray.hit == Hit::Pending {
+                ray.hit = if j == 0 { Hit::Cap } else { Hit::Bracket(ray.sample(self.dz, j - 1), ray.sample(self.dz, j)) };
+            }
+        }
+    }
+
+    /// Refines the hits, takes their normals and colours, and shades the tile's pixels.
+    fn finish(&self, s: &mut Scratch) -> Vec<([u8; 3], f32)> {
+        let samples = &mut s.samples;
+        for _ in 0..BISECTIONS {
+            samples.clear();
+            for (i, ray) in s.rays.iter().enumerate() {
+                if let Hit::Bracket(a, b) = ray.hit {
+                    samples.push((i, 0), self.view.at(ray.dir, (a + b) / 2.0));
+                }
+            }
+            if samples.owners.is_empty() {
+                break;
+            }
+            for ((i, _), hit) in samples.evaluate(&mut s.batch, &self.params32) {
+                if let Hit::Bracket(a, b) = &mut s.rays[i].hit {
+                    let mid = (*a + *b) / 2.0;
+                    if hit {
+                        *b = mid;
+                    } else {
+                        *a = mid;
+                    }
+                }
+            }
+        }
+        let depth = |r: &Ray| match r.hit {
+            Hit::Cap => Some(r.t_in),
+            Hit::Bracket(_, b) => Some(b),
+            _ => None,
+        };
+        let hits: Vec<usize> = (0..s.rays.len()).filter(|&i| depth(&s.rays[i]).is_some()).collect();
+        let points: Vec<[f64; 3]> = hits.iter().map(|&i| self.view.at(s.rays[i].dir, depth(&s.rays[i]).unwrap())).collect();
+        let coords = |pts: &[[f64; 3]]| -> [Vec<f32>; 3] { std::array::from_fn(|k| pts.iter().map(|p| p[k] as f32).collect()) };
+        let xyz = coords(&points);
+        let mut grads = vec![Grad::default(); hits.len()];
+        s.gradient.eval(&[&xyz[0], &xyz[1], &xyz[2]], &self.params32, &mut [&mut grads]);
+        let normals: Vec<[f64; 3]> = hits
+            .iter()
+            .zip(&grads)
+            .map(|(&i, g)| {
+                let ray = &s.rays[i];
+                let surface = normalize(g.d.map(|d| -d as f64));
+                match (ray.hit, surface) {
+                    (Hit::Bracket(..), Some(n)) => n,
+                    _ => ray.face,
+                }
+            })
+            .collect();
+        let albedo = self.colours(s, &hits, &points, &normals);
+        let mut out = vec![(self.background, f32::INFINITY); s.rays.len()];
+        for (k, &i) in hits.iter().enumerate() {
+            let ray = &s.rays[i];
+            out[i] = (self.lights.shade(albedo[k], normals[k], ray.dir), depth(ray).unwrap() as f32);
+        }
+        out
+    }
+
+    /// The sRGB colour (0..1) of each hit: `s[1..3]` a little inside, else at the hit.
+    fn colours(&self, s: &mut Scratch, hits: &[usize], points: &[[f64; 3]], normals: &[[f64; 3]]) -> Vec<[f32; 3]> {
+        let Some(colour) = &mut s.colour else {
+            return vec![DEFAULT_COLOUR.map(|c| c as f32 / 255.0); hits.len()];
+        };
+        let n = hits.len();
+        let inset = self.dz / 4.0;
+        let mut xyz: [Vec<f32>; 3] = Default::default();
+        for (k, &i) in hits.iter().enumerate() {
+            let ray = &s.rays[i];
+            // Into the solid: against the outward normal, or on along the ray behind a face.
+            let along = if ray.hit == Hit::Cap { normalize(ray.dir).unwrap_or([0.0; 3]) } else { normals[k].map(|c| -c) };
+            for axis in 0..3 {
+                xyz[axis].push((points[k][axis] + inset * along[axis]) as f32);
+            }
+        }
+        for p in points {
+            for axis in 0..3 {
+                xyz[axis].push(p[axis] as f32);
+            }
+        }
+        let mut out: [Vec<f32>; 5] = std::array::from_fn(|_| vec![0.0; 2 * n]);
+        let [r, g, b, f, fault] = &mut out;
+        colour.eval(&[&xyz[0], &xyz[1], &xyz[2]], &self.params32, &mut [r, g, b, f, fault]);
+        (0..n)
+            .map(|k| {
+                let at = if inside(out[3][k], out[4][k]) { k } else { n + k };
+                std::array::from_fn(|c| {
+                    let v = out[c][at];
+                    if v.is_nan() {
+                        0.0
+                    } else {
+                        v.clamp(0.0, 1.0)
+                    }
+                })
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn outward_rounding_contains_the_value() {
+        for v in [0.1f64, -0.1, 3.0, -7.25, 1e-30, 12345.678] {
+            assert!((outward(v, true) as f64) < v && (outward(v, false) as f64) > v, "{v}");
+        }
+    }
+
+    #[test]
+    fn the_first_sample_from_a_depth() {
+        let ray = Ray { dir: [0.0, 0.0, 1.0], t_in: 1.0, t_out: 9.0, face: [0.0; 3], hit: Hit::Pending };
+        assert_eq!(ray.first_from(0.5, 0.0), 0);
+        assert_eq!(ray.first_from(0.5, 2.0), 2);
+        assert_eq!(ray.first_from(0.5, 2.1), 3);
+        assert_eq!(ray.first_from(0.1, 1.3), 3);
+        assert!(ray.sample(0.1, ray.first_from(0.1, 1.3)) >= 1.3);
+    }
+}
