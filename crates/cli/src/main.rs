@@ -4,6 +4,8 @@ mod bench;
 mod convert;
 mod eval;
 mod mesh;
+mod render;
+mod slides;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -30,6 +32,10 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Polygonise a model and write the mesh (OBJ, X3D, STL, PLY or glTF binary).
     Mesh(mesh::MeshArgs),
+    /// Render an image of a model (PNG or JPEG).
+    Render(render::RenderArgs),
+    /// Render a matrix of views around a model, for the image slider.
+    Slides(slides::SlidesArgs),
     /// Convert a model to a JavaScript module or a GLSL ray-marching shader.
     Convert(convert::ConvertArgs),
     /// Measure the evaluators.
@@ -53,6 +59,8 @@ fn main() -> ExitCode {
         Command::Eval(args) => eval::run(&args),
         Command::Mesh(args) => mesh::run(&args),
         Command::Convert(args) => convert::run(&args),
+        Command::Render(args) => render::run(&args),
+        Command::Slides(args) => slides::run(&args),
         Command::Bench(bench) => bench::run(&bench),
         Command::Serve { addr, data } => server::run(addr, data).map(|()| ExitCode::SUCCESS),
     };

@@ -2,7 +2,7 @@
 //! cannot draw 3-D themselves: a CPU ray caster ([`cast`]) through a perspective [`camera`]
 //! that matches the web viewer's, lit as the viewer lights ([`shade`]), with the model's
 //! attribute colours, its bounding box and an optional cross-section plane, written as PNG or
-//! JPEG ([`encode`]).
+//! JPEG ([`encode`]); [`slides`] names the views of an image matrix around the model.
 //!
 //! A render is bounded: [`Stop`] carries a cancellation flag and a deadline that the caster
 //! checks tile by tile.
@@ -11,6 +11,7 @@ pub mod camera;
 pub mod cast;
 pub mod encode;
 pub mod shade;
+pub mod slides;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
