@@ -107,3 +107,12 @@ export async function convert(request, signal) {
   const response = await call('POST', '/api/convert', { json: request, signal });
   return response.text();
 }
+
+/** Image slides of a model (POST /api/slides): { key, grid: [lon, lat], size: [w, h], url }. */
+export const slides = (request, signal) => json('POST', '/api/slides', { json: request, signal });
+
+/** One picture of the server's (a slide): a JPEG blob. */
+export async function picture(path, signal) {
+  const response = await call('GET', path, { signal });
+  return response.blob();
+}

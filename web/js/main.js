@@ -15,6 +15,9 @@ import { showProblems } from './problems.js';
 import { createModes } from './modes.js';
 import { createClientMesh } from './client-mesh.js';
 import { createRaymarch } from './raymarch.js';
+import { createServerImages } from './server-images.js';
+import { createDelivery } from './delivery.js';
+import { modeStarted, frameShown } from './frames.js';
 
 const $ = (id) => document.getElementById(id);
 const DEFAULT_EXAMPLE = 'toy_car.hf';
@@ -49,18 +52,44 @@ const modes = createModes({
   container: $('display-modes'),
   onSwitch(mode) {
     localStorage.setItem('wrmr.mode', mode.name);
+    modeStarted(mode.name);
     live.redisplay();
   },
 });
-modes.register({ name: 'server-mesh', label: 'Server mesh', title: 'Meshed by the server, coarse first, then finer' });
-modes.register(createClientMesh({ viewer, status }));
-if (viewer.drawing) modes.register(createRaymarch({ viewer, status }));
+const serverImages = createServerImages({
+  viewer,
+  status,
+  surface: $('pictures'),
+  img: $('picture'),
+  tools: {
+    element: $('images-tools'),
+    viewButtons: [...document.querySelectorAll('[data-images]')],
+    gridSelect: $('slides-grid'),
+    speedInput: $('slides-speed'),
+    speedOutput: $('slides-speed-value'),
+    slideTools: $('slides-tools'),
+  },
+});
+// Without WebGL only the server's pictures can show the model.
+const available = viewer.drawing
+  ? [{ name: 'server-mesh', label: 'Server mesh', title: 'Meshed by the server, coarse first, then finer' },
+    createClientMesh({ viewer, status }), createRaymarch({ viewer, status }), serverImages]
+  : [serverImages];
+for (const mode of available) modes.register(mode);
 if (modes.names.includes(localStorage.getItem('wrmr.mode'))) modes.setMode(localStorage.getItem('wrmr.mode'));
-window.wrmr = { viewer, modes }; // for the browser tests, and for engines that pick the mode
+modeStarted(modes.current.name);
+const delivery = createDelivery({
+  modes,
+  available,
+  menu: $('delivery-menu'),
+  reason: $('delivery-reason'),
+  interval: 30_000,
+});
+window.wrmr = { viewer, modes, delivery }; // for the browser tests
 
 if (!viewer.drawing) {
   note.hidden = false;
-  note.textContent = 'This browser cannot draw WebGL, so there is no 3-D view; editing, saving and export still work.';
+  note.textContent = 'This browser cannot draw WebGL, so the server draws pictures of the model; editing, saving and export work as ever.';
 }
 
 function showObjects(objects) {
@@ -89,9 +118,13 @@ const live = createLive({
       params.setSpecs(result.params ?? [], { fresh: freshParams });
       freshParams = false;
       showObjects(result.objects ?? []);
+      delivery.setModel({ source: editor.getSource(), object: objectSelect.hidden ? null : objectSelect.value });
     }
   },
-  onMesh: (mesh) => viewer.show([geometryFromMesh(mesh)]),
+  onMesh(mesh) {
+    viewer.show([geometryFromMesh(mesh)]);
+    frameShown('server-mesh');
+  },
   onSlice: (slice) => section.show(slice),
 });
 

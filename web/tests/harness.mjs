@@ -85,11 +85,18 @@ export function launchBrowser(extraArgs = []) {
 
 /**
  * A fresh page (its own storage) with the client open at `hash`; errors thrown in the page
- * are collected in `page.errors`, and the test fails on them.
+ * are collected in `page.errors`, and the test fails on them. The display mode is pinned to
+ * `mode` (as the delivery menu would), so tests of one pipeline do not see the adaptive engine
+ * switch it; `mode: null` leaves the choice to the engine. `init` runs in the page before its
+ * scripts, with `initArg`.
  */
-export async function openPage(browser, url, { hash = '', viewport = { width: 1024, height: 768 }, ...options } = {}) {
+export async function openPage(browser, url, { hash = '', viewport = { width: 1024, height: 768 }, mode = 'server-mesh', init, initArg, ...options } = {}) {
   const context = await browser.newContext({ viewport, acceptDownloads: true, ...options });
-  await context.addInitScript(() => localStorage.setItem('wrmr.theme', 'dark'));
+  await context.addInitScript((pinned) => {
+    localStorage.setItem('wrmr.theme', 'dark');
+    if (pinned && !localStorage.getItem('wrmr.override')) localStorage.setItem('wrmr.override', pinned);
+  }, mode);
+  if (init) await context.addInitScript(init, initArg);
   const page = await context.newPage();
   page.errors = [];
   page.on('pageerror', (error) => page.errors.push(error.message));
@@ -151,6 +158,16 @@ export function pixelDifference(a, b) {
   let sum = 0;
   for (let i = 0; i < a.length; i++) sum += Math.abs(a[i] - b[i]);
   return sum / a.length;
+}
+
+/** Emulates a network of `mbps` Mbit/s each way and `latency` ms (CDP); `null` lifts it. */
+export async function throttle(page, mbps, latency = 0) {
+  page.cdp ??= await page.context().newCDPSession(page);
+  await page.cdp.send('Network.enable');
+  const rate = mbps === null ? -1 : (mbps * 1e6) / 8;
+  await page.cdp.send('Network.emulateNetworkConditions', {
+    offline: false, latency: mbps === null ? 0 : latency, downloadThroughput: rate, uploadThroughput: rate,
+  });
 }
 
 export function assert(condition, message) {

@@ -1,0 +1,186 @@
+// Browser tests of adaptive delivery on the main page: a browser without WebGL gets the
+// server's pictures, live frames that follow an orbit drag and image slides that turn by
+// arrow keys, drags and auto-rotation while fetching only the views near the one on show; a
+// strong client moves to ray marching when its link is throttled and back when the throttle
+// is lifted, keeping the camera; a pinned mode stays whatever the link does, and Automatic
+// takes over again at once.
+import { launchBrowser, openPage, setSource, waitForCompile, throttle, pixelDifference, assert } from './harness.mjs';
+
+const SMALL = { width: 640, height: 480 };
+
+/** Two balls and a block, coloured apart, so that every side of it looks different. */
+const LOPSIDED = `-- a lopsided test model: a ball, a smaller one along +x and a block along +y
+lopsided(x[3], a[1], s[3])
+{
+  array c[3], d[3], v[3];
+  c = [0, 0, 0];
+  d = [6, 0, 0];
+  v = [-2, 3, -2];
+  lopsided = hfSphere(x, c, 4) | hfSphere(x, d, 2.5) | hfBlock(x, v, 4, 6, 4);
+  s[1] = 0.9; s[2] = 0.3; s[3] = 0.2;
+  if x[1] > 3.5 then
+    s[1] = 0.2; s[3] = 0.9;
+  endif;
+  if x[2] > 3.5 then
+    s[1] = 0.2; s[2] = 0.8;
+  endif;
+}
+`;
+
+/**
+ * This machine's GPU is SwiftShader, which the engine rightly counts as weak, so the rows of
+ * the decision table for strong clients are tested by presenting a strong desktop's hardware
+ * in the profiles the page sends; the network figures stay the probe's own measurements.
+ */
+const STRONG = { renderer: 'ANGLE (NVIDIA, NVIDIA GeForce RTX 3060 Direct3D11)', gpu_frame_ms: 3, cores: 8, memory_gb: 8, js_score: 400 };
+function presentHardware(hardware) {
+  const send = WebSocket.prototype.send;
+  WebSocket.prototype.send = function sendWithHardware(data) {
+    const message = typeof data === 'string' && this.url.endsWith('/api/session') ? JSON.parse(data) : null;
+    if (message?.type === 'profile') data = JSON.stringify({ ...message, profile: { ...message.profile, ...hardware } });
+    return send.call(this, data);
+  };
+}
+
+/** The server's picture on show, scaled to a 64x48 grid of RGBA bytes. */
+function picturePixels(page) {
+  return page.evaluate(() => {
+    const grid = Object.assign(document.createElement('canvas'), { width: 64, height: 48 });
+    const ctx = grid.getContext('2d');
+    ctx.drawImage(document.getElementById('picture'), 0, 0, grid.width, grid.height);
+    return Array.from(ctx.getImageData(0, 0, grid.width, grid.height).data);
+  });
+}
+
+const pictures = (page) => page.evaluate(() => ({ ...document.getElementById('pictures').dataset }));
+
+/** Waits until the pictures' data attributes pass `test` (run in the page on the dataset). */
+function waitPictures(page, test, arg, timeout = 90_000) {
+  return page.waitForFunction(([source, a]) => new Function('d', 'a', `return (${source})(d, a)`)(document.getElementById('pictures').dataset, a), [test.toString(), arg], { timeout, polling: 100 });
+}
+
+/** Waits for the engine's decision to be `mode`, with the viewer in it, and returns the reason. */
+async function waitMode(page, mode, timeout = 60_000) {
+  await page.waitForFunction((m) => document.body.dataset.delivery === m && window.wrmr.modes.current.name === m, mode, { timeout, polling: 100 });
+  return page.locator('#delivery-reason').innerText();
+}
+
+/** Measures the browser and its link `times` times, as the periodic probe would. */
+async function measure(page, times) {
+  for (let n = 0; n < times; n++) await page.evaluate(() => window.wrmr.delivery.measureNow());
+}
+
+const cameraOf = (page) => page.evaluate(() => window.wrmr.viewer.camera.position.toArray());
+const near = (a, b) => a.every((v, i) => Math.abs(v - b[i]) < 1e-6);
+
+/** A page with the lopsided model, the mode left to the engine, `hardware` presented as the client's. */
+async function lopsidedPage(browser, url, hardware) {
+  const page = await openPage(browser, url, { hash: '#new', viewport: SMALL, mode: null, ...(hardware && { init: presentHardware, initArg: hardware }) });
+  await waitForCompile(page, 'ok');
+  await setSource(page, LOPSIDED);
+  await page.waitForFunction(() => window.wrmr && document.body.dataset.compile === 'ok' && Number(document.body.dataset.decisions) > 0, null, { timeout: 60_000 });
+  return page;
+}
+
+export const tests = [
+  ['delivery: without WebGL the server\'s pictures follow the camera and the image slides turn', async ({ url }) => {
+    const browser = await launchBrowser(['--disable-webgl']);
+    try {
+      const page = await lopsidedPage(browser, url, null);
+      const reason = await waitMode(page, 'server-images');
+      assert(reason.includes('WebGL is not available, so the server sends pictures'), `reason: ${reason}`);
+      await page.waitForFunction(() => document.body.dataset.busy === 'false' && document.getElementById('pictures').dataset.quality === 'full', null, { timeout: 90_000 });
+      const before = await picturePixels(page);
+      const { frames } = await pictures(page);
+
+      // An orbit drag: drafts while it moves, then a full frame of the new view.
+      const box = await page.locator('#viewer').boundingBox();
+      const [cx, cy] = [box.x + box.width / 2, box.y + box.height / 2];
+      await page.mouse.move(cx, cy);
+      await page.mouse.down();
+      await page.mouse.move(cx + 120, cy + 20, { steps: 6 });
+      await page.mouse.up();
+      await waitPictures(page, (d, n) => Number(d.frames) > n + 1 && d.quality === 'full' && Number(d.drafts) > 0, Number(frames));
+      const turned = await picturePixels(page);
+      assert(pixelDifference(before, turned) > 2, `the live view did not change: ${pixelDifference(before, turned).toFixed(2)}`);
+
+      // The slides: one view at a time, turned by a key and by a drag, a few views fetched.
+      await page.click('[data-images="slides"]');
+      await page.locator('#slides-grid').selectOption('22x22');
+      await waitPictures(page, (d) => d.grid === '22x22' && !!d.slide);
+      const first = await pictures(page);
+      const slide = await picturePixels(page);
+      await page.locator('#pictures').focus();
+      await page.keyboard.press('ArrowLeft');
+      await waitPictures(page, (d, s) => d.slide && d.slide !== s, first.slide);
+      const next = await pictures(page);
+      const [i0, j0] = first.slide.split(',').map(Number);
+      const [i1, j1] = next.slide.split(',').map(Number);
+      assert(i1 === (i0 + 1) % 22 && j1 === j0, `ArrowLeft went from ${first.slide} to ${next.slide}`);
+      const keyed = await picturePixels(page);
+      assert(pixelDifference(slide, keyed) > 1, `the next slide looks the same: ${pixelDifference(slide, keyed).toFixed(2)}`);
+      // The camera follows the slide, so a 3-D mode would show the same view.
+      const eye = await cameraOf(page);
+      const azimuth = (Math.atan2(eye[1], eye[0]) * 180) / Math.PI;
+      assert(Math.abs((((azimuth - (360 * i1) / 22) % 360) + 540) % 360 - 180) < 0.01, `the camera looks from ${azimuth.toFixed(1)}°, the slide from ${(360 * i1) / 22}°`);
+
+      await page.mouse.move(cx, cy);
+      await page.mouse.down();
+      await page.mouse.move(cx - 200, cy, { steps: 8 });
+      await page.mouse.up();
+      await waitPictures(page, (d, s) => d.slide !== s, next.slide);
+      const dragged = (await pictures(page)).slide.split(',').map(Number);
+      assert(dragged[0] !== i1 && dragged[1] === j1, `a sideways drag went from ${next.slide} to ${dragged}`);
+
+      // Auto-rotation turns it on its own; the buffer holds a few views, not the matrix.
+      await page.locator('#slides-speed').fill('90');
+      const spinning = (await pictures(page)).slide;
+      await waitPictures(page, (d, s) => d.slide !== s, spinning, 30_000);
+      await page.locator('#slides-speed').fill('0');
+      const fetched = Number((await pictures(page)).fetched);
+      assert(fetched > 5 && fetched < 80, `${fetched} of the 484 slides were fetched`);
+      return page;
+    } finally {
+      await browser.close();
+    }
+  }],
+
+  ['delivery: a strong client ray-marches on a throttled link and meshes again when it is lifted', async ({ browser, url }) => {
+    const page = await lopsidedPage(browser, url, STRONG);
+    const fast = await page.evaluate(() => document.body.dataset.delivery);
+    assert(fast === 'client-mesh', `a strong client on a fast link got ${fast}: ${await page.locator('#delivery-reason').innerText()}`);
+    await page.waitForFunction(() => document.body.dataset.busy === 'false', null, { timeout: 60_000 });
+    const eye = await cameraOf(page);
+
+    await throttle(page, 0.5, 300);
+    await measure(page, 3); // the hysteresis wants a lasting change
+    const slow = await waitMode(page, 'client-raymarch');
+    assert(/slow|ray-march/.test(slow) && /Mbit\/s/.test(slow), `reason: ${slow}`);
+    assert(near(eye, await cameraOf(page)), 'the camera moved when the mode switched');
+    assert((await page.locator('#display-modes').getAttribute('data-current')) === 'client-raymarch', 'the mode control does not show ray marching');
+
+    await throttle(page, null);
+    await measure(page, 3);
+    await waitMode(page, 'client-mesh');
+    return page;
+  }],
+
+  ['delivery: a chosen mode stays on a throttled link, and Automatic takes over at once', async ({ browser, url }) => {
+    const page = await lopsidedPage(browser, url, STRONG);
+    await page.locator('#delivery-menu').selectOption('server-mesh');
+    const chosen = await waitMode(page, 'server-mesh');
+    await page.waitForFunction(() => document.getElementById('delivery-reason').dataset.state === 'pinned', null, { timeout: 30_000 });
+    assert((await page.locator('#delivery-reason').innerText()).includes('You chose server-mesh'), `reason: ${chosen}`);
+    const decisions = await page.evaluate(() => Number(document.body.dataset.decisions));
+    await throttle(page, 0.5, 300);
+    await measure(page, 3);
+    await page.waitForFunction((n) => Number(document.body.dataset.decisions) >= n + 3, decisions, { timeout: 30_000 });
+    assert((await page.evaluate(() => window.wrmr.modes.current.name)) === 'server-mesh', 'the pinned mode was left');
+    assert((await page.evaluate(() => localStorage.getItem('wrmr.override'))) === 'server-mesh', 'the choice is not kept');
+
+    await page.locator('#delivery-menu').selectOption('');
+    await waitMode(page, 'client-raymarch', 30_000);
+    assert((await page.evaluate(() => localStorage.getItem('wrmr.override'))) === null, 'Automatic kept the old choice');
+    return page;
+  }],
+];
