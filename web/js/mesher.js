@@ -77,7 +77,7 @@ const CASES = Array.from({ length: 256 }, (_, c) => {
 // ---- the grid ----
 
 /** The cells of a box: cubes of its longest side over `resolution`, as the server makes them. */
-export function grid(bounds, resolution) {
+function grid(bounds, resolution) {
   const lo = bounds.slice(0, 3);
   const size = [0, 1, 2].map((k) => bounds[k + 3] - lo[k]);
   const cell = Math.max(...size) / resolution;

@@ -36,6 +36,11 @@ export function createRaymarch({ viewer, status }) {
 
   function draw(renderer, camera) {
     if (!active || !shader) return;
+    // A shader this browser's driver refuses is said on the status line, not just the console.
+    renderer.debug.onShaderError ??= (gl, program, vertex, fragment) => {
+      const log = (gl.getShaderInfoLog(fragment) || gl.getProgramInfoLog(program) || 'no reason given').trim();
+      status.message(`ray march: this browser cannot compile the shader: ${log.split('\n')[0]}`, 'error');
+    };
     uniforms.u_inverseViewProjection.value.multiplyMatrices(camera.matrixWorld, camera.projectionMatrixInverse);
     renderer.getDrawingBufferSize(uniforms.u_resolution.value);
     // three.js keeps n·p + c >= 0; the shader cuts away dot(normal, p) > offset.
