@@ -9,7 +9,8 @@
 //! corners' bounding box (clipped to the model's box) is conservative, so interval evaluation
 //! over it tells segments that are all outside, which are not sampled. An undecided segment
 //! gets the tape simplified by the choices made over it and is split into sub-segments, culled
-//! the same way with the simplified tape, which then evaluates the samples of those left.
+//! the same way with the simplified tape, and so are the 4 x 4 pixel quads of the tile in each
+//! sub-segment left; the simplified tape evaluates the samples of the quads left.
 //! Intervals bound the f32 values the batch evaluator computes and a simplified tape computes
 //! exactly those values in its box, so the samples that decide a pixel have the values
 //! [`render_dense`] (every sample, the whole tape) gives them, and the two images agree.
@@ -36,6 +37,8 @@ const TILE: usize = 16;
 const SEGMENTS: usize = 4 * LANES;
 /// Sub-segments of an undecided segment.
 const SPLIT: usize = LANES;
+/// The edge of the squares of pixels whose rays through a sub-segment are culled together.
+const QUAD: usize = 4;
 /// Bisection steps of a hit: the depth is known to `dz / 2^14`.
 const BISECTIONS: usize = 14;
 /// The nearest depth drawn (the viewer's near plane).
@@ -148,7 +151,16 @@ struct Scratch {
     gradient: GradientEval,
     colour: Option<BatchEval>,
     rays: Vec<Ray>,
+    quads: Vec<Quad>,
+    selected: Vec<bool>,
     samples: Samples,
+}
+
+/// A square of a tile's rays (their indices in the tile), culled together, and its corner
+/// rays.
+struct Quad {
+    rays: Vec<usize>,
+    corners: [[f64; 3]; 4],
 }
 
 /// Points to evaluate and, for each, the ray and sample index it belongs to.
@@ -266,6 +278,8 @@ impl Tracer {
             gradient: self.gradient.clone(),
             colour: self.colour.clone(),
             rays: Vec::new(),
+            quads: Vec::new(),
+            selected: Vec::new(),
             samples: Samples::default(),
         };
         let pieces: Vec<Option<Vec<([u8; 3], f32)>>> = tiles
@@ -295,10 +309,9 @@ impl Tracer {
         let (zmin, zmax) = drawn.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r.t_in), b.max(r.t_out)));
         if zmin <= zmax {
             if prune {
-                let corners = [(x, y), (x + w - 1, y), (x, y + h - 1), (x + w - 1, y + h - 1)].map(|(c, r)| self.view.ray(c, r));
-                self.prune(s, &corners, zmin, zmax);
+                self.prune(s, [x, y, w, h], zmin, zmax);
             } else {
-                self.march(&mut s.rays, &mut s.samples, &mut s.batch, zmin, zmax, true);
+                self.march(&mut s.rays, None, &mut s.samples, &mut s.batch, zmin, zmax, true);
             }
         }
         self.finish(s)
@@ -373,13 +386,25 @@ impl Tracer {
 
     /// Samples the tile's rays over the segments that intervals leave undecided, front to
     /// back, until every ray has hit or left.
-    fn prune(&self, s: &mut Scratch, corners: &[[f64; 3]; 4], zmin: f64, zmax: f64) {
+    fn prune(&self, s: &mut Scratch, [x, y, w, h]: [usize; 4], zmin: f64, zmax: f64) {
+        let corners = |x0: usize, y0: usize, x1: usize, y1: usize| {
+            [(x0, y0), (x1, y0), (x0, y1), (x1, y1)].map(|(c, r)| self.view.ray(c, r))
+        };
+        let tile = corners(x, y, x + w - 1, y + h - 1);
+        s.quads.clear();
+        for qy in (0..h).step_by(QUAD) {
+            for qx in (0..w).step_by(QUAD) {
+                let (qw, qh) = (QUAD.min(w - qx), QUAD.min(h - qy));
+                let rays = (qy..qy + qh).flat_map(|r| (qx..qx + qw).map(move |c| r * w + c)).collect();
+                s.quads.push(Quad { rays, corners: corners(x + qx, y + qy, x + qx + qw - 1, y + qy + qh - 1) });
+            }
+        }
         for group in (0..SEGMENTS).step_by(LANES) {
             if !s.rays.iter().any(|r| r.hit == Hit::Pending) {
                 return;
             }
             let ends: [(f64, f64); LANES] = std::array::from_fn(|lane| Tracer::split(zmin, zmax, group + lane, SEGMENTS));
-            let undecided = self.cull(&mut s.root, corners, &ends);
+            let undecided = self.bound(&mut s.root, ends.map(|(a, b)| self.piece(&tile, a, b)));
             let mut targets: Vec<(usize, &mut IntervalEval)> =
                 s.segments.iter_mut().enumerate().filter(|(lane, _)| undecided[*lane]).collect();
             s.root.simplify_lanes(&mut targets);
@@ -387,36 +412,68 @@ impl Tracer {
                 let (za, zb) = ends[lane];
                 let subs: [(f64, f64); SPLIT] = std::array::from_fn(|m| Tracer::split(za, zb, m, SPLIT));
                 let segment = &mut s.segments[lane];
-                let left = self.cull(segment, corners, &subs);
-                let batch = match &mut s.cached {
-                    Some((id, batch)) if *id == segment.program_id() => batch,
-                    cached => &mut cached.insert((segment.program_id(), BatchEval::new(&segment.tape()))).1,
-                };
+                let left = self.bound(segment, subs.map(|(a, b)| self.piece(&tile, a, b)));
                 for (m, &(a, b)) in subs.iter().enumerate().filter(|(m, _)| left[*m]) {
+                    if !self.select(segment, &s.quads, &s.rays, a, b, &mut s.selected) {
+                        continue;
+                    }
+                    let batch = match &mut s.cached {
+                        Some((id, batch)) if *id == segment.program_id() => batch,
+                        cached => &mut cached.insert((segment.program_id(), BatchEval::new(&segment.tape()))).1,
+                    };
                     let last = group + lane == SEGMENTS - 1 && m == SPLIT - 1;
-                    self.march(&mut s.rays, &mut s.samples, batch, a, b, last);
+                    self.march(&mut s.rays, Some(&s.selected), &mut s.samples, batch, a, b, last);
                 }
             }
         }
     }
 
-    /// Bounds the model over the frustum pieces of the depth ranges `ends` with `eval` (a lane
-    /// each): whether each may hold a point inside.
-    fn cull(&self, eval: &mut IntervalEval, corners: &[[f64; 3]; 4], ends: &[(f64, f64); LANES]) -> [bool; LANES] {
-        let boxes = ends.map(|(a, b)| self.piece(corners, a, b));
-        // Empty pieces are evaluated over a stand-in box and ignored.
-        let any = boxes.iter().flatten().next().copied().unwrap_or([Interval::new(0.0, 0.0); 3]);
+    /// Bounds the model with `eval` over each box (a lane each): whether each may hold a
+    /// point inside (`false` for no box).
+    fn bound(&self, eval: &mut IntervalEval, boxes: [Option<[Interval; 3]>; LANES]) -> [bool; LANES] {
+        let Some(any) = boxes.iter().flatten().next().copied() else { return [false; LANES] };
+        // Lanes without a box are evaluated over another and ignored.
         let filled = boxes.map(|b| b.unwrap_or(any));
         let views: [&[Interval]; LANES] = filled.each_ref().map(|b| b.as_slice());
         eval.eval_lanes(&views, &self.params64);
         std::array::from_fn(|lane| boxes[lane].is_some() && !outside(eval.result(lane, 0), eval.result(lane, 1)))
     }
 
-    /// Evaluates with `batch` the samples of the pending rays at depths `za..zb` (`..=zb` if
-    /// `closed`), and records the hits.
-    fn march(&self, rays: &mut [Ray], samples: &mut Samples, batch: &mut BatchEval, za: f64, zb: f64, closed: bool) {
+    /// Marks in `selected` the pending rays of the quads whose frustum pieces at depths
+    /// `za..=zb` `eval` cannot show empty; whether there are any.
+    fn select(&self, eval: &mut IntervalEval, quads: &[Quad], rays: &[Ray], za: f64, zb: f64, selected: &mut Vec<bool>) -> bool {
+        selected.clear();
+        selected.resize(rays.len(), false);
+        let live: Vec<&Quad> = quads.iter().filter(|q| q.rays.iter().any(|&i| rays[i].hit == Hit::Pending)).collect();
+        let mut any = false;
+        for chunk in live.chunks(LANES) {
+            let boxes = std::array::from_fn(|lane| chunk.get(lane).and_then(|q| self.piece(&q.corners, za, zb)));
+            for (quad, kept) in chunk.iter().zip(self.bound(eval, boxes)) {
+                if kept {
+                    quad.rays.iter().for_each(|&i| selected[i] = true);
+                    any = true;
+                }
+            }
+        }
+        any
+    }
+
+    /// Evaluates with `batch` the samples of the pending rays (those `selected`, if given) at
+    /// depths `za..zb` (`..=zb` if `closed`), and records the hits.
+    #[allow(clippy::too_many_arguments)]
+    fn march(
+        &self,
+        rays: &mut [Ray],
+        selected: Option<&[bool]>,
+        samples: &mut Samples,
+        batch: &mut BatchEval,
+        za: f64,
+        zb: f64,
+        closed: bool,
+    ) {
         samples.clear();
-        for (i, ray) in rays.iter().enumerate().filter(|(_, r)| r.hit == Hit::Pending) {
+        let chosen = |i: usize| selected.is_none_or(|s| s[i]);
+        for (i, ray) in rays.iter().enumerate().filter(|(i, r)| r.hit == Hit::Pending && chosen(*i)) {
             let mut j = ray.first_from(self.dz, za);
             loop {
                 let z = ray.sample(self.dz, j);
