@@ -1,24 +1,36 @@
 // The server's live view over the WebSocket /api/live (docs/API.md): the scene (the model,
-// its parameters and the cut plane) and camera requests go out as JSON; every answer is a
-// JSON frame header followed by one binary JPEG. One request is in flight at a time and the
-// newest waits for it, older waiting ones being dropped, so a drag never builds a queue of
-// stale frames on a slow link or a busy server.
+// its parameters and the cut plane) and camera requests go out as JSON; every frame comes as
+// a JSON header, echoing the camera's `seq`, and one binary JPEG. One camera is in flight at a
+// time and the newest waits for it, older waiting ones being dropped, so a drag never builds a
+// queue of stale frames on a slow link or a busy server. A new scene needs no camera: the
+// server redraws the last one it had.
 
 export function createLiveImages({ onFrame }) {
   const url = `${location.protocol === 'https:' ? 'wss:' : 'ws:'}//${location.host}/api/live`;
   let socket = null;
   let ready = null; // resolves when the socket is open
-  let scene = null; // the last scene, sent again on a new connection
+  let scene = null; // the last scene message, sent again on a new connection
   let sceneSent = false;
+  let cameraSent = false; // on this connection, so the server can redraw for a new scene
   let inFlight = null; // { message, resolve, reject } sent, waiting for its frame
-  let waiting = null; // the newest request not sent yet
+  let waiting = null; // the newest camera not sent yet
+  let sceneWaiters = []; // callers waiting for the first frame of the newest scene
   let header = null; // the frame header whose image comes next
   let seq = 0;
 
-  function settle(request, error, frame) {
-    if (!request) return;
-    if (error) request.reject(error);
-    else request.resolve(frame);
+  const send = (message) => socket.send(JSON.stringify(message));
+
+  function received(frame) {
+    const answers = inFlight && frame.seq === inFlight.message.seq;
+    frame.quality = answers ? inFlight.message.quality : 'full'; // a new scene's redraw is full
+    onFrame(frame);
+    for (const w of sceneWaiters.splice(0)) w.resolve(frame);
+    if (answers) finish(null, frame);
+  }
+
+  function failed(error) {
+    for (const w of sceneWaiters.splice(0)) w.reject(error);
+    finish(error);
   }
 
   function connect() {
@@ -27,16 +39,16 @@ export function createLiveImages({ onFrame }) {
     mine.binaryType = 'blob';
     socket = mine;
     sceneSent = false;
+    cameraSent = false;
     ready = new Promise((resolve, reject) => {
       mine.addEventListener('open', resolve, { once: true });
       mine.addEventListener('error', () => reject(new Error('the live view cannot reach the server')), { once: true });
     });
     mine.addEventListener('message', ({ data }) => {
       if (typeof data !== 'string') {
-        const frame = { ...header, blob: new Blob([data], { type: 'image/jpeg' }), quality: inFlight?.message.quality };
+        const frame = { ...header, blob: new Blob([data], { type: 'image/jpeg' }) };
         header = null;
-        onFrame(frame);
-        finish(null, frame);
+        received(frame);
         return;
       }
       const message = JSON.parse(data);
@@ -45,14 +57,14 @@ export function createLiveImages({ onFrame }) {
         const error = new Error(message.error ?? 'the live view failed');
         error.status = message.status;
         error.diagnostics = message.diagnostics ?? [];
-        finish(error);
+        failed(error);
       }
     });
     mine.addEventListener('close', () => {
       if (socket !== mine) return;
       socket = null;
       header = null;
-      finish(new Error('the live view lost its connection'));
+      failed(new Error('the live view lost its connection'));
     });
     return ready;
   }
@@ -60,7 +72,8 @@ export function createLiveImages({ onFrame }) {
   function finish(error, frame) {
     const done = inFlight;
     inFlight = null;
-    settle(done, error, frame);
+    if (error) done?.reject(error);
+    else done?.resolve(frame);
     pump();
   }
 
@@ -73,42 +86,52 @@ export function createLiveImages({ onFrame }) {
       await connect();
     } catch (error) {
       socket = null;
-      if (inFlight === mine) finish(error);
+      if (inFlight === mine) failed(error);
       return;
     }
     if (inFlight !== mine) return;
     if (!sceneSent && scene) {
-      socket.send(JSON.stringify(scene));
+      send(scene);
       sceneSent = true;
     }
-    socket.send(JSON.stringify(mine.message));
+    send(mine.message);
+    cameraSent = true;
+  }
+
+  /**
+   * Asks for a frame of `camera` ({ eye, target, up, fov, width, height }) at `quality`
+   * ('draft' or 'full'); resolves with the frame { blob, seq, width, height, ms, quality } once it is
+   * shown, or with null when a newer camera replaced it before it was sent.
+   */
+  function request(camera, quality) {
+    return new Promise((resolve, reject) => {
+      waiting?.resolve(null);
+      waiting = { message: { type: 'camera', seq: ++seq, quality, ...camera }, resolve, reject };
+      pump();
+    });
   }
 
   return {
-    /** The model to draw: `{ source, params, object?, plane? }`. */
-    setScene(next) {
+    request,
+    /**
+     * Shows the model `{ source, params, object?, plane? }`; resolves with its first frame.
+     * `camera` is asked for only when the server has none to redraw.
+     */
+    setScene(next, camera) {
       scene = { type: 'scene', ...next };
       sceneSent = false;
-      if (socket?.readyState === WebSocket.OPEN && !inFlight) {
-        socket.send(JSON.stringify(scene));
+      const first = new Promise((resolve, reject) => sceneWaiters.push({ resolve, reject }));
+      if (socket?.readyState === WebSocket.OPEN) {
+        send(scene);
         sceneSent = true;
       }
-    },
-    /**
-     * Asks for a frame of `camera` ({ eye, target, up, fov, width, height }) at `quality`
-     * ('draft' or 'full'); resolves with { blob, width, height, ms, quality } when it is
-     * shown, or with null when a newer request replaced it before it was sent.
-     */
-    request(camera, quality) {
-      return new Promise((resolve, reject) => {
-        settle(waiting, null, null);
-        waiting = { message: { type: 'camera', seq: ++seq, quality, ...camera }, resolve, reject };
-        pump();
-      });
+      if (!cameraSent) request(camera, 'full').catch(() => {});
+      return first;
     },
     close() {
-      settle(waiting, null, null);
+      waiting?.resolve(null);
       waiting = null;
+      for (const w of sceneWaiters.splice(0)) w.resolve(null);
       const open = socket;
       socket = null;
       finish(null, null);

@@ -150,15 +150,14 @@ export function createServerImages({ viewer, status, surface, img, tools }) {
       slides.clear();
       viewer.setModelVisible(true);
     },
-    async update({ model, change, commit, signal }) {
+    async update({ model, commit, signal }) {
       scene = { ...model, plane: plane() };
       if (view === 'slides') {
         if (!commit) return; // the slides of a slider being dragged would be stale at once
         await loadSlides(signal);
         return;
       }
-      live.setScene(scene);
-      await live.request(camera(commit ? 'full' : 'draft'), commit ? 'full' : 'draft');
+      await live.setScene(scene, camera('full'));
     },
   };
 }

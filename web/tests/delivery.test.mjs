@@ -6,7 +6,7 @@
 // takes over again at once.
 import { launchBrowser, openPage, setSource, waitForCompile, throttle, pixelDifference, assert } from './harness.mjs';
 
-const SMALL = { width: 640, height: 480 };
+const SMALL = { width: 900, height: 560 };
 
 /** Two balls and a block, coloured apart, so that every side of it looks different. */
 const LOPSIDED = `-- a lopsided test model: a ball, a smaller one along +x and a block along +y
@@ -16,7 +16,6 @@ lopsided(x[3], a[1], s[3])
   c = [0, 0, 0];
   d = [6, 0, 0];
   v = [-2, 3, -2];
-  lopsided = hfSphere(x, c, 4) | hfSphere(x, d, 2.5) | hfBlock(x, v, 4, 6, 4);
   s[1] = 0.9; s[2] = 0.3; s[3] = 0.2;
   if x[1] > 3.5 then
     s[1] = 0.2; s[3] = 0.9;
@@ -24,6 +23,7 @@ lopsided(x[3], a[1], s[3])
   if x[2] > 3.5 then
     s[1] = 0.2; s[2] = 0.8;
   endif;
+  lopsided = hfSphere(x, c, 4) | hfSphere(x, d, 2.5) | hfBlock(x, v, 4, 6, 4);
 }
 `;
 
@@ -32,7 +32,7 @@ lopsided(x[3], a[1], s[3])
  * the decision table for strong clients are tested by presenting a strong desktop's hardware
  * in the profiles the page sends; the network figures stay the probe's own measurements.
  */
-const STRONG = { renderer: 'ANGLE (NVIDIA, NVIDIA GeForce RTX 3060 Direct3D11)', gpu_frame_ms: 3, cores: 8, memory_gb: 8, js_score: 400 };
+const STRONG = { renderer: 'ANGLE (NVIDIA, NVIDIA GeForce RTX 3060 Direct3D11)', gpu_frame_ms: 1, cores: 8, memory_gb: 8, js_score: 400 };
 function presentHardware(hardware) {
   const send = WebSocket.prototype.send;
   WebSocket.prototype.send = function sendWithHardware(data) {
@@ -61,7 +61,12 @@ function waitPictures(page, test, arg, timeout = 90_000) {
 
 /** Waits for the engine's decision to be `mode`, with the viewer in it, and returns the reason. */
 async function waitMode(page, mode, timeout = 60_000) {
-  await page.waitForFunction((m) => document.body.dataset.delivery === m && window.wrmr.modes.current.name === m, mode, { timeout, polling: 100 });
+  try {
+    await page.waitForFunction((m) => document.body.dataset.delivery === m && window.wrmr.modes.current.name === m, mode, { timeout, polling: 100 });
+  } catch {
+    const now = await page.evaluate(() => `${window.wrmr.modes.current.name}: ${document.getElementById('delivery-reason').textContent}`);
+    throw new Error(`the mode did not become ${mode} in ${timeout / 1000} s; it is ${now}`);
+  }
   return page.locator('#delivery-reason').innerText();
 }
 
@@ -73,20 +78,31 @@ async function measure(page, times) {
 const cameraOf = (page) => page.evaluate(() => window.wrmr.viewer.camera.position.toArray());
 const near = (a, b) => a.every((v, i) => Math.abs(v - b[i]) < 1e-6);
 
-/** A page with the lopsided model, the mode left to the engine, `hardware` presented as the client's. */
-async function lopsidedPage(browser, url, hardware) {
-  const page = await openPage(browser, url, { hash: '#new', viewport: SMALL, mode: null, ...(hardware && { init: presentHardware, initArg: hardware }) });
+/**
+ * The page with the mode left to the engine, once it has decided: on the lopsided model, or
+ * on the example `example`, with `hardware` presented as the client's.
+ */
+async function decidedPage(browser, url, { example, hardware } = {}) {
+  const page = await openPage(browser, url, {
+    hash: example ? `#example=${example}` : '#new', viewport: SMALL, mode: null, ...(hardware && { init: presentHardware, initArg: hardware }),
+  });
   await waitForCompile(page, 'ok');
-  await setSource(page, LOPSIDED);
+  if (!example) await setSource(page, LOPSIDED);
   await page.waitForFunction(() => window.wrmr && document.body.dataset.compile === 'ok' && Number(document.body.dataset.decisions) > 0, null, { timeout: 60_000 });
   return page;
 }
+
+/**
+ * A small model whose best mode for a strong client turns on the link: its JavaScript meshes
+ * fast, and its shader is the smaller download.
+ */
+const LINK_BOUND = 'infinity.hf';
 
 export const tests = [
   ['delivery: without WebGL the server\'s pictures follow the camera and the image slides turn', async ({ url }) => {
     const browser = await launchBrowser(['--disable-webgl']);
     try {
-      const page = await lopsidedPage(browser, url, null);
+      const page = await decidedPage(browser, url);
       const reason = await waitMode(page, 'server-images');
       assert(reason.includes('WebGL is not available, so the server sends pictures'), `reason: ${reason}`);
       await page.waitForFunction(() => document.body.dataset.busy === 'false' && document.getElementById('pictures').dataset.quality === 'full', null, { timeout: 90_000 });
@@ -146,7 +162,7 @@ export const tests = [
   }],
 
   ['delivery: a strong client ray-marches on a throttled link and meshes again when it is lifted', async ({ browser, url }) => {
-    const page = await lopsidedPage(browser, url, STRONG);
+    const page = await decidedPage(browser, url, { example: LINK_BOUND, hardware: STRONG });
     const fast = await page.evaluate(() => document.body.dataset.delivery);
     assert(fast === 'client-mesh', `a strong client on a fast link got ${fast}: ${await page.locator('#delivery-reason').innerText()}`);
     await page.waitForFunction(() => document.body.dataset.busy === 'false', null, { timeout: 60_000 });
@@ -166,7 +182,7 @@ export const tests = [
   }],
 
   ['delivery: a chosen mode stays on a throttled link, and Automatic takes over at once', async ({ browser, url }) => {
-    const page = await lopsidedPage(browser, url, STRONG);
+    const page = await decidedPage(browser, url, { example: LINK_BOUND, hardware: STRONG });
     await page.locator('#delivery-menu').selectOption('server-mesh');
     const chosen = await waitMode(page, 'server-mesh');
     await page.waitForFunction(() => document.getElementById('delivery-reason').dataset.state === 'pinned', null, { timeout: 30_000 });
