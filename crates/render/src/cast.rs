@@ -72,18 +72,20 @@ impl Frame {
 
 /// The image of `model` with interval-pruned tiles, on the current rayon pool's threads.
 pub fn render(model: &Model, settings: &Settings, stop: &Stop) -> Result<Frame, Error> {
-    Tracer::new(model, settings)?.run(stop, true)
+    Tracer::new(model, settings, stop)?.run(true)
 }
 
 /// The same image sampling every ray everywhere with the whole tape: the reference that
 /// [`render`] is tested and measured against.
 pub fn render_dense(model: &Model, settings: &Settings, stop: &Stop) -> Result<Frame, Error> {
-    Tracer::new(model, settings)?.run(stop, false)
+    Tracer::new(model, settings, stop)?.run(false)
 }
 
 /// What every tile shares: the frame, the clipping, the sample spacing and the evaluators
-/// (templates that each thread clones).
-struct Tracer {
+/// (templates that each thread clones); and when to stop, which tiles check before each
+/// evaluation.
+struct Tracer<'a> {
+    stop: Stop<'a>,
     view: View,
     lights: Lights,
     bounds: [[f64; 3]; 2],
@@ -218,8 +220,8 @@ fn outward(v: f64, down: bool) -> f32 {
     }
 }
 
-impl Tracer {
-    fn new(model: &Model, s: &Settings) -> Result<Tracer, Error> {
+impl<'a> Tracer<'a> {
+    fn new(model: &Model, s: &Settings, stop: &Stop<'a>) -> Result<Tracer<'a>, Error> {
         let invalid = |m: &str| Error::Invalid(m.to_string());
         if s.width > MAX_SIDE || s.height > MAX_SIDE {
             return Err(Error::Invalid(format!("the image may be at most {MAX_SIDE} pixels on a side")));
@@ -249,6 +251,7 @@ impl Tracer {
             BatchEval::new(&tape(&[s[0], s[1], s[2], model.f(), model.fault()]))
         });
         Ok(Tracer {
+            stop: *stop,
             view,
             lights: Lights::new(&view),
             bounds: s.bounds,
@@ -264,7 +267,7 @@ impl Tracer {
         })
     }
 
-    fn run(&self, stop: &Stop, prune: bool) -> Result<Frame, Error> {
+    fn run(&self, prune: bool) -> Result<Frame, Error> {
         let (w, h) = (self.view.width, self.view.height);
         let tiles: Vec<[usize; 4]> = (0..h.div_ceil(TILE))
             .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE)))
@@ -284,8 +287,12 @@ impl Tracer {
         };
         let pieces: Vec<Option<Vec<([u8; 3], f32)>>> = tiles
             .par_iter()
-            .map_init(scratch, |s, &tile| (!stop.stopped()).then(|| self.tile(s, tile, prune)))
+            .map_init(scratch, |s, &tile| (!self.stop.stopped()).then(|| self.tile(s, tile, prune)))
             .collect();
+        // A tile stopped part way is unfinished too.
+        if self.stop.stopped() {
+            return Err(Error::Stopped);
+        }
         let mut frame = Frame { width: w, height: h, rgb: vec![0; 3 * w * h], depth: vec![f32::INFINITY; w * h] };
         for (&[x, y, tw, _], piece) in tiles.iter().zip(pieces) {
             for (i, (rgb, depth)) in piece.ok_or(Error::Stopped)?.into_iter().enumerate() {
@@ -400,17 +407,17 @@ impl Tracer {
             }
         }
         for group in (0..SEGMENTS).step_by(LANES) {
-            if !s.rays.iter().any(|r| r.hit == Hit::Pending) {
+            if self.stop.stopped() || !s.rays.iter().any(|r| r.hit == Hit::Pending) {
                 return;
             }
-            let ends: [(f64, f64); LANES] = std::array::from_fn(|lane| Tracer::split(zmin, zmax, group + lane, SEGMENTS));
+            let ends: [(f64, f64); LANES] = std::array::from_fn(|lane| Self::split(zmin, zmax, group + lane, SEGMENTS));
             let undecided = self.bound(&mut s.root, ends.map(|(a, b)| self.piece(&tile, a, b)));
             let mut targets: Vec<(usize, &mut IntervalEval)> =
                 s.segments.iter_mut().enumerate().filter(|(lane, _)| undecided[*lane]).collect();
             s.root.simplify_lanes(&mut targets);
             for lane in (0..LANES).filter(|&lane| undecided[lane]) {
                 let (za, zb) = ends[lane];
-                let subs: [(f64, f64); SPLIT] = std::array::from_fn(|m| Tracer::split(za, zb, m, SPLIT));
+                let subs: [(f64, f64); SPLIT] = std::array::from_fn(|m| Self::split(za, zb, m, SPLIT));
                 let segment = &mut s.segments[lane];
                 let left = self.bound(segment, subs.map(|(a, b)| self.piece(&tile, a, b)));
                 for (m, &(a, b)) in subs.iter().enumerate().filter(|(m, _)| left[*m]) {
@@ -472,6 +479,9 @@ impl Tracer {
         closed: bool,
     ) {
         samples.clear();
+        if self.stop.stopped() {
+            return;
+        }
         let chosen = |i: usize| selected.is_none_or(|s| s[i]);
         for (i, ray) in rays.iter().enumerate().filter(|(i, r)| r.hit == Hit::Pending && chosen(*i)) {
             let mut j = ray.first_from(self.dz, za);
@@ -505,7 +515,7 @@ impl Tracer {
                     samples.push((i, 0), self.view.at(ray.dir, (a + b) / 2.0));
                 }
             }
-            if samples.owners.is_empty() {
+            if samples.owners.is_empty() || self.stop.stopped() {
                 break;
             }
             for ((i, _), hit) in samples.evaluate(&mut s.batch, &self.params32) {

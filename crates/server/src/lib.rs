@@ -7,10 +7,12 @@ pub mod analysis;
 pub mod embedded;
 pub mod error;
 pub mod extract;
+pub mod imaging;
 pub mod meshing;
 pub mod plane;
 pub mod pool;
 pub mod routes;
+pub mod slide_cache;
 pub mod state;
 pub mod store;
 pub mod wire;
@@ -41,6 +43,9 @@ pub fn app(state: SharedState) -> Router {
         .merge(routes::compile::router())
         .merge(routes::mesh::router())
         .merge(routes::slice::router())
+        .merge(routes::render::router())
+        .merge(routes::slides::router())
+        .merge(routes::live::router())
         .merge(routes::static_files::router())
         .method_not_allowed_fallback(|| async {
             ApiError::new(StatusCode::METHOD_NOT_ALLOWED, "this route does not take that method")

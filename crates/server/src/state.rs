@@ -7,6 +7,7 @@ use std::time::Duration;
 
 use crate::error::ApiError;
 use crate::pool::Pool;
+use crate::slide_cache::SlideCache;
 use crate::store::Store;
 
 pub type SharedState = Arc<AppState>;
@@ -28,6 +29,8 @@ pub struct Limits {
     pub workers: usize,
     /// Evaluations that may wait for a worker; past that a request is refused with 503.
     pub queue: usize,
+    /// The memory the rendered slides may take, in bytes of JPEG.
+    pub slide_cache_bytes: usize,
 }
 
 impl Default for Limits {
@@ -41,6 +44,7 @@ impl Default for Limits {
             time: Duration::from_secs(20),
             workers,
             queue: 4 * workers,
+            slide_cache_bytes: 256 << 20,
         }
     }
 }
@@ -72,13 +76,15 @@ pub struct AppState {
     pub store: Arc<Store>,
     pub pool: Pool,
     pub limits: Limits,
+    pub slides: SlideCache,
 }
 
 impl AppState {
     pub fn open(settings: &Settings) -> Result<AppState, String> {
         let store = Store::open(&settings.data_dir)?;
         let limits = settings.limits.clone();
-        Ok(AppState { store: Arc::new(store), pool: Pool::new(&limits), limits })
+        let slides = SlideCache::new(limits.slide_cache_bytes);
+        Ok(AppState { store: Arc::new(store), pool: Pool::new(&limits), limits, slides })
     }
 
     /// Runs a storage operation off the async threads; SQLite calls block.

@@ -3,7 +3,10 @@
 pub mod compile;
 pub mod examples;
 pub mod health;
+pub mod live;
 pub mod mesh;
 pub mod models;
+pub mod render;
 pub mod slice;
+pub mod slides;
 pub mod static_files;

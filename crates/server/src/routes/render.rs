@@ -1,0 +1,54 @@
+//! `/api/render`: one image of a model, PNG or JPEG, from a camera or a view on the orbit.
+
+use axum::extract::State;
+use axum::http::header::CONTENT_TYPE;
+use axum::response::{IntoResponse, Response};
+use axum::routing::post;
+use axum::Router;
+use render::encode::{encode, Format};
+use render::Settings;
+use serde::Deserialize;
+
+use crate::error::ApiError;
+use crate::extract::Json;
+use crate::imaging::{self, CameraRequest, SceneRequest, ViewRequest, SIDES};
+use crate::state::SharedState;
+
+pub fn router() -> Router<SharedState> {
+    Router::new().route("/api/render", post(render_image))
+}
+
+#[derive(Deserialize)]
+struct RenderRequest {
+    #[serde(flatten)]
+    scene: SceneRequest,
+    width: usize,
+    height: usize,
+    #[serde(default)]
+    camera: Option<CameraRequest>,
+    #[serde(default)]
+    view: Option<ViewRequest>,
+    #[serde(default)]
+    format: Option<String>,
+}
+
+async fn render_image(State(state): State<SharedState>, Json(req): Json<RenderRequest>) -> Result<Response, ApiError> {
+    imaging::check_size(req.width, req.height, &SIDES)?;
+    let format = match req.format.as_deref() {
+        None => Format::Png,
+        Some(name) => Format::from_extension(name)
+            .ok_or_else(|| ApiError::invalid(format!("unknown image format `{name}`; give \"png\" or \"jpeg\"")))?,
+    };
+    let mut settings = Settings::new(req.width, req.height, imaging::camera(req.camera, req.view)?);
+    let scene = req.scene.resolve(&state).await?;
+    settings.cut = scene.cut;
+    let limits = state.limits.clone();
+    let bytes = state
+        .pool
+        .run(move |deadline| {
+            let frame = imaging::draw(&scene.model.prepare(&limits)?, &settings, deadline)?;
+            encode(&frame, format).map_err(ApiError::internal)
+        })
+        .await?;
+    Ok(([(CONTENT_TYPE, format.mime_type())], bytes).into_response())
+}

@@ -1,0 +1,88 @@
+//! `/api/slides`: a matrix of views around a model (`render::slides`), announced by `POST`
+//! (which compiles the model once) and fetched image by image by `GET`, each JPEG rendered on
+//! first request and kept in the server's [`crate::slide_cache`].
+
+use std::sync::Arc;
+
+use axum::extract::State;
+use axum::http::header::{CACHE_CONTROL, CONTENT_TYPE};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::Router;
+use render::encode::{encode, Format};
+use render::slides::Grid;
+use render::Settings;
+use serde::Deserialize;
+use serde_json::json;
+
+use crate::error::ApiError;
+use crate::extract::{Json, Path};
+use crate::imaging::{self, SceneRequest, SLIDE_SIDES};
+use crate::slide_cache::{key, Deck};
+use crate::state::SharedState;
+
+pub fn router() -> Router<SharedState> {
+    Router::new().route("/api/slides", post(announce)).route("/api/slides/{key}/{i}/{j}", get(slide))
+}
+
+#[derive(Deserialize)]
+struct SlidesRequest {
+    #[serde(flatten)]
+    scene: SceneRequest,
+    grid: [usize; 2],
+    size: [usize; 2],
+}
+
+async fn announce(State(state): State<SharedState>, Json(req): Json<SlidesRequest>) -> Result<axum::Json<serde_json::Value>, ApiError> {
+    let grid = Grid::new(req.grid[0], req.grid[1]).map_err(ApiError::invalid)?;
+    let [width, height] = req.size;
+    imaging::check_size(width, height, &SLIDE_SIDES)?;
+    let scene = req.scene.resolve(&state).await?;
+    let m = &scene.model;
+    let key = key(&m.source, m.params.as_deref(), m.object.as_deref(), scene.cut, grid, req.size);
+    if state.slides.deck(&key).is_none() {
+        let limits = state.limits.clone();
+        let prepared = state.pool.run(move |_| scene.model.prepare(&limits)).await?;
+        let deck = Deck { prepared: Arc::new(prepared), grid, width, height, cut: scene.cut };
+        state.slides.add_deck(&key, deck);
+    }
+    Ok(axum::Json(json!({
+        "key": key,
+        "grid": [grid.lon, grid.lat],
+        "size": [width, height],
+        "url": format!("/api/slides/{key}/{{lon}}/{{lat}}"),
+        "longitudes": (0..grid.lon).map(|i| grid.longitude(i)).collect::<Vec<_>>(),
+        "latitudes": (0..grid.lat).map(|j| grid.latitude(j)).collect::<Vec<_>>(),
+    })))
+}
+
+async fn slide(State(state): State<SharedState>, Path((key, i, j)): Path<(String, usize, usize)>) -> Result<Response, ApiError> {
+    let deck = state.slides.deck(&key).ok_or_else(|| {
+        ApiError::not_found(format!("there are no slides `{key}` (the server may have let them go): POST /api/slides again"))
+    })?;
+    if i >= deck.grid.lon || j >= deck.grid.lat {
+        return Err(ApiError::not_found(format!(
+            "the slides `{key}` have views 0..{} by 0..{}, not ({i}, {j})",
+            deck.grid.lon, deck.grid.lat
+        )));
+    }
+    let bytes = match state.slides.image(&key, i, j) {
+        Some(bytes) => bytes,
+        None => {
+            let bytes = state
+                .pool
+                .run(move |deadline| {
+                    let mut settings = Settings::new(deck.width, deck.height, deck.grid.camera(i, j));
+                    settings.cut = deck.cut;
+                    let frame = imaging::draw(&deck.prepared, &settings, deadline)?;
+                    encode(&frame, Format::Jpeg).map_err(ApiError::internal)
+                })
+                .await?;
+            let bytes = Arc::new(bytes);
+            state.slides.put(&key, i, j, bytes.clone());
+            bytes
+        }
+    };
+    let headers = [(CONTENT_TYPE, "image/jpeg"), (CACHE_CONTROL, "private, max-age=3600")];
+    Ok((headers, bytes.as_ref().clone()).into_response())
+}

@@ -1,0 +1,166 @@
+//! The slides the server has rendered, kept within a memory budget: the decks (a compiled
+//! model with its grid and image size, by key) and their JPEG images, each dropped least
+//! recently used first once the images pass the budget in bytes or the decks [`MAX_DECKS`].
+
+use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
+use std::sync::{Arc, Mutex};
+
+use render::slides::Grid;
+use render::Cut;
+
+use crate::analysis::Prepared;
+
+/// Decks kept at most (each holds a compiled model).
+pub const MAX_DECKS: usize = 64;
+
+/// A matrix of views of one model.
+#[derive(Clone)]
+pub struct Deck {
+    pub prepared: Arc<Prepared>,
+    pub grid: Grid,
+    pub width: usize,
+    pub height: usize,
+    pub cut: Option<Cut>,
+}
+
+/// What a deck is made from, hashed into its key.
+pub fn key(source: &str, params: Option<&[f64]>, object: Option<&str>, cut: Option<Cut>, grid: Grid, size: [usize; 2]) -> String {
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    source.hash(&mut h);
+    params.map(|p| p.iter().map(|v| v.to_bits()).collect::<Vec<_>>()).hash(&mut h);
+    object.map(str::to_lowercase).hash(&mut h);
+    cut.map(|c| c.point.iter().chain(&c.normal).map(|v| v.to_bits()).collect::<Vec<_>>()).hash(&mut h);
+    (grid, size).hash(&mut h);
+    format!("{:016x}", h.finish())
+}
+
+pub struct SlideCache {
+    budget: usize,
+    inner: Mutex<Inner>,
+}
+
+#[derive(Default)]
+struct Inner {
+    /// A clock of uses, for the least recently used.
+    tick: u64,
+    used: usize,
+    decks: HashMap<String, (Deck, u64)>,
+    images: HashMap<(String, usize, usize), (Arc<Vec<u8>>, u64)>,
+}
+
+impl Inner {
+    fn now(&mut self) -> u64 {
+        self.tick += 1;
+        self.tick
+    }
+}
+
+impl SlideCache {
+    /// A cache keeping images up to `budget` bytes in all.
+    pub fn new(budget: usize) -> SlideCache {
+        SlideCache { budget, inner: Mutex::new(Inner::default()) }
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Inner> {
+        // A poisoned lock still guards consistent maps: every update is a single insert or remove.
+        self.inner.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    pub fn deck(&self, key: &str) -> Option<Deck> {
+        let mut inner = self.lock();
+        let now = inner.now();
+        let (deck, used) = inner.decks.get_mut(key)?;
+        *used = now;
+        Some(deck.clone())
+    }
+
+    /// Adds a deck, dropping the least recently used one (and its images) past [`MAX_DECKS`].
+    pub fn add_deck(&self, key: &str, deck: Deck) {
+        let mut inner = self.lock();
+        let now = inner.now();
+        inner.decks.insert(key.to_string(), (deck, now));
+        while inner.decks.len() > MAX_DECKS {
+            let oldest = inner.decks.iter().min_by_key(|(_, (_, used))| *used).map(|(k, _)| k.clone());
+            let Some(oldest) = oldest else { break };
+            inner.decks.remove(&oldest);
+            let gone: Vec<_> = inner.images.keys().filter(|(k, _, _)| *k == oldest).cloned().collect();
+            for image in gone {
+                if let Some((bytes, _)) = inner.images.remove(&image) {
+                    inner.used -= bytes.len();
+                }
+            }
+        }
+    }
+
+    pub fn image(&self, key: &str, i: usize, j: usize) -> Option<Arc<Vec<u8>>> {
+        let mut inner = self.lock();
+        let now = inner.now();
+        let (bytes, used) = inner.images.get_mut(&(key.to_string(), i, j))?;
+        *used = now;
+        Some(bytes.clone())
+    }
+
+    /// Keeps an image, dropping the least recently used ones past the budget (an image larger
+    /// than the whole budget is not kept).
+    pub fn put(&self, key: &str, i: usize, j: usize, bytes: Arc<Vec<u8>>) {
+        if bytes.len() > self.budget {
+            return;
+        }
+        let mut inner = self.lock();
+        let now = inner.now();
+        inner.used += bytes.len();
+        if let Some((old, _)) = inner.images.insert((key.to_string(), i, j), (bytes, now)) {
+            inner.used -= old.len();
+        }
+        while inner.used > self.budget {
+            let oldest = inner.images.iter().min_by_key(|(_, (_, used))| *used).map(|(k, _)| k.clone());
+            let Some(oldest) = oldest else { break };
+            if let Some((bytes, _)) = inner.images.remove(&oldest) {
+                inner.used -= bytes.len();
+            }
+        }
+    }
+
+    /// The bytes of the images kept and how many there are.
+    pub fn usage(&self) -> (usize, usize) {
+        let inner = self.lock();
+        (inner.used, inner.images.len())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn image(n: usize) -> Arc<Vec<u8>> {
+        Arc::new(vec![0; n])
+    }
+
+    #[test]
+    fn the_least_recently_used_images_go_first() {
+        let cache = SlideCache::new(100);
+        cache.put("k", 0, 0, image(40));
+        cache.put("k", 1, 0, image(40));
+        assert!(cache.image("k", 0, 0).is_some()); // (0, 0) is now the more recent
+        cache.put("k", 2, 0, image(40));
+        assert_eq!(cache.usage(), (80, 2));
+        assert!(cache.image("k", 1, 0).is_none() && cache.image("k", 0, 0).is_some() && cache.image("k", 2, 0).is_some());
+        // Replacing an image counts its bytes once; one past the budget is not kept.
+        cache.put("k", 2, 0, image(50));
+        assert_eq!(cache.usage(), (90, 2));
+        cache.put("k", 3, 0, image(101));
+        assert_eq!(cache.usage(), (90, 2));
+    }
+
+    #[test]
+    fn keys_differ_by_everything_they_hash() {
+        let grid = Grid::new(30, 30).unwrap();
+        let base = key("m", Some(&[1.0]), None, None, grid, [64, 64]);
+        assert_eq!(base, key("m", Some(&[1.0]), None, None, grid, [64, 64]));
+        assert_ne!(base, key("m2", Some(&[1.0]), None, None, grid, [64, 64]));
+        assert_ne!(base, key("m", Some(&[2.0]), None, None, grid, [64, 64]));
+        assert_ne!(base, key("m", Some(&[1.0]), None, None, Grid::new(30, 22).unwrap(), [64, 64]));
+        assert_ne!(base, key("m", Some(&[1.0]), None, None, grid, [64, 32]));
+    }
+}
