@@ -45,6 +45,30 @@ pub fn file_name(i: usize, j: usize) -> String {
     format!("{i}_{j}.jpg")
 }
 
+/// Renders every view of `grid` in parallel as JPEG and hands each to `keep` (from several
+/// threads at once); what `keep` returns, row by row.
+pub fn render_all<T: Send>(
+    model: &frep::compile::Model,
+    params: &[f64],
+    grid: Grid,
+    (width, height): (usize, usize),
+    steps: usize,
+    keep: impl Fn((usize, usize), &[u8]) -> Result<T, String> + Sync,
+) -> Result<Vec<T>, String> {
+    let go = AtomicBool::new(false);
+    let cells: Vec<(usize, usize)> = grid.cells().collect();
+    cells
+        .par_iter()
+        .map(|&(i, j)| {
+            let mut settings = Settings::new(width, height, grid.camera(i, j));
+            settings.params = params.to_vec();
+            settings.steps = steps;
+            let frame = render::render(model, &settings, &Stop { flag: &go, deadline: None }).map_err(|e| e.to_string())?;
+            keep((i, j), &encode(&frame, Format::Jpeg)?)
+        })
+        .collect()
+}
+
 pub fn run(args: &SlidesArgs) -> Result<ExitCode, String> {
     let grid = Grid::parse(&args.grid).map_err(|e| format!("--grid: {e}"))?;
     let (width, height) = crate::render::parse_size(&args.size)?;
@@ -53,21 +77,11 @@ pub fn run(args: &SlidesArgs) -> Result<ExitCode, String> {
     };
     std::fs::create_dir_all(&args.output).map_err(|e| format!("cannot create {}: {e}", args.output.display()))?;
     let started = Instant::now();
-    let go = AtomicBool::new(false);
-    let cells: Vec<(usize, usize)> = grid.cells().collect();
-    let sizes: Vec<usize> = cells
-        .par_iter()
-        .map(|&(i, j)| {
-            let mut settings = Settings::new(width, height, grid.camera(i, j));
-            settings.params = params.clone();
-            settings.steps = args.steps;
-            let frame = render::render(&model, &settings, &Stop { flag: &go, deadline: None }).map_err(|e| e.to_string())?;
-            let bytes = encode(&frame, Format::Jpeg)?;
-            let path = args.output.join(file_name(i, j));
-            std::fs::write(&path, &bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-            Ok(bytes.len())
-        })
-        .collect::<Result<_, String>>()?;
+    let sizes: Vec<usize> = render_all(&model, &params, grid, (width, height), args.steps, |(i, j), bytes| {
+        let path = args.output.join(file_name(i, j));
+        std::fs::write(&path, bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        Ok(bytes.len())
+    })?;
     let seconds = started.elapsed().as_secs_f64();
     let total: usize = sizes.iter().sum();
     let manifest = json!({
@@ -83,9 +97,9 @@ pub fn run(args: &SlidesArgs) -> Result<ExitCode, String> {
     let index = args.output.join("index.json");
     std::fs::write(&index, format!("{manifest:#}\n")).map_err(|e| format!("cannot write {}: {e}", index.display()))?;
     if args.json {
-        println!("{}", json!({ "images": cells.len(), "seconds": seconds, "bytes": total }));
+        println!("{}", json!({ "images": grid.len(), "seconds": seconds, "bytes": total }));
     } else {
-        println!("{}: {} images of {width}x{height} in {seconds:.1} s, {total} bytes", args.output.display(), cells.len());
+        println!("{}: {} images of {width}x{height} in {seconds:.1} s, {total} bytes", args.output.display(), grid.len());
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -2,6 +2,7 @@
 
 mod eval;
 mod mesh;
+mod render;
 mod render2d;
 
 use std::process::ExitCode;
@@ -14,6 +15,8 @@ pub enum Bench {
     Eval(eval::EvalArgs),
     /// Marching cubes at several resolutions and thread counts, beside dense passes.
     Mesh(mesh::MeshArgs),
+    /// Ray-cast frames beside dense ray marches, and slide matrices.
+    Render(render::RenderArgs),
     /// The Prospero task: a 2-D sign image over [-1, 1]^2 with interval pruning.
     Render2d(render2d::Render2dArgs),
 }
@@ -22,6 +25,7 @@ pub fn run(bench: &Bench) -> Result<ExitCode, String> {
     match bench {
         Bench::Eval(args) => eval::run(args),
         Bench::Mesh(args) => mesh::run(args),
+        Bench::Render(args) => render::run(args),
         Bench::Render2d(args) => render2d::run(args),
     }
 }
