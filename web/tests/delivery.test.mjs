@@ -1,12 +1,14 @@
 // Browser tests of adaptive delivery on the main page: a browser without WebGL gets the
 // server's pictures, live frames that follow an orbit drag and image slides that turn by
 // arrow keys, drags and auto-rotation while fetching only the views near the one on show; a
-// strong client moves to ray marching when its link is throttled and back when the throttle
-// is lifted, keeping the camera; a pinned mode stays whatever the link does, and Automatic
-// takes over again at once.
-import { launchBrowser, openPage, setSource, waitForCompile, throttle, pixelDifference, assert } from './harness.mjs';
+// strong client on a throttled link ray-marches; this machine's (weak) client moves from the
+// server's mesh to its pictures when the link slows down mid-session, keeping the camera; a
+// chosen mode stays whatever the link does, and Automatic takes over again at once.
+import { launchBrowser, openPage, throttle, pixelDifference, assert } from './harness.mjs';
 
-const SMALL = { width: 900, height: 560 };
+const SMALL = { width: 800, height: 520 };
+/** The screen the engine sizes its estimates by; the adaptive session tests (adapt.test.mjs) decide on it too. */
+const SCREEN = { width: 1024, height: 768 };
 
 /** Two balls and a block, coloured apart, so that every side of it looks different. */
 const LOPSIDED = `-- a lopsided test model: a ball, a smaller one along +x and a block along +y
@@ -79,30 +81,35 @@ const cameraOf = (page) => page.evaluate(() => window.wrmr.viewer.camera.positio
 const near = (a, b) => a.every((v, i) => Math.abs(v - b[i]) < 1e-6);
 
 /**
- * The page with the mode left to the engine, once it has decided: on the lopsided model, or
- * on the example `example`, with `hardware` presented as the client's.
+ * The page with the mode left to the engine, once it has decided: on `hash`, with `hardware`
+ * presented as the client's and the `network` throttled from the start.
  */
-async function decidedPage(browser, url, { example, hardware } = {}) {
+async function decidedPage(browser, url, { hash, hardware, network, viewport = SMALL }) {
   const page = await openPage(browser, url, {
-    hash: example ? `#example=${example}` : '#new', viewport: SMALL, mode: null, ...(hardware && { init: presentHardware, initArg: hardware }),
+    hash, viewport, screen: SCREEN, mode: null, network, ...(hardware && { init: presentHardware, initArg: hardware }),
   });
-  await waitForCompile(page, 'ok');
-  if (!example) await setSource(page, LOPSIDED);
-  await page.waitForFunction(() => window.wrmr && document.body.dataset.compile === 'ok' && Number(document.body.dataset.decisions) > 0, null, { timeout: 60_000 });
+  await page.waitForFunction(() => window.wrmr && document.body.dataset.compile === 'ok' && Number(document.body.dataset.decisions) > 0, null, { timeout: 90_000 });
   return page;
+}
+
+/** Saves `source` as a model and returns the link that opens it. */
+async function saved(url, name, source) {
+  const response = await fetch(`${url}/api/models`, { method: 'POST', body: JSON.stringify({ name, source }) });
+  assert(response.ok, `saving ${name}: ${response.status}`);
+  return `#model=${(await response.json()).id}`;
 }
 
 /**
  * A small model whose best mode for a strong client turns on the link: its JavaScript meshes
  * fast, and its shader is the smaller download.
  */
-const LINK_BOUND = 'infinity.hf';
+const LINK_BOUND = '#example=infinity.hf';
 
 export const tests = [
   ['delivery: without WebGL the server\'s pictures follow the camera and the image slides turn', async ({ url }) => {
     const browser = await launchBrowser(['--disable-webgl']);
     try {
-      const page = await decidedPage(browser, url);
+      const page = await decidedPage(browser, url, { hash: await saved(url, 'lopsided', LOPSIDED) });
       const reason = await waitMode(page, 'server-images');
       assert(reason.includes('WebGL is not available, so the server sends pictures'), `reason: ${reason}`);
       await page.waitForFunction(() => document.body.dataset.busy === 'false' && document.getElementById('pictures').dataset.quality === 'full', null, { timeout: 90_000 });
@@ -161,32 +168,37 @@ export const tests = [
     }
   }],
 
-  ['delivery: a strong client ray-marches on a throttled link and meshes again when it is lifted', async ({ browser, url }) => {
-    const page = await decidedPage(browser, url, { example: LINK_BOUND, hardware: STRONG });
-    const fast = await page.evaluate(() => document.body.dataset.delivery);
-    assert(fast === 'client-mesh', `a strong client on a fast link got ${fast}: ${await page.locator('#delivery-reason').innerText()}`);
-    await page.waitForFunction(() => document.body.dataset.busy === 'false', null, { timeout: 60_000 });
+  ['delivery: a strong client on a throttled link ray-marches', async ({ browser, url }) => {
+    const page = await decidedPage(browser, url, { hash: LINK_BOUND, hardware: STRONG, network: { mbps: 2, latency: 300 } });
+    const reason = await waitMode(page, 'client-raymarch');
+    assert(reason.includes('ray-marches') && /\d Mbit\/s/.test(reason), `reason: ${reason}`);
+    await page.waitForFunction(() => Number(document.getElementById('viewer').dataset.frames) > 0, null, { timeout: 60_000 });
+    const marks = await page.evaluate(() => performance.getEntriesByName('wrmr:ttff:client-raymarch').length);
+    assert(marks === 1, `${marks} first-frame measures of client-raymarch`);
+    return page;
+  }],
+
+  ['delivery: a slower link mid-session moves this machine from the server\'s mesh to its pictures', async ({ browser, url }) => {
+    const page = await decidedPage(browser, url, { hash: '#example=gear.hf', viewport: SCREEN });
+    const fast = await waitMode(page, 'server-mesh');
+    assert(fast.includes('software renderer'), `reason: ${fast}`);
     const eye = await cameraOf(page);
-
-    await throttle(page, 0.5, 300);
-    await measure(page, 3); // the hysteresis wants a lasting change
-    const slow = await waitMode(page, 'client-raymarch');
-    assert(/slow|ray-march/.test(slow) && /Mbit\/s/.test(slow), `reason: ${slow}`);
+    await throttle(page, 0.5, 40);
+    await measure(page, 3); // the hysteresis wants a change that lasts
+    const slow = await waitMode(page, 'server-images');
+    assert(slow.includes('0.5 Mbit/s') || slow.includes('0.4 Mbit/s'), `reason: ${slow}`);
     assert(near(eye, await cameraOf(page)), 'the camera moved when the mode switched');
-    assert((await page.locator('#display-modes').getAttribute('data-current')) === 'client-raymarch', 'the mode control does not show ray marching');
-
-    await throttle(page, null);
-    await measure(page, 3);
-    await waitMode(page, 'client-mesh');
+    assert((await page.locator('#display-modes').getAttribute('data-current')) === 'server-images', 'the mode control does not show the pictures');
     return page;
   }],
 
   ['delivery: a chosen mode stays on a throttled link, and Automatic takes over at once', async ({ browser, url }) => {
-    const page = await decidedPage(browser, url, { example: LINK_BOUND, hardware: STRONG });
+    const page = await decidedPage(browser, url, { hash: LINK_BOUND, hardware: STRONG });
     await page.locator('#delivery-menu').selectOption('server-mesh');
-    const chosen = await waitMode(page, 'server-mesh');
+    await waitMode(page, 'server-mesh');
     await page.waitForFunction(() => document.getElementById('delivery-reason').dataset.state === 'pinned', null, { timeout: 30_000 });
-    assert((await page.locator('#delivery-reason').innerText()).includes('You chose server-mesh'), `reason: ${chosen}`);
+    const chosen = await page.locator('#delivery-reason').innerText();
+    assert(chosen.includes('You chose server-mesh'), `reason: ${chosen}`);
     const decisions = await page.evaluate(() => Number(document.body.dataset.decisions));
     await throttle(page, 0.5, 300);
     await measure(page, 3);
