@@ -4,6 +4,7 @@
 // in flight, so stale work stops at once; the code is fetched again only for a new model.
 import * as api from './api.js';
 import { geometryFromMesh } from './viewer.js';
+import { frameShown } from './frames.js';
 
 const RESOLUTIONS = [32, 64, 128];
 /** A finer mesh is started only if it is predicted to take less than this. */
@@ -41,6 +42,7 @@ export function createClientMesh({ viewer, status }) {
         if (worker !== mine) return;
         if (data.type === 'mesh') {
           viewer.show([geometryFromMesh(data.mesh)]);
+          frameShown('client-mesh');
           status.meshed(data.resolution, data.mesh.triangleCount, data.ms);
           const next = resolutions.find((r) => r > data.resolution);
           if (next) status.meshing(next);

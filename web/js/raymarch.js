@@ -6,6 +6,7 @@
 // (or object) fetches and compiles a new one.
 import * as THREE from '../vendor/three.module.js';
 import * as api from './api.js';
+import { frameShown } from './frames.js';
 
 const VERTEX = 'in vec3 position;\nvoid main() { gl_Position = vec4(position.xy, 0.0, 1.0); }\n';
 /** The viewer's key light, in camera space (viewer.js). */
@@ -56,6 +57,7 @@ export function createRaymarch({ viewer, status }) {
     renderer.render(pass, screen);
     renderer.autoClear = clear;
     viewer.element.dataset.frames = ++frames;
+    frameShown('client-raymarch');
   }
   viewer.addPass(draw);
 

@@ -95,7 +95,7 @@ export function createServerImages({ viewer, status, surface, img, tools }) {
 
   async function loadSlides(signal) {
     const { clientWidth: w, clientHeight: h } = viewer.element;
-    const scale = Math.min(1, MAX_SLIDE / Math.max(w, h, 1));
+    const scale = Math.min(window.devicePixelRatio || 1, 1, MAX_SLIDE / Math.max(w, h, 1));
     const size = [Math.max(16, Math.round(w * scale)), Math.max(16, Math.round(h * scale))];
     const grid = gridSelect.value.split('x').map(Number);
     const deck = await api.slides({ ...scene, grid, size }, signal);

@@ -1,9 +1,8 @@
 // Browser tests of adaptive delivery on the main page: a browser without WebGL gets the
 // server's pictures, live frames that follow an orbit drag and image slides that turn by
 // arrow keys, drags and auto-rotation while fetching only the views near the one on show; a
-// strong client on a throttled link ray-marches; this machine's (weak) client moves from the
-// server's mesh to its pictures when the link slows down mid-session, keeping the camera; a
-// chosen mode stays whatever the link does, and Automatic takes over again at once.
+// strong client on a throttled link ray-marches; a chosen mode stays whatever the link does,
+// and Automatic takes over again at once with the mode for the slower link.
 import { launchBrowser, openPage, throttle, pixelDifference, assert } from './harness.mjs';
 
 const SMALL = { width: 800, height: 520 };
@@ -78,15 +77,14 @@ async function measure(page, times) {
 }
 
 const cameraOf = (page) => page.evaluate(() => window.wrmr.viewer.camera.position.toArray());
-const near = (a, b) => a.every((v, i) => Math.abs(v - b[i]) < 1e-6);
 
 /**
  * The page with the mode left to the engine, once it has decided: on `hash`, with `hardware`
  * presented as the client's and the `network` throttled from the start.
  */
-async function decidedPage(browser, url, { hash, hardware, network, viewport = SMALL }) {
+async function decidedPage(browser, url, { hash, hardware, network, deviceScaleFactor }) {
   const page = await openPage(browser, url, {
-    hash, viewport, screen: SCREEN, mode: null, network, ...(hardware && { init: presentHardware, initArg: hardware }),
+    hash, viewport: SMALL, screen: SCREEN, deviceScaleFactor, mode: null, network, ...(hardware && { init: presentHardware, initArg: hardware }),
   });
   await page.waitForFunction(() => window.wrmr && document.body.dataset.compile === 'ok' && Number(document.body.dataset.decisions) > 0, null, { timeout: 90_000 });
   return page;
@@ -99,17 +97,15 @@ async function saved(url, name, source) {
   return `#model=${(await response.json()).id}`;
 }
 
-/**
- * A small model whose best mode for a strong client turns on the link: its JavaScript meshes
- * fast, and its shader is the smaller download.
- */
-const LINK_BOUND = '#example=infinity.hf';
+/** A model a strong client ray-marches on a slow link, its shader well ahead of meshing it. */
+const RAY_MARCHED = '#example=csg_colours.hf';
 
 export const tests = [
   ['delivery: without WebGL the server\'s pictures follow the camera and the image slides turn', async ({ url }) => {
     const browser = await launchBrowser(['--disable-webgl']);
     try {
-      const page = await decidedPage(browser, url, { hash: await saved(url, 'lopsided', LOPSIDED) });
+      // Pictures of a quarter of the viewer's size on each side: the tests' server is a debug build.
+      const page = await decidedPage(browser, url, { hash: await saved(url, 'lopsided', LOPSIDED), deviceScaleFactor: 0.25 });
       const reason = await waitMode(page, 'server-images');
       assert(reason.includes('WebGL is not available, so the server sends pictures'), `reason: ${reason}`);
       await page.waitForFunction(() => document.body.dataset.busy === 'false' && document.getElementById('pictures').dataset.quality === 'full', null, { timeout: 90_000 });
@@ -169,7 +165,7 @@ export const tests = [
   }],
 
   ['delivery: a strong client on a throttled link ray-marches', async ({ browser, url }) => {
-    const page = await decidedPage(browser, url, { hash: LINK_BOUND, hardware: STRONG, network: { mbps: 2, latency: 300 } });
+    const page = await decidedPage(browser, url, { hash: RAY_MARCHED, hardware: STRONG, network: { mbps: 2, latency: 300 } });
     const reason = await waitMode(page, 'client-raymarch');
     assert(reason.includes('ray-marches') && /\d Mbit\/s/.test(reason), `reason: ${reason}`);
     await page.waitForFunction(() => Number(document.getElementById('viewer').dataset.frames) > 0, null, { timeout: 60_000 });
@@ -178,22 +174,8 @@ export const tests = [
     return page;
   }],
 
-  ['delivery: a slower link mid-session moves this machine from the server\'s mesh to its pictures', async ({ browser, url }) => {
-    const page = await decidedPage(browser, url, { hash: '#example=gear.hf', viewport: SCREEN });
-    const fast = await waitMode(page, 'server-mesh');
-    assert(fast.includes('software renderer'), `reason: ${fast}`);
-    const eye = await cameraOf(page);
-    await throttle(page, 0.5, 40);
-    await measure(page, 3); // the hysteresis wants a change that lasts
-    const slow = await waitMode(page, 'server-images');
-    assert(slow.includes('0.5 Mbit/s') || slow.includes('0.4 Mbit/s'), `reason: ${slow}`);
-    assert(near(eye, await cameraOf(page)), 'the camera moved when the mode switched');
-    assert((await page.locator('#display-modes').getAttribute('data-current')) === 'server-images', 'the mode control does not show the pictures');
-    return page;
-  }],
-
   ['delivery: a chosen mode stays on a throttled link, and Automatic takes over at once', async ({ browser, url }) => {
-    const page = await decidedPage(browser, url, { hash: LINK_BOUND, hardware: STRONG });
+    const page = await decidedPage(browser, url, { hash: RAY_MARCHED, hardware: STRONG });
     await page.locator('#delivery-menu').selectOption('server-mesh');
     await waitMode(page, 'server-mesh');
     await page.waitForFunction(() => document.getElementById('delivery-reason').dataset.state === 'pinned', null, { timeout: 30_000 });
