@@ -9,6 +9,8 @@ const BUFFER = 24;
 /** Columns fetched on each side of the view (more ahead while it spins); rows one each side. */
 const AROUND = 2;
 const AHEAD = 4;
+/** Slides fetched at once: the server renders each on first request, so more would only queue there. */
+const PARALLEL = 2;
 
 export function createImageSlides({ surface, img, onTurn, onShown }) {
   let deck = null; // { lon, lat, path(i, j), controller } of the slides on show
@@ -30,21 +32,48 @@ export function createImageSlides({ surface, img, onTurn, onShown }) {
 
   function forget(entry) {
     buffer.delete(`${entry.i},${entry.j}`);
+    if (entry.start) {
+      queue = queue.filter((s) => s !== entry.start);
+      entry.drop(); // never started: whoever waits for it hears so
+    }
     if (entry.objectUrl) URL.revokeObjectURL(entry.objectUrl);
   }
 
-  /** The picture of view (i, j), fetched once while it stays in the buffer. */
-  function get(i, j) {
+  // Fetches wait in `queue`, the view on show first, PARALLEL at a time.
+  let queue = [];
+  let running = 0;
+  function next() {
+    while (running < PARALLEL && queue.length) {
+      const start = queue.shift();
+      running += 1;
+      start().finally(() => { running -= 1; next(); });
+    }
+  }
+
+  /** The picture of view (i, j), fetched once while it stays in the buffer; `first` jumps the queue. */
+  function get(i, j, first = false) {
     const key = `${i},${j}`;
     let entry = buffer.get(key);
+    if (entry?.start && first) queue = [entry.start, ...queue.filter((s) => s !== entry.start)];
     if (!entry) {
       const { controller, path } = deck;
       entry = { i, j, objectUrl: null };
-      entry.url = fetch(path(i, j), { signal: controller.signal }).then(async (response) => {
-        if (!response.ok) throw new Error(`the slide ${i},${j} failed: ${response.status}`);
-        entry.objectUrl = URL.createObjectURL(await response.blob());
-        return entry.objectUrl;
+      entry.url = new Promise((resolve, reject) => {
+        entry.drop = () => reject(new DOMException('the slide left the buffer', 'AbortError'));
+        entry.start = () => {
+          entry.start = null;
+          const fetched = fetch(path(i, j), { signal: controller.signal }).then(async (response) => {
+            if (!response.ok) throw new Error(`the slide ${i},${j} failed: ${response.status}`);
+            entry.objectUrl = URL.createObjectURL(await response.blob());
+            return entry.objectUrl;
+          });
+          fetched.then(resolve, reject);
+          return fetched.catch(() => {});
+        };
       });
+      if (first) queue.unshift(entry.start);
+      else queue.push(entry.start);
+      next();
       entry.url.catch(() => buffer.get(key) === entry && buffer.delete(key));
       buffer.set(key, entry);
       fetched += 1;
@@ -77,7 +106,7 @@ export function createImageSlides({ surface, img, onTurn, onShown }) {
     at = { i: wrap(i), j: clampRow(j) };
     const { i: ci, j: cj } = at;
     onTurn(azimuth(ci), elevation(cj));
-    const picture = get(ci, cj);
+    const picture = get(ci, cj, true);
     prefetch();
     const url = await picture;
     if (deck !== mine || at.i !== ci || at.j !== cj) return;
@@ -141,12 +170,14 @@ export function createImageSlides({ surface, img, onTurn, onShown }) {
     load({ grid, url }, view) {
       deck?.controller.abort();
       for (const entry of [...buffer.values()]) forget(entry);
+      queue = [];
       const [lon, lat] = grid;
       deck = {
         lon, lat, controller: new AbortController(),
         path: (i, j) => url.replace('{lon}', i).replace('{lat}', j),
       };
       surface.dataset.grid = `${lon}x${lat}`;
+      delete surface.dataset.slide; // until a view of these slides is on show
       const i = Math.round((((view.azimuth % 360) + 360) % 360) / (360 / lon));
       const j = lat === 1 ? 0 : Math.round(((view.elevation + 90) / 180) * (lat - 1));
       this.setSpeed(speed);
@@ -166,6 +197,7 @@ export function createImageSlides({ surface, img, onTurn, onShown }) {
       cancelAnimationFrame(spin.frame);
       spin.frame = 0;
       for (const entry of [...buffer.values()]) forget(entry);
+      queue = [];
       deck = null;
     },
     get view() { return deck ? { ...at, azimuth: azimuth(at.i), elevation: elevation(at.j) } : null; },

@@ -56,8 +56,12 @@ function picturePixels(page) {
 const pictures = (page) => page.evaluate(() => ({ ...document.getElementById('pictures').dataset }));
 
 /** Waits until the pictures' data attributes pass `test` (run in the page on the dataset). */
-function waitPictures(page, test, arg, timeout = 90_000) {
-  return page.waitForFunction(([source, a]) => new Function('d', 'a', `return (${source})(d, a)`)(document.getElementById('pictures').dataset, a), [test.toString(), arg], { timeout, polling: 100 });
+async function waitPictures(page, test, arg, timeout = 90_000) {
+  try {
+    await page.waitForFunction(([source, a]) => new Function('d', 'a', `return (${source})(d, a)`)(document.getElementById('pictures').dataset, a), [test.toString(), arg], { timeout, polling: 100 });
+  } catch {
+    throw new Error(`the pictures did not pass ${test} with ${arg} in ${timeout / 1000} s: ${JSON.stringify(await pictures(page))}, ${await page.locator('#st-message').innerText()}`);
+  }
 }
 
 /** Waits for the engine's decision to be `mode`, with the viewer in it, and returns the reason. */
