@@ -55,7 +55,6 @@ const modes = createModes({
 modes.register({ name: 'server-mesh', label: 'Server mesh', title: 'Meshed by the server, coarse first, then finer' });
 modes.register(createClientMesh({ viewer, status }));
 if (viewer.drawing) modes.register(createRaymarch({ viewer, status }));
-if (modes.names.includes(localStorage.getItem('wrmr.mode'))) modes.setMode(localStorage.getItem('wrmr.mode'));
 window.wrmr = { viewer, modes }; // for the browser tests, and for engines that pick the mode
 
 if (!viewer.drawing) {
@@ -94,6 +93,9 @@ const live = createLive({
   onMesh: (mesh) => viewer.show([geometryFromMesh(mesh)]),
   onSlice: (slice) => section.show(slice),
 });
+
+// The mode chosen last time, once the pipeline it hands models to exists.
+if (modes.names.includes(localStorage.getItem('wrmr.mode'))) modes.setMode(localStorage.getItem('wrmr.mode'));
 
 const documents = createDocuments({
   editor,

@@ -221,6 +221,12 @@ export const tests = [
       const moved = Math.hypot(...now.position.map((v, k) => v - start.position[k]), ...now.target.map((v, k) => v - start.target[k]));
       assert(moved < 1e-9, `the camera moved by ${moved} on switching to ${mode}`);
     }
+    // The mode chosen is the one a reload starts in.
+    await switchTo(page, 'client-raymarch');
+    await page.reload();
+    await page.waitForFunction(() => document.getElementById('st-mesh').textContent.startsWith('Ray-marched') && document.body.dataset.busy === 'false', null, { timeout: 60_000 });
+    const current = await page.locator('#display-modes').getAttribute('data-current');
+    assert(current === 'client-raymarch', `after a reload the mode is ${current}`);
     return page;
   }],
 
