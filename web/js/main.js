@@ -76,16 +76,6 @@ const available = viewer.drawing
     createClientMesh({ viewer, status }), createRaymarch({ viewer, status }), serverImages]
   : [serverImages];
 for (const mode of available) modes.register(mode);
-if (modes.names.includes(localStorage.getItem('wrmr.mode'))) modes.setMode(localStorage.getItem('wrmr.mode'));
-modeStarted(modes.current.name);
-const delivery = createDelivery({
-  modes,
-  available,
-  menu: $('delivery-menu'),
-  reason: $('delivery-reason'),
-  interval: 30_000,
-});
-window.wrmr = { viewer, modes, delivery }; // for the browser tests
 
 if (!viewer.drawing) {
   note.hidden = false;
@@ -127,6 +117,18 @@ const live = createLive({
   },
   onSlice: (slice) => section.show(slice),
 });
+
+// The mode chosen last time, once the pipeline it hands models to exists; then the engine's.
+if (modes.names.includes(localStorage.getItem('wrmr.mode'))) modes.setMode(localStorage.getItem('wrmr.mode'));
+modeStarted(modes.current.name);
+const delivery = createDelivery({
+  modes,
+  available,
+  menu: $('delivery-menu'),
+  reason: $('delivery-reason'),
+  interval: 30_000,
+});
+window.wrmr = { viewer, modes, delivery }; // for the browser tests
 
 const documents = createDocuments({
   editor,
