@@ -15,6 +15,10 @@
 //! exactly those values in its box, so the samples that decide a pixel have the values
 //! [`render_dense`] (every sample, the whole tape) gives them, and the two images agree.
 //!
+//! Where a model's intervals are too wide to cull much (HyperFun's R-functions often are), the
+//! intervals cost more than they save; a thread that finds pruning leaves over half of the
+//! samples marches its tiles densely instead, pruning every eighth tile to look again.
+//!
 //! Normals come from the gradient evaluator at the hit (the clipping face's at a cap); the
 //! colour is `s[1..3]` a quarter step inside the surface (at the hit where that point is not
 //! inside), clamped to 0..1 with NaN as 0, as the mesher colours its vertices.
@@ -39,6 +43,10 @@ const SEGMENTS: usize = 4 * LANES;
 const SPLIT: usize = LANES;
 /// The edge of the squares of pixels whose rays through a sub-segment are culled together.
 const QUAD: usize = 4;
+/// Quads a thread bounds before it judges whether bounding them pays.
+const PROBE: usize = 256;
+/// Tiles a thread prunes before it judges whether pruning pays, and how often it looks again.
+const PROBE_TILES: usize = 8;
 /// Bisection steps of a hit: the depth is known to `dz / 2^14`.
 const BISECTIONS: usize = 14;
 /// The nearest depth drawn (the viewer's near plane).
@@ -92,6 +100,7 @@ struct Tracer<'a> {
     /// The unit normal `n` and offset `d` of the cut: points with `n . x > d` are cut away.
     cut: Option<([f64; 3], f64)>,
     dz: f64,
+    always_prune: bool,
     background: [u8; 3],
     /// `f` and `fault`.
     shape: IntervalEval,
@@ -155,6 +164,16 @@ struct Scratch {
     rays: Vec<Ray>,
     quads: Vec<Quad>,
     selected: Vec<bool>,
+    /// Quads bounded and culled so far by this thread, to stop bounding them where models'
+    /// intervals are too wide to cull (as HyperFun's R-functions often are).
+    quads_bounded: usize,
+    quads_culled: usize,
+    /// Tiles this thread has drawn, and of those it pruned, the samples a dense march would
+    /// have taken and the samples it did take: pruning is given up where it saves too little
+    /// to pay for its intervals.
+    tiles: usize,
+    dense_samples: usize,
+    pruned_samples: usize,
     samples: Samples,
 }
 
@@ -168,6 +187,8 @@ struct Quad {
 /// Points to evaluate and, for each, the ray and sample index it belongs to.
 #[derive(Default)]
 struct Samples {
+    /// How many ray samples have been evaluated.
+    taken: usize,
     owners: Vec<(usize, usize)>,
     xyz: [Vec<f32>; 3],
     f: Vec<f32>,
@@ -257,6 +278,7 @@ impl<'a> Tracer<'a> {
             bounds: s.bounds,
             cut,
             dz: length(std::array::from_fn(|k| hi[k] - lo[k])) / s.steps as f64,
+            always_prune: s.always_prune,
             background: s.background,
             shape: IntervalEval::new(&shape),
             batch: BatchEval::new(&shape),
@@ -283,6 +305,11 @@ impl<'a> Tracer<'a> {
             rays: Vec::new(),
             quads: Vec::new(),
             selected: Vec::new(),
+            quads_bounded: 0,
+            quads_culled: 0,
+            tiles: 0,
+            dense_samples: 0,
+            pruned_samples: 0,
             samples: Samples::default(),
         };
         let pieces: Vec<Option<Vec<([u8; 3], f32)>>> = tiles
@@ -315,8 +342,17 @@ impl<'a> Tracer<'a> {
         let drawn = s.rays.iter().filter(|r| r.hit == Hit::Pending);
         let (zmin, zmax) = drawn.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r.t_in), b.max(r.t_out)));
         if zmin <= zmax {
-            if prune {
+            // Pruning is worth its intervals where it leaves under half of the samples; a
+            // thread that finds otherwise marches densely, looking again every few tiles.
+            let pays = self.always_prune
+                || s.tiles < PROBE_TILES || 2 * s.pruned_samples < s.dense_samples || s.tiles % PROBE_TILES == 0;
+            s.tiles += 1;
+            if prune && pays {
+                let dense: f64 = s.rays.iter().filter(|r| r.hit == Hit::Pending).map(|r| (r.t_out - r.t_in) / self.dz + 1.0).sum();
+                s.dense_samples += dense as usize;
+                let before = s.samples.taken;
                 self.prune(s, [x, y, w, h], zmin, zmax);
+                s.pruned_samples += s.samples.taken - before;
             } else {
                 self.march(&mut s.rays, None, &mut s.samples, &mut s.batch, zmin, zmax, true);
             }
@@ -421,7 +457,13 @@ impl<'a> Tracer<'a> {
                 let segment = &mut s.segments[lane];
                 let left = self.bound(segment, subs.map(|(a, b)| self.piece(&tile, a, b)));
                 for (m, &(a, b)) in subs.iter().enumerate().filter(|(m, _)| left[*m]) {
-                    if !self.select(segment, &s.quads, &s.rays, a, b, &mut s.selected) {
+                    // Quads are bounded while they pay: at first, where a tenth of them were
+                    // culled, and now and then to look again.
+                    let (bounded, culled) = (s.quads_bounded, s.quads_culled);
+                    let bound_quads = bounded < PROBE || culled * 10 >= bounded || (bounded / PROBE) % 16 == 0;
+                    if !bound_quads {
+                        s.quads_bounded += 1;
+                    } else if !self.select(segment, &s.quads, &s.rays, a, b, &mut s.selected, (&mut s.quads_bounded, &mut s.quads_culled)) {
                         continue;
                     }
                     let batch = match &mut s.cached {
@@ -429,7 +471,8 @@ impl<'a> Tracer<'a> {
                         cached => &mut cached.insert((segment.program_id(), BatchEval::new(&segment.tape()))).1,
                     };
                     let last = group + lane == SEGMENTS - 1 && m == SPLIT - 1;
-                    self.march(&mut s.rays, Some(&s.selected), &mut s.samples, batch, a, b, last);
+                    let selected = bound_quads.then_some(s.selected.as_slice());
+                    self.march(&mut s.rays, selected, &mut s.samples, batch, a, b, last);
                 }
             }
         }
@@ -447,8 +490,19 @@ impl<'a> Tracer<'a> {
     }
 
     /// Marks in `selected` the pending rays of the quads whose frustum pieces at depths
-    /// `za..=zb` `eval` cannot show empty; whether there are any.
-    fn select(&self, eval: &mut IntervalEval, quads: &[Quad], rays: &[Ray], za: f64, zb: f64, selected: &mut Vec<bool>) -> bool {
+    /// `za..=zb` `eval` cannot show empty, counting the quads bounded and culled; whether
+    /// there are any.
+    #[allow(clippy::too_many_arguments)]
+    fn select(
+        &self,
+        eval: &mut IntervalEval,
+        quads: &[Quad],
+        rays: &[Ray],
+        za: f64,
+        zb: f64,
+        selected: &mut Vec<bool>,
+        (bounded, culled): (&mut usize, &mut usize),
+    ) -> bool {
         selected.clear();
         selected.resize(rays.len(), false);
         let live: Vec<&Quad> = quads.iter().filter(|q| q.rays.iter().any(|&i| rays[i].hit == Hit::Pending)).collect();
@@ -456,6 +510,8 @@ impl<'a> Tracer<'a> {
         for chunk in live.chunks(LANES) {
             let boxes = std::array::from_fn(|lane| chunk.get(lane).and_then(|q| self.piece(&q.corners, za, zb)));
             for (quad, kept) in chunk.iter().zip(self.bound(eval, boxes)) {
+                *bounded += 1;
+                *culled += !kept as usize;
                 if kept {
                     quad.rays.iter().for_each(|&i| selected[i] = true);
                     any = true;
@@ -497,6 +553,7 @@ impl<'a> Tracer<'a> {
         if samples.owners.is_empty() {
             return;
         }
+        samples.taken += samples.owners.len();
         for ((i, j), hit) in samples.evaluate(batch, &self.params32) {
             let ray = &mut rays[i];
             if hit && ray.hit == Hit::Pending {

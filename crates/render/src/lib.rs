@@ -53,6 +53,9 @@ pub struct Settings {
     pub background: [u8; 3],
     /// Ray samples along the box's diagonal; thinner features than the spacing may be missed.
     pub steps: usize,
+    /// Prune every tile, even where a thread finds that pruning does not pay (for tests and
+    /// measurements of the pruning itself).
+    pub always_prune: bool,
 }
 
 impl Settings {
@@ -66,6 +69,7 @@ impl Settings {
             cut: None,
             background: DEFAULT_BACKGROUND,
             steps: FULL_STEPS,
+            always_prune: false,
         }
     }
 }

@@ -94,6 +94,7 @@ fn pruning_draws_what_the_dense_march_draws() {
         for camera in [Camera::default(), Camera::orbit(75.0, 60.0, 40.0)] {
             let mut settings = Settings::new(96, 80, camera);
             settings.params = params.clone();
+            settings.always_prune = true;
             let stop = Stop { flag: &go(), deadline: None };
             let pruned = render(&m, &settings, &stop).unwrap();
             let dense = render_dense(&m, &settings, &stop).unwrap();
