@@ -8,10 +8,11 @@ import path from 'node:path';
 import { freePort, startServer, launchBrowser, browserAvailable } from './harness.mjs';
 import { tests as clientTests } from './client.test.mjs';
 import { tests as storageTests } from './storage.test.mjs';
+import { tests as slidesTests } from './slides.test.mjs';
 
 const TEST_TIMEOUT_MS = 240_000;
 const filter = process.argv[2] ?? '';
-const selected = [...clientTests, ...storageTests].filter(([name]) => name.includes(filter));
+const selected = [...clientTests, ...storageTests, ...slidesTests].filter(([name]) => name.includes(filter));
 
 function withTimeout(promise, ms, what) {
   let timer;
