@@ -112,6 +112,9 @@ struct Tracer<'a> {
     params64: Vec<f64>,
 }
 
+/// A tile's pixels, row by row: colour and depth.
+type TilePixels = Vec<([u8; 3], f32)>;
+
 /// A pixel's ray: its direction, the depths where it enters and leaves what is drawn, the
 /// outward normal of the face it enters through, and what it hit.
 #[derive(Clone, Copy)]
@@ -203,8 +206,8 @@ impl Samples {
 
     fn push(&mut self, owner: (usize, usize), p: [f64; 3]) {
         self.owners.push(owner);
-        for k in 0..3 {
-            self.xyz[k].push(p[k] as f32);
+        for (axis, c) in self.xyz.iter_mut().zip(p) {
+            axis.push(c as f32);
         }
     }
 
@@ -312,7 +315,7 @@ impl<'a> Tracer<'a> {
             pruned_samples: 0,
             samples: Samples::default(),
         };
-        let pieces: Vec<Option<Vec<([u8; 3], f32)>>> = tiles
+        let pieces: Vec<Option<TilePixels>> = tiles
             .par_iter()
             .map_init(scratch, |s, &tile| (!self.stop.stopped()).then(|| self.tile(s, tile, prune)))
             .collect();
@@ -332,7 +335,7 @@ impl<'a> Tracer<'a> {
     }
 
     /// The pixels of the tile at (`x`, `y`) of `w` x `h` pixels, row by row.
-    fn tile(&self, s: &mut Scratch, [x, y, w, h]: [usize; 4], prune: bool) -> Vec<([u8; 3], f32)> {
+    fn tile(&self, s: &mut Scratch, [x, y, w, h]: [usize; 4], prune: bool) -> TilePixels {
         s.rays.clear();
         for row in y..y + h {
             for col in x..x + w {
@@ -345,7 +348,7 @@ impl<'a> Tracer<'a> {
             // Pruning is worth its intervals where it leaves under half of the samples; a
             // thread that finds otherwise marches densely, looking again every few tiles.
             let pays = self.always_prune
-                || s.tiles < PROBE_TILES || 2 * s.pruned_samples < s.dense_samples || s.tiles % PROBE_TILES == 0;
+                || s.tiles < PROBE_TILES || 2 * s.pruned_samples < s.dense_samples || s.tiles.is_multiple_of(PROBE_TILES);
             s.tiles += 1;
             if prune && pays {
                 let dense: f64 = s.rays.iter().filter(|r| r.hit == Hit::Pending).map(|r| (r.t_out - r.t_in) / self.dz + 1.0).sum();
@@ -391,7 +394,8 @@ impl<'a> Tracer<'a> {
                 ray.hit = Hit::Miss;
             }
         }
-        if !(ray.t_in <= ray.t_out) {
+        // NaN depths (a degenerate ray) miss too.
+        if ray.t_in.is_nan() || ray.t_out.is_nan() || ray.t_in > ray.t_out {
             ray.hit = Hit::Miss;
         }
         ray
@@ -460,7 +464,7 @@ impl<'a> Tracer<'a> {
                     // Quads are bounded while they pay: at first, where a tenth of them were
                     // culled, and now and then to look again.
                     let (bounded, culled) = (s.quads_bounded, s.quads_culled);
-                    let bound_quads = bounded < PROBE || culled * 10 >= bounded || (bounded / PROBE) % 16 == 0;
+                    let bound_quads = bounded < PROBE || culled * 10 >= bounded || (bounded / PROBE).is_multiple_of(16);
                     if !bound_quads {
                         s.quads_bounded += 1;
                     } else if !self.select(segment, &s.quads, &s.rays, a, b, &mut s.selected, (&mut s.quads_bounded, &mut s.quads_culled)) {
@@ -563,7 +567,7 @@ impl<'a> Tracer<'a> {
     }
 
     /// Refines the hits, takes their normals and colours, and shades the tile's pixels.
-    fn finish(&self, s: &mut Scratch) -> Vec<([u8; 3], f32)> {
+    fn finish(&self, s: &mut Scratch) -> TilePixels {
         let samples = &mut s.samples;
         for _ in 0..BISECTIONS {
             samples.clear();

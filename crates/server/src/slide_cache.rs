@@ -40,13 +40,16 @@ pub struct SlideCache {
     inner: Mutex<Inner>,
 }
 
+/// A deck's key and the view's column and row.
+type ImageKey = (String, usize, usize);
+
 #[derive(Default)]
 struct Inner {
     /// A clock of uses, for the least recently used.
     tick: u64,
     used: usize,
     decks: HashMap<String, (Deck, u64)>,
-    images: HashMap<(String, usize, usize), (Arc<Vec<u8>>, u64)>,
+    images: HashMap<ImageKey, (Arc<Vec<u8>>, u64)>,
 }
 
 impl Inner {
