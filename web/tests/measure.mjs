@@ -3,7 +3,9 @@
 // page with the mode chosen in the delivery menu (so the engine does not switch it) on a link
 // throttled by CDP from the start (LATENCY_MS each way), timed by the page's own marks
 // (web/js/frames.js): from the moment the mode takes the model to its first frame, and from
-// the navigation. The client probe runs as on any visit and shares the link.
+// the navigation. The client probe runs as on any visit and shares the link. The row without a
+// throttle (loopback) is the anchor. `MBPS=0.5,1 node measure.mjs` measures some bandwidths
+// only (`none` for the anchor).
 //
 //   WRMR_BIN=target/release/wrmr node web/tests/measure.mjs [EXAMPLE.hf ...]
 //
@@ -13,14 +15,15 @@ import os from 'node:os';
 import path from 'node:path';
 import { freePort, startServer, launchBrowser, openPage } from './harness.mjs';
 
-const BANDWIDTHS = [0.5, 1, 2, 4, 8, 14];
+const BANDWIDTHS = (process.env.MBPS ?? 'none,0.5,1,2,4,8,14').split(',').map((b) => (b === 'none' ? null : Number(b)));
 const LATENCY_MS = 40;
 const MODES = ['server-images', 'server-mesh', 'client-mesh', 'client-raymarch'];
 const EXAMPLES = process.argv.slice(2).length ? process.argv.slice(2) : ['infinity.hf', 'csg_colours.hf'];
 const TIMEOUT_MS = 90_000;
 
 async function firstFrame(browser, url, example, mode, mbps) {
-  const page = await openPage(browser, url, { hash: `#example=${example}`, mode, network: { mbps, latency: LATENCY_MS } });
+  const network = mbps === null ? undefined : { mbps, latency: LATENCY_MS };
+  const page = await openPage(browser, url, { hash: `#example=${example}`, mode, network });
   try {
     await page.waitForFunction((m) => performance.getEntriesByName(`wrmr:ttff:${m}`).length > 0, mode, { timeout: TIMEOUT_MS, polling: 50 });
     return await page.evaluate((m) => ({
@@ -49,7 +52,7 @@ try {
         const t = await firstFrame(browser, server.url, example, mode, mbps);
         cells.push(t ? `${seconds(t.fromMode)} (${seconds(t.fromNavigation)})` : `> ${TIMEOUT_MS / 1000}`);
       }
-      console.log(`| ${example} | ${mbps} | ${cells.join(' | ')} |`);
+      console.log(`| ${example} | ${mbps ?? 'none'} | ${cells.join(' | ')} |`);
     }
   }
 } finally {
