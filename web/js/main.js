@@ -1,6 +1,6 @@
 // The client's entry point: builds the editor, the viewer and its section, the sliders, the
-// live pipeline, the documents and the library, and wires them to each other and to the page's
-// buttons, menus, keyboard shortcuts, theme switch and splitter.
+// display modes, the live pipeline, the documents and the library, and wires them to each
+// other and to the page's buttons, menus, keyboard shortcuts, theme switch and splitter.
 import * as api from './api.js';
 import { createEditor } from './editor.js';
 import { createViewer, geometryFromMesh } from './viewer.js';
@@ -11,6 +11,13 @@ import { createStatus } from './status.js';
 import { createDocuments } from './documents.js';
 import { createLibrary } from './library.js';
 import { pickFile, download, readMeshFile, fileStem } from './files.js';
+import { showProblems } from './problems.js';
+import { createModes } from './modes.js';
+import { createClientMesh } from './client-mesh.js';
+import { createRaymarch } from './raymarch.js';
+import { createServerImages } from './server-images.js';
+import { createDelivery } from './delivery.js';
+import { modeStarted, frameShown } from './frames.js';
 
 const $ = (id) => document.getElementById(id);
 const DEFAULT_EXAMPLE = 'toy_car.hf';
@@ -41,30 +48,38 @@ const params = createParams({
   onCommit: () => live.paramsChanged(true),
 });
 
+const modes = createModes({
+  container: $('display-modes'),
+  onSwitch(mode) {
+    localStorage.setItem('wrmr.mode', mode.name);
+    modeStarted(mode.name);
+    live.redisplay();
+  },
+});
+const serverImages = createServerImages({
+  viewer,
+  status,
+  surface: $('pictures'),
+  img: $('picture'),
+  tools: {
+    element: $('images-tools'),
+    viewButtons: [...document.querySelectorAll('[data-images]')],
+    gridSelect: $('slides-grid'),
+    speedInput: $('slides-speed'),
+    speedOutput: $('slides-speed-value'),
+    slideTools: $('slides-tools'),
+  },
+});
+// Without WebGL only the server's pictures can show the model.
+const available = viewer.drawing
+  ? [{ name: 'server-mesh', label: 'Server mesh', title: 'Meshed by the server, coarse first, then finer' },
+    createClientMesh({ viewer, status }), createRaymarch({ viewer, status }), serverImages]
+  : [serverImages];
+for (const mode of available) modes.register(mode);
+
 if (!viewer.drawing) {
   note.hidden = false;
-  note.textContent = 'This browser cannot draw WebGL, so there is no 3-D view; editing, saving and export still work.';
-}
-
-function showProblems(diagnostics) {
-  const list = $('problems');
-  list.replaceChildren();
-  $('problem-count').textContent = diagnostics.length;
-  if (!diagnostics.length) {
-    list.append(Object.assign(document.createElement('li'), { className: 'none', textContent: 'No problems.' }));
-  }
-  for (const d of diagnostics) {
-    const li = document.createElement('li');
-    li.className = d.severity === 'warning' ? 'warning' : 'error';
-    li.append(
-      Object.assign(document.createElement('span'), { className: 'sev', textContent: d.severity === 'warning' ? '⚠' : '✖' }),
-      Object.assign(document.createElement('span'), { className: 'at', textContent: `${d.line}:${d.col}` }),
-      Object.assign(document.createElement('span'), { className: 'text', textContent: d.message }),
-    );
-    li.dataset.line = d.line;
-    li.addEventListener('click', () => editor.jumpTo(d.line, d.col));
-    list.append(li);
-  }
+  note.textContent = 'This browser cannot draw WebGL, so the server draws pictures of the model; editing, saving and export work as ever.';
 }
 
 function showObjects(objects) {
@@ -79,11 +94,12 @@ const live = createLive({
   getSource: () => editor.getSource(),
   getParams: () => params.values(),
   getObject: () => (objectSelect.hidden ? null : objectSelect.value),
+  getMode: () => modes.current,
   section,
   status,
   onCompiled(result) {
     editor.setDiagnostics(result.diagnostics);
-    showProblems(result.diagnostics);
+    showProblems($('problems'), $('problem-count'), result.diagnostics, editor.jumpTo);
     if (viewer.drawing) {
       note.hidden = result.ok || !viewer.hasContent;
       note.textContent = 'The model does not compile: the view shows the last one that did.';
@@ -92,11 +108,27 @@ const live = createLive({
       params.setSpecs(result.params ?? [], { fresh: freshParams });
       freshParams = false;
       showObjects(result.objects ?? []);
+      delivery.setModel({ source: editor.getSource(), object: objectSelect.hidden ? null : objectSelect.value });
     }
   },
-  onMesh: (mesh) => viewer.show([geometryFromMesh(mesh)]),
+  onMesh(mesh) {
+    viewer.show([geometryFromMesh(mesh)]);
+    frameShown('server-mesh');
+  },
   onSlice: (slice) => section.show(slice),
 });
+
+// The mode chosen last time, once the pipeline it hands models to exists; then the engine's.
+if (modes.names.includes(localStorage.getItem('wrmr.mode'))) modes.setMode(localStorage.getItem('wrmr.mode'));
+modeStarted(modes.current.name);
+const delivery = createDelivery({
+  modes,
+  available,
+  menu: $('delivery-menu'),
+  reason: $('delivery-reason'),
+  interval: 30_000,
+});
+window.wrmr = { viewer, modes, delivery }; // for the browser tests
 
 const documents = createDocuments({
   editor,
