@@ -6,6 +6,7 @@
 pub mod glsl;
 pub mod js;
 pub mod lipschitz;
+mod emit;
 mod lower;
 mod pieces;
 

@@ -12,8 +12,9 @@ use frep::compile::Model;
 use frep::ir::{BinaryOp, UnaryOp};
 use hyperfun::params::ParamSpec;
 
+use crate::emit::{self, Emitter};
 use crate::lipschitz;
-use crate::lower::{Arg, Lowered, Step, Value};
+use crate::lower::{Arg, Call, Lowered, Value};
 use crate::pieces::{self, Piece};
 use crate::{Error, Options, Target};
 
@@ -160,15 +161,6 @@ struct Writer<'l> {
 }
 
 impl Writer<'_> {
-    fn value(&self, v: Value, lowered: &Lowered) -> String {
-        match v {
-            Value::Var(k) => ["p.x", "p.y", "p.z"].get(k as usize).map_or("0.0".to_string(), |s| s.to_string()),
-            Value::Param(k) => format!("u_a[{k}]"),
-            Value::Const(c) => literal(c),
-            Value::Step(i) => crate::step_name(lowered, i, self.compact),
-        }
-    }
-
     /// Includes a plain piece and what it needs, once.
     fn include(&mut self, name: &str) {
         for piece in pieces::closure(self.library, &[name]) {
@@ -204,6 +196,51 @@ impl Writer<'_> {
         mangled
     }
 
+    /// A function with one statement per step; `end` gets the first output and the rest.
+    fn function(&mut self, signature: &str, lowered: &Lowered, end: impl Fn(&str, &[String]) -> String) -> String {
+        let compact = self.compact;
+        let (mut body, outputs) = emit::walk(self, lowered, compact);
+        body.extend(end(&outputs[0], &outputs[1..]).lines().map(str::to_string));
+        let indent = if self.compact { "" } else { "  " };
+        let mut out = format!("{signature} {{\n");
+        for line in body {
+            let _ = writeln!(out, "{indent}{line}");
+        }
+        out.push_str("}\n");
+        out
+    }
+}
+
+impl Emitter for Writer<'_> {
+    const DECLARE: &'static str = "float";
+
+    fn leaf(&self, v: Value) -> String {
+        match v {
+            Value::Var(k) => ["p.x", "p.y", "p.z"].get(k as usize).map_or("0.0".to_string(), |s| s.to_string()),
+            Value::Param(k) => format!("u_a[{k}]"),
+            Value::Const(c) => literal(c),
+            Value::Step(_) => unreachable!("steps are named by the walk"),
+        }
+    }
+
+    fn unary(&mut self, op: UnaryOp, a: &str) -> String {
+        if op == UnaryOp::Round {
+            self.include("hf_round");
+        }
+        unary(op, a)
+    }
+
+    fn binary(&mut self, op: BinaryOp, a: &str, b: &str) -> String {
+        if op == BinaryOp::Pow {
+            self.include("hf_pow");
+        }
+        binary(op, a, b)
+    }
+
+    fn select(&self, c: &str, a: &str, b: &str) -> String {
+        format!("{c} != 0.0 ? {a} : {b}")
+    }
+
     fn constant_array(&mut self, items: &[f64]) -> String {
         let list: Vec<String> = items.iter().map(|&v| literal(v)).collect();
         let body = format!("float[{}]({})", items.len(), list.join(", "));
@@ -215,75 +252,27 @@ impl Writer<'_> {
         name
     }
 
-    /// A function with one statement per step; `end` gets the first output and the rest.
-    fn function(&mut self, signature: &str, lowered: &Lowered, end: impl Fn(&str, &[String]) -> String) -> String {
-        let mut body = Vec::new();
-        for (i, step) in lowered.steps.iter().enumerate() {
-            let name = crate::step_name(lowered, i, self.compact);
-            let v = |w: &Self, x: &Value| w.value(*x, lowered);
-            let expr = match step {
-                Step::Unary(op, a) => {
-                    if *op == UnaryOp::Round {
-                        self.include("hf_round");
-                    }
-                    unary(*op, &v(self, a))
-                }
-                Step::Binary(op, a, b) => {
-                    if *op == BinaryOp::Pow {
-                        self.include("hf_pow");
-                    }
-                    binary(*op, &v(self, a), &v(self, b))
-                }
-                Step::Select(c, a, b) => format!("{} != 0.0 ? {} : {}", v(self, c), v(self, a), v(self, b)),
-                Step::Call(c) => {
-                    let call = &lowered.calls[*c];
-                    let mut args = Vec::new();
-                    let mut sizes = Vec::new();
-                    for (j, (arg, param)) in call.args.iter().zip(call.function.params).enumerate() {
-                        match (arg, arg.constant_items()) {
-                            (Arg::Array(items), Some(constants)) if !param.writes() => {
-                                sizes.push(items.len());
-                                args.push(self.constant_array(&constants));
-                            }
-                            (Arg::Array(items), _) => {
-                                let list: Vec<String> = items.iter().map(|x| v(self, x)).collect();
-                                let n = items.len();
-                                body.push(format!("float c{c}_{j}[{n}] = float[{n}]({});", list.join(", ")));
-                                sizes.push(n);
-                                args.push(format!("c{c}_{j}"));
-                            }
-                            (Arg::Real(r), _) => {
-                                sizes.push(0);
-                                args.push(v(self, r));
-                            }
-                            (Arg::Str(_), _) => unreachable!("rejected before"),
-                        }
-                    }
-                    let function = self.instance(call.function.name, &sizes);
-                    body.push(format!("float c{c} = {function}({});", args.join(", ")));
-                    continue;
-                }
-                Step::Output { call, k } => match lowered.calls[*call].output_source(*k) {
-                    None => format!("c{call}"),
-                    Some((arg, item)) => format!("c{call}_{arg}[{item}]"),
-                },
-            };
-            // Step expressions hold no string, so compact output can drop every space.
-            body.push(if self.compact {
-                format!("float {name}={};", expr.replace(' ', ""))
-            } else {
-                format!("float {name} = {expr};")
-            });
+    fn local_array(&self, name: &str, items: &[String]) -> String {
+        let n = items.len();
+        format!("float {name}[{n}] = float[{n}]({});", items.join(", "))
+    }
+
+    fn string(&self, _: &str) -> String {
+        unreachable!("rejected by `lower`")
+    }
+
+    fn call(&mut self, c: usize, call: &Call, args: &[String]) -> Vec<String> {
+        let sizes: Vec<usize> =
+            call.args.iter().map(|a| if let Arg::Array(items) = a { items.len() } else { 0 }).collect();
+        let function = self.instance(call.function.name, &sizes);
+        vec![format!("float c{c} = {function}({});", args.join(", "))]
+    }
+
+    fn output(&self, c: usize, source: Option<(usize, usize)>) -> String {
+        match source {
+            None => format!("c{c}"),
+            Some((arg, item)) => format!("c{c}_{arg}[{item}]"),
         }
-        let outputs: Vec<String> = lowered.outputs.iter().map(|o| self.value(*o, lowered)).collect();
-        body.extend(end(&outputs[0], &outputs[1..]).lines().map(str::to_string));
-        let indent = if self.compact { "" } else { "  " };
-        let mut out = format!("{signature} {{\n");
-        for line in body {
-            let _ = writeln!(out, "{indent}{line}");
-        }
-        out.push_str("}\n");
-        out
     }
 }
 

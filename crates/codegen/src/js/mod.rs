@@ -14,7 +14,8 @@ use std::fmt::Write;
 use frep::compile::Model;
 use frep::ir::{BinaryOp, UnaryOp};
 
-use crate::lower::{Arg, Lowered, Step, Value};
+use crate::emit::{self, Emitter};
+use crate::lower::{Call, Lowered, Step, Value};
 use crate::{Error, Options, Target};
 
 /// The ES module of `model`.
@@ -79,16 +80,6 @@ fn literal(v: f64, compact: bool) -> String {
     }
 }
 
-/// An operand: coordinates are `x1, x2, ..`, parameters `a1, a2, ..` (1-based as in HyperFun).
-fn value(v: Value, lowered: &Lowered, compact: bool) -> String {
-    match v {
-        Value::Var(k) => format!("x{}", k + 1),
-        Value::Param(k) => format!("a{}", k + 1),
-        Value::Const(c) => literal(c, compact),
-        Value::Step(i) => crate::step_name(lowered, i, compact),
-    }
-}
-
 /// A JavaScript string literal.
 fn string_literal(s: &str) -> String {
     let mut out = String::from("\"");
@@ -111,13 +102,11 @@ fn string_literal(s: &str) -> String {
 struct Writer {
     out: String,
     compact: bool,
-    /// Hoisted constant arrays, by their items' bits, and their names.
-    constants: Vec<(Vec<u64>, String)>,
 }
 
 impl Writer {
     fn new(compact: bool) -> Writer {
-        Writer { out: String::new(), compact, constants: Vec::new() }
+        Writer { out: String::new(), compact }
     }
 
     fn line(&mut self, text: &str) {
@@ -167,77 +156,18 @@ impl Writer {
         self.comment("not meaningful. The model is a solid where f >= 0.");
     }
 
-    /// The name of a hoisted array of constants, adding it on first use.
-    fn constant_array(&mut self, items: &[f64], body: &mut Vec<String>) -> String {
-        let bits: Vec<u64> = items.iter().map(|v| v.to_bits()).collect();
-        if let Some((_, name)) = self.constants.iter().find(|(b, _)| *b == bits) {
-            return name.clone();
-        }
-        let name = format!("k{}", self.constants.len());
-        let list: Vec<String> = items.iter().map(|&v| literal(v, self.compact)).collect();
-        body.push(format!("const {name} = [{}];", list.join(if self.compact { "," } else { ", " })));
-        self.constants.push((bits, name.clone()));
-        name
-    }
-
     /// `function model(x1, .., a, out)`, with the constant arrays it reads before it.
     fn model(&mut self, lowered: &Lowered) {
         let sep = if self.compact { "," } else { ", " };
-        let mut hoisted = Vec::new();
-        let mut body = Vec::new();
-        for k in 0..lowered.params {
-            body.push(format!("const a{} = a[{k}] ?? 0;", k + 1));
+        let mut steps = Steps { compact: self.compact, constants: Vec::new() };
+        let (statements, outputs) = emit::walk(&mut steps, lowered, self.compact);
+        let mut body: Vec<String> = (0..lowered.params).map(|k| format!("const a{} = a[{k}] ?? 0;", k + 1)).collect();
+        body.extend(statements);
+        for (j, out) in outputs.iter().enumerate() {
+            body.push(format!("out[{j}] = {out};"));
         }
-        for (i, step) in lowered.steps.iter().enumerate() {
-            let name = crate::step_name(lowered, i, self.compact);
-            let compact = self.compact;
-            let v = |v: &Value| value(*v, lowered, compact);
-            let expr = match step {
-                Step::Unary(op, a) => unary(*op, &v(a)),
-                Step::Binary(op, a, b) => binary(*op, &v(a), &v(b)),
-                Step::Select(c, a, b) => format!("{} !== 0 ? {} : {}", v(c), v(a), v(b)),
-                Step::Call(c) => {
-                    let call = &lowered.calls[*c];
-                    let mut args = Vec::new();
-                    for (j, (arg, param)) in call.args.iter().zip(call.function.params).enumerate() {
-                        let text = match (arg, arg.constant_items()) {
-                            // Arrays the function only reads are shared when constant.
-                            (_, Some(items)) if !param.writes() => self.constant_array(&items, &mut hoisted),
-                            (Arg::Array(items), _) => {
-                                let items: Vec<String> = items.iter().map(v).collect();
-                                let array = format!("c{c}_{j}");
-                                body.push(format!("const {array} = [{}];", items.join(sep)));
-                                array
-                            }
-                            (Arg::Real(r), _) => v(r),
-                            (Arg::Str(s), _) => string_literal(s),
-                        };
-                        args.push(text);
-                    }
-                    if !self.compact {
-                        body.push(format!("// {}", call.function.name));
-                    }
-                    body.push(format!("const c{c} = {}({});", call.function.name, args.join(sep)));
-                    continue;
-                }
-                Step::Output { call, k } => match lowered.calls[*call].output_source(*k) {
-                    // A faulting call has NaN in every output.
-                    None => format!("c{call} ?? NaN"),
-                    Some((arg, item)) => format!("c{call} === null ? NaN : c{call}_{arg}[{item}]"),
-                },
-            };
-            // Step expressions hold no string, so compact output can drop every space.
-            body.push(if self.compact {
-                format!("const {name}={};", expr.replace(' ', ""))
-            } else {
-                format!("const {name} = {expr};")
-            });
-        }
-        for (j, out) in lowered.outputs.iter().enumerate() {
-            body.push(format!("out[{j}] = {};", value(*out, lowered, self.compact)));
-        }
-        for line in hoisted {
-            self.line(&line);
+        for (_, line) in &steps.constants {
+            self.line(line);
         }
         self.comment("");
         self.comment("---- the model: f, s[1..] and the fault flag (1 or 0) into out ----");
@@ -283,6 +213,81 @@ impl Writer {
         self.stmt(&format!("  if (outS) for (let j = 0; j < {s}; j++) outS[j][i] = out[1 + j];"));
         self.stmt("}");
         self.line("}");
+    }
+}
+
+/// How JavaScript spells the model's steps.
+struct Steps {
+    compact: bool,
+    /// Hoisted constant arrays, `k` and their position: their items' bits and declarations.
+    constants: Vec<(Vec<u64>, String)>,
+}
+
+impl Steps {
+    fn sep(&self) -> &'static str {
+        if self.compact { "," } else { ", " }
+    }
+}
+
+impl Emitter for Steps {
+    const DECLARE: &'static str = "const";
+
+    /// Coordinates are `x1, x2, ..`, parameters `a1, a2, ..` (1-based as in HyperFun).
+    fn leaf(&self, v: Value) -> String {
+        match v {
+            Value::Var(k) => format!("x{}", k + 1),
+            Value::Param(k) => format!("a{}", k + 1),
+            Value::Const(c) => literal(c, self.compact),
+            Value::Step(_) => unreachable!("steps are named by the walk"),
+        }
+    }
+
+    fn unary(&mut self, op: UnaryOp, a: &str) -> String {
+        unary(op, a)
+    }
+
+    fn binary(&mut self, op: BinaryOp, a: &str, b: &str) -> String {
+        binary(op, a, b)
+    }
+
+    fn select(&self, c: &str, a: &str, b: &str) -> String {
+        format!("{c} !== 0 ? {a} : {b}")
+    }
+
+    fn constant_array(&mut self, items: &[f64]) -> String {
+        let bits: Vec<u64> = items.iter().map(|v| v.to_bits()).collect();
+        let i = self.constants.iter().position(|(b, _)| *b == bits).unwrap_or_else(|| {
+            let list: Vec<String> = items.iter().map(|&v| literal(v, self.compact)).collect();
+            let line = format!("const k{} = [{}];", self.constants.len(), list.join(self.sep()));
+            self.constants.push((bits, line));
+            self.constants.len() - 1
+        });
+        format!("k{i}")
+    }
+
+    fn local_array(&self, name: &str, items: &[String]) -> String {
+        format!("const {name} = [{}];", items.join(self.sep()))
+    }
+
+    fn string(&self, s: &str) -> String {
+        string_literal(s)
+    }
+
+    fn call(&mut self, c: usize, call: &Call, args: &[String]) -> Vec<String> {
+        let mut lines = Vec::new();
+        if !self.compact {
+            lines.push(format!("// {}", call.function.name));
+        }
+        lines.push(format!("const c{c} = {}({});", call.function.name, args.join(self.sep())));
+        lines
+    }
+
+    fn output(&self, c: usize, source: Option<(usize, usize)>) -> String {
+        match source {
+            // A faulting call has NaN in every output.
+            None => format!("c{c} ?? NaN"),
+            Some((arg, item)) => format!("c{c} === null ? NaN : c{c}_{arg}[{item}]"),
+        }
     }
 }
 
