@@ -4,6 +4,7 @@
 
 /// One documented parameter; `index` is 1-based as in HyperFun.
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct ParamSpec {
     pub index: usize,
     pub name: String,

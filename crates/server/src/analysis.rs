@@ -19,7 +19,7 @@ const SOURCE_NAME: &str = "model.hf";
 pub struct Report {
     pub ok: bool,
     pub diagnostics: Vec<DiagnosticJson>,
-    pub params: Vec<ParamJson>,
+    pub params: Vec<ParamSpec>,
     pub objects: Vec<String>,
     pub s_dim: usize,
 }
@@ -34,29 +34,6 @@ pub struct DiagnosticJson {
     pub end_col: usize,
     pub severity: &'static str,
     pub message: String,
-}
-
-#[derive(Debug, Serialize)]
-pub struct ParamJson {
-    pub index: usize,
-    pub name: String,
-    pub min: f64,
-    pub max: f64,
-    pub default: f64,
-    pub description: String,
-}
-
-impl From<ParamSpec> for ParamJson {
-    fn from(p: ParamSpec) -> ParamJson {
-        ParamJson {
-            index: p.index,
-            name: p.name,
-            min: p.min,
-            max: p.max,
-            default: p.default,
-            description: p.description,
-        }
-    }
 }
 
 /// Compiles a source for its diagnostics; malformed `@param` lines are warnings.
@@ -84,7 +61,7 @@ pub fn report(source: &str) -> Report {
     Report {
         ok: compiled.program.is_some(),
         diagnostics,
-        params: specs.into_iter().map(Into::into).collect(),
+        params: specs,
         objects,
         s_dim,
     }
