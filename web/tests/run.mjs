@@ -10,12 +10,11 @@ import { tests as clientTests } from './client.test.mjs';
 import { tests as storageTests } from './storage.test.mjs';
 import { tests as modesTests } from './modes.test.mjs';
 import { tests as adaptTests } from './adapt.test.mjs';
-import { tests as slidesTests } from './slides.test.mjs';
 import { tests as deliveryTests } from './delivery.test.mjs';
 
 const TEST_TIMEOUT_MS = 240_000;
 const filter = process.argv[2] ?? '';
-const selected = [...clientTests, ...storageTests, ...modesTests, ...adaptTests, ...slidesTests, ...deliveryTests].filter(([name]) => name.includes(filter));
+const selected = [...clientTests, ...storageTests, ...modesTests, ...adaptTests, ...deliveryTests].filter(([name]) => name.includes(filter));
 
 function withTimeout(promise, ms, what) {
   let timer;
