@@ -4,6 +4,7 @@ mod eval;
 mod mesh;
 mod render;
 mod render2d;
+mod subject;
 
 use std::process::ExitCode;
 

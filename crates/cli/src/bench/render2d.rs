@@ -13,18 +13,17 @@ use frep::render2d::{self, Grid, Inside, INSIDE};
 use frep::tape::Tape;
 use serde_json::json;
 
+use super::subject::{Defaults, Subject, SubjectArgs};
+
 #[derive(clap::Args)]
 pub struct Render2dArgs {
-    /// A Fidget `.vm` file (inside where f < 0) or a HyperFun `.hf` model (inside where
-    /// f >= 0, in the plane z = 0, with its documented default parameters).
-    file: PathBuf,
+    /// The model (a `.hf` model in the plane z = 0, with its default parameters compiled in)
+    /// and the square drawn.
+    #[command(flatten)]
+    subject: SubjectArgs,
     /// Pixels per side.
     #[arg(long, default_value_t = 1024)]
     size: usize,
-    /// The square drawn, as MIN,MAX on both axes [default: -1,1 for `.vm` (the Prospero
-    /// task), HyperFun's -10,10 for `.hf`].
-    #[arg(long, value_name = "MIN,MAX", allow_hyphen_values = true)]
-    bounds: Option<String>,
     /// Threads to render on [default: all cores].
     #[arg(long)]
     threads: Option<usize>,
@@ -37,58 +36,9 @@ pub struct Render2dArgs {
     /// Write the image as a binary PGM (P5), 255 inside and 0 outside.
     #[arg(short, long, value_name = "OUT.pgm")]
     output: Option<PathBuf>,
-    /// For `.hf` files: the object to draw (default: `my_model`, else the first).
-    #[arg(long)]
-    object: Option<String>,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
-}
-
-/// What is drawn: the tape of a model's shape, which sign is inside, and the default square.
-struct Subject {
-    tape: Tape,
-    inside: Inside,
-    bounds: (f64, f64),
-}
-
-fn load(args: &Render2dArgs) -> Result<Subject, String> {
-    let path = &args.file;
-    if path.extension().is_some_and(|e| e == "hf") {
-        return load_hyperfun(args);
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let model = frep::vm::parse(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    if model.is_3d {
-        return Err(format!("{}: the model reads z; render2d draws 2-D models", path.display()));
-    }
-    Ok(Subject { tape: Tape::new(&model.ctx, &[model.root]), inside: Inside::Negative, bounds: (-1.0, 1.0) })
-}
-
-/// A HyperFun model's `f` with its documented default parameters compiled in as constants
-/// (so the pruning sees them); coordinates past x and y read 0.
-fn load_hyperfun(args: &Render2dArgs) -> Result<Subject, String> {
-    let source = crate::read_source(&args.file)?;
-    let compiled = crate::compile_reporting(&source);
-    let program = compiled.program.ok_or_else(|| format!("{} does not compile", args.file.display()))?;
-    let object = program.select(args.object.as_deref())?;
-    let mut params = vec![0.0; program.objects[object].a_dim()];
-    for spec in hyperfun::params::parse(&source.text).0 {
-        if let Some(p) = spec.index.checked_sub(1).and_then(|i| params.get_mut(i)) {
-            *p = spec.default;
-        }
-    }
-    let model = frep::compile::compile_with(&program, object, frep::compile::Params::Fixed(&params))
-        .map_err(|e| format!("{}: {e}", args.file.display()))?;
-    Ok(Subject { tape: model.shape_tape(), inside: Inside::NonNegative, bounds: (-10.0, 10.0) })
-}
-
-fn parse_bounds(text: &str) -> Result<(f64, f64), String> {
-    let parsed = text.split_once(',').and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)));
-    match parsed {
-        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && lo < hi => Ok((lo, hi)),
-        _ => Err(format!("--bounds {text}: expected MIN,MAX with MIN < MAX")),
-    }
 }
 
 /// The mean time of interval evaluation and of simplification of the whole tape per
@@ -140,11 +90,11 @@ fn measure(args: &Render2dArgs) -> Result<serde_json::Value, String> {
     if threads == 0 || args.runs == 0 || args.size == 0 {
         return Err("--size, --threads and --runs must be at least 1".into());
     }
-    let Subject { tape, inside, bounds } = load(args)?;
-    let (lo, hi) = match &args.bounds {
-        Some(text) => parse_bounds(text)?,
-        None => bounds,
-    };
+    let Subject { tape, inside, bounds: (lo, hi), dims, .. } = args.subject.load(Defaults::CompiledIn)?;
+    // A `.vm` file has no plane to draw in; HyperFun models are drawn at z = 0.
+    if matches!(inside, Inside::Negative) && dims > 2 {
+        return Err(format!("{}: the model reads z; render2d draws 2-D models", args.subject.file.display()));
+    }
     let grid = Grid { size: args.size, lo, hi };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
     let render = || {
@@ -168,7 +118,7 @@ fn measure(args: &Render2dArgs) -> Result<serde_json::Value, String> {
         write_pgm(path, args.size, &image)?;
     }
     Ok(json!({
-        "file": args.file.display().to_string(),
+        "file": args.subject.file.display().to_string(),
         "method": if args.brute_force { "brute force" } else { "pruned" },
         "size": args.size,
         "bounds": [lo, hi],
