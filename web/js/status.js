@@ -25,6 +25,7 @@ export function createStatus({ compile, mesh, time, message }) {
       else set(compile, `${plural(errors, 'error')}${warnings ? `, ${plural(warnings, 'warning')}` : ''}`, 'error');
       set(time, `compile ${ms.toFixed(0)} ms`);
       document.body.dataset.compile = result.ok ? 'ok' : 'error';
+      document.body.dataset.compiles = Number(document.body.dataset.compiles ?? 0) + 1;
     },
     compileFailed() {
       set(compile, 'Not compiled', 'error');

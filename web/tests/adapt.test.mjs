@@ -132,7 +132,9 @@ export const tests = [
     await page.evaluate((source) => window.startSession({ source }), LATTICE);
     const first = await decision(page, 1);
     assert(first.mode === 'server-mesh', `unthrottled: ${first.mode}: ${first.reason}`);
-    await throttle(page, 0.5, 40);
+    // Slow enough that the mesh's megabytes lose by far: the server's cost of a picture is
+    // its own timing, which a loaded machine inflates several times.
+    await throttle(page, 0.2, 40);
     const later = [];
     for (let n = 2; n <= 4; n++) {
       await page.evaluate(() => window.session.measureNow());

@@ -52,10 +52,11 @@ async function quietPage(browser, url, hash) {
 
 /** Types `source` over the model and waits for its server mesh of 96 or finer. */
 async function typeModel(page, source) {
-  const shown = () => page.evaluate(() => Number(document.getElementById('st-mesh').dataset.count ?? 0));
-  const count = await shown();
+  const before = await page.evaluate(() => Number(document.body.dataset.compiles ?? 0));
   await setSource(page, source);
-  await page.waitForFunction((c) => Number(document.getElementById('st-mesh').dataset.count ?? 0) > c, count, { timeout: 60_000 });
+  // Wait for this text's compile: a mesh counted before it may be the last model's idle
+  // refinement landing late, and a mode switched to then would show the old model.
+  await page.waitForFunction((c) => Number(document.body.dataset.compiles ?? 0) > c, before, { timeout: 60_000 });
   await waitForMesh(page, 96);
 }
 

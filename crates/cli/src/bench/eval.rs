@@ -2,7 +2,6 @@
 //! point evaluated, no pruning), as the median of a few runs, in clause evaluations per second
 //! (the model's clauses times the points, per second).
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -141,6 +140,8 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
 
 #[cfg(test)]
 mod tests {
+    use std::path::PathBuf;
+
     use super::*;
 
     fn args(file: PathBuf, size: usize, threads: usize) -> EvalArgs {
