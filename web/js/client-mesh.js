@@ -58,7 +58,7 @@ export function createClientMesh({ viewer, status }) {
   return {
     name: 'client-mesh',
     label: 'Client mesh',
-    title: 'Meshed in this browser from the model’s JavaScript (marching tetrahedra in a worker)',
+    title: 'Meshed in this browser from the model’s JavaScript (marching cubes in a worker)',
     slices: true,
     deactivate: stop,
     async update({ model, change, commit, signal }) {

@@ -1,341 +1,479 @@
 // The client's polygoniser: the surface f = 0 of a model's generated JavaScript module
-// (POST /api/convert, to "js") as a closed, consistently oriented triangle mesh with normals
-// and, where the model has three attributes, colours mapped as the server maps them. It runs
-// in the mesh worker (mesh-worker.js) and in Node (the benchmark), so it touches no DOM.
+// (POST /api/convert, to "js") as a closed, consistently oriented manifold triangle mesh with
+// normals and, where the model has three attributes, colours mapped as the server maps them.
+// It runs in the mesh worker (mesh-worker.js) and in Node (tests and benchmark), so it touches
+// no DOM. It is the server's marching cubes (crates/mesh/src/mc.rs), written for one thread and
+// without pruning (the module has no interval evaluator, so every sample is evaluated):
 //
-// Scheme: marching tetrahedra over a grid of cubic cells, each cube cut into the six
-// tetrahedra of Kuhn's triangulation (corner 0 to corner 7 along the three axes in every
-// order). Every cube is cut the same way, so neighbouring cubes cut their shared face along
-// the same diagonal, and every tetrahedron edge runs from a corner u to a corner v with u's
-// offset bits a subset of v's: one vertex per crossed grid edge, shared by every tetrahedron
-// around it, and each tetrahedron face's segment is used by the two tetrahedra on that face
-// in opposite directions. The mesh is therefore closed and oriented for any samples, with
-// none of marching cubes' ambiguous faces. The grid is padded by one layer of samples that
-// count as outside, so a solid reaching the box is closed by caps just outside it.
+// - Grid: cubic cells of the box's longest side over the resolution, the other axes covered by
+//   as many as needed; around it one layer of padding samples, outside and never evaluated, so
+//   a solid reaching the grid is closed by caps a vertex margin outside it. NaN is outside.
+// - Cells: each crossing cell's surface is the loops of its faces' segments (mc-tables.js),
+//   ambiguous faces decided by the asymptotic decider on the face's four samples, so the two
+//   cells on a face always agree; every vertex (one per crossing grid edge) is shared by the
+//   cells around its edge; loops are triangulated with chords no other cell can use, or fanned
+//   around a centre vertex where none will do. So the mesh is closed, oriented and manifold
+//   for any samples, by construction.
+// - Vertices: REFINE_STEPS regula-falsi (Illinois) evaluations along the edge, kept a margin
+//   of four f32 steps from its corners so no two coincide; normals -grad f by central
+//   differences; colours s[1..3] a sixteenth of a cell inside along grad f, or at the inside
+//   end of the edge's last bracket where that point is not inside, NaN to 0, clamped to 0..1,
+//   sent as bytes round(255 v).
 //
-// As on the server (crates/mesh/src/mc.rs): the cells are cubes of the box's longest side
-// over the resolution, NaN is outside, vertices are placed by a few regula-falsi (Illinois)
-// steps and kept a margin from the corners, normals are -grad f, and colours are s[1..3]
-// a sixteenth of a cell inside the surface (or at the edge's inside end where that point is
-// not inside), NaN to 0, clamped to 0..1, as bytes round(255 v).
+// Work goes z plane by z plane, each plane's samples in one evaluateBatch call over
+// Float32Arrays, then the slab's vertices in a few batches; shouldStop is asked between slabs.
+import { AMBIGUOUS, EDGE_CORNERS, FACE_CORNERS, LOOPS, triangulate } from './mc-tables.js';
 
 /** Field evaluations placing each vertex along its edge. */
-const REFINE_STEPS = 4;
-/** How close to a corner a vertex may come, as a fraction of its edge. */
-const MARGIN = 1e-4;
-/** Points per evaluateBatch call while refining, and between looks at shouldStop. */
-const BATCH = 16384;
+const REFINE_STEPS = 5;
+/** The most cells along the box's longest side. */
+export const MAX_RESOLUTION = 1024;
+/** The largest margin, in edges, vertices may need from their corners to stay apart in f32. */
+const MAX_EDGE_MARGIN = 1 / 64;
+const DEFAULT_BOUNDS = [-10, -10, -10, 10, 10, 10];
 
 export class Stopped extends Error {
   constructor() { super('meshing was stopped'); this.name = 'Stopped'; }
 }
 
-// ---- the tables: for each of the 256 cube cases, its triangles as corner pairs (u, v) ----
-
-const KUHN = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]].map(([a, b]) => {
-  const first = 1 << a;
-  return [0, first, first | (1 << b), 7];
-});
-const corner = (c) => [c & 1, (c >> 1) & 1, (c >> 2) & 1];
-
-/** The triangles of one tetrahedron (4 corner ids) for which of its corners are inside. */
-function tetrahedronTriangles(tet, inside) {
-  const ins = tet.filter((_, i) => inside[i]);
-  const outs = tet.filter((_, i) => !inside[i]);
-  if (!ins.length || !outs.length) return [];
-  const edge = (a, b) => (a < b ? [a, b] : [b, a]);
-  let polygon;
-  if (ins.length === 1) polygon = outs.map((o) => edge(ins[0], o));
-  else if (outs.length === 1) polygon = ins.map((i) => edge(i, outs[0]));
-  else polygon = [edge(ins[0], outs[0]), edge(ins[0], outs[1]), edge(ins[1], outs[1]), edge(ins[1], outs[0])];
-  // Orient at the edges' midpoints, where every piece is a plane between the inside and the
-  // outside corners: the normal points from the inside corners' mean to the outside ones'.
-  const mid = ([a, b]) => corner(a).map((x, k) => (x + corner(b)[k]) / 2);
-  const mean = (cs) => [0, 1, 2].map((k) => cs.reduce((s, c) => s + corner(c)[k], 0) / cs.length);
-  const [p, q, r] = polygon.slice(0, 3).map(mid);
-  const u = q.map((x, k) => x - p[k]);
-  const v = r.map((x, k) => x - p[k]);
-  const n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
-  const [mi, mo] = [mean(ins), mean(outs)];
-  if (n.reduce((s, x, k) => s + x * (mo[k] - mi[k]), 0) < 0) polygon.reverse();
-  const triangles = [[polygon[0], polygon[1], polygon[2]]];
-  if (polygon.length === 4) triangles.push([polygon[0], polygon[2], polygon[3]]);
-  return triangles;
+/** The distance from an f32 value m >= 0 to the next one up. */
+function ulp(m) {
+  const f = new Float32Array([m]);
+  new Uint32Array(f.buffer)[0] += 1;
+  return f[0] - m;
 }
 
-/** CASES[c] lists corner pairs, two numbers per triangle vertex, for cube case c. */
-const CASES = Array.from({ length: 256 }, (_, c) => {
-  const pairs = [];
-  for (const tet of KUHN) {
-    for (const triangle of tetrahedronTriangles(tet, tet.map((k) => (c >> k) & 1))) {
-      for (const [a, b] of triangle) pairs.push(a, b);
+/**
+ * The grid of a box at a resolution, as the server makes it: { cell, points (padded counts per
+ * axis), coords (the padded points' f32 coordinates per axis), margin (in edges) }.
+ */
+export function grid(bounds, resolution) {
+  if (!Number.isInteger(resolution) || resolution < 1 || resolution > MAX_RESOLUTION) {
+    throw new RangeError(`resolution ${resolution} is not a whole number of cells from 1 to ${MAX_RESOLUTION}`);
+  }
+  const size = [0, 1, 2].map((k) => bounds?.[k + 3] - bounds?.[k]);
+  if (bounds?.length !== 6 || !bounds.every(Number.isFinite) || !size.every((s) => s > 0 && Number.isFinite(s))) {
+    throw new RangeError('the box must be six finite numbers, each minimum below its maximum');
+  }
+  const longest = Math.max(...size);
+  const cell = longest / resolution;
+  // The tolerance keeps rounding in the ratio from adding a cell.
+  const points = size.map((s) => Math.max(1, Math.ceil((s / longest) * resolution * (1 - 1e-12))) + 3);
+  const coords = points.map((n, k) => Float32Array.from({ length: n }, (_, p) => bounds[k] + (p - 1) * cell));
+  const magnitude = Math.max(...coords.map((c) => Math.max(Math.abs(c[0]), Math.abs(c[c.length - 1]))));
+  if (!Number.isFinite(magnitude)) throw new RangeError('the box is too large for f32 coordinates');
+  const margin = (4 * ulp(magnitude)) / cell;
+  if (margin > MAX_EDGE_MARGIN) {
+    throw new RangeError(`cells of ${cell} are too small for f32 coordinates of magnitude ${magnitude}: lower the resolution or move the box nearer the origin`);
+  }
+  return { cell, points, coords, margin };
+}
+
+/** The model's values (and colours) at batches of points. */
+class Evaluator {
+  constructor(model, params) {
+    this.model = model;
+    this.params = params;
+    this.coloured = model.attributes >= 3;
+  }
+
+  /** f at the first n points (Float32Arrays). */
+  values(xs, ys, zs, n) {
+    const f = new Float32Array(n);
+    if (n) this.model.evaluateBatch(xs.subarray(0, n), ys.subarray(0, n), zs.subarray(0, n), this.params, f);
+    return f;
+  }
+
+  /** { f, s } at the first n points, s the model's attributes, each a Float32Array. */
+  withAttributes(xs, ys, zs, n) {
+    const f = new Float32Array(n);
+    const s = Array.from({ length: this.model.attributes }, () => new Float32Array(n));
+    if (n) this.model.evaluateBatch(xs.subarray(0, n), ys.subarray(0, n), zs.subarray(0, n), this.params, f, s);
+    return { f, s };
+  }
+
+  /** grad f at n points by central differences h apart, as 3n numbers. */
+  gradients(xs, ys, zs, n, h) {
+    // Six copies of the points, copy 2a + s moved by +h (s = 0) or -h (s = 1) along axis a.
+    const moved = [xs, ys, zs].map(() => new Float32Array(6 * n));
+    for (let copy = 0; copy < 6; copy++) {
+      const axis = copy >> 1;
+      const offset = copy & 1 ? -h : h;
+      [xs, ys, zs].forEach((c, k) => {
+        const out = moved[k];
+        for (let i = 0; i < n; i++) out[copy * n + i] = k === axis ? c[i] + offset : c[i];
+      });
+    }
+    const v = this.values(moved[0], moved[1], moved[2], 6 * n);
+    const g = new Float64Array(3 * n);
+    for (let i = 0; i < n; i++) {
+      for (let a = 0; a < 3; a++) {
+        const [p, q] = [2 * a * n + i, (2 * a + 1) * n + i];
+        // Divided by the spacing the f32 coordinates really have.
+        g[3 * i + a] = (v[p] - v[q]) / (moved[a][p] - moved[a][q]);
+      }
+    }
+    return g;
+  }
+}
+
+/** Growable typed-array storage of the mesh's vertices and triangles. */
+class Growing {
+  constructor(Type, width) { this.Type = Type; this.width = width; this.data = new Type(1024 * width); this.count = 0; }
+  /** Makes room for n more items and returns the index of the first. */
+  add(n) {
+    const need = (this.count + n) * this.width;
+    if (need > this.data.length) {
+      const data = new this.Type(Math.max(need, 2 * this.data.length));
+      data.set(this.data);
+      this.data = data;
+    }
+    this.count += n;
+    return this.count - n;
+  }
+  /** The items so far, in an array of their own. */
+  done() { return this.data.slice(0, this.count * this.width); }
+}
+
+const normalised = (x, y, z) => {
+  const length = Math.hypot(x, y, z);
+  return length > 0 && Number.isFinite(length) ? [x / length, y / length, z / length] : null;
+};
+const colourValue = (v) => (Number.isNaN(v) ? 0 : Math.min(1, Math.max(0, v)));
+
+/**
+ * The crossing edges of a slab, each to become a vertex: from its inside corner a to its
+ * outside corner (coordinate b on the edge's axis), with f at both, and whether the outside
+ * corner is padding (then the vertex closes the solid at the grid's face).
+ */
+class Jobs {
+  constructor() { this.a = []; this.axis = []; this.b = []; this.fIn = []; this.fOut = []; this.padding = []; }
+  get count() { return this.axis.length; }
+  clear() { for (const list of Object.values(this)) list.length = 0; }
+  /** An edge from point (x, y, z) to the next point along `axis`, f = va and vb at its ends. */
+  push(va, vb, x, y, z, axis, b, padding) {
+    const aInside = va >= 0;
+    const start = axis === 0 ? x : axis === 1 ? y : z;
+    const a = aInside ? start : b;
+    this.a.push(axis === 0 ? a : x, axis === 1 ? a : y, axis === 2 ? a : z);
+    this.axis.push(axis);
+    this.b.push(aInside ? b : start);
+    this.fIn.push(aInside ? va : vb);
+    this.fOut.push(aInside ? vb : va);
+    this.padding.push(padding);
+  }
+  /** Coordinate k of job j's point t along its edge from the inside corner, in f32. */
+  at(j, t, k) {
+    const a = this.a[3 * j + k];
+    return k === this.axis[j] ? Math.fround(a + t * (this.b[j] - a)) : a;
+  }
+}
+
+/**
+ * Places the vertices of `jobs` by Illinois steps and appends them, with normals and colours,
+ * to `vertices`; their ids follow on from the vertices before, in job order.
+ */
+function place(ev, g, jobs, vertices) {
+  const n = jobs.count;
+  const first = vertices.positions.add(n);
+  vertices.normals.add(n);
+  const P = vertices.positions.data;
+  const N = vertices.normals.data;
+  const inner = [];
+  for (let j = 0; j < n; j++) {
+    // Every vertex starts as a padding one: the margin out from its inside corner, normal
+    // along the edge outwards; the inner ones are placed below.
+    for (let k = 0; k < 3; k++) {
+      P[3 * (first + j) + k] = jobs.at(j, g.margin, k);
+      N[3 * (first + j) + k] = k === jobs.axis[j] ? Math.sign(jobs.b[j] - jobs.a[3 * j + k]) : 0;
+    }
+    if (!jobs.padding[j]) inner.push(j);
+  }
+  const m = inner.length;
+  // The brackets tIn..tOut along the edges, with f at their ends, and the end moved last
+  // (+1 inside, -1 outside) for the Illinois halving.
+  const tIn = new Float64Array(m);
+  const tOut = new Float64Array(m).fill(1);
+  const fIn = Float64Array.from(inner, (j) => jobs.fIn[j]);
+  const fOut = Float64Array.from(inner, (j) => jobs.fOut[j]);
+  const last = new Int8Array(m);
+  const estimate = (i) => (Number.isFinite(fIn[i]) && Number.isFinite(fOut[i]) && fIn[i] - fOut[i] > 0
+    ? Math.min(tOut[i], Math.max(tIn[i], tIn[i] + ((tOut[i] - tIn[i]) * fIn[i]) / (fIn[i] - fOut[i])))
+    : 0.5 * (tIn[i] + tOut[i]));
+  const xyz = [0, 1, 2].map((k) => Float32Array.from(inner, (j) => jobs.a[3 * j + k]));
+  const moveTo = (i, t) => { const j = inner[i]; xyz[jobs.axis[j]][i] = jobs.at(j, t, jobs.axis[j]); };
+  const ts = new Float64Array(m);
+  for (let step = 0; step < REFINE_STEPS; step++) {
+    for (let i = 0; i < m; i++) {
+      const t = estimate(i);
+      ts[i] = t > tIn[i] && t < tOut[i] ? t : 0.5 * (tIn[i] + tOut[i]); // strictly inside
+      moveTo(i, ts[i]);
+    }
+    const f = ev.values(xyz[0], xyz[1], xyz[2], m);
+    for (let i = 0; i < m; i++) {
+      if (f[i] >= 0) {
+        if (last[i] === 1) fOut[i] *= 0.5;
+        tIn[i] = ts[i]; fIn[i] = f[i]; last[i] = 1;
+      } else {
+        if (last[i] === -1) fIn[i] *= 0.5;
+        tOut[i] = ts[i]; fOut[i] = f[i]; last[i] = -1;
+      }
     }
   }
-  return Int8Array.from(pairs);
-});
+  for (let i = 0; i < m; i++) {
+    moveTo(i, Math.min(1 - g.margin, Math.max(g.margin, estimate(i))));
+    for (let k = 0; k < 3; k++) P[3 * (first + inner[i]) + k] = xyz[k][i];
+  }
+  const grad = ev.gradients(xyz[0], xyz[1], xyz[2], m, g.cell / 8);
+  for (let i = 0; i < m; i++) {
+    const normal = normalised(-grad[3 * i], -grad[3 * i + 1], -grad[3 * i + 2]);
+    if (normal) N.set(normal, 3 * (first + inner[i]));
+  }
+  if (ev.coloured) colour(ev, g, jobs, inner, tIn, first, vertices);
+}
 
-// ---- the grid ----
+/**
+ * Colours the vertices `first..` of `jobs`: a sixteenth of a cell inside along grad f, or at
+ * the bracket's inside end (tIn) where that point is not inside; padding vertices take the
+ * colour of their inside corner.
+ */
+function colour(ev, g, jobs, inner, tIn, first, vertices) {
+  const n = jobs.count;
+  const P = vertices.positions.data;
+  const N = vertices.normals.data;
+  vertices.colours.add(n);
+  const C = vertices.colours.data;
+  const depth = g.cell / 16;
+  const xyz = [0, 1, 2].map(() => new Float32Array(n));
+  let slot = 0;
+  const sampled = new Int32Array(n); // the slot each job's first colour sample is in
+  for (const j of inner) {
+    for (let k = 0; k < 3; k++) xyz[k][slot] = P[3 * (first + j) + k] - N[3 * (first + j) + k] * depth;
+    sampled[j] = slot++;
+  }
+  for (let j = 0; j < n; j++) {
+    if (!jobs.padding[j]) continue;
+    for (let k = 0; k < 3; k++) xyz[k][slot] = jobs.a[3 * j + k];
+    sampled[j] = slot++;
+  }
+  const { f, s } = ev.withAttributes(xyz[0], xyz[1], xyz[2], n);
+  const retry = inner.map((j, i) => [j, i]).filter(([j]) => !(f[sampled[j]] >= 0));
+  retry.forEach(([j, i], r) => { for (let k = 0; k < 3; k++) xyz[k][r] = jobs.at(j, tIn[i], k); });
+  const again = ev.withAttributes(xyz[0], xyz[1], xyz[2], retry.length);
+  for (let j = 0; j < n; j++) for (let k = 0; k < 3; k++) C[3 * (first + j) + k] = colourValue(s[k][sampled[j]]);
+  retry.forEach(([j], r) => { for (let k = 0; k < 3; k++) C[3 * (first + j) + k] = colourValue(again.s[k][r]); });
+}
 
-/** The cells of a box: cubes of its longest side over `resolution`, as the server makes them. */
-function grid(bounds, resolution) {
-  const lo = bounds.slice(0, 3);
-  const size = [0, 1, 2].map((k) => bounds[k + 3] - lo[k]);
-  const cell = Math.max(...size) / resolution;
-  const cells = size.map((s) => Math.max(1, Math.ceil(s / cell - 1e-9)));
-  return { lo, cell, cells };
+/** One padded z plane of samples: f (NaN on the padding) and which points are inside. */
+class Plane {
+  constructor(size) { this.f = new Float32Array(size).fill(NaN); this.inside = new Uint8Array(size); }
+}
+
+/** Samples the planes of a grid, one evaluateBatch call each. */
+function planeSampler(ev, g) {
+  const [W, H] = g.points;
+  // The x and y coordinates of a plane's evaluated points, the same for every plane.
+  const n = (W - 2) * (H - 2);
+  const [xs, ys, zs] = [0, 1, 2].map(() => new Float32Array(n));
+  for (let j = 1, i = 0; j < H - 1; j++) {
+    for (let x = 1; x < W - 1; x++, i++) { xs[i] = g.coords[0][x]; ys[i] = g.coords[1][j]; }
+  }
+  /** Fills `plane` with plane z's samples, or with the padding's outside for z = 0 or the last. */
+  return (z, plane) => {
+    plane.f.fill(NaN);
+    plane.inside.fill(0);
+    if (z === 0 || z === g.points[2] - 1) return;
+    zs.fill(g.coords[2][z]);
+    const f = ev.values(xs, ys, zs, n);
+    const { f: values, inside } = plane;
+    for (let j = 1, i = 0; j < H - 1; j++) {
+      for (let x = 1, p = j * W + 1; x < W - 1; x++, i++, p++) {
+        values[p] = f[i];
+        inside[p] = f[i] >= 0 ? 1 : 0;
+      }
+    }
+  };
+}
+
+/** Vertex ids of the crossing edges by their lower point: a plane's x and y edges. */
+class EdgeIds {
+  constructor(size) { this.x = new Int32Array(size); this.y = new Int32Array(size); }
+}
+
+/**
+ * The new vertices of the slab from plane z (lo) to z + 1 (hi), as jobs: its z edges, their ids
+ * into zIds, then hi's x and y edges, their ids into hiIds; ids count on from `first`.
+ */
+function slabJobs(g, lo, hi, z, zIds, hiIds, first, jobs) {
+  const [W, H, D] = g.points;
+  const [X, Y, Z] = g.coords;
+  jobs.clear();
+  const zPadding = z === 0 || z + 1 === D - 1;
+  for (let y = 0, p = 0; y < H; y++) {
+    for (let x = 0; x < W; x++, p++) {
+      if (lo.inside[p] === hi.inside[p]) continue;
+      zIds[p] = first + jobs.count;
+      jobs.push(lo.f[p], hi.f[p], X[x], Y[y], Z[z], 2, Z[z + 1], zPadding);
+    }
+  }
+  const { f, inside } = hi;
+  for (let y = 0, p = 0; y < H; y++) {
+    const yPadding = y === 0 || y + 1 === H - 1;
+    for (let x = 0; x < W; x++, p++) {
+      if (x + 1 < W && inside[p] !== inside[p + 1]) {
+        hiIds.x[p] = first + jobs.count;
+        jobs.push(f[p], f[p + 1], X[x], Y[y], Z[z + 1], 0, X[x + 1], x === 0 || x + 1 === W - 1);
+      }
+      if (y + 1 < H && inside[p] !== inside[p + W]) {
+        hiIds.y[p] = first + jobs.count;
+        jobs.push(f[p], f[p + W], X[x], Y[y], Z[z + 1], 1, Y[y + 1], yPadding);
+      }
+    }
+  }
+}
+
+/**
+ * Meshes the crossing cells of the slab between planes lo and hi, given its vertices' ids:
+ * decides their ambiguous faces, and triangulates their loops into `triangles`, or lists the
+ * loops that need a centre vertex in `stuck`.
+ */
+function slabCells(g, lo, hi, ids, vertices, triangles, stuck) {
+  const [W, H] = g.points;
+  const [L, U] = [lo.inside, hi.inside];
+  const offset = [0, 1, W, W + 1];
+  const edgeOffset = EDGE_CORNERS.map(([c]) => offset[c & 3]);
+  const edgeIds = EDGE_CORNERS.map(([c], e) => (e >> 2 === 2 ? ids.z : (c >> 2 ? ids.hi : ids.lo)[e >> 2 ? 'y' : 'x']));
+  const loop = new Int32Array(12); // the vertex ids of one loop
+  const at = (i, k) => vertices.positions.data[3 * loop[i] + k];
+  const emit = (a, b, c) => {
+    const t = 3 * triangles.add(1);
+    triangles.data[t] = loop[a]; triangles.data[t + 1] = loop[b]; triangles.data[t + 2] = loop[c];
+  };
+  for (let y = 0; y + 1 < H; y++) {
+    for (let x = 0, p = y * W; x + 1 < W; x++, p++) {
+      const cube = L[p] | (L[p + 1] << 1) | (L[p + W] << 2) | (L[p + W + 1] << 3)
+        | (U[p] << 4) | (U[p + 1] << 5) | (U[p + W] << 6) | (U[p + W + 1] << 7);
+      if (cube === 0 || cube === 255) continue;
+      const ambiguous = AMBIGUOUS[cube];
+      let joined = 0;
+      for (let face = 0; ambiguous >> face; face++) {
+        if (!((ambiguous >> face) & 1)) continue;
+        // The asymptotic decider: the inside corners join across the face where the bilinear
+        // saddle is inside, that is where f_a f_c >= f_b f_d, a an inside corner.
+        const k = FACE_CORNERS[face];
+        const r = (cube >> k[0]) & 1 ? 0 : 1;
+        const v = (c) => (c >> 2 ? hi : lo).f[p + offset[c & 3]];
+        if (v(k[r]) * v(k[r + 2]) >= v(k[r + 1]) * v(k[(r + 3) % 4])) joined |= 1 << face;
+      }
+      for (const edges of LOOPS[64 * cube + joined]) {
+        for (let i = 0; i < edges.length; i++) loop[i] = edgeIds[edges[i]][p + edgeOffset[edges[i]]];
+        if (!triangulate(edges, at, emit)) stuck.push(Array.from(loop.subarray(0, edges.length)));
+      }
+    }
+  }
 }
 
 /**
  * The mesh of `model` (a module from /api/convert) with parameters `params` over `bounds` at
  * `resolution` cells along the longest side: { vertexCount, triangleCount, bounds, positions,
  * normals, colors (RGBA bytes, or null), indices }, the shape api.mesh() decodes.
- * `shouldStop()` is asked between pieces of work; when it says yes, Stopped is thrown.
+ * `shouldStop()` is asked between slabs of cells; when it says yes, Stopped is thrown. Bad
+ * options throw a RangeError that says what is wrong.
  */
-export function polygonise(model, { params = [], bounds = [-10, -10, -10, 10, 10, 10], resolution, shouldStop = () => false }) {
-  const { lo, cell, cells } = grid(bounds, resolution);
-  const coloured = model.attributes >= 3;
-  // Padded point counts: real points 0..cells[k] sit at padded 1..cells[k] + 1.
-  const W = cells[0] + 3;
-  const H = cells[1] + 3;
-  const D = cells[2] + 3;
-  const plane = W * H;
-  const coordinate = (k, padded) => lo[k] + (padded - 1) * cell;
-
-  // Samples of one padded z plane; the padding reads -Infinity (outside).
-  const xs = new Float32Array(plane);
-  const ys = new Float32Array(plane);
-  const zs = new Float32Array(plane);
-  const sample = (kk, out) => {
-    out.fill(-Infinity);
-    if (kk < 1 || kk > cells[2] + 1) return;
-    let n = 0;
-    const z = coordinate(2, kk);
-    for (let j = 1; j <= cells[1] + 1; j++) {
-      for (let i = 1; i <= cells[0] + 1; i++) {
-        xs[n] = coordinate(0, i); ys[n] = coordinate(1, j); zs[n] = z; n++;
-      }
-    }
-    const values = new Float32Array(n);
-    model.evaluateBatch(xs.subarray(0, n), ys.subarray(0, n), zs.subarray(0, n), params, values);
-    n = 0;
-    for (let j = 1; j <= cells[1] + 1; j++) {
-      for (let i = 1; i <= cells[0] + 1; i++) out[j * W + i] = values[n++];
-    }
+export function polygonise(model, { params = [], bounds = DEFAULT_BOUNDS, resolution, shouldStop = () => false }) {
+  const g = grid(bounds, resolution);
+  const size = g.points[0] * g.points[1];
+  const ev = new Evaluator(model, params);
+  const vertices = {
+    positions: new Growing(Float32Array, 3),
+    normals: new Growing(Float32Array, 3),
+    colours: new Growing(Float32Array, 3),
   };
-
-  // Vertices: the edge each lies on (inside end, direction to the outside end), and whether
-  // the outside end is padding (then it is not refined).
-  const edges = { origin: [], dir: [], fIn: [], fOut: [], capped: [] };
-  const triangles = [];
-  let planes = [new Float32Array(plane), new Float32Array(plane)];
-  let ids = [new Int32Array(7 * plane).fill(-1), new Int32Array(7 * plane).fill(-1)];
-  sample(0, planes[0]);
-  const offsets = Array.from({ length: 8 }, (_, c) => (c & 1) + ((c >> 1) & 1) * W);
-
-  for (let kk = 0; kk < D - 1; kk++) {
+  const triangles = new Growing(Uint32Array, 3);
+  const stuck = []; // the vertex ids of loops that need a centre vertex
+  const sample = planeSampler(ev, g);
+  const planes = [new Plane(size), new Plane(size)];
+  const ids = { lo: new EdgeIds(size), hi: new EdgeIds(size), z: new Int32Array(size) };
+  const jobs = new Jobs();
+  sample(0, planes[0]); // the padding: no edges cross it
+  for (let z = 0; z + 1 < g.points[2]; z++) {
     if (shouldStop()) throw new Stopped();
-    sample(kk + 1, planes[1]);
-    ids[1].fill(-1);
-    for (let j = 0; j < H - 1; j++) {
-      for (let i = 0; i < W - 1; i++) {
-        const base = j * W + i;
-        let c = 0;
-        for (let k = 0; k < 8; k++) if (planes[k >> 2][base + offsets[k & 3]] >= 0) c |= 1 << k;
-        const pairs = CASES[c];
-        for (let e = 0; e < pairs.length; e += 2) {
-          const u = pairs[e];
-          const v = pairs[e + 1];
-          const d = u ^ v;
-          const at = base + offsets[u & 3];
-          const slot = 7 * at + d - 1;
-          const table = ids[u >> 2];
-          let id = table[slot];
-          if (id < 0) {
-            id = table[slot] = edges.fIn.length;
-            const fu = planes[u >> 2][at];
-            const fv = planes[v >> 2][base + offsets[v & 3]];
-            const uInside = fu >= 0;
-            const [ci, cj, ck] = [i + (u & 1), j + ((u >> 1) & 1), kk + (u >> 2)];
-            const sign = uInside ? 1 : -1;
-            const start = uInside ? [ci, cj, ck] : [ci + (d & 1), cj + ((d >> 1) & 1), ck + (d >> 2)];
-            edges.origin.push(...start.map((p, k) => coordinate(k, p)));
-            edges.dir.push((d & 1) * sign * cell, ((d >> 1) & 1) * sign * cell, (d >> 2) * sign * cell);
-            edges.fIn.push(uInside ? fu : fv);
-            edges.fOut.push(uInside ? fv : fu);
-            edges.capped.push((uInside ? fv : fu) === -Infinity);
-          }
-          triangles.push(id);
-        }
-      }
-    }
-    planes = [planes[1], planes[0]];
-    ids = [ids[1], ids[0]];
+    const [lo, hi] = planes;
+    sample(z + 1, hi);
+    slabJobs(g, lo, hi, z, ids.z, ids.hi, vertices.positions.count, jobs);
+    place(ev, g, jobs, vertices);
+    slabCells(g, lo, hi, ids, vertices, triangles, stuck);
+    planes.reverse();
+    [ids.lo, ids.hi] = [ids.hi, ids.lo];
   }
+  if (shouldStop()) throw new Stopped();
+  addCentres(ev, g, stuck, vertices, triangles);
 
-  const count = edges.fIn.length;
-  const positions = new Float32Array(3 * count);
-  const normals = new Float32Array(3 * count);
-  const tIn = new Float64Array(count);
-  place(model, params, edges, positions, tIn, shouldStop);
-  orient(model, params, edges, positions, normals, cell, shouldStop);
-  const colors = coloured ? colour(model, params, edges, positions, normals, tIn, cell, shouldStop) : null;
-
+  const count = vertices.positions.count;
+  const positions = vertices.positions.done();
   const box = [Infinity, Infinity, Infinity, -Infinity, -Infinity, -Infinity];
   for (let i = 0; i < positions.length; i++) {
     box[i % 3] = Math.min(box[i % 3], positions[i]);
     box[3 + (i % 3)] = Math.max(box[3 + (i % 3)], positions[i]);
   }
+  let colors = null;
+  if (ev.coloured) {
+    const rgb = vertices.colours.data;
+    colors = new Uint8Array(4 * count);
+    for (let v = 0; v < count; v++) {
+      for (let k = 0; k < 3; k++) colors[4 * v + k] = Math.round(rgb[3 * v + k] * 255);
+      colors[4 * v + 3] = 255;
+    }
+  }
   return {
     vertexCount: count,
-    triangleCount: triangles.length / 3,
+    triangleCount: triangles.count,
     bounds: count ? box : [0, 0, 0, 0, 0, 0],
     positions,
-    normals,
+    normals: vertices.normals.done(),
     colors,
-    indices: Uint32Array.from(triangles),
+    indices: triangles.done(),
   };
 }
 
-/** Runs `work(from, to)` over 0..count in batches, stopping when asked. */
-function batches(count, shouldStop, work) {
-  for (let from = 0; from < count; from += BATCH) {
-    if (shouldStop()) throw new Stopped();
-    work(from, Math.min(count, from + BATCH));
+/**
+ * Gives each stuck loop a centre vertex and fans the loop around it: at the loop's centroid,
+ * moved onto the surface by Newton steps kept within the loop's bounding box, with the
+ * gradient's normal (else the loop's mean normal) and the loop's mean colour.
+ */
+function addCentres(ev, g, stuck, vertices, triangles) {
+  const n = stuck.length;
+  if (!n) return;
+  const P = vertices.positions.data;
+  const mean = (data, loop, k) => loop.reduce((sum, v) => sum + data[3 * v + k], 0) / loop.length;
+  const xyz = [0, 1, 2].map((k) => Float32Array.from(stuck, (loop) => mean(P, loop, k)));
+  const lowest = [0, 1, 2].map((k) => stuck.map((loop) => Math.min(...loop.map((v) => P[3 * v + k]))));
+  const highest = [0, 1, 2].map((k) => stuck.map((loop) => Math.max(...loop.map((v) => P[3 * v + k]))));
+  let grad;
+  for (let newton = 0; ; newton++) {
+    grad = ev.gradients(xyz[0], xyz[1], xyz[2], n, g.cell / 8);
+    if (newton === REFINE_STEPS) break;
+    const f = ev.values(xyz[0], xyz[1], xyz[2], n);
+    for (let i = 0; i < n; i++) {
+      const step = f[i] / (grad[3 * i] ** 2 + grad[3 * i + 1] ** 2 + grad[3 * i + 2] ** 2);
+      if (!Number.isFinite(step)) continue;
+      for (let k = 0; k < 3; k++) xyz[k][i] = Math.min(highest[k][i], Math.max(lowest[k][i], xyz[k][i] - step * grad[3 * i + k]));
+    }
   }
-}
-
-/** Points origin + t dir of vertices from..to into xs, ys, zs. */
-function pointsAt(edges, from, to, t, xs, ys, zs) {
-  for (let i = from; i < to; i++) {
-    const o = 3 * i;
-    xs[i - from] = edges.origin[o] + t(i) * edges.dir[o];
-    ys[i - from] = edges.origin[o + 1] + t(i) * edges.dir[o + 1];
-    zs[i - from] = edges.origin[o + 2] + t(i) * edges.dir[o + 2];
-  }
-}
-
-const clampT = (t) => Math.min(1 - MARGIN, Math.max(MARGIN, t));
-
-/** Places each vertex on its edge by Illinois steps; tIn gets the bracket's inside end. */
-function place(model, params, edges, positions, tIn, shouldStop) {
-  const xs = new Float32Array(BATCH);
-  const ys = new Float32Array(BATCH);
-  const zs = new Float32Array(BATCH);
-  const values = new Float32Array(BATCH);
-  batches(edges.fIn.length, shouldStop, (from, to) => {
-    const n = to - from;
-    const a = new Float64Array(n); // the inside end of the bracket, 0 at the start
-    const b = new Float64Array(n).fill(1);
-    const fa = Float64Array.from(edges.fIn.slice(from, to));
-    const fb = Float64Array.from(edges.fOut.slice(from, to));
-    const moved = new Int8Array(n); // which end the last step moved: +1 inside, -1 outside
-    const guess = (i) => {
-      const [ta, tb, va, vb] = [a[i], b[i], fa[i], fb[i]];
-      const t = Number.isFinite(vb) && va - vb > 0 ? ta + (tb - ta) * (va / (va - vb)) : 0.5 * (ta + tb);
-      return clampT(t);
-    };
-    const t = new Float64Array(n);
-    for (let step = 0; step < REFINE_STEPS; step++) {
-      for (let i = 0; i < n; i++) t[i] = guess(i);
-      pointsAt(edges, from, to, (i) => t[i - from], xs, ys, zs);
-      model.evaluateBatch(xs.subarray(0, n), ys.subarray(0, n), zs.subarray(0, n), params, values.subarray(0, n));
-      for (let i = 0; i < n; i++) {
-        if (edges.capped[from + i]) continue;
-        const v = values[i];
-        if (v >= 0) {
-          a[i] = t[i]; fa[i] = v;
-          if (moved[i] === 1) fb[i] *= 0.5; // Illinois: the stale end's weight halves
-          moved[i] = 1;
-        } else {
-          b[i] = t[i]; fb[i] = v;
-          if (moved[i] === -1) fa[i] *= 0.5;
-          moved[i] = -1;
-        }
-      }
-    }
-    for (let i = 0; i < n; i++) {
-      const capped = edges.capped[from + i];
-      const final = capped ? MARGIN : guess(i);
-      tIn[from + i] = capped ? 0 : a[i];
-      const o = 3 * (from + i);
-      for (let k = 0; k < 3; k++) positions[o + k] = edges.origin[o + k] + final * edges.dir[o + k];
-    }
+  const first = vertices.positions.add(n);
+  vertices.normals.add(n);
+  if (ev.coloured) vertices.colours.add(n);
+  stuck.forEach((loop, i) => {
+    const v = first + i;
+    for (let k = 0; k < 3; k++) vertices.positions.data[3 * v + k] = xyz[k][i];
+    const N = vertices.normals.data;
+    const normal = normalised(-grad[3 * i], -grad[3 * i + 1], -grad[3 * i + 2])
+      ?? normalised(mean(N, loop, 0), mean(N, loop, 1), mean(N, loop, 2)) ?? [0, 0, 1];
+    N.set(normal, 3 * v);
+    if (ev.coloured) for (let k = 0; k < 3; k++) vertices.colours.data[3 * v + k] = mean(vertices.colours.data, loop, k);
+    loop.forEach((id, j) => {
+      const t = 3 * triangles.add(1);
+      triangles.data.set([v, id, loop[(j + 1) % loop.length]], t);
+    });
   });
-}
-
-/** Normals: -grad f by central differences, or the edge's direction where that fails. */
-function orient(model, params, edges, positions, normals, cell, shouldStop) {
-  const h = cell / 16;
-  const coords = [0, 1, 2].map(() => new Float32Array(6 * BATCH));
-  const values = new Float32Array(6 * BATCH);
-  batches(edges.fIn.length, shouldStop, (from, to) => {
-    const n = to - from;
-    for (let i = 0; i < n; i++) {
-      for (let s = 0; s < 6; s++) {
-        for (let k = 0; k < 3; k++) {
-          const offset = k === s >> 1 ? (s & 1 ? -h : h) : 0;
-          coords[k][6 * i + s] = positions[3 * (from + i) + k] + offset;
-        }
-      }
-    }
-    model.evaluateBatch(coords[0].subarray(0, 6 * n), coords[1].subarray(0, 6 * n), coords[2].subarray(0, 6 * n), params, values.subarray(0, 6 * n));
-    for (let i = 0; i < n; i++) {
-      const g = [0, 1, 2].map((k) => values[6 * i + 2 * k] - values[6 * i + 2 * k + 1]);
-      let length = Math.hypot(...g);
-      const o = 3 * (from + i);
-      if (!(length > 0) || !Number.isFinite(length) || edges.capped[from + i]) {
-        // the outward edge direction: from the inside end to the outside one
-        for (let k = 0; k < 3; k++) g[k] = -edges.dir[o + k];
-        length = Math.hypot(...g);
-      }
-      for (let k = 0; k < 3; k++) normals[o + k] = -g[k] / length;
-    }
-  });
-}
-
-const byte = (v) => (Number.isNaN(v) ? 0 : Math.round(Math.min(1, Math.max(0, v)) * 255));
-
-/** RGBA bytes: s[1..3] a sixteenth of a cell inside, or at the edge's inside end. */
-function colour(model, params, edges, positions, normals, tIn, cell, shouldStop) {
-  const count = edges.fIn.length;
-  const colors = new Uint8Array(4 * count);
-  const xs = new Float32Array(BATCH);
-  const ys = new Float32Array(BATCH);
-  const zs = new Float32Array(BATCH);
-  const values = new Float32Array(BATCH);
-  const s = [0, 1, 2].map(() => new Float32Array(BATCH));
-  const depth = cell / 16;
-  batches(count, shouldStop, (from, to) => {
-    const n = to - from;
-    for (let i = 0; i < n; i++) {
-      const o = 3 * (from + i);
-      xs[i] = positions[o] - normals[o] * depth;
-      ys[i] = positions[o + 1] - normals[o + 1] * depth;
-      zs[i] = positions[o + 2] - normals[o + 2] * depth;
-    }
-    const view = (array) => array.subarray(0, n);
-    model.evaluateBatch(view(xs), view(ys), view(zs), params, view(values), s.map(view));
-    const rgb = s.map((c) => Float32Array.from(c.subarray(0, n)));
-    // Where that point is not inside, the bracket's inside end (a corner, for a cap).
-    const retry = [];
-    for (let i = 0; i < n; i++) if (!(values[i] >= 0) || edges.capped[from + i]) retry.push(i);
-    if (retry.length) {
-      retry.forEach((i, r) => {
-        const o = 3 * (from + i);
-        const t = tIn[from + i];
-        xs[r] = edges.origin[o] + t * edges.dir[o];
-        ys[r] = edges.origin[o + 1] + t * edges.dir[o + 1];
-        zs[r] = edges.origin[o + 2] + t * edges.dir[o + 2];
-      });
-      const m = retry.length;
-      model.evaluateBatch(xs.subarray(0, m), ys.subarray(0, m), zs.subarray(0, m), params, values.subarray(0, m), s.map((c) => c.subarray(0, m)));
-      retry.forEach((i, r) => { for (let k = 0; k < 3; k++) rgb[k][i] = s[k][r]; });
-    }
-    for (let i = 0; i < n; i++) {
-      const o = 4 * (from + i);
-      for (let k = 0; k < 3; k++) colors[o + k] = byte(rgb[k][i]);
-      colors[o + 3] = 255;
-    }
-  });
-  return colors;
 }
