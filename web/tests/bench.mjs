@@ -12,15 +12,14 @@
 // minutes at 32 cells and SwiftShader minutes to compile (name it to measure it, with SIZES=32
 // RUNS=1). Prints a Markdown table; RUNS (default 3) timed runs per figure, the median
 // reported; SIZES (default 32,64,128) the resolutions.
-import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { pathToFileURL } from 'node:url';
 import { polygonise } from '../js/mesher.js';
 import { repoRoot, freePort, startServer, launchBrowser } from './harness.mjs';
+import { paramDefaults as defaults, wrmr, wrmrBin as BIN } from './models.mjs';
 
-const BIN = process.env.WRMR_BIN ?? path.join(repoRoot, 'target/release/wrmr');
 const RUNS = Number(process.env.RUNS ?? 3);
 const SIZES = (process.env.SIZES ?? '32,64,128').split(',').map(Number);
 const [what, ...given] = process.argv.slice(2);
@@ -28,13 +27,6 @@ const files = given.length ? given : fs.readdirSync(path.join(repoRoot, 'example
   .filter((f) => f.endsWith('.hf') && f !== 'caterpillar.hf').sort().map((f) => path.join(repoRoot, 'examples', f));
 const work = fs.mkdtempSync(path.join(os.tmpdir(), 'wrmr-bench-'));
 const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
-/** The `@param` defaults of a source, as a[] (missing ones 0), as the client's sliders give them. */
-function defaults(source) {
-  const a = [];
-  for (const [, index, value] of source.matchAll(/^--\s*@param\s+a\[(\d+)\]\s+\S+\s+\S+\s*=\s*(\S+)/gm)) a[index - 1] = Number(value);
-  return Array.from(a, (v) => v ?? 0);
-}
-const wrmr = (...args) => execFileSync(BIN, args, { encoding: 'utf8', maxBuffer: 1 << 30 });
 
 async function mesh() {
   console.log('| model | cells | client (Node) ms | triangles | native 1 thread ms | triangles | client / native |');

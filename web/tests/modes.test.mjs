@@ -1,15 +1,11 @@
 // Browser tests of the JavaScript and GLSL back ends in the client: the converter page and its
-// download, the client mesher's meshes (closed and oriented, checked in Node), the client-mesh
-// and client-raymarch display modes against the server mesh's silhouette, the camera across
+// download (the client mesher itself is tested in Node: mesher.test.mjs), the client-mesh and
+// client-raymarch display modes against the server mesh's silhouette, the camera across
 // mode switches, sliders that only set uniforms, and broken models in every mode. Images are
 // small (SwiftShader draws in software).
 import fs from 'node:fs';
-import os from 'node:os';
-import path from 'node:path';
-import { pathToFileURL } from 'node:url';
 import { openPage, waitForMesh, waitForCompile, setSource, canvasPixels, centreCoverage, pixelDifference, assert } from './harness.mjs';
 import { ball } from './client.test.mjs';
-import { polygonise } from '../js/mesher.js';
 
 const SMALL = { width: 560, height: 420 };
 const MODES = ['server-mesh', 'client-mesh', 'client-raymarch'];
@@ -78,64 +74,6 @@ async function switchTo(page, mode) {
 }
 
 export const tests = [
-  ['the client mesher makes closed, oriented meshes of the examples (in Node)', async ({ url }) => {
-    const examples = (await (await fetch(`${url}/api/examples`)).json()).examples;
-    const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'wrmr-mesher-'));
-    for (const file of ['csg_colours.hf', 'rabbit.hf', 'gear.hf']) {
-      const example = examples.find((e) => e.file === file);
-      const modulePath = path.join(dir, file.replace('.hf', '.mjs'));
-      fs.writeFileSync(modulePath, await convert(url, example.source, 'js'));
-      const model = await import(pathToFileURL(modulePath));
-      const compiled = await (await fetch(`${url}/api/compile`, { method: 'POST', body: JSON.stringify({ source: example.source }) })).json();
-      const params = [];
-      for (const p of compiled.params) params[p.index - 1] = p.default;
-      const mesh = polygonise(model, { params: Array.from(params, (v) => v ?? 0), resolution: 32 });
-      assert(mesh.triangleCount > 500, `${file}: only ${mesh.triangleCount} triangles`);
-      // Closed and oriented: every directed edge once, and its reverse once.
-      const edges = new Set();
-      for (let t = 0; t < mesh.triangleCount; t++) {
-        for (let e = 0; e < 3; e++) {
-          const key = `${mesh.indices[3 * t + e]},${mesh.indices[3 * t + ((e + 1) % 3)]}`;
-          assert(!edges.has(key), `${file}: the edge ${key} is used twice in one direction`);
-          edges.add(key);
-        }
-      }
-      for (const key of edges) {
-        const [a, b] = key.split(',');
-        assert(edges.has(`${b},${a}`), `${file}: the edge ${key} has no twin`);
-      }
-      // Outward: the enclosed volume is positive, and vertices lie on the surface.
-      let volume = 0;
-      const p = mesh.positions;
-      for (let t = 0; t < mesh.triangleCount; t++) {
-        const [a, b, c] = [0, 1, 2].map((e) => 3 * mesh.indices[3 * t + e]);
-        volume += (p[a] * (p[b + 1] * p[c + 2] - p[b + 2] * p[c + 1]) - p[a + 1] * (p[b] * p[c + 2] - p[b + 2] * p[c]) + p[a + 2] * (p[b] * p[c + 1] - p[b + 1] * p[c])) / 6;
-      }
-      assert(volume > 0, `${file}: the volume is ${volume}`);
-      assert(mesh.colors && mesh.colors.length === 4 * mesh.vertexCount, `${file}: no colour per vertex`);
-    }
-    // A ball's mesh: its volume and its colours by hand.
-    const model = await import(`data:text/javascript,${encodeURIComponent(await convert(url, ball(5), 'js'))}`);
-    const mesh = polygonise(model, { params: [5], resolution: 48 });
-    let volume = 0;
-    const p = mesh.positions;
-    for (let t = 0; t < mesh.triangleCount; t++) {
-      const [a, b, c] = [0, 1, 2].map((e) => 3 * mesh.indices[3 * t + e]);
-      volume += (p[a] * (p[b + 1] * p[c + 2] - p[b + 2] * p[c + 1]) - p[a + 1] * (p[b] * p[c + 2] - p[b + 2] * p[c]) + p[a + 2] * (p[b] * p[c + 1] - p[b + 1] * p[c])) / 6;
-    }
-    const exact = (4 / 3) * Math.PI * 125;
-    assert(Math.abs(volume - exact) / exact < 0.01, `ball volume ${volume}, not ${exact}`);
-    for (let i = 0; i < mesh.vertexCount; i += 97) {
-      const x = [p[3 * i], p[3 * i + 1], p[3 * i + 2]];
-      assert(Math.abs(Math.hypot(...x) - 5) < 0.01, `vertex ${i} at radius ${Math.hypot(...x)}`);
-      // sampled a sixteenth of a cell inside: r / a just below 1, so red 255, blue about 0
-      const { s } = ballAt(x.map((v) => v * (1 - 20 / 48 / 16 / 5)), 5);
-      const expected = s.map((v) => Math.round(Math.min(1, Math.max(0, v)) * 255));
-      for (let k = 0; k < 3; k++) assert(Math.abs(mesh.colors[4 * i + k] - expected[k]) <= 2, `vertex ${i}: colour ${mesh.colors.slice(4 * i, 4 * i + 3)}, not ${expected}`);
-    }
-    return { errors: [] };
-  }],
-
   ['the converter page converts an example, and its download is a module that evaluates', async ({ browser, url }) => {
     const page = await openPage(browser, url, { hash: 'convert.html#example=rabbit.hf', viewport: SMALL });
     await page.waitForFunction(() => document.body.dataset.converted === 'true' && document.body.dataset.busy === 'false');
