@@ -27,7 +27,7 @@ import { AMBIGUOUS, EDGE_CORNERS, FACE_CORNERS, LOOPS, triangulate } from './mc-
 /** Field evaluations placing each vertex along its edge. */
 const REFINE_STEPS = 5;
 /** The most cells along the box's longest side. */
-export const MAX_RESOLUTION = 1024;
+const MAX_RESOLUTION = 1024;
 /** The largest margin, in edges, vertices may need from their corners to stay apart in f32. */
 const MAX_EDGE_MARGIN = 1 / 64;
 const DEFAULT_BOUNDS = [-10, -10, -10, 10, 10, 10];
