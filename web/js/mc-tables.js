@@ -135,13 +135,13 @@ function chordAllowed(edges, i, j) {
  */
 export function triangulate(edges, at, emit) {
   const n = edges.length;
-  const length = (a, b) => Math.hypot(at(b, 0) - at(a, 0), at(b, 1) - at(a, 1), at(b, 2) - at(a, 2));
+  const squared = (a, b) => (at(b, 0) - at(a, 0)) ** 2 + (at(b, 1) - at(a, 1)) ** 2 + (at(b, 2) - at(a, 2)) ** 2;
   if (n === 3) {
     emit(0, 1, 2);
     return true;
   }
   if (n === 4) {
-    if (length(0, 2) <= length(1, 3)) { emit(0, 1, 2); emit(0, 2, 3); } else { emit(1, 2, 3); emit(1, 3, 0); }
+    if (squared(0, 2) <= squared(1, 3)) { emit(0, 1, 2); emit(0, 2, 3); } else { emit(1, 2, 3); emit(1, 3, 0); }
     return true;
   }
   // cost[i * n + j]: least chord length of a triangulation of the sub-polygon i..j, whose
@@ -153,7 +153,7 @@ export function triangulate(edges, at, emit) {
     for (let i = 0; i + span < n; i++) {
       const j = i + span;
       if (!chordAllowed(edges, i, j)) continue;
-      const side = span === n - 1 ? 0 : length(i, j);
+      const side = span === n - 1 ? 0 : Math.sqrt(squared(i, j));
       for (let k = i + 1; k < j; k++) {
         const c = cost[i * n + k] + cost[k * n + j] + side;
         if (c < cost[i * n + j]) { cost[i * n + j] = c; split[i * n + j] = k; }
