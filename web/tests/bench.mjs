@@ -2,8 +2,8 @@
 //
 //   node web/tests/bench.mjs mesh [FILE...]    client meshing in Node (web/js/mesher.js on the
 //                                              modules `wrmr convert --to js` writes) at 32, 64
-//                                              and 128 cells, beside `wrmr bench mesh --threads 1`
-//                                              at the same sizes, in the same run
+//                                              and 128 cells, beside `wrmr bench mesh --threads 1
+//                                              --methods mc` at the same sizes, in the same run
 //   node web/tests/bench.mjs shader [FILE...]  GLSL compile and link, first frame and later frames
 //                                              of 256 x 256 in headless Chromium (SwiftShader)
 //
@@ -36,7 +36,7 @@ async function mesh() {
     wrmr('convert', file, '--to', 'js', '-o', module);
     const model = await import(pathToFileURL(module));
     const params = defaults(fs.readFileSync(file, 'utf8'));
-    const native = new Map(wrmr('bench', 'mesh', file, '--sizes', SIZES.join(','), '--threads', '1', '--runs', String(RUNS), '--json')
+    const native = new Map(wrmr('bench', 'mesh', file, '--sizes', SIZES.join(','), '--threads', '1', '--methods', 'mc', '--runs', String(RUNS), '--json')
       .trim().split('\n').map((line) => JSON.parse(line)).map((m) => [m.size, m]));
     for (const resolution of SIZES) {
       const times = [];
