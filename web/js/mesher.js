@@ -52,7 +52,7 @@ export function grid(bounds, resolution) {
     throw new RangeError(`resolution ${resolution} is not a whole number of cells from 1 to ${MAX_RESOLUTION}`);
   }
   const size = [0, 1, 2].map((k) => bounds?.[k + 3] - bounds?.[k]);
-  if (bounds?.length !== 6 || !bounds.every(Number.isFinite) || !size.every((s) => s > 0 && Number.isFinite(s))) {
+  if (!Array.isArray(bounds) || bounds.length !== 6 || !bounds.every(Number.isFinite) || !size.every((s) => s > 0 && Number.isFinite(s))) {
     throw new RangeError('the box must be six finite numbers, each minimum below its maximum');
   }
   const longest = Math.max(...size);

@@ -350,7 +350,7 @@ test('bad options are clear errors; stopping throws Stopped', () => {
   for (const resolution of [0, 1025, 2.5, NaN, undefined]) {
     assert.throws(() => polygonise(model, { bounds, resolution }), /resolution .* is not a whole number of cells from 1 to 1024/);
   }
-  for (const box of [[2, 2, 2, -2, -2, -2], [-2, -2, -2, 2, -2, 2], [NaN, 0, 0, 1, 1, 1], [0, 0, 0, 1, 1, Infinity], [0, 0, 1]]) {
+  for (const box of [[2, 2, 2, -2, -2, -2], [-2, -2, -2, 2, -2, 2], [NaN, 0, 0, 1, 1, 1], [0, 0, 0, 1, 1, Infinity], [0, 0, 1], '-1,-1,-1,1,1,1', null]) {
     assert.throws(() => polygonise(model, { bounds: box, resolution: 8 }), /the box must be six finite numbers/);
   }
   assert.throws(() => polygonise(model, { bounds: [0, 0, 0, 1e300, 1e300, 1e300], resolution: 8 }), /too large for f32/);
