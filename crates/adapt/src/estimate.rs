@@ -25,8 +25,9 @@ pub const SHADER_COMPILE_MS: f64 = 40.0;
 pub const SHADER_COMPILE_MS_PER_KB: f64 = 8.0;
 /// Marching-cubes bookkeeping per cell in JavaScript, in model operations.
 pub const MC_OPS_PER_CELL: f64 = 40.0;
-/// Model evaluations per mesh vertex for its normal (a gradient by differences).
-pub const NORMAL_EVALS_PER_VERTEX: f64 = 4.0;
+/// Model evaluations per mesh vertex in web/js/mesher.js: 5 refinement steps on its edge, 6
+/// for its normal (central differences) and one for its colour.
+pub const EVALS_PER_VERTEX: f64 = 12.0;
 /// A ray-marched frame slower than this is no interactive view: the mode is unsuitable.
 pub const RAYMARCH_FRAME_BUDGET_MS: f64 = 60.0;
 /// Views after the first that the ranking counts: turning the model is part of seeing it.
@@ -133,10 +134,10 @@ fn server_mesh(cost: &ModelCost, net: &Network) -> Estimate {
 }
 
 fn client_mesh(profile: &Profile, cost: &ModelCost, js_bytes: u64, net: &Network) -> Estimate {
-    // The browser evaluates the whole grid (no interval pruning in JavaScript), then normals.
+    // The browser evaluates the whole grid (no interval pruning in JavaScript), then each vertex.
     let corners = (cost.mesh_resolution as f64 + 1.0).powi(3);
     let cells = (cost.mesh_resolution as f64).powi(3);
-    let evaluations = corners + NORMAL_EVALS_PER_VERTEX * cost.mesh_vertices() as f64;
+    let evaluations = corners + EVALS_PER_VERTEX * cost.mesh_vertices() as f64;
     let ops = evaluations * cost.tape_ops.max(1) as f64 + cells * MC_OPS_PER_CELL;
     let compute = ops / (profile.js_score * 1000.0);
     let bytes = js_bytes as f64;
