@@ -2,7 +2,9 @@
 //! reference semantics: statements run in order on a frame of symbolic values, control flow
 //! that the values decide at compile time is resolved, the rest becomes selects, object calls
 //! are inlined, and every runtime fault of the reference interpreter becomes a condition that
-//! is ORed into one `fault` output under the path that reaches it.
+//! is ORed into one `fault` output under the path that reaches it. Conditions and indices
+//! that no input can change (by their [`Ranges`]) are resolved too, so a point-dependent loop
+//! unrolls only as far as some input can still be looping.
 
 use hyperfun::ast::{BinaryOp as HfBinary, CompareOp, LogicOp, UnaryOp as HfUnary};
 use hyperfun::checked::{Arg, Expr, ExprKind, Object, Program, Stmt, S};
@@ -10,14 +12,17 @@ use hyperfun::library::{Param, EPS};
 
 use crate::expand::library_call;
 use crate::ir::{BinaryOp, CallArg, Context, NodeId, UnaryOp};
+use crate::ranges::Ranges;
 use crate::tape::Tape;
 
-/// Point-dependent `while` loops are unrolled this many times; a point still looping after
-/// that faults (the reference interpreter allows 10,000,000 steps).
+/// Point-dependent `while` loops are unrolled this many times, or until no input can still be
+/// looping; a point still looping after that faults (the reference interpreter allows
+/// 10,000,000 steps).
 pub const MAX_DYNAMIC_ITERATIONS: usize = 64;
 /// The most IR nodes one model may compile to (loops resolved at compile time unroll).
 pub const MAX_NODES: usize = 4_000_000;
-/// The largest array a point-dependent index may address (it becomes a chain of selects).
+/// The most items of an array a point-dependent index may address (it becomes a chain of
+/// selects over the items its range reaches).
 pub const MAX_DYNAMIC_INDEX_ITEMS: usize = 4096;
 /// A constant integer exponent up to this multiplies out as the reference does, bit for bit.
 const MAX_REPEATED_PRODUCT: f64 = 1024.0;
@@ -130,6 +135,7 @@ struct Compiler<'p> {
     fault: NodeId,
     zero: NodeId,
     one: NodeId,
+    ranges: Ranges,
     static_iterations: usize,
     nesting: usize,
 }
@@ -141,7 +147,7 @@ impl<'p> Compiler<'p> {
         let mut ctx = Context::new();
         let zero = ctx.constant(0.0);
         let one = ctx.constant(1.0);
-        Compiler { program, ctx, path: one, fault: zero, zero, one, static_iterations: 0, nesting: 0 }
+        Compiler { program, ctx, path: one, fault: zero, zero, one, ranges: Ranges::new(), static_iterations: 0, nesting: 0 }
     }
 
     fn defined(&self, node: NodeId) -> Value {
@@ -249,12 +255,17 @@ impl<'p> Compiler<'p> {
         Ok(())
     }
 
+    /// Whether the 0/1 condition `c` holds for every input, for none, or for some.
+    fn decide(&mut self, c: NodeId) -> Option<bool> {
+        self.ranges.decided(&self.ctx, c)
+    }
+
     /// Both branches under their path conditions, then a select of every value they change;
-    /// a condition known at compile time runs one branch.
+    /// a condition that is the same for every input runs one branch.
     fn branch(&mut self, frame: &mut Frame<'p>, c: NodeId, then: &[Stmt], otherwise: &[Stmt]) -> Compiled<()> {
-        match self.ctx.constant_value(c) {
-            Some(v) if v != 0.0 => return self.statements(frame, then),
-            Some(_) => return self.statements(frame, otherwise),
+        match self.decide(c) {
+            Some(true) => return self.statements(frame, then),
+            Some(false) => return self.statements(frame, otherwise),
             None => {}
         }
         let outer = self.path;
@@ -283,14 +294,31 @@ impl<'p> Compiler<'p> {
         }
     }
 
+    /// A loop unrolled as nested branches: after each point-dependent test the body runs on
+    /// the state of the points still looping (where, say, `i` is still a constant), and on
+    /// the way out each test's state becomes that of the points that went on, where it held.
     fn while_loop(&mut self, frame: &mut Frame<'p>, cond: &Expr, body: &[Stmt]) -> Compiled<()> {
-        let mut dynamic_iterations = 0;
+        let outer = self.path;
+        let mut tests = Vec::new();
+        self.unroll(frame, cond, body, &mut tests)?;
+        self.path = outer;
+        while let Some(test) = tests.pop() {
+            let mut left = test.frame;
+            self.merge(&mut left, test.cond, frame);
+            *frame = left;
+        }
+        Ok(())
+    }
+
+    /// Runs the loop on `frame` until its condition fails for every input, pushing the
+    /// point-dependent tests passed on the way.
+    fn unroll(&mut self, frame: &mut Frame<'p>, cond: &Expr, body: &[Stmt], tests: &mut Vec<LoopTest<'p>>) -> Compiled<()> {
         loop {
             let v = self.expr(frame, cond)?;
             let c = self.truth(v);
-            match self.ctx.constant_value(c) {
-                Some(0.0) => return Ok(()),
-                Some(_) => {
+            match self.decide(c) {
+                Some(false) => return Ok(()),
+                Some(true) => {
                     self.static_iterations += 1;
                     if self.static_iterations > MAX_STATIC_ITERATIONS {
                         return Err(format!(
@@ -299,22 +327,23 @@ impl<'p> Compiler<'p> {
                     }
                     self.statements(frame, body)?
                 }
-                None if dynamic_iterations == MAX_DYNAMIC_ITERATIONS => {
+                None if tests.len() == MAX_DYNAMIC_ITERATIONS => {
                     // Points still looping fault, as the reference does at its step limit.
                     self.fault_if(c);
                     return Ok(());
                 }
                 None => {
-                    dynamic_iterations += 1;
-                    // Points where the condition fails keep their state, so it keeps failing.
-                    self.branch(frame, c, body, &[])?;
+                    tests.push(LoopTest { frame: frame.clone(), cond: c });
+                    self.path = self.ctx.binary(BinaryOp::And, self.path, c);
+                    self.statements(frame, body)?;
                 }
             }
             self.check_size()?;
         }
     }
 
-    /// The 0-based item `index` designates: a constant position, or a point-dependent one.
+    /// The 0-based item `index` designates: a constant position, or a point-dependent one
+    /// among the items its range reaches.
     fn index(&mut self, frame: &mut Frame<'p>, array: usize, index: &Expr) -> Compiled<Index> {
         let v = self.expr(frame, index)?;
         let size = frame.arrays[array].len();
@@ -327,21 +356,33 @@ impl<'p> Compiler<'p> {
             self.fault_if(always);
             return Ok(Index::Known(0));
         }
-        if size > MAX_DYNAMIC_INDEX_ITEMS {
+        // `r` is an integer; any value outside 1..=size faults, so only the items in both
+        // ranges can be designated.
+        let range = self.ranges.of(&self.ctx, r);
+        let first = range.lo.ceil().max(1.0) as usize;
+        let last = range.hi.floor().min(size as f32) as usize;
+        if first > last {
+            let always = self.one;
+            self.fault_if(always);
+            return Ok(Index::Known(0));
+        }
+        if last - first + 1 > MAX_DYNAMIC_INDEX_ITEMS {
             let name = &frame.object.arrays[array].name;
             return Err(format!(
                 "`{name}` has {size} items, too many to index by a value that changes from point to point (the limit is {MAX_DYNAMIC_INDEX_ITEMS})"
             ));
         }
-        let one = self.one;
-        let size_node = self.ctx.constant(size as f64);
-        let below = self.ctx.binary(BinaryOp::Lt, r, one);
-        let above = self.ctx.binary(BinaryOp::Lt, size_node, r);
-        let nan = self.ctx.unary(UnaryOp::IsNan, r);
-        let outside = self.ctx.binary(BinaryOp::Or, below, above);
-        let outside = self.ctx.binary(BinaryOp::Or, outside, nan);
-        self.fault_if(outside);
-        Ok(Index::Dynamic(r))
+        if range.maybe_nan || range.lo < 1.0 || range.hi > size as f32 {
+            let one = self.one;
+            let size_node = self.ctx.constant(size as f64);
+            let below = self.ctx.binary(BinaryOp::Lt, r, one);
+            let above = self.ctx.binary(BinaryOp::Lt, size_node, r);
+            let nan = self.ctx.unary(UnaryOp::IsNan, r);
+            let outside = self.ctx.binary(BinaryOp::Or, below, above);
+            let outside = self.ctx.binary(BinaryOp::Or, outside, nan);
+            self.fault_if(outside);
+        }
+        Ok(if first == last { Index::Known(first - 1) } else { Index::Dynamic { r, items: first - 1..last } })
     }
 
     fn is_item(&mut self, r: NodeId, i: usize) -> NodeId {
@@ -352,8 +393,8 @@ impl<'p> Compiler<'p> {
     fn write_item(&mut self, frame: &mut Frame<'p>, array: usize, index: &Expr, v: Value) -> Compiled<()> {
         match self.index(frame, array, index)? {
             Index::Known(i) => frame.arrays[array][i] = v,
-            Index::Dynamic(r) => {
-                for i in 0..frame.arrays[array].len() {
+            Index::Dynamic { r, items } => {
+                for i in items {
                     let here = self.is_item(r, i);
                     let old = frame.arrays[array][i];
                     frame.arrays[array][i] = Value {
@@ -369,10 +410,10 @@ impl<'p> Compiler<'p> {
     fn read_item(&mut self, frame: &mut Frame<'p>, array: usize, index: &Expr) -> Compiled<NodeId> {
         let value = match self.index(frame, array, index)? {
             Index::Known(i) => frame.arrays[array][i],
-            Index::Dynamic(r) => {
-                let items = frame.arrays[array].clone();
-                let mut chosen = items[0];
-                for (i, item) in items.iter().enumerate().skip(1) {
+            Index::Dynamic { r, items } => {
+                let reached = frame.arrays[array][items.clone()].to_vec();
+                let mut chosen = reached[0];
+                for (i, item) in items.zip(&reached).skip(1) {
                     let here = self.is_item(r, i);
                     chosen = Value {
                         node: self.ctx.select(here, item.node, chosen.node),
@@ -645,7 +686,14 @@ impl<'p> Compiler<'p> {
 
 enum Index {
     Known(usize),
-    Dynamic(NodeId),
+    /// The item `r - 1`, one of `items`.
+    Dynamic { r: NodeId, items: std::ops::Range<usize> },
+}
+
+/// A point-dependent loop test passed while unrolling: the state before it and the condition.
+struct LoopTest<'p> {
+    frame: Frame<'p>,
+    cond: NodeId,
 }
 
 /// The built-in maths functions, compiled to IR operations with their fault conditions.

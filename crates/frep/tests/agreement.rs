@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use frep::compile::{compile_model, compile_with, Model, Params};
+use frep::ir::{BinaryOp, Node, NodeId};
 use hyperfun::checked::Program;
 use hyperfun::interp::{evaluate, Limits};
 use hyperfun::{compile, params, SourceFile};
@@ -189,4 +190,57 @@ fn endless_compile_time_loops_and_deep_nesting_are_refused() {
         .unwrap();
     let result = handle.join().expect("no stack overflow");
     assert!(result.unwrap_err().contains("nested too deeply"));
+}
+
+fn compile_snippet(src: &str) -> (Program, Model) {
+    let program = compile(&SourceFile::new("t.hf", src)).program.unwrap_or_else(|| panic!("does not compile: {src}"));
+    let model = compile_model(&program, 0).unwrap();
+    (program, model)
+}
+
+#[test]
+fn loops_bounded_by_a_clamped_parameter_unroll_only_as_far_as_it_reaches() {
+    // The caterpillar's pattern: a count clamped to 3..12, arrays filled and read by it.
+    let src = "m(x[3], a[1]) { array c[12]; n = max(3, min(12, floor(a[1] + 0.5))); i = 1; t = 0; \
+               while i <= n loop c[i] = i * x[1]; if i = n then c[i] = c[i] + x[2]; endif; i = i + 1; endloop; \
+               i = 1; while i <= n loop if c[i] > x[3] then t = t + c[i]; endif; i = i + 1; endloop; m = t + c[n]; }";
+    let (program, model) = compile_snippet(src);
+    // The tests `i <= n` compiled: i = 1..=13 and no further, where no input can loop on.
+    let mut tested: Vec<f64> = (0..model.ctx.len() as u32)
+        .filter_map(|i| match model.ctx.node(NodeId(i)) {
+            Node::Binary(BinaryOp::Le, i, _) => model.ctx.constant_value(i),
+            _ => None,
+        })
+        .collect();
+    tested.sort_by(f64::total_cmp);
+    assert_eq!(tested, (1..=13).map(f64::from).collect::<Vec<_>>());
+    for a in [-5.0, 0.0, 2.6, 3.5, 7.4, 11.6, 12.0, 30.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        agree(&format!("clamped loop, a = {a}"), &program, 0, &model, &[a], 5.0, 100);
+    }
+}
+
+#[test]
+fn loops_bounded_by_a_nan_able_parameter_still_unroll_and_fault() {
+    let src = "m(x[3], a[1]) { n = floor(a[1]); i = 1; t = 0; while i <= n loop t = t + x[1]; i = i + 1; endloop; m = t; }";
+    let (program, model) = compile_snippet(src);
+    assert_eq!(model.ctx.constant_value(model.fault()), None);
+    for a in [-2.0, 5.0, 64.0, f64::NAN] {
+        agree(&format!("floor loop, a = {a}"), &program, 0, &model, &[a], 5.0, 50);
+    }
+    // Past the unrolling bound (and for an endless loop) the compiled model faults.
+    for a in [65.0, 1000.0, f64::INFINITY] {
+        let out = model.ctx.eval(&model.outputs, &[1.0, 0.0, 0.0], &[a]);
+        assert_eq!(out[model.s_dim + 1], 1.0, "a = {a}");
+    }
+}
+
+#[test]
+fn the_caterpillar_agrees_for_every_segment_count() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/caterpillar.hf");
+    let (_, program) = load(&path);
+    let object = program.select(None).unwrap();
+    let model = compile_model(&program, object).unwrap();
+    for a in [[-4.0, 0.5], [3.0, 0.0], [9.0, 1.0], [12.0, 2.0], [20.0, 1.0], [f64::NAN, 1.0], [7.0, f64::NAN]] {
+        agree(&format!("caterpillar, a = {a:?}"), &program, object, &model, &a, 10.0, 200);
+    }
 }
