@@ -8,10 +8,8 @@
 //                                              of 256 x 256 in headless Chromium (SwiftShader)
 //
 // WRMR_BIN names the wrmr binary (build it with `cargo build --release -p wrmr`); the default
-// files are every example but caterpillar.hf, whose 18,510 operations a point take the client
-// minutes at 32 cells and SwiftShader minutes to compile (name it to measure it, with SIZES=32
-// RUNS=1). Prints a Markdown table; RUNS (default 3) timed runs per figure, the median
-// reported; SIZES (default 32,64,128) the resolutions.
+// files are every example. Prints a Markdown table; RUNS (default 3) timed runs per figure, the
+// median reported; SIZES (default 32,64,128) the resolutions.
 import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -25,7 +23,7 @@ const RUNS = Number(process.env.RUNS ?? 3);
 const SIZES = (process.env.SIZES ?? '32,64,128').split(',').map(Number);
 const [what, ...given] = process.argv.slice(2);
 const files = given.length ? given : fs.readdirSync(path.join(repoRoot, 'examples'))
-  .filter((f) => f.endsWith('.hf') && f !== 'caterpillar.hf').sort().map((f) => path.join(repoRoot, 'examples', f));
+  .filter((f) => f.endsWith('.hf')).sort().map((f) => path.join(repoRoot, 'examples', f));
 const work = fs.mkdtempSync(path.join(os.tmpdir(), 'wrmr-bench-'));
 const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
 /** The `@param` defaults of a source, as a[] (missing ones 0), as the client's sliders give them. */

@@ -10,9 +10,7 @@
 //! - The ray marcher: every example's 64 x 64 image, whole and cut open by a cross-section
 //!   plane, agrees with an inside/outside mask cast natively (f32 batch evaluation at 1500
 //!   samples along each pixel's ray) on at least 99% of the pixels, and misses at most 1% of
-//!   the pixels where the mask has the solid (holes). Models with more than 10000
-//!   operations (caterpillar.hf) are listed and skipped: too slow to cast and to march in
-//!   software.
+//!   the pixels where the mask has the solid (holes).
 
 mod common;
 
@@ -246,9 +244,6 @@ fn glsl_library_functions_match_the_javascript_in_webgl() {
 }
 
 const IMAGE: usize = 64;
-/// Larger shapes (caterpillar.hf, whose loops unroll) take too long to cast natively and
-/// to march in software.
-const MAX_RENDERED_TAPE: usize = 10_000;
 const MASK_SAMPLES: usize = 1500;
 
 /// A perspective camera looking at the origin from `eye`: its inverse view-projection
@@ -352,11 +347,6 @@ fn ray_marched_images_match_a_native_mask() {
     let length = towards_camera.iter().map(|v: &f64| v * v).sum::<f64>().sqrt();
     let cut = Some((towards_camera.map(|v| v / length), 0.5));
     for (case, plane) in cases().into_iter().filter(|c| c.is_example).flat_map(|c| [(c.clone(), None), (c, cut)]) {
-        let size = case.model.shape_tape().len();
-        if size > MAX_RENDERED_TAPE {
-            eprintln!("{}: skipped, its shape has {size} operations (casting the mask would take too long)", case.name);
-            continue;
-        }
         let fragment = shader(&case.model, &case.specs, case.scale, true);
         let (normal, offset, enabled) = plane.map_or(([0.0; 3], 0.0, 0), |(n, o)| (n, o, 1));
         let body = format!(
