@@ -1,7 +1,7 @@
 // The client-raymarch display mode: the model's GLSL fragment shader (POST /api/convert, to
 // "glsl") traced on a full-screen pass drawn over the viewer's scene in the same canvas, with
 // the uniforms the shader reads (docs/CODEGEN.md) taken from the three.js camera, the
-// section's clipping plane and the key light at every frame. The parameters a[] are the
+// section's clipping plane and the viewer's lights at every frame. The parameters a[] are the
 // uniform array u_a, so a slider sets numbers and never compiles a shader; only a new model
 // (or object) fetches and compiles a new one.
 import * as THREE from '../vendor/three.module.js';
@@ -9,8 +9,13 @@ import * as api from './api.js';
 import { frameShown } from './frames.js';
 
 const VERTEX = 'in vec3 position;\nvoid main() { gl_Position = vec4(position.xy, 0.0, 1.0); }\n';
-/** The viewer's key light, in camera space (viewer.js). */
-const KEY_LIGHT = new THREE.Vector3(0.6, -0.8, 1.4);
+const target = new THREE.Vector3();
+
+/** Sets `out` to the direction towards a directional light, as three.js lights the scene:
+ * from its target's world position to its own. */
+function towards(light, out) {
+  return light.getWorldPosition(out).sub(light.target.getWorldPosition(target)).normalize();
+}
 
 export function createRaymarch({ viewer, status }) {
   const uniforms = {
@@ -21,6 +26,7 @@ export function createRaymarch({ viewer, status }) {
     u_planeOffset: { value: 0 },
     u_planeEnabled: { value: false },
     u_light: { value: new THREE.Vector3() },
+    u_rimLight: { value: new THREE.Vector3() },
     u_lipschitz: { value: 0 },
   };
   const material = new THREE.RawShaderMaterial({
@@ -51,7 +57,8 @@ export function createRaymarch({ viewer, status }) {
       uniforms.u_planeNormal.value.copy(plane.normal).negate();
       uniforms.u_planeOffset.value = plane.constant;
     }
-    uniforms.u_light.value.copy(KEY_LIGHT).transformDirection(camera.matrixWorld);
+    towards(viewer.lights.key, uniforms.u_light.value);
+    towards(viewer.lights.rim, uniforms.u_rimLight.value);
     const clear = renderer.autoClear;
     renderer.autoClear = false;
     renderer.render(pass, screen);

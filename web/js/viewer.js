@@ -138,6 +138,8 @@ export function createViewer(container) {
     drawing: renderer !== null,
     get hasContent() { return hasContent; },
     clippingPlanes,
+    /** The directional lights, for passes that shade as the scene does. */
+    lights: { key, rim },
     requestRender,
     show,
     fit,

@@ -94,6 +94,7 @@ async function timeShader(page, fragment, frames) {
     gl.uniformMatrix4fv(at('u_inverseViewProjection'), false, inverse.elements);
     gl.uniform2f(at('u_resolution'), 256, 256);
     gl.uniform3f(at('u_light'), 0.3, -0.5, 0.8);
+    gl.uniform3f(at('u_rimLight'), -0.6, 0.6, 0.3);
     gl.uniform3f(at('u_planeNormal'), 0, 0, 1);
     const pixel = new Uint8Array(4);
     const times = [];

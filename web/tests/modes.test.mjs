@@ -34,6 +34,32 @@ function mismatch(a, b) {
   return differ / Math.max(drawn, 1);
 }
 
+/** The mean RGB of `pixels` over the pixels opaque in every one of `images` (the solid's
+ * inside, without its antialiased outline). */
+function meanColour(pixels, images) {
+  const sum = [0, 0, 0];
+  let count = 0;
+  for (let i = 0; i < pixels.length; i += 4) {
+    if (!images.every((image) => image[i + 3] === 255)) continue;
+    for (let k = 0; k < 3; k++) sum[k] += pixels[i + k];
+    count += 1;
+  }
+  assert(count > 200, `only ${count} pixels are solid in both pictures`);
+  return sum.map((v) => v / count);
+}
+
+/** The mean absolute difference per channel of two pictures where both are opaque. */
+function solidDifference(a, b) {
+  let sum = 0;
+  let count = 0;
+  for (let i = 0; i < a.length; i += 4) {
+    if (a[i + 3] !== 255 || b[i + 3] !== 255) continue;
+    for (let k = 0; k < 3; k++) sum += Math.abs(a[i + k] - b[i + k]);
+    count += 3;
+  }
+  return sum / Math.max(count, 1);
+}
+
 async function convert(url, source, to) {
   const response = await fetch(`${url}/api/convert`, { method: 'POST', body: JSON.stringify({ source, to }) });
   const text = await response.text();
@@ -193,7 +219,7 @@ export const tests = [
     return page;
   }],
 
-  ['client-raymarch draws the silhouette the server mesh draws', async ({ browser, url }) => {
+  ['client-raymarch draws the silhouette and the colours the server mesh draws', async ({ browser, url }) => {
     const page = await quietPage(browser, url, '#example=csg_colours.hf');
     const server = await canvasPixels(page);
     await switchTo(page, 'client-raymarch');
@@ -201,6 +227,16 @@ export const tests = [
     const off = mismatch(silhouette(server), silhouette(traced));
     assert(centreCoverage(traced) > 0.2, `the ray march covers ${centreCoverage(traced)} of the centre`);
     assert(off < 0.03, `${(off * 100).toFixed(1)}% of the silhouette differs`);
+    // The same sRGB encoding and lighting, over the pixels solid in both: the mean colour
+    // within 3 of 255 per channel, and pixel by pixel within 5 on average (the linear shading
+    // this replaced was 4 to 7 darker on average and 12 off pixel by pixel; now under 2 and 2.6).
+    const solid = [server, traced];
+    const [meshed, marched] = solid.map((pixels) => meanColour(pixels, solid));
+    for (let k = 0; k < 3; k++) {
+      assert(Math.abs(meshed[k] - marched[k]) < 3, `mean colour ${marched.map(Math.round)} ray-marched, ${meshed.map(Math.round)} meshed`);
+    }
+    const apart = solidDifference(server, traced);
+    assert(apart < 5, `the solid's pixels differ by ${apart.toFixed(1)} per channel`);
     return page;
   }],
 

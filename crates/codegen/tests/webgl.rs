@@ -359,6 +359,7 @@ gl.uniform3f(gl.getUniformLocation(p, 'u_planeNormal'), {normal});
 gl.uniform1f(gl.getUniformLocation(p, 'u_planeOffset'), {offset:?});
 gl.uniform1i(gl.getUniformLocation(p, 'u_planeEnabled'), {enabled});
 gl.uniform3f(gl.getUniformLocation(p, 'u_light'), 0.3, -0.5, 0.8);
+gl.uniform3f(gl.getUniformLocation(p, 'u_rimLight'), -0.6, 0.6, 0.3);
 gl.uniform1f(gl.getUniformLocation(p, 'u_lipschitz'), 0);
 const image = render();
 result = Array.from({{ length: side * side }}, (_, i) => (image[4 * i + 3] > 0.5 ? 1 : 0));

@@ -22,8 +22,8 @@ const LIBRARY: &str = include_str!("library.glsl");
 /// The uniforms and constants (piece `declarations`) and the tracer (piece `main`).
 const SHADER: &str = include_str!("shader.glsl");
 
-/// The colour of a model without three attributes.
-const PLAIN_COLOUR: &str = "vec3(0.8, 0.75, 0.68)";
+/// The colour of a model without three attributes: the viewer's (web/js/viewer.js), in sRGB.
+const PLAIN_COLOUR: &str = "vec3(50.0, 200.0, 80.0) / 255.0";
 
 /// Where and with what parameters the shader traces.
 #[derive(Clone, Debug)]

@@ -9,8 +9,9 @@ uniform float u_a[$PARAM_SLOTS];
 uniform vec3 u_planeNormal;
 uniform float u_planeOffset;
 uniform bool u_planeEnabled;
-// Direction towards the light, in world space.
+// Directions towards the key light and the rim light, in world space.
 uniform vec3 u_light;
+uniform vec3 u_rimLight;
 // The step bound L (step = |f| / L) everywhere; 0 or less uses the estimates per cell.
 uniform float u_lipschitz;
 
@@ -55,6 +56,69 @@ float lipschitz_at(vec3 p) {
   if (u_lipschitz > 0.0) return u_lipschitz;
   ivec3 c = clamp(ivec3(floor((p - BOX_MIN) / (BOX_MAX - BOX_MIN) * float(CELLS))), ivec3(0), ivec3(CELLS - 1));
   return CELL_LIPSCHITZ[(c.x * CELLS + c.y) * CELLS + c.z];
+}
+
+// Shading as three.js shades the viewer's meshes (web/js/viewer.js): colours are sRGB, lit in
+// linear light as its MeshStandardMaterial (roughness 0.55, metalness 0.05) is under the
+// viewer's hemisphere, key and rim lights, and written out as sRGB (its `outputColorSpace`).
+const float ROUGHNESS = 0.55;
+const float METALNESS = 0.05;
+const float PI = 3.141592653589793;
+// three.js puts a hemisphere light's sky at its default up, +y, and the viewer leaves it there.
+const vec3 SKY_DIRECTION = vec3(0.0, 1.0, 0.0);
+
+vec3 srgb_to_linear(vec3 c) {
+  // As the mesh's colour bytes: clamped, NaN black.
+  c = mix(clamp(c, 0.0, 1.0), vec3(0.0), isnan(c));
+  return mix(pow(c * 0.9478672986 + 0.0521327014, vec3(2.4)), c * 0.0773993808, lessThan(c, vec3(0.04045)));
+}
+
+vec3 linear_to_srgb(vec3 c) {
+  c = max(c, 0.0);
+  return mix(pow(c, vec3(0.41666)) * 1.055 - 0.055, c * 12.92, lessThanEqual(c, vec3(0.0031308)));
+}
+
+// The split-sum terms (scale, bias) of the specular reflectance, by Karis's fit of the table
+// three.js samples.
+vec2 dfg(float dotNV) {
+  vec4 r = ROUGHNESS * vec4(-1.0, -0.0275, -0.572, 0.022) + vec4(1.0, 0.0425, 1.04, -0.04);
+  float a004 = min(r.x * r.x, exp2(-9.28 * dotNV)) * r.x + r.y;
+  return vec2(-1.04, 1.04) * a004 + r.zw;
+}
+
+// A directional light of radiance `radiance` from `l`: GGX specular (Smith-correlated
+// visibility, Schlick's Fresnel), and Lambert diffuse for what the surface does not reflect.
+vec3 direct_light(vec3 n, vec3 v, vec3 l, vec3 radiance, vec3 diffuse, vec3 f0, vec3 compensation) {
+  vec3 h = normalize(l + v);
+  float dotNL = clamp(dot(n, l), 0.0, 1.0), dotNV = clamp(dot(n, v), 0.0, 1.0);
+  float dotNH = clamp(dot(n, h), 0.0, 1.0), dotVH = clamp(dot(v, h), 0.0, 1.0);
+  float fresnel = exp2((-5.55473 * dotVH - 6.98316) * dotVH);
+  float a2 = ROUGHNESS * ROUGHNESS * ROUGHNESS * ROUGHNESS;
+  float visibility = 0.5 / max(dotNL * sqrt(a2 + (1.0 - a2) * dotNV * dotNV) + dotNV * sqrt(a2 + (1.0 - a2) * dotNL * dotNL), 1e-6);
+  float d = dotNH * dotNH * (a2 - 1.0) + 1.0;
+  vec3 specular = (f0 * (1.0 - fresnel) + fresnel) * visibility * a2 / (PI * d * d) * compensation;
+  float dielectric = 0.04 * (1.0 - fresnel) + fresnel;
+  return dotNL * radiance * (specular + diffuse / PI * (1.0 - dielectric));
+}
+
+// The sRGB colour of a surface of sRGB colour `colour`, normal n, seen from direction v.
+vec3 shade(vec3 colour, vec3 n, vec3 v) {
+  vec3 albedo = srgb_to_linear(colour);
+  vec3 diffuse = albedo * (1.0 - METALNESS);
+  vec3 f0 = mix(vec3(0.04), albedo, METALNESS);
+  vec2 ab = dfg(clamp(dot(n, v), 0.0, 1.0));
+  vec3 compensation = 1.0 + f0 * (1.0 / (ab.x + ab.y) - 1.0);
+  // The hemisphere light, less what single and multiple scattering reflect.
+  vec3 sky = srgb_to_linear(vec3(242.0, 244.0, 255.0) / 255.0) * 1.3;
+  vec3 ground = srgb_to_linear(vec3(58.0, 48.0, 38.0) / 255.0) * 1.3;
+  vec3 irradiance = mix(ground, sky, 0.5 * dot(n, SKY_DIRECTION) + 0.5);
+  float single = 0.04 * ab.x + ab.y, escaped = 1.0 - ab.x - ab.y, average = 0.04 + 0.96 * 0.047619;
+  float multiple = single * average / (1.0 - escaped * average) * escaped;
+  vec3 light = irradiance * diffuse / PI * (1.0 - single - multiple);
+  light += direct_light(n, v, normalize(u_light), vec3(2.0), diffuse, f0, compensation);
+  vec3 rim = srgb_to_linear(vec3(200.0, 216.0, 255.0) / 255.0) * 0.7;
+  light += direct_light(n, v, normalize(u_rimLight), rim, diffuse, f0, compensation);
+  return linear_to_srgb(light);
 }
 
 // The outward normal of the box face a point on it lies on.
@@ -127,8 +191,5 @@ void main() {
   // Attributes are written inside the solid: sample them just below the surface.
   vec3 colour;
   model(ro + rd * inside - normal * (diagonal * 2e-4), colour);
-  vec3 l = normalize(u_light);
-  float diffuse = max(dot(normal, l), 0.0);
-  float specular = pow(max(dot(normal, normalize(l - rd)), 0.0), 32.0);
-  fragColor = vec4(colour * (0.25 + 0.75 * diffuse) + 0.2 * specular, 1.0);
+  fragColor = vec4(shade(colour, normal, -rd), 1.0);
 }
