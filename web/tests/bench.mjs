@@ -8,10 +8,8 @@
 //                                              of 256 x 256 in headless Chromium (SwiftShader)
 //
 // WRMR_BIN names the wrmr binary (build it with `cargo build --release -p wrmr`); the default
-// files are every example but caterpillar.hf, whose 18,510 operations a point take the client
-// minutes at 32 cells and SwiftShader minutes to compile (name it to measure it, with SIZES=32
-// RUNS=1). Prints a Markdown table; RUNS (default 3) timed runs per figure, the median
-// reported; SIZES (default 32,64,128) the resolutions.
+// files are every example. Prints a Markdown table; RUNS (default 3) timed runs per figure, the
+// median reported; SIZES (default 32,64,128) the resolutions.
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
@@ -24,7 +22,7 @@ const RUNS = Number(process.env.RUNS ?? 3);
 const SIZES = (process.env.SIZES ?? '32,64,128').split(',').map(Number);
 const [what, ...given] = process.argv.slice(2);
 const files = given.length ? given : fs.readdirSync(path.join(repoRoot, 'examples'))
-  .filter((f) => f.endsWith('.hf') && f !== 'caterpillar.hf').sort().map((f) => path.join(repoRoot, 'examples', f));
+  .filter((f) => f.endsWith('.hf')).sort().map((f) => path.join(repoRoot, 'examples', f));
 const work = fs.mkdtempSync(path.join(os.tmpdir(), 'wrmr-bench-'));
 const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
 
@@ -88,6 +86,7 @@ async function timeShader(page, fragment, frames) {
     gl.uniformMatrix4fv(at('u_inverseViewProjection'), false, inverse.elements);
     gl.uniform2f(at('u_resolution'), 256, 256);
     gl.uniform3f(at('u_light'), 0.3, -0.5, 0.8);
+    gl.uniform3f(at('u_rimLight'), -0.6, 0.6, 0.3);
     gl.uniform3f(at('u_planeNormal'), 0, 0, 1);
     const pixel = new Uint8Array(4);
     const times = [];
