@@ -88,9 +88,10 @@ export function launchBrowser(extraArgs = []) {
  * are collected in `page.errors`, and the test fails on them. The display mode is pinned to
  * `mode` (as the delivery menu would), so tests of one pipeline do not see the adaptive engine
  * switch it; `mode: null` leaves the choice to the engine. `init` runs in the page before its
- * scripts, with `initArg`; `network: { mbps, latency }` throttles the page from the start.
+ * scripts, with `initArg`; `network: { mbps, latency }` throttles the page from the start;
+ * `timeout` bounds the page's load (Playwright's 30 s by default).
  */
-export async function openPage(browser, url, { hash = '', viewport = { width: 1024, height: 768 }, mode = 'server-mesh', init, initArg, network, ...options } = {}) {
+export async function openPage(browser, url, { hash = '', viewport = { width: 1024, height: 768 }, mode = 'server-mesh', init, initArg, network, timeout, ...options } = {}) {
   const context = await browser.newContext({ viewport, acceptDownloads: true, ...options });
   await context.addInitScript((pinned) => {
     localStorage.setItem('wrmr.theme', 'dark');
@@ -101,7 +102,7 @@ export async function openPage(browser, url, { hash = '', viewport = { width: 10
   page.errors = [];
   page.on('pageerror', (error) => page.errors.push(error.message));
   if (network) await throttle(page, network.mbps, network.latency);
-  await page.goto(`${url}/${hash}`);
+  await page.goto(`${url}/${hash}`, { timeout });
   return page;
 }
 

@@ -23,8 +23,9 @@ const TIMEOUT_MS = 90_000;
 
 async function firstFrame(browser, url, example, mode, mbps) {
   const network = mbps === null ? undefined : { mbps, latency: LATENCY_MS };
-  const page = await openPage(browser, url, { hash: `#example=${example}`, mode, network });
+  let page;
   try {
+    page = await openPage(browser, url, { hash: `#example=${example}`, mode, network, timeout: TIMEOUT_MS });
     await page.waitForFunction((m) => performance.getEntriesByName(`wrmr:ttff:${m}`).length > 0, mode, { timeout: TIMEOUT_MS, polling: 50 });
     return await page.evaluate((m) => ({
       fromMode: performance.getEntriesByName(`wrmr:ttff:${m}`)[0].duration,
@@ -33,7 +34,7 @@ async function firstFrame(browser, url, example, mode, mbps) {
   } catch {
     return null;
   } finally {
-    await page.context().close();
+    await page?.context().close();
   }
 }
 
