@@ -1,5 +1,5 @@
 //! Server-side images: what `/api/render`, `/api/slides` and `/api/live` share. The scene a
-//! request names (a source or a saved model, its parameters and object, a cross-section), the
+//! request names (its [`ModelChoice`] and a cross-section), the
 //! camera (explicit, or a view on the orbit around the origin), the size limits, and a render
 //! on the image threads within a job's deadline.
 
@@ -13,35 +13,28 @@ use serde::Deserialize;
 
 use crate::analysis::{ModelRequest, Prepared};
 use crate::error::ApiError;
+use crate::model_choice::ModelChoice;
 use crate::pool::Deadline;
 use crate::state::SharedState;
-use crate::store::ModelId;
 
 /// Pixels along each side of a rendered image or live frame.
 pub const SIDES: RangeInclusive<usize> = 16..=2048;
 /// Pixels along each side of a slide.
 pub const SLIDE_SIDES: RangeInclusive<usize> = 16..=1024;
 
-/// The model part of an image request: `source`, or `model`, the id of a saved model (its
-/// latest version); the parameters and object as in the other evaluations; and the plane of a
-/// cross-section.
-#[derive(Clone, Debug, Default, Deserialize)]
+/// The model part of an image request: the model as every evaluation names it and the plane
+/// of a cross-section.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
 pub struct SceneRequest {
-    #[serde(default)]
-    pub source: Option<String>,
-    #[serde(default)]
-    pub model: Option<ModelId>,
-    #[serde(default)]
-    pub params: Option<Vec<f64>>,
-    #[serde(default)]
-    pub object: Option<String>,
+    #[serde(flatten)]
+    pub model: ModelChoice,
     #[serde(default)]
     pub plane: Option<PlaneRequest>,
 }
 
 /// A cross-section as `/api/slice` takes it (`extent` and `resolution` are not needed here):
 /// the part on the side the normal points to is cut away.
-#[derive(Clone, Copy, Debug, Deserialize)]
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
 pub struct PlaneRequest {
     #[serde(default)]
     pub point: [f64; 3],
@@ -60,19 +53,10 @@ pub struct Scene {
 }
 
 impl SceneRequest {
-    /// The source to draw: the one given, or the saved model's latest version (404 if there is
-    /// none); 422 for both or neither.
+    /// The model to draw ([`ModelChoice::resolve`]) and the cut.
     pub async fn resolve(&self, state: &SharedState) -> Result<Scene, ApiError> {
-        let source = match (&self.source, self.model) {
-            (Some(source), None) => source.clone(),
-            (None, Some(id)) => {
-                let version = state.db(move |store| Ok(store.latest(id)?)).await?;
-                version.ok_or_else(|| ApiError::not_found(format!("there is no model {id}")))?.source
-            }
-            _ => return Err(ApiError::invalid("give the model as `source` (its text) or `model` (a saved model's id), one of them")),
-        };
-        let cut = self.plane.map(|p| Cut { point: p.point, normal: p.normal });
-        Ok(Scene { model: ModelRequest { source, params: self.params.clone(), object: self.object.clone() }, cut })
+        let model = self.model.resolve(state).await?;
+        Ok(Scene { model, cut: self.plane.map(|p| Cut { point: p.point, normal: p.normal }) })
     }
 }
 

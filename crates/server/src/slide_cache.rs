@@ -6,10 +6,14 @@ use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
 use std::sync::{Arc, Mutex};
 
+use render::encode::{encode, Format};
 use render::slides::Grid;
-use render::Cut;
+use render::{Cut, Settings};
 
 use crate::analysis::Prepared;
+use crate::error::ApiError;
+use crate::imaging;
+use crate::pool::Deadline;
 
 /// Decks kept at most (each holds a compiled model).
 pub const MAX_DECKS: usize = 64;
@@ -22,6 +26,16 @@ pub struct Deck {
     pub width: usize,
     pub height: usize,
     pub cut: Option<Cut>,
+}
+
+impl Deck {
+    /// The JPEG of view (`i`, `j`), rendered within `deadline`.
+    pub fn render(&self, i: usize, j: usize, deadline: &Deadline) -> Result<Vec<u8>, ApiError> {
+        let mut settings = Settings::new(self.width, self.height, self.grid.camera(i, j));
+        settings.cut = self.cut;
+        let frame = imaging::draw(&self.prepared, &settings, deadline)?;
+        encode(&frame, Format::Jpeg).map_err(ApiError::internal)
+    }
 }
 
 /// What a deck is made from, hashed into its key.
@@ -102,6 +116,16 @@ impl SlideCache {
         let (bytes, used) = inner.images.get_mut(&(key.to_string(), i, j))?;
         *used = now;
         Some(bytes.clone())
+    }
+
+    /// Whether view (`i`, `j`) of deck `key` is kept, without counting as a use.
+    pub fn has(&self, key: &str, i: usize, j: usize) -> bool {
+        self.lock().images.contains_key(&(key.to_string(), i, j))
+    }
+
+    /// How many views of deck `key` are kept.
+    pub fn kept(&self, key: &str) -> usize {
+        self.lock().images.keys().filter(|(k, _, _)| k == key).count()
     }
 
     /// Keeps an image, dropping the least recently used ones past the budget (an image larger

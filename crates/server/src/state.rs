@@ -8,6 +8,7 @@ use std::time::Duration;
 use crate::error::ApiError;
 use crate::pool::Pool;
 use crate::slide_cache::SlideCache;
+use crate::slides_ahead::SlidesAhead;
 use crate::store::Store;
 
 pub type SharedState = Arc<AppState>;
@@ -31,6 +32,10 @@ pub struct Limits {
     pub queue: usize,
     /// The memory the rendered slides may take, in bytes of JPEG.
     pub slide_cache_bytes: usize,
+    /// How long one deck of slides may be rendered ahead, from its start.
+    pub slides_ahead_time: Duration,
+    /// The bytes of JPEG one deck rendered ahead may make; past them the rest waits to be asked for.
+    pub slides_ahead_bytes: usize,
 }
 
 impl Default for Limits {
@@ -45,6 +50,8 @@ impl Default for Limits {
             workers,
             queue: 4 * workers,
             slide_cache_bytes: 256 << 20,
+            slides_ahead_time: Duration::from_secs(300),
+            slides_ahead_bytes: 64 << 20,
         }
     }
 }
@@ -77,6 +84,7 @@ pub struct AppState {
     pub pool: Pool,
     pub limits: Limits,
     pub slides: SlideCache,
+    pub ahead: SlidesAhead,
 }
 
 impl AppState {
@@ -84,7 +92,7 @@ impl AppState {
         let store = Store::open(&settings.data_dir)?;
         let limits = settings.limits.clone();
         let slides = SlideCache::new(limits.slide_cache_bytes);
-        Ok(AppState { store: Arc::new(store), pool: Pool::new(&limits), limits, slides })
+        Ok(AppState { store: Arc::new(store), pool: Pool::new(&limits), limits, slides, ahead: SlidesAhead::default() })
     }
 
     /// Runs a storage operation off the async threads; SQLite calls block.

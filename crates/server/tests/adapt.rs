@@ -113,8 +113,8 @@ fn malformed_requests_get_clear_errors() {
         (json!({ "profile": { "device": "fridge" }, "source": BALL }), 400, "fridge"),
         (json!({ "profile": [1, 2], "source": BALL }), 400, "the profile is malformed"),
         (json!({ "source": BALL }), 400, "no `profile`"),
-        (json!({ "profile": {} }), 400, "give `source` or `model`"),
-        (json!({ "profile": {}, "source": BALL, "model": 1 }), 400, "not both"),
+        (json!({ "profile": {} }), 422, "give `source` (its text) or `model`"),
+        (json!({ "profile": {}, "source": BALL, "model": 1 }), 422, "not both"),
         (json!({ "profile": {}, "model": "one" }), 422, "does not fit"),
         (json!({ "profile": {}, "source": "m(x[3]) { m = q; }" }), 400, "does not compile"),
     ] {
@@ -245,6 +245,7 @@ fn a_session_takes_overrides_and_reports_bad_messages() {
         (json!({ "type": "dance" }), "not understood"),
         (json!({ "type": "model", "source": "m(x[3]) { m = q; }" }), "does not compile"),
         (json!({ "type": "model", "model": 424242 }), "there is no model 424242"),
+        (json!({ "type": "model", "source": BALL, "model": 1 }), "not both"),
     ] {
         send(&mut socket, message.clone());
         let answer = receive(&mut socket);
@@ -283,4 +284,100 @@ fn a_model_too_slow_to_measure_stops_at_the_time_limit() {
     send(&mut socket, json!({ "type": "model", "source": common::heavy_model() }));
     let answer = receive(&mut socket);
     assert_eq!((answer["type"].as_str(), answer["status"].as_u64()), (Some("error"), Some(504)), "{answer}");
+}
+
+/// Polls the progress of slides `key` until `done` holds (or a minute passes) and returns it.
+fn progress_until(server: &Server, key: &str, done: impl Fn(&Value) -> bool) -> Value {
+    let started = std::time::Instant::now();
+    loop {
+        let progress = server.get(&format!("/api/slides/{key}"));
+        assert_eq!(progress.status, 200, "{}", String::from_utf8_lossy(&progress.body));
+        let progress = progress.json();
+        if done(&progress) {
+            return progress;
+        }
+        assert!(started.elapsed() < Duration::from_secs(60), "the slides did not get there: {progress}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// The slides a client would turn through, as its `slides` session message.
+fn slides_message(deck: &Value) -> Value {
+    let mut message = deck.clone();
+    message["type"] = json!("slides");
+    message["view"] = json!({ "azimuth": 120, "elevation": 0 });
+    message
+}
+
+#[test]
+fn in_server_images_mode_the_slides_are_rendered_ahead_and_shared() {
+    let server = start();
+    let deck = json!({ "source": BALL, "params": [2.0], "grid": [6, 3], "size": [32, 24] });
+    let mut socket = connect(&server);
+    send(&mut socket, slides_message(&deck));
+    send(&mut socket, json!({ "type": "profile", "profile": strong(1.0) }));
+    send(&mut socket, json!({ "type": "model", "source": BALL }));
+    assert_eq!(receive(&mut socket)["mode"], "client-raymarch");
+    // Not in server-images mode: no slides (the pong comes next).
+    send(&mut socket, json!({ "type": "ping", "t": 1 }));
+    assert_eq!(receive(&mut socket)["type"], "pong");
+
+    send(&mut socket, json!({ "type": "profile", "profile": { "webgl": 0 } }));
+    assert_eq!(receive(&mut socket)["mode"], "server-images");
+    let announced = receive(&mut socket);
+    assert_eq!(announced["type"], "slides", "{announced}");
+    let key = announced["key"].as_str().unwrap().to_string();
+    assert_eq!((announced["grid"].clone(), announced["size"].clone()), (json!([6, 3]), json!([32, 24])));
+    assert_eq!(announced["url"], format!("/api/slides/{key}/{{lon}}/{{lat}}"));
+    // The page's own announcement of the same deck names the same slides.
+    assert_eq!(server.post("/api/slides", &deck).json()["key"], key);
+
+    // No slide is asked for, yet all 18 come to be kept, and the job ends.
+    let done = progress_until(&server, &key, |p| p["kept"] == 18 && p["rendering_ahead"] == false);
+    assert_eq!((done["views"].as_u64(), done["grid"].clone()), (Some(18), json!([6, 3])), "{done}");
+    // Each is the picture of its view, as /api/render draws it.
+    for (i, j) in [(2, 1), (0, 0), (5, 2)] {
+        let slide = server.get(&format!("/api/slides/{key}/{i}/{j}"));
+        let view = json!({ "azimuth": 60.0 * i as f64, "elevation": -90.0 + 90.0 * j as f64 });
+        let render = server.post(
+            "/api/render",
+            &json!({ "source": BALL, "params": [2.0], "width": 32, "height": 24, "view": view, "format": "jpeg" }),
+        );
+        assert_eq!((slide.status, render.status), (200, 200));
+        assert!(slide.body == render.body, "slide ({i}, {j}) is not the render of its view");
+    }
+
+    // A second client in that mode is given the same slides, all there already.
+    let mut other = connect(&server);
+    send(&mut other, json!({ "type": "profile", "profile": { "webgl": 0 } }));
+    send(&mut other, json!({ "type": "model", "source": BALL }));
+    assert_eq!(receive(&mut other)["mode"], "server-images");
+    send(&mut other, slides_message(&deck));
+    let shared = receive(&mut other);
+    assert_eq!((shared["type"].as_str(), shared["key"].as_str()), (Some("slides"), Some(key.as_str())), "{shared}");
+    let progress = server.get(&format!("/api/slides/{key}")).json();
+    assert_eq!((progress["kept"].as_u64(), progress["rendering_ahead"].as_bool()), (Some(18), Some(false)), "{progress}");
+
+    // A deck that cannot be made is an error message, once.
+    send(&mut other, slides_message(&json!({ "source": BALL, "grid": [0, 3], "size": [32, 24] })));
+    assert_eq!(receive(&mut other)["status"], 422);
+    send(&mut other, json!({ "type": "ping", "t": 2 }));
+    assert_eq!(receive(&mut other)["t"], 2);
+}
+
+#[test]
+fn slides_rendered_ahead_stop_at_their_byte_limit() {
+    let server = common::start_with(server::Limits { slides_ahead_bytes: 1, ..server::Limits::default() });
+    let mut socket = connect(&server);
+    send(&mut socket, json!({ "type": "override", "mode": "server-images" }));
+    send(&mut socket, json!({ "type": "profile", "profile": strong(50.0) }));
+    send(&mut socket, json!({ "type": "model", "source": BALL }));
+    assert_eq!(receive(&mut socket)["mode"], "server-images");
+    send(&mut socket, slides_message(&json!({ "source": BALL, "grid": [4, 3], "size": [32, 24] })));
+    let key = receive(&mut socket)["key"].as_str().unwrap().to_string();
+    // The first view makes more than the byte, so the job ends with it: the rest wait to be asked for.
+    let done = progress_until(&server, &key, |p| p["rendering_ahead"] == false && p["kept"] != 0);
+    assert_eq!(done["kept"], 1, "{done}");
+    assert_eq!(server.get(&format!("/api/slides/{key}/0/1")).status, 200);
+    assert_eq!(server.get(&format!("/api/slides/{key}")).json()["kept"], 2);
 }

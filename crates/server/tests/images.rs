@@ -81,6 +81,10 @@ fn a_saved_model_renders_as_its_source() {
     assert_eq!(server.post("/api/render", &json!({ "model": 999, "width": 40, "height": 40 })).status, 404);
     let both = server.post("/api/render", &json!({ "model": created["id"], "source": BALL, "width": 40, "height": 40 }));
     assert_eq!(both.status, 422);
+    assert!(both.error().contains("not both"), "{}", both.error());
+    let neither = server.post("/api/render", &json!({ "width": 40, "height": 40 }));
+    assert_eq!(neither.status, 422);
+    assert!(neither.error().contains("give `source` (its text) or `model`"), "{}", neither.error());
 }
 
 #[test]

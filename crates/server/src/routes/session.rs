@@ -3,7 +3,9 @@
 //! pings; the server answers every ping at once and, whenever it has both a profile and a
 //! model, a decision from one `adapt::Decider` per connection, so hysteresis holds across
 //! the session. A model's cost is measured on the evaluation pool while pings go on being
-//! answered; a newer model cancels the measurement of the older one.
+//! answered; a newer model cancels the measurement of the older one. When the decision is
+//! server-images and the client has said which slides it would show, that deck is announced
+//! to it and rendered ahead ([`crate::slides_ahead`]).
 
 use adapt::{Decider, Mode, ModelCost, Profile};
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
@@ -15,8 +17,12 @@ use serde::Deserialize;
 use serde_json::{json, Value};
 use tokio::task::JoinHandle;
 
-use super::adapt::{model_cost, profile, ModelChoice};
+use super::adapt::{model_cost, profile};
+use super::slides::{announce_deck, DeckRequest};
 use crate::error::ApiError;
+use crate::imaging::ViewRequest;
+use crate::model_choice::ModelChoice;
+use crate::slides_ahead::{nearest, SlidesAhead};
 use crate::state::SharedState;
 
 pub fn router() -> Router<SharedState> {
@@ -54,6 +60,16 @@ enum ClientMessage {
         #[serde(default)]
         t: Value,
     },
+    Slides(Slides),
+}
+
+/// The slides the client would turn through in server-images mode, and the view it looks from.
+#[derive(Clone, Deserialize)]
+struct Slides {
+    #[serde(flatten)]
+    deck: DeckRequest,
+    #[serde(default)]
+    view: Option<ViewRequest>,
 }
 
 #[derive(Default)]
@@ -61,6 +77,10 @@ struct Session {
     decider: Decider,
     profile: Option<Profile>,
     cost: Option<ModelCost>,
+    mode: Option<Mode>,
+    slides: Option<Slides>,
+    /// The last deck announced (or tried), so each is announced once.
+    announced: Option<DeckRequest>,
 }
 
 impl Session {
@@ -69,10 +89,21 @@ impl Session {
         let (profile, cost) = (self.profile.as_ref()?, self.cost.as_ref()?);
         let update = self.decider.update(profile, cost);
         let d = update.decision;
+        self.mode = Some(d.mode);
         Some(json!({
             "type": "decision", "mode": d.mode, "reason": d.reason, "estimates": d.estimates,
             "switched": update.switched,
         }))
+    }
+
+    /// The slides to announce and render ahead: the client's, once in server-images mode.
+    fn slides_due(&mut self) -> Option<Slides> {
+        let slides = self.slides.as_ref().filter(|_| self.mode == Some(Mode::ServerImages))?;
+        if self.announced.as_ref() == Some(&slides.deck) {
+            return None;
+        }
+        self.announced = Some(slides.deck.clone());
+        Some(slides.clone())
     }
 
     /// Handles one text message: what to answer with, and a model to measure.
@@ -91,6 +122,10 @@ impl Session {
                 Err(e) => (Some(error(&e.message, 400)), None),
             },
             ClientMessage::Model { model } => (None, Some(model)),
+            ClientMessage::Slides(slides) => {
+                self.slides = Some(slides);
+                (None, None)
+            }
             ClientMessage::Override { mode } => {
                 let pinned = match mode.as_deref().map(|name| Mode::parse(name).ok_or(name)).transpose() {
                     Ok(pinned) => pinned,
@@ -119,9 +154,22 @@ fn api_error(e: ApiError) -> Value {
     value
 }
 
+/// Announces the deck and starts rendering it ahead from the client's view: the `slides`
+/// message for the client.
+async fn announce(state: SharedState, slides: Slides) -> Result<Value, ApiError> {
+    let announced = announce_deck(&state, &slides.deck).await?;
+    let grid = announced.grid;
+    let first = slides.view.map_or((0, grid.lat / 2), |v| nearest(grid, v.azimuth, v.elevation));
+    SlidesAhead::start(&state, &announced.key, first);
+    let mut message = announced.answer;
+    message["type"] = json!("slides");
+    Ok(message)
+}
+
 async fn session(mut socket: WebSocket, state: SharedState) {
     let mut session = Session::default();
     let mut measuring: Option<JoinHandle<Result<ModelCost, ApiError>>> = None;
+    let mut announcing: Option<JoinHandle<Result<Value, ApiError>>> = None;
     loop {
         let answer = tokio::select! {
             message = socket.recv() => match message {
@@ -132,7 +180,7 @@ async fn session(mut socket: WebSocket, state: SharedState) {
                             old.abort();
                         }
                         let state = state.clone();
-                        measuring = Some(tokio::spawn(async move { model_cost(&state, model).await }));
+                        measuring = Some(tokio::spawn(async move { model_cost(&state, &model).await }));
                     }
                     answer
                 }
@@ -151,14 +199,31 @@ async fn session(mut socket: WebSocket, state: SharedState) {
                     Err(join) => Some(api_error(ApiError::internal(join))),
                 }
             }
+            announced = async { announcing.as_mut().expect("guarded by the branch condition").await }, if announcing.is_some() => {
+                announcing = None;
+                match announced {
+                    Ok(Ok(message)) => Some(message),
+                    Ok(Err(e)) => Some(api_error(e)),
+                    Err(join) => Some(api_error(ApiError::internal(join))),
+                }
+            }
         };
         if let Some(answer) = answer {
             if socket.send(Message::Text(answer.to_string().into())).await.is_err() {
                 break;
             }
         }
+        if let Some(slides) = session.slides_due() {
+            if let Some(old) = announcing.take() {
+                old.abort();
+            }
+            announcing = Some(tokio::spawn(announce(state.clone(), slides)));
+        }
     }
     if let Some(task) = measuring {
+        task.abort();
+    }
+    if let Some(task) = announcing {
         task.abort();
     }
 }

@@ -1,6 +1,7 @@
 //! `/api/slides`: a matrix of views around a model (`render::slides`), announced by `POST`
 //! (which compiles the model once) and fetched image by image by `GET`, each JPEG rendered on
-//! first request and kept in the server's [`crate::slide_cache`].
+//! first request and kept in the server's [`crate::slide_cache`], unless it was rendered ahead
+//! ([`crate::slides_ahead`]); `GET /api/slides/{key}` tells how much is kept.
 
 use std::sync::Arc;
 
@@ -9,11 +10,9 @@ use axum::http::header::{CACHE_CONTROL, CONTENT_TYPE};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::Router;
-use render::encode::{encode, Format};
 use render::slides::Grid;
-use render::Settings;
 use serde::Deserialize;
-use serde_json::json;
+use serde_json::{json, Value};
 
 use crate::error::ApiError;
 use crate::extract::{Json, Path};
@@ -22,22 +21,34 @@ use crate::slide_cache::{key, Deck};
 use crate::state::SharedState;
 
 pub fn router() -> Router<SharedState> {
-    Router::new().route("/api/slides", post(announce)).route("/api/slides/{key}/{i}/{j}", get(slide))
+    Router::new()
+        .route("/api/slides", post(announce))
+        .route("/api/slides/{key}", get(progress))
+        .route("/api/slides/{key}/{i}/{j}", get(slide))
 }
 
-#[derive(Deserialize)]
-struct SlidesRequest {
+/// A deck of slides as `POST /api/slides` and the session's `slides` message name it.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+pub struct DeckRequest {
     #[serde(flatten)]
-    scene: SceneRequest,
-    grid: [usize; 2],
-    size: [usize; 2],
+    pub scene: SceneRequest,
+    pub grid: [usize; 2],
+    pub size: [usize; 2],
 }
 
-async fn announce(State(state): State<SharedState>, Json(req): Json<SlidesRequest>) -> Result<axum::Json<serde_json::Value>, ApiError> {
+/// A deck announced: its key, grid and the answer that names it to the client.
+pub struct Announced {
+    pub key: String,
+    pub grid: Grid,
+    pub answer: Value,
+}
+
+/// Checks the request, and compiles the model into a deck in the cache unless it is there.
+pub async fn announce_deck(state: &SharedState, req: &DeckRequest) -> Result<Announced, ApiError> {
     let grid = Grid::new(req.grid[0], req.grid[1]).map_err(ApiError::invalid)?;
     let [width, height] = req.size;
     imaging::check_size(width, height, &SLIDE_SIDES)?;
-    let scene = req.scene.resolve(&state).await?;
+    let scene = req.scene.resolve(state).await?;
     let m = &scene.model;
     let key = key(&m.source, m.params.as_deref(), m.object.as_deref(), scene.cut, grid, req.size);
     if state.slides.deck(&key).is_none() {
@@ -46,20 +57,40 @@ async fn announce(State(state): State<SharedState>, Json(req): Json<SlidesReques
         let deck = Deck { prepared: Arc::new(prepared), grid, width, height, cut: scene.cut };
         state.slides.add_deck(&key, deck);
     }
-    Ok(axum::Json(json!({
+    let answer = json!({
         "key": key,
         "grid": [grid.lon, grid.lat],
         "size": [width, height],
         "url": format!("/api/slides/{key}/{{lon}}/{{lat}}"),
         "longitudes": (0..grid.lon).map(|i| grid.longitude(i)).collect::<Vec<_>>(),
         "latitudes": (0..grid.lat).map(|j| grid.latitude(j)).collect::<Vec<_>>(),
+    });
+    Ok(Announced { key, grid, answer })
+}
+
+async fn announce(State(state): State<SharedState>, Json(req): Json<DeckRequest>) -> Result<axum::Json<Value>, ApiError> {
+    Ok(axum::Json(announce_deck(&state, &req).await?.answer))
+}
+
+fn unknown(key: &str) -> ApiError {
+    ApiError::not_found(format!("there are no slides `{key}` (the server may have let them go): POST /api/slides again"))
+}
+
+/// How much of a deck is rendered: the views kept and whether more are being rendered ahead.
+async fn progress(State(state): State<SharedState>, Path(key): Path<String>) -> Result<axum::Json<Value>, ApiError> {
+    let deck = state.slides.deck(&key).ok_or_else(|| unknown(&key))?;
+    Ok(axum::Json(json!({
+        "key": key,
+        "grid": [deck.grid.lon, deck.grid.lat],
+        "size": [deck.width, deck.height],
+        "views": deck.grid.len(),
+        "kept": state.slides.kept(&key),
+        "rendering_ahead": state.ahead.rendering(&key),
     })))
 }
 
 async fn slide(State(state): State<SharedState>, Path((key, i, j)): Path<(String, usize, usize)>) -> Result<Response, ApiError> {
-    let deck = state.slides.deck(&key).ok_or_else(|| {
-        ApiError::not_found(format!("there are no slides `{key}` (the server may have let them go): POST /api/slides again"))
-    })?;
+    let deck = state.slides.deck(&key).ok_or_else(|| unknown(&key))?;
     if i >= deck.grid.lon || j >= deck.grid.lat {
         return Err(ApiError::not_found(format!(
             "the slides `{key}` have views 0..{} by 0..{}, not ({i}, {j})",
@@ -69,16 +100,7 @@ async fn slide(State(state): State<SharedState>, Path((key, i, j)): Path<(String
     let bytes = match state.slides.image(&key, i, j) {
         Some(bytes) => bytes,
         None => {
-            let bytes = state
-                .pool
-                .run(move |deadline| {
-                    let mut settings = Settings::new(deck.width, deck.height, deck.grid.camera(i, j));
-                    settings.cut = deck.cut;
-                    let frame = imaging::draw(&deck.prepared, &settings, deadline)?;
-                    encode(&frame, Format::Jpeg).map_err(ApiError::internal)
-                })
-                .await?;
-            let bytes = Arc::new(bytes);
+            let bytes = Arc::new(state.pool.run(move |deadline| deck.render(i, j, deadline)).await?);
             state.slides.put(&key, i, j, bytes.clone());
             bytes
         }

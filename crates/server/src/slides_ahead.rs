@@ -1,0 +1,141 @@
+//! Slides rendered ahead: when a client is put in server-images mode, the deck of slides it
+//! will turn through is rendered in the background, so turning it does not wait for the server.
+//! One job per deck (its key covers the model's source, parameters, object, cut, grid and
+//! size), one job rendering at a time and a few waiting; every slide is a background job on the
+//! pool, which yields to each request's job (a live frame, a slide asked for). A job starts
+//! from the view the client looks from and works outward, and stops at its own time and byte
+//! limits (`Limits::slides_ahead_*`); its images go to the slide cache like any other.
+
+use std::collections::HashSet;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use render::slides::Grid;
+use tokio::sync::Semaphore;
+
+use crate::state::SharedState;
+
+/// Decks that may wait for the one being rendered; past them a deck is rendered on request only.
+const WAITING: usize = 4;
+
+pub struct SlidesAhead {
+    /// The keys of the decks queued or being rendered.
+    jobs: Mutex<HashSet<String>>,
+    /// One deck is rendered at a time.
+    turn: Arc<Semaphore>,
+}
+
+impl Default for SlidesAhead {
+    fn default() -> SlidesAhead {
+        SlidesAhead { jobs: Mutex::default(), turn: Arc::new(Semaphore::new(1)) }
+    }
+}
+
+impl SlidesAhead {
+    fn jobs(&self) -> std::sync::MutexGuard<'_, HashSet<String>> {
+        // A poisoned lock still guards a consistent set: every update is one insert or remove.
+        self.jobs.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Whether deck `key` is queued or being rendered ahead.
+    pub fn rendering(&self, key: &str) -> bool {
+        self.jobs().contains(key)
+    }
+
+    /// Renders the views of deck `key` (announced, so in the slide cache) that are not kept,
+    /// from view `first` outward, unless the deck already has a job or too many wait.
+    pub fn start(state: &SharedState, key: &str, first: (usize, usize)) {
+        {
+            let mut jobs = state.ahead.jobs();
+            if jobs.contains(key) || jobs.len() > WAITING {
+                return;
+            }
+            jobs.insert(key.to_string());
+        }
+        let (state, key) = (state.clone(), key.to_string());
+        tokio::spawn(async move {
+            render(&state, &key, first).await;
+            state.ahead.jobs().remove(&key);
+        });
+    }
+}
+
+async fn render(state: &SharedState, key: &str, first: (usize, usize)) {
+    let Ok(_turn) = state.ahead.turn.clone().acquire_owned().await else { return };
+    let Some(grid) = state.slides.deck(key).map(|deck| deck.grid) else { return };
+    let (started, limits) = (Instant::now(), &state.limits);
+    let mut bytes = 0;
+    for (i, j) in outward(grid, first) {
+        loop {
+            if started.elapsed() > limits.slides_ahead_time || bytes > limits.slides_ahead_bytes {
+                tracing::info!("slides {key}: rendering ahead stopped at its limit");
+                return;
+            }
+            // A deck the cache let go of is not rendered for nobody.
+            let Some(deck) = state.slides.deck(key) else { return };
+            if state.slides.has(key, i, j) {
+                break;
+            }
+            match state.pool.run_background(move |deadline| deck.render(i, j, deadline)).await {
+                Some(Ok(image)) => {
+                    bytes += image.len();
+                    state.slides.put(key, i, j, Arc::new(image));
+                    break;
+                }
+                Some(Err(e)) => {
+                    tracing::warn!("slides {key}: rendering ahead stopped: {}", e.message);
+                    return;
+                }
+                None => {} // a request came first: this view again, once the pool is quiet
+            }
+        }
+    }
+}
+
+/// The view of `grid` nearest to azimuth and elevation in degrees, as the slider picks it.
+pub fn nearest(grid: Grid, azimuth: f64, elevation: f64) -> (usize, usize) {
+    let step = 360.0 / grid.lon as f64;
+    let i = (azimuth.rem_euclid(360.0) / step).round() as usize % grid.lon;
+    let j = if grid.lat == 1 { 0 } else { (((elevation.clamp(-90.0, 90.0) + 90.0) / 180.0) * (grid.lat - 1) as f64).round() as usize };
+    (i, j)
+}
+
+/// Every view of `grid` once, nearest to `first` first (steps around the circle of longitude,
+/// which closes, plus steps in latitude).
+fn outward(grid: Grid, (i0, j0): (usize, usize)) -> Vec<(usize, usize)> {
+    let mut views: Vec<(usize, usize)> = grid.cells().collect();
+    views.sort_by_key(|&(i, j)| {
+        let di = i.abs_diff(i0);
+        (di.min(grid.lon - di) + j.abs_diff(j0), j.abs_diff(j0))
+    });
+    views
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn views_go_outward_from_the_first_and_cover_the_grid() {
+        let grid = Grid::new(8, 5).unwrap();
+        let views = outward(grid, (7, 2));
+        assert_eq!(views.len(), 40);
+        assert_eq!(views.iter().collect::<HashSet<_>>().len(), 40);
+        assert_eq!(views[0], (7, 2));
+        // Then the four neighbours, across the seam of longitude too, along the circle first.
+        let mut next: Vec<_> = views[1..5].to_vec();
+        next.sort();
+        assert_eq!(next, [(0, 2), (6, 2), (7, 1), (7, 3)]);
+        assert_eq!(views[1..3].iter().filter(|v| v.1 == 2).count(), 2);
+        assert!(views.last().is_some_and(|&(i, j)| i == 3 && (j == 0 || j == 4)), "{views:?}");
+    }
+
+    #[test]
+    fn the_nearest_view_is_the_sliders() {
+        let grid = Grid::new(30, 30).unwrap();
+        assert_eq!(nearest(grid, 0.0, 0.0), (0, 15)); // 29 rows apart: 14.5 rounds up
+        assert_eq!(nearest(grid, -12.0, 90.0), (29, 29));
+        assert_eq!(nearest(grid, 359.0, -90.0), (0, 0));
+        assert_eq!(nearest(Grid::new(4, 1).unwrap(), 95.0, 40.0), (1, 0));
+    }
+}
