@@ -2,7 +2,9 @@
 // profile with web/js/probe.js on connect and then every `interval` ms and whenever the
 // network changes (online, offline, connection type), sends it with the model on show, and
 // hands each decision (mode, reason, estimates, switched) to `onDecision`. The UI sets the
-// model with setModel() and the user's choice with override(mode | null).
+// model with setModel(), the slides it would show in server-images mode with setSlides() (the
+// server renders them ahead once it puts the client in that mode) and the user's choice with
+// override(mode | null).
 import { measure } from './probe.js';
 
 const RECONNECT_MS = [1000, 2000, 5000, 10000, 30000];
@@ -17,6 +19,7 @@ const SETTLE_MS = 1500;
 export function connectAdaptive({ onDecision = () => {}, onError = () => {}, onProfile = () => {}, interval = 30000 } = {}) {
   let socket = null;
   let model = null;
+  let slides = null;
   let pinned = null;
   let profile = null;
   let closed = false;
@@ -64,6 +67,7 @@ export function connectAdaptive({ onDecision = () => {}, onError = () => {}, onP
       attempts = 0;
       if (pinned) send({ type: 'override', mode: pinned });
       if (model) send({ type: 'model', ...model });
+      if (slides) send({ type: 'slides', ...slides });
       measureNow();
     });
     socket.addEventListener('message', (event) => {
@@ -100,6 +104,11 @@ export function connectAdaptive({ onDecision = () => {}, onError = () => {}, onP
     setModel(next) {
       model = next;
       send({ type: 'model', ...model });
+    },
+    /** The slides the viewer would show: the body of POST /api/slides, with the camera's `view`. */
+    setSlides(next) {
+      slides = next;
+      send({ type: 'slides', ...slides });
     },
     /** Pins a mode (`server-images`, ...) or, with null, lets the server decide again. */
     override(mode) {

@@ -85,6 +85,8 @@ export function createDelivery({ modes, available, menu, reason, interval }) {
       modelKey = key;
       session.setModel(object ? { source, object } : { source });
     },
+    /** The slides the viewer would show in server-images mode, for the server to render ahead. */
+    setSlides: (request) => session.setSlides(request),
     /** Measures the browser and its link again now (the periodic probe's work). */
     measureNow: () => session.measureNow(),
     get pinned() { return pinned; },

@@ -69,6 +69,7 @@ const serverImages = createServerImages({
     speedOutput: $('slides-speed-value'),
     slideTools: $('slides-tools'),
   },
+  onSlides: (request) => delivery.setSlides(request),
 });
 // Without WebGL only the server's pictures can show the model.
 const available = viewer.drawing

@@ -4,6 +4,8 @@
 // drafts while it moves, a full frame once it rests), and `slides`, a matrix of views from
 // /api/slides turned by drag, arrows or auto-rotation. Both keep the viewer's camera in step
 // (a slide moves the camera to its view), so switching to and from 3-D modes keeps the view.
+// Whatever the view, the slides it would show are told to `onSlides` (for the adaptive
+// session, which has the server render them ahead) whenever the model or the grid changes.
 import * as api from './api.js';
 import { createLiveImages } from './live-images.js';
 import { createImageSlides } from './image-slides.js';
@@ -19,7 +21,7 @@ const REST_MS = 180;
 /** Slides look from the viewer's default eye distance (render::slides). */
 const SLIDE_DISTANCE = Math.hypot(26, -34, 20);
 
-export function createServerImages({ viewer, status, surface, img, tools }) {
+export function createServerImages({ viewer, status, surface, img, tools, onSlides = () => {} }) {
   const { viewButtons, gridSelect, speedInput, speedOutput, slideTools } = tools;
   let active = false;
   let view = 'live';
@@ -93,18 +95,29 @@ export function createServerImages({ viewer, status, surface, img, tools }) {
     restTimer = setTimeout(() => live.request(camera('full'), 'full').catch(failed), REST_MS);
   });
 
-  async function loadSlides(signal) {
+  /** The slides of the scene for the viewer's size and the chosen grid: the body of POST /api/slides. */
+  function deckRequest() {
     const { clientWidth: w, clientHeight: h } = viewer.element;
     const scale = Math.min(window.devicePixelRatio || 1, 1, MAX_SLIDE / Math.max(w, h, 1));
     const size = [Math.max(16, Math.round(w * scale)), Math.max(16, Math.round(h * scale))];
-    const grid = gridSelect.value.split('x').map(Number);
-    const deck = await api.slides({ ...scene, grid, size }, signal);
-    if (signal?.aborted || !active || view !== 'slides') return;
+    return { ...scene, grid: gridSelect.value.split('x').map(Number), size };
+  }
+
+  /** The camera's direction from the origin (which slides look at) as a view on the orbit, in degrees. */
+  function cameraView() {
     const direction = viewer.camera.position.clone().normalize();
-    await slides.load(deck, {
+    return {
       azimuth: (Math.atan2(direction.y, direction.x) * 180) / Math.PI,
       elevation: (Math.asin(Math.min(Math.max(direction.z, -1), 1)) * 180) / Math.PI,
-    });
+    };
+  }
+
+  const announceSlides = () => onSlides({ ...deckRequest(), view: cameraView() });
+
+  async function loadSlides(signal) {
+    const deck = await api.slides(deckRequest(), signal);
+    if (signal?.aborted || !active || view !== 'slides') return;
+    await slides.load(deck, cameraView());
     status.showing(`Image slides ${deck.grid[0]}×${deck.grid[1]} · ${deck.size[0]}×${deck.size[1]}`);
   }
 
@@ -122,7 +135,11 @@ export function createServerImages({ viewer, status, surface, img, tools }) {
     }
   }
   for (const b of viewButtons) b.addEventListener('click', () => setView(b.dataset.images));
-  gridSelect.addEventListener('change', () => { if (active && view === 'slides' && scene) loadSlides().catch(failed); });
+  gridSelect.addEventListener('change', () => {
+    if (!active || !scene) return;
+    announceSlides();
+    if (view === 'slides') loadSlides().catch(failed);
+  });
   speedInput.addEventListener('input', () => {
     const degrees = Number(speedInput.value);
     speedOutput.textContent = `${degrees}°/s`;
@@ -152,6 +169,7 @@ export function createServerImages({ viewer, status, surface, img, tools }) {
     },
     async update({ model, commit, signal }) {
       scene = { ...model, plane: plane() };
+      if (commit) announceSlides();
       if (view === 'slides') {
         if (!commit) return; // the slides of a slider being dragged would be stale at once
         await loadSlides(signal);
