@@ -4,9 +4,12 @@
 //! size), one job rendering at a time and a few waiting; every slide is a background job on the
 //! pool, which yields to each request's job (a live frame, a slide asked for). A job starts
 //! from the view the client looks from and works outward, and stops at its own time and byte
-//! limits (`Limits::slides_ahead_*`); its images go to the slide cache like any other.
+//! limits (`Limits::slides_ahead_*`) or once no client wants it any more (every [`Claim`] on
+//! it dropped: the sessions closed, left the mode or moved to other slides); its images go to
+//! the slide cache like any other.
 
-use std::collections::HashSet;
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -19,54 +22,95 @@ use crate::state::SharedState;
 const WAITING: usize = 4;
 
 pub struct SlidesAhead {
-    /// The keys of the decks queued or being rendered.
-    jobs: Mutex<HashSet<String>>,
+    /// The decks queued or being rendered, by key.
+    jobs: Mutex<HashMap<String, Job>>,
+    /// Numbers the jobs, so a job ending removes only itself.
+    next: AtomicU64,
     /// One deck is rendered at a time.
     turn: Arc<Semaphore>,
 }
 
+struct Job {
+    id: u64,
+    /// The claims on it; at none it is stopped.
+    wanted: usize,
+    stop: Arc<AtomicBool>,
+}
+
+/// A client's wish for a deck rendered ahead; dropping it withdraws the wish.
+pub struct Claim {
+    state: SharedState,
+    key: String,
+}
+
+impl Drop for Claim {
+    fn drop(&mut self) {
+        let mut jobs = self.state.ahead.jobs();
+        let Some(job) = jobs.get_mut(&self.key) else { return };
+        job.wanted -= 1;
+        if job.wanted == 0 {
+            job.stop.store(true, Ordering::Relaxed);
+            jobs.remove(&self.key);
+        }
+    }
+}
+
 impl Default for SlidesAhead {
     fn default() -> SlidesAhead {
-        SlidesAhead { jobs: Mutex::default(), turn: Arc::new(Semaphore::new(1)) }
+        SlidesAhead { jobs: Mutex::default(), next: Default::default(), turn: Arc::new(Semaphore::new(1)) }
     }
 }
 
 impl SlidesAhead {
-    fn jobs(&self) -> std::sync::MutexGuard<'_, HashSet<String>> {
-        // A poisoned lock still guards a consistent set: every update is one insert or remove.
+    fn jobs(&self) -> std::sync::MutexGuard<'_, HashMap<String, Job>> {
+        // A poisoned lock still guards a consistent map: every update is made under it at once.
         self.jobs.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     /// Whether deck `key` is queued or being rendered ahead.
     pub fn rendering(&self, key: &str) -> bool {
-        self.jobs().contains(key)
+        self.jobs().contains_key(key)
     }
 
     /// Renders the views of deck `key` (announced, so in the slide cache) that are not kept,
-    /// from view `first` outward, unless the deck already has a job or too many wait.
-    pub fn start(state: &SharedState, key: &str, first: (usize, usize)) {
-        {
-            let mut jobs = state.ahead.jobs();
-            if jobs.contains(key) || jobs.len() > WAITING {
-                return;
-            }
-            jobs.insert(key.to_string());
+    /// from view `first` outward, for as long as the claim returned (or another on the same
+    /// deck) lives: joins the deck's job if it has one, starts one unless every view is kept
+    /// or too many wait.
+    pub fn claim(state: &SharedState, key: &str, first: (usize, usize)) -> Claim {
+        let claim = Claim { state: state.clone(), key: key.to_string() };
+        let complete = state.slides.deck(key).is_none_or(|deck| state.slides.kept(key) >= deck.grid.len());
+        let mut jobs = state.ahead.jobs();
+        if let Some(job) = jobs.get_mut(key) {
+            job.wanted += 1;
+            return claim;
         }
+        if complete || jobs.len() > WAITING {
+            return claim;
+        }
+        let (id, stop) = (state.ahead.next.fetch_add(1, Ordering::Relaxed), Arc::new(AtomicBool::new(false)));
+        jobs.insert(key.to_string(), Job { id, wanted: 1, stop: stop.clone() });
         let (state, key) = (state.clone(), key.to_string());
         tokio::spawn(async move {
-            render(&state, &key, first).await;
-            state.ahead.jobs().remove(&key);
+            render(&state, &key, first, &stop).await;
+            let mut jobs = state.ahead.jobs();
+            if jobs.get(&key).is_some_and(|job| job.id == id) {
+                jobs.remove(&key);
+            }
         });
+        claim
     }
 }
 
-async fn render(state: &SharedState, key: &str, first: (usize, usize)) {
+async fn render(state: &SharedState, key: &str, first: (usize, usize), stop: &AtomicBool) {
     let Ok(_turn) = state.ahead.turn.clone().acquire_owned().await else { return };
     let Some(grid) = state.slides.deck(key).map(|deck| deck.grid) else { return };
     let (started, limits) = (Instant::now(), &state.limits);
     let mut bytes = 0;
     for (i, j) in outward(grid, first) {
         loop {
+            if stop.load(Ordering::Relaxed) {
+                return;
+            }
             if started.elapsed() > limits.slides_ahead_time || bytes > limits.slides_ahead_bytes {
                 tracing::info!("slides {key}: rendering ahead stopped at its limit");
                 return;
@@ -113,6 +157,8 @@ fn outward(grid: Grid, (i0, j0): (usize, usize)) -> Vec<(usize, usize)> {
 
 #[cfg(test)]
 mod tests {
+    use std::collections::HashSet;
+
     use super::*;
 
     #[test]

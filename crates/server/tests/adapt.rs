@@ -381,3 +381,26 @@ fn slides_rendered_ahead_stop_at_their_byte_limit() {
     assert_eq!(server.get(&format!("/api/slides/{key}/0/1")).status, 200);
     assert_eq!(server.get(&format!("/api/slides/{key}")).json()["kept"], 2);
 }
+
+#[test]
+fn slides_rendered_ahead_stop_when_the_client_leaves_the_mode() {
+    let server = start();
+    let mut socket = connect(&server);
+    send(&mut socket, json!({ "type": "override", "mode": "server-images" }));
+    send(&mut socket, json!({ "type": "profile", "profile": strong(50.0) }));
+    send(&mut socket, json!({ "type": "model", "source": BALL }));
+    assert_eq!(receive(&mut socket)["mode"], "server-images");
+    send(&mut socket, slides_message(&json!({ "source": BALL, "grid": [45, 45], "size": [64, 64] })));
+    let key = receive(&mut socket)["key"].as_str().unwrap().to_string();
+    progress_until(&server, &key, |p| p["kept"].as_u64() > Some(0));
+    send(&mut socket, json!({ "type": "override", "mode": "client-raymarch" }));
+    assert_eq!(receive(&mut socket)["mode"], "client-raymarch");
+    // No one wants the rest: the job ends with the view it was on.
+    let stopped = progress_until(&server, &key, |p| p["rendering_ahead"] == false)["kept"].as_u64().unwrap();
+    let kept = || server.get(&format!("/api/slides/{key}")).json()["kept"].as_u64().unwrap();
+    std::thread::sleep(Duration::from_millis(600));
+    let settled = kept();
+    assert!(settled <= stopped + 1 && settled < 2025, "{stopped} views when it stopped, {settled} later");
+    std::thread::sleep(Duration::from_millis(600));
+    assert_eq!(kept(), settled);
+}

@@ -22,7 +22,7 @@ use super::slides::{announce_deck, DeckRequest};
 use crate::error::ApiError;
 use crate::imaging::ViewRequest;
 use crate::model_choice::ModelChoice;
-use crate::slides_ahead::{nearest, SlidesAhead};
+use crate::slides_ahead::{nearest, Claim, SlidesAhead};
 use crate::state::SharedState;
 
 pub fn router() -> Router<SharedState> {
@@ -79,8 +79,10 @@ struct Session {
     cost: Option<ModelCost>,
     mode: Option<Mode>,
     slides: Option<Slides>,
-    /// The last deck announced (or tried), so each is announced once.
+    /// The last deck announced (or tried) in server-images mode, so each is announced once.
     announced: Option<DeckRequest>,
+    /// This client's wish for that deck rendered ahead, withdrawn as it leaves the mode.
+    claim: Option<Claim>,
 }
 
 impl Session {
@@ -98,7 +100,11 @@ impl Session {
 
     /// The slides to announce and render ahead: the client's, once in server-images mode.
     fn slides_due(&mut self) -> Option<Slides> {
-        let slides = self.slides.as_ref().filter(|_| self.mode == Some(Mode::ServerImages))?;
+        if self.mode != Some(Mode::ServerImages) {
+            (self.announced, self.claim) = (None, None);
+            return None;
+        }
+        let slides = self.slides.as_ref()?;
         if self.announced.as_ref() == Some(&slides.deck) {
             return None;
         }
@@ -154,22 +160,22 @@ fn api_error(e: ApiError) -> Value {
     value
 }
 
-/// Announces the deck and starts rendering it ahead from the client's view: the `slides`
-/// message for the client.
-async fn announce(state: SharedState, slides: Slides) -> Result<Value, ApiError> {
+/// Announces the deck and has it rendered ahead from the client's view: the `slides` message
+/// for the client, and its claim on the rendering.
+async fn announce(state: SharedState, slides: Slides) -> Result<(Value, Claim), ApiError> {
     let announced = announce_deck(&state, &slides.deck).await?;
     let grid = announced.grid;
     let first = slides.view.map_or((0, grid.lat / 2), |v| nearest(grid, v.azimuth, v.elevation));
-    SlidesAhead::start(&state, &announced.key, first);
+    let claim = SlidesAhead::claim(&state, &announced.key, first);
     let mut message = announced.answer;
     message["type"] = json!("slides");
-    Ok(message)
+    Ok((message, claim))
 }
 
 async fn session(mut socket: WebSocket, state: SharedState) {
     let mut session = Session::default();
     let mut measuring: Option<JoinHandle<Result<ModelCost, ApiError>>> = None;
-    let mut announcing: Option<JoinHandle<Result<Value, ApiError>>> = None;
+    let mut announcing: Option<JoinHandle<Result<(Value, Claim), ApiError>>> = None;
     loop {
         let answer = tokio::select! {
             message = socket.recv() => match message {
@@ -202,7 +208,11 @@ async fn session(mut socket: WebSocket, state: SharedState) {
             announced = async { announcing.as_mut().expect("guarded by the branch condition").await }, if announcing.is_some() => {
                 announcing = None;
                 match announced {
-                    Ok(Ok(message)) => Some(message),
+                    // Slides for a mode the client has left meanwhile are not wanted.
+                    Ok(Ok((message, claim))) => (session.mode == Some(Mode::ServerImages)).then(|| {
+                        session.claim = Some(claim);
+                        message
+                    }),
                     Ok(Err(e)) => Some(api_error(e)),
                     Err(join) => Some(api_error(ApiError::internal(join))),
                 }
