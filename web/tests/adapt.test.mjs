@@ -2,7 +2,7 @@
 // (web/js/adaptive.js) against the real server: what this headless Chromium reports about
 // itself with and without WebGL, the bandwidth it measures under a CDP-throttled network,
 // and a session whose mode changes when the network does.
-import { launchBrowser, assert } from './harness.mjs';
+import { launchBrowser, throttle, assert } from './harness.mjs';
 import { ball } from './client.test.mjs';
 
 /**
@@ -59,15 +59,6 @@ lattice(x[3], a[1])
   lattice = g + r;
 }
 `;
-
-async function throttle(page, mbps, latency) {
-  const cdp = await page.context().newCDPSession(page);
-  await cdp.send('Network.enable');
-  await cdp.send('Network.emulateNetworkConditions', {
-    offline: false, latency, downloadThroughput: (mbps * 1e6) / 8, uploadThroughput: (mbps * 1e6) / 8,
-  });
-  return cdp;
-}
 
 export const tests = [
   ['probe: Chromium reports WebGL 2 and a SwiftShader GPU, and the server does the work', async ({ browser, url }) => {

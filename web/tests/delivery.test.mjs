@@ -2,8 +2,9 @@
 // server's pictures, live frames that follow an orbit drag and image slides that turn by
 // arrow keys, drags and auto-rotation while fetching only the views near the one on show; a
 // strong client on a throttled link ray-marches; a chosen mode stays whatever the link does,
-// and Automatic takes over again at once with the mode for the slower link.
-import { launchBrowser, openPage, throttle, pixelDifference, assert } from './harness.mjs';
+// and Automatic takes over again at once with the mode for the slower link; and a link that
+// slows mid-session switches the page's mode once its periodic probe has measured it.
+import { launchBrowser, openPage, throttle, canvasPixels, centreCoverage, pixelDifference, assert } from './harness.mjs';
 
 const SMALL = { width: 800, height: 520 };
 /** The screen the engine sizes its estimates by; the adaptive session tests (adapt.test.mjs) decide on it too. */
@@ -34,11 +35,15 @@ lopsided(x[3], a[1], s[3])
  * in the profiles the page sends; the network figures stay the probe's own measurements.
  */
 const STRONG = { renderer: 'ANGLE (NVIDIA, NVIDIA GeForce RTX 3060 Direct3D11)', gpu_frame_ms: 1, cores: 8, memory_gb: 8, js_score: 400 };
+
 function presentHardware(hardware) {
   const send = WebSocket.prototype.send;
   WebSocket.prototype.send = function sendWithHardware(data) {
     const message = typeof data === 'string' && this.url.endsWith('/api/session') ? JSON.parse(data) : null;
-    if (message?.type === 'profile') data = JSON.stringify({ ...message, profile: { ...message.profile, ...hardware } });
+    if (message?.type === 'profile') {
+      window.sentProfile = { ...message.profile, ...hardware }; // what the engine decides from
+      data = JSON.stringify({ ...message, profile: window.sentProfile });
+    }
     return send.call(this, data);
   };
 }
@@ -86,9 +91,9 @@ const cameraOf = (page) => page.evaluate(() => window.wrmr.viewer.camera.positio
  * The page with the mode left to the engine, once it has decided: on `hash`, with `hardware`
  * presented as the client's and the `network` throttled from the start.
  */
-async function decidedPage(browser, url, { hash, hardware, network, deviceScaleFactor }) {
+async function decidedPage(browser, url, { hash, hardware, network, deviceScaleFactor, clock }) {
   const page = await openPage(browser, url, {
-    hash, viewport: SMALL, screen: SCREEN, deviceScaleFactor, mode: null, network, ...(hardware && { init: presentHardware, initArg: hardware }),
+    hash, viewport: SMALL, screen: SCREEN, deviceScaleFactor, mode: null, network, clock, ...(hardware && { init: presentHardware, initArg: hardware }),
   });
   await page.waitForFunction(() => window.wrmr && document.body.dataset.compile === 'ok' && Number(document.body.dataset.decisions) > 0, null, { timeout: 90_000 });
   return page;
@@ -103,6 +108,12 @@ async function saved(url, name, source) {
 
 /** A model a strong client ray-marches on a slow link, its shader well ahead of meshing it. */
 const RAY_MARCHED = '#example=csg_colours.hf';
+/** A link as slow as a poor mobile one, in Mbit/s. */
+const SLOW_MBPS = 0.06;
+/** How often the page measures again (web/js/main.js; "every 30 s" in docs/API.md). */
+const PROBE_PERIOD_MS = 30_000;
+
+const viewOf = (page) => page.evaluate(() => ({ eye: window.wrmr.viewer.camera.position.toArray(), target: window.wrmr.viewer.controls.target.toArray() }));
 
 export const tests = [
   ['delivery: without WebGL the server\'s pictures follow the camera and the image slides turn', async ({ url }) => {
@@ -195,6 +206,55 @@ export const tests = [
     await page.locator('#delivery-menu').selectOption('');
     await waitMode(page, 'client-raymarch', 30_000);
     assert((await page.evaluate(() => localStorage.getItem('wrmr.override'))) === null, 'Automatic kept the old choice');
+    return page;
+  }],
+
+  ['delivery: a link that slows mid-session switches the page at its periodic probes, keeping the camera', async ({ browser, url }) => {
+    // A strong client on a fast link (20 Mbit/s: fast, yet the server's 1.3 MB mesh would
+    // take longer) ray-marches this example; on a link as slow as a poor mobile one its shader
+    // (13 kB) takes so much longer to arrive than its JavaScript module (4 kB) that meshing in
+    // the browser shows the model first.
+    const page = await decidedPage(browser, url, { hash: RAY_MARCHED, hardware: STRONG, clock: true, network: { mbps: 20, latency: 0 } });
+    await waitMode(page, 'client-raymarch');
+    await page.waitForFunction(() => Number(document.getElementById('viewer').dataset.frames) > 0, null, { timeout: 60_000 });
+    const view = await page.evaluate(() => {
+      const { camera, controls } = window.wrmr.viewer;
+      camera.position.set(-31, -22, 28);
+      controls.update();
+      return { eye: camera.position.toArray(), target: controls.target.toArray() };
+    });
+    const decided = await page.evaluate(() => Number(document.body.dataset.decisions));
+    const meshes = await page.evaluate(() => Number(document.getElementById('st-mesh').dataset.count ?? 0));
+
+    // The link slows; only the page's own periodic probe measures it, and the engine takes
+    // three profiles in a row to leave the mode it is in.
+    await throttle(page, SLOW_MBPS, 40);
+    for (let n = 1; n <= 3; n++) {
+      await page.clock.fastForward(PROBE_PERIOD_MS);
+      await page.waitForFunction((d) => Number(document.body.dataset.decisions) >= d, decided + n, { timeout: 60_000, polling: 100 });
+    }
+    const reason = await waitMode(page, 'client-mesh', 30_000);
+
+    // The mode is the one the engine picks for the profile the page sent last.
+    const profile = await page.evaluate(() => window.sentProfile);
+    assert(profile.bandwidth_mbps < SLOW_MBPS * 1.3, `the probe measured ${profile.bandwidth_mbps} Mbit/s under a ${SLOW_MBPS} Mbit/s throttle`);
+    const examples = (await (await fetch(`${url}/api/examples`)).json()).examples;
+    const source = examples.find((e) => `#example=${e.file}` === RAY_MARCHED).source;
+    const engine = await (await fetch(`${url}/api/adapt`, { method: 'POST', body: JSON.stringify({ profile, source }) })).json();
+    assert(engine.mode === 'client-mesh', `the engine picks ${engine.mode} for the last profile: ${engine.reason}`);
+    // The page says so: the mode control, and the reason in the server's words.
+    assert((await page.locator('#display-modes').getAttribute('data-current')) === 'client-mesh', 'the mode control shows another mode');
+    assert(reason.startsWith('Client mesh: ') && /browser meshes the model itself\b.* its \d+ kB module crosses the 0\.\d+ Mbit\/s link/.test(reason), `reason: ${reason}`);
+
+    // The camera stayed where it was turned to, and the browser's own mesh (counted by the
+    // status line) is drawn from there.
+    await page.waitForFunction((n) => Number(document.getElementById('st-mesh').dataset.count ?? 0) > n && document.body.dataset.busy === 'false', meshes, { timeout: 120_000, polling: 100 });
+    const after = await viewOf(page);
+    const moved = Math.max(...after.eye.map((v, i) => Math.abs(v - view.eye[i])), ...after.target.map((v, i) => Math.abs(v - view.target[i])));
+    assert(moved < 1e-6, `the camera moved by ${moved} across the switch: ${JSON.stringify(view)} -> ${JSON.stringify(after)}`);
+    await page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))));
+    const drawn = centreCoverage(await canvasPixels(page));
+    assert(drawn > 0.2, `the client mesh covers ${drawn} of the centre`);
     return page;
   }],
 ];
