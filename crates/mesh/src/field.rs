@@ -56,6 +56,16 @@ pub trait Field: Sync {
         Region::Mixed
     }
 
+    /// A field that evaluates exactly this one's values, bit for bit, at every point of the
+    /// closed box `lo..=hi`, and is cheaper to evaluate there (a model's tape without the
+    /// `min` and `max` operands the box never takes); `None` where the field cannot make one.
+    /// The mesher asks once per block it samples and evaluates the block's samples with it;
+    /// its other methods are called only for points of the box.
+    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + '_>> {
+        let _ = (lo, hi);
+        None
+    }
+
     /// Whether the field has colours; [`Field::color_batch`] is called only if it does.
     fn has_color(&self) -> bool {
         false
@@ -66,6 +76,39 @@ pub trait Field: Sync {
         let _ = (xs, ys, zs, out);
     }
 }
+
+/// A boxed or borrowed field is the field it holds (so wrappers can hold specialised fields).
+macro_rules! forward_field {
+    ($($ty:ty),*) => {$(
+        impl<T: Field + ?Sized> Field for $ty {
+            fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+                (**self).eval_batch(xs, ys, zs, out)
+            }
+
+            fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], step: f32, out: &mut [[f32; 3]]) {
+                (**self).gradient_batch(xs, ys, zs, step, out)
+            }
+
+            fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
+                (**self).classify(lo, hi, iso)
+            }
+
+            fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + '_>> {
+                (**self).specialise(lo, hi)
+            }
+
+            fn has_color(&self) -> bool {
+                (**self).has_color()
+            }
+
+            fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
+                (**self).color_batch(xs, ys, zs, out)
+            }
+        }
+    )*};
+}
+
+forward_field!(Box<T>, &T);
 
 /// What a box holds, as far as [`Field::classify`] can tell.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -116,7 +159,11 @@ impl<F: Fn([f32; 3]) -> f32 + Sync, C: Fn([f32; 3]) -> [f32; 3] + Sync> Field fo
 
 /// A compiled model as a field: `f` where the model does not fault, NaN (outside) where it
 /// does; colours from `s[1..3]` where the model has them; bounds over boxes from interval
-/// evaluation of `f` and `fault`. Evaluators are pooled, one per thread that asks at once.
+/// evaluation of `f` and `fault`, and specialised fields over boxes from the tape that
+/// evaluation simplifies (see [`frep::simplify`]: a decided `min`, `max` or `select` is its
+/// operand's f32 value at every point of the box, and the R-functions are never simplified,
+/// so the values are the full tape's bit for bit). Evaluators are pooled, one per thread
+/// that asks at once.
 pub struct ModelField {
     shape: Pool<BatchEval>,
     gradient: Pool<GradientEval>,
@@ -143,15 +190,20 @@ impl ModelField {
     }
 }
 
+/// Evaluates a tape of `[f, fault]` into `out`: `f`, or NaN where the model faults.
+fn eval_shape(shape: &mut BatchEval, params: &[f32], xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+    let mut fault = vec![0f32; out.len()];
+    shape.eval(&[xs, ys, zs], params, &mut [&mut *out, &mut fault]);
+    for (o, &fault) in out.iter_mut().zip(&fault) {
+        if fault != 0.0 {
+            *o = f32::NAN;
+        }
+    }
+}
+
 impl Field for ModelField {
     fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
-        let mut fault = vec![0f32; out.len()];
-        self.shape.with(|e| e.eval(&[xs, ys, zs], &self.params, &mut [&mut *out, &mut fault]));
-        for (o, &fault) in out.iter_mut().zip(&fault) {
-            if fault != 0.0 {
-                *o = f32::NAN;
-            }
-        }
+        self.shape.with(|e| eval_shape(e, &self.params, xs, ys, zs, out));
     }
 
     fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], _step: f32, out: &mut [[f32; 3]]) {
@@ -181,6 +233,17 @@ impl Field for ModelField {
         }
     }
 
+    /// The shape tape simplified by an interval evaluation over the box, where that decides
+    /// a choice; gradients and colours stay the full tapes'.
+    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + '_>> {
+        let vars: [Interval; 3] = std::array::from_fn(|k| Interval::new(lo[k], hi[k]));
+        let tape = self.bounds.with(|e| {
+            e.eval(&vars, &self.params_f64);
+            (e.decided(0) > 0).then(|| frep::simplify::simplify(e))
+        })?;
+        Some(Box::new(Specialised { model: self, shape: Mutex::new(BatchEval::new(&tape)) }))
+    }
+
     fn has_color(&self) -> bool {
         self.color.is_some()
     }
@@ -193,6 +256,36 @@ impl Field for ModelField {
         for (i, o) in out.iter_mut().enumerate() {
             *o = [rgb[0][i], rgb[1][i], rgb[2][i]];
         }
+    }
+}
+
+/// A [`ModelField`] over a box, with the shape tape simplified for it.
+struct Specialised<'a> {
+    model: &'a ModelField,
+    shape: Mutex<BatchEval>,
+}
+
+impl Field for Specialised<'_> {
+    fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+        // A poisoned lock still guards a valid evaluator.
+        let mut shape = self.shape.lock().unwrap_or_else(|e| e.into_inner());
+        eval_shape(&mut shape, &self.model.params, xs, ys, zs, out);
+    }
+
+    fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], step: f32, out: &mut [[f32; 3]]) {
+        self.model.gradient_batch(xs, ys, zs, step, out)
+    }
+
+    fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
+        self.model.classify(lo, hi, iso)
+    }
+
+    fn has_color(&self) -> bool {
+        self.model.has_color()
+    }
+
+    fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
+        self.model.color_batch(xs, ys, zs, out)
     }
 }
 
@@ -249,9 +342,10 @@ mod tests {
         assert!(!mesh.has_colors());
     }
 
-    /// Interval pruning changes no mesh: of a ball, where it saves most samples, and of a
-    /// model with R-function unions and intersections, a torus and a faulting half-space,
-    /// where the bounds are too wide to prune much.
+    /// Interval pruning and specialised tapes change no mesh: of a ball, where pruning saves
+    /// most samples, of a model with R-function unions and intersections, a torus and a
+    /// faulting half-space, where the bounds are too wide to prune much, and of a min/max
+    /// model, whose blocks get simplified tapes.
     #[test]
     fn pruned_models_mesh_as_dense() {
         let ball = "ball(x[3], a[1]) { array c[3]; c = [0.3, 0, 0]; ball = hfSphere(x, c, 2.5); }";
@@ -260,39 +354,93 @@ mod tests {
              m = t & (sqrt(x[3] + 1.5) - 0.5); }";
         let opts = McOptions::new([-4.0, -3.0, -2.0], [4.0, 3.0, 2.0], 96);
         let cancel = AtomicBool::new(false);
-        for (text, saves) in [(ball, true), (mixed, false)] {
+        for (text, saves, specialises) in [(ball, true, false), (mixed, false, false), (MIN_MAX, false, true)] {
             let field = ModelField::new(&model(text), &[]);
-            let pruned_field = Counting(&field, Default::default(), true);
+            let [all, some, specialised] = [0, 0, 0].map(std::sync::atomic::AtomicUsize::new);
+            let pruned_field = Counting { field: &field, count: &some, specialised: &specialised, prune: true };
             let pruned = marching_cubes(&pruned_field, &opts, &cancel).unwrap();
-            let dense_field = Counting(&field, Default::default(), false);
+            let dense_field = Counting { field: &field, count: &all, specialised: &all, prune: false };
             let dense = marching_cubes(&dense_field, &opts, &cancel).unwrap();
             is_closed_manifold(&pruned).unwrap();
             assert!(pruned.triangle_count() > 1000);
             assert!(pruned == dense, "pruning changed the mesh");
-            let (some, all) = (pruned_field.1.into_inner(), dense_field.1.into_inner());
-            assert!(!saves || some < all / 2, "{some} evaluations of {all}");
+            let (some, all, specialised) = (some.into_inner(), all.into_inner(), specialised.into_inner());
+            assert!(!saves || some + specialised < all / 2, "{some} + {specialised} evaluations of {all}");
+            assert_eq!(specialised > 0, specialises, "{specialised} evaluations by specialised fields");
         }
     }
 
-    /// The model, with its bounds if `.2`, counting evaluations.
-    struct Counting<'a>(&'a ModelField, std::sync::atomic::AtomicUsize, bool);
+    /// Pillars and slabs of min and max, with spheres of R-functions inside one choice.
+    const MIN_MAX: &str = "mm(x[3], a[1]) { array c[3]; c = [1.5, 1, 0]; \
+         p = max(0.6 - abs(x[1] - 1.5), 0.6 - abs(x[2] + 1)); \
+         q = min(1.2 - abs(x[3]), max(2.5 - abs(x[1]), 1.5 - abs(x[2]))); \
+         mm = min(max(p, hfSphere(x, c, 0.8) | (0.3 - abs(x[3] - 0.5))), q); }";
 
-    impl Field for Counting<'_> {
+    /// A specialised field evaluates the full one's values bit for bit in its box, and its
+    /// tape is shorter where the box decides a choice.
+    #[test]
+    fn specialised_fields_are_exact_in_their_boxes() {
+        let field = ModelField::new(&model(MIN_MAX), &[]);
+        let mut rng = 0x9e3779b97f4a7c15u64;
+        let mut next = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut made = 0;
+        for _ in 0..300 {
+            let lo: [f32; 3] = std::array::from_fn(|_| next() * 7.0 - 3.5);
+            let side = 0.05 + next() * 0.6;
+            let hi = lo.map(|v| v + side);
+            let Some(special) = field.specialise(lo, hi) else { continue };
+            made += 1;
+            // The corners, and points inside.
+            let points: Vec<[f32; 3]> = (0..64)
+                .map(|i| std::array::from_fn(|a| if i < 8 { [lo[a], hi[a]][i >> a & 1] } else { lo[a] + next() * side }))
+                .map(|p: [f32; 3]| std::array::from_fn(|a| p[a].min(hi[a])))
+                .collect();
+            let [xs, ys, zs]: [Vec<f32>; 3] = std::array::from_fn(|a| points.iter().map(|p| p[a]).collect());
+            let (mut full, mut fast) = (vec![0f32; 64], vec![0f32; 64]);
+            field.eval_batch(&xs, &ys, &zs, &mut full);
+            special.eval_batch(&xs, &ys, &zs, &mut fast);
+            for (i, (a, b)) in full.iter().zip(&fast).enumerate() {
+                assert_eq!(a.to_bits(), b.to_bits(), "at {:?} in {lo:?}..{hi:?}", points[i]);
+            }
+        }
+        assert!(made > 100, "{made} boxes specialised");
+    }
+
+    /// A field, with its bounds and specialisations if `prune`, counting evaluations (those
+    /// of specialised fields in `specialised`).
+    struct Counting<'a, F> {
+        field: F,
+        count: &'a std::sync::atomic::AtomicUsize,
+        specialised: &'a std::sync::atomic::AtomicUsize,
+        prune: bool,
+    }
+
+    impl<F: Field> Field for Counting<'_, F> {
         fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
-            self.1.fetch_add(xs.len(), std::sync::atomic::Ordering::Relaxed);
-            self.0.eval_batch(xs, ys, zs, out)
+            self.count.fetch_add(xs.len(), std::sync::atomic::Ordering::Relaxed);
+            self.field.eval_batch(xs, ys, zs, out)
         }
 
         fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], step: f32, out: &mut [[f32; 3]]) {
-            self.0.gradient_batch(xs, ys, zs, step, out)
+            self.field.gradient_batch(xs, ys, zs, step, out)
         }
 
         fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
-            if self.2 {
-                self.0.classify(lo, hi, iso)
+            if self.prune {
+                self.field.classify(lo, hi, iso)
             } else {
                 Region::Mixed
             }
+        }
+
+        fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + '_>> {
+            let field = self.field.specialise(lo, hi).filter(|_| self.prune)?;
+            Some(Box::new(Counting { field, count: self.specialised, specialised: self.specialised, prune: true }))
         }
     }
 

@@ -190,7 +190,7 @@ pub fn polygonise<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &Atomi
             let z = start(c);
             let mut plane = grid.plane();
             if z > 0 && z < slabs {
-                grid.sample_plane(field, z, &mut plane, &mut Scratch::default());
+                grid.sample_plane(field, z, z..z + 1, &mut plane, &mut Scratch::default());
             }
             plane
         })
@@ -364,15 +364,113 @@ impl Grid {
         Plane { values: Vec::new(), inside: vec![0; bits], known: vec![0; bits] }
     }
 
-    /// Samples plane `z` (not padding): evaluates the points of mixed blocks and marks the
-    /// others by their block's sign.
-    fn sample_plane<F: Field + ?Sized>(&self, field: &F, z: usize, plane: &mut Plane, s: &mut Scratch) {
+    /// Whether block `b` is mixed.
+    fn is_mixed(&self, b: [usize; 3]) -> bool {
+        let at = (b[2] * self.blocks[1] + b[1]) * self.block_words;
+        self.mixed[at + b[0] / 64] >> (b[0] % 64) & 1 == 1
+    }
+
+    /// The mixed block of layer `bz` that evaluates grid point `(x, y)` of the layer's planes,
+    /// if one contains it: the first of the (up to four) containing blocks, highest first.
+    fn owner(&self, x: usize, y: usize, bz: usize) -> Option<[usize; 2]> {
+        let mut found = None;
+        for by in self.blocks_at(1, y).rev() {
+            for bx in self.blocks_at(0, x).rev() {
+                if found.is_none() && self.is_mixed([bx, by, bz]) {
+                    found = Some([bx, by]);
+                }
+            }
+        }
+        found
+    }
+
+    /// The grid points block `b` spans along `axis`.
+    fn block_points(&self, axis: usize, b: usize) -> std::ops::RangeInclusive<usize> {
+        b * BLOCK..=(b * BLOCK + BLOCK).min(self.cells[axis])
+    }
+
+    /// Evaluates the samples of layer `bz`'s mixed blocks in grid planes `z0..=z1` (within
+    /// the layer) into `layer`, each block with the field specialised to its box; a point
+    /// shared by blocks is evaluated by its [`Grid::owner`] only.
+    fn eval_layer<F: Field + ?Sized>(&self, field: &F, bz: usize, z0: usize, z1: usize, layer: &mut Layer, pts: &mut Points) {
+        layer.bz = bz;
+        layer.z0 = z0;
+        layer.z1 = z1;
+        layer.blocks.resize_with(self.blocks[0] * self.blocks[1], Vec::new);
+        for by in 0..self.blocks[1] {
+            for bx in 0..self.blocks[0] {
+                let values = &mut layer.blocks[by * self.blocks[0] + bx];
+                values.clear();
+                if !self.is_mixed([bx, by, bz]) {
+                    continue;
+                }
+                let (xr, yr, zr) = (self.block_points(0, bx), self.block_points(1, by), self.block_points(2, bz));
+                pts.clear();
+                for z in z0..=z1 {
+                    for y in yr.clone() {
+                        for x in xr.clone() {
+                            if self.owner(x, y, bz) == Some([bx, by]) {
+                                pts.push(self.point(x + 1, y + 1, z + 1));
+                            }
+                        }
+                    }
+                }
+                // The block's box, as it was classified.
+                let corner = |r: [usize; 3]| std::array::from_fn(|a| self.coords[a][r[a] + 1]);
+                let lo = corner([*xr.start(), *yr.start(), *zr.start()]);
+                let hi = corner([*xr.end(), *yr.end(), *zr.end()]);
+                match field.specialise(lo, hi) {
+                    Some(specialised) => pts.eval(&*specialised),
+                    None => pts.eval(field),
+                }
+                let mut evaluated = pts.values.iter();
+                values.resize(xr.clone().count() * yr.clone().count() * (z1 - z0 + 1), 0.0);
+                let mut i = 0;
+                for _ in z0..=z1 {
+                    for y in yr.clone() {
+                        for x in xr.clone() {
+                            if self.owner(x, y, bz) == Some([bx, by]) {
+                                values[i] = *evaluated.next().expect("a value per point");
+                            }
+                            i += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The evaluated sample at grid point `(x, y, z)` of layer `layer`, if its owner holds it.
+    fn layer_value(&self, layer: &Layer, x: usize, y: usize, z: usize) -> Option<f32> {
+        let [bx, by] = self.owner(x, y, layer.bz)?;
+        let (xr, yr) = (self.block_points(0, bx), self.block_points(1, by));
+        let (nx, ny) = (xr.clone().count(), yr.clone().count());
+        let values = &layer.blocks[by * self.blocks[0] + bx];
+        Some(values[((z - layer.z0) * ny + y - yr.start()) * nx + x - xr.start()])
+    }
+
+    /// Samples plane `z` (not padding): takes the points of mixed blocks from the layers of
+    /// blocks it lies in (evaluating those, for the planes of `span` the caller samples, when
+    /// `s` does not hold them) and marks the others by their block's sign.
+    fn sample_plane<F: Field + ?Sized>(&self, field: &F, z: usize, span: std::ops::Range<usize>, plane: &mut Plane, s: &mut Scratch) {
         let nx = self.cells[0];
         let bw = self.block_words;
+        let iz = z - 1;
+        let layers = self.blocks_at(2, iz);
+        s.layers.retain(|l| layers.contains(&l.bz) && (l.z0..=l.z1).contains(&iz));
+        for bz in layers.clone() {
+            if !s.layers.iter().any(|l| l.bz == bz) {
+                let (zr, grid_span) = (self.block_points(2, bz), span.start - 1..=span.end - 2);
+                let z0 = (*zr.start()).max(*grid_span.start());
+                let z1 = (*zr.end()).min(*grid_span.end());
+                let mut layer = Layer::default();
+                self.eval_layer(field, bz, z0, z1, &mut layer, &mut s.pts);
+                s.layers.push(layer);
+            }
+        }
         plane.values.resize(self.points[0] * self.points[1], 0.0);
         plane.inside.fill(0);
         plane.known.fill(0);
-        s.pts.clear();
         s.runs.clear();
         // Grid points of block runs b0..b1 in a row: b0 * BLOCK ..= b1 * BLOCK (or the last).
         let points = |b0: usize, b1: usize| (b0 * BLOCK, (b1 * BLOCK).min(nx) + 1);
@@ -380,7 +478,7 @@ impl Grid {
         for iy in 0..=self.cells[1] {
             mixed.fill(0);
             inside.fill(0);
-            for bz in self.blocks_at(2, z - 1) {
+            for bz in layers.clone() {
                 for by in self.blocks_at(1, iy) {
                     let at = (bz * self.blocks[1] + by) * bw;
                     for w in 0..bw {
@@ -390,13 +488,11 @@ impl Grid {
                 }
             }
             let y = iy + 1;
+            let runs = &mut s.runs;
             for_each_run(&mixed, |b0, b1| {
                 let (x0, x1) = points(b0, b1);
                 // Padded points x0 + 1 .. x1 + 1, one run each.
-                s.pts.xs.extend_from_slice(&self.coords[0][x0 + 1..x1 + 1]);
-                s.pts.ys.resize(s.pts.xs.len(), self.coords[1][y]);
-                s.pts.zs.resize(s.pts.xs.len(), self.coords[2][z]);
-                s.runs.push((y, x0 + 1, x1 + 1));
+                runs.push((y, x0 + 1, x1 + 1));
             });
             let row = &mut plane.inside[y * self.words..(y + 1) * self.words];
             for w in 0..bw {
@@ -407,14 +503,17 @@ impl Grid {
                 set_bits(row, x0 + 1, x1 + 1, true);
             });
         }
-        s.pts.eval(field);
-        let mut values = s.pts.values.iter();
         for &(y, x0, x1) in &s.runs {
             let row = y * self.words..(y + 1) * self.words;
             set_bits(&mut plane.known[row.clone()], x0, x1, true);
             // An evaluated point's sign is its value's, whatever a neighbouring block says.
             set_bits(&mut plane.inside[row.clone()], x0, x1, false);
-            for (x, &v) in (x0..x1).zip(&mut values) {
+            for x in x0..x1 {
+                let v = s
+                    .layers
+                    .iter()
+                    .find_map(|l| self.layer_value(l, x - 1, y - 1, iz))
+                    .expect("a mixed block of the plane's layers evaluated each point of a mixed run");
                 plane.values[y * self.points[0] + x] = v;
                 if v >= self.iso {
                     plane.inside[row.start + x / 64] |= 1 << (x % 64);
@@ -494,6 +593,17 @@ impl Plane {
     fn row(&self, words: usize, y: usize) -> &[u64] {
         &self.inside[y * words..(y + 1) * words]
     }
+}
+
+/// The samples some planes of one layer of blocks hold: the grid points of mixed block
+/// `(bx, by, bz)` in grid planes `z0..=z1` are `blocks[by * bx_count + bx]`, by plane, row
+/// and column of the block's points (those the block does not own are left 0).
+#[derive(Default)]
+struct Layer {
+    bz: usize,
+    z0: usize,
+    z1: usize,
+    blocks: Vec<Vec<f32>>,
 }
 
 /// Points gathered for one batch evaluation.
@@ -632,6 +742,8 @@ struct Scratch {
     at: Points,
     /// Evaluated runs of a plane: (row, first x, end x).
     runs: Vec<(usize, usize, usize)>,
+    /// The evaluated layers of blocks the plane sampled last lies in.
+    layers: Vec<Layer>,
     /// The jobs that are not padding, their brackets, and the points probed.
     inner: Vec<usize>,
     brackets: Vec<Bracket>,
@@ -704,7 +816,7 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
             if z + 1 == zb {
                 hi = last.clone();
             } else {
-                g.sample_plane(self.field, z + 1, &mut hi, &mut scratch);
+                g.sample_plane(self.field, z + 1, za + 1..zb, &mut hi, &mut scratch);
             }
             jobs.clear();
             let base = out.own.positions.len() as u32;

@@ -122,6 +122,12 @@ impl<F: Field> Field for Cancellable<'_, F> {
         self.field.classify(lo, hi, iso)
     }
 
+    /// The inner field's specialisation, cancellable alike.
+    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + '_>> {
+        let field = self.field.specialise(lo, hi)?;
+        Some(Box::new(Cancellable { field, cancel: self.cancel }))
+    }
+
     fn has_color(&self) -> bool {
         self.field.has_color()
     }
