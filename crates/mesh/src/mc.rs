@@ -62,6 +62,8 @@ pub const MAX_RESOLUTION: usize = 1024;
 pub const MAX_TRIANGLES: usize = 1 << 27;
 /// The side of a pruning block, in cells.
 pub const BLOCK: usize = 8;
+/// The side, in blocks, of the tiles whose blocks' face samples are evaluated together.
+const TILE: usize = 4;
 /// Field evaluations spent placing each vertex along its edge.
 pub const REFINE_STEPS: usize = 5;
 /// The largest margin, in edges, that vertices may have to keep from their edge's corners for
@@ -390,50 +392,72 @@ impl Grid {
     }
 
     /// Evaluates the samples of layer `bz`'s mixed blocks in grid planes `z0..=z1` (within
-    /// the layer) into `layer`, each block with the field specialised to its box; a point
-    /// shared by blocks is evaluated by its [`Grid::owner`] only.
-    fn eval_layer<F: Field + ?Sized>(&self, field: &F, bz: usize, z0: usize, z1: usize, layer: &mut Layer, pts: &mut Points) {
+    /// the layer) into `layer`; a point shared by blocks is evaluated for its
+    /// [`Grid::owner`] only. The batch evaluator runs whole chunks of [`frep::batch::CHUNK`]
+    /// points, so each block's lower `BLOCK`³ points are one batch, with the field
+    /// specialised to the block's box, and the points on the blocks' upper faces are gathered
+    /// per tile of [`TILE`]² blocks into one batch with the field specialised to the tile's.
+    fn eval_layer<F: Field + ?Sized>(&self, field: &F, bz: usize, z0: usize, z1: usize, layer: &mut Layer, s: &mut LayerScratch) {
         layer.bz = bz;
         layer.z0 = z0;
         layer.z1 = z1;
         layer.blocks.resize_with(self.blocks[0] * self.blocks[1], Vec::new);
-        for by in 0..self.blocks[1] {
-            for bx in 0..self.blocks[0] {
-                let values = &mut layer.blocks[by * self.blocks[0] + bx];
-                values.clear();
-                if !self.is_mixed([bx, by, bz]) {
-                    continue;
-                }
-                let (xr, yr, zr) = (self.block_points(0, bx), self.block_points(1, by), self.block_points(2, bz));
-                pts.clear();
-                for z in z0..=z1 {
-                    for y in yr.clone() {
-                        for x in xr.clone() {
-                            if self.owner(x, y, bz) == Some([bx, by]) {
-                                pts.push(self.point(x + 1, y + 1, z + 1));
+        let zr = self.block_points(2, bz);
+        // The box of the blocks b0..=b1 of this layer, as they were classified.
+        let block_box = |b0: [usize; 2], b1: [usize; 2]| {
+            let corner = |p: [usize; 3]| std::array::from_fn(|a| self.coords[a][p[a] + 1]);
+            let lo = corner([*self.block_points(0, b0[0]).start(), *self.block_points(1, b0[1]).start(), *zr.start()]);
+            let hi = corner([*self.block_points(0, b1[0]).end(), *self.block_points(1, b1[1]).end(), *zr.end()]);
+            (lo, hi)
+        };
+        let eval = |pts: &mut Points, lo, hi| match field.specialise(lo, hi) {
+            Some(specialised) => pts.eval(&*specialised),
+            None => pts.eval(field),
+        };
+        for ty in (0..self.blocks[1]).step_by(TILE) {
+            for tx in (0..self.blocks[0]).step_by(TILE) {
+                let last = [(tx + TILE).min(self.blocks[0]) - 1, (ty + TILE).min(self.blocks[1]) - 1];
+                s.faces.clear();
+                s.face_slots.clear();
+                for by in ty..=last[1] {
+                    for bx in tx..=last[0] {
+                        let at = by * self.blocks[0] + bx;
+                        let values = &mut layer.blocks[at];
+                        values.clear();
+                        if !self.is_mixed([bx, by, bz]) {
+                            continue;
+                        }
+                        let (xr, yr) = (self.block_points(0, bx), self.block_points(1, by));
+                        values.resize(xr.clone().count() * yr.clone().count() * (z1 - z0 + 1), 0.0);
+                        s.lower.clear();
+                        s.lower_slots.clear();
+                        let mut i = 0;
+                        for z in z0..=z1 {
+                            for y in yr.clone() {
+                                for x in xr.clone() {
+                                    if self.owner(x, y, bz) == Some([bx, by]) {
+                                        let upper = x == *xr.end() || y == *yr.end() || z == zr.start() + BLOCK;
+                                        let (pts, slots) =
+                                            if upper { (&mut s.faces, &mut s.face_slots) } else { (&mut s.lower, &mut s.lower_slots) };
+                                        pts.push(self.point(x + 1, y + 1, z + 1));
+                                        slots.push((at, i));
+                                    }
+                                    i += 1;
+                                }
                             }
+                        }
+                        let (lo, hi) = block_box([bx, by], [bx, by]);
+                        eval(&mut s.lower, lo, hi);
+                        for (&(_, i), &v) in s.lower_slots.iter().zip(&s.lower.values) {
+                            values[i] = v;
                         }
                     }
                 }
-                // The block's box, as it was classified.
-                let corner = |r: [usize; 3]| std::array::from_fn(|a| self.coords[a][r[a] + 1]);
-                let lo = corner([*xr.start(), *yr.start(), *zr.start()]);
-                let hi = corner([*xr.end(), *yr.end(), *zr.end()]);
-                match field.specialise(lo, hi) {
-                    Some(specialised) => pts.eval(&*specialised),
-                    None => pts.eval(field),
-                }
-                let mut evaluated = pts.values.iter();
-                values.resize(xr.clone().count() * yr.clone().count() * (z1 - z0 + 1), 0.0);
-                let mut i = 0;
-                for _ in z0..=z1 {
-                    for y in yr.clone() {
-                        for x in xr.clone() {
-                            if self.owner(x, y, bz) == Some([bx, by]) {
-                                values[i] = *evaluated.next().expect("a value per point");
-                            }
-                            i += 1;
-                        }
+                if !s.faces.xs.is_empty() {
+                    let (lo, hi) = block_box([tx, ty], last);
+                    eval(&mut s.faces, lo, hi);
+                    for (&(at, i), &v) in s.face_slots.iter().zip(&s.faces.values) {
+                        layer.blocks[at][i] = v;
                     }
                 }
             }
@@ -464,7 +488,7 @@ impl Grid {
                 let z0 = (*zr.start()).max(*grid_span.start());
                 let z1 = (*zr.end()).min(*grid_span.end());
                 let mut layer = Layer::default();
-                self.eval_layer(field, bz, z0, z1, &mut layer, &mut s.pts);
+                self.eval_layer(field, bz, z0, z1, &mut layer, &mut s.layer);
                 s.layers.push(layer);
             }
         }
@@ -606,6 +630,16 @@ struct Layer {
     blocks: Vec<Vec<f32>>,
 }
 
+/// Batches [`Grid::eval_layer`] gathers: a block's lower points and a tile's face points,
+/// each point with its block and its index there.
+#[derive(Default)]
+struct LayerScratch {
+    lower: Points,
+    lower_slots: Vec<(usize, usize)>,
+    faces: Points,
+    face_slots: Vec<(usize, usize)>,
+}
+
 /// Points gathered for one batch evaluation.
 #[derive(Default)]
 struct Points {
@@ -744,6 +778,7 @@ struct Scratch {
     runs: Vec<(usize, usize, usize)>,
     /// The evaluated layers of blocks the plane sampled last lies in.
     layers: Vec<Layer>,
+    layer: LayerScratch,
     /// The jobs that are not padding, their brackets, and the points probed.
     inner: Vec<usize>,
     brackets: Vec<Bracket>,
