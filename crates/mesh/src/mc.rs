@@ -375,15 +375,15 @@ impl Grid {
     /// The mixed block of layer `bz` that evaluates grid point `(x, y)` of the layer's planes,
     /// if one contains it: the first of the (up to four) containing blocks, highest first.
     fn owner(&self, x: usize, y: usize, bz: usize) -> Option<[usize; 2]> {
-        let mut found = None;
-        for by in self.blocks_at(1, y).rev() {
-            for bx in self.blocks_at(0, x).rev() {
-                if found.is_none() && self.is_mixed([bx, by, bz]) {
-                    found = Some([bx, by]);
+        let (xs, ys) = (self.blocks_at(0, x), self.blocks_at(1, y));
+        for by in [*ys.end(), *ys.start()] {
+            for bx in [*xs.end(), *xs.start()] {
+                if self.is_mixed([bx, by, bz]) {
+                    return Some([bx, by]);
                 }
             }
         }
-        found
+        None
     }
 
     /// The grid points block `b` spans along `axis`.
@@ -435,7 +435,9 @@ impl Grid {
                         for z in z0..=z1 {
                             for y in yr.clone() {
                                 for x in xr.clone() {
-                                    if self.owner(x, y, bz) == Some([bx, by]) {
+                                    // Points off the block's side faces are its own.
+                                    let inside = x % BLOCK != 0 && y % BLOCK != 0 && x != *xr.end() && y != *yr.end();
+                                    if inside || self.owner(x, y, bz) == Some([bx, by]) {
                                         let upper = x == *xr.end() || y == *yr.end() || z == zr.start() + BLOCK;
                                         let (pts, slots) =
                                             if upper { (&mut s.faces, &mut s.face_slots) } else { (&mut s.lower, &mut s.lower_slots) };
