@@ -8,7 +8,8 @@ use frep::batch::BatchEval;
 use frep::compile::Model;
 use frep::gradient::{Grad, GradientEval};
 use frep::interval::{Interval, IntervalEval};
-use frep::tape::Tape;
+use frep::ir::BinaryOp;
+use frep::tape::{Op, Tape};
 
 /// A scalar field to mesh: the solid is where `f >= iso`; NaN is outside.
 ///
@@ -169,6 +170,8 @@ pub struct ModelField {
     gradient: Pool<GradientEval>,
     bounds: Pool<IntervalEval>,
     color: Option<Pool<BatchEval>>,
+    /// Whether the shape tape has a `min`, `max` or `select`, which a box can decide.
+    has_choices: bool,
     params: Vec<f32>,
     params_f64: Vec<f64>,
 }
@@ -179,7 +182,11 @@ impl ModelField {
         let tape = |roots: &[frep::ir::NodeId]| Tape::new(&model.ctx, roots);
         let color = (model.s_dim >= 3).then(|| Pool::new(BatchEval::new(&tape(&model.s()[..3]))));
         let shape = tape(&[model.f(), model.fault()]);
+        let has_choices = shape.instrs.iter().any(|i| {
+            matches!(i.op, Op::Select(..) | Op::Binary(BinaryOp::Min | BinaryOp::Max, ..))
+        });
         ModelField {
+            has_choices,
             shape: Pool::new(BatchEval::new(&shape)),
             gradient: Pool::new(GradientEval::new(&tape(&[model.f()]))),
             bounds: Pool::new(IntervalEval::new(&shape)),
@@ -236,6 +243,9 @@ impl Field for ModelField {
     /// The shape tape simplified by an interval evaluation over the box, where that decides
     /// a choice; gradients and colours stay the full tapes'.
     fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + '_>> {
+        if !self.has_choices {
+            return None;
+        }
         let vars: [Interval; 3] = std::array::from_fn(|k| Interval::new(lo[k], hi[k]));
         let tape = self.bounds.with(|e| {
             e.eval(&vars, &self.params_f64);
