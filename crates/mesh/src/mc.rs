@@ -468,11 +468,16 @@ impl Grid {
 
     /// The evaluated sample at grid point `(x, y, z)` of layer `layer`, if its owner holds it.
     fn layer_value(&self, layer: &Layer, x: usize, y: usize, z: usize) -> Option<f32> {
-        let [bx, by] = self.owner(x, y, layer.bz)?;
-        let (xr, yr) = (self.block_points(0, bx), self.block_points(1, by));
-        let (nx, ny) = (xr.clone().count(), yr.clone().count());
-        let values = &layer.blocks[by * self.blocks[0] + bx];
-        Some(values[((z - layer.z0) * ny + y - yr.start()) * nx + x - xr.start()])
+        let owner = self.owner(x, y, layer.bz)?;
+        Some(self.block_value(layer, owner, x, y, z))
+    }
+
+    /// The sample at grid point `(x, y, z)` held by block `b` of layer `layer`.
+    fn block_value(&self, layer: &Layer, [bx, by]: [usize; 2], x: usize, y: usize, z: usize) -> f32 {
+        let (x0, y0) = (bx * BLOCK, by * BLOCK);
+        let nx = self.block_points(0, bx).count();
+        let ny = self.block_points(1, by).count();
+        layer.blocks[by * self.blocks[0] + bx][((z - layer.z0) * ny + y - y0) * nx + x - x0]
     }
 
     /// Samples plane `z` (not padding): takes the points of mixed blocks from the layers of
@@ -529,17 +534,23 @@ impl Grid {
                 set_bits(row, x0 + 1, x1 + 1, true);
             });
         }
+        let one_layer = layers.start() == layers.end();
         for &(y, x0, x1) in &s.runs {
             let row = y * self.words..(y + 1) * self.words;
             set_bits(&mut plane.known[row.clone()], x0, x1, true);
             // An evaluated point's sign is its value's, whatever a neighbouring block says.
             set_bits(&mut plane.inside[row.clone()], x0, x1, false);
             for x in x0..x1 {
-                let v = s
-                    .layers
-                    .iter()
-                    .find_map(|l| self.layer_value(l, x - 1, y - 1, iz))
-                    .expect("a mixed block of the plane's layers evaluated each point of a mixed run");
+                let (gx, gy) = (x - 1, y - 1);
+                // Off the blocks' faces, one block holds the point.
+                let v = if one_layer && gx % BLOCK != 0 && gy % BLOCK != 0 {
+                    self.block_value(&s.layers[0], [gx / BLOCK, gy / BLOCK], gx, gy, iz)
+                } else {
+                    s.layers
+                        .iter()
+                        .find_map(|l| self.layer_value(l, gx, gy, iz))
+                        .expect("a mixed block of the plane's layers evaluated each point of a mixed run")
+                };
                 plane.values[y * self.points[0] + x] = v;
                 if v >= self.iso {
                     plane.inside[row.start + x / 64] |= 1 << (x % 64);
