@@ -36,7 +36,7 @@
 //! the grid's signs whatever their source, so a wrong classification could cost accuracy but
 //! never closedness; with a correct one the mesh equals the dense mesh exactly. Mixed blocks
 //! are sampled a layer of blocks at a time, each with the field [`Field::specialise`]s to
-//! its box (exact there, so again the mesh is the dense one); see [`Grid::eval_layer`].
+//! its box (exact there, so again the mesh is the dense one); see `Grid::eval_layer`.
 //!
 //! **Parallelism.** Z slabs are split into chunks run in parallel; the planes where chunks meet
 //! are evaluated once, before, and shared, and vertices are numbered in slab order, so the mesh
