@@ -21,6 +21,11 @@ use crate::tape::{Op, Tape, TapeCall};
 /// and 256 measured slower, 1024 the same, 2048 slower (docs/BENCHMARKS.md).
 pub const CHUNK: usize = 512;
 
+/// Points per chunk of the evaluators made for small batches ([`BatchEval::for_small_batches`]):
+/// a batch of tens of points costs a 64-lane pass over each step rather than a 512-lane one,
+/// and the registers of a short tape take a few kilobytes, cheap to make for every little box.
+pub const SMALL_CHUNK: usize = 64;
+
 /// Points per task of [`BatchEval::eval_parallel`]: enough chunks that a task's dispatch is
 /// negligible, few enough that the work balances across threads.
 const PARALLEL_PIECE: usize = 16 * CHUNK;
@@ -360,26 +365,26 @@ impl Lane for f32 {
     }
 }
 
-/// The block of register `r`.
-fn block<T>(regs: &[T], r: u32) -> &[T] {
-    &regs[r as usize * CHUNK..][..CHUNK]
+/// The block of register `r`, `W` lanes wide.
+fn block<T, const W: usize>(regs: &[T], r: u32) -> &[T] {
+    &regs[r as usize * W..][..W]
 }
 
 /// The block of register `out`, writable, and the blocks of `inputs`, which must differ from
 /// `out` (as every [`Step`] guarantees).
 #[inline(always)]
-fn blocks<T, const K: usize>(regs: &mut [T], out: u32, inputs: [u32; K]) -> (&mut [T], [&[T]; K]) {
-    let start = out as usize * CHUNK;
+fn blocks<T, const W: usize, const K: usize>(regs: &mut [T], out: u32, inputs: [u32; K]) -> (&mut [T], [&[T]; K]) {
+    let start = out as usize * W;
     let (below, rest) = regs.split_at_mut(start);
-    let (out_block, above) = rest.split_at_mut(CHUNK);
+    let (out_block, above) = rest.split_at_mut(W);
     let (below, above): (&[T], &[T]) = (below, above);
     let inputs = inputs.map(|r| {
-        let at = r as usize * CHUNK;
+        let at = r as usize * W;
         debug_assert_ne!(at, start, "a step reads the register it writes");
         if at < start {
-            &below[at..][..CHUNK]
+            &below[at..][..W]
         } else {
-            &above[at - start - CHUNK..][..CHUNK]
+            &above[at - start - W..][..W]
         }
     });
     (out_block, inputs)
@@ -408,14 +413,14 @@ struct ChunkInput<'a> {
     len: usize,
 }
 
-/// Runs every step of `program` over one chunk. Lanes past `len` hold zeros in and whatever
-/// follows from them out.
+/// Runs every step of `program` over one chunk of `W` lanes. Lanes past `len` hold zeros in
+/// and whatever follows from them out.
 #[inline(always)]
-fn run_chunk_body<T: Lane>(program: &Program, regs: &mut [T], input: ChunkInput) {
+fn run_chunk_body<T: Lane, const W: usize>(program: &Program, regs: &mut [T], input: ChunkInput) {
     for step in &program.steps {
         match *step {
             Step::Load { out, var } => {
-                let (o, []) = blocks(regs, out, []);
+                let (o, []) = blocks::<T, W, _>(regs, out, []);
                 let (head, tail) = o.split_at_mut(input.len);
                 match input.vars.get(var as usize) {
                     Some(coords) => {
@@ -428,58 +433,58 @@ fn run_chunk_body<T: Lane>(program: &Program, regs: &mut [T], input: ChunkInput)
                 tail.fill(T::default());
             }
             Step::Param { out, index } => {
-                let (o, []) = blocks(regs, out, []);
+                let (o, []) = blocks::<T, W, _>(regs, out, []);
                 o.fill(T::splat(input.params.get(index as usize).copied().unwrap_or(0.0)));
             }
             Step::Fill { out, value } => {
-                let (o, []) = blocks(regs, out, []);
+                let (o, []) = blocks::<T, W, _>(regs, out, []);
                 o.fill(T::splat(value));
             }
             Step::Unary { out, op, a } => {
-                let (o, [a]) = blocks(regs, out, [a]);
+                let (o, [a]) = blocks::<T, W, _>(regs, out, [a]);
                 with_unary_fn!(op, T::unary, |f| map1(o, a, f))
             }
             Step::Binary { out, op, a, b } => {
-                let (o, [a, b]) = blocks(regs, out, [a, b]);
+                let (o, [a, b]) = blocks::<T, W, _>(regs, out, [a, b]);
                 with_binary_fn!(op, T::binary, |f| map2(o, a, b, f))
             }
             Step::BinaryImm { out, op, a, imm } => {
-                let (o, [a]) = blocks(regs, out, [a]);
+                let (o, [a]) = blocks::<T, W, _>(regs, out, [a]);
                 let imm = T::splat(imm);
                 with_binary_fn!(op, T::binary, |f| map1(o, a, |a| f(a, imm)))
             }
             Step::ImmBinary { out, op, imm, b } => {
-                let (o, [b]) = blocks(regs, out, [b]);
+                let (o, [b]) = blocks::<T, W, _>(regs, out, [b]);
                 let imm = T::splat(imm);
                 with_binary_fn!(op, T::binary, |f| map1(o, b, |b| f(imm, b)))
             }
             Step::Select { out, c, a, b } => {
-                let (o, [c, a, b]) = blocks(regs, out, [c, a, b]);
+                let (o, [c, a, b]) = blocks::<T, W, _>(regs, out, [c, a, b]);
                 for (((o, c), &a), &b) in o.iter_mut().zip(c).zip(a).zip(b) {
                     *o = if c.is_nonzero() { a } else { b };
                 }
             }
-            Step::Call { call, ref inputs, ref outputs } => run_call(&program.calls[call as usize], inputs, outputs, regs, input.len),
+            Step::Call { call, ref inputs, ref outputs } => run_call::<T, W>(&program.calls[call as usize], inputs, outputs, regs, input.len),
         }
     }
 }
 
 /// A library call, point by point over the first `len` lanes (the rest are zeroed).
-fn run_call<T: Lane>(call: &TapeCall, inputs: &[CallInput], outputs: &[Option<u32>], regs: &mut [T], len: usize) {
+fn run_call<T: Lane, const W: usize>(call: &TapeCall, inputs: &[CallInput], outputs: &[Option<u32>], regs: &mut [T], len: usize) {
     for lane in 0..len {
         let result = T::call(call, |k| match inputs.get(k) {
-            Some(CallInput::Reg(r)) => block(regs, *r)[lane],
+            Some(CallInput::Reg(r)) => block::<T, W>(regs, *r)[lane],
             Some(CallInput::Const(c)) => T::splat(*c),
             None => T::nan(),
         });
         for (k, r) in outputs.iter().enumerate() {
             if let Some(r) = r {
-                regs[*r as usize * CHUNK + lane] = result.as_ref().and_then(|values| values.get(k).copied()).unwrap_or(T::nan());
+                regs[*r as usize * W + lane] = result.as_ref().and_then(|values| values.get(k).copied()).unwrap_or(T::nan());
             }
         }
     }
     for r in outputs.iter().flatten() {
-        regs[*r as usize * CHUNK + len..][..CHUNK - len].fill(T::default());
+        regs[*r as usize * W + len..][..W - len].fill(T::default());
     }
 }
 
@@ -510,24 +515,24 @@ impl Isa {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn run_chunk_avx2<T: Lane>(program: &Program, regs: &mut [T], input: ChunkInput) {
-    run_chunk_body(program, regs, input)
+fn run_chunk_avx2<T: Lane, const W: usize>(program: &Program, regs: &mut [T], input: ChunkInput) {
+    run_chunk_body::<T, W>(program, regs, input)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
-fn run_chunk_avx512<T: Lane>(program: &Program, regs: &mut [T], input: ChunkInput) {
-    run_chunk_body(program, regs, input)
+fn run_chunk_avx512<T: Lane, const W: usize>(program: &Program, regs: &mut [T], input: ChunkInput) {
+    run_chunk_body::<T, W>(program, regs, input)
 }
 
-fn run_chunk<T: Lane>(isa: Isa, program: &Program, regs: &mut [T], input: ChunkInput) {
+fn run_chunk<T: Lane, const W: usize>(isa: Isa, program: &Program, regs: &mut [T], input: ChunkInput) {
     match isa {
-        Isa::Baseline => run_chunk_body(program, regs, input),
+        Isa::Baseline => run_chunk_body::<T, W>(program, regs, input),
         // SAFETY: `Isa::detect` found these features on this processor.
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { run_chunk_avx2(program, regs, input) },
+        Isa::Avx2 => unsafe { run_chunk_avx2::<T, W>(program, regs, input) },
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { run_chunk_avx512(program, regs, input) },
+        Isa::Avx512 => unsafe { run_chunk_avx512::<T, W>(program, regs, input) },
     }
 }
 
@@ -543,22 +548,31 @@ pub(crate) struct ChunkedEval<T> {
     program: Arc<Program>,
     regs: Vec<T>,
     isa: Isa,
+    /// Lanes per register: [`CHUNK`] or [`SMALL_CHUNK`].
+    width: usize,
 }
 
 impl<T: Lane> ChunkedEval<T> {
-    pub(crate) fn new(tape: &Tape) -> ChunkedEval<T> {
+    /// An evaluator whose registers are `width` lanes: [`CHUNK`] or [`SMALL_CHUNK`].
+    pub(crate) fn new(tape: &Tape, width: usize) -> ChunkedEval<T> {
+        debug_assert!(width == CHUNK || width == SMALL_CHUNK);
         let program = Program::lower(tape);
-        let regs = vec![T::default(); program.num_regs * CHUNK];
-        ChunkedEval { program: Arc::new(program), regs, isa: Isa::detect() }
+        let regs = vec![T::default(); program.num_regs * width];
+        ChunkedEval { program: Arc::new(program), regs, isa: Isa::detect(), width }
     }
 
     pub(crate) fn eval(&mut self, vars: &[&[f32]], params: &[f32], out: &mut [&mut [T]]) {
         let n = point_count(vars, out);
-        for start in (0..n).step_by(CHUNK) {
-            let len = CHUNK.min(n - start);
-            run_chunk(self.isa, &self.program, &mut self.regs, ChunkInput { vars, params, start, len });
+        let width = self.width;
+        for start in (0..n).step_by(width) {
+            let input = ChunkInput { vars, params, start, len: width.min(n - start) };
+            if width == CHUNK {
+                run_chunk::<T, CHUNK>(self.isa, &self.program, &mut self.regs, input);
+            } else {
+                run_chunk::<T, SMALL_CHUNK>(self.isa, &self.program, &mut self.regs, input);
+            }
             for (o, &r) in out.iter_mut().zip(&self.program.outputs) {
-                o[start..start + len].copy_from_slice(&block(&self.regs, r)[..len]);
+                o[start..start + input.len].copy_from_slice(&self.regs[r as usize * width..][..input.len]);
             }
         }
     }
@@ -596,7 +610,13 @@ pub struct BatchEval(ChunkedEval<f32>);
 
 impl BatchEval {
     pub fn new(tape: &Tape) -> BatchEval {
-        BatchEval(ChunkedEval::new(tape))
+        BatchEval(ChunkedEval::new(tape, CHUNK))
+    }
+
+    /// An evaluator for batches of up to a few hundred points, with registers of
+    /// [`SMALL_CHUNK`] lanes; the same values as [`BatchEval::new`]'s, bit for bit.
+    pub fn for_small_batches(tape: &Tape) -> BatchEval {
+        BatchEval(ChunkedEval::new(tape, SMALL_CHUNK))
     }
 
     pub fn eval(&mut self, vars: &[&[f32]], params: &[f32], out: &mut [&mut [f32]]) {
@@ -919,6 +939,27 @@ mod tests {
             let points = rng.points(3, n, |r| r.uniform(-3.0, 3.0));
             check(&select_case(), &points, &[], OP_TOLERANCE);
             check(&call_case(), &points, &[0.75], OP_TOLERANCE);
+        }
+    }
+
+    /// Small-batch evaluators give the 512-lane ones' values bit for bit, across their chunk
+    /// edges, for selects, calls, several outputs and the shared models.
+    #[test]
+    fn small_batches_equal_large() {
+        let mut rng = Rng::new(6);
+        let mut tapes = vec![(select_case().tape(), 3.0), (call_case().tape(), 3.0)];
+        tapes.extend(vm_models().into_iter().map(|(_, m)| (Tape::new(&m.ctx, &[m.root]), 1.0)));
+        for (tape, half) in &tapes {
+            for n in [1, SMALL_CHUNK - 1, SMALL_CHUNK, SMALL_CHUNK + 1, 3 * SMALL_CHUNK + 5, CHUNK + 3] {
+                let points = rng.points(3, n, |r| r.uniform(-half, *half));
+                let vars: Vec<&[f32]> = points.iter().map(Vec::as_slice).collect();
+                let mut small = vec![vec![0.0f32; n]; tape.outputs.len()];
+                let mut slices: Vec<&mut [f32]> = small.iter_mut().map(Vec::as_mut_slice).collect();
+                BatchEval::for_small_batches(tape).eval(&vars, &[0.75], &mut slices);
+                for (s, l) in small.iter().zip(&batch(tape, &points, &[0.75])) {
+                    assert!(s.iter().zip(l).all(|(a, b)| a.to_bits() == b.to_bits()), "{n} points");
+                }
+            }
         }
     }
 

@@ -180,7 +180,12 @@ pub struct GradientEval(ChunkedEval<Grad>);
 
 impl GradientEval {
     pub fn new(tape: &Tape) -> GradientEval {
-        GradientEval(ChunkedEval::new(tape))
+        GradientEval(ChunkedEval::new(tape, crate::batch::CHUNK))
+    }
+
+    /// An evaluator for small batches, as [`crate::batch::BatchEval::for_small_batches`].
+    pub fn for_small_batches(tape: &Tape) -> GradientEval {
+        GradientEval(ChunkedEval::new(tape, crate::batch::SMALL_CHUNK))
     }
 
     pub fn eval(&mut self, vars: &[&[f32]], params: &[f32], out: &mut [&mut [Grad]]) {
