@@ -2,7 +2,7 @@
 //! colours), [`FnField`] over closures, and [`ModelField`] over a compiled FRep model's batch,
 //! gradient and interval evaluators.
 
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 
 use frep::batch::BatchEval;
 use frep::compile::Model;
@@ -57,12 +57,13 @@ pub trait Field: Sync {
         Region::Mixed
     }
 
-    /// A field that evaluates exactly this one's values, bit for bit, at every point of the
-    /// closed box `lo..=hi`, and is cheaper to evaluate there (a model's tape without the
-    /// `min` and `max` operands the box never takes); `None` where the field cannot make one.
-    /// The mesher asks once per block it samples and evaluates the block's samples with it;
-    /// its other methods are called only for points of the box.
-    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + '_>> {
+    /// A field that gives exactly this one's values and gradients, bit for bit, at every
+    /// point of the closed box `lo..=hi`, and is cheaper to evaluate there (a model's tape
+    /// without the `min` and `max` operands the box never takes); `None` where the field
+    /// cannot make a cheaper one. Its methods are called only for points and boxes inside
+    /// `lo..=hi`, so specialising a field specialised to a box to the box's parts shortens
+    /// it level by level, as the mesher does from tiles of blocks to blocks.
+    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
         let _ = (lo, hi);
         None
     }
@@ -94,7 +95,7 @@ macro_rules! forward_field {
                 (**self).classify(lo, hi, iso)
             }
 
-            fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + '_>> {
+            fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
                 (**self).specialise(lo, hi)
             }
 
@@ -163,12 +164,15 @@ impl<F: Fn([f32; 3]) -> f32 + Sync, C: Fn([f32; 3]) -> [f32; 3] + Sync> Field fo
 /// evaluation of `f` and `fault`, and specialised fields over boxes from the tape that
 /// evaluation simplifies (see [`frep::simplify`]: a decided `min`, `max` or `select` is its
 /// operand's f32 value at every point of the box, and the R-functions are never simplified,
-/// so the values are the full tape's bit for bit). Evaluators are pooled, one per thread
-/// that asks at once.
+/// so the values are the full tape's bit for bit; a decided `min` or `max` also passes its
+/// operand's gradient on unchanged, so gradients are too). Evaluators are pooled, one per
+/// thread that asks at once.
 pub struct ModelField {
     shape: Pool<BatchEval>,
     gradient: Pool<GradientEval>,
     bounds: Pool<IntervalEval>,
+    /// Interval evaluators that simplified tapes are pruned into.
+    pruned: Pool<IntervalEval>,
     color: Option<Pool<BatchEval>>,
     /// Whether the shape tape has a `min`, `max` or `select`, which a box can decide.
     has_choices: bool,
@@ -190,6 +194,7 @@ impl ModelField {
             shape: Pool::new(BatchEval::new(&shape)),
             gradient: Pool::new(GradientEval::new(&tape(&[model.f()]))),
             bounds: Pool::new(IntervalEval::new(&shape)),
+            pruned: Pool::new(IntervalEval::default()),
             color,
             params: params.to_vec(),
             params_f64: params.iter().map(|&p| p as f64).collect(),
@@ -223,35 +228,16 @@ impl Field for ModelField {
 
     /// Sound for the batch evaluator's f32 values, so pruning changes no sample's sign.
     fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
-        let vars: [Interval; 3] = std::array::from_fn(|k| Interval::new(lo[k], hi[k]));
-        let (f, fault) = self.bounds.with(|e| {
-            let out = e.eval(&vars, &self.params_f64);
-            (out[0], out[1])
-        });
-        let never_faults = !fault.maybe_nan && fault.lo == 0.0 && fault.hi == 0.0;
-        let always_faults = !fault.maybe_nan && (fault.lo > 0.0 || fault.hi < 0.0);
-        // NaN is outside, so values below iso or NaN everywhere are outside.
-        if always_faults || f.hi < iso {
-            Region::Outside
-        } else if never_faults && !f.maybe_nan && f.lo >= iso {
-            Region::Inside
-        } else {
-            Region::Mixed
-        }
+        self.bounds.with(|e| self.region(e, lo, hi, iso))
     }
 
     /// The shape tape simplified by an interval evaluation over the box, where that decides
-    /// a choice; gradients and colours stay the full tapes'.
-    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + '_>> {
+    /// a choice; colours stay the full tape's.
+    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
         if !self.has_choices {
             return None;
         }
-        let vars: [Interval; 3] = std::array::from_fn(|k| Interval::new(lo[k], hi[k]));
-        let tape = self.bounds.with(|e| {
-            e.eval(&vars, &self.params_f64);
-            (e.decided(0) > 0).then(|| frep::simplify::simplify(e))
-        })?;
-        Some(Box::new(Specialised { model: self, shape: Mutex::new(BatchEval::new(&tape)) }))
+        self.bounds.with(|e| self.simplified(e, lo, hi))
     }
 
     fn has_color(&self) -> bool {
@@ -269,25 +255,80 @@ impl Field for ModelField {
     }
 }
 
-/// A [`ModelField`] over a box, with the shape tape simplified for it.
+impl ModelField {
+    /// What `bounds` (an interval evaluator of the shape tape or of one simplified from it)
+    /// tells of the box.
+    fn region(&self, bounds: &mut IntervalEval, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
+        let vars: [Interval; 3] = std::array::from_fn(|k| Interval::new(lo[k], hi[k]));
+        let out = bounds.eval(&vars, &self.params_f64);
+        let (f, fault) = (out[0], out[1]);
+        let never_faults = !fault.maybe_nan && fault.lo == 0.0 && fault.hi == 0.0;
+        let always_faults = !fault.maybe_nan && (fault.lo > 0.0 || fault.hi < 0.0);
+        // NaN is outside, so values below iso or NaN everywhere are outside.
+        if always_faults || f.hi < iso {
+            Region::Outside
+        } else if never_faults && !f.maybe_nan && f.lo >= iso {
+            Region::Inside
+        } else {
+            Region::Mixed
+        }
+    }
+
+    /// The field of the tape `bounds` runs simplified over the box, if that decides a choice.
+    fn simplified(&self, bounds: &mut IntervalEval, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
+        let vars: [Interval; 3] = std::array::from_fn(|k| Interval::new(lo[k], hi[k]));
+        bounds.eval(&vars, &self.params_f64);
+        if bounds.decided(0) == 0 {
+            return None;
+        }
+        let tape = self.pruned.with(|pruned| {
+            bounds.simplify_into(0, pruned);
+            pruned.tape()
+        });
+        Some(Box::new(Specialised {
+            model: self,
+            tape,
+            bounds: OnceLock::new(),
+            shape: OnceLock::new(),
+            gradient: OnceLock::new(),
+        }))
+    }
+}
+
+/// A [`ModelField`] over a box, with the shape tape simplified for it. Its evaluators, made
+/// when first needed, have small registers: a mesher asks a block's field for a few hundred
+/// points at a time.
 struct Specialised<'a> {
     model: &'a ModelField,
-    shape: Mutex<BatchEval>,
+    /// The simplified `[f, fault]`.
+    tape: Tape,
+    bounds: OnceLock<Pool<IntervalEval>>,
+    shape: OnceLock<Pool<BatchEval>>,
+    gradient: OnceLock<Pool<GradientEval>>,
 }
 
 impl Field for Specialised<'_> {
     fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
-        // A poisoned lock still guards a valid evaluator.
-        let mut shape = self.shape.lock().unwrap_or_else(|e| e.into_inner());
-        eval_shape(&mut shape, &self.model.params, xs, ys, zs, out);
+        let shape = self.shape.get_or_init(|| Pool::new(BatchEval::for_small_batches(&self.tape)));
+        shape.with(|e| eval_shape(e, &self.model.params, xs, ys, zs, out));
     }
 
-    fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], step: f32, out: &mut [[f32; 3]]) {
-        self.model.gradient_batch(xs, ys, zs, step, out)
+    /// The gradient of `f` on the simplified tape (its `fault` output is not read).
+    fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], _step: f32, out: &mut [[f32; 3]]) {
+        let gradient = self.gradient.get_or_init(|| Pool::new(GradientEval::for_small_batches(&self.tape)));
+        let mut g = vec![Grad::default(); out.len()];
+        gradient.with(|e| e.eval(&[xs, ys, zs], &self.model.params, &mut [&mut g]));
+        for (o, g) in out.iter_mut().zip(&g) {
+            *o = g.d;
+        }
     }
 
     fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
-        self.model.classify(lo, hi, iso)
+        self.bounds().with(|e| self.model.region(e, lo, hi, iso))
+    }
+
+    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
+        self.bounds().with(|e| self.model.simplified(e, lo, hi))
     }
 
     fn has_color(&self) -> bool {
@@ -296,6 +337,12 @@ impl Field for Specialised<'_> {
 
     fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
         self.model.color_batch(xs, ys, zs, out)
+    }
+}
+
+impl Specialised<'_> {
+    fn bounds(&self) -> &Pool<IntervalEval> {
+        self.bounds.get_or_init(|| Pool::new(IntervalEval::new(&self.tape)))
     }
 }
 
@@ -386,8 +433,9 @@ mod tests {
          q = min(1.2 - abs(x[3]), max(2.5 - abs(x[1]), 1.5 - abs(x[2]))); \
          mm = min(max(p, hfSphere(x, c, 0.8) | (0.3 - abs(x[3] - 0.5))), q); }";
 
-    /// A specialised field evaluates the full one's values bit for bit in its box, and its
-    /// tape is shorter where the box decides a choice.
+    /// A specialised field evaluates the full one's values and gradients bit for bit in its
+    /// box, its tape is shorter where the box decides a choice, and a field specialised from
+    /// it to a part of its box is exact there too.
     #[test]
     fn specialised_fields_are_exact_in_their_boxes() {
         let field = ModelField::new(&model(MIN_MAX), &[]);
@@ -398,7 +446,7 @@ mod tests {
             rng ^= rng << 17;
             (rng >> 40) as f32 / (1u64 << 24) as f32
         };
-        let mut made = 0;
+        let (mut made, mut nested) = (0, 0);
         for _ in 0..300 {
             let lo: [f32; 3] = std::array::from_fn(|_| next() * 7.0 - 3.5);
             let side = 0.05 + next() * 0.6;
@@ -406,19 +454,39 @@ mod tests {
             let Some(special) = field.specialise(lo, hi) else { continue };
             made += 1;
             // The corners, and points inside.
-            let points: Vec<[f32; 3]> = (0..64)
-                .map(|i| std::array::from_fn(|a| if i < 8 { [lo[a], hi[a]][i >> a & 1] } else { lo[a] + next() * side }))
-                .map(|p: [f32; 3]| std::array::from_fn(|a| p[a].min(hi[a])))
-                .collect();
-            let [xs, ys, zs]: [Vec<f32>; 3] = std::array::from_fn(|a| points.iter().map(|p| p[a]).collect());
-            let (mut full, mut fast) = (vec![0f32; 64], vec![0f32; 64]);
-            field.eval_batch(&xs, &ys, &zs, &mut full);
-            special.eval_batch(&xs, &ys, &zs, &mut fast);
-            for (i, (a, b)) in full.iter().zip(&fast).enumerate() {
-                assert_eq!(a.to_bits(), b.to_bits(), "at {:?} in {lo:?}..{hi:?}", points[i]);
-            }
+            let mut points = |lo: [f32; 3], side: f32| -> Vec<[f32; 3]> {
+                (0..64)
+                    .map(|i| std::array::from_fn(|a| if i < 8 { [lo[a], lo[a] + side][i >> a & 1] } else { lo[a] + next() * side }))
+                    .map(|p: [f32; 3]| std::array::from_fn(|a| p[a].min(lo[a] + side)))
+                    .collect()
+            };
+            assert_exact(&field, &*special, &points(lo, side), lo, hi);
+            // A part of the box, specialised from the specialised field.
+            let part: [f32; 3] = points(lo, side / 2.0)[8];
+            let part_hi = std::array::from_fn(|a| (part[a] + side / 2.0).min(hi[a]));
+            if let Some(inner) = special.specialise(part, part_hi) {
+                nested += 1;
+                let pts: Vec<[f32; 3]> = points(part, side / 2.0).into_iter().map(|p| std::array::from_fn(|a| p[a].min(part_hi[a]))).collect();
+                assert_exact(&field, &*inner, &pts, part, part_hi);
+            };
         }
-        assert!(made > 100, "{made} boxes specialised");
+        assert!(made > 100 && nested > 20, "{made} boxes specialised, {nested} parts of them");
+    }
+
+    /// `special` gives `field`'s values and gradients at `points`, bit for bit.
+    fn assert_exact(field: &dyn Field, special: &dyn Field, points: &[[f32; 3]], lo: [f32; 3], hi: [f32; 3]) {
+        let n = points.len();
+        let [xs, ys, zs]: [Vec<f32>; 3] = std::array::from_fn(|a| points.iter().map(|p| p[a]).collect());
+        let (mut full, mut fast) = (vec![0f32; n], vec![0f32; n]);
+        field.eval_batch(&xs, &ys, &zs, &mut full);
+        special.eval_batch(&xs, &ys, &zs, &mut fast);
+        let (mut full_g, mut fast_g) = (vec![[0f32; 3]; n], vec![[0f32; 3]; n]);
+        field.gradient_batch(&xs, &ys, &zs, 0.01, &mut full_g);
+        special.gradient_batch(&xs, &ys, &zs, 0.01, &mut fast_g);
+        for i in 0..n {
+            assert_eq!(full[i].to_bits(), fast[i].to_bits(), "at {:?} in {lo:?}..{hi:?}", points[i]);
+            assert_eq!(full_g[i].map(f32::to_bits), fast_g[i].map(f32::to_bits), "gradient at {:?}", points[i]);
+        }
     }
 
     /// A field, with its bounds and specialisations if `prune`, counting evaluations (those
@@ -448,7 +516,7 @@ mod tests {
             }
         }
 
-        fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + '_>> {
+        fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
             let field = self.field.specialise(lo, hi).filter(|_| self.prune)?;
             Some(Box::new(Counting { field, count: self.specialised, specialised: self.specialised, prune: true }))
         }

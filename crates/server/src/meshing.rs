@@ -123,7 +123,7 @@ impl<F: Field> Field for Cancellable<'_, F> {
     }
 
     /// The inner field's specialisation, cancellable alike.
-    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + '_>> {
+    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
         let field = self.field.specialise(lo, hi)?;
         Some(Box::new(Cancellable { field, cancel: self.cancel }))
     }
