@@ -34,9 +34,7 @@
 //! bounds the field over them (recursively, from the whole grid down). Samples of blocks that
 //! are all inside or all outside are not evaluated: their sign is known. Cells are meshed from
 //! the grid's signs whatever their source, so a wrong classification could cost accuracy but
-//! never closedness; with a correct one the mesh equals the dense mesh exactly. Mixed blocks
-//! are sampled a layer of blocks at a time, each with the field [`Field::specialise`]s to
-//! its box (exact there, so again the mesh is the dense one); see `Grid::eval_layer`.
+//! never closedness; with a correct one the mesh equals the dense mesh exactly.
 //!
 //! **Parallelism.** Z slabs are split into chunks run in parallel; the planes where chunks meet
 //! are evaluated once, before, and shared, and vertices are numbered in slab order, so the mesh
@@ -64,7 +62,8 @@ pub const MAX_RESOLUTION: usize = 1024;
 pub const MAX_TRIANGLES: usize = 1 << 27;
 /// The side of a pruning block, in cells.
 pub const BLOCK: usize = 8;
-/// The side, in blocks, of the tiles whose blocks' face samples are evaluated together.
+/// The side of a tile, in blocks: the field is specialised to each mixed tile once, and the
+/// chunks specialise each mixed block's field from its tile's.
 const TILE: usize = 4;
 /// Field evaluations spent placing each vertex along its edge.
 pub const REFINE_STEPS: usize = 5;
@@ -185,8 +184,14 @@ pub fn polygonise<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &Atomi
     let grid = Grid::new(field, opts)?;
     let limit = opts.max_triangles.min(MAX_TRIANGLES);
     let slabs = grid.points[2] - 1;
-    let chunks = (4 * rayon::current_num_threads()).clamp(1, slabs);
-    let start = |c: usize| c * slabs / chunks;
+    // Chunks start on layers of blocks, so each layer's block fields are made once.
+    let layers = grid.blocks[2];
+    let chunks = (4 * rayon::current_num_threads()).clamp(1, layers);
+    let start = |c: usize| match c {
+        0 => 0,
+        c if c == chunks => slabs,
+        c => 1 + BLOCK * (c * layers / chunks),
+    };
     // The planes where chunks meet, evaluated once; the first and last are padding.
     let planes: Vec<Plane> = (0..=chunks)
         .into_par_iter()
@@ -194,7 +199,7 @@ pub fn polygonise<F: Field + ?Sized>(field: &F, opts: &McOptions, cancel: &Atomi
             let z = start(c);
             let mut plane = grid.plane();
             if z > 0 && z < slabs {
-                grid.sample_plane(field, z, z..z + 1, &mut plane, &mut Scratch::default());
+                grid.sample_plane(field, z, &mut plane, &mut Scratch::default());
             }
             plane
         })
@@ -237,9 +242,12 @@ fn check(cancel: &AtomicBool) -> Result<(), McError> {
 /// A range of blocks `b0..b1` and what they hold.
 type Leaf = ([usize; 3], [usize; 3], Region);
 
+/// A field specialised to a box, borrowing the field it was specialised from.
+type Part<'f> = Box<dyn Field + Send + 'f>;
+
 /// The sample grid, in padded indices: point `p` on an axis is grid point `p - 1`, and points
 /// `0` and `points - 1` are the padding.
-struct Grid {
+struct Grid<'f> {
     cells: [usize; 3],
     points: [usize; 3],
     cell: f64,
@@ -254,11 +262,15 @@ struct Grid {
     block_words: usize,
     /// u64 words in a bit row of a plane.
     words: usize,
+    /// Tiles along each axis, and the field specialised to each mixed tile (by z, y, x),
+    /// where the field specialises; empty where it specialised none.
+    tile_counts: [usize; 3],
+    tiles: Vec<Option<Part<'f>>>,
 }
 
-impl Grid {
+impl<'f> Grid<'f> {
     /// Checks the options and classifies the blocks; starts `opts.progress` once they are.
-    fn new<F: Field + ?Sized>(field: &F, opts: &McOptions) -> Result<Grid, McError> {
+    fn new<F: Field + ?Sized>(field: &'f F, opts: &McOptions) -> Result<Grid<'f>, McError> {
         let res = opts.resolution;
         if res == 0 || res > MAX_RESOLUTION {
             return Err(McError::Resolution(res));
@@ -299,6 +311,8 @@ impl Grid {
             inside: Vec::new(),
             block_words: blocks[0].div_ceil(64),
             words: points[0].div_ceil(64),
+            tile_counts: blocks.map(|n| n.div_ceil(TILE)),
+            tiles: Vec::new(),
         };
         grid.classify_blocks(field);
         if let Some(p) = &opts.progress {
@@ -307,10 +321,11 @@ impl Grid {
         Ok(grid)
     }
 
-    /// Classifies every block into the masks.
-    fn classify_blocks<F: Field + ?Sized>(&mut self, field: &F) {
-        let mut leaves = Vec::new();
-        self.classify_range(field, [0; 3], self.blocks, &mut leaves);
+    /// Classifies every block into the masks, and keeps the field specialised to each mixed
+    /// tile.
+    fn classify_blocks<F: Field + ?Sized>(&mut self, field: &'f F) {
+        let (mut leaves, mut tiles) = (Vec::new(), Vec::new());
+        self.classify_tiles(field, [0; 3], self.tile_counts, &mut leaves, &mut tiles);
         let rows = self.blocks[1] * self.blocks[2] * self.block_words;
         let (mut mixed, mut inside) = (vec![0u64; rows], vec![0u64; rows]);
         for (b0, b1, r) in leaves {
@@ -327,31 +342,87 @@ impl Grid {
             }
         }
         (self.mixed, self.inside) = (mixed, inside);
+        if !tiles.is_empty() {
+            self.tiles = (0..self.tile_counts.iter().product()).map(|_| None).collect();
+            for (t, part) in tiles {
+                self.tiles[t] = Some(part);
+            }
+        }
     }
 
-    /// Classifies blocks `b0..b1`, splitting mixed ranges in two along their longest axis.
-    fn classify_range<F: Field + ?Sized>(&self, field: &F, b0: [usize; 3], b1: [usize; 3], out: &mut Vec<Leaf>) {
-        let lo = std::array::from_fn(|a| self.coords[a][b0[a] * BLOCK + 1]);
-        let hi = std::array::from_fn(|a| self.coords[a][(b1[a] * BLOCK).min(self.cells[a]) + 1]);
+    /// Classifies tiles `t0..t1` on the whole field, splitting mixed ranges in two along
+    /// their longest axis; a mixed tile's field is specialised to it (into `tiles`, by
+    /// index), and its blocks are classified on that.
+    fn classify_tiles<F: Field + ?Sized>(
+        &self,
+        field: &'f F,
+        t0: [usize; 3],
+        t1: [usize; 3],
+        leaves: &mut Vec<Leaf>,
+        tiles: &mut Vec<(usize, Part<'f>)>,
+    ) {
+        let blocks = |t: [usize; 3]| std::array::from_fn(|a| (t[a] * TILE).min(self.blocks[a]));
+        let (b0, b1) = (blocks(t0), blocks(t1));
+        let (lo, hi) = self.box_of(b0, b1);
         let region = field.classify(lo, hi, self.iso);
-        let size: [usize; 3] = std::array::from_fn(|a| b1[a] - b0[a]);
-        if region != Region::Mixed || size == [1, 1, 1] {
+        let size: [usize; 3] = std::array::from_fn(|a| t1[a] - t0[a]);
+        if region != Region::Mixed || b1 == b0.map(|b| b + 1) {
+            leaves.push((b0, b1, region));
+        } else if size == [1, 1, 1] {
+            let tile = field.specialise(lo, hi);
+            match &tile {
+                Some(part) => self.split(&**part, b0, b1, leaves),
+                None => self.split(field, b0, b1, leaves),
+            }
+            if let Some(part) = tile {
+                tiles.push(((t0[2] * self.tile_counts[1] + t0[1]) * self.tile_counts[0] + t0[0], part));
+            }
+        } else {
+            let ((a0, a1), (c0, c1)) = halves(t0, t1);
+            let (mut other, mut other_tiles) = (Vec::new(), Vec::new());
+            rayon::join(
+                || self.classify_tiles(field, a0, a1, leaves, tiles),
+                || self.classify_tiles(field, c0, c1, &mut other, &mut other_tiles),
+            );
+            leaves.append(&mut other);
+            tiles.append(&mut other_tiles);
+        }
+    }
+
+    /// Classifies the halves of the mixed blocks `b0..b1` (more than one) on `field`, which is
+    /// exact over them.
+    fn split<G: Field + ?Sized>(&self, field: &G, b0: [usize; 3], b1: [usize; 3], out: &mut Vec<Leaf>) {
+        let ((a0, a1), (c0, c1)) = halves(b0, b1);
+        if (0..3).map(|a| b1[a] - b0[a]).product::<usize>() > 16 {
+            let mut other = Vec::new();
+            rayon::join(|| self.descend(field, a0, a1, out), || self.descend(field, c0, c1, &mut other));
+            out.append(&mut other);
+        } else {
+            self.descend(field, a0, a1, out);
+            self.descend(field, c0, c1, out);
+        }
+    }
+
+    /// Classifies blocks `b0..b1` on `field`, and a mixed range's halves on `field`
+    /// specialised to it, so tapes shrink at each level.
+    fn descend<G: Field + ?Sized>(&self, field: &G, b0: [usize; 3], b1: [usize; 3], out: &mut Vec<Leaf>) {
+        let (lo, hi) = self.box_of(b0, b1);
+        let region = field.classify(lo, hi, self.iso);
+        if region != Region::Mixed || b1 == b0.map(|b| b + 1) {
             out.push((b0, b1, region));
             return;
         }
-        let axis = (0..3).max_by_key(|&a| size[a]).unwrap_or(0);
-        let mid = (b0[axis] + b1[axis]) / 2;
-        let (mut m1, mut m0) = (b1, b0);
-        m1[axis] = mid;
-        m0[axis] = mid;
-        if size.iter().product::<usize>() > 64 {
-            let mut other = Vec::new();
-            rayon::join(|| self.classify_range(field, b0, m1, out), || self.classify_range(field, m0, b1, &mut other));
-            out.append(&mut other);
-        } else {
-            self.classify_range(field, b0, m1, out);
-            self.classify_range(field, m0, b1, out);
+        match field.specialise(lo, hi) {
+            Some(part) => self.split(&*part, b0, b1, out),
+            None => self.split(field, b0, b1, out),
         }
+    }
+
+    /// The closed box of blocks `b0..b1`.
+    fn box_of(&self, b0: [usize; 3], b1: [usize; 3]) -> ([f32; 3], [f32; 3]) {
+        let lo = std::array::from_fn(|a| self.coords[a][b0[a] * BLOCK + 1]);
+        let hi = std::array::from_fn(|a| self.coords[a][(b1[a] * BLOCK).min(self.cells[a]) + 1]);
+        (lo, hi)
     }
 
     /// The blocks along one axis that contain grid point `i`: one, or two on a block boundary.
@@ -368,150 +439,24 @@ impl Grid {
         Plane { values: Vec::new(), inside: vec![0; bits], known: vec![0; bits] }
     }
 
-    /// Whether block `b` is mixed.
-    fn is_mixed(&self, b: [usize; 3]) -> bool {
-        let at = (b[2] * self.blocks[1] + b[1]) * self.block_words;
-        self.mixed[at + b[0] / 64] >> (b[0] % 64) & 1 == 1
-    }
-
-    /// The mixed block of layer `bz` that evaluates grid point `(x, y)` of the layer's planes,
-    /// if one contains it: the first of the (up to four) containing blocks, highest first.
-    fn owner(&self, x: usize, y: usize, bz: usize) -> Option<[usize; 2]> {
-        let (xs, ys) = (self.blocks_at(0, x), self.blocks_at(1, y));
-        for by in [*ys.end(), *ys.start()] {
-            for bx in [*xs.end(), *xs.start()] {
-                if self.is_mixed([bx, by, bz]) {
-                    return Some([bx, by]);
-                }
-            }
-        }
-        None
-    }
-
-    /// The grid points block `b` spans along `axis`.
-    fn block_points(&self, axis: usize, b: usize) -> std::ops::RangeInclusive<usize> {
-        b * BLOCK..=(b * BLOCK + BLOCK).min(self.cells[axis])
-    }
-
-    /// Evaluates the samples of layer `bz`'s mixed blocks in grid planes `z0..=z1` (within
-    /// the layer) into `layer`; a point shared by blocks is evaluated for its
-    /// [`Grid::owner`] only. The batch evaluator runs whole chunks of [`frep::batch::CHUNK`]
-    /// points, so each block's lower `BLOCK`³ points are one batch, with the field
-    /// specialised to the block's box, and the points on the blocks' upper faces are gathered
-    /// per tile of [`TILE`]² blocks into one batch with the field specialised to the tile's.
-    fn eval_layer<F: Field + ?Sized>(&self, field: &F, bz: usize, z0: usize, z1: usize, layer: &mut Layer, s: &mut LayerScratch) {
-        layer.bz = bz;
-        layer.z0 = z0;
-        layer.z1 = z1;
-        layer.blocks.resize_with(self.blocks[0] * self.blocks[1], Vec::new);
-        let zr = self.block_points(2, bz);
-        // The box of the blocks b0..=b1 of this layer, as they were classified.
-        let block_box = |b0: [usize; 2], b1: [usize; 2]| {
-            let corner = |p: [usize; 3]| std::array::from_fn(|a| self.coords[a][p[a] + 1]);
-            let lo = corner([*self.block_points(0, b0[0]).start(), *self.block_points(1, b0[1]).start(), *zr.start()]);
-            let hi = corner([*self.block_points(0, b1[0]).end(), *self.block_points(1, b1[1]).end(), *zr.end()]);
-            (lo, hi)
-        };
-        let eval = |pts: &mut Points, lo, hi| match field.specialise(lo, hi) {
-            Some(specialised) => pts.eval(&*specialised),
-            None => pts.eval(field),
-        };
-        for ty in (0..self.blocks[1]).step_by(TILE) {
-            for tx in (0..self.blocks[0]).step_by(TILE) {
-                let last = [(tx + TILE).min(self.blocks[0]) - 1, (ty + TILE).min(self.blocks[1]) - 1];
-                s.faces.clear();
-                s.face_slots.clear();
-                for by in ty..=last[1] {
-                    for bx in tx..=last[0] {
-                        let at = by * self.blocks[0] + bx;
-                        let values = &mut layer.blocks[at];
-                        values.clear();
-                        if !self.is_mixed([bx, by, bz]) {
-                            continue;
-                        }
-                        let (xr, yr) = (self.block_points(0, bx), self.block_points(1, by));
-                        values.resize(xr.clone().count() * yr.clone().count() * (z1 - z0 + 1), 0.0);
-                        s.lower.clear();
-                        s.lower_slots.clear();
-                        let mut i = 0;
-                        for z in z0..=z1 {
-                            for y in yr.clone() {
-                                for x in xr.clone() {
-                                    // Points off the block's side faces are its own.
-                                    let inside = x % BLOCK != 0 && y % BLOCK != 0 && x != *xr.end() && y != *yr.end();
-                                    if inside || self.owner(x, y, bz) == Some([bx, by]) {
-                                        let upper = x == *xr.end() || y == *yr.end() || z == zr.start() + BLOCK;
-                                        let (pts, slots) =
-                                            if upper { (&mut s.faces, &mut s.face_slots) } else { (&mut s.lower, &mut s.lower_slots) };
-                                        pts.push(self.point(x + 1, y + 1, z + 1));
-                                        slots.push((at, i));
-                                    }
-                                    i += 1;
-                                }
-                            }
-                        }
-                        let (lo, hi) = block_box([bx, by], [bx, by]);
-                        eval(&mut s.lower, lo, hi);
-                        for (&(_, i), &v) in s.lower_slots.iter().zip(&s.lower.values) {
-                            values[i] = v;
-                        }
-                    }
-                }
-                if !s.faces.xs.is_empty() {
-                    let (lo, hi) = block_box([tx, ty], last);
-                    eval(&mut s.faces, lo, hi);
-                    for (&(at, i), &v) in s.face_slots.iter().zip(&s.faces.values) {
-                        layer.blocks[at][i] = v;
-                    }
-                }
-            }
-        }
-    }
-
-    /// The evaluated sample at grid point `(x, y, z)` of layer `layer`, if its owner holds it.
-    fn layer_value(&self, layer: &Layer, x: usize, y: usize, z: usize) -> Option<f32> {
-        let owner = self.owner(x, y, layer.bz)?;
-        Some(self.block_value(layer, owner, x, y, z))
-    }
-
-    /// The sample at grid point `(x, y, z)` held by block `b` of layer `layer`.
-    fn block_value(&self, layer: &Layer, [bx, by]: [usize; 2], x: usize, y: usize, z: usize) -> f32 {
-        let (x0, y0) = (bx * BLOCK, by * BLOCK);
-        let nx = self.block_points(0, bx).count();
-        let ny = self.block_points(1, by).count();
-        layer.blocks[by * self.blocks[0] + bx][((z - layer.z0) * ny + y - y0) * nx + x - x0]
-    }
-
-    /// Samples plane `z` (not padding): takes the points of mixed blocks from the layers of
-    /// blocks it lies in (evaluating those, for the planes of `span` the caller samples, when
-    /// `s` does not hold them) and marks the others by their block's sign.
-    fn sample_plane<F: Field + ?Sized>(&self, field: &F, z: usize, span: std::ops::Range<usize>, plane: &mut Plane, s: &mut Scratch) {
+    /// Samples plane `z` (not padding): evaluates the points of mixed blocks and marks the
+    /// others by their block's sign.
+    fn sample_plane<F: Field + ?Sized>(&self, field: &F, z: usize, plane: &mut Plane, s: &mut Scratch) {
         let nx = self.cells[0];
         let bw = self.block_words;
-        let iz = z - 1;
-        let layers = self.blocks_at(2, iz);
-        s.layers.retain(|l| layers.contains(&l.bz) && (l.z0..=l.z1).contains(&iz));
-        for bz in layers.clone() {
-            if !s.layers.iter().any(|l| l.bz == bz) {
-                let (zr, grid_span) = (self.block_points(2, bz), span.start - 1..=span.end - 2);
-                let z0 = (*zr.start()).max(*grid_span.start());
-                let z1 = (*zr.end()).min(*grid_span.end());
-                let mut layer = Layer::default();
-                self.eval_layer(field, bz, z0, z1, &mut layer, &mut s.layer);
-                s.layers.push(layer);
-            }
-        }
         plane.values.resize(self.points[0] * self.points[1], 0.0);
         plane.inside.fill(0);
         plane.known.fill(0);
+        s.pts.clear();
         s.runs.clear();
+        let by_block = !self.tiles.is_empty();
         // Grid points of block runs b0..b1 in a row: b0 * BLOCK ..= b1 * BLOCK (or the last).
         let points = |b0: usize, b1: usize| (b0 * BLOCK, (b1 * BLOCK).min(nx) + 1);
         let [mut mixed, mut inside] = [vec![0u64; bw], vec![0u64; bw]];
         for iy in 0..=self.cells[1] {
             mixed.fill(0);
             inside.fill(0);
-            for bz in layers.clone() {
+            for bz in self.blocks_at(2, z - 1) {
                 for by in self.blocks_at(1, iy) {
                     let at = (bz * self.blocks[1] + by) * bw;
                     for w in 0..bw {
@@ -521,11 +466,15 @@ impl Grid {
                 }
             }
             let y = iy + 1;
-            let runs = &mut s.runs;
             for_each_run(&mixed, |b0, b1| {
                 let (x0, x1) = points(b0, b1);
                 // Padded points x0 + 1 .. x1 + 1, one run each.
-                runs.push((y, x0 + 1, x1 + 1));
+                if !by_block {
+                    s.pts.xs.extend_from_slice(&self.coords[0][x0 + 1..x1 + 1]);
+                    s.pts.ys.resize(s.pts.xs.len(), self.coords[1][y]);
+                    s.pts.zs.resize(s.pts.xs.len(), self.coords[2][z]);
+                }
+                s.runs.push((y, x0 + 1, x1 + 1));
             });
             let row = &mut plane.inside[y * self.words..(y + 1) * self.words];
             for w in 0..bw {
@@ -536,28 +485,172 @@ impl Grid {
                 set_bits(row, x0 + 1, x1 + 1, true);
             });
         }
-        let one_layer = layers.start() == layers.end();
+        if by_block {
+            self.eval_by_block(field, z, plane, s);
+        } else {
+            // One batch of the whole tape: the field does not specialise.
+            s.pts.eval(field);
+            let mut values = s.pts.values.iter();
+            for &(y, x0, x1) in &s.runs {
+                for (x, &v) in (x0..x1).zip(&mut values) {
+                    plane.values[y * self.points[0] + x] = v;
+                }
+            }
+        }
         for &(y, x0, x1) in &s.runs {
             let row = y * self.words..(y + 1) * self.words;
             set_bits(&mut plane.known[row.clone()], x0, x1, true);
             // An evaluated point's sign is its value's, whatever a neighbouring block says.
             set_bits(&mut plane.inside[row.clone()], x0, x1, false);
             for x in x0..x1 {
-                let (gx, gy) = (x - 1, y - 1);
-                // Off the blocks' faces, one block holds the point.
-                let v = if one_layer && gx % BLOCK != 0 && gy % BLOCK != 0 {
-                    self.block_value(&s.layers[0], [gx / BLOCK, gy / BLOCK], gx, gy, iz)
-                } else {
-                    s.layers
-                        .iter()
-                        .find_map(|l| self.layer_value(l, gx, gy, iz))
-                        .expect("a mixed block of the plane's layers evaluated each point of a mixed run")
-                };
-                plane.values[y * self.points[0] + x] = v;
-                if v >= self.iso {
+                if plane.values[y * self.points[0] + x] >= self.iso {
                     plane.inside[row.start + x / 64] |= 1 << (x % 64);
                 }
             }
+        }
+    }
+
+    /// Evaluates the points of plane `z` in its layers' mixed blocks (exactly the points of
+    /// the plane's mixed runs) into `plane.values`: each block's on the block's field, once
+    /// (a point on blocks' faces for the first of them), and those of blocks whose field is
+    /// the model's in one batch.
+    fn eval_by_block<F: Field + ?Sized>(&self, field: &F, z: usize, plane: &mut Plane, s: &mut Scratch) {
+        let width = self.points[0];
+        s.claimed.clear();
+        s.claimed.resize(width * self.points[1], false);
+        s.pts.clear();
+        s.slots.clear();
+        for bz in self.blocks_at(2, z - 1) {
+            for by in 0..self.blocks[1] {
+                let at = (bz * self.blocks[1] + by) * self.block_words;
+                for_each_run(&self.mixed[at..at + self.block_words], |b0, b1| {
+                    for bx in b0..b1 {
+                        let part = self.part(&s.blocks, self.key([bx, by, bz]));
+                        let (pts, slots) = match part {
+                            Some(_) => (&mut s.block_pts, &mut s.block_slots),
+                            None => (&mut s.pts, &mut s.slots),
+                        };
+                        if part.is_some() {
+                            pts.clear();
+                            slots.clear();
+                        }
+                        for y in self.block_points(1, by) {
+                            for x in self.block_points(0, bx) {
+                                let at = (y + 1) * width + x + 1;
+                                if !s.claimed[at] {
+                                    s.claimed[at] = true;
+                                    pts.push(self.point(x + 1, y + 1, z));
+                                    slots.push(at);
+                                }
+                            }
+                        }
+                        if let Some(part) = part {
+                            s.block_pts.eval(part);
+                            for (&at, &v) in s.block_slots.iter().zip(&s.block_pts.values) {
+                                plane.values[at] = v;
+                            }
+                        }
+                    }
+                });
+            }
+        }
+        s.pts.eval(field);
+        for (&at, &v) in s.slots.iter().zip(&s.pts.values) {
+            plane.values[at] = v;
+        }
+    }
+
+    /// The grid points block `b` spans along `axis`.
+    fn block_points(&self, axis: usize, b: usize) -> std::ops::RangeInclusive<usize> {
+        b * BLOCK..=(b * BLOCK + BLOCK).min(self.cells[axis])
+    }
+
+    /// Whether block `b` is mixed.
+    fn is_mixed(&self, b: [usize; 3]) -> bool {
+        let at = (b[2] * self.blocks[1] + b[1]) * self.block_words;
+        self.mixed[at + b[0] / 64] >> (b[0] % 64) & 1 == 1
+    }
+
+    /// The index of block `b`.
+    fn block_index(&self, b: [usize; 3]) -> usize {
+        (b[2] * self.blocks[1] + b[1]) * self.blocks[0] + b[0]
+    }
+
+    /// The field of tile `t`'s specialisation, if the field made one.
+    fn tile(&self, b: [usize; 3]) -> Option<&Part<'f>> {
+        let t = b.map(|b| b / TILE);
+        self.tiles.get((t[2] * self.tile_counts[1] + t[1]) * self.tile_counts[0] + t[0])?.as_ref()
+    }
+
+    /// Which field evaluates points of block `b` with the fields in `blocks`.
+    fn key(&self, b: [usize; 3]) -> Key {
+        match self.tile(b) {
+            Some(_) => Key::Block(self.block_index(b)),
+            None => Key::Model,
+        }
+    }
+
+    /// The field of `key`: the block's own where `blocks` holds it, else its tile's; `None`
+    /// for the model's.
+    fn part<'a>(&'a self, blocks: &'a BlockFields<'_>, key: Key) -> Option<&'a dyn Field> {
+        let Key::Block(i) = key else { return None };
+        let layer = self.blocks[0] * self.blocks[1];
+        let own = blocks.layers.iter().find(|(bz, _)| *bz == i / layer).and_then(|(_, fields)| fields[i % layer].as_ref());
+        match own {
+            Some(part) => Some(&**part),
+            None => {
+                let b = [i % self.blocks[0], i / self.blocks[0] % self.blocks[1], i / layer];
+                self.tile(b).map(|part| &**part as &dyn Field)
+            }
+        }
+    }
+
+    /// Which field evaluates points of the edge along `axis` from padded point `p`: a
+    /// containing block's (one with a field of its own in `blocks`, if any).
+    fn edge_key(&self, blocks: &BlockFields<'_>, p: [u32; 3], axis: usize) -> Key {
+        let g = p.map(|v| v as usize - 1);
+        let range = |a: usize| if a == axis { g[a] / BLOCK..=g[a] / BLOCK } else { self.blocks_at(a, g[a]) };
+        let mut first = None;
+        for bz in range(2) {
+            for by in range(1) {
+                for bx in range(0) {
+                    let b = [bx, by, bz];
+                    let i = self.block_index(b);
+                    let layer = self.blocks[0] * self.blocks[1];
+                    let own = blocks.layers.iter().any(|(l, fields)| *l == bz && fields[i % layer].is_some());
+                    if own {
+                        return Key::Block(i);
+                    }
+                    first.get_or_insert(b);
+                }
+            }
+        }
+        first.map_or(Key::Model, |b| self.key(b))
+    }
+
+    /// Keeps in `blocks` the fields of the mixed blocks of `layers` only, specialising each
+    /// from its tile's where missing.
+    fn prepare<'a>(&'a self, blocks: &mut BlockFields<'a>, layers: std::ops::RangeInclusive<usize>) {
+        if self.tiles.is_empty() {
+            return;
+        }
+        blocks.layers.retain(|(bz, _)| layers.contains(bz));
+        for bz in layers {
+            if blocks.layers.iter().any(|(l, _)| *l == bz) {
+                continue;
+            }
+            let mut fields = Vec::with_capacity(self.blocks[0] * self.blocks[1]);
+            for by in 0..self.blocks[1] {
+                for bx in 0..self.blocks[0] {
+                    let b = [bx, by, bz];
+                    let tile = self.tile(b).filter(|_| self.is_mixed(b));
+                    fields.push(tile.and_then(|t| {
+                        let (lo, hi) = self.box_of(b, b.map(|v| v + 1));
+                        t.specialise(lo, hi)
+                    }));
+                }
+            }
+            blocks.layers.push((bz, fields));
         }
     }
 
@@ -568,6 +661,18 @@ impl Grid {
     fn is_padding(&self, axis: usize, p: usize) -> bool {
         p == 0 || p == self.points[axis] - 1
     }
+}
+
+/// The halves of the range `r0..r1` (more than one along some axis), split across its
+/// longest axis.
+#[allow(clippy::type_complexity)]
+fn halves(r0: [usize; 3], r1: [usize; 3]) -> (([usize; 3], [usize; 3]), ([usize; 3], [usize; 3])) {
+    let axis = (0..3).max_by_key(|&a| r1[a] - r0[a]).unwrap_or(0);
+    let mid = (r0[axis] + r1[axis]) / 2;
+    let (mut m1, mut m0) = (r1, r0);
+    m1[axis] = mid;
+    m0[axis] = mid;
+    ((r0, m1), (m0, r1))
 }
 
 /// Sets or clears bits `from..to`.
@@ -634,27 +739,6 @@ impl Plane {
     }
 }
 
-/// The samples some planes of one layer of blocks hold: the grid points of mixed block
-/// `(bx, by, bz)` in grid planes `z0..=z1` are `blocks[by * bx_count + bx]`, by plane, row
-/// and column of the block's points (those the block does not own are left 0).
-#[derive(Default)]
-struct Layer {
-    bz: usize,
-    z0: usize,
-    z1: usize,
-    blocks: Vec<Vec<f32>>,
-}
-
-/// Batches [`Grid::eval_layer`] gathers: a block's lower points and a tile's face points,
-/// each point with its block and its index there.
-#[derive(Default)]
-struct LayerScratch {
-    lower: Points,
-    lower_slots: Vec<(usize, usize)>,
-    faces: Points,
-    face_slots: Vec<(usize, usize)>,
-}
-
 /// Points gathered for one batch evaluation.
 #[derive(Default)]
 struct Points {
@@ -685,6 +769,11 @@ impl Points {
         self.values.resize(self.xs.len(), 0.0);
         field.eval_batch(&self.xs, &self.ys, &self.zs, &mut self.values);
     }
+
+    /// Evaluates points `r` into `values[r]` (which must be long enough).
+    fn eval_range<F: Field + ?Sized>(&mut self, field: &F, r: std::ops::Range<usize>) {
+        field.eval_batch(&self.xs[r.clone()], &self.ys[r.clone()], &self.zs[r.clone()], &mut self.values[r]);
+    }
 }
 
 /// A vertex to place on a crossing edge along `axis`: from its inside corner `a` to its
@@ -697,6 +786,8 @@ struct Job {
     gb: f64,
     /// The outside corner is padding: the vertex closes the solid at the grid's face.
     padding: bool,
+    /// The edge's lower end, in padded grid indices.
+    p: [u32; 3],
 }
 
 impl Job {
@@ -784,16 +875,42 @@ const NEXT_CHUNK: u32 = 1 << 31;
 /// Flags a vertex index as the chunk's `k`-th centre vertex.
 const CENTRE: u32 = 1 << 30;
 
-/// Buffers a chunk reuses from slab to slab.
+/// Which field evaluates a group of points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum Key {
+    /// Block `i`'s (by [`Grid::block_index`]), or its tile's if the chunk holds none of its own.
+    Block(usize),
+    /// The field being meshed.
+    Model,
+}
+
+/// The fields of the mixed blocks of a chunk's current layers of blocks (at most two, by
+/// layer, then [`Grid::block_index`] within the layer), each specialised from its tile's;
+/// `None` where that did not simplify it further.
 #[derive(Default)]
-struct Scratch {
+struct BlockFields<'g> {
+    layers: Vec<(usize, Vec<Option<Part<'g>>>)>,
+}
+
+/// Buffers a chunk reuses from slab to slab, and the fields of its current layers' blocks.
+#[derive(Default)]
+struct Scratch<'g> {
+    blocks: BlockFields<'g>,
     pts: Points,
     at: Points,
     /// Evaluated runs of a plane: (row, first x, end x).
     runs: Vec<(usize, usize, usize)>,
-    /// The evaluated layers of blocks the plane sampled last lies in.
-    layers: Vec<Layer>,
-    layer: LayerScratch,
+    /// A plane's points evaluated in blocks: which have been, one block's points, and where
+    /// each of those and of `pts` goes in the plane.
+    claimed: Vec<bool>,
+    block_pts: Points,
+    block_slots: Vec<usize>,
+    slots: Vec<usize>,
+    /// The jobs that are not padding with their fields' keys, and their groups by key.
+    keyed: Vec<(Key, usize)>,
+    groups: Vec<(Key, std::ops::Range<usize>)>,
+    /// Each job's index in `inner`.
+    slot: Vec<usize>,
     /// The jobs that are not padding, their brackets, and the points probed.
     inner: Vec<usize>,
     brackets: Vec<Bracket>,
@@ -838,7 +955,7 @@ impl Chunk {
 
 struct Ctx<'a, F: ?Sized> {
     field: &'a F,
-    grid: &'a Grid,
+    grid: &'a Grid<'a>,
     cancel: &'a AtomicBool,
     triangles: &'a AtomicUsize,
     limit: usize,
@@ -859,14 +976,27 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         let mut scratch = Scratch::default();
         let mut lo = first.clone();
         let mut hi = g.plane();
+        // The layers of blocks of the chunk's slabs (slab z lies between grid planes z - 1
+        // and z), the only ones it makes block fields for.
+        let slab_layer = |z: usize| (z.clamp(1, g.cells[2]) - 1) / BLOCK;
+        let (own_lo, own_hi) = (slab_layer(za), slab_layer(zb - 1));
+        // The layers that grid planes z0..=z1 lie in, of the chunk's.
+        let layers = |z0: usize, z1: usize| {
+            let (a, b) = (g.blocks_at(2, z0.min(g.cells[2])), g.blocks_at(2, z1.min(g.cells[2])));
+            (*a.start()).max(own_lo)..=(*b.end()).min(own_hi)
+        };
+        if za > 0 {
+            g.prepare(&mut scratch.blocks, layers(za - 1, za - 1));
+        }
         self.plane_edges(&lo, za, &mut lo_idx, 0, &mut jobs);
         self.place(&jobs, &mut out.own, &mut scratch);
         for z in za..zb {
             check(self.cancel)?;
+            g.prepare(&mut scratch.blocks, layers(z.max(1) - 1, z));
             if z + 1 == zb {
                 hi = last.clone();
             } else {
-                g.sample_plane(self.field, z + 1, za + 1..zb, &mut hi, &mut scratch);
+                g.sample_plane(self.field, z + 1, &mut hi, &mut scratch);
             }
             jobs.clear();
             let base = out.own.positions.len() as u32;
@@ -911,14 +1041,7 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
                 |x| {
                     idx.x[y * width + x] = first + (jobs.len() - start) as u32;
                     let padding = g.is_padding(0, x) || g.is_padding(0, x + 1);
-                    jobs.push(self.job(
-                        plane.value(g, x, y),
-                        plane.value(g, x + 1, y),
-                        g.point(x, y, z),
-                        g.point(x + 1, y, z),
-                        0,
-                        padding,
-                    ));
+                    jobs.push(self.job(plane.value(g, x, y), plane.value(g, x + 1, y), [x, y, z], 0, padding));
                 },
             );
             if y + 1 < g.points[1] {
@@ -929,14 +1052,7 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
                     |x| {
                         idx.y[y * width + x] = first + (jobs.len() - start) as u32;
                         let padding = g.is_padding(1, y) || g.is_padding(1, y + 1);
-                        jobs.push(self.job(
-                            plane.value(g, x, y),
-                            plane.value(g, x, y + 1),
-                            g.point(x, y, z),
-                            g.point(x, y + 1, z),
-                            1,
-                            padding,
-                        ));
+                        jobs.push(self.job(plane.value(g, x, y), plane.value(g, x, y + 1), [x, y, z], 1, padding));
                     },
                 );
             }
@@ -955,35 +1071,49 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
                 |i| next[i],
                 |x| {
                     idx[y * g.points[0] + x] = first + (jobs.len() - start) as u32;
-                    jobs.push(self.job(
-                        lo.value(g, x, y),
-                        hi.value(g, x, y),
-                        g.point(x, y, z),
-                        g.point(x, y, z + 1),
-                        2,
-                        padding,
-                    ));
+                    jobs.push(self.job(lo.value(g, x, y), hi.value(g, x, y), [x, y, z], 2, padding));
                 },
             );
         }
     }
 
-    fn job(&self, va: f32, vb: f32, pa: [f32; 3], pb: [f32; 3], axis: usize, padding: bool) -> Job {
-        let iso = self.grid.iso as f64;
+    /// The job of the edge along `axis` from padded point `p`, whose ends have values `va`
+    /// and `vb`.
+    fn job(&self, va: f32, vb: f32, p: [usize; 3], axis: usize, padding: bool) -> Job {
+        let g = self.grid;
+        let iso = g.iso as f64;
         let (ga, gb) = (va as f64 - iso, vb as f64 - iso);
+        let (pa, mut q) = (g.point(p[0], p[1], p[2]), p);
+        q[axis] += 1;
+        let pb = g.point(q[0], q[1], q[2]);
+        let p = p.map(|v| v as u32);
         if ga >= 0.0 {
-            Job { a: pa, axis, b: pb[axis], ga, gb, padding }
+            Job { a: pa, axis, b: pb[axis], ga, gb, padding, p }
         } else {
-            Job { a: pb, axis, b: pa[axis], ga: gb, gb: ga, padding }
+            Job { a: pb, axis, b: pa[axis], ga: gb, gb: ga, padding, p }
         }
     }
 
     /// Places the vertices of `jobs` and appends them, with normals and colours, to `out`.
+    /// The jobs that are not padding are refined in groups by the field they are evaluated
+    /// on (see [`Grid::edge_key`]).
     fn place(&self, jobs: &[Job], out: &mut Vertices, s: &mut Scratch) {
         let g = self.grid;
         let iso = g.iso as f64;
+        s.keyed.clear();
+        for (j, job) in jobs.iter().enumerate().filter(|(_, job)| !job.padding) {
+            s.keyed.push((g.edge_key(&s.blocks, job.p, job.axis), j));
+        }
+        s.keyed.sort_unstable();
         s.inner.clear();
-        s.inner.extend((0..jobs.len()).filter(|&j| !jobs[j].padding));
+        s.inner.extend(s.keyed.iter().map(|&(_, j)| j));
+        s.groups.clear();
+        for (i, &(key, _)) in s.keyed.iter().enumerate() {
+            match s.groups.last_mut() {
+                Some((k, range)) if *k == key => range.end = i + 1,
+                _ => s.groups.push((key, i..i + 1)),
+            }
+        }
         s.brackets.clear();
         s.brackets.extend(s.inner.iter().map(|&j| Bracket {
             t_in: 0.0,
@@ -1009,7 +1139,13 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
                 s.ts[i] = b.probe();
                 set(&mut s.pts, i, &jobs[j], s.ts[i]);
             }
-            s.pts.eval(self.field);
+            s.pts.values.resize(s.inner.len(), 0.0);
+            for (key, range) in &s.groups {
+                match g.part(&s.blocks, *key) {
+                    Some(part) => s.pts.eval_range(part, range.clone()),
+                    None => s.pts.eval_range(self.field, range.clone()),
+                }
+            }
             for ((b, &t), &v) in s.brackets.iter_mut().zip(&s.ts).zip(&s.pts.values) {
                 b.update(t, v as f64 - iso);
             }
@@ -1026,7 +1162,15 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
             out.positions[start + j] = s.pts.point(i);
         }
         s.vectors.resize(s.inner.len(), [0.0; 3]);
-        self.field.gradient_batch(&s.pts.xs, &s.pts.ys, &s.pts.zs, (g.cell / 8.0) as f32, &mut s.vectors);
+        let step = (g.cell / 8.0) as f32;
+        for (key, r) in &s.groups {
+            let (p, out) = (&s.pts, &mut s.vectors[r.clone()]);
+            let [xs, ys, zs] = [&p.xs[r.clone()], &p.ys[r.clone()], &p.zs[r.clone()]];
+            match g.part(&s.blocks, *key) {
+                Some(part) => part.gradient_batch(xs, ys, zs, step, out),
+                None => self.field.gradient_batch(xs, ys, zs, step, out),
+            }
+        }
         for (&j, grad) in s.inner.iter().zip(&s.vectors) {
             if let Some(n) = normalize(grad.map(|c| -(c as f64))) {
                 out.normals[start + j] = n;
@@ -1044,12 +1188,17 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
         }
         s.pts.eval(self.field);
         s.at.clear();
-        let mut inner = s.inner.iter().zip(&s.brackets).enumerate().peekable();
-        for (j, job) in jobs.iter().enumerate() {
-            match inner.next_if(|(_, (&k, _))| k == j) {
-                Some((i, (_, b))) if s.pts.values[i] < g.iso => s.at.push(job.at(b.t_in)),
-                Some((i, _)) => s.at.push(s.pts.point(i)),
-                None => s.at.push(job.a),
+        // Each job's place in `inner`, if it has one.
+        s.slot.clear();
+        s.slot.resize(jobs.len(), usize::MAX);
+        for (i, &j) in s.inner.iter().enumerate() {
+            s.slot[j] = i;
+        }
+        for (job, &i) in jobs.iter().zip(&s.slot) {
+            match i {
+                usize::MAX => s.at.push(job.a),
+                i if s.pts.values[i] < g.iso => s.at.push(job.at(s.brackets[i].t_in)),
+                i => s.at.push(s.pts.point(i)),
             }
         }
         s.vectors.resize(jobs.len(), [0.0; 3]);
