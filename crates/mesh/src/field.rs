@@ -68,6 +68,15 @@ pub trait Field: Sync {
         None
     }
 
+    /// [`Field::classify`], and for a mixed box [`Field::specialise`] too (a field may do
+    /// both with one evaluation).
+    fn classify_and_specialise(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> (Region, Option<Box<dyn Field + Send + '_>>) {
+        match self.classify(lo, hi, iso) {
+            Region::Mixed => (Region::Mixed, self.specialise(lo, hi)),
+            region => (region, None),
+        }
+    }
+
     /// Whether the field has colours; [`Field::color_batch`] is called only if it does.
     fn has_color(&self) -> bool {
         false
@@ -97,6 +106,10 @@ macro_rules! forward_field {
 
             fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
                 (**self).specialise(lo, hi)
+            }
+
+            fn classify_and_specialise(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> (Region, Option<Box<dyn Field + Send + '_>>) {
+                (**self).classify_and_specialise(lo, hi, iso)
             }
 
             fn has_color(&self) -> bool {
@@ -228,7 +241,7 @@ impl Field for ModelField {
 
     /// Sound for the batch evaluator's f32 values, so pruning changes no sample's sign.
     fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
-        self.bounds.with(|e| self.region(e, lo, hi, iso))
+        self.bounds.with(|e| region(self.bound(e, lo, hi), iso))
     }
 
     /// The shape tape simplified by an interval evaluation over the box, where that decides
@@ -237,7 +250,17 @@ impl Field for ModelField {
         if !self.has_choices {
             return None;
         }
-        self.bounds.with(|e| self.simplified(e, lo, hi))
+        self.bounds.with(|e| {
+            self.bound(e, lo, hi);
+            self.simplified(e)
+        })
+    }
+
+    fn classify_and_specialise(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> (Region, Option<Box<dyn Field + Send + '_>>) {
+        self.bounds.with(|e| match region(self.bound(e, lo, hi), iso) {
+            Region::Mixed if self.has_choices => (Region::Mixed, self.simplified(e)),
+            region => (region, None),
+        })
     }
 
     fn has_color(&self) -> bool {
@@ -256,35 +279,25 @@ impl Field for ModelField {
 }
 
 impl ModelField {
-    /// What `bounds` (an interval evaluator of the shape tape or of one simplified from it)
-    /// tells of the box.
-    fn region(&self, bounds: &mut IntervalEval, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
+    /// Bounds `f` and `fault` over the box with `bounds` (an interval evaluator of the shape
+    /// tape or of one simplified from it).
+    fn bound(&self, bounds: &mut IntervalEval, lo: [f32; 3], hi: [f32; 3]) -> (Interval, Interval) {
         let vars: [Interval; 3] = std::array::from_fn(|k| Interval::new(lo[k], hi[k]));
         let out = bounds.eval(&vars, &self.params_f64);
-        let (f, fault) = (out[0], out[1]);
-        let never_faults = !fault.maybe_nan && fault.lo == 0.0 && fault.hi == 0.0;
-        let always_faults = !fault.maybe_nan && (fault.lo > 0.0 || fault.hi < 0.0);
-        // NaN is outside, so values below iso or NaN everywhere are outside.
-        if always_faults || f.hi < iso {
-            Region::Outside
-        } else if never_faults && !f.maybe_nan && f.lo >= iso {
-            Region::Inside
-        } else {
-            Region::Mixed
-        }
+        (out[0], out[1])
     }
 
-    /// The field of the tape `bounds` runs simplified over the box, if that decides a choice.
-    fn simplified(&self, bounds: &mut IntervalEval, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
-        let vars: [Interval; 3] = std::array::from_fn(|k| Interval::new(lo[k], hi[k]));
-        bounds.eval(&vars, &self.params_f64);
+    /// The field of the tape `bounds` runs simplified by its last evaluation, if that is at
+    /// most [`SHORTER`] of it: less does not repay the work of making it and evaluating
+    /// it in small batches (most HyperFun models, whose R-functions never simplify).
+    fn simplified(&self, bounds: &IntervalEval) -> Option<Box<dyn Field + Send + '_>> {
         if bounds.decided(0) == 0 {
             return None;
         }
         let tape = self.pruned.with(|pruned| {
             bounds.simplify_into(0, pruned);
-            pruned.tape()
-        });
+            (pruned.len() as f64 <= SHORTER * bounds.len() as f64).then(|| pruned.tape())
+        })?;
         Some(Box::new(Specialised {
             model: self,
             tape,
@@ -294,6 +307,23 @@ impl ModelField {
         }))
     }
 }
+
+/// What bounds on `f` and `fault` over a box tell of it.
+fn region((f, fault): (Interval, Interval), iso: f32) -> Region {
+    let never_faults = !fault.maybe_nan && fault.lo == 0.0 && fault.hi == 0.0;
+    let always_faults = !fault.maybe_nan && (fault.lo > 0.0 || fault.hi < 0.0);
+    // NaN is outside, so values below iso or NaN everywhere are outside.
+    if always_faults || f.hi < iso {
+        Region::Outside
+    } else if never_faults && !f.maybe_nan && f.lo >= iso {
+        Region::Inside
+    } else {
+        Region::Mixed
+    }
+}
+
+/// The most steps, as a fraction of its source's, a simplified tape may keep to be used.
+const SHORTER: f64 = 0.75;
 
 /// A [`ModelField`] over a box, with the shape tape simplified for it. Its evaluators, made
 /// when first needed, have small registers: a mesher asks a block's field for a few hundred
@@ -324,11 +354,21 @@ impl Field for Specialised<'_> {
     }
 
     fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
-        self.bounds().with(|e| self.model.region(e, lo, hi, iso))
+        self.bounds().with(|e| region(self.model.bound(e, lo, hi), iso))
     }
 
     fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
-        self.bounds().with(|e| self.model.simplified(e, lo, hi))
+        self.bounds().with(|e| {
+            self.model.bound(e, lo, hi);
+            self.model.simplified(e)
+        })
+    }
+
+    fn classify_and_specialise(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> (Region, Option<Box<dyn Field + Send + '_>>) {
+        self.bounds().with(|e| match region(self.model.bound(e, lo, hi), iso) {
+            Region::Mixed => (Region::Mixed, self.model.simplified(e)),
+            region => (region, None),
+        })
     }
 
     fn has_color(&self) -> bool {

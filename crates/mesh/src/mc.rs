@@ -364,12 +364,15 @@ impl<'f> Grid<'f> {
         let blocks = |t: [usize; 3]| std::array::from_fn(|a| (t[a] * TILE).min(self.blocks[a]));
         let (b0, b1) = (blocks(t0), blocks(t1));
         let (lo, hi) = self.box_of(b0, b1);
-        let region = field.classify(lo, hi, self.iso);
         let size: [usize; 3] = std::array::from_fn(|a| t1[a] - t0[a]);
+        let (region, tile) = if size == [1, 1, 1] {
+            field.classify_and_specialise(lo, hi, self.iso)
+        } else {
+            (field.classify(lo, hi, self.iso), None)
+        };
         if region != Region::Mixed || b1 == b0.map(|b| b + 1) {
             leaves.push((b0, b1, region));
         } else if size == [1, 1, 1] {
-            let tile = field.specialise(lo, hi);
             match &tile {
                 Some(part) => self.split(&**part, b0, b1, leaves),
                 None => self.split(field, b0, b1, leaves),
@@ -407,12 +410,16 @@ impl<'f> Grid<'f> {
     /// specialised to it, so tapes shrink at each level.
     fn descend<G: Field + ?Sized>(&self, field: &G, b0: [usize; 3], b1: [usize; 3], out: &mut Vec<Leaf>) {
         let (lo, hi) = self.box_of(b0, b1);
-        let region = field.classify(lo, hi, self.iso);
-        if region != Region::Mixed || b1 == b0.map(|b| b + 1) {
+        if b1 == b0.map(|b| b + 1) {
+            out.push((b0, b1, field.classify(lo, hi, self.iso)));
+            return;
+        }
+        let (region, part) = field.classify_and_specialise(lo, hi, self.iso);
+        if region != Region::Mixed {
             out.push((b0, b1, region));
             return;
         }
-        match field.specialise(lo, hi) {
+        match part {
             Some(part) => self.split(&*part, b0, b1, out),
             None => self.split(field, b0, b1, out),
         }
