@@ -215,13 +215,34 @@ impl ModelField {
     }
 }
 
+/// Points per call of an evaluator from the functions below, which keep their scratch on the
+/// stack (the mesher calls them for every few dozen points).
+const PIECE: usize = frep::batch::CHUNK;
+
 /// Evaluates a tape of `[f, fault]` into `out`: `f`, or NaN where the model faults.
 fn eval_shape(shape: &mut BatchEval, params: &[f32], xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
-    let mut fault = vec![0f32; out.len()];
-    shape.eval(&[xs, ys, zs], params, &mut [&mut *out, &mut fault]);
-    for (o, &fault) in out.iter_mut().zip(&fault) {
-        if fault != 0.0 {
-            *o = f32::NAN;
+    let mut fault = [0f32; PIECE];
+    for start in (0..out.len()).step_by(PIECE) {
+        let r = start..out.len().min(start + PIECE);
+        let (out, fault) = (&mut out[r.clone()], &mut fault[..r.len()]);
+        shape.eval(&[&xs[r.clone()], &ys[r.clone()], &zs[r]], params, &mut [&mut *out, &mut *fault]);
+        for (o, &fault) in out.iter_mut().zip(&*fault) {
+            if fault != 0.0 {
+                *o = f32::NAN;
+            }
+        }
+    }
+}
+
+/// Writes the gradient of a tape's first output at each point to `out[i]`.
+fn eval_gradient(gradient: &mut GradientEval, params: &[f32], xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
+    let mut g = [Grad::default(); PIECE];
+    for start in (0..out.len()).step_by(PIECE) {
+        let r = start..out.len().min(start + PIECE);
+        let g = &mut g[..r.len()];
+        gradient.eval(&[&xs[r.clone()], &ys[r.clone()], &zs[r.clone()]], params, &mut [&mut *g]);
+        for (o, g) in out[r].iter_mut().zip(&*g) {
+            *o = g.d;
         }
     }
 }
@@ -232,11 +253,7 @@ impl Field for ModelField {
     }
 
     fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], _step: f32, out: &mut [[f32; 3]]) {
-        let mut g = vec![Grad::default(); out.len()];
-        self.gradient.with(|e| e.eval(&[xs, ys, zs], &self.params, &mut [&mut g]));
-        for (o, g) in out.iter_mut().zip(&g) {
-            *o = g.d;
-        }
+        self.gradient.with(|e| eval_gradient(e, &self.params, xs, ys, zs, out));
     }
 
     /// Sound for the batch evaluator's f32 values, so pruning changes no sample's sign.
@@ -346,11 +363,7 @@ impl Field for Specialised<'_> {
     /// The gradient of `f` on the simplified tape (its `fault` output is not read).
     fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], _step: f32, out: &mut [[f32; 3]]) {
         let gradient = self.gradient.get_or_init(|| Pool::new(GradientEval::for_small_batches(&self.tape)));
-        let mut g = vec![Grad::default(); out.len()];
-        gradient.with(|e| e.eval(&[xs, ys, zs], &self.model.params, &mut [&mut g]));
-        for (o, g) in out.iter_mut().zip(&g) {
-            *o = g.d;
-        }
+        gradient.with(|e| eval_gradient(e, &self.model.params, xs, ys, zs, out));
     }
 
     fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {

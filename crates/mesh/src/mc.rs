@@ -914,7 +914,7 @@ struct Scratch<'g> {
     block_slots: Vec<usize>,
     slots: Vec<usize>,
     /// The jobs that are not padding with their fields' keys, and their groups by key.
-    keyed: Vec<(Key, usize)>,
+    keyed: Vec<u64>,
     groups: Vec<(Key, std::ops::Range<usize>)>,
     /// Each job's index in `inner`.
     slot: Vec<usize>,
@@ -1107,15 +1107,24 @@ impl<F: Field + ?Sized> Ctx<'_, F> {
     fn place(&self, jobs: &[Job], out: &mut Vertices, s: &mut Scratch) {
         let g = self.grid;
         let iso = g.iso as f64;
+        // Keys above, job indices below 32 bits, to sort by key.
         s.keyed.clear();
         for (j, job) in jobs.iter().enumerate().filter(|(_, job)| !job.padding) {
-            s.keyed.push((g.edge_key(&s.blocks, job.p, job.axis), j));
+            let key = match g.edge_key(&s.blocks, job.p, job.axis) {
+                Key::Block(i) => i as u64,
+                Key::Model => u32::MAX as u64,
+            };
+            s.keyed.push(key << 32 | j as u64);
         }
         s.keyed.sort_unstable();
         s.inner.clear();
-        s.inner.extend(s.keyed.iter().map(|&(_, j)| j));
+        s.inner.extend(s.keyed.iter().map(|&k| k as u32 as usize));
         s.groups.clear();
-        for (i, &(key, _)) in s.keyed.iter().enumerate() {
+        for (i, &k) in s.keyed.iter().enumerate() {
+            let key = match (k >> 32) as u32 {
+                u32::MAX => Key::Model,
+                b => Key::Block(b as usize),
+            };
             match s.groups.last_mut() {
                 Some((k, range)) if *k == key => range.end = i + 1,
                 _ => s.groups.push((key, i..i + 1)),
