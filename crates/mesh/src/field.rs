@@ -480,6 +480,37 @@ mod tests {
         }
     }
 
+    /// Fidget's colonnade (hundreds of nested `min` and `max`, simplified tile by tile and
+    /// block by block) meshes as dense, and the same on one thread and on three.
+    #[test]
+    fn a_min_max_tree_meshes_as_dense() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/prospero/colonnade.vm");
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            eprintln!("skipping: {} is absent", path.display());
+            return;
+        };
+        let mut vm = frep::vm::parse(&text).unwrap();
+        let f = vm.ctx.unary(frep::ir::UnaryOp::Neg, vm.root);
+        let no_fault = vm.ctx.constant(0.0);
+        let m = Model { ctx: vm.ctx, outputs: vec![f, no_fault], dims: 3, params: 0, s_dim: 0 };
+        let field = ModelField::new(&m, &[]);
+        let opts = McOptions::new([-1.0; 3], [1.0; 3], 80);
+        let cancel = AtomicBool::new(false);
+        let [all, some, specialised] = [0, 0, 0].map(std::sync::atomic::AtomicUsize::new);
+        let dense_field = Counting { field: &field, count: &all, specialised: &all, prune: false };
+        let dense = marching_cubes(&dense_field, &opts, &cancel).unwrap();
+        let pruned_field = Counting { field: &field, count: &some, specialised: &specialised, prune: true };
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let pruned = pool.install(|| marching_cubes(&pruned_field, &opts, &cancel)).unwrap();
+            assert!(pruned == dense, "pruning changed the mesh on {threads} threads");
+        }
+        is_closed_manifold(&dense).unwrap();
+        assert!(dense.triangle_count() > 20000);
+        let (some, specialised) = (some.into_inner(), specialised.into_inner());
+        assert!(specialised > 10 * some, "{specialised} evaluations by specialised fields, {some} by the model");
+    }
+
     /// Pillars and slabs of min and max, with spheres of R-functions inside one choice.
     const MIN_MAX: &str = "mm(x[3], a[1]) { array c[3]; c = [1.5, 1, 0]; \
          p = max(0.6 - abs(x[1] - 1.5), 0.6 - abs(x[2] + 1)); \
