@@ -25,7 +25,7 @@ pub struct MeshArgs {
     /// Thread counts.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     threads: Vec<usize>,
-    /// Timed runs per figure; the median is reported.
+    /// Timed runs per figure; the median is reported (and the least, as text or JSON).
     #[arg(long, default_value_t = 3)]
     runs: usize,
     /// Methods: mc (marching cubes), dc (dual contouring).
@@ -76,7 +76,8 @@ fn load(path: &PathBuf) -> Result<(Model, Vec<f32>, f64), String> {
     Ok((model, params.iter().map(|&v| v as f32).collect(), 10.0))
 }
 
-fn median_ms(runs: usize, mut once: impl FnMut() -> Result<usize, String>) -> Result<(f64, usize), String> {
+/// The median and the least time of `runs` calls of `once`, in ms, and its triangles.
+fn median_ms(runs: usize, mut once: impl FnMut() -> Result<usize, String>) -> Result<(f64, f64, usize), String> {
     let mut times = Vec::with_capacity(runs);
     let mut triangles = 0;
     for _ in 0..runs.max(1) {
@@ -85,7 +86,7 @@ fn median_ms(runs: usize, mut once: impl FnMut() -> Result<usize, String>) -> Re
         times.push(started.elapsed().as_secs_f64() * 1000.0);
     }
     times.sort_by(f64::total_cmp);
-    Ok((times[times.len() / 2], triangles))
+    Ok((times[times.len() / 2], times[0], triangles))
 }
 
 pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
@@ -114,20 +115,22 @@ pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
                             .map(|m| m.triangle_count())
                             .map_err(|e| format!("{}: {e}", path.display()))
                     };
-                    let (ms, triangles) = median_ms(args.runs, || mesh_with(&field))?;
-                    let (dense_ms, _) = median_ms(args.runs, || mesh_with(&Dense(&field)))?;
+                    let (ms, min_ms, triangles) = median_ms(args.runs, || mesh_with(&field))?;
+                    let (dense_ms, dense_min_ms, _) = median_ms(args.runs, || mesh_with(&Dense(&field)))?;
                     let method = method.name();
                     if args.markdown {
                         row += &format!(" {ms:.1} | {dense_ms:.1} | {triangles} |");
                     } else if args.json {
                         let line = json!({
                             "file": path.display().to_string(), "size": size, "threads": threads, "method": method,
-                            "ms": ms, "dense_ms": dense_ms, "triangles": triangles,
+                            "ms": ms, "dense_ms": dense_ms, "min_ms": min_ms, "dense_min_ms": dense_min_ms,
+                            "triangles": triangles,
                         });
                         println!("{line}");
                     } else {
                         println!(
-                            "{} at {size}, {threads} thread{}, {method}: {ms:.1} ms, {triangles} triangles (dense {dense_ms:.1} ms)",
+                            "{} at {size}, {threads} thread{}, {method}: {ms:.1} ms (min {min_ms:.1}), {triangles} triangles \
+                             (dense {dense_ms:.1} ms, min {dense_min_ms:.1})",
                             path.display(),
                             if threads == 1 { "" } else { "s" }
                         );
