@@ -22,7 +22,7 @@
 //! loop variants that cannot be triangulated under the chord rule get a centre vertex.
 //!
 //! **Vertices.** Each crossing edge's vertex starts from a regula-falsi (Illinois) search of
-//! [`REFINE_STEPS`] field evaluations along the edge, batched per slab, and is kept a margin
+//! [`REFINE_STEPS`] field evaluations along the edge, batched per slab and field, and is kept a margin
 //! away from the edge's corners, so vertices never coincide (a sample exactly at `iso` counts
 //! as inside): four f32 steps at the box's largest coordinate, about 1e-4 of a cell for a box
 //! near the origin, and an error where that would exceed [`MAX_EDGE_MARGIN`]. Normals are `-grad f`, normalised (the edge direction where the
@@ -36,7 +36,18 @@
 //! the grid's signs whatever their source, so a wrong classification could cost accuracy but
 //! never closedness; with a correct one the mesh equals the dense mesh exactly.
 //!
-//! **Parallelism.** Z slabs are split into chunks run in parallel; the planes where chunks meet
+//! **Specialised fields.** A field whose tape a box simplifies (a model of `min` and `max`,
+//! see [`Field::specialise`]) is specialised to each mixed tile of 4³ blocks, and
+//! each range of blocks inside is classified on the field of the range it was split from,
+//! so tapes shrink level by level (Fidget's scheme). Each chunk specialises the fields of its
+//! current layers' mixed blocks from their tiles' (making them as it goes keeps only two
+//! layers of them alive), and evaluates every sample, refinement probe and gradient of a
+//! block on the block's field, in small batches. Those fields are exact in their boxes, bit
+//! for bit, so the mesh is again the dense one. A field that does not specialise is sampled
+//! plane by plane in one batch per plane, as the dense pass is.
+//!
+//! **Parallelism.** Z slabs are split into chunks run in parallel, starting on layers of
+//! blocks so that no two make the same layer's block fields; the planes where chunks meet
 //! are evaluated once, before, and shared, and vertices are numbered in slab order, so the mesh
 //! is the same for any number of threads. Cancellation is checked between slabs, and a
 //! [`Progress`] in the options counts the slabs done.
