@@ -894,7 +894,7 @@ const NEXT_CHUNK: u32 = 1 << 31;
 const CENTRE: u32 = 1 << 30;
 
 /// Which field evaluates a group of points.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Key {
     /// Block `i`'s (by [`Grid::block_index`]), or its tile's if the chunk holds none of its own.
     Block(usize),
