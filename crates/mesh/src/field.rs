@@ -2,13 +2,14 @@
 //! colours), [`FnField`] over closures, and [`ModelField`] over a compiled FRep model's batch,
 //! gradient and interval evaluators.
 
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 
 use frep::batch::BatchEval;
 use frep::compile::Model;
 use frep::gradient::{Grad, GradientEval};
 use frep::interval::{Interval, IntervalEval};
-use frep::tape::Tape;
+use frep::ir::BinaryOp;
+use frep::tape::{Op, Tape};
 
 /// A scalar field to mesh: the solid is where `f >= iso`; NaN is outside.
 ///
@@ -56,6 +57,26 @@ pub trait Field: Sync {
         Region::Mixed
     }
 
+    /// A field that gives exactly this one's values and gradients, bit for bit, at every
+    /// point of the closed box `lo..=hi`, and is cheaper to evaluate there (a model's tape
+    /// without the `min` and `max` operands the box never takes); `None` where the field
+    /// cannot make a cheaper one. Its methods are called only for points and boxes inside
+    /// `lo..=hi`, so specialising a field specialised to a box to the box's parts shortens
+    /// it level by level, as the mesher does from tiles of blocks to blocks.
+    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
+        let _ = (lo, hi);
+        None
+    }
+
+    /// [`Field::classify`], and for a mixed box [`Field::specialise`] too (a field may do
+    /// both with one evaluation).
+    fn classify_and_specialise(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> (Region, Option<Box<dyn Field + Send + '_>>) {
+        match self.classify(lo, hi, iso) {
+            Region::Mixed => (Region::Mixed, self.specialise(lo, hi)),
+            region => (region, None),
+        }
+    }
+
     /// Whether the field has colours; [`Field::color_batch`] is called only if it does.
     fn has_color(&self) -> bool {
         false
@@ -66,6 +87,43 @@ pub trait Field: Sync {
         let _ = (xs, ys, zs, out);
     }
 }
+
+/// A boxed or borrowed field is the field it holds (so wrappers can hold specialised fields).
+macro_rules! forward_field {
+    ($($ty:ty),*) => {$(
+        impl<T: Field + ?Sized> Field for $ty {
+            fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+                (**self).eval_batch(xs, ys, zs, out)
+            }
+
+            fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], step: f32, out: &mut [[f32; 3]]) {
+                (**self).gradient_batch(xs, ys, zs, step, out)
+            }
+
+            fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
+                (**self).classify(lo, hi, iso)
+            }
+
+            fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
+                (**self).specialise(lo, hi)
+            }
+
+            fn classify_and_specialise(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> (Region, Option<Box<dyn Field + Send + '_>>) {
+                (**self).classify_and_specialise(lo, hi, iso)
+            }
+
+            fn has_color(&self) -> bool {
+                (**self).has_color()
+            }
+
+            fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
+                (**self).color_batch(xs, ys, zs, out)
+            }
+        }
+    )*};
+}
+
+forward_field!(Box<T>, &T);
 
 /// What a box holds, as far as [`Field::classify`] can tell.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -116,12 +174,21 @@ impl<F: Fn([f32; 3]) -> f32 + Sync, C: Fn([f32; 3]) -> [f32; 3] + Sync> Field fo
 
 /// A compiled model as a field: `f` where the model does not fault, NaN (outside) where it
 /// does; colours from `s[1..3]` where the model has them; bounds over boxes from interval
-/// evaluation of `f` and `fault`. Evaluators are pooled, one per thread that asks at once.
+/// evaluation of `f` and `fault`, and specialised fields over boxes from the tape that
+/// evaluation simplifies (see [`frep::simplify`]: a decided `min`, `max` or `select` is its
+/// operand's f32 value at every point of the box, and the R-functions are never simplified,
+/// so the values are the full tape's bit for bit; a decided `min` or `max` also passes its
+/// operand's gradient on unchanged, so gradients are too). Evaluators are pooled, one per
+/// thread that asks at once.
 pub struct ModelField {
     shape: Pool<BatchEval>,
     gradient: Pool<GradientEval>,
     bounds: Pool<IntervalEval>,
+    /// Interval evaluators that simplified tapes are pruned into.
+    pruned: Pool<IntervalEval>,
     color: Option<Pool<BatchEval>>,
+    /// Whether the shape tape has a `min`, `max` or `select`, which a box can decide.
+    has_choices: bool,
     params: Vec<f32>,
     params_f64: Vec<f64>,
 }
@@ -132,10 +199,15 @@ impl ModelField {
         let tape = |roots: &[frep::ir::NodeId]| Tape::new(&model.ctx, roots);
         let color = (model.s_dim >= 3).then(|| Pool::new(BatchEval::new(&tape(&model.s()[..3]))));
         let shape = tape(&[model.f(), model.fault()]);
+        let has_choices = shape.instrs.iter().any(|i| {
+            matches!(i.op, Op::Select(..) | Op::Binary(BinaryOp::Min | BinaryOp::Max, ..))
+        });
         ModelField {
+            has_choices,
             shape: Pool::new(BatchEval::new(&shape)),
             gradient: Pool::new(GradientEval::new(&tape(&[model.f()]))),
             bounds: Pool::new(IntervalEval::new(&shape)),
+            pruned: Pool::new(IntervalEval::default()),
             color,
             params: params.to_vec(),
             params_f64: params.iter().map(|&p| p as f64).collect(),
@@ -143,42 +215,69 @@ impl ModelField {
     }
 }
 
-impl Field for ModelField {
-    fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
-        let mut fault = vec![0f32; out.len()];
-        self.shape.with(|e| e.eval(&[xs, ys, zs], &self.params, &mut [&mut *out, &mut fault]));
-        for (o, &fault) in out.iter_mut().zip(&fault) {
+/// Points per call of an evaluator from the functions below, which keep their scratch on the
+/// stack (the mesher calls them for every few dozen points).
+const PIECE: usize = frep::batch::CHUNK;
+
+/// Evaluates a tape of `[f, fault]` into `out`: `f`, or NaN where the model faults.
+fn eval_shape(shape: &mut BatchEval, params: &[f32], xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+    let mut fault = [0f32; PIECE];
+    for start in (0..out.len()).step_by(PIECE) {
+        let r = start..out.len().min(start + PIECE);
+        let (out, fault) = (&mut out[r.clone()], &mut fault[..r.len()]);
+        shape.eval(&[&xs[r.clone()], &ys[r.clone()], &zs[r]], params, &mut [&mut *out, &mut *fault]);
+        for (o, &fault) in out.iter_mut().zip(&*fault) {
             if fault != 0.0 {
                 *o = f32::NAN;
             }
         }
     }
+}
 
-    fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], _step: f32, out: &mut [[f32; 3]]) {
-        let mut g = vec![Grad::default(); out.len()];
-        self.gradient.with(|e| e.eval(&[xs, ys, zs], &self.params, &mut [&mut g]));
-        for (o, g) in out.iter_mut().zip(&g) {
+/// Writes the gradient of a tape's first output at each point to `out[i]`.
+fn eval_gradient(gradient: &mut GradientEval, params: &[f32], xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
+    let mut g = [Grad::default(); PIECE];
+    for start in (0..out.len()).step_by(PIECE) {
+        let r = start..out.len().min(start + PIECE);
+        let g = &mut g[..r.len()];
+        gradient.eval(&[&xs[r.clone()], &ys[r.clone()], &zs[r.clone()]], params, &mut [&mut *g]);
+        for (o, g) in out[r].iter_mut().zip(&*g) {
             *o = g.d;
         }
+    }
+}
+
+impl Field for ModelField {
+    fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+        self.shape.with(|e| eval_shape(e, &self.params, xs, ys, zs, out));
+    }
+
+    fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], _step: f32, out: &mut [[f32; 3]]) {
+        self.gradient.with(|e| eval_gradient(e, &self.params, xs, ys, zs, out));
     }
 
     /// Sound for the batch evaluator's f32 values, so pruning changes no sample's sign.
     fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
-        let vars: [Interval; 3] = std::array::from_fn(|k| Interval::new(lo[k], hi[k]));
-        let (f, fault) = self.bounds.with(|e| {
-            let out = e.eval(&vars, &self.params_f64);
-            (out[0], out[1])
-        });
-        let never_faults = !fault.maybe_nan && fault.lo == 0.0 && fault.hi == 0.0;
-        let always_faults = !fault.maybe_nan && (fault.lo > 0.0 || fault.hi < 0.0);
-        // NaN is outside, so values below iso or NaN everywhere are outside.
-        if always_faults || f.hi < iso {
-            Region::Outside
-        } else if never_faults && !f.maybe_nan && f.lo >= iso {
-            Region::Inside
-        } else {
-            Region::Mixed
+        self.bounds.with(|e| region(self.bound(e, lo, hi), iso))
+    }
+
+    /// The shape tape simplified by an interval evaluation over the box, where that decides
+    /// a choice; colours stay the full tape's.
+    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
+        if !self.has_choices {
+            return None;
         }
+        self.bounds.with(|e| {
+            self.bound(e, lo, hi);
+            self.simplified(e)
+        })
+    }
+
+    fn classify_and_specialise(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> (Region, Option<Box<dyn Field + Send + '_>>) {
+        self.bounds.with(|e| match region(self.bound(e, lo, hi), iso) {
+            Region::Mixed if self.has_choices => (Region::Mixed, self.simplified(e)),
+            region => (region, None),
+        })
     }
 
     fn has_color(&self) -> bool {
@@ -193,6 +292,110 @@ impl Field for ModelField {
         for (i, o) in out.iter_mut().enumerate() {
             *o = [rgb[0][i], rgb[1][i], rgb[2][i]];
         }
+    }
+}
+
+impl ModelField {
+    /// Bounds `f` and `fault` over the box with `bounds` (an interval evaluator of the shape
+    /// tape or of one simplified from it).
+    fn bound(&self, bounds: &mut IntervalEval, lo: [f32; 3], hi: [f32; 3]) -> (Interval, Interval) {
+        let vars: [Interval; 3] = std::array::from_fn(|k| Interval::new(lo[k], hi[k]));
+        let out = bounds.eval(&vars, &self.params_f64);
+        (out[0], out[1])
+    }
+
+    /// The field of the tape `bounds` runs simplified by its last evaluation, if that is at
+    /// most [`SHORTER`] of it: less does not repay the work of making it and evaluating
+    /// it in small batches (most HyperFun models, whose R-functions never simplify).
+    fn simplified(&self, bounds: &IntervalEval) -> Option<Box<dyn Field + Send + '_>> {
+        if bounds.decided(0) == 0 {
+            return None;
+        }
+        let tape = self.pruned.with(|pruned| {
+            bounds.simplify_into(0, pruned);
+            (pruned.len() as f64 <= SHORTER * bounds.len() as f64).then(|| pruned.tape())
+        })?;
+        Some(Box::new(Specialised {
+            model: self,
+            tape,
+            bounds: OnceLock::new(),
+            shape: OnceLock::new(),
+            gradient: OnceLock::new(),
+        }))
+    }
+}
+
+/// What bounds on `f` and `fault` over a box tell of it.
+fn region((f, fault): (Interval, Interval), iso: f32) -> Region {
+    let never_faults = !fault.maybe_nan && fault.lo == 0.0 && fault.hi == 0.0;
+    let always_faults = !fault.maybe_nan && (fault.lo > 0.0 || fault.hi < 0.0);
+    // NaN is outside, so values below iso or NaN everywhere are outside.
+    if always_faults || f.hi < iso {
+        Region::Outside
+    } else if never_faults && !f.maybe_nan && f.lo >= iso {
+        Region::Inside
+    } else {
+        Region::Mixed
+    }
+}
+
+/// The most steps, as a fraction of its source's, a simplified tape may keep to be used.
+const SHORTER: f64 = 0.75;
+
+/// A [`ModelField`] over a box, with the shape tape simplified for it. Its evaluators, made
+/// when first needed, have small registers: a mesher asks a block's field for a few hundred
+/// points at a time.
+struct Specialised<'a> {
+    model: &'a ModelField,
+    /// The simplified `[f, fault]`.
+    tape: Tape,
+    bounds: OnceLock<Pool<IntervalEval>>,
+    shape: OnceLock<Pool<BatchEval>>,
+    gradient: OnceLock<Pool<GradientEval>>,
+}
+
+impl Field for Specialised<'_> {
+    fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+        let shape = self.shape.get_or_init(|| Pool::new(BatchEval::for_small_batches(&self.tape)));
+        shape.with(|e| eval_shape(e, &self.model.params, xs, ys, zs, out));
+    }
+
+    /// The gradient of `f` on the simplified tape (its `fault` output is not read).
+    fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], _step: f32, out: &mut [[f32; 3]]) {
+        let gradient = self.gradient.get_or_init(|| Pool::new(GradientEval::for_small_batches(&self.tape)));
+        gradient.with(|e| eval_gradient(e, &self.model.params, xs, ys, zs, out));
+    }
+
+    fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
+        self.bounds().with(|e| region(self.model.bound(e, lo, hi), iso))
+    }
+
+    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
+        self.bounds().with(|e| {
+            self.model.bound(e, lo, hi);
+            self.model.simplified(e)
+        })
+    }
+
+    fn classify_and_specialise(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> (Region, Option<Box<dyn Field + Send + '_>>) {
+        self.bounds().with(|e| match region(self.model.bound(e, lo, hi), iso) {
+            Region::Mixed => (Region::Mixed, self.model.simplified(e)),
+            region => (region, None),
+        })
+    }
+
+    fn has_color(&self) -> bool {
+        self.model.has_color()
+    }
+
+    fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
+        self.model.color_batch(xs, ys, zs, out)
+    }
+}
+
+impl Specialised<'_> {
+    fn bounds(&self) -> &Pool<IntervalEval> {
+        self.bounds.get_or_init(|| Pool::new(IntervalEval::new(&self.tape)))
     }
 }
 
@@ -249,9 +452,10 @@ mod tests {
         assert!(!mesh.has_colors());
     }
 
-    /// Interval pruning changes no mesh: of a ball, where it saves most samples, and of a
-    /// model with R-function unions and intersections, a torus and a faulting half-space,
-    /// where the bounds are too wide to prune much.
+    /// Interval pruning and specialised tapes change no mesh: of a ball, where pruning saves
+    /// most samples, of a model with R-function unions and intersections, a torus and a
+    /// faulting half-space, where the bounds are too wide to prune much, and of a min/max
+    /// model, whose blocks get simplified tapes.
     #[test]
     fn pruned_models_mesh_as_dense() {
         let ball = "ball(x[3], a[1]) { array c[3]; c = [0.3, 0, 0]; ball = hfSphere(x, c, 2.5); }";
@@ -260,39 +464,145 @@ mod tests {
              m = t & (sqrt(x[3] + 1.5) - 0.5); }";
         let opts = McOptions::new([-4.0, -3.0, -2.0], [4.0, 3.0, 2.0], 96);
         let cancel = AtomicBool::new(false);
-        for (text, saves) in [(ball, true), (mixed, false)] {
+        for (text, saves, specialises) in [(ball, true, false), (mixed, false, false), (MIN_MAX, false, true)] {
             let field = ModelField::new(&model(text), &[]);
-            let pruned_field = Counting(&field, Default::default(), true);
+            let [all, some, specialised] = [0, 0, 0].map(std::sync::atomic::AtomicUsize::new);
+            let pruned_field = Counting { field: &field, count: &some, specialised: &specialised, prune: true };
             let pruned = marching_cubes(&pruned_field, &opts, &cancel).unwrap();
-            let dense_field = Counting(&field, Default::default(), false);
+            let dense_field = Counting { field: &field, count: &all, specialised: &all, prune: false };
             let dense = marching_cubes(&dense_field, &opts, &cancel).unwrap();
             is_closed_manifold(&pruned).unwrap();
             assert!(pruned.triangle_count() > 1000);
             assert!(pruned == dense, "pruning changed the mesh");
-            let (some, all) = (pruned_field.1.into_inner(), dense_field.1.into_inner());
-            assert!(!saves || some < all / 2, "{some} evaluations of {all}");
+            let (some, all, specialised) = (some.into_inner(), all.into_inner(), specialised.into_inner());
+            assert!(!saves || some + specialised < all / 2, "{some} + {specialised} evaluations of {all}");
+            assert_eq!(specialised > 0, specialises, "{specialised} evaluations by specialised fields");
         }
     }
 
-    /// The model, with its bounds if `.2`, counting evaluations.
-    struct Counting<'a>(&'a ModelField, std::sync::atomic::AtomicUsize, bool);
+    /// Fidget's colonnade (hundreds of nested `min` and `max`, simplified tile by tile and
+    /// block by block) meshes as dense, and the same on one thread and on three.
+    #[test]
+    fn a_min_max_tree_meshes_as_dense() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/prospero/colonnade.vm");
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            eprintln!("skipping: {} is absent", path.display());
+            return;
+        };
+        let mut vm = frep::vm::parse(&text).unwrap();
+        let f = vm.ctx.unary(frep::ir::UnaryOp::Neg, vm.root);
+        let no_fault = vm.ctx.constant(0.0);
+        let m = Model { ctx: vm.ctx, outputs: vec![f, no_fault], dims: 3, params: 0, s_dim: 0 };
+        let field = ModelField::new(&m, &[]);
+        let opts = McOptions::new([-1.0; 3], [1.0; 3], 80);
+        let cancel = AtomicBool::new(false);
+        let [all, some, specialised] = [0, 0, 0].map(std::sync::atomic::AtomicUsize::new);
+        let dense_field = Counting { field: &field, count: &all, specialised: &all, prune: false };
+        let dense = marching_cubes(&dense_field, &opts, &cancel).unwrap();
+        let pruned_field = Counting { field: &field, count: &some, specialised: &specialised, prune: true };
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let pruned = pool.install(|| marching_cubes(&pruned_field, &opts, &cancel)).unwrap();
+            assert!(pruned == dense, "pruning changed the mesh on {threads} threads");
+        }
+        is_closed_manifold(&dense).unwrap();
+        assert!(dense.triangle_count() > 20000);
+        let (some, specialised) = (some.into_inner(), specialised.into_inner());
+        assert!(specialised > 10 * some, "{specialised} evaluations by specialised fields, {some} by the model");
+    }
 
-    impl Field for Counting<'_> {
+    /// Pillars and slabs of min and max, with spheres of R-functions inside one choice.
+    const MIN_MAX: &str = "mm(x[3], a[1]) { array c[3]; c = [1.5, 1, 0]; \
+         p = max(0.6 - abs(x[1] - 1.5), 0.6 - abs(x[2] + 1)); \
+         q = min(1.2 - abs(x[3]), max(2.5 - abs(x[1]), 1.5 - abs(x[2]))); \
+         mm = min(max(p, hfSphere(x, c, 0.8) | (0.3 - abs(x[3] - 0.5))), q); }";
+
+    /// A specialised field evaluates the full one's values and gradients bit for bit in its
+    /// box, its tape is shorter where the box decides a choice, and a field specialised from
+    /// it to a part of its box is exact there too.
+    #[test]
+    fn specialised_fields_are_exact_in_their_boxes() {
+        let field = ModelField::new(&model(MIN_MAX), &[]);
+        let mut rng = 0x9e3779b97f4a7c15u64;
+        let mut next = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let (mut made, mut nested) = (0, 0);
+        for _ in 0..300 {
+            let lo: [f32; 3] = std::array::from_fn(|_| next() * 7.0 - 3.5);
+            let side = 0.05 + next() * 0.6;
+            let hi = lo.map(|v| v + side);
+            let Some(special) = field.specialise(lo, hi) else { continue };
+            made += 1;
+            // The corners, and points inside.
+            let mut points = |lo: [f32; 3], side: f32| -> Vec<[f32; 3]> {
+                (0..64)
+                    .map(|i| std::array::from_fn(|a| if i < 8 { [lo[a], lo[a] + side][i >> a & 1] } else { lo[a] + next() * side }))
+                    .map(|p: [f32; 3]| std::array::from_fn(|a| p[a].min(lo[a] + side)))
+                    .collect()
+            };
+            assert_exact(&field, &*special, &points(lo, side), lo, hi);
+            // A part of the box, specialised from the specialised field.
+            let part: [f32; 3] = points(lo, side / 2.0)[8];
+            let part_hi = std::array::from_fn(|a| (part[a] + side / 2.0).min(hi[a]));
+            if let Some(inner) = special.specialise(part, part_hi) {
+                nested += 1;
+                let pts: Vec<[f32; 3]> = points(part, side / 2.0).into_iter().map(|p| std::array::from_fn(|a| p[a].min(part_hi[a]))).collect();
+                assert_exact(&field, &*inner, &pts, part, part_hi);
+            };
+        }
+        assert!(made > 100 && nested > 20, "{made} boxes specialised, {nested} parts of them");
+    }
+
+    /// `special` gives `field`'s values and gradients at `points`, bit for bit.
+    fn assert_exact(field: &dyn Field, special: &dyn Field, points: &[[f32; 3]], lo: [f32; 3], hi: [f32; 3]) {
+        let n = points.len();
+        let [xs, ys, zs]: [Vec<f32>; 3] = std::array::from_fn(|a| points.iter().map(|p| p[a]).collect());
+        let (mut full, mut fast) = (vec![0f32; n], vec![0f32; n]);
+        field.eval_batch(&xs, &ys, &zs, &mut full);
+        special.eval_batch(&xs, &ys, &zs, &mut fast);
+        let (mut full_g, mut fast_g) = (vec![[0f32; 3]; n], vec![[0f32; 3]; n]);
+        field.gradient_batch(&xs, &ys, &zs, 0.01, &mut full_g);
+        special.gradient_batch(&xs, &ys, &zs, 0.01, &mut fast_g);
+        for i in 0..n {
+            assert_eq!(full[i].to_bits(), fast[i].to_bits(), "at {:?} in {lo:?}..{hi:?}", points[i]);
+            assert_eq!(full_g[i].map(f32::to_bits), fast_g[i].map(f32::to_bits), "gradient at {:?}", points[i]);
+        }
+    }
+
+    /// A field, with its bounds and specialisations if `prune`, counting evaluations (those
+    /// of specialised fields in `specialised`).
+    struct Counting<'a, F> {
+        field: F,
+        count: &'a std::sync::atomic::AtomicUsize,
+        specialised: &'a std::sync::atomic::AtomicUsize,
+        prune: bool,
+    }
+
+    impl<F: Field> Field for Counting<'_, F> {
         fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
-            self.1.fetch_add(xs.len(), std::sync::atomic::Ordering::Relaxed);
-            self.0.eval_batch(xs, ys, zs, out)
+            self.count.fetch_add(xs.len(), std::sync::atomic::Ordering::Relaxed);
+            self.field.eval_batch(xs, ys, zs, out)
         }
 
         fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], step: f32, out: &mut [[f32; 3]]) {
-            self.0.gradient_batch(xs, ys, zs, step, out)
+            self.field.gradient_batch(xs, ys, zs, step, out)
         }
 
         fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
-            if self.2 {
-                self.0.classify(lo, hi, iso)
+            if self.prune {
+                self.field.classify(lo, hi, iso)
             } else {
                 Region::Mixed
             }
+        }
+
+        fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
+            let field = self.field.specialise(lo, hi).filter(|_| self.prune)?;
+            Some(Box::new(Counting { field, count: self.specialised, specialised: self.specialised, prune: true }))
         }
     }
 
