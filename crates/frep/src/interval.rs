@@ -22,6 +22,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
+use crate::call_bounds;
 use crate::ir::{BinaryOp, UnaryOp};
 use crate::simplify::{Program, PruneScratch, Step, Value};
 use crate::tape::Tape;
@@ -937,8 +938,17 @@ impl IntervalEval {
                     choose!(Lanes::choose(|i| Interval::select(c.lane(i), a.lane(i), b.lane(i))))
                 }
                 Step::Call(c) => {
-                    for &v in self.program.calls[c as usize].outputs.iter().flatten() {
+                    let call = &self.program.calls[c as usize];
+                    for &v in call.outputs.iter().flatten() {
                         values[v as usize] = Lanes::splat(Interval::UNKNOWN);
+                    }
+                    // Calls that write arrays keep them unknown; a few values have bounds.
+                    if let [Some(value)] = call.outputs[..] {
+                        let lane = |i: usize| {
+                            let input = |k: usize| values[call.inputs[k] as usize].lane(i);
+                            call_bounds::bound(call.function.name, &call.layout, input).unwrap_or(Interval::UNKNOWN)
+                        };
+                        values[value as usize] = Lanes::from_fn(lane);
                     }
                 }
             }

@@ -6,6 +6,7 @@
 //! sign images with them.
 
 pub mod batch;
+mod call_bounds;
 pub mod compile;
 pub mod expand;
 pub mod float;

@@ -124,9 +124,9 @@ impl Step {
 /// registers.
 #[derive(Clone, Debug)]
 pub(crate) struct ProgramCall {
-    function: &'static Function,
-    layout: Vec<ArgLayout>,
-    inputs: Vec<Value>,
+    pub(crate) function: &'static Function,
+    pub(crate) layout: Vec<ArgLayout>,
+    pub(crate) inputs: Vec<Value>,
     /// The values written: the call's value, then the items of the written arrays; `None`
     /// for an output nothing reads.
     pub(crate) outputs: Vec<Option<Value>>,

@@ -462,9 +462,13 @@ mod tests {
         let mixed = "m(x[3], a[1]) { array c[3], d[3]; c = [1, 0, 0]; d = [-1.5, 0.5, 0]; \
              t = hfTorusZ(x, c, 2, 0.6) | hfSphere(x, d, 1.2); \
              m = t & (sqrt(x[3] + 1.5) - 0.5); }";
+        // Convolution surfaces, bounded over boxes by their kernel's extremes.
+        let conv = "c(x[3], a[1]) { array b[6], e[6], k[2], p[3], w[1]; \
+             b = [-2, 0, 0, 0, -1.5, 0]; e = [2, 0, 0, 0, 1.5, 0.5]; k = [1.2, 1.5]; p = [1, 1, 1]; w = [1.4]; \
+             c = hfConvLine(x, b, e, k, 0.4) + hfConvPoint(x, p, w, 0.1); }";
         let opts = McOptions::new([-4.0, -3.0, -2.0], [4.0, 3.0, 2.0], 96);
         let cancel = AtomicBool::new(false);
-        for (text, saves, specialises) in [(ball, true, false), (mixed, false, false), (MIN_MAX, false, true)] {
+        for (text, saves, specialises) in [(ball, true, false), (mixed, false, false), (MIN_MAX, false, true), (conv, true, false)] {
             let field = ModelField::new(&model(text), &[]);
             let [all, some, specialised] = [0, 0, 0].map(std::sync::atomic::AtomicUsize::new);
             let pruned_field = Counting { field: &field, count: &some, specialised: &specialised, prune: true };

@@ -87,7 +87,7 @@ fn pruning_draws_what_the_dense_march_draws() {
             .to_string(),
     ];
     let examples = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
-    let files = ["gear.hf", "csg_colours.hf", "sake_pot.hf"].map(|f| std::fs::read_to_string(examples.join(f)).unwrap());
+    let files = ["gear.hf", "csg_colours.hf", "sake_pot.hf", "snowflake.hf"].map(|f| std::fs::read_to_string(examples.join(f)).unwrap());
     for text in sources.iter().chain(&files) {
         let m = model(text);
         let params = hyperfun::params::defaults(&hyperfun::params::parse(text).0, m.params);
