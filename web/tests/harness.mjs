@@ -89,11 +89,12 @@ export function launchBrowser(extraArgs = []) {
  * `mode` (as the delivery menu would), so tests of one pipeline do not see the adaptive engine
  * switch it; `mode: null` leaves the choice to the engine. `init` runs in the page before its
  * scripts, with `initArg`; `network: { mbps, latency }` throttles the page from the start;
- * `timeout` bounds the page's load (Playwright's 30 s by default). `clock: true` installs
- * Playwright's clock (time runs as ever until the test moves it on with
- * `page.clock.fastForward`, which fires the page's timers that fall due, its periodic probe).
+ * `timeout` bounds the page's load (90 s by default: the test server is a debug build and
+ * the machine may be busy). `clock: true` installs Playwright's clock (time runs as ever
+ * until the test moves it on with `page.clock.fastForward`, which fires the page's timers
+ * that fall due, its periodic probe).
  */
-export async function openPage(browser, url, { hash = '', viewport = { width: 1024, height: 768 }, mode = 'server-mesh', init, initArg, network, timeout, clock, ...options } = {}) {
+export async function openPage(browser, url, { hash = '', viewport = { width: 1024, height: 768 }, mode = 'server-mesh', init, initArg, network, timeout = 90_000, clock, ...options } = {}) {
   const context = await browser.newContext({ viewport, acceptDownloads: true, ...options });
   if (clock) await context.clock.install();
   await context.addInitScript((pinned) => {
