@@ -24,7 +24,15 @@ type Box3 = [(f64, f64); 3];
 /// reals and array items), or `None` where the function has no bound here or the inputs fall
 /// outside what the bound covers.
 pub(crate) fn bound(function: &str, layout: &[ArgLayout], input: impl Fn(usize) -> Interval) -> Option<Interval> {
-    let sizes: Vec<usize> = layout.iter().map(|a| if let ArgLayout::Array(n) = a { *n } else { 1 }).collect();
+    // The inputs an argument takes: a real one, an array its items, a string none.
+    let sizes: Vec<usize> = layout
+        .iter()
+        .map(|a| match a {
+            ArgLayout::Real => 1,
+            ArgLayout::Array(n) => *n,
+            ArgLayout::Str(_) => 0,
+        })
+        .collect();
     let start = |arg: usize| sizes[..arg].iter().sum::<usize>();
     let item = |arg: usize, i: usize| -> Option<(f64, f64)> {
         let v = input(start(arg) + i);
