@@ -309,6 +309,18 @@ fn slides_message(deck: &Value) -> Value {
     message
 }
 
+/// A session pinned to server-images on BALL that asks for `deck`; the socket and the deck's key.
+fn deck_ahead(server: &Server, deck: Value) -> (Socket, String) {
+    let mut socket = connect(server);
+    send(&mut socket, json!({ "type": "override", "mode": "server-images" }));
+    send(&mut socket, json!({ "type": "profile", "profile": strong(50.0) }));
+    send(&mut socket, json!({ "type": "model", "source": BALL }));
+    assert_eq!(receive(&mut socket)["mode"], "server-images");
+    send(&mut socket, slides_message(&deck));
+    let key = receive(&mut socket)["key"].as_str().unwrap().to_string();
+    (socket, key)
+}
+
 #[test]
 fn in_server_images_mode_the_slides_are_rendered_ahead_and_shared() {
     let server = start();
@@ -368,13 +380,7 @@ fn in_server_images_mode_the_slides_are_rendered_ahead_and_shared() {
 #[test]
 fn slides_rendered_ahead_stop_at_their_byte_limit() {
     let server = common::start_with(server::Limits { slides_ahead_bytes: 1, ..server::Limits::default() });
-    let mut socket = connect(&server);
-    send(&mut socket, json!({ "type": "override", "mode": "server-images" }));
-    send(&mut socket, json!({ "type": "profile", "profile": strong(50.0) }));
-    send(&mut socket, json!({ "type": "model", "source": BALL }));
-    assert_eq!(receive(&mut socket)["mode"], "server-images");
-    send(&mut socket, slides_message(&json!({ "source": BALL, "grid": [4, 3], "size": [32, 24] })));
-    let key = receive(&mut socket)["key"].as_str().unwrap().to_string();
+    let (_socket, key) = deck_ahead(&server, json!({ "source": BALL, "grid": [4, 3], "size": [32, 24] }));
     // The first view makes more than the byte, so the job ends with it: the rest wait to be asked for.
     let done = progress_until(&server, &key, |p| p["rendering_ahead"] == false && p["kept"] != 0);
     assert_eq!(done["kept"], 1, "{done}");
@@ -385,13 +391,7 @@ fn slides_rendered_ahead_stop_at_their_byte_limit() {
 #[test]
 fn slides_rendered_ahead_stop_when_the_client_leaves_the_mode() {
     let server = start();
-    let mut socket = connect(&server);
-    send(&mut socket, json!({ "type": "override", "mode": "server-images" }));
-    send(&mut socket, json!({ "type": "profile", "profile": strong(50.0) }));
-    send(&mut socket, json!({ "type": "model", "source": BALL }));
-    assert_eq!(receive(&mut socket)["mode"], "server-images");
-    send(&mut socket, slides_message(&json!({ "source": BALL, "grid": [45, 45], "size": [64, 64] })));
-    let key = receive(&mut socket)["key"].as_str().unwrap().to_string();
+    let (mut socket, key) = deck_ahead(&server, json!({ "source": BALL, "grid": [45, 45], "size": [64, 64] }));
     progress_until(&server, &key, |p| p["kept"].as_u64() > Some(0));
     send(&mut socket, json!({ "type": "override", "mode": "client-raymarch" }));
     assert_eq!(receive(&mut socket)["mode"], "client-raymarch");
