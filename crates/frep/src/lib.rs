@@ -6,6 +6,7 @@
 //! sign images with them.
 
 pub mod batch;
+pub mod cancel;
 mod call_bounds;
 pub mod compile;
 pub mod expand;
@@ -19,3 +20,5 @@ pub mod render2d;
 pub mod simplify;
 pub mod tape;
 pub mod vm;
+
+pub use cancel::{Cancel, Cancelled};
