@@ -49,9 +49,9 @@ pub fn walk<E: Emitter>(e: &mut E, lowered: &Lowered, compact: bool) -> (Vec<Str
             Step::Call(c) => {
                 let call = &lowered.calls[*c];
                 let mut args = Vec::new();
-                for (j, (arg, param)) in call.args.iter().zip(call.function.params).enumerate() {
+                for (j, arg) in call.args.iter().enumerate() {
                     let text = match (arg, arg.constant_items()) {
-                        (_, Some(items)) if !param.writes() => e.constant_array(&items),
+                        (_, Some(items)) if !call.callee.writes(j) => e.constant_array(&items),
                         (Arg::Array(items), _) => {
                             let items: Vec<String> = items.iter().map(|x| v(e, x)).collect();
                             let array = format!("c{c}_{j}");

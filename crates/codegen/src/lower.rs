@@ -2,8 +2,8 @@
 //! evaluation order, as numbered steps whose operands are other steps, coordinates,
 //! parameters or constants (leaves are printed inline, not as steps).
 
+use frep::callee::Callee;
 use frep::ir::{BinaryOp, CallArg, Context, Node, NodeId, UnaryOp};
-use hyperfun::library::Function;
 
 /// An operand as a back end prints it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -43,7 +43,7 @@ impl Arg {
 
 #[derive(Clone, Debug)]
 pub struct Call {
-    pub function: &'static Function,
+    pub callee: &'static dyn Callee,
     pub args: Vec<Arg>,
 }
 
@@ -52,8 +52,8 @@ impl Call {
     /// the value, else the argument and the item.
     pub fn output_source(&self, k: u32) -> Option<(usize, usize)> {
         let mut rest = (k as usize).checked_sub(1)?;
-        for (i, (arg, param)) in self.args.iter().zip(self.function.params).enumerate() {
-            if let (Arg::Array(items), true) = (arg, param.writes()) {
+        for (i, arg) in self.args.iter().enumerate() {
+            if let (Arg::Array(items), true) = (arg, self.callee.writes(i)) {
                 if rest < items.len() {
                     return Some((i, rest));
                 }
@@ -86,8 +86,8 @@ impl Step {
             Step::Unary(op, _) => format!("{op:?}").to_lowercase(),
             Step::Binary(op, _, _) => format!("{op:?}").to_lowercase(),
             Step::Select(..) => "select".into(),
-            Step::Call(i) => calls[*i].function.name.to_string(),
-            Step::Output { call, k } => format!("{}_{k}", calls[*call].function.name),
+            Step::Call(i) => calls[*i].callee.name().to_string(),
+            Step::Output { call, k } => format!("{}_{k}", calls[*call].callee.name()),
         }
     }
 }
@@ -142,7 +142,7 @@ impl Lowered {
                                 CallArg::Str(s) => Arg::Str(s.clone()),
                             })
                             .collect();
-                        lowered.calls.push(Call { function: c.function, args });
+                        lowered.calls.push(Call { callee: c.callee, args });
                         lowered.steps.push(Step::Call(lowered.calls.len() - 1));
                         lowered.calls.len() - 1
                     });
@@ -160,8 +160,8 @@ impl Lowered {
     pub fn functions(&self) -> Vec<&'static str> {
         let mut names: Vec<&'static str> = Vec::new();
         for call in &self.calls {
-            if !names.contains(&call.function.name) {
-                names.push(call.function.name);
+            if !names.contains(&call.callee.name()) {
+                names.push(call.callee.name());
             }
         }
         names
@@ -179,9 +179,9 @@ mod tests {
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
         let k = ctx.param(1);
         let two = ctx.constant(2.0);
-        let shift = hyperfun::library::lookup("hfShift3D").unwrap();
+        let shift = frep::library_callee::library_callee(hyperfun::library::lookup("hfShift3D").unwrap());
         let call = ctx.add_call(IrCall {
-            function: shift,
+            callee: shift,
             args: vec![CallArg::Array(p.clone()), CallArg::Real(k), CallArg::Real(two), CallArg::Real(two)],
         });
         let y = ctx.call_output(call, 2);

@@ -639,6 +639,7 @@ impl BatchEval {
 /// shared `.vm` models, and tapes with selects, calls and several outputs.
 #[cfg(test)]
 pub(crate) mod testing {
+    use crate::callee::testing::{Cone, Shift, Sphere, Torus};
     use crate::ir::{BinaryOp, Call, CallArg, Context, NodeId, UnaryOp};
     use crate::tape::Tape;
 
@@ -766,29 +767,28 @@ pub(crate) mod testing {
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
         let zero = ctx.constant(0.0);
         let r = ctx.param(0);
-        let lib = |name| hyperfun::library::lookup(name).unwrap();
         let sphere = ctx.add_call(Call {
-            function: lib("hfSphere"),
+            callee: &Sphere,
             args: vec![CallArg::Array(p.clone()), CallArg::Array(vec![zero; 3]), CallArg::Real(r)],
         });
         let sphere = ctx.call_output(sphere, 0);
         let d = ctx.constant(0.25);
         let shift = ctx.add_call(Call {
-            function: lib("hfShift3D"),
+            callee: &Shift,
             args: vec![CallArg::Array(p.clone()), CallArg::Real(d), CallArg::Real(r), CallArg::Real(zero)],
         });
         let moved: Vec<NodeId> = (1..4).map(|k| ctx.call_output(shift, k)).collect();
         let shifted = ctx.binary(BinaryOp::Mul, moved[0], moved[1]);
         let radius = ctx.unary(UnaryOp::Floor, p[1]);
         let cone = ctx.add_call(Call {
-            function: lib("hfConeZ"),
+            callee: &Cone,
             args: vec![CallArg::Array(moved), CallArg::Array(vec![zero; 3]), CallArg::Real(radius)],
         });
         let cone = ctx.call_output(cone, 0);
         let blend = ctx.binary(BinaryOp::Max, sphere, cone);
         let two = ctx.constant(2.0);
         let torus = ctx.add_call(Call {
-            function: lib("hfTorusZ"),
+            callee: &Torus,
             args: vec![CallArg::Array(p.clone()), CallArg::Array(vec![zero; 3]), CallArg::Real(two), CallArg::Real(r)],
         });
         let torus = ctx.call_output(torus, 0);

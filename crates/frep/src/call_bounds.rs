@@ -7,7 +7,7 @@
 //! unknown to interval arithmetic, and nothing near a convolution model can be pruned.
 
 use crate::interval::Interval;
-use crate::tape::ArgLayout;
+use crate::callee::ArgLayout;
 
 /// Coordinates, widths and thresholds past these are left unbounded: the closed forms lose
 /// their accuracy there (and can turn NaN), so the margin below would not cover them.

@@ -5,6 +5,10 @@
 
 use std::ops::{Add, Div, Mul, Neg, Rem, Sub};
 
+/// The magnitude below which a value is false and `a == b` holds where `|a - b|` is below it
+/// (HyperFun's tolerance).
+pub const EPS: f64 = 1e-6;
+
 /// An IEEE binary float with the operations of the IR, each the standard library's method of
 /// the same name.
 pub trait Float:
@@ -20,7 +24,7 @@ pub trait Float:
     const ZERO: Self;
     const ONE: Self;
     const HALF: Self;
-    /// HyperFun's [`hyperfun::library::EPS`], rounded to this type.
+    /// [`EPS`], rounded to this type.
     const EPS: Self;
 
     fn abs(self) -> Self;
@@ -54,7 +58,7 @@ macro_rules! impl_float {
             const ZERO: $t = 0.0;
             const ONE: $t = 1.0;
             const HALF: $t = 0.5;
-            const EPS: $t = hyperfun::library::EPS as $t;
+            const EPS: $t = EPS as $t;
 
             impl_float!(@unary $t, abs sqrt exp ln log10 sin cos tan asin acos atan sinh cosh tanh floor ceil trunc);
             impl_float!(@binary $t, min max atan2 powf);
@@ -102,7 +106,7 @@ pub fn bool_value<F: Float>(b: bool) -> F {
     }
 }
 
-/// `HF_round`: half up, as [`hyperfun::library::hf_round`] computes it.
+/// `HF_round`: half up (the ceiling, less 1 where that is more than half above).
 #[inline(always)]
 pub fn hf_round<F: Float>(v: F) -> F {
     let c = v.ceil();
@@ -110,20 +114,5 @@ pub fn hf_round<F: Float>(v: F) -> F {
         c - F::ONE
     } else {
         c
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_hyperfun_helpers_match_the_library() {
-        for v in [-2.5, -2.4999, -0.5, -0.0, 0.0, 0.4999999, 0.5, 1.5, 2.5, 1e-6, 9.9e-7, -1e-6, f64::NAN, f64::INFINITY] {
-            assert_eq!(hf_round(v).to_bits(), hyperfun::library::hf_round(v).to_bits(), "{v}");
-            assert_eq!(truth(v), hyperfun::library::truth(v), "{v}");
-            assert_eq!(bool_value::<f64>(truth(v)), hyperfun::library::bool_value(truth(v)));
-        }
-        assert_eq!(<f32 as Float>::EPS, 1e-6f32);
     }
 }

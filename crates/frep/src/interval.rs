@@ -22,11 +22,10 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use crate::call_bounds;
+use crate::float::{hf_round, EPS};
 use crate::ir::{BinaryOp, UnaryOp};
 use crate::simplify::{Program, PruneScratch, Step, Value};
 use crate::tape::Tape;
-use hyperfun::library::{hf_round, EPS};
 
 /// The values an expression may take over a box: every value that is not NaN lies in
 /// `[lo, hi]` (`lo <= hi`, neither NaN, infinities allowed), and NaN is possible only where
@@ -946,7 +945,7 @@ impl IntervalEval {
                     if let [Some(value)] = call.outputs[..] {
                         let lane = |i: usize| {
                             let input = |k: usize| values[call.inputs[k] as usize].lane(i);
-                            call_bounds::bound(call.function.name, &call.layout, input).unwrap_or(Interval::UNKNOWN)
+                            call.callee.bound(&call.layout, &input).unwrap_or(Interval::UNKNOWN)
                         };
                         values[value as usize] = Lanes::from_fn(lane);
                     }
@@ -1402,9 +1401,8 @@ pub(crate) mod tests {
         let mut ctx = Context::new();
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
         let zero = ctx.constant(0.0);
-        let sphere = hyperfun::library::lookup("hfSphere").unwrap();
         let call = ctx.add_call(crate::ir::Call {
-            function: sphere,
+            callee: &crate::callee::testing::Sphere,
             args: vec![crate::ir::CallArg::Array(p), crate::ir::CallArg::Array(vec![zero; 3]), crate::ir::CallArg::Real(zero)],
         });
         let f = ctx.call_output(call, 0);

@@ -5,8 +5,8 @@
 
 use std::collections::HashMap;
 
+use crate::callee::{ArgLayout, Callee};
 use crate::float::{bool_value, hf_round, truth, Float};
-use hyperfun::library::{self, Function};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct NodeId(pub u32);
@@ -137,7 +137,7 @@ pub enum CallArg {
 /// A library function the IR does not expand, evaluated by its reference implementation.
 #[derive(Clone, Debug)]
 pub struct Call {
-    pub function: &'static Function,
+    pub callee: &'static dyn Callee,
     pub args: Vec<CallArg>,
 }
 
@@ -156,28 +156,32 @@ impl Call {
         1 + self
             .args
             .iter()
-            .zip(self.function.params)
-            .filter(|(_, p)| p.writes())
-            .map(|(a, _)| match a {
+            .enumerate()
+            .filter(|&(i, _)| self.callee.writes(i))
+            .map(|(_, a)| match a {
                 CallArg::Array(items) => items.len(),
                 _ => 0,
             })
             .sum::<usize>()
     }
 
+    /// The shape of each argument.
+    pub fn layout(&self) -> Vec<ArgLayout> {
+        self.args
+            .iter()
+            .map(|a| match a {
+                CallArg::Real(_) => ArgLayout::Real,
+                CallArg::Array(items) => ArgLayout::Array(items.len()),
+                CallArg::Str(s) => ArgLayout::Str(s.clone()),
+            })
+            .collect()
+    }
+
     /// Runs the reference implementation on argument values; returns every output, or `None`
     /// where the function faults.
     pub fn eval(&self, value: impl Fn(NodeId) -> f64) -> Option<Vec<f64>> {
-        let mut args: Vec<library::Arg> = self
-            .args
-            .iter()
-            .map(|a| match a {
-                CallArg::Real(n) => library::Arg::Real(value(*n)),
-                CallArg::Array(items) => library::Arg::Array(items.iter().map(|n| value(*n)).collect()),
-                CallArg::Str(s) => library::Arg::Str(s.clone()),
-            })
-            .collect();
-        library::eval_outputs(self.function, &mut args).ok()
+        let inputs: Vec<NodeId> = self.inputs().collect();
+        self.callee.eval(&self.layout(), &|k| value(inputs[k]))
     }
 }
 
@@ -187,6 +191,7 @@ pub struct Context {
     nodes: Vec<Node>,
     index: HashMap<Key, NodeId>,
     calls: Vec<Call>,
+    /// Calls by callee name and arguments (callees of one name are one function).
     call_index: HashMap<(&'static str, Vec<CallArg>), CallId>,
 }
 
@@ -408,7 +413,7 @@ impl Context {
 
     /// Adds a library call (identical calls are shared) and returns its id.
     pub fn add_call(&mut self, call: Call) -> CallId {
-        let key = (call.function.name, call.args.clone());
+        let key = (call.callee.name(), call.args.clone());
         if let Some(&id) = self.call_index.get(&key) {
             return id;
         }
@@ -477,6 +482,7 @@ impl Context {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::callee::testing::Sphere;
 
     #[test]
     fn common_subexpressions_are_one_node() {
@@ -528,9 +534,8 @@ mod tests {
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
         let zero = ctx.constant(0.0);
         let r = ctx.constant(2.0);
-        let sphere = library::lookup("hfSphere").unwrap();
-        let call = ctx.add_call(Call { function: sphere, args: vec![CallArg::Array(p.clone()), CallArg::Array(vec![zero; 3]), CallArg::Real(r)] });
-        let again = ctx.add_call(Call { function: sphere, args: vec![CallArg::Array(p), CallArg::Array(vec![zero; 3]), CallArg::Real(r)] });
+        let call = ctx.add_call(Call { callee: &Sphere, args: vec![CallArg::Array(p.clone()), CallArg::Array(vec![zero; 3]), CallArg::Real(r)] });
+        let again = ctx.add_call(Call { callee: &Sphere, args: vec![CallArg::Array(p), CallArg::Array(vec![zero; 3]), CallArg::Real(r)] });
         assert_eq!(call, again);
         let f = ctx.call_output(call, 0);
         assert_eq!(ctx.eval(&[f], &[1.0, 1.0, 0.0], &[]), vec![2.0]);

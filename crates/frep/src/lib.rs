@@ -3,9 +3,11 @@
 //! one point), [`batch`] (f32 over slices), [`gradient`] (values with d/dx, d/dy, d/dz) and
 //! [`interval`] (bounds over boxes, which [`simplify`] uses to shorten tapes, and [`ranges`]
 //! over all inputs, which the [`compile`]r uses to resolve conditions); [`render2d`] draws 2-D
-//! sign images with them.
+//! sign images with them. The IR calls what it does not expand through an opaque
+//! [`callee::Callee`]; [`library_callee`] makes HyperFun's library functions callees.
 
 pub mod batch;
+pub mod callee;
 pub mod cancel;
 mod call_bounds;
 pub mod compile;
@@ -14,6 +16,7 @@ pub mod float;
 pub mod gradient;
 pub mod interval;
 pub mod ir;
+pub mod library_callee;
 pub mod point;
 pub mod ranges;
 pub mod render2d;

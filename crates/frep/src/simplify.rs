@@ -11,10 +11,10 @@
 //! only where `a = 0` and `b <= 0` (the intersection likewise), so over no box with volume is
 //! it exactly an operand; their steps stay, bounded exactly by interval evaluation.
 
+use crate::callee::{ArgLayout, Callee};
 use crate::interval::{Choice, IntervalEval, LANES};
 use crate::ir::{BinaryOp, UnaryOp};
-use crate::tape::{ArgLayout, Instr, Op, Reg, Tape};
-use hyperfun::library::Function;
+use crate::tape::{Instr, Op, Reg, Tape};
 
 /// The tape `eval`'s last evaluation (its lane 0) leaves over its box: the same outputs
 /// everywhere in the box, with every decided choice replaced by its operand and what no output
@@ -124,7 +124,7 @@ impl Step {
 /// registers.
 #[derive(Clone, Debug)]
 pub(crate) struct ProgramCall {
-    pub(crate) function: &'static Function,
+    pub(crate) callee: &'static dyn Callee,
     pub(crate) layout: Vec<ArgLayout>,
     pub(crate) inputs: Vec<Value>,
     /// The values written: the call's value, then the items of the written arrays; `None`
@@ -253,7 +253,7 @@ impl Program {
                         })
                     })
                     .collect();
-                p.calls.push(ProgramCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                p.calls.push(ProgramCall { callee: call.callee, layout: call.layout.clone(), inputs, outputs });
                 p.steps.push(Step::Call(p.calls.len() as u32 - 1));
                 continue;
             }
@@ -376,7 +376,7 @@ impl Program {
                             })
                         })
                         .collect();
-                    out.calls.push(ProgramCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                    out.calls.push(ProgramCall { callee: call.callee, layout: call.layout.clone(), inputs, outputs });
                     out.steps.push(Step::Call(out.calls.len() as u32 - 1));
                 }
                 continue;
@@ -432,7 +432,7 @@ impl Program {
                 // (a call reads all its inputs before writing, point by point).
                 let inputs = call.inputs.iter().map(|&i| regs.ensure(i)).collect();
                 regs.free.extend(outputs.iter().flatten());
-                calls.push(crate::tape::TapeCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                calls.push(crate::tape::TapeCall { callee: call.callee, layout: call.layout.clone(), inputs, outputs });
                 instrs.push(Instr { out, op: Op::Call(calls.len() as u32 - 1) });
                 continue;
             }
@@ -462,6 +462,7 @@ impl Program {
 mod tests {
     use super::*;
     use crate::interval::tests::{load_vm, points_in_box, random_box, random_dag, Rng};
+    use crate::callee::testing::Shift;
     use crate::interval::{Interval, LANES};
     use crate::ir::{Call, CallArg, Context, NodeId};
     use crate::point::PointEval;
@@ -563,10 +564,9 @@ mod tests {
     fn calls_survive_with_their_outputs() {
         let mut ctx = Context::new();
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
-        let shift = hyperfun::library::lookup("hfShift3D").unwrap();
         let one = ctx.constant(1.0);
         let call = ctx.add_call(Call {
-            function: shift,
+            callee: &Shift,
             args: vec![CallArg::Array(p.clone()), CallArg::Real(one), CallArg::Real(one), CallArg::Real(one)],
         });
         let (mx, my) = (ctx.call_output(call, 1), ctx.call_output(call, 2));

@@ -4,8 +4,8 @@
 
 use std::collections::HashMap;
 
-use crate::ir::{BinaryOp, CallArg, Context, Node, NodeId, UnaryOp};
-use hyperfun::library::Function;
+use crate::callee::{ArgLayout, Callee};
+use crate::ir::{BinaryOp, Context, Node, NodeId, UnaryOp};
 
 pub type Reg = u32;
 
@@ -29,17 +29,9 @@ pub struct Instr {
     pub op: Op,
 }
 
-/// The shape of one argument of a tape call.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ArgLayout {
-    Real,
-    Array(usize),
-    Str(String),
-}
-
 #[derive(Clone, Debug)]
 pub struct TapeCall {
-    pub function: &'static Function,
+    pub callee: &'static dyn Callee,
     pub layout: Vec<ArgLayout>,
     /// The registers of the reals and array items read, in argument order.
     pub inputs: Vec<Reg>,
@@ -52,22 +44,7 @@ impl TapeCall {
     /// Runs the reference implementation on the input values; every output, or `None` where
     /// the function faults.
     pub fn eval(&self, input: impl Fn(usize) -> f64) -> Option<Vec<f64>> {
-        let mut next = 0;
-        let mut take = || {
-            let v = input(next);
-            next += 1;
-            v
-        };
-        let mut args: Vec<hyperfun::library::Arg> = self
-            .layout
-            .iter()
-            .map(|l| match l {
-                ArgLayout::Real => hyperfun::library::Arg::Real(take()),
-                ArgLayout::Array(n) => hyperfun::library::Arg::Array((0..*n).map(|_| take()).collect()),
-                ArgLayout::Str(s) => hyperfun::library::Arg::Str(s.clone()),
-            })
-            .collect();
-        hyperfun::library::eval_outputs(self.function, &mut args).ok()
+        self.callee.eval(&self.layout, &input)
     }
 }
 
@@ -135,15 +112,7 @@ impl Tape {
                         continue;
                     }
                     let c = ctx.call(call);
-                    let layout = c
-                        .args
-                        .iter()
-                        .map(|a| match a {
-                            CallArg::Real(_) => ArgLayout::Real,
-                            CallArg::Array(items) => ArgLayout::Array(items.len()),
-                            CallArg::Str(s) => ArgLayout::Str(s.clone()),
-                        })
-                        .collect();
+                    let layout = c.layout();
                     let inputs: Vec<Reg> = c.inputs().map(|m| reg_of[&m]).collect();
                     // Every output another node reads gets a register, distinct from the
                     // inputs (they are all read before any is written, per point).
@@ -158,7 +127,7 @@ impl Tape {
                         })
                         .collect();
                     call_slot.insert(call.0, calls.len());
-                    calls.push(TapeCall { function: c.function, layout, inputs, outputs });
+                    calls.push(TapeCall { callee: c.callee, layout, inputs, outputs });
                     let out = calls.last().unwrap().outputs[k as usize].expect("this output is read");
                     instrs.push(Instr { out, op: Op::Call(calls.len() as u32 - 1) });
                     free_dead(ctx, n, i, &last_use, &reg_of, &mut alloc);
@@ -228,6 +197,8 @@ impl Allocator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::callee::testing::Shift;
+    use crate::ir::CallArg;
 
     /// Runs a tape in f64 the plain way, for checking the allocation.
     fn run(tape: &Tape, vars: &[f64]) -> Vec<f64> {
@@ -297,9 +268,8 @@ mod tests {
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
         let one = ctx.constant(1.0);
         let zero = ctx.constant(0.0);
-        let shift = hyperfun::library::lookup("hfShift3D").unwrap();
         let call = ctx.add_call(crate::ir::Call {
-            function: shift,
+            callee: &Shift,
             args: vec![CallArg::Array(p), CallArg::Real(one), CallArg::Real(zero), CallArg::Real(zero)],
         });
         let moved_x = ctx.call_output(call, 1);

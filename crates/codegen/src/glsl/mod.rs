@@ -264,7 +264,7 @@ impl Emitter for Writer<'_> {
     fn call(&mut self, c: usize, call: &Call, args: &[String]) -> Vec<String> {
         let sizes: Vec<usize> =
             call.args.iter().map(|a| if let Arg::Array(items) = a { items.len() } else { 0 }).collect();
-        let function = self.instance(call.function.name, &sizes);
+        let function = self.instance(call.callee.name(), &sizes);
         vec![format!("float c{c} = {function}({});", args.join(", "))]
     }
 

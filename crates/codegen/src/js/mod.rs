@@ -276,9 +276,9 @@ impl Emitter for Steps {
     fn call(&mut self, c: usize, call: &Call, args: &[String]) -> Vec<String> {
         let mut lines = Vec::new();
         if !self.compact {
-            lines.push(format!("// {}", call.function.name));
+            lines.push(format!("// {}", call.callee.name()));
         }
-        lines.push(format!("const c{c} = {}({});", call.function.name, args.join(self.sep())));
+        lines.push(format!("const c{c} = {}({});", call.callee.name(), args.join(self.sep())));
         lines
     }
 

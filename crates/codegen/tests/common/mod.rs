@@ -188,7 +188,7 @@ pub fn model_calling(function: &'static hyperfun::library::Function) -> frep::co
             CallArg::Array(items)
         })
         .collect();
-    let call = Call { function, args };
+    let call = Call { callee: frep::library_callee::library_callee(function), args };
     let count = call.output_count() as u32;
     let id = ctx.add_call(call);
     let mut f = ctx.call_output(id, 0);

@@ -15,6 +15,7 @@ mod transforms;
 mod tests;
 
 use crate::ir::{BinaryOp, Call, CallArg, Context, NodeId, UnaryOp};
+use crate::library_callee::library_callee;
 use hyperfun::library::{Function, EPS, SENTINEL};
 
 /// The outputs of one library call (its value, then the items of the arrays it writes, in
@@ -36,7 +37,7 @@ pub fn library_call(ctx: &mut Context, function: &'static Function, args: Vec<Ca
 
 /// A call of the reference implementation; it faults where its value is NaN.
 fn opaque_call(ctx: &mut Context, function: &'static Function, args: Vec<CallArg>) -> Expansion {
-    let call = Call { function, args };
+    let call = Call { callee: library_callee(function), args };
     let count = call.output_count() as u32;
     let id = ctx.add_call(call);
     let outputs: Vec<NodeId> = (0..count).map(|i| ctx.call_output(id, i)).collect();

@@ -355,7 +355,7 @@ fn check(function: &'static Function, values: &[Arg], variable_share: f64, g: &m
             Arg::Str(s) => CallArg::Str(s.clone()),
         })
         .collect();
-    let count = Call { function, args: args.clone() }.output_count();
+    let count = Call { callee: library_callee(function), args: args.clone() }.output_count();
     let expansion = library_call(&mut ctx, function, args);
     if !ctx.calls().is_empty() {
         return Err("not expanded".into());
