@@ -40,7 +40,7 @@ pub fn run(args: &ConvertArgs) -> Result<ExitCode, String> {
         return Ok(ExitCode::FAILURE);
     };
     let object = program.select(args.object.as_deref())?;
-    let model = frep::compile::compile_model(&program, object)?;
+    let model = lower::compile::compile_model(&program, object)?;
     let options = Options {
         compact: args.compact,
         source: args.file.file_name().map(|n| n.to_string_lossy().into_owned()),

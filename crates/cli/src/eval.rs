@@ -60,7 +60,7 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
     let results: Vec<(Vec<f64>, Evaluation)> = if args.reference {
         points.into_iter().map(|x| (x.clone(), reference(&x))).collect()
     } else {
-        let model = frep::compile::compile_model(&program, object)?;
+        let model = lower::compile::compile_model(&program, object)?;
         let mut eval = frep::point::PointEval::new(&model.tape());
         points
             .into_iter()

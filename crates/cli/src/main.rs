@@ -103,7 +103,7 @@ pub(crate) fn load_model(
     path: &PathBuf,
     object: Option<&str>,
     params: Option<&str>,
-) -> Result<Option<(frep::compile::Model, Vec<f64>)>, String> {
+) -> Result<Option<(frep::model::Model, Vec<f64>)>, String> {
     let source = read_source(path)?;
     let Some(program) = compile_reporting(&source).program else { return Ok(None) };
     let object = program.select(object)?;
@@ -118,7 +118,7 @@ pub(crate) fn load_model(
         }
         None => hyperfun::params::defaults(&hyperfun::params::parse(&source.text).0, a_dim),
     };
-    let model = frep::compile::compile_model(&program, object).map_err(|e| format!("{}: {e}", path.display()))?;
+    let model = lower::compile::compile_model(&program, object).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(Some((model, params)))
 }
 

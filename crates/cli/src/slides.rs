@@ -48,7 +48,7 @@ pub fn file_name(i: usize, j: usize) -> String {
 /// Renders every view of `grid` in parallel as JPEG and hands each to `keep` (from several
 /// threads at once); what `keep` returns, row by row.
 pub fn render_all<T: Send>(
-    model: &frep::compile::Model,
+    model: &frep::model::Model,
     params: &[f64],
     grid: Grid,
     (width, height): (usize, usize),

@@ -17,7 +17,7 @@
 //! one of at most (1 + √2) sqrt(L1² + L2²), and (2 + √2) L for parallel gradients of L each
 //! (`x | x` is 2x + √2 |x|): steeper than either operand, which the samples see.
 
-use frep::compile::Model;
+use frep::model::Model;
 use frep::gradient::{Grad, GradientEval};
 
 /// The padding over the largest sampled slope.
@@ -164,7 +164,7 @@ mod tests {
 
     fn model(source: &str) -> Model {
         let program = hyperfun::compile(&hyperfun::SourceFile::new("t.hf", source)).program.expect("compiles");
-        frep::compile::compile_model(&program, 0).unwrap()
+        ::lower::compile::compile_model(&program, 0).unwrap()
     }
 
     const BOX: [f64; 6] = [-1.0, -1.0, -1.0, 1.0, 1.0, 1.0];

@@ -52,7 +52,7 @@ fn the_step_bound_covers_the_field() {
     // A sphere of radius 2 as 4 - r²: |grad f| = 2r, largest at the corners of -3..3.
     let source = hyperfun::SourceFile::new("ball.hf", "ball(x[3], a[1]) { ball = 4 - x[1]^2 - x[2]^2 - x[3]^2; }");
     let program = hyperfun::compile(&source).program.unwrap();
-    let model = frep::compile::compile_model(&program, 0).unwrap();
+    let model = lower::compile::compile_model(&program, 0).unwrap();
     let estimate = codegen::lipschitz::estimate(&model, [-3.0, -3.0, -3.0, 3.0, 3.0, 3.0], &[vec![0.0]]);
     let corner = 2.0 * 27f64.sqrt();
     assert!((estimate.largest_gradient - corner).abs() < 1e-4, "{estimate:?}");

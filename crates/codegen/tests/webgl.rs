@@ -19,7 +19,7 @@ use std::process::Command;
 
 use common::*;
 use frep::batch::BatchEval;
-use frep::compile::Model;
+use frep::model::Model;
 use serde_json::Value;
 
 const CHROMIUM: &str = "chromium";

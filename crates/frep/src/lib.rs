@@ -1,24 +1,21 @@
-//! FRep models compiled for speed: the SSA [`ir`] that HyperFun programs and Fidget `.vm`
-//! files compile into (its operations generic over the [`float`] type), register [`tape`]s, and the evaluators that run them: [`point`] (f64,
-//! one point), [`batch`] (f32 over slices), [`gradient`] (values with d/dx, d/dy, d/dz) and
-//! [`interval`] (bounds over boxes, which [`simplify`] uses to shorten tapes, and [`ranges`]
-//! over all inputs, which the [`compile`]r uses to resolve conditions); [`render2d`] draws 2-D
-//! sign images with them. The IR calls what it does not expand through an opaque
-//! [`callee::Callee`]; [`library_callee`] makes HyperFun's library functions callees.
+//! The language-neutral FRep kernel: the SSA [`ir`] that models are lowered into (its
+//! operations generic over the [`float`] type, their meaning defined here), compiled
+//! [`model`]s, register [`tape`]s, and the evaluators that run them: [`point`] (f64, one point),
+//! [`batch`] (f32 over slices), [`gradient`] (values with d/dx, d/dy, d/dz) and [`interval`]
+//! (bounds over boxes, which [`simplify`] uses to shorten tapes); [`render2d`] draws 2-D sign
+//! images with them. The IR calls what it does not expand through an opaque
+//! [`callee::Callee`], so the kernel knows nothing of the languages lowered into it (HyperFun's
+//! lowering is the `lower` crate; Fidget's `.vm` files are read by [`vm`]).
 
 pub mod batch;
 pub mod callee;
 pub mod cancel;
-mod call_bounds;
-pub mod compile;
-pub mod expand;
 pub mod float;
 pub mod gradient;
 pub mod interval;
 pub mod ir;
-pub mod library_callee;
+pub mod model;
 pub mod point;
-pub mod ranges;
 pub mod render2d;
 pub mod simplify;
 pub mod tape;

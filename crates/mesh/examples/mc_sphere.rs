@@ -43,7 +43,7 @@ fn main() {
         "model" => {
             let text = "ball(x[3], a[1]) { array c[3]; c = [0, 0, 0]; ball = hfSphere(x, c, 5); }";
             let program = hyperfun::compile(&hyperfun::SourceFile::new("ball.hf", text)).program.expect("compiles");
-            let model = frep::compile::compile_model(&program, 0).expect("compiles to IR");
+            let model = lower::compile::compile_model(&program, 0).expect("compiles to IR");
             Box::new(ModelField::new(&model, &[]))
         }
         _ => Box::new(FnField::new(sphere)),

@@ -5,7 +5,7 @@
 use std::sync::{Mutex, OnceLock};
 
 use frep::batch::BatchEval;
-use frep::compile::Model;
+use frep::model::Model;
 use frep::gradient::{Grad, GradientEval};
 use frep::interval::{Interval, IntervalEval};
 use frep::ir::BinaryOp;
@@ -431,7 +431,7 @@ mod tests {
         let compiled = hyperfun::compile(&hyperfun::SourceFile::new("test.hf", text));
         let program = compiled.program.expect("the model compiles");
         let object = program.select(None).expect("one object");
-        frep::compile::compile_model(&program, object).expect("it compiles to IR")
+        lower::compile::compile_model(&program, object).expect("it compiles to IR")
     }
 
     #[test]

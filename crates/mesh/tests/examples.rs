@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use frep::compile::compile_model;
+use lower::compile::compile_model;
 use hyperfun::{compile, params, SourceFile};
 use mesh::field::ModelField;
 use mesh::mc::{polygonise, McOptions, Method};

@@ -26,7 +26,7 @@
 use rayon::prelude::*;
 
 use frep::batch::BatchEval;
-use frep::compile::Model;
+use frep::model::Model;
 use frep::gradient::{Grad, GradientEval};
 use frep::interval::{Interval, IntervalEval, LANES};
 use frep::tape::Tape;

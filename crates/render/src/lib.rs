@@ -1,4 +1,4 @@
-//! Server-side images of compiled FRep models (`frep::compile::Model`), for clients that
+//! Server-side images of compiled FRep models (`frep::model::Model`), for clients that
 //! cannot draw 3-D themselves: a CPU ray caster ([`cast`]) through a perspective [`camera`]
 //! that matches the web viewer's, lit as the viewer lights ([`shade`]), with the model's
 //! attribute colours, its bounding box and an optional cross-section plane, written as PNG or

@@ -5,7 +5,8 @@
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use frep::compile::{compile_model, Model};
+use frep::model::Model;
+use lower::compile::compile_model;
 use render::camera::{default_distance, Camera};
 use render::encode::{encode, Format};
 use render::{render, render_dense, Cut, Error, Frame, Settings, Stop};

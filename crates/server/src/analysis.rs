@@ -2,7 +2,8 @@
 //! (diagnostics with line and column, `@param` specs, objects) and a [`Prepared`] model,
 //! compiled with its parameter values and held to the complexity limit, for the evaluators.
 
-use frep::compile::{compile_with, Model, Params};
+use frep::model::Model;
+use lower::compile::{compile_with, Params};
 use frep::tape::Tape;
 use hyperfun::params::{self, ParamSpec};
 use hyperfun::{Diagnostic, SourceFile};

@@ -75,7 +75,7 @@ const TYPICAL_BOUND: f64 = 12.345678;
 /// every cell: the real ones sample the model's gradient at 36,000 points per parameter setting,
 /// which for a heavy model takes longer than a cost measurement may, and without a way to stop
 /// it; the size differs by the bounds' digits only, within 4 % on the bundled examples.
-fn shader_bytes(model: &frep::compile::Model, options: &Options, scene: glsl::Scene) -> Option<u64> {
+fn shader_bytes(model: &frep::model::Model, options: &Options, scene: glsl::Scene) -> Option<u64> {
     let cells = lipschitz::CELLS.pow(3);
     let typical = lipschitz::Estimate {
         cells: vec![TYPICAL_BOUND; cells],

@@ -78,7 +78,7 @@ fn the_cost_matches_the_real_mesh_and_code() {
     // The code sizes are those of the compact module and shader of the same model.
     let file = hyperfun::SourceFile::new("ball.hf", BALL);
     let program = hyperfun::compile(&file).program.unwrap();
-    let model = frep::compile::compile_with(&program, 0, frep::compile::Params::Fixed(&[3.0])).unwrap();
+    let model = lower::compile::compile_with(&program, 0, lower::compile::Params::Fixed(&[3.0])).unwrap();
     let options = codegen::Options { compact: true, ..Default::default() };
     assert_eq!(cost["js_bytes"], codegen::js::generate(&model, &options).unwrap().len());
     assert_eq!(cost["tape_ops"], model.tape().len());

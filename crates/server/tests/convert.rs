@@ -55,7 +55,7 @@ fn shaders_are_codegens_with_the_estimate_over_every_parameter_setting() {
     assert_eq!(reply.status, 200, "{}", String::from_utf8_lossy(&reply.body));
     assert_eq!(reply.content_type, "text/plain; charset=utf-8");
     let program = hyperfun::compile(&hyperfun::SourceFile::new("model.hf", BALL)).program.unwrap();
-    let model = frep::compile::compile_model(&program, 0).unwrap();
+    let model = lower::compile::compile_model(&program, 0).unwrap();
     let options = codegen::Options { object: Some("ball".into()), ..Default::default() };
     let (params, _) = hyperfun::params::parse(BALL);
     let scene = codegen::glsl::Scene { bbox: [-10.0, -10.0, -10.0, 10.0, 10.0, 10.0], params };

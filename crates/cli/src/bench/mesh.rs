@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use frep::compile::Model;
+use frep::model::Model;
 use frep::ir::UnaryOp;
 use mesh::field::{Field, ModelField};
 use mesh::mc::{polygonise, McOptions};

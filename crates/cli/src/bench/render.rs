@@ -94,7 +94,7 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn slides(args: &RenderArgs, path: &std::path::Path, model: &frep::compile::Model, params: &[f64]) -> Result<(), String> {
+fn slides(args: &RenderArgs, path: &std::path::Path, model: &frep::model::Model, params: &[f64]) -> Result<(), String> {
     let size = crate::render::parse_size(&args.slide_size)?;
     for text in &args.slides {
         let grid = Grid::parse(text)?;

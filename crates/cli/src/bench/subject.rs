@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use frep::compile::{compile_model, compile_with, Params};
+use lower::compile::{compile_model, compile_with, Params};
 use frep::render2d::Inside;
 use frep::tape::Tape;
 

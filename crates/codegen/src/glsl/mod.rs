@@ -8,7 +8,7 @@
 
 use std::fmt::Write;
 
-use frep::compile::Model;
+use frep::model::Model;
 use frep::ir::{BinaryOp, UnaryOp};
 use hyperfun::params::ParamSpec;
 

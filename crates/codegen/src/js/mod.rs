@@ -11,7 +11,7 @@ pub mod runtime;
 
 use std::fmt::Write;
 
-use frep::compile::Model;
+use frep::model::Model;
 use frep::ir::{BinaryOp, UnaryOp};
 
 use crate::emit::{self, Emitter};

@@ -68,7 +68,7 @@ mod tests {
 
     #[test]
     fn every_library_function_left_as_a_call_is_ported() {
-        // The 33 functions frep::expand does not expand (convolution, Bézier, distance and
+        // The 33 functions `lower::expand` does not expand (convolution, Bézier, distance and
         // the attribute patterns and colour maps).
         assert_eq!(functions().len(), 33, "{:?}", functions());
     }

@@ -7,7 +7,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use frep::compile::{compile_model, Model};
+use frep::model::Model;
+use lower::compile::compile_model;
 use hyperfun::params::ParamSpec;
 use hyperfun::{compile, params, SourceFile};
 use serde_json::Value;
@@ -159,7 +160,7 @@ pub fn sizes(name: &str, n: usize, d: usize) -> Vec<usize> {
 /// the sizes `sizes` gives: the point is x, the first real and the first item of every
 /// other array depend on x, the rest are constants (so both shared constant arrays and
 /// per-point arrays occur).
-pub fn model_calling(function: &'static hyperfun::library::Function) -> frep::compile::Model {
+pub fn model_calling(function: &'static hyperfun::library::Function) -> frep::model::Model {
     use frep::ir::{BinaryOp, Call, CallArg, Context};
     let mut ctx = Context::new();
     let p: Vec<_> = (0..3).map(|i| ctx.var(i)).collect();
@@ -188,7 +189,7 @@ pub fn model_calling(function: &'static hyperfun::library::Function) -> frep::co
             CallArg::Array(items)
         })
         .collect();
-    let call = Call { callee: frep::library_callee::library_callee(function), args };
+    let call = Call { callee: lower::callee::library_callee(function), args };
     let count = call.output_count() as u32;
     let id = ctx.add_call(call);
     let mut f = ctx.call_output(id, 0);
@@ -197,7 +198,7 @@ pub fn model_calling(function: &'static hyperfun::library::Function) -> frep::co
         f = ctx.binary(BinaryOp::Add, f, item);
     }
     let fault = ctx.constant(0.0);
-    frep::compile::Model { ctx, outputs: vec![f, fault], dims: 3, params: 0, s_dim: 0 }
+    frep::model::Model { ctx, outputs: vec![f, fault], dims: 3, params: 0, s_dim: 0 }
 }
 
 /// The JavaScript helpers every driver uses to read and write numbers.

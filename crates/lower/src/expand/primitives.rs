@@ -1,7 +1,7 @@
 //! The primitives (`hyperfun::library` primitives.rs) and the two blends (blends.rs) as IR.
 
 use super::{expansion, others, value, Args, Build, Expansion};
-use crate::ir::{BinaryOp, Context, NodeId, UnaryOp};
+use frep::ir::{BinaryOp, Context, NodeId, UnaryOp};
 
 /// `x - centre`, for the point (argument 0) and the centre (argument 1).
 fn offset(ctx: &mut Context, args: &Args) -> Option<[NodeId; 3]> {

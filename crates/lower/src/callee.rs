@@ -6,9 +6,10 @@ use std::sync::OnceLock;
 
 use hyperfun::library::{self, Arg, Function};
 
+use frep::callee::{ArgLayout, Callee};
+use frep::interval::Interval;
+
 use crate::call_bounds;
-use crate::callee::{ArgLayout, Callee};
-use crate::interval::Interval;
 
 /// A library function as a callee.
 #[derive(Debug)]
@@ -62,7 +63,7 @@ impl Callee for LibraryCallee {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::float::{bool_value, hf_round, truth, Float, EPS};
+    use frep::float::{bool_value, hf_round, truth, Float, EPS};
 
     #[test]
     fn the_kernel_means_what_hyperfun_means() {

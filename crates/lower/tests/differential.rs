@@ -5,7 +5,7 @@
 #[path = "../../hyperfun/tests/mutate/mod.rs"]
 mod mutate;
 
-use frep::compile::compile_model;
+use lower::compile::compile_model;
 use hyperfun::interp::{evaluate, Limits};
 use hyperfun::library::FaultKind;
 use hyperfun::{compile, SourceFile};

@@ -5,7 +5,8 @@
 //! of 8³ cells of a 64³ grid, term by term decides none; the R-functions' bounds decide 424.
 
 use frep::batch::BatchEval;
-use frep::compile::{compile_model, Model};
+use frep::model::Model;
+use lower::compile::compile_model;
 use frep::interval::{Interval, IntervalEval};
 use frep::tape::Tape;
 use hyperfun::interp::{evaluate, Limits};

@@ -2,7 +2,7 @@
 //! 1 and the new items of the point array, whose first three items it moves.
 
 use super::{expansion, others, Args, Build, Expansion};
-use crate::ir::{BinaryOp, Context, NodeId, UnaryOp};
+use frep::ir::{BinaryOp, Context, NodeId, UnaryOp};
 
 /// The point array (argument 0) and its first three items.
 fn point<'a>(args: &Args<'a>) -> Option<(&'a [NodeId], [NodeId; 3])> {

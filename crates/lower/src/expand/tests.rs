@@ -2,7 +2,7 @@
 //! variables and mixed; and the folding of constant parameters.
 
 use super::*;
-use crate::ir::Node;
+use frep::ir::Node;
 use hyperfun::library::{self, Arg};
 
 /// A deterministic random source (SplitMix64) and the values drawn so far for the current

@@ -10,10 +10,11 @@ use hyperfun::ast::{BinaryOp as HfBinary, CompareOp, LogicOp, UnaryOp as HfUnary
 use hyperfun::checked::{Arg, Expr, ExprKind, Object, Program, Stmt, S};
 use hyperfun::library::{Param, EPS};
 
+use frep::ir::{BinaryOp, CallArg, Context, NodeId, UnaryOp};
+use frep::model::Model;
+
 use crate::expand::library_call;
-use crate::ir::{BinaryOp, CallArg, Context, NodeId, UnaryOp};
 use crate::ranges::Ranges;
-use crate::tape::Tape;
 
 /// Point-dependent `while` loops are unrolled this many times, or until no input can still be
 /// looping; a point still looping after that faults (the reference interpreter allows
@@ -30,42 +31,6 @@ const MAX_REPEATED_PRODUCT: f64 = 1024.0;
 pub const MAX_STATIC_ITERATIONS: usize = 1_000_000;
 /// Nesting of expressions and inlined object calls, as in the reference interpreter.
 pub const MAX_NESTING: usize = 1500;
-
-/// A compiled model: outputs `f`, the attributes `s[1..]`, and `fault`, which is 1 where the
-/// reference interpreter reports a runtime fault (there its `f` and `s` are NaN).
-#[derive(Clone, Debug)]
-pub struct Model {
-    pub ctx: Context,
-    pub outputs: Vec<NodeId>,
-    /// The sizes of `x`, `a` and `s`.
-    pub dims: usize,
-    pub params: usize,
-    pub s_dim: usize,
-}
-
-impl Model {
-    pub fn f(&self) -> NodeId {
-        self.outputs[0]
-    }
-
-    pub fn s(&self) -> &[NodeId] {
-        &self.outputs[1..1 + self.s_dim]
-    }
-
-    pub fn fault(&self) -> NodeId {
-        self.outputs[1 + self.s_dim]
-    }
-
-    /// The tape of every output: `f`, then `s`, then `fault`.
-    pub fn tape(&self) -> Tape {
-        Tape::new(&self.ctx, &self.outputs)
-    }
-
-    /// The tape of `f` alone, for meshers and renderers that only need the shape.
-    pub fn shape_tape(&self) -> Tape {
-        Tape::new(&self.ctx, &[self.f()])
-    }
-}
 
 /// How the parameters `a[]` enter the model.
 #[derive(Clone, Copy, Debug)]
@@ -191,7 +156,7 @@ impl<'p> Compiler<'p> {
     }
 
     fn is_boolean(&self, v: NodeId) -> bool {
-        use crate::ir::Node;
+        use frep::ir::Node;
         match self.ctx.node(v) {
             Node::Const(c) => c == 0.0 || c == 1.0,
             Node::Unary(UnaryOp::Not | UnaryOp::IsNan, _) => true,

@@ -6,8 +6,8 @@
 //! length, bounded by the kernel's extremes along it). Without these bounds the calls are
 //! unknown to interval arithmetic, and nothing near a convolution model can be pruned.
 
-use crate::interval::Interval;
-use crate::callee::ArgLayout;
+use frep::callee::ArgLayout;
+use frep::interval::Interval;
 
 /// Coordinates, widths and thresholds past these are left unbounded: the closed forms lose
 /// their accuracy there (and can turn NaN), so the margin below would not cover them.

@@ -14,9 +14,10 @@ mod transforms;
 #[cfg(test)]
 mod tests;
 
-use crate::ir::{BinaryOp, Call, CallArg, Context, NodeId, UnaryOp};
-use crate::library_callee::library_callee;
+use frep::ir::{BinaryOp, Call, CallArg, Context, NodeId, UnaryOp};
 use hyperfun::library::{Function, EPS, SENTINEL};
+
+use crate::callee::library_callee;
 
 /// The outputs of one library call (its value, then the items of the arrays it writes, in
 /// parameter order, as [`Call::output_count`] counts them) and the condition, if any, under

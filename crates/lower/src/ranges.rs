@@ -4,8 +4,8 @@
 //! conditions and array indices no input can change: `i <= n` with `n = max(3, min(12, ..))`
 //! is false for every input once `i` is 13, so a loop bounded by it stops unrolling there.
 
-use crate::interval::Interval;
-use crate::ir::{Context, Node, NodeId};
+use frep::interval::Interval;
+use frep::ir::{Context, Node, NodeId};
 
 #[derive(Clone, Debug, Default)]
 pub struct Ranges {
@@ -78,7 +78,7 @@ impl Ranges {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ir::{BinaryOp, UnaryOp};
+    use frep::ir::{BinaryOp, UnaryOp};
 
     /// `max(3, min(12, floor(a + 0.5)))`, the caterpillar's segment count.
     fn clamped_count(ctx: &mut Context) -> NodeId {

@@ -2,7 +2,7 @@
 //! arrays, and its scalar toolbox, as IR.
 
 use super::{expansion, infallible, value, Args, Build, Expansion};
-use crate::ir::{BinaryOp, Context, NodeId, UnaryOp};
+use frep::ir::{BinaryOp, Context, NodeId, UnaryOp};
 use hyperfun::library::EPS;
 
 /// The outputs of a function returning 1 that sets the first items of the attribute array

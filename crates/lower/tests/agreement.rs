@@ -4,7 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use frep::compile::{compile_model, compile_with, Model, Params};
+use frep::model::Model;
+use lower::compile::{compile_model, compile_with, Params};
 use frep::ir::{BinaryOp, Node, NodeId};
 use hyperfun::checked::Program;
 use hyperfun::interp::{evaluate, Limits};

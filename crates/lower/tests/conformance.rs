@@ -13,7 +13,8 @@
 use std::path::{Path, PathBuf};
 
 use frep::batch::BatchEval;
-use frep::compile::{compile_model, Model};
+use frep::model::Model;
+use lower::compile::compile_model;
 use frep::gradient::{Grad, GradientEval};
 use frep::interval::{Interval, IntervalEval};
 use frep::ir::NodeId;
