@@ -2,10 +2,10 @@
 //! operations generic over the [`float`] type, their meaning defined here), compiled
 //! [`model`]s, register [`tape`]s, and the evaluators that run them: [`point`] (f64, one point),
 //! [`batch`] (f32 over slices), [`gradient`] (values with d/dx, d/dy, d/dz) and [`interval`]
-//! (bounds over boxes, which [`simplify`] uses to shorten tapes); [`render2d`] draws 2-D sign
-//! images with them. The IR calls what it does not expand through an opaque
-//! [`callee::Callee`], so the kernel knows nothing of the languages lowered into it (HyperFun's
-//! lowering is the `lower` crate; Fidget's `.vm` files are read by [`vm`]).
+//! (bounds over boxes, which [`simplify`] uses to shorten tapes). The IR calls what it does
+//! not expand through an opaque [`callee::Callee`], so the kernel knows nothing of the
+//! languages lowered into it (HyperFun's lowering is the `lower` crate; Fidget's `.vm` files
+//! are read by [`vm`]).
 
 pub mod batch;
 pub mod callee;
@@ -16,7 +16,6 @@ pub mod interval;
 pub mod ir;
 pub mod model;
 pub mod point;
-pub mod render2d;
 pub mod simplify;
 pub mod tape;
 pub mod vm;

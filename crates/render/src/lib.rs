@@ -3,6 +3,7 @@
 //! that matches the web viewer's, lit as the viewer lights ([`shade`]), with the model's
 //! attribute colours, its bounding box and an optional cross-section plane, written as PNG or
 //! JPEG ([`encode`]); [`slides`] names the views of an image matrix around the model.
+//! [`sign_image`] draws 2-D sign images of tapes (the Prospero task).
 //!
 //! A render is bounded: [`Stop`] carries a cancellation flag and a deadline that the caster
 //! checks tile by tile.
@@ -11,6 +12,7 @@ pub mod camera;
 pub mod cast;
 pub mod encode;
 pub mod shade;
+pub mod sign_image;
 pub mod slides;
 
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use frep::interval::{Interval, IntervalEval, LANES};
-use frep::render2d::{self, Grid, Inside, INSIDE};
+use render::sign_image::{self, Inside, PixelGrid, INSIDE};
 use frep::tape::Tape;
 use serde_json::json;
 
@@ -44,9 +44,9 @@ pub struct Render2dArgs {
 /// The mean time of interval evaluation and of simplification of the whole tape per
 /// top-level tile, in microseconds, the tiles taken [`LANES`] at a time as the renderer takes
 /// them.
-fn root_costs(tape: &Tape, grid: &Grid) -> (f64, f64) {
+fn root_costs(tape: &Tape, grid: &PixelGrid) -> (f64, f64) {
     let (size, columns, rows) = (grid.size, grid.columns(), grid.rows());
-    let tile = render2d::TOP_TILE;
+    let tile = sign_image::TOP_TILE;
     let boxes: Vec<[Interval; 2]> = (0..size)
         .step_by(tile)
         .flat_map(|y| (0..size).step_by(tile).map(move |x| (x, y)))
@@ -95,13 +95,13 @@ fn measure(args: &Render2dArgs) -> Result<serde_json::Value, String> {
     if matches!(inside, Inside::Negative) && dims > 2 {
         return Err(format!("{}: the model reads z; render2d draws 2-D models", args.subject.file.display()));
     }
-    let grid = Grid { size: args.size, lo, hi };
+    let grid = PixelGrid { size: args.size, lo, hi };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
     let render = || {
         if args.brute_force {
-            render2d::render_brute_force(&tape, &grid, inside, &pool)
+            sign_image::render_brute_force(&tape, &grid, inside, &pool)
         } else {
-            render2d::render(&tape, &grid, inside, &pool)
+            sign_image::render(&tape, &grid, inside, &pool)
         }
     };
     let image = render(); // warm-up
@@ -154,7 +154,7 @@ pub fn run(args: &Render2dArgs) -> Result<ExitCode, String> {
             report["tape_instructions"],
             number("root_interval_us"),
             number("root_simplify_us"),
-            tile = render2d::TOP_TILE,
+            tile = sign_image::TOP_TILE,
         );
     }
     Ok(ExitCode::SUCCESS)

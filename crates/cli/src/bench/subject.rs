@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use lower::compile::{compile_model, compile_with, Params};
-use frep::render2d::Inside;
+use render::sign_image::Inside;
 use frep::tape::Tape;
 
 #[derive(clap::Args)]

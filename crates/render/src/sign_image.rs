@@ -1,4 +1,4 @@
-//! 2-D sign images (the Prospero task): which pixels of an N x N [`Grid`] are inside a shape,
+//! 2-D sign images (the Prospero task): which pixels of an N x N [`PixelGrid`] are inside a shape,
 //! by interval pruning on nested tiles and batch evaluation of what is left.
 //!
 //! The Prospero grid is the reference script's: `x = linspace(-1, 1, N)` across and
@@ -17,9 +17,9 @@
 use rayon::prelude::*;
 use rayon::ThreadPool;
 
-use crate::batch::BatchEval;
-use crate::interval::{Interval, IntervalEval, LANES};
-use crate::tape::Tape;
+use frep::batch::BatchEval;
+use frep::interval::{Interval, IntervalEval, LANES};
+use frep::tape::Tape;
 
 /// Tile edges from the top level down; each divides the one before. Halving keeps every
 /// level's intervals tight for the tape its parent simplified.
@@ -78,18 +78,18 @@ impl Inside {
 
 /// The pixels of an image: `size` columns at x = `linspace(lo, hi, size)` and as many rows,
 /// from y = `hi` down to `lo` (as NumPy computes them, then in f32). The Prospero task's is
-/// [`Grid::prospero`].
+/// [`PixelGrid::prospero`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Grid {
+pub struct PixelGrid {
     pub size: usize,
     pub lo: f64,
     pub hi: f64,
 }
 
-impl Grid {
+impl PixelGrid {
     /// The reference script's grid: `x = linspace(-1, 1, N)`, `y = -linspace(-1, 1, N)`.
-    pub fn prospero(size: usize) -> Grid {
-        Grid { size, lo: -1.0, hi: 1.0 }
+    pub fn prospero(size: usize) -> PixelGrid {
+        PixelGrid { size, lo: -1.0, hi: 1.0 }
     }
 
     /// `linspace(from, to, size)`: `from + i * step`, the last exactly `to`.
@@ -129,7 +129,7 @@ enum Job {
 
 /// The sign image of `tape`'s first output, by interval pruning, on `pool`'s threads; row-major
 /// `size * size` bytes. A tape without outputs is outside everywhere.
-pub fn render(tape: &Tape, grid: &Grid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+pub fn render(tape: &Tape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
     let size = grid.size;
     let mut image = vec![OUTSIDE; size * size];
     if tape.outputs.is_empty() {
@@ -187,7 +187,7 @@ pub fn render(tape: &Tape, grid: &Grid, inside: Inside, pool: &ThreadPool) -> Ve
 
 /// The sign image evaluating every pixel with the whole tape, no pruning: the reference for
 /// [`render`] and the baseline of its speed-up.
-pub fn render_brute_force(tape: &Tape, grid: &Grid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+pub fn render_brute_force(tape: &Tape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
     let size = grid.size;
     if tape.outputs.is_empty() {
         return vec![OUTSIDE; size * size];
@@ -402,8 +402,20 @@ impl Pixels {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::interval::tests::load_vm;
-    use crate::ir::{BinaryOp, Context, UnaryOp};
+    use frep::ir::{BinaryOp, Context, UnaryOp};
+    use frep::vm::{self, VmModel};
+
+    /// A Fidget benchmark model from shared/, or `None` (with a note) where it is absent.
+    fn load_vm(name: &str) -> Option<VmModel> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/prospero").join(name);
+        match std::fs::read_to_string(&path) {
+            Ok(text) => Some(vm::parse(&text).unwrap()),
+            Err(_) => {
+                eprintln!("skipping: {} is absent", path.display());
+                None
+            }
+        }
+    }
 
     fn pool(threads: usize) -> ThreadPool {
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
@@ -421,7 +433,7 @@ mod tests {
             let tape = Tape::new(&m.ctx, &[m.root]);
             let sizes: &[usize] = if name == "prospero.vm" { &[256] } else { &[256, 300, 100, 5, 1, 0] };
             for &size in sizes {
-                let grid = Grid::prospero(size);
+                let grid = PixelGrid::prospero(size);
                 let pruned = render(&tape, &grid, Inside::Negative, &pool);
                 let brute = render_brute_force(&tape, &grid, Inside::Negative, &pool);
                 assert_eq!(pruned.len(), size * size);
@@ -440,7 +452,7 @@ mod tests {
         let Some(m) = load_vm("quarter.vm") else { return };
         let tape = Tape::new(&m.ctx, &[m.root]);
         let size = 512;
-        let image = render(&tape, &Grid::prospero(size), Inside::Negative, &pool(1));
+        let image = render(&tape, &PixelGrid::prospero(size), Inside::Negative, &pool(1));
         // x < 0, y < 0, x^2 + y^2 < 0.5: a quarter of a disc of radius sqrt(0.5), in the
         // lower left. Pixel centres are 2 / (N - 1) apart; the count may be off by about the
         // boundary's length in pixels.
@@ -476,12 +488,12 @@ mod tests {
             0, 0, 255, 0, 0,
             0, 0, 0, 0, 0,
         ];
-        let five = Grid::prospero(5);
+        let five = PixelGrid::prospero(5);
         assert_eq!(render(&tape, &five, Inside::NonNegative, &pool), expected);
         assert_eq!(render_brute_force(&tape, &five, Inside::NonNegative, &pool), expected);
         // Over [0, 1]^2 the disc covers the lower left corner: (0, 0), (0.25, 0), (0.5, 0),
         // (0, 0.25), (0.25, 0.25) and (0, 0.5), in the last three rows.
-        let corner = Grid { size: 5, lo: 0.0, hi: 1.0 };
+        let corner = PixelGrid { size: 5, lo: 0.0, hi: 1.0 };
         let image = render(&tape, &corner, Inside::NonNegative, &pool);
         assert_eq!(image, render_brute_force(&tape, &corner, Inside::NonNegative, &pool));
         #[rustfmt::skip]
@@ -493,27 +505,27 @@ mod tests {
             255, 255, 255, 0, 0,
         ];
         assert_eq!(image, expected);
-        let big = Grid { size: 300, lo: -0.7, hi: 0.6 };
+        let big = PixelGrid { size: 300, lo: -0.7, hi: 0.6 };
         assert_eq!(render(&tape, &big, Inside::NonNegative, &pool), render_brute_force(&tape, &big, Inside::NonNegative, &pool));
         // No outputs: nothing is inside.
         let none = Tape::new(&ctx, &[]);
-        let eight = Grid::prospero(8);
+        let eight = PixelGrid::prospero(8);
         assert_eq!(inside_count(&render(&none, &eight, Inside::NonNegative, &pool)), 0);
         assert_eq!(inside_count(&render_brute_force(&none, &eight, Inside::NonNegative, &pool)), 0);
     }
 
     #[test]
     fn the_grid_is_linspace() {
-        assert_eq!(Grid::prospero(5).columns(), vec![-1.0, -0.5, 0.0, 0.5, 1.0]);
-        assert_eq!(Grid::prospero(5).rows(), vec![1.0, 0.5, 0.0, -0.5, -1.0]);
-        assert_eq!((Grid::prospero(1).columns(), Grid::prospero(1).rows()), (vec![-1.0], vec![1.0]));
-        assert!(Grid::prospero(0).columns().is_empty());
-        let grid = Grid::prospero(1024);
+        assert_eq!(PixelGrid::prospero(5).columns(), vec![-1.0, -0.5, 0.0, 0.5, 1.0]);
+        assert_eq!(PixelGrid::prospero(5).rows(), vec![1.0, 0.5, 0.0, -0.5, -1.0]);
+        assert_eq!((PixelGrid::prospero(1).columns(), PixelGrid::prospero(1).rows()), (vec![-1.0], vec![1.0]));
+        assert!(PixelGrid::prospero(0).columns().is_empty());
+        let grid = PixelGrid::prospero(1024);
         let (c, r) = (grid.columns(), grid.rows());
         assert_eq!((c[0], c[1023]), (-1.0, 1.0));
         assert_eq!(c[1], (-1.0 + 2.0 / 1023.0) as f32);
         // -linspace(-1, 1, N), exactly.
         assert!(c.iter().zip(&r).all(|(x, y)| *y == -*x));
-        assert_eq!(Grid { size: 3, lo: 2.0, hi: 4.0 }.rows(), vec![4.0, 3.0, 2.0]);
+        assert_eq!(PixelGrid { size: 3, lo: 2.0, hi: 4.0 }.rows(), vec![4.0, 3.0, 2.0]);
     }
 }
