@@ -39,8 +39,8 @@ pub fn run(args: &ConvertArgs) -> Result<ExitCode, String> {
     let Some(program) = compiled.program else {
         return Ok(ExitCode::FAILURE);
     };
-    let object = program.select(args.object.as_deref())?;
-    let model = lower::compile::compile_model(&program, object)?;
+    let object = program.select(args.object.as_deref()).map_err(|e| e.to_string())?;
+    let model = lower::compile::compile_model(&program, object).map_err(|e| e.to_string())?;
     let options = Options {
         compact: args.compact,
         source: args.file.file_name().map(|n| n.to_string_lossy().into_owned()),

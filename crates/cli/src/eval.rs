@@ -36,7 +36,7 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
     let Some(program) = compiled.program else {
         return Ok(ExitCode::FAILURE);
     };
-    let object = program.select(args.object.as_deref())?;
+    let object = program.select(args.object.as_deref()).map_err(|e| e.to_string())?;
     let target = &program.objects[object];
     let params = match &args.params {
         Some(text) => crate::numbers(text, "-a")?,
@@ -60,7 +60,7 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
     let results: Vec<(Vec<f64>, Evaluation)> = if args.reference {
         points.into_iter().map(|x| (x.clone(), reference(&x))).collect()
     } else {
-        let model = lower::compile::compile_model(&program, object)?;
+        let model = lower::compile::compile_model(&program, object).map_err(|e| e.to_string())?;
         let mut eval = frep::point::PointEval::new(&model.tape());
         points
             .into_iter()

@@ -106,7 +106,7 @@ pub(crate) fn load_model(
 ) -> Result<Option<(frep::model::Model, Vec<f64>)>, String> {
     let source = read_source(path)?;
     let Some(program) = compile_reporting(&source).program else { return Ok(None) };
-    let object = program.select(object)?;
+    let object = program.select(object).map_err(|e| e.to_string())?;
     let a_dim = program.objects[object].a_dim();
     let params = match params {
         Some(text) => {

@@ -16,8 +16,27 @@ pub struct VmModel {
     pub is_3d: bool,
 }
 
+/// Why a `.vm` text cannot be read.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParseError {
+    /// The line (from 1) of the clause at fault, or `None` where the file as a whole is.
+    pub line: Option<usize>,
+    pub message: String,
+}
+
+impl std::fmt::Display for ParseError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.line {
+            Some(line) => write!(f, "line {line}: {}", self.message),
+            None => f.write_str(&self.message),
+        }
+    }
+}
+
+impl std::error::Error for ParseError {}
+
 /// Reads a `.vm` text; the error names the line.
-pub fn parse(text: &str) -> Result<VmModel, String> {
+pub fn parse(text: &str) -> Result<VmModel, ParseError> {
     let mut ctx = Context::new();
     let mut names: HashMap<&str, NodeId> = HashMap::new();
     let (mut root, mut clauses, mut is_3d) = (None, 0, false);
@@ -26,17 +45,17 @@ pub fn parse(text: &str) -> Result<VmModel, String> {
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let at = |message: String| format!("line {}: {message}", number + 1);
+        let at = |message: String| ParseError { line: Some(number + 1), message };
         let mut words = line.split_whitespace();
         let (Some(id), Some(opcode)) = (words.next(), words.next()) else {
             return Err(at(format!("expected `id opcode args`, found `{line}`")));
         };
         let args: Vec<&str> = words.collect();
-        let arg = |i: usize| -> Result<NodeId, String> {
+        let arg = |i: usize| -> Result<NodeId, ParseError> {
             let name = args.get(i).ok_or_else(|| at(format!("`{opcode}` needs {} arguments", i + 1)))?;
             names.get(name).copied().ok_or_else(|| at(format!("`{name}` is not defined before it is used")))
         };
-        let unary = |op| -> Result<(UnaryOp, NodeId), String> { Ok((op, arg(0)?)) };
+        let unary = |op| -> Result<(UnaryOp, NodeId), ParseError> { Ok((op, arg(0)?)) };
         let node = match opcode {
             "var-x" => ctx.var(0),
             "var-y" => ctx.var(1),
@@ -89,7 +108,7 @@ pub fn parse(text: &str) -> Result<VmModel, String> {
         root = Some(node);
         clauses += 1;
     }
-    let root = root.ok_or("the file has no clause")?;
+    let root = root.ok_or_else(|| ParseError { line: None, message: "the file has no clause".into() })?;
     Ok(VmModel { ctx, root, clauses, is_3d })
 }
 
@@ -108,9 +127,11 @@ mod tests {
 
     #[test]
     fn errors_name_the_line() {
-        assert_eq!(parse("a var-x\nb add a c").err().unwrap(), "line 2: `c` is not defined before it is used");
-        assert_eq!(parse("a frobnicate").err().unwrap(), "line 1: unknown opcode `frobnicate`");
-        assert!(parse("# nothing").is_err());
+        assert_eq!(parse("a var-x\nb add a c").err().unwrap().to_string(), "line 2: `c` is not defined before it is used");
+        let unknown = parse("a frobnicate").err().unwrap();
+        assert_eq!(unknown, ParseError { line: Some(1), message: "unknown opcode `frobnicate`".into() });
+        assert_eq!(unknown.to_string(), "line 1: unknown opcode `frobnicate`");
+        assert_eq!(parse("# nothing").err().unwrap().line, None);
     }
 
     #[test]

@@ -94,14 +94,30 @@ pub enum Arg {
 impl Program {
     /// The object to evaluate: the one named (ignoring case), or by default `my_model`, or
     /// else the first object, as the original does.
-    pub fn select(&self, name: Option<&str>) -> Result<usize, String> {
+    pub fn select(&self, name: Option<&str>) -> Result<usize, NoSuchObject> {
         let find = |n: &str| self.objects.iter().position(|o| o.name.eq_ignore_ascii_case(n));
         match name {
-            Some(n) => find(n).ok_or_else(|| {
-                let names: Vec<&str> = self.objects.iter().map(|o| o.name.as_str()).collect();
-                format!("no object named `{n}`; the file defines {}", names.join(", "))
+            Some(n) => find(n).ok_or_else(|| NoSuchObject {
+                name: n.to_string(),
+                defined: self.objects.iter().map(|o| o.name.clone()).collect(),
             }),
             None => Ok(find("my_model").unwrap_or(0)),
         }
     }
 }
+
+/// [`Program::select`] was asked for an object the program does not define.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct NoSuchObject {
+    pub name: String,
+    /// The names of the objects the program defines, in file order.
+    pub defined: Vec<String>,
+}
+
+impl std::fmt::Display for NoSuchObject {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "no object named `{}`; the file defines {}", self.name, self.defined.join(", "))
+    }
+}
+
+impl std::error::Error for NoSuchObject {}

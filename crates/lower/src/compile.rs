@@ -42,12 +42,46 @@ pub enum Params<'a> {
     Fixed(&'a [f64]),
 }
 
+/// Why a program does not compile to IR: it would exceed one of the limits above.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum CompileError {
+    /// Its loops and calls unroll to more than [`MAX_NODES`] operations.
+    TooManyNodes,
+    /// Its loops resolved at compile time run more than [`MAX_STATIC_ITERATIONS`] iterations.
+    TooManyIterations,
+    /// An array indexed by a point-dependent value has more than [`MAX_DYNAMIC_INDEX_ITEMS`]
+    /// items.
+    IndexedArrayTooLarge { array: String, size: usize },
+    /// Expressions inside object calls nest more than [`MAX_NESTING`] deep.
+    NestedTooDeeply,
+}
+
+impl std::fmt::Display for CompileError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CompileError::TooManyNodes => {
+                write!(f, "the model is too large to compile: its loops and calls unroll to more than {MAX_NODES} operations")
+            }
+            CompileError::TooManyIterations => {
+                write!(f, "the model is too large to compile: its loops run more than {MAX_STATIC_ITERATIONS} iterations")
+            }
+            CompileError::IndexedArrayTooLarge { array, size } => write!(
+                f,
+                "`{array}` has {size} items, too many to index by a value that changes from point to point (the limit is {MAX_DYNAMIC_INDEX_ITEMS})"
+            ),
+            CompileError::NestedTooDeeply => f.write_str("the model is nested too deeply to compile (expressions inside object calls)"),
+        }
+    }
+}
+
+impl std::error::Error for CompileError {}
+
 /// Compiles object `object` of `program` with its parameters as tape inputs.
-pub fn compile_model(program: &Program, object: usize) -> Result<Model, String> {
+pub fn compile_model(program: &Program, object: usize) -> Result<Model, CompileError> {
     compile_with(program, object, Params::Inputs)
 }
 
-pub fn compile_with(program: &Program, object: usize, params: Params) -> Result<Model, String> {
+pub fn compile_with(program: &Program, object: usize, params: Params) -> Result<Model, CompileError> {
     let target = &program.objects[object];
     let mut c = Compiler::new(program);
     let x: Vec<Value> = (0..target.x_dim())
@@ -105,7 +139,7 @@ struct Compiler<'p> {
     nesting: usize,
 }
 
-type Compiled<T> = Result<T, String>;
+type Compiled<T> = Result<T, CompileError>;
 
 impl<'p> Compiler<'p> {
     fn new(program: &'p Program) -> Compiler<'p> {
@@ -125,9 +159,7 @@ impl<'p> Compiler<'p> {
 
     fn check_size(&self) -> Compiled<()> {
         if self.ctx.len() > MAX_NODES {
-            return Err(format!(
-                "the model is too large to compile: its loops and calls unroll to more than {MAX_NODES} operations"
-            ));
+            return Err(CompileError::TooManyNodes);
         }
         Ok(())
     }
@@ -286,9 +318,7 @@ impl<'p> Compiler<'p> {
                 Some(true) => {
                     self.static_iterations += 1;
                     if self.static_iterations > MAX_STATIC_ITERATIONS {
-                        return Err(format!(
-                            "the model is too large to compile: its loops run more than {MAX_STATIC_ITERATIONS} iterations"
-                        ));
+                        return Err(CompileError::TooManyIterations);
                     }
                     self.statements(frame, body)?
                 }
@@ -332,10 +362,8 @@ impl<'p> Compiler<'p> {
             return Ok(Index::Known(0));
         }
         if last - first + 1 > MAX_DYNAMIC_INDEX_ITEMS {
-            let name = &frame.object.arrays[array].name;
-            return Err(format!(
-                "`{name}` has {size} items, too many to index by a value that changes from point to point (the limit is {MAX_DYNAMIC_INDEX_ITEMS})"
-            ));
+            let array = frame.object.arrays[array].name.clone();
+            return Err(CompileError::IndexedArrayTooLarge { array, size });
         }
         if range.maybe_nan || range.lo < 1.0 || range.hi > size as f32 {
             let one = self.one;
@@ -394,7 +422,7 @@ impl<'p> Compiler<'p> {
     fn expr(&mut self, frame: &mut Frame<'p>, e: &Expr) -> Compiled<NodeId> {
         self.nesting += 1;
         let result = if self.nesting > MAX_NESTING {
-            Err("the model is nested too deeply to compile (expressions inside object calls)".to_string())
+            Err(CompileError::NestedTooDeeply)
         } else {
             self.expr_inner(frame, e)
         };
@@ -640,7 +668,8 @@ impl<'p> Compiler<'p> {
         for (arg, param) in args.iter().zip(function.params) {
             if let (Arg::Array(slot), true) = (arg, param.writes()) {
                 for item in 0..frame.arrays[*slot].len() {
-                    let node = *outputs.next().ok_or("a library expansion returned too few outputs")?;
+                    // Every expansion has an output per written item (expand's tests check it).
+                    let node = *outputs.next().expect("an expansion's outputs include every written item");
                     frame.arrays[*slot][item] = self.defined(node);
                 }
             }

@@ -168,7 +168,7 @@ fn huge_compile_time_loops_are_refused() {
     let src = "m(x[3], a[1]) { i = 0; r = 0; while i < 10000000 loop r = r + x[1] * i; i = i + 1; endloop; m = r; }";
     let source = SourceFile::new("t.hf", src);
     let program = compile(&source).program.unwrap();
-    let error = compile_model(&program, 0).unwrap_err();
+    let error = compile_model(&program, 0).unwrap_err().to_string();
     assert!(error.contains("too large to compile"), "{error}");
 }
 
@@ -176,7 +176,7 @@ fn huge_compile_time_loops_are_refused() {
 fn endless_compile_time_loops_and_deep_nesting_are_refused() {
     let source = SourceFile::new("t.hf", "m(x[3], a[1]) { while 1 loop endloop; m = 1; }");
     let program = compile(&source).program.unwrap();
-    assert!(compile_model(&program, 0).unwrap_err().contains("more than"));
+    assert!(compile_model(&program, 0).unwrap_err().to_string().contains("more than"));
 
     let mut src = String::from("o0(x[3], a[1]) { o0 = x[1]; }\n");
     for i in 1..30 {
@@ -190,7 +190,7 @@ fn endless_compile_time_loops_and_deep_nesting_are_refused() {
         })
         .unwrap();
     let result = handle.join().expect("no stack overflow");
-    assert!(result.unwrap_err().contains("nested too deeply"));
+    assert!(result.unwrap_err().to_string().contains("nested too deeply"));
 }
 
 fn compile_snippet(src: &str) -> (Program, Model) {

@@ -118,13 +118,13 @@ impl ModelRequest {
             error.diagnostics = Some(json!(to_json(&file, &compiled.diagnostics)));
             return Err(error);
         };
-        let object = program.select(self.object.as_deref()).map_err(ApiError::invalid)?;
+        let object = program.select(self.object.as_deref()).map_err(|e| ApiError::invalid(e.to_string()))?;
         let (specs, _) = params::parse(&self.source);
         let mut values = params::defaults(&specs, program.objects[object].a_dim());
         for (value, given) in values.iter_mut().zip(self.params.iter().flatten()) {
             *value = *given;
         }
-        let model = compile_with(&program, object, Params::Fixed(&values)).map_err(ApiError::invalid)?;
+        let model = compile_with(&program, object, Params::Fixed(&values)).map_err(|e| ApiError::invalid(e.to_string()))?;
         let tape = model.tape();
         if tape.len() > limits.operations {
             return Err(ApiError::invalid(format!(

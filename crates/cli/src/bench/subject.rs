@@ -70,7 +70,7 @@ impl SubjectArgs {
         let path = &self.file;
         let source = crate::read_source(path)?;
         let program = crate::compile_reporting(&source).program.ok_or_else(|| format!("{} does not compile", path.display()))?;
-        let object = program.select(self.object.as_deref())?;
+        let object = program.select(self.object.as_deref()).map_err(|e| e.to_string())?;
         let values = hyperfun::params::defaults(&hyperfun::params::parse(&source.text).0, program.objects[object].a_dim());
         let compiled = match defaults {
             Defaults::Inputs => compile_model(&program, object),

@@ -190,7 +190,7 @@ fn the_default_object_is_my_model_else_the_first() {
     assert_eq!(run(named, &[0.0; 3]).f, 2.0);
     let program = compile(&SourceFile::new("t.hf", first)).program.unwrap();
     assert_eq!(program.select(Some("TWO")), Ok(1));
-    assert!(program.select(Some("three")).unwrap_err().contains("one, two"));
+    assert!(program.select(Some("three")).unwrap_err().to_string().contains("one, two"));
 }
 
 #[test]

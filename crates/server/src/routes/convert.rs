@@ -73,8 +73,8 @@ fn generate(req: &ConvertRequest, limits: &Limits, deadline: &Deadline) -> Resul
         error.diagnostics = Some(json!(analysis::report(&req.source).diagnostics));
         return Err(error);
     };
-    let object = program.select(req.object.as_deref()).map_err(ApiError::invalid)?;
-    let model = compile_model(&program, object).map_err(ApiError::invalid)?;
+    let object = program.select(req.object.as_deref()).map_err(|e| ApiError::invalid(e.to_string()))?;
+    let model = compile_model(&program, object).map_err(|e| ApiError::invalid(e.to_string()))?;
     let operations = model.tape().len();
     if operations > limits.operations {
         return Err(ApiError::invalid(format!(
