@@ -96,8 +96,8 @@ pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
     };
     let loaded = crate::load_model(&args.file, args.object.as_deref(), args.params.as_deref())?;
     let Some((model, params)) = loaded else { return Ok(ExitCode::FAILURE) };
-    if model.dims != 3 {
-        return Err(format!("{}: only models of x[3] can be meshed, this one has x[{}]", args.file.display(), model.dims));
+    if model.x_dim != 3 {
+        return Err(format!("{}: only models of x[3] can be meshed, this one has x[{}]", args.file.display(), model.x_dim));
     }
     let params: Vec<f32> = params.iter().map(|&v| v as f32).collect();
     let field = ModelField::new(&model, &params);

@@ -98,9 +98,9 @@ pub struct Lowered {
     pub steps: Vec<Step>,
     pub calls: Vec<Call>,
     pub outputs: Vec<Value>,
-    /// How many coordinates and parameters are read (one more than the largest index).
-    pub vars: usize,
-    pub params: usize,
+    /// How many coordinates `x` and parameters `a` are read (one more than the largest index).
+    pub x_dim: usize,
+    pub a_dim: usize,
 }
 
 impl Lowered {
@@ -108,18 +108,18 @@ impl Lowered {
         let needed = ctx.reachable(roots);
         let mut value_of: Vec<Option<Value>> = vec![None; ctx.len()];
         let mut call_of: std::collections::HashMap<u32, usize> = Default::default();
-        let mut lowered = Lowered { steps: Vec::new(), calls: Vec::new(), outputs: Vec::new(), vars: 0, params: 0 };
+        let mut lowered = Lowered { steps: Vec::new(), calls: Vec::new(), outputs: Vec::new(), x_dim: 0, a_dim: 0 };
         for id in (0..ctx.len() as u32).map(NodeId).filter(|n| needed[n.0 as usize]) {
             // Nodes only refer to earlier nodes, so every operand has its value already.
             let get = |n: NodeId| value_of[n.0 as usize].expect("operands come first");
             let step = match ctx.node(id) {
                 Node::Var(k) => {
-                    lowered.vars = lowered.vars.max(k as usize + 1);
+                    lowered.x_dim = lowered.x_dim.max(k as usize + 1);
                     value_of[id.0 as usize] = Some(Value::Var(k));
                     continue;
                 }
                 Node::Param(k) => {
-                    lowered.params = lowered.params.max(k as usize + 1);
+                    lowered.a_dim = lowered.a_dim.max(k as usize + 1);
                     value_of[id.0 as usize] = Some(Value::Param(k));
                     continue;
                 }
@@ -192,7 +192,7 @@ mod tests {
         assert!(matches!(lowered.steps[1], Step::Output { call: 0, k: 2 }));
         assert!(matches!(lowered.steps[2], Step::Binary(BinaryOp::Add, Value::Var(0), Value::Step(1))));
         assert_eq!(lowered.outputs, vec![Value::Step(2), Value::Const(2.0)]);
-        assert_eq!((lowered.vars, lowered.params), (3, 2));
+        assert_eq!((lowered.x_dim, lowered.a_dim), (3, 2));
         assert_eq!(lowered.calls[0].output_source(0), None);
         assert_eq!(lowered.calls[0].output_source(2), Some((0, 1)));
         assert_eq!(lowered.functions(), vec!["hfShift3D"]);

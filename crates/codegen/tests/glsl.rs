@@ -21,7 +21,7 @@ fn generated_shaders_compile() {
             bbox: [-case.scale, -case.scale, -case.scale, case.scale, case.scale, case.scale],
             params: case.specs.clone(),
         };
-        let settings = codegen::lipschitz::settings(&case.specs, case.model.params);
+        let settings = codegen::lipschitz::settings(&case.specs, case.model.a_dim);
         let estimate = codegen::lipschitz::estimate(&case.model, scene.bbox, &settings);
         for compact in [false, true] {
             let options = codegen::Options { compact, source: Some(case.name.clone()), ..Default::default() };

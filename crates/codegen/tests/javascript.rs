@@ -75,11 +75,11 @@ fn generated_javascript_matches_the_native_evaluator() {
         }
 
         let mut rng = Lcg(0x5eed ^ case.name.len() as u64);
-        let dims = case.model.dims;
+        let dims = case.model.x_dim;
         let points: Vec<Vec<f64>> = (0..POINTS)
             .map(|_| (0..dims).map(|_| rng.uniform(-case.scale, case.scale) as f32 as f64).collect())
             .collect();
-        let settings = [case.params.clone(), vec![0.0; case.model.params]];
+        let settings = [case.params.clone(), vec![0.0; case.model.a_dim]];
         let input = json!({
             "settings": settings.iter().map(|a| a.iter().map(|&v| enc(v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
             "points": points.iter().map(|p| p.iter().map(|&v| enc(v)).collect::<Vec<_>>()).collect::<Vec<_>>(),

@@ -120,7 +120,7 @@ fn list(values: impl IntoIterator<Item = f64>) -> String {
 /// The shader of `model` for the box -scale..scale³.
 fn shader(model: &Model, specs: &[hyperfun::params::ParamSpec], scale: f64, estimate_bounds: bool) -> String {
     let scene = codegen::glsl::Scene { bbox: [-scale, -scale, -scale, scale, scale, scale], params: specs.to_vec() };
-    let settings = if estimate_bounds { codegen::lipschitz::settings(specs, model.params) } else { Vec::new() };
+    let settings = if estimate_bounds { codegen::lipschitz::settings(specs, model.a_dim) } else { Vec::new() };
     let estimate = codegen::lipschitz::estimate(model, scene.bbox, &settings);
     codegen::glsl::shader(model, &Default::default(), &scene, &estimate).unwrap()
 }

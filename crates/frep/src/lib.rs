@@ -6,6 +6,11 @@
 //! not expand through an opaque [`callee::Callee`], so the kernel knows nothing of the
 //! languages lowered into it (HyperFun's lowering is the `lower` crate; Fidget's `.vm` files
 //! are read by [`vm`]).
+//!
+//! One set of names for what a model reads and writes, FRep's: the coordinates `x`
+//! ([`ir::Node::Var`]) and the parameters `a` ([`ir::Node::Param`]) are its inputs, the
+//! attributes `s` its outputs besides `f`; their sizes are `x_dim`, `a_dim` and `s_dim`
+//! ([`model::Model`], and [`tape::Tape`] for the inputs a tape reads).
 
 pub mod batch;
 pub mod callee;

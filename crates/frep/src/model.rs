@@ -10,9 +10,9 @@ use crate::tape::Tape;
 pub struct Model {
     pub ctx: Context,
     pub outputs: Vec<NodeId>,
-    /// The sizes of `x`, `a` and `s`.
-    pub dims: usize,
-    pub params: usize,
+    /// The sizes of the coordinates `x`, the parameters `a` and the attributes `s`.
+    pub x_dim: usize,
+    pub a_dim: usize,
     pub s_dim: usize,
 }
 

@@ -219,7 +219,7 @@ impl Program {
     /// it (only in a malformed tape) reads NaN, and a call naming no call of the tape writes
     /// nothing.
     pub(crate) fn from_tape(tape: &Tape) -> Program {
-        let mut p = Program { vars: tape.vars, params: tape.params, ..Program::default() };
+        let mut p = Program { vars: tape.x_dim, params: tape.a_dim, ..Program::default() };
         let mut current: Vec<Option<Value>> = vec![None; tape.num_regs];
         let mut undefined = None;
         let mut read = |p: &mut Program, current: &[Option<Value>], r: Reg| match current.get(r as usize).copied().flatten() {
@@ -454,7 +454,7 @@ impl Program {
             }
         }
         let outputs = self.outputs.iter().map(|&v| regs.reg_of[v as usize]).collect();
-        Tape { instrs, num_regs: regs.high_water as usize, outputs, calls, vars: self.vars, params: self.params }
+        Tape { instrs, num_regs: regs.high_water as usize, outputs, calls, x_dim: self.vars, a_dim: self.params }
     }
 }
 
@@ -600,8 +600,8 @@ mod tests {
             num_regs: 2,
             outputs: vec![0, 5],
             calls: Vec::new(),
-            vars: 0,
-            params: 0,
+            x_dim: 0,
+            a_dim: 0,
         };
         let mut eval = IntervalEval::new(&tape);
         assert_eq!(eval.eval(&[], &[]), &[Interval::UNKNOWN, Interval::UNKNOWN]);

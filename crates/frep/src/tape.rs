@@ -56,9 +56,10 @@ pub struct Tape {
     /// The registers holding the outputs, in the order they were asked for.
     pub outputs: Vec<Reg>,
     pub calls: Vec<TapeCall>,
-    /// How many coordinates and parameters the tape reads (one more than the largest index).
-    pub vars: usize,
-    pub params: usize,
+    /// How many coordinates `x` and parameters `a` the tape reads (one more than the largest
+    /// index).
+    pub x_dim: usize,
+    pub a_dim: usize,
 }
 
 impl Tape {
@@ -86,18 +87,18 @@ impl Tape {
         let mut instrs = Vec::new();
         let mut calls: Vec<TapeCall> = Vec::new();
         let mut call_slot: HashMap<u32, usize> = HashMap::new();
-        let (mut vars, mut params) = (0, 0);
+        let (mut x_dim, mut a_dim) = (0, 0);
 
         for (i, &n) in order.iter().enumerate() {
             let node = ctx.node(n);
             let reg = |m: NodeId, reg_of: &HashMap<NodeId, Reg>| reg_of[&m];
             let op = match node {
                 Node::Var(k) => {
-                    vars = vars.max(k as usize + 1);
+                    x_dim = x_dim.max(k as usize + 1);
                     Op::Var(k)
                 }
                 Node::Param(k) => {
-                    params = params.max(k as usize + 1);
+                    a_dim = a_dim.max(k as usize + 1);
                     Op::Param(k)
                 }
                 Node::Const(v) => Op::Const(v),
@@ -144,7 +145,7 @@ impl Tape {
             }
         }
         let outputs = roots.iter().map(|r| reg_of[r]).collect();
-        Tape { instrs, num_regs: alloc.high_water as usize, outputs, calls, vars, params }
+        Tape { instrs, num_regs: alloc.high_water as usize, outputs, calls, x_dim, a_dim }
     }
 
     pub fn len(&self) -> usize {
@@ -258,7 +259,7 @@ mod tests {
         let a = ctx.unary(UnaryOp::Square, s);
         let b = ctx.binary(BinaryOp::Max, s, x);
         let tape = Tape::new(&ctx, &[a, b, s]);
-        assert_eq!(tape.vars, 2);
+        assert_eq!(tape.x_dim, 2);
         assert_eq!(run(&tape, &[2.0, -5.0]), vec![9.0, 2.0, -3.0]);
     }
 

@@ -1,6 +1,6 @@
 //! HyperFun's library functions as the IR's callees: a [`LibraryCallee`] per function runs
 //! its reference implementation and, for the convolution surfaces, bounds its value over
-//! boxes ([`crate::call_bounds`]).
+//! boxes (`call_bounds`).
 
 use std::sync::OnceLock;
 

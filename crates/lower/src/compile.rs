@@ -108,7 +108,7 @@ pub fn compile_with(program: &Program, object: usize, params: Params) -> Result<
     let mut outputs = vec![f];
     outputs.extend(s.iter().map(|v| v.node));
     outputs.push(c.fault);
-    Ok(Model { ctx: c.ctx, outputs, dims: target.x_dim(), params: target.a_dim(), s_dim: target.s_dim() })
+    Ok(Model { ctx: c.ctx, outputs, x_dim: target.x_dim(), a_dim: target.a_dim(), s_dim: target.s_dim() })
 }
 
 /// A symbolic value, and the condition (1 or 0) under which it has been assigned.

@@ -496,7 +496,7 @@ mod tests {
         let mut vm = frep::vm::parse(&text).unwrap();
         let f = vm.ctx.unary(frep::ir::UnaryOp::Neg, vm.root);
         let no_fault = vm.ctx.constant(0.0);
-        let m = Model { ctx: vm.ctx, outputs: vec![f, no_fault], dims: 3, params: 0, s_dim: 0 };
+        let m = Model { ctx: vm.ctx, outputs: vec![f, no_fault], x_dim: 3, a_dim: 0, s_dim: 0 };
         let field = ModelField::new(&m, &[]);
         let opts = McOptions::new([-1.0; 3], [1.0; 3], 80);
         let cancel = AtomicBool::new(false);

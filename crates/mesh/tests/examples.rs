@@ -22,7 +22,7 @@ fn every_example_meshes_into_a_closed_manifold() {
         let program = compile(&source).program.unwrap();
         let object = program.select(None).unwrap();
         let model = compile_model(&program, object).unwrap();
-        let a: Vec<f32> = params::defaults(&params::parse(&source.text).0, model.params).iter().map(|&v| v as f32).collect();
+        let a: Vec<f32> = params::defaults(&params::parse(&source.text).0, model.a_dim).iter().map(|&v| v as f32).collect();
         let field = ModelField::new(&model, &a);
         for method in [Method::Mc, Method::Dc] {
             let options = McOptions { method, ..McOptions::new([-10.0; 3], [10.0; 3], 40) };

@@ -91,7 +91,7 @@ fn pruning_draws_what_the_dense_march_draws() {
     let files = ["gear.hf", "csg_colours.hf", "sake_pot.hf", "snowflake.hf"].map(|f| std::fs::read_to_string(examples.join(f)).unwrap());
     for text in sources.iter().chain(&files) {
         let m = model(text);
-        let params = hyperfun::params::defaults(&hyperfun::params::parse(text).0, m.params);
+        let params = hyperfun::params::defaults(&hyperfun::params::parse(text).0, m.a_dim);
         for camera in [Camera::default(), Camera::orbit(75.0, 60.0, 40.0)] {
             let mut settings = Settings::new(96, 80, camera);
             settings.params = params.clone();

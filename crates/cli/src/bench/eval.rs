@@ -76,9 +76,9 @@ fn measure(args: &EvalArgs) -> Result<Report, String> {
         return Err("--size, --threads and --runs must be at least 1".into());
     }
     let subject = args.subject.load(Defaults::Inputs)?;
-    let size = args.size.unwrap_or(if subject.dims >= 3 { 128 } else { 1024 });
-    let points = size.checked_pow(subject.dims.min(3) as u32).ok_or("--size is too large")?;
-    let coords = grid(size, subject.dims, subject.bounds);
+    let size = args.size.unwrap_or(if subject.x_dim >= 3 { 128 } else { 1024 });
+    let points = size.checked_pow(subject.x_dim.min(3) as u32).ok_or("--size is too large")?;
+    let coords = grid(size, subject.x_dim, subject.bounds);
     let vars: Vec<&[f32]> = coords.iter().map(Vec::as_slice).collect();
     let mut f = vec![0.0f32; points];
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build().map_err(|e| e.to_string())?;
@@ -96,7 +96,7 @@ fn measure(args: &EvalArgs) -> Result<Report, String> {
     let seconds = median((0..args.runs).map(|_| timed()).collect());
     Ok(Report {
         size,
-        dims: subject.dims.min(3),
+        dims: subject.x_dim.min(3),
         points,
         clauses: subject.clauses,
         tape_instructions: subject.tape.len(),

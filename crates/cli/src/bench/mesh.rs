@@ -69,7 +69,7 @@ fn load(path: &PathBuf) -> Result<(Model, Vec<f32>, f64), String> {
         let mut vm = frep::vm::parse(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         let f = vm.ctx.unary(UnaryOp::Neg, vm.root);
         let no_fault = vm.ctx.constant(0.0);
-        let model = Model { ctx: vm.ctx, outputs: vec![f, no_fault], dims: 3, params: 0, s_dim: 0 };
+        let model = Model { ctx: vm.ctx, outputs: vec![f, no_fault], x_dim: 3, a_dim: 0, s_dim: 0 };
         return Ok((model, Vec::new(), 1.0));
     }
     let (model, params) = crate::load_model(path, None, None)?.ok_or_else(|| format!("{} does not compile", path.display()))?;

@@ -90,9 +90,9 @@ fn measure(args: &Render2dArgs) -> Result<serde_json::Value, String> {
     if threads == 0 || args.runs == 0 || args.size == 0 {
         return Err("--size, --threads and --runs must be at least 1".into());
     }
-    let Subject { tape, inside, bounds: (lo, hi), dims, .. } = args.subject.load(Defaults::CompiledIn)?;
+    let Subject { tape, inside, bounds: (lo, hi), x_dim, .. } = args.subject.load(Defaults::CompiledIn)?;
     // A `.vm` file has no plane to draw in; HyperFun models are drawn at z = 0.
-    if matches!(inside, Inside::Negative) && dims > 2 {
+    if matches!(inside, Inside::Negative) && x_dim > 2 {
         return Err(format!("{}: the model reads z; render2d draws 2-D models", args.subject.file.display()));
     }
     let grid = PixelGrid { size: args.size, lo, hi };

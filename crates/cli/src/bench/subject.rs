@@ -35,8 +35,8 @@ pub struct Subject {
     pub tape: Tape,
     /// The model's size: a `.vm` file's clauses, a HyperFun tape's instructions.
     pub clauses: usize,
-    /// The coordinates the model reads.
-    pub dims: usize,
+    /// How many coordinates `x` the model reads.
+    pub x_dim: usize,
     pub inside: Inside,
     /// The parameter values to evaluate with (empty when none or compiled in).
     pub params: Vec<f32>,
@@ -52,7 +52,7 @@ impl SubjectArgs {
             Subject {
                 tape: Tape::new(&model.ctx, &[model.root]),
                 clauses: model.clauses,
-                dims: if model.is_3d { 3 } else { 2 },
+                x_dim: if model.is_3d { 3 } else { 2 },
                 inside: Inside::Negative,
                 params: Vec::new(),
                 bounds: (-1.0, 1.0),
@@ -82,7 +82,7 @@ impl SubjectArgs {
             Defaults::CompiledIn => Vec::new(),
         };
         let tape = model.shape_tape();
-        Ok(Subject { clauses: tape.len(), tape, dims: model.dims, inside: Inside::NonNegative, params, bounds: (-10.0, 10.0) })
+        Ok(Subject { clauses: tape.len(), tape, x_dim: model.x_dim, inside: Inside::NonNegative, params, bounds: (-10.0, 10.0) })
     }
 }
 

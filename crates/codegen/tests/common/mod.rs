@@ -51,7 +51,7 @@ pub fn cases() -> Vec<Case> {
             let object = program.select(None).unwrap();
             let model = compile_model(&program, object).unwrap();
             let (specs, _) = params::parse(&source.text);
-            let params = params::defaults(&specs, model.params);
+            let params = params::defaults(&specs, model.a_dim);
             let name = path.file_name().unwrap().to_string_lossy().into_owned();
             Case { name, is_example, model, specs, params, scale: if is_example { 10.0 } else { 2.0 } }
         })
@@ -198,7 +198,7 @@ pub fn model_calling(function: &'static hyperfun::library::Function) -> frep::mo
         f = ctx.binary(BinaryOp::Add, f, item);
     }
     let fault = ctx.constant(0.0);
-    frep::model::Model { ctx, outputs: vec![f, fault], dims: 3, params: 0, s_dim: 0 }
+    frep::model::Model { ctx, outputs: vec![f, fault], x_dim: 3, a_dim: 0, s_dim: 0 }
 }
 
 /// The JavaScript helpers every driver uses to read and write numbers.

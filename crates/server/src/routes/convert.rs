@@ -114,7 +114,7 @@ fn estimate(
         ))
         .with_detail(json!({ "operations": operations, "limit": ESTIMATE_BUDGET / ESTIMATE_SAMPLES })));
     }
-    let settings = lipschitz::settings(&scene.params, model.params);
+    let settings = lipschitz::settings(&scene.params, model.a_dim);
     check()?;
     let mut all = lipschitz::estimate(model, scene.bbox, &settings[..1]);
     for setting in &settings[1..] {
@@ -148,7 +148,7 @@ mod tests {
         let model = compile_model(&program, 0).unwrap();
         let (params, _) = hyperfun::params::parse(source);
         let scene = glsl::Scene { bbox: BOX, params };
-        let settings = lipschitz::settings(&scene.params, model.params);
+        let settings = lipschitz::settings(&scene.params, model.a_dim);
         assert_eq!(settings.len(), 5);
         assert_eq!(estimate(&model, &scene, || Ok(())).unwrap(), lipschitz::estimate(&model, BOX, &settings));
     }
