@@ -4,7 +4,7 @@
 
 use frep::ir::{BinaryOp, UnaryOp};
 
-use crate::lower::{Arg, Call, Lowered, Step, Value};
+use crate::steps::{Arg, Call, Lowered, Step, Value};
 
 /// How a language spells the parts of a step. Call `c`'s value is the variable `c{c}` and
 /// its `j`th array argument, where not a shared constant, `c{c}_{j}`.

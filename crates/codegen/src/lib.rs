@@ -7,8 +7,8 @@ pub mod glsl;
 pub mod js;
 pub mod lipschitz;
 mod emit;
-mod lower;
 mod pieces;
+mod steps;
 
 use std::fmt;
 
@@ -60,7 +60,7 @@ pub struct Options {
 /// The variable name of step `i`: readable names say what it computes (`t12_sqrt`),
 /// compact ones are `_` and the index in base 36 (a letter prefix could spell a keyword or a
 /// built-in, such as `try` or `tan`).
-fn step_name(lowered: &lower::Lowered, i: usize, compact: bool) -> String {
+fn step_name(lowered: &steps::Lowered, i: usize, compact: bool) -> String {
     if compact {
         let mut digits = Vec::new();
         let mut n = i;
@@ -90,7 +90,7 @@ mod tests {
         for _ in 0..1300 {
             v = ctx.binary(BinaryOp::Add, v, x);
         }
-        let lowered = lower::Lowered::new(&ctx, &[v]);
+        let lowered = steps::Lowered::new(&ctx, &[v]);
         assert_eq!(step_name(&lowered, 12, false), "t12_add");
         assert_eq!(step_name(&lowered, 0, true), "_0");
         assert_eq!(step_name(&lowered, 1297, true), "_101");

@@ -164,7 +164,7 @@ mod tests {
 
     fn model(source: &str) -> Model {
         let program = hyperfun::compile(&hyperfun::SourceFile::new("t.hf", source)).program.expect("compiles");
-        ::lower::compile::compile_model(&program, 0).unwrap()
+        lower::compile::compile_model(&program, 0).unwrap()
     }
 
     const BOX: [f64; 6] = [-1.0, -1.0, -1.0, 1.0, 1.0, 1.0];

@@ -14,7 +14,7 @@ use hyperfun::params::ParamSpec;
 
 use crate::emit::{self, Emitter};
 use crate::lipschitz;
-use crate::lower::{Arg, Call, Lowered, Value};
+use crate::steps::{Arg, Call, Lowered, Value};
 use crate::pieces::{self, Piece};
 use crate::{Error, Options, Target};
 

@@ -15,7 +15,7 @@ use frep::model::Model;
 use frep::ir::{BinaryOp, UnaryOp};
 
 use crate::emit::{self, Emitter};
-use crate::lower::{Call, Lowered, Step, Value};
+use crate::steps::{Call, Lowered, Step, Value};
 use crate::{Error, Options, Target};
 
 /// The ES module of `model`.

@@ -179,7 +179,7 @@ mod tests {
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
         let k = ctx.param(1);
         let two = ctx.constant(2.0);
-        let shift = ::lower::callee::library_callee(hyperfun::library::lookup("hfShift3D").unwrap());
+        let shift = lower::callee::library_callee(hyperfun::library::lookup("hfShift3D").unwrap());
         let call = ctx.add_call(IrCall {
             callee: shift,
             args: vec![CallArg::Array(p.clone()), CallArg::Real(k), CallArg::Real(two), CallArg::Real(two)],
