@@ -5,8 +5,8 @@
 
 use std::ops::{Add, Div, Mul, Neg, Rem, Sub};
 
-/// The magnitude below which a value is false and `a == b` holds where `|a - b|` is below it
-/// (HyperFun's tolerance).
+/// The IR's tolerance: a value of smaller magnitude is false, and `a == b` holds where
+/// `|a - b|` is smaller (HyperFun's, which the `lower` crate's tests check).
 pub const EPS: f64 = 1e-6;
 
 /// An IEEE binary float with the operations of the IR, each the standard library's method of
@@ -90,7 +90,7 @@ macro_rules! impl_float {
 impl_float!(f32);
 impl_float!(f64);
 
-/// HyperFun truth: a magnitude of at least EPS (NaN is false).
+/// The IR's truth: a magnitude of at least EPS (NaN is false).
 #[inline(always)]
 pub fn truth<F: Float>(v: F) -> bool {
     v.abs() >= F::EPS

@@ -1,7 +1,9 @@
 //! The SSA IR: a DAG of operations on f64 values, hash-consed (common subexpressions are one
-//! node) and constant-folded as it is built. HyperFun models and `.vm` files compile into it;
-//! tapes are made from it. The meaning of every operation is defined here, once, generically
-//! over the [`Float`] it is computed in: f64 is the IR's meaning, f32 the batch evaluator's.
+//! node) and constant-folded as it is built. Languages are lowered into it (HyperFun by the
+//! `lower` crate, `.vm` files by [`crate::vm`]); tapes are made from it. Library functions it
+//! does not expand are [`Call`]s of an opaque [`Callee`]. The meaning of every operation is
+//! defined here, once, generically over the [`Float`] it is computed in: f64 is the IR's
+//! meaning, f32 the batch evaluator's.
 
 use std::collections::HashMap;
 
@@ -37,7 +39,7 @@ pub enum UnaryOp {
     Trunc,
     /// `HF_round`: half up.
     Round,
-    /// 1 where |v| < EPS (false in HyperFun), else 0.
+    /// 1 where |v| < EPS (false), else 0.
     Not,
     /// 1 where v is NaN, else 0.
     IsNan,
@@ -48,7 +50,7 @@ pub enum BinaryOp {
     Add,
     Sub,
     Mul,
-    /// IEEE division (HyperFun's EPS check is a separate fault condition).
+    /// IEEE division (a language's check of small divisors is a separate fault condition).
     Div,
     Min,
     Max,
@@ -65,7 +67,7 @@ pub enum BinaryOp {
     /// 1 where both are true (|v| >= EPS), else 0.
     And,
     Or,
-    /// `a + b + sqrt(a² + b²)`: HyperFun's `|`, the R-union with α = 0 (`library::r_union`).
+    /// `a + b + sqrt(a² + b²)`: HyperFun's `|`, the R-union with α = 0.
     /// Non-decreasing in each operand (its slopes 1 + a/r and 1 + b/r lie in [0, 2]).
     RUnion,
     /// `a + b - sqrt(a² + b²)`: HyperFun's `&`, the R-intersection with α = 0; `a \ b` is

@@ -22,12 +22,6 @@ pub fn library_callee(function: &'static Function) -> &'static LibraryCallee {
     callees.iter().find(|c| c.0.name == function.name).expect("every function is in the library")
 }
 
-impl LibraryCallee {
-    pub fn function(&self) -> &'static Function {
-        self.0
-    }
-}
-
 impl Callee for LibraryCallee {
     fn name(&self) -> &str {
         self.0.name
