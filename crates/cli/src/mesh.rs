@@ -111,7 +111,7 @@ pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
     let name = args.file.file_name().map_or_else(|| args.file.display().to_string(), |n| n.to_string_lossy().into_owned());
     let message = format!("{name}, {} cells, {}", args.resolution, args.method.name());
     let started = Instant::now();
-    let result = with_progress_bar(&progress, message, || polygonise(&field, &options, &AtomicBool::new(false)));
+    let result = with_progress_bar(&progress, message, || polygonise(&field, &options, &frep::Cancel::never()));
     let seconds = started.elapsed().as_secs_f64();
     let mesh = result.map_err(|e| format!("{}: {e}", args.file.display()))?;
 

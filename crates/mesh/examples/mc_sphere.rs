@@ -4,7 +4,6 @@
 //! evaluator would give; `model` is `hfSphere` compiled from HyperFun and run by frep's batch
 //! and gradient evaluators. Threads come from RAYON_NUM_THREADS.
 
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use mesh::field::{Field, FnField, ModelField, Region};
@@ -49,7 +48,7 @@ fn main() {
         _ => Box::new(FnField::new(sphere)),
     };
     let opts = McOptions::new([-6.0; 3], [6.0; 3], res);
-    let cancel = AtomicBool::new(false);
+    let cancel = frep::Cancel::never();
     let mut best = f64::INFINITY;
     let mut triangles = 0;
     let runs = if res > 512 { 1 } else { 7 };

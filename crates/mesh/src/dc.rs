@@ -1,11 +1,12 @@
 //! Dual contouring on the marching-cubes grid: a mesh whose vertices sit inside the cells, so
 //! it keeps a model's sharp edges and corners where marching cubes cuts them off.
 //!
-//! **Scheme.** Marching cubes ([`crate::mc`]) samples the same interval-pruned grid, places a
-//! vertex on each crossing edge (the Hermite data: a point on the surface, and the normal from
-//! the field's gradient) and finds each crossing cell's surface loops; instead of triangulating
-//! the loops, this module gives every loop one vertex and every crossing edge one quad, joining
-//! the vertices of the loops that contain the edge in the four cells around it. A cell holding
+//! **Scheme.** The pass over the interval-pruned grid (`crate::grid`), which marching cubes
+//! ([`crate::mc`]) runs too, places a vertex on each crossing edge (the Hermite data: a point on
+//! the surface, and the normal from the field's gradient) and finds each crossing cell's
+//! surface loops, which this module records as [`CellLoops`]; instead of triangulating the
+//! loops, it gives every loop one vertex and every crossing edge one quad, joining the vertices
+//! of the loops that contain the edge in the four cells around it. A cell holding
 //! two sheets of the surface has two loops, so it gets two vertices: one vertex per cell would
 //! pinch them together.
 //!
@@ -39,9 +40,12 @@ use std::ops::Range;
 use rayon::prelude::*;
 
 use crate::field::Field;
-use crate::mc::{concat, normalize, McError};
-use crate::mc_tables::EDGE_FACES;
-use crate::Mesh;
+use crate::grid::cells::{CellLoop, Surface};
+use crate::grid::cube::{EDGE_CORNERS, EDGE_FACES};
+use crate::grid::join::{concat, joined_id, joined_vertices, offsets, EdgeVertices};
+use crate::grid::pass::Chunk;
+use crate::grid::vertices::{normalize, Vertices};
+use crate::{Error, Mesh};
 
 /// Eigenvalues of the quadratic error below this fraction of the largest are treated as zero.
 pub const TRUNCATION: f64 = 0.05;
@@ -53,7 +57,7 @@ pub const SHEET_GAP: f64 = 0.1;
 /// Flags, in a loop edge's number, an edge whose lower corner is inside.
 const LOWER_INSIDE: u8 = 16;
 
-/// The surface loops of the crossing cells, as marching cubes finds them, loop after loop.
+/// The surface loops of the crossing cells, as the pass finds them, loop after loop.
 #[derive(Default)]
 pub(crate) struct CellLoops {
     /// The marching-cubes vertex on each loop edge.
@@ -66,19 +70,22 @@ pub(crate) struct CellLoops {
     cells: Vec<[u32; 3]>,
 }
 
-impl CellLoops {
-    pub(crate) fn push(&mut self, cell: [usize; 3], ids: &[u32], edges: &[u8], lower_inside: impl Iterator<Item = bool>) {
-        self.ids.extend_from_slice(ids);
-        self.edges.extend(edges.iter().zip(lower_inside).map(|(&e, inside)| if inside { e | LOWER_INSIDE } else { e }));
+impl Surface for CellLoops {
+    fn add(&mut self, l: &CellLoop, _: &EdgeVertices) {
+        self.ids.extend_from_slice(l.ids);
+        let lower_inside = |e: u8| l.case >> EDGE_CORNERS[e as usize][0] & 1 == 1;
+        self.edges.extend(l.edges.iter().map(|&e| if lower_inside(e) { e | LOWER_INSIDE } else { e }));
         self.ends.push(self.ids.len() as u32);
-        self.cells.push(cell.map(|c| c as u32));
+        self.cells.push(l.cell.map(|c| c as u32));
     }
 
     /// The triangles the loops will make: a quad per edge, and each edge is in four loops.
-    pub(crate) fn triangles(&self) -> usize {
+    fn triangles(&self) -> usize {
         self.ids.len() / 2
     }
+}
 
+impl CellLoops {
     fn len(&self) -> usize {
         self.ends.len()
     }
@@ -89,7 +96,7 @@ impl CellLoops {
     }
 
     /// The parts' loops in order, vertex ids mapped by `id(part, id)`.
-    pub(crate) fn concat(parts: &[&CellLoops], id: impl Fn(usize, u32) -> u32 + Sync) -> CellLoops {
+    fn concat(parts: &[&CellLoops], id: impl Fn(usize, u32) -> u32 + Sync) -> CellLoops {
         let mut offsets = Vec::with_capacity(parts.len());
         let mut total = 0u32;
         for p in parts {
@@ -163,7 +170,18 @@ struct Around {
     lower_inside: bool,
 }
 
-/// Dual contouring from marching cubes' edge vertices (`hermite`: points and outward
+/// The chunks' edge vertices as one mesh without triangles (the Hermite data), and their loops
+/// in one list, with vertex ids numbered as in that mesh.
+pub(crate) fn join(parts: &[Chunk<CellLoops>]) -> (Mesh, CellLoops) {
+    let own: Vec<&Vertices> = parts.iter().map(|p| &p.vertices.own).collect();
+    let offsets = offsets(own.iter().copied());
+    let loops = CellLoops::concat(&parts.iter().map(|p| &p.surface).collect::<Vec<_>>(), |c, v| {
+        joined_id(&offsets, c, v) as u32
+    });
+    (joined_vertices(&own), loops)
+}
+
+/// Dual contouring from the pass's edge vertices (`hermite`: points and outward
 /// normals, numbered as `loops` refers to them) and cell loops.
 pub(crate) fn contour<F: Field + ?Sized>(
     field: &F,
@@ -171,10 +189,10 @@ pub(crate) fn contour<F: Field + ?Sized>(
     loops: &CellLoops,
     cells: &Cells,
     limit: usize,
-) -> Result<Mesh, McError> {
+) -> Result<Mesh, Error> {
     let n = hermite.positions.len();
     if 2 * n > limit {
-        return Err(McError::TooManyTriangles { limit });
+        return Err(Error::TooManyTriangles { limit });
     }
     let mut around = vec![Around::default(); n];
     for k in 0..loops.len() {
@@ -229,7 +247,7 @@ pub(crate) fn contour<F: Field + ?Sized>(
         triangles.extend((1..polygon.len() - 1).map(|j| [polygon[0], polygon[j], polygon[j + 1]]));
     }
     if triangles.len() > limit {
-        return Err(McError::TooManyTriangles { limit });
+        return Err(Error::TooManyTriangles { limit });
     }
     mesh.triangles = triangles;
     Ok(mesh)
@@ -239,7 +257,7 @@ pub(crate) fn contour<F: Field + ?Sized>(
 /// (+,+), (-,+), (-,-), (+,-) of the two other axes, taken in cyclic order after the edge's.
 fn slot(e: u8) -> usize {
     let axis = (e / 4) as usize;
-    let corner = crate::mc_tables::EDGE_CORNERS[e as usize][0];
+    let corner = EDGE_CORNERS[e as usize][0];
     // The cell is on the + side of an axis where the edge is on the cell's lower face.
     let plus = |a: usize| corner >> a & 1 == 0;
     match (plus((axis + 1) % 3), plus((axis + 2) % 3)) {
@@ -461,11 +479,12 @@ mod tests {
     use super::*;
     use crate::field::FnField;
     use crate::mc::{polygonise, McOptions, Method};
+    use frep::Cancel;
     use crate::testing::{assert_near, assert_solid, block, mesh_with, sample_value, sphere, Counted, Lattice};
     use crate::topology::{area, check_finite, euler_characteristic, is_closed_manifold_surface};
     use proptest::prelude::*;
     use std::f64::consts::PI;
-    use std::sync::atomic::{AtomicBool, AtomicUsize};
+    use std::sync::atomic::AtomicUsize;
 
     fn dc_of<F: Field + ?Sized>(field: &F, lo: [f64; 3], hi: [f64; 3], res: usize) -> Mesh {
         mesh_with(field, lo, hi, res, Method::Dc)
@@ -619,8 +638,8 @@ mod tests {
         let half = |p: [f32; 3]| if p[0] > 0.3 { f32::NAN } else { sphere(p) };
         assert_solid(&dc_of(&FnField::new(half), [-6.0; 3], [6.0; 3], 32));
         let opts = McOptions { method: Method::Dc, max_triangles: 1000, ..McOptions::new([-6.0; 3], [6.0; 3], 64) };
-        let budget = polygonise(&FnField::new(sphere), &opts, &AtomicBool::new(false));
-        assert_eq!(budget, Err(McError::TooManyTriangles { limit: 1000 }));
+        let budget = polygonise(&FnField::new(sphere), &opts, &Cancel::never());
+        assert!(matches!(budget, Err(Error::TooManyTriangles { limit: 1000 })), "{budget:?}");
     }
 
     proptest! {

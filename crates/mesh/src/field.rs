@@ -425,7 +425,7 @@ mod tests {
     use super::*;
     use crate::mc::{marching_cubes, McOptions};
     use crate::topology::{is_closed_manifold, volume};
-    use std::sync::atomic::AtomicBool;
+    use frep::Cancel;
 
     fn model(text: &str) -> Model {
         let compiled = hyperfun::compile(&hyperfun::SourceFile::new("test.hf", text));
@@ -445,7 +445,7 @@ mod tests {
         field.gradient_batch(&[1.0], &[0.5], &[0.0], 0.1, &mut g);
         assert_eq!(g, [[-2.0, -1.0, 0.0]]);
         let opts = McOptions::new([-3.0; 3], [3.0; 3], 48);
-        let mesh = marching_cubes(&field, &opts, &AtomicBool::new(false)).unwrap();
+        let mesh = marching_cubes(&field, &opts, &Cancel::never()).unwrap();
         is_closed_manifold(&mesh).unwrap();
         let v = volume(&mesh);
         assert!((v - 32.0 / 3.0 * std::f64::consts::PI).abs() < 0.01 * v, "volume {v}");
@@ -467,7 +467,7 @@ mod tests {
              b = [-2, 0, 0, 0, -1.5, 0]; e = [2, 0, 0, 0, 1.5, 0.5]; k = [1.2, 1.5]; p = [1, 1, 1]; w = [1.4]; \
              c = hfConvLine(x, b, e, k, 0.4) + hfConvPoint(x, p, w, 0.1); }";
         let opts = McOptions::new([-4.0, -3.0, -2.0], [4.0, 3.0, 2.0], 96);
-        let cancel = AtomicBool::new(false);
+        let cancel = Cancel::never();
         for (text, saves, specialises) in [(ball, true, false), (mixed, false, false), (MIN_MAX, false, true), (conv, true, false)] {
             let field = ModelField::new(&model(text), &[]);
             let [all, some, specialised] = [0, 0, 0].map(std::sync::atomic::AtomicUsize::new);
@@ -499,7 +499,7 @@ mod tests {
         let m = Model { ctx: vm.ctx, outputs: vec![f, no_fault], dims: 3, params: 0, s_dim: 0 };
         let field = ModelField::new(&m, &[]);
         let opts = McOptions::new([-1.0; 3], [1.0; 3], 80);
-        let cancel = AtomicBool::new(false);
+        let cancel = Cancel::never();
         let [all, some, specialised] = [0, 0, 0].map(std::sync::atomic::AtomicUsize::new);
         let dense_field = Counting { field: &field, count: &all, specialised: &all, prune: false };
         let dense = marching_cubes(&dense_field, &opts, &cancel).unwrap();
@@ -622,7 +622,7 @@ mod tests {
         field.eval_batch(&[1.0, -1.0], &[0.0; 2], &[0.0; 2], &mut out);
         assert_eq!(out[0], 3.0);
         assert!(out[1].is_nan());
-        let mesh = marching_cubes(&field, &McOptions::new([-3.0; 3], [3.0; 3], 32), &AtomicBool::new(false)).unwrap();
+        let mesh = marching_cubes(&field, &McOptions::new([-3.0; 3], [3.0; 3], 32), &Cancel::never()).unwrap();
         is_closed_manifold(&mesh).unwrap();
         assert!(mesh.positions.iter().all(|p| p[0] > -0.2));
         assert!(mesh.colors.iter().all(|&c| c == [1.0, 0.5, 0.0]));

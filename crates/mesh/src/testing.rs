@@ -1,7 +1,8 @@
 //! Fields and checks the meshers' unit tests share.
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
+use frep::Cancel;
 use proptest::prelude::*;
 
 use crate::field::{Field, FnField, Region};
@@ -14,7 +15,7 @@ pub(crate) fn mesh_of<F: Field + ?Sized>(field: &F, lo: [f64; 3], hi: [f64; 3], 
 }
 
 pub(crate) fn mesh_with<F: Field + ?Sized>(field: &F, lo: [f64; 3], hi: [f64; 3], res: usize, method: Method) -> Mesh {
-    polygonise(field, &McOptions { method, ..McOptions::new(lo, hi, res) }, &AtomicBool::new(false)).unwrap()
+    polygonise(field, &McOptions { method, ..McOptions::new(lo, hi, res) }, &Cancel::never()).unwrap()
 }
 
 /// A closed, outward, finite mesh; returns its volume.

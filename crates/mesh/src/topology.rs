@@ -3,21 +3,21 @@
 
 use std::collections::HashMap;
 
-use crate::Mesh;
+use crate::{Defect, Error, Mesh};
 
 /// Checks that the mesh bounds a solid: [`is_closed_manifold_surface`], no triangle of zero
-/// area and no two vertices at the same position. Says what is wrong first.
-pub fn is_closed_manifold(mesh: &Mesh) -> Result<(), String> {
+/// area and no two vertices at the same position. Fails with the first [`Defect`] found.
+pub fn is_closed_manifold(mesh: &Mesh) -> Result<(), Error> {
     is_closed_manifold_surface(mesh)?;
     if let Some((t, tri)) = mesh.triangles.iter().enumerate().find(|(_, tri)| triangle_area(mesh, tri) == 0.0) {
-        return Err(format!("triangle {t} {tri:?} has no area"));
+        return Err(Defect::NoArea { triangle: t, corners: *tri }.into());
     }
     let mut at: HashMap<[u32; 3], usize> = HashMap::with_capacity(mesh.positions.len());
     for (v, p) in mesh.positions.iter().enumerate() {
         // +0.0 and -0.0 are the same position.
         let key = p.map(|c| (c + 0.0).to_bits());
         if let Some(w) = at.insert(key, v) {
-            return Err(format!("vertices {w} and {v} are both at {p:?}"));
+            return Err(Defect::Coincident { first: w, second: v, at: *p }.into());
         }
     }
     Ok(())
@@ -26,21 +26,19 @@ pub fn is_closed_manifold(mesh: &Mesh) -> Result<(), String> {
 /// Checks the mesh's connectivity alone, whatever the positions: indices in range, no
 /// triangle repeating a vertex, every vertex used, every edge used by exactly two triangles
 /// in opposite directions, and the triangles around each vertex forming a single fan (no
-/// pinched vertices). Says what is wrong first.
-pub fn is_closed_manifold_surface(mesh: &Mesh) -> Result<(), String> {
+/// pinched vertices). Fails with the first [`Defect`] found.
+pub fn is_closed_manifold_surface(mesh: &Mesh) -> Result<(), Error> {
+    check_indices(mesh)?;
     let n = mesh.positions.len();
     let mut used = vec![false; n];
     for (t, tri) in mesh.triangles.iter().enumerate() {
-        if let Some(&v) = tri.iter().find(|&&v| v as usize >= n) {
-            return Err(format!("triangle {t} uses vertex {v}, but there are {n}"));
-        }
         if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
-            return Err(format!("triangle {t} {tri:?} repeats a vertex"));
+            return Err(Defect::RepeatedVertex { triangle: t, corners: *tri }.into());
         }
         tri.iter().for_each(|&v| used[v as usize] = true);
     }
     if let Some(v) = used.iter().position(|u| !u) {
-        return Err(format!("vertex {v} is used by no triangle"));
+        return Err(Defect::UnusedVertex(v).into());
     }
     // Each directed edge once, so each vertex's outgoing edges name its fan's triangles.
     let mut next: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * mesh.triangles.len());
@@ -48,12 +46,12 @@ pub fn is_closed_manifold_surface(mesh: &Mesh) -> Result<(), String> {
         for k in 0..3 {
             let (a, b, c) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
             if next.insert((a, b), c).is_some() {
-                return Err(format!("edge {a}->{b} is used twice in the same direction"));
+                return Err(Defect::EdgeUsedTwice { from: a, to: b }.into());
             }
         }
     }
     if let Some(&(a, b)) = next.keys().find(|&&(a, b)| !next.contains_key(&(b, a))) {
-        return Err(format!("edge {a}->{b} has no triangle on its other side"));
+        return Err(Defect::OpenEdge { from: a, to: b }.into());
     }
     // Around vertex a, triangle (a, b, c) is followed by the triangle on edge a->c.
     let mut fan_size = vec![0usize; n];
@@ -74,7 +72,7 @@ pub fn is_closed_manifold_surface(mesh: &Mesh) -> Result<(), String> {
             }
         }
         if steps != fan_size[a as usize] {
-            return Err(format!("vertex {a} is pinched: its triangles form more than one fan"));
+            return Err(Defect::Pinched(a).into());
         }
     }
     Ok(())
@@ -82,16 +80,27 @@ pub fn is_closed_manifold_surface(mesh: &Mesh) -> Result<(), String> {
 
 /// Checks that every position, normal and colour is finite, and that normals and colours are
 /// empty or one per vertex.
-pub fn check_finite(mesh: &Mesh) -> Result<(), String> {
+pub fn check_finite(mesh: &Mesh) -> Result<(), Error> {
     let n = mesh.positions.len();
-    for (name, values) in [("normals", &mesh.normals), ("colors", &mesh.colors)] {
+    for (what, values) in [("normals", &mesh.normals), ("colors", &mesh.colors)] {
         if !values.is_empty() && values.len() != n {
-            return Err(format!("{} {name} for {n} vertices", values.len()));
+            return Err(Defect::AttributeCount { what, count: values.len(), vertices: n }.into());
         }
     }
-    for (name, values) in [("position", &mesh.positions), ("normal", &mesh.normals), ("color", &mesh.colors)] {
-        if let Some(i) = values.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
-            return Err(format!("{name} {i} is {:?}", values[i]));
+    for (what, values) in [("position", &mesh.positions), ("normal", &mesh.normals), ("color", &mesh.colors)] {
+        if let Some(vertex) = values.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
+            return Err(Defect::NotFinite { what, vertex, value: values[vertex] }.into());
+        }
+    }
+    Ok(())
+}
+
+/// Checks that every triangle's vertices exist.
+pub fn check_indices(mesh: &Mesh) -> Result<(), Error> {
+    let vertices = mesh.positions.len();
+    for (triangle, tri) in mesh.triangles.iter().enumerate() {
+        if let Some(&vertex) = tri.iter().find(|&&v| v as usize >= vertices) {
+            return Err(Defect::VertexOutOfRange { triangle, vertex, vertices }.into());
         }
     }
     Ok(())
@@ -173,6 +182,14 @@ pub fn components(mesh: &Mesh) -> usize {
 mod tests {
     use super::*;
 
+    /// The defect a check found.
+    fn defect(checked: Result<(), Error>) -> Defect {
+        match checked {
+            Err(Error::Invalid(defect)) => defect,
+            other => panic!("expected a defect, got {other:?}"),
+        }
+    }
+
     /// The unit cube, outward.
     fn cube() -> Mesh {
         let positions = (0..8).map(|c| [(c & 1) as f32, (c >> 1 & 1) as f32, (c >> 2 & 1) as f32]).collect();
@@ -184,8 +201,8 @@ mod tests {
     #[test]
     fn cube_measures() {
         let m = cube();
-        assert_eq!(is_closed_manifold(&m), Ok(()));
-        assert_eq!(check_finite(&m), Ok(()));
+        is_closed_manifold(&m).unwrap();
+        check_finite(&m).unwrap();
         assert!((volume(&m) - 1.0).abs() < 1e-12);
         assert!((area(&m) - 6.0).abs() < 1e-12);
         assert_eq!(euler_characteristic(&m), 2);
@@ -197,14 +214,14 @@ mod tests {
         let mut m = cube();
         m.triangles.iter_mut().for_each(|t| t.swap(1, 2));
         assert!((volume(&m) + 1.0).abs() < 1e-12);
-        assert_eq!(is_closed_manifold(&m), Ok(()));
+        is_closed_manifold(&m).unwrap();
     }
 
     #[test]
     fn defects_are_found() {
         let mut open = cube();
         open.triangles.pop();
-        assert!(is_closed_manifold(&open).unwrap_err().contains("other side"));
+        assert!(matches!(defect(is_closed_manifold(&open)), Defect::OpenEdge { .. }));
 
         let mut flipped = cube();
         flipped.triangles[0].swap(1, 2);
@@ -212,24 +229,24 @@ mod tests {
 
         let mut out_of_range = cube();
         out_of_range.triangles[0][0] = 99;
-        assert!(is_closed_manifold(&out_of_range).unwrap_err().contains("99"));
+        assert!(matches!(defect(is_closed_manifold(&out_of_range)), Defect::VertexOutOfRange { vertex: 99, .. }));
 
         let mut duplicate = cube();
         duplicate.positions.push([0.0, 0.0, 0.0]);
         duplicate.triangles.push([8, 8, 8]);
-        assert!(is_closed_manifold(&duplicate).unwrap_err().contains("repeats"));
+        assert!(matches!(defect(is_closed_manifold(&duplicate)), Defect::RepeatedVertex { .. }));
 
         // Positions alone: the connectivity is still a closed manifold.
         let mut flat = cube();
         flat.positions[1] = [0.0, 1.0, 0.0];
-        assert!(is_closed_manifold(&flat).unwrap_err().contains("both at"));
-        assert_eq!(is_closed_manifold_surface(&flat), Ok(()));
+        assert!(matches!(defect(is_closed_manifold(&flat)), Defect::Coincident { .. }));
+        is_closed_manifold_surface(&flat).unwrap();
         flat.positions[1] = [0.5, 0.5, 0.0];
-        assert!(is_closed_manifold(&flat).unwrap_err().contains("no area"));
+        assert!(matches!(defect(is_closed_manifold(&flat)), Defect::NoArea { .. }));
 
         let mut nan = cube();
         nan.positions[3][1] = f32::NAN;
-        assert!(check_finite(&nan).unwrap_err().contains("position 3"));
+        assert!(matches!(defect(check_finite(&nan)), Defect::NotFinite { what: "position", vertex: 3, .. }));
         nan.positions[3][1] = 1.0;
         nan.normals = vec![[0.0; 3]; 7];
         assert!(check_finite(&nan).is_err());
@@ -244,7 +261,7 @@ mod tests {
         // The second cube's corner 0 is the first's corner 7.
         m.positions.extend(a.positions[1..].iter().map(|p| p.map(|c| c + 1.0)));
         m.triangles.extend(a.triangles.iter().map(|t| t.map(|v| if v == 0 { 7 } else { v + shift })));
-        assert!(is_closed_manifold(&m).unwrap_err().contains("pinched"));
+        assert!(matches!(defect(is_closed_manifold(&m)), Defect::Pinched(_)));
         assert_eq!(components(&m), 1);
     }
 }

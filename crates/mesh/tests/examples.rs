@@ -3,7 +3,6 @@
 //! contouring.
 
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 use frep::compile::compile_model;
 use hyperfun::{compile, params, SourceFile};
@@ -26,7 +25,7 @@ fn every_example_meshes_into_a_closed_manifold() {
         let field = ModelField::new(&model, &a);
         for method in [Method::Mc, Method::Dc] {
             let options = McOptions { method, ..McOptions::new([-10.0; 3], [10.0; 3], 40) };
-            let mesh = polygonise(&field, &options, &AtomicBool::new(false)).unwrap();
+            let mesh = polygonise(&field, &options, &frep::Cancel::never()).unwrap();
             let name = format!("{} ({method:?})", path.display());
             assert!(mesh.triangle_count() > 50, "{name}: {} triangles", mesh.triangle_count());
             is_closed_manifold(&mesh).unwrap_or_else(|e| panic!("{name}: {e}"));

@@ -5,7 +5,7 @@ use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use mesh::field::{Field, ModelField, Region};
-use mesh::mc::{marching_cubes, McError, McOptions};
+use mesh::mc::{marching_cubes, McOptions};
 use mesh::Mesh;
 use serde::Deserialize;
 
@@ -72,8 +72,8 @@ pub fn polygonise(prepared: &Prepared, grid: &Grid, deadline: &Deadline, limits:
         .thread_name(|i| format!("wrmr-mesh-{i}"))
         .build()
         .map_err(ApiError::internal)?;
-    pool.install(|| marching_cubes(&field, &options, deadline.flag())).map_err(|e| match e {
-        McError::Cancelled => deadline.check().err().unwrap_or_else(|| ApiError::internal("meshing stopped early")),
+    pool.install(|| marching_cubes(&field, &options, deadline.cancel())).map_err(|e| match e {
+        mesh::Error::Cancelled => deadline.check().err().unwrap_or_else(|| ApiError::internal("meshing stopped early")),
         other => ApiError::invalid(other.to_string()),
     })
 }

@@ -39,6 +39,8 @@ pub struct Pool {
 pub struct Deadline {
     at: Instant,
     cancelled: Arc<AtomicBool>,
+    /// Raised with `cancelled`, for libraries that take a [`frep::Cancel`].
+    cancel: frep::Cancel,
     time: Duration,
 }
 
@@ -60,14 +62,25 @@ impl Deadline {
     pub fn flag(&self) -> &AtomicBool {
         &self.cancelled
     }
+
+    /// The token a job polls, for libraries that take a [`frep::Cancel`]: raised with the flag.
+    pub fn cancel(&self) -> &frep::Cancel {
+        &self.cancel
+    }
+
+    /// Raises the flag and the token.
+    fn raise(&self) {
+        self.cancelled.store(true, Ordering::Relaxed);
+        self.cancel.cancel();
+    }
 }
 
 /// Raises the cancel flag when the request's future ends, finished or dropped.
-struct CancelOnDrop(Arc<AtomicBool>);
+struct CancelOnDrop(Deadline);
 
 impl Drop for CancelOnDrop {
     fn drop(&mut self) {
-        self.0.store(true, Ordering::Relaxed);
+        self.0.raise();
     }
 }
 
@@ -91,7 +104,8 @@ impl Pool {
     }
 
     fn deadline(&self) -> Deadline {
-        Deadline { at: Instant::now() + self.time, cancelled: Arc::new(AtomicBool::new(false)), time: self.time }
+        let cancelled = Arc::new(AtomicBool::new(false));
+        Deadline { at: Instant::now() + self.time, cancelled, cancel: frep::Cancel::new(), time: self.time }
     }
 
     /// Runs `job` on a worker, within the time limit.
@@ -128,11 +142,11 @@ impl Pool {
         let worker = self.workers.clone().acquire_owned().await.ok()?;
         let deadline = self.deadline();
         let preempted = Arc::new(AtomicBool::new(false));
-        let (flag, stopped) = (deadline.cancelled.clone(), preempted.clone());
+        let (flag, stopped) = (deadline.clone(), preempted.clone());
         let watcher = tokio::spawn(async move {
             if load.wait_for(|n| *n > 0).await.is_ok() {
                 stopped.store(true, Ordering::Relaxed);
-                flag.store(true, Ordering::Relaxed);
+                flag.raise();
             }
         });
         let outcome = self.execute((worker, None), deadline, job).await;
@@ -148,12 +162,12 @@ impl Pool {
         deadline: Deadline,
         job: impl FnOnce(&Deadline) -> Result<T, ApiError> + Send + 'static,
     ) -> Result<T, ApiError> {
-        let _cancel = CancelOnDrop(deadline.cancelled.clone());
+        let _cancel = CancelOnDrop(deadline.clone());
         // A timer raises the flag too, for jobs that poll only the flag.
-        let (flag, at) = (deadline.cancelled.clone(), deadline.at);
+        let (flag, at) = (deadline.clone(), deadline.at);
         let timer = tokio::spawn(async move {
             tokio::time::sleep_until(at).await;
-            flag.store(true, Ordering::Relaxed);
+            flag.raise();
         });
         let seen = deadline.clone();
         let task = tokio::task::spawn_blocking(move || {

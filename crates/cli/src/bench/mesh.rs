@@ -5,7 +5,6 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use frep::compile::Model;
@@ -111,7 +110,7 @@ pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
                 for &method in &args.methods {
                     let options = McOptions { method: method.method(), ..McOptions::new([-half; 3], [half; 3], size) };
                     let mesh_with = |f: &dyn Field| {
-                        pool.install(|| polygonise(f, &options, &AtomicBool::new(false)))
+                        pool.install(|| polygonise(f, &options, &frep::Cancel::never()))
                             .map(|m| m.triangle_count())
                             .map_err(|e| format!("{}: {e}", path.display()))
                     };

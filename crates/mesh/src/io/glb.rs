@@ -5,8 +5,9 @@ use std::io::{self, Write};
 
 use serde_json::{json, Value};
 
-use super::{clamped, invalid, normalized, validate, Output};
-use crate::Mesh;
+use super::{clamped, normalized, validate, Output};
+use crate::io::Format;
+use crate::{Error, Mesh};
 
 const MAGIC: &[u8; 4] = b"glTF";
 const VERSION: u32 = 2;
@@ -22,17 +23,20 @@ const ELEMENT_ARRAY_BUFFER: u32 = 34963;
 
 /// Writes a `.glb`. glTF forbids empty accessors, so a mesh without triangles becomes a valid
 /// document whose scene has one node without a mesh, and no binary chunk.
-pub fn write_glb<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
+pub fn write_glb<W: Write>(mesh: &Mesh, writer: W) -> Result<u64, Error> {
     validate(mesh)?;
     let (document, binary_length) = document(mesh);
-    let mut json = serde_json::to_vec(&document)?;
+    let mut json = serde_json::to_vec(&document).map_err(io::Error::from)?;
     json.resize(json.len().next_multiple_of(4), b' ');
     // Every view holds 4-byte components, so the binary data needs no padding at all.
     debug_assert_eq!(binary_length % 4, 0);
     let binary_chunk = if binary_length > 0 { CHUNK_HEADER_BYTES + binary_length } else { 0 };
     let total = HEADER_BYTES + CHUNK_HEADER_BYTES + json.len() + binary_chunk;
-    let total = u32::try_from(total)
-        .map_err(|_| invalid(format!("{total} bytes are too many for a .glb")))?;
+    let total = u32::try_from(total).map_err(|_| Error::TooLargeFor {
+        format: Format::Glb,
+        what: "bytes",
+        count: total as u64,
+    })?;
 
     let mut out = Output::new(writer);
     out.write_all(MAGIC)?;

@@ -1,9 +1,10 @@
-//! Import and export of [`Mesh`]es: the [`Format`] enum and [`write()`] dispatch, the reader
-//! [`Limits`] and [`ReadError`], and what every writer shares (mesh validation, byte counting).
+//! Import and export of [`Mesh`]es: the [`Format`] enum and [`write()`] dispatch, the
+//! [`ReadLimits`], and what every writer shares (mesh validation, byte counting). Both
+//! directions fail with [`crate::Error`].
 //!
 //! Writers: OBJ, X3D, STL (binary and ASCII), PLY (binary) and glTF binary (`.glb`). Readers:
 //! OBJ and STL. Readers take the whole input as a byte slice and refuse anything beyond their
-//! [`Limits`] before allocating for it, so an upload cannot make them exhaust memory.
+//! [`ReadLimits`] before allocating for it, so an upload cannot make them exhaust memory.
 
 mod glb;
 mod obj;
@@ -16,7 +17,8 @@ mod x3d;
 use std::fmt;
 use std::io::{self, BufWriter, Read, Write};
 
-use crate::Mesh;
+use crate::topology::{check_finite, check_indices};
+use crate::{Error, Location, Mesh};
 
 pub use glb::write_glb;
 pub use obj::{read_obj, write_obj};
@@ -91,10 +93,10 @@ impl fmt::Display for Format {
 }
 
 /// Writes `mesh` in `format`, returning the number of bytes written. Fails with
-/// `InvalidInput` for a mesh that breaks the [`Mesh`] invariants (an index out of range, a
-/// normal or colour list of the wrong length, a non-finite number) or that is too large for
-/// the format's counters.
-pub fn write<W: Write>(mesh: &Mesh, format: Format, writer: W) -> io::Result<u64> {
+/// [`Error::Invalid`] for a mesh that breaks the [`Mesh`] invariants (an index out of range, a
+/// normal or colour list of the wrong length, a non-finite number), [`Error::TooLargeFor`] for
+/// one too large for the format's counters, and [`Error::Io`] where the writer fails.
+pub fn write<W: Write>(mesh: &Mesh, format: Format, writer: W) -> Result<u64, Error> {
     match format {
         Format::Obj => write_obj(mesh, writer),
         Format::X3d => write_x3d(mesh, writer),
@@ -106,9 +108,9 @@ pub fn write<W: Write>(mesh: &Mesh, format: Format, writer: W) -> io::Result<u64
 }
 
 /// Reads an OBJ or STL mesh from `reader`, taking at most `limits.max_input_bytes`.
-pub fn read<R: Read>(format: Format, reader: R, limits: &Limits) -> Result<Mesh, ReadError> {
+pub fn read<R: Read>(format: Format, reader: R, limits: &ReadLimits) -> Result<Mesh, Error> {
     if !matches!(format, Format::Obj | Format::StlBinary | Format::StlAscii) {
-        return Err(ReadError::Unsupported(format));
+        return Err(Error::Unsupported(format));
     }
     let mut bytes = Vec::new();
     // One byte past the limit tells an input at the limit from one beyond it.
@@ -122,7 +124,7 @@ pub fn read<R: Read>(format: Format, reader: R, limits: &Limits) -> Result<Mesh,
 /// Bounds on what a reader accepts. The defaults allow meshes of ten million vertices and
 /// triangles from inputs of up to 1 GiB, which keeps a reader's peak memory to a few GiB.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Limits {
+pub struct ReadLimits {
     /// The longest input accepted, checked before parsing starts.
     pub max_input_bytes: u64,
     /// The most vertices in the file (OBJ `v` and `vn` lines) and in the mesh built from it.
@@ -131,103 +133,37 @@ pub struct Limits {
     pub max_triangles: usize,
 }
 
-impl Limits {
-    pub const DEFAULT: Limits =
-        Limits { max_input_bytes: 1 << 30, max_vertices: 10_000_000, max_triangles: 10_000_000 };
+impl ReadLimits {
+    pub const DEFAULT: ReadLimits =
+        ReadLimits { max_input_bytes: 1 << 30, max_vertices: 10_000_000, max_triangles: 10_000_000 };
 
     /// `max_vertices`, but never more than [`Mesh`]'s `u32` indices can number.
     fn indexable_vertices(&self) -> usize {
         self.max_vertices.min(u32::MAX as usize)
     }
 
-    fn check_input(&self, bytes: &[u8]) -> Result<(), ReadError> {
+    fn check_input(&self, bytes: &[u8]) -> Result<(), Error> {
         let limit = usize::try_from(self.max_input_bytes).unwrap_or(usize::MAX);
         check_limit(bytes.len(), limit, "input bytes")
     }
 }
 
-impl Default for Limits {
+impl Default for ReadLimits {
     fn default() -> Self {
-        Limits::DEFAULT
+        ReadLimits::DEFAULT
     }
 }
 
-fn check_limit(count: usize, limit: usize, what: &'static str) -> Result<(), ReadError> {
+fn check_limit(count: usize, limit: usize, what: &'static str) -> Result<(), Error> {
     if count > limit {
-        return Err(ReadError::TooLarge { what, count: count as u64, limit: limit as u64 });
+        return Err(Error::TooLarge { what, count: count as u64, limit: limit as u64 });
     }
     Ok(())
 }
 
-/// Where in its input a reader found a problem.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Location {
-    /// A 1-based line number (OBJ).
-    Line(usize),
-    /// A 0-based byte offset (STL).
-    Byte(usize),
-}
-
-impl fmt::Display for Location {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Location::Line(line) => write!(f, "line {line}"),
-            Location::Byte(offset) => write!(f, "byte {offset}"),
-        }
-    }
-}
-
-/// Why a reader refused its input.
-#[derive(Debug)]
-pub enum ReadError {
-    Io(io::Error),
-    /// The input is well-formed so far but larger than [`Limits`] allow.
-    TooLarge {
-        what: &'static str,
-        count: u64,
-        limit: u64,
-    },
-    Malformed {
-        format: &'static str,
-        at: Location,
-        message: String,
-    },
-    /// There is no reader for this format.
-    Unsupported(Format),
-}
-
-impl ReadError {
-    fn malformed(format: &'static str, at: Location, message: impl Into<String>) -> Self {
-        ReadError::Malformed { format, at, message: message.into() }
-    }
-}
-
-impl fmt::Display for ReadError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            ReadError::Io(error) => write!(f, "cannot read the mesh: {error}"),
-            ReadError::TooLarge { what, count, limit } => {
-                write!(f, "the mesh is too large: {count} {what}, at most {limit} allowed")
-            }
-            ReadError::Malformed { format, at, message } => write!(f, "{format} {at}: {message}"),
-            ReadError::Unsupported(format) => write!(f, "{format} files cannot be read"),
-        }
-    }
-}
-
-impl std::error::Error for ReadError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            ReadError::Io(error) => Some(error),
-            _ => None,
-        }
-    }
-}
-
-impl From<io::Error> for ReadError {
-    fn from(error: io::Error) -> Self {
-        ReadError::Io(error)
-    }
+/// The error of a reader that found its input broken at `at`.
+fn malformed(format: &'static str, at: Location, message: impl Into<String>) -> Error {
+    Error::Malformed { format, at, message: message.into() }
 }
 
 /// A number in a text format: finite, since no mesh has use for infinities or NaNs.
@@ -251,28 +187,9 @@ fn excerpt(word: &[u8]) -> String {
 }
 
 /// Refuses a mesh whose file would be invalid: writers call this before their first byte.
-fn validate(mesh: &Mesh) -> io::Result<()> {
-    let n = mesh.positions.len();
-    for (name, list) in [("normals", &mesh.normals), ("colors", &mesh.colors)] {
-        if !list.is_empty() && list.len() != n {
-            return Err(invalid(format!("{} {name} for {n} vertices", list.len())));
-        }
-    }
-    for (name, list) in
-        [("position", &mesh.positions), ("normal", &mesh.normals), ("color", &mesh.colors)]
-    {
-        if let Some(i) = list.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
-            return Err(invalid(format!("vertex {i} has a non-finite {name}")));
-        }
-    }
-    if let Some(t) = mesh.triangles.iter().position(|t| t.iter().any(|&i| i as usize >= n)) {
-        return Err(invalid(format!("triangle {t} refers past the {n} vertices")));
-    }
-    Ok(())
-}
-
-fn invalid(message: String) -> io::Error {
-    io::Error::new(io::ErrorKind::InvalidInput, message)
+fn validate(mesh: &Mesh) -> Result<(), Error> {
+    check_finite(mesh)?;
+    check_indices(mesh)
 }
 
 /// A colour clamped into 0..1, since interpolated colours can overshoot by an ulp or so.
@@ -309,7 +226,7 @@ impl<W: Write> Output<W> {
     }
 
     /// Flushes and returns the byte count: only then has everything reached the writer.
-    fn finish(mut self) -> io::Result<u64> {
+    fn finish(mut self) -> Result<u64, Error> {
         self.inner.flush()?;
         Ok(self.written)
     }
@@ -368,7 +285,7 @@ mod tests {
             for format in Format::ALL {
                 let mut bytes = Vec::new();
                 let error = write(&mesh, format, &mut bytes).unwrap_err();
-                assert_eq!(error.kind(), io::ErrorKind::InvalidInput);
+                assert!(matches!(error, Error::Invalid(_)), "{format}: {error}");
                 assert!(bytes.is_empty(), "{format} wrote before validating");
             }
         }
@@ -382,7 +299,7 @@ mod tests {
             let written = write(&mesh, format, &mut file).unwrap();
             assert_eq!(file.metadata().unwrap().len(), written);
             io::Seek::rewind(&mut file).unwrap();
-            let back = read(format, file, &Limits::default()).unwrap();
+            let back = read(format, file, &ReadLimits::default()).unwrap();
             assert_eq!(back.triangle_count(), mesh.triangle_count(), "{format}");
             assert_eq!(back.bounds(), mesh.bounds(), "{format}");
         }
@@ -392,15 +309,15 @@ mod tests {
     fn read_dispatches_and_bounds_the_input() {
         let mut bytes = Vec::new();
         write(&cube(), Format::StlBinary, &mut bytes).unwrap();
-        let mesh = read(Format::StlBinary, bytes.as_slice(), &Limits::default()).unwrap();
+        let mesh = read(Format::StlBinary, bytes.as_slice(), &ReadLimits::default()).unwrap();
         assert_eq!(mesh.triangle_count(), 12);
 
-        let small = Limits { max_input_bytes: 100, ..Limits::default() };
+        let small = ReadLimits { max_input_bytes: 100, ..ReadLimits::default() };
         let error = read(Format::StlBinary, bytes.as_slice(), &small).unwrap_err();
-        assert!(matches!(error, ReadError::TooLarge { what: "input bytes", .. }), "{error}");
+        assert!(matches!(error, Error::TooLarge { what: "input bytes", .. }), "{error}");
         assert!(matches!(
-            read(Format::Ply, &b""[..], &Limits::default()),
-            Err(ReadError::Unsupported(Format::Ply))
+            read(Format::Ply, &b""[..], &ReadLimits::default()),
+            Err(Error::Unsupported(Format::Ply))
         ));
     }
 }

@@ -3,13 +3,13 @@
 //! free-form geometry.
 
 use std::collections::HashMap;
-use std::io::{self, Write};
+use std::io::Write;
 
-use super::{check_limit, clamped, excerpt, number, validate, Limits, Location, Output, ReadError};
-use crate::Mesh;
+use super::{check_limit, clamped, excerpt, malformed, number, validate, Output, ReadLimits};
+use crate::{Error, Location, Mesh};
 
 /// Writes `v x y z [r g b]`, `vn` and `f a//a b//b c//c` (or `f a b c` without normals).
-pub fn write_obj<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
+pub fn write_obj<W: Write>(mesh: &Mesh, writer: W) -> Result<u64, Error> {
     validate(mesh)?;
     let mut out = Output::new(writer);
     writeln!(out, "# Wavefront OBJ written by wrmr")?;
@@ -40,7 +40,7 @@ pub fn write_obj<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
 /// wherever the faces use the same position and normal. Normals are kept only when every face
 /// corner has one, and colours only when every `v` has one (clamped into 0..1). Errors name
 /// the line.
-pub fn read_obj(bytes: &[u8], limits: &Limits) -> Result<Mesh, ReadError> {
+pub fn read_obj(bytes: &[u8], limits: &ReadLimits) -> Result<Mesh, Error> {
     limits.check_input(bytes)?;
     let mut parser = Parser {
         limits,
@@ -97,7 +97,7 @@ const IGNORED: &[&[u8]] = &[
 ];
 
 struct Parser<'a> {
-    limits: &'a Limits,
+    limits: &'a ReadLimits,
     positions: Vec<[f32; 3]>,
     /// One per position while `all_colored`, emptied at the first `v` without a colour.
     colors: Vec<[f32; 3]>,
@@ -110,12 +110,12 @@ struct Parser<'a> {
 }
 
 impl Parser<'_> {
-    fn statement(&mut self, line: usize, code: &[u8]) -> Result<(), ReadError> {
+    fn statement(&mut self, line: usize, code: &[u8]) -> Result<(), Error> {
         let mut words = code.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty());
         let Some(keyword) = words.next() else {
             return Ok(());
         };
-        let at = |message: String| ReadError::malformed("OBJ", Location::Line(line), message);
+        let at = |message: String| malformed("OBJ", Location::Line(line), message);
         match keyword {
             b"v" => {
                 check_limit(self.positions.len() + 1, self.limits.max_vertices, "vertices")?;
@@ -202,7 +202,7 @@ impl Parser<'_> {
         Ok(())
     }
 
-    fn finish(self) -> Result<Mesh, ReadError> {
+    fn finish(self) -> Result<Mesh, Error> {
         let with_normals = self.triangles.iter().flatten().all(|&(_, n)| n != NO_NORMAL);
         let with_colors = self.all_colored;
         let mut mesh = Mesh::default();
@@ -273,8 +273,8 @@ mod tests {
     use super::*;
     use crate::io::testing::{assert_same_corners, bare, cube, edits, icosphere, mutated};
 
-    fn read(text: &str) -> Result<Mesh, ReadError> {
-        read_obj(text.as_bytes(), &Limits::default())
+    fn read(text: &str) -> Result<Mesh, Error> {
+        read_obj(text.as_bytes(), &ReadLimits::default())
     }
 
     fn written(mesh: &Mesh) -> Vec<u8> {
@@ -285,7 +285,7 @@ mod tests {
 
     fn error_line(text: &str) -> (usize, String) {
         match read(text) {
-            Err(ReadError::Malformed { at: Location::Line(line), message, .. }) => (line, message),
+            Err(Error::Malformed { at: Location::Line(line), message, .. }) => (line, message),
             other => panic!("expected a malformed-line error, got {other:?}"),
         }
     }
@@ -293,7 +293,7 @@ mod tests {
     #[test]
     fn round_trips_with_normals_and_colours() {
         for mesh in [cube(), icosphere(2)] {
-            let back = read_obj(&written(&mesh), &Limits::default()).unwrap();
+            let back = read_obj(&written(&mesh), &ReadLimits::default()).unwrap();
             assert!(back.has_normals() && back.has_colors());
             assert_eq!(back.vertex_count(), mesh.vertex_count());
             assert_same_corners(&mesh, &back, 0.0);
@@ -305,7 +305,7 @@ mod tests {
         for mesh in [bare(cube()), bare(icosphere(1)), Mesh::default()] {
             let bytes = written(&mesh);
             assert!(bytes.starts_with(b"# "));
-            let back = read_obj(&bytes, &Limits::default()).unwrap();
+            let back = read_obj(&bytes, &ReadLimits::default()).unwrap();
             assert!(!back.has_normals() && !back.has_colors());
             assert_same_corners(&mesh, &back, 0.0);
         }
@@ -393,26 +393,26 @@ mod tests {
     #[test]
     fn enforces_the_limits() {
         let bytes = written(&icosphere(1));
-        let few_vertices = Limits { max_vertices: 41, ..Limits::default() };
-        let few_triangles = Limits { max_triangles: 79, ..Limits::default() };
-        let few_bytes = Limits { max_input_bytes: bytes.len() as u64 - 1, ..Limits::default() };
+        let few_vertices = ReadLimits { max_vertices: 41, ..ReadLimits::default() };
+        let few_triangles = ReadLimits { max_triangles: 79, ..ReadLimits::default() };
+        let few_bytes = ReadLimits { max_input_bytes: bytes.len() as u64 - 1, ..ReadLimits::default() };
         for (limits, what) in
             [(few_vertices, "vertices"), (few_triangles, "triangles"), (few_bytes, "input bytes")]
         {
             match read_obj(&bytes, &limits) {
-                Err(ReadError::TooLarge { what: found, .. }) => assert_eq!(found, what),
+                Err(Error::TooLarge { what: found, .. }) => assert_eq!(found, what),
                 other => panic!("expected {what} to be too many, got {other:?}"),
             }
         }
         let exact =
-            Limits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
+            ReadLimits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
         assert!(read_obj(&bytes, &exact).is_ok());
     }
 
     proptest! {
         #[test]
         fn never_panics_on_random_bytes(bytes in prop::collection::vec(any::<u8>(), 0..512)) {
-            if let Ok(mesh) = read_obj(&bytes, &Limits::default()) {
+            if let Ok(mesh) = read_obj(&bytes, &ReadLimits::default()) {
                 prop_assert!(validate(&mesh).is_ok());
             }
         }
@@ -428,7 +428,7 @@ mod tests {
         fn never_panics_on_mutated_files(edits in edits(), bare_mesh: bool) {
             let mesh = if bare_mesh { bare(cube()) } else { cube() };
             let bytes = mutated(&written(&mesh), &edits);
-            if let Ok(mesh) = read_obj(&bytes, &Limits::default()) {
+            if let Ok(mesh) = read_obj(&bytes, &ReadLimits::default()) {
                 prop_assert!(validate(&mesh).is_ok());
             }
         }

@@ -1,19 +1,16 @@
 //! PLY: the binary little-endian writer, with float positions and normals, byte colours and
 //! triangle faces as `list uchar int`.
 
-use std::io::{self, Write};
+use std::io::Write;
 
-use super::{clamped, invalid, validate, Output};
-use crate::Mesh;
+use super::{clamped, validate, Format, Output};
+use crate::{Error, Mesh};
 
-pub fn write_ply<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
+pub fn write_ply<W: Write>(mesh: &Mesh, writer: W) -> Result<u64, Error> {
     validate(mesh)?;
     // Indices go out as `int`, so the largest must fit an i32.
     if mesh.vertex_count() > i32::MAX as usize {
-        return Err(invalid(format!(
-            "{} vertices are more than PLY indices reach",
-            mesh.vertex_count()
-        )));
+        return Err(Error::TooLargeFor { format: Format::Ply, what: "vertices", count: mesh.vertex_count() as u64 });
     }
     let mut out = Output::new(writer);
     writeln!(out, "ply")?;

@@ -2,13 +2,11 @@
 //! size formula and merges the copies of each vertex that STL stores per facet.
 
 use std::collections::HashMap;
-use std::io::{self, Write};
+use std::io::Write;
 
-use super::{
-    check_limit, excerpt, facet_normal, invalid, number, validate, Limits, Location, Output,
-    ReadError,
-};
-use crate::Mesh;
+use super::{check_limit, excerpt, facet_normal, number, validate, Output, ReadLimits};
+use super::Format;
+use crate::{Error, Location, Mesh};
 
 const HEADER_BYTES: usize = 80;
 /// The header and the triangle count.
@@ -18,10 +16,12 @@ const FACET_BYTES: usize = 50;
 const SOLID_NAME: &str = "wrmr";
 
 /// Writes binary STL: facet normals computed from the triangles, attributes zero.
-pub fn write_stl_binary<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
+pub fn write_stl_binary<W: Write>(mesh: &Mesh, writer: W) -> Result<u64, Error> {
     validate(mesh)?;
-    let count = u32::try_from(mesh.triangle_count()).map_err(|_| {
-        invalid(format!("{} triangles are more than STL can count", mesh.triangle_count()))
+    let count = u32::try_from(mesh.triangle_count()).map_err(|_| Error::TooLargeFor {
+        format: Format::StlBinary,
+        what: "triangles",
+        count: mesh.triangle_count() as u64,
     })?;
     let mut out = Output::new(writer);
     // Padded with spaces, and not starting with `solid`, so no reader takes it for ASCII.
@@ -43,7 +43,7 @@ pub fn write_stl_binary<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
 }
 
 /// Writes ASCII STL, numbers in the exponent notation the format describes.
-pub fn write_stl_ascii<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
+pub fn write_stl_ascii<W: Write>(mesh: &Mesh, writer: W) -> Result<u64, Error> {
     validate(mesh)?;
     let mut out = Output::new(writer);
     writeln!(out, "solid {SOLID_NAME}")?;
@@ -69,7 +69,7 @@ fn facets(mesh: &Mesh) -> impl Iterator<Item = [[f32; 3]; 3]> + '_ {
 /// Reads binary or ASCII STL into a mesh without normals or colours, vertices at the same
 /// position merged. Binary is recognised by its size (84 + 50 × the triangle count), which
 /// comes first because some binary headers also begin with `solid`. Errors name the byte.
-pub fn read_stl(bytes: &[u8], limits: &Limits) -> Result<Mesh, ReadError> {
+pub fn read_stl(bytes: &[u8], limits: &ReadLimits) -> Result<Mesh, Error> {
     limits.check_input(bytes)?;
     let binary_size = declared_binary_size(bytes);
     if binary_size == Some(bytes.len() as u64) {
@@ -78,19 +78,19 @@ pub fn read_stl(bytes: &[u8], limits: &Limits) -> Result<Mesh, ReadError> {
     if starts_with_keyword(bytes.trim_ascii_start(), b"solid") {
         return read_ascii(bytes, limits).map_err(|error| match (error, binary_size) {
             // Text that is not text hints at a binary file with a wrong count.
-            (ReadError::Malformed { format, at, message }, Some(size)) if !bytes.is_ascii() => {
+            (Error::Malformed { format, at, message }, Some(size)) if !bytes.is_ascii() => {
                 let message = format!(
                     "{message} (nor is this binary STL: its triangle count needs {size} bytes, \
                      it has {})",
                     bytes.len()
                 );
-                ReadError::Malformed { format, at, message }
+                Error::Malformed { format, at, message }
             }
             (error, _) => error,
         });
     }
     let at = Location::Byte(bytes.len().min(PREAMBLE_BYTES));
-    Err(ReadError::malformed("STL", at, match binary_size {
+    Err(super::malformed("STL", at, match binary_size {
         None => format!(
             "neither ASCII STL (which begins with `solid`) nor binary STL (at least {PREAMBLE_BYTES} \
              bytes): {} bytes",
@@ -110,7 +110,7 @@ fn declared_binary_size(bytes: &[u8]) -> Option<u64> {
     Some(PREAMBLE_BYTES as u64 + FACET_BYTES as u64 * u64::from(count))
 }
 
-fn read_binary(bytes: &[u8], limits: &Limits) -> Result<Mesh, ReadError> {
+fn read_binary(bytes: &[u8], limits: &ReadLimits) -> Result<Mesh, Error> {
     let facets = bytes[PREAMBLE_BYTES..].chunks_exact(FACET_BYTES);
     // The count matched the length, so it is no larger than the input.
     check_limit(facets.len(), limits.max_triangles, "triangles")?;
@@ -128,7 +128,7 @@ fn read_binary(bytes: &[u8], limits: &Limits) -> Result<Mesh, ReadError> {
     Ok(welder.mesh)
 }
 
-fn read_ascii(bytes: &[u8], limits: &Limits) -> Result<Mesh, ReadError> {
+fn read_ascii(bytes: &[u8], limits: &ReadLimits) -> Result<Mesh, Error> {
     let mut tokens = Tokens { bytes, at: 0 };
     let mut welder = Welder::new(limits, 0);
     // A file may hold several solids one after another; they become one mesh.
@@ -170,7 +170,7 @@ fn read_ascii(bytes: &[u8], limits: &Limits) -> Result<Mesh, ReadError> {
 
 /// Builds the mesh from facets, giving each distinct position one vertex.
 struct Welder<'a> {
-    limits: &'a Limits,
+    limits: &'a ReadLimits,
     mesh: Mesh,
     /// Vertex indices by the bits of their position.
     vertices: HashMap<[u32; 3], u32>,
@@ -178,12 +178,12 @@ struct Welder<'a> {
 
 impl<'a> Welder<'a> {
     /// `triangles` is how many facets the input has been checked to hold (0 if unknown).
-    fn new(limits: &'a Limits, triangles: usize) -> Self {
+    fn new(limits: &'a ReadLimits, triangles: usize) -> Self {
         let mesh = Mesh { triangles: Vec::with_capacity(triangles), ..Mesh::default() };
         Welder { limits, mesh, vertices: HashMap::new() }
     }
 
-    fn add(&mut self, corners: [[f32; 3]; 3], at: Location) -> Result<(), ReadError> {
+    fn add(&mut self, corners: [[f32; 3]; 3], at: Location) -> Result<(), Error> {
         check_limit(self.mesh.triangles.len() + 1, self.limits.max_triangles, "triangles")?;
         let mut triangle = [0; 3];
         for (index, position) in triangle.iter_mut().zip(corners) {
@@ -229,11 +229,11 @@ impl<'a> Tokens<'a> {
         Some((Location::Byte(start), &self.bytes[start..self.at]))
     }
 
-    fn next_or_end(&mut self, expected: &str) -> Result<(Location, &'a [u8]), ReadError> {
+    fn next_or_end(&mut self, expected: &str) -> Result<(Location, &'a [u8]), Error> {
         self.next().ok_or_else(|| self.ended(expected))
     }
 
-    fn expect(&mut self, keyword: &str) -> Result<(), ReadError> {
+    fn expect(&mut self, keyword: &str) -> Result<(), Error> {
         match self.next() {
             Some((_, word)) if word.eq_ignore_ascii_case(keyword.as_bytes()) => Ok(()),
             Some((at, word)) => Err(unexpected(at, &format!("`{keyword}`"), word)),
@@ -241,7 +241,7 @@ impl<'a> Tokens<'a> {
         }
     }
 
-    fn ended(&self, expected: &str) -> ReadError {
+    fn ended(&self, expected: &str) -> Error {
         let at = Location::Byte(self.bytes.len());
         malformed(at, format!("expected {expected}, found the end of the file"))
     }
@@ -261,11 +261,11 @@ fn starts_with_keyword(bytes: &[u8], keyword: &[u8]) -> bool {
         && bytes.get(keyword.len()).is_none_or(|b| b.is_ascii_whitespace())
 }
 
-fn malformed(at: Location, message: String) -> ReadError {
-    ReadError::malformed("STL", at, message)
+fn malformed(at: Location, message: String) -> Error {
+    super::malformed("STL", at, message)
 }
 
-fn unexpected(at: Location, expected: &str, word: &[u8]) -> ReadError {
+fn unexpected(at: Location, expected: &str, word: &[u8]) -> Error {
     malformed(at, format!("expected {expected}, found `{}`", excerpt(word)))
 }
 
@@ -290,13 +290,13 @@ mod tests {
         bytes
     }
 
-    fn read(bytes: &[u8]) -> Result<Mesh, ReadError> {
-        read_stl(bytes, &Limits::default())
+    fn read(bytes: &[u8]) -> Result<Mesh, Error> {
+        read_stl(bytes, &ReadLimits::default())
     }
 
     fn error_offset(bytes: &[u8]) -> (usize, String) {
         match read(bytes) {
-            Err(ReadError::Malformed { at: Location::Byte(offset), message, .. }) => {
+            Err(Error::Malformed { at: Location::Byte(offset), message, .. }) => {
                 (offset, message)
             }
             other => panic!("expected a malformed-byte error, got {other:?}"),
@@ -435,21 +435,21 @@ mod tests {
     fn enforces_the_limits() {
         let mesh = icosphere(1);
         for bytes in [binary(&mesh), ascii(&mesh)] {
-            let few_vertices = Limits { max_vertices: 41, ..Limits::default() };
-            let few_triangles = Limits { max_triangles: 79, ..Limits::default() };
-            let few_bytes = Limits { max_input_bytes: bytes.len() as u64 - 1, ..Limits::default() };
+            let few_vertices = ReadLimits { max_vertices: 41, ..ReadLimits::default() };
+            let few_triangles = ReadLimits { max_triangles: 79, ..ReadLimits::default() };
+            let few_bytes = ReadLimits { max_input_bytes: bytes.len() as u64 - 1, ..ReadLimits::default() };
             for (limits, what) in [
                 (few_vertices, "vertices"),
                 (few_triangles, "triangles"),
                 (few_bytes, "input bytes"),
             ] {
                 match read_stl(&bytes, &limits) {
-                    Err(ReadError::TooLarge { what: found, .. }) => assert_eq!(found, what),
+                    Err(Error::TooLarge { what: found, .. }) => assert_eq!(found, what),
                     other => panic!("expected {what} to be too many, got {other:?}"),
                 }
             }
             let exact =
-                Limits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
+                ReadLimits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
             assert!(read_stl(&bytes, &exact).is_ok());
         }
     }

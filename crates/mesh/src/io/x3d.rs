@@ -4,10 +4,10 @@
 use std::io::{self, Write};
 
 use super::{clamped, validate, Output};
-use crate::Mesh;
+use crate::{Error, Mesh};
 
 /// Writes an X3D 3.3 document in the Interchange profile.
-pub fn write_x3d<W: Write>(mesh: &Mesh, writer: W) -> io::Result<u64> {
+pub fn write_x3d<W: Write>(mesh: &Mesh, writer: W) -> Result<u64, Error> {
     validate(mesh)?;
     let mut out = Output::new(writer);
     writeln!(out, r#"<?xml version="1.0" encoding="UTF-8"?>"#)?;
