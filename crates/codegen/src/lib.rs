@@ -1,9 +1,11 @@
 //! HyperFun models compiled for the browser, from the same IR the native evaluators run
 //! (`frep::compile::Model`): [`js`] writes a self-contained ES module that evaluates the model
 //! in f64, [`glsl`] a GLSL ES 3.00 fragment shader that ray-marches it, with the step bound
-//! that [`lipschitz`] estimates. docs/CODEGEN.md describes both.
+//! that [`lipschitz`] estimates. docs/CODEGEN.md describes both, with the table of which
+//! library functions each runs and how ([`implementations`]).
 
 pub mod glsl;
+pub mod implementations;
 pub mod js;
 pub mod lipschitz;
 mod emit;

@@ -20,10 +20,35 @@ const ITEM_SLACK: f64 = 1e-9;
 /// A box per axis, as f64 bounds.
 type Box3 = [(f64, f64); 3];
 
+/// The convolution surfaces bounded here: of points, of segments, of a polyline.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Convolution {
+    Points,
+    Line,
+    Curve,
+}
+
+impl Convolution {
+    fn of(function: &str) -> Option<Convolution> {
+        match function {
+            "hfConvPoint" => Some(Convolution::Points),
+            "hfConvLine" => Some(Convolution::Line),
+            "hfConvCurve" => Some(Convolution::Curve),
+            _ => None,
+        }
+    }
+}
+
+/// Whether calls of the library function `function` have a bound here.
+pub fn has_bound(function: &str) -> bool {
+    Convolution::of(function).is_some()
+}
+
 /// The bound of a call's value over the boxes of its inputs (`input(i)`, in argument order:
 /// reals and array items), or `None` where the function has no bound here or the inputs fall
 /// outside what the bound covers.
 pub(crate) fn bound(function: &str, layout: &[ArgLayout], input: impl Fn(usize) -> Interval) -> Option<Interval> {
+    let convolution = Convolution::of(function)?;
     // The inputs an argument takes: a real one, an array its items, a string none.
     let sizes: Vec<usize> = layout
         .iter()
@@ -41,8 +66,8 @@ pub(crate) fn bound(function: &str, layout: &[ArgLayout], input: impl Fn(usize) 
     };
     let point = |arg: usize, at: usize| -> Option<Box3> { Some([item(arg, at)?, item(arg, at + 1)?, item(arg, at + 2)?]) };
     let x = point(0, 0)?;
-    let (sum_lo, sum_hi, items, threshold) = match function {
-        "hfConvPoint" => {
+    let (sum_lo, sum_hi, items, threshold) = match convolution {
+        Convolution::Points => {
             let widths = sizes[2];
             let mut sum = (0.0, 0.0);
             for n in 0..widths {
@@ -51,8 +76,8 @@ pub(crate) fn bound(function: &str, layout: &[ArgLayout], input: impl Fn(usize) 
             }
             (sum.0, sum.1, widths, item(3, 0)?)
         }
-        "hfConvLine" | "hfConvCurve" => {
-            let curve = function == "hfConvCurve";
+        Convolution::Line | Convolution::Curve => {
+            let curve = convolution == Convolution::Curve;
             let (s_arg, t_arg) = if curve { (2, 3) } else { (3, 4) };
             let widths = sizes[s_arg];
             let mut sum = (0.0, 0.0);
@@ -63,7 +88,6 @@ pub(crate) fn bound(function: &str, layout: &[ArgLayout], input: impl Fn(usize) 
             }
             (sum.0, sum.1, widths, item(t_arg, 0)?)
         }
-        _ => return None,
     };
     let (lo, hi) = (sum_lo - threshold.1, sum_hi - threshold.0);
     // The evaluators round the f64 value to f32 (2^-24 of its size) after the closed forms'

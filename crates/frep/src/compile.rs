@@ -696,6 +696,12 @@ struct LoopTest<'p> {
     cond: NodeId,
 }
 
+/// Whether calls of the library function `name` compile to IR operations (the built-in maths
+/// functions) rather than to a library call.
+pub fn is_operation(name: &str) -> bool {
+    MathsFunction::of(name).is_some()
+}
+
 /// The built-in maths functions, compiled to IR operations with their fault conditions.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum MathsFunction {

@@ -7,7 +7,7 @@
 
 pub mod batch;
 pub mod cancel;
-mod call_bounds;
+pub mod call_bounds;
 pub mod compile;
 pub mod expand;
 pub mod float;

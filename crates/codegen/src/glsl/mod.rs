@@ -43,6 +43,11 @@ pub fn generate(model: &Model, options: &Options, scene: &Scene) -> Result<Strin
     shader(model, options, scene, &lipschitz::estimate(model, scene.bbox, &settings))
 }
 
+/// Whether the GLSL library has a port of the library function `name`.
+pub fn has(name: &str) -> bool {
+    pieces::parse(&[LIBRARY]).iter().any(|p| p.name == name)
+}
+
 /// The steps of `shape` and of `model`, or what keeps the model from GLSL.
 fn lower(model: &Model) -> Result<[Lowered; 2], Error> {
     let mut roots = vec![model.f()];
@@ -50,9 +55,8 @@ fn lower(model: &Model) -> Result<[Lowered; 2], Error> {
         roots.extend_from_slice(&model.s()[..3]);
     }
     let lowered = [Lowered::new(&model.ctx, &[model.f()]), Lowered::new(&model.ctx, &roots)];
-    let library = pieces::parse(&[LIBRARY]);
     for l in &lowered {
-        if let Some(missing) = l.functions().iter().find(|f| !library.iter().any(|p| p.name == **f)) {
+        if let Some(missing) = l.functions().iter().find(|f| !has(f)) {
             return Err(Error::Unsupported { function: missing, target: Target::Glsl });
         }
         if l.calls.iter().flat_map(|c| &c.args).any(|a| matches!(a, Arg::Str(_))) {

@@ -34,6 +34,12 @@ pub fn library_call(ctx: &mut Context, function: &'static Function, args: Vec<Ca
         .unwrap_or_else(|| opaque_call(ctx, function, args))
 }
 
+/// Whether calls of the library function `name` are expanded into IR (where their arguments
+/// have the shapes the function's table entry promises).
+pub fn expands(name: &str) -> bool {
+    EXPANSIONS.iter().any(|(expanded, _)| *expanded == name)
+}
+
 /// A call of the reference implementation; it faults where its value is NaN.
 fn opaque_call(ctx: &mut Context, function: &'static Function, args: Vec<CallArg>) -> Expansion {
     let call = Call { function, args };
