@@ -1,7 +1,8 @@
 // The client-mesh display mode: the model's JavaScript (POST /api/convert) meshed in a module
 // worker (mesh-worker.js) at 32, 64, then 128 cells as far as the time budget allows, each
-// mesh replacing the last in the viewer. A new model or parameter value terminates the worker
-// in flight, so stale work stops at once; the code is fetched again only for a new model.
+// mesh replacing the last in the viewer, then the cross-section's slice from the server. A new
+// model or parameter value terminates the worker in flight, so stale work stops at once; the
+// code is fetched again only for a new model.
 import * as api from './api.js';
 import { geometryFromMesh } from './viewer.js';
 import { frameShown } from './frames.js';
@@ -61,11 +62,12 @@ export function createClientMesh({ viewer, status }) {
     title: 'Meshed in this browser from the model’s JavaScript (marching cubes in a worker)',
     slices: true,
     deactivate: stop,
-    async update({ model, change, commit, signal }) {
-      if (change === 'section') return; // the clipping plane and its slice need no new mesh
+    async update({ model, change, commit, signal, slice }) {
+      if (change === 'section') return slice('fine'); // the clipping plane needs no new mesh
       const text = await moduleFor(model, signal);
       if (signal.aborted) return;
       await mesh(text, model, commit ? RESOLUTIONS : RESOLUTIONS.slice(0, 1), signal);
+      if (commit && !signal.aborted) await slice('fine');
     },
   };
 }

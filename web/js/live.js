@@ -1,24 +1,17 @@
 // The live pipeline: an edit, after a short pause, compiles (diagnostics, parameters), then
-// asks for meshes of rising resolution, coarse first, finer next, the finest once the user is
-// idle, each followed by the cross-section's slice. A new edit aborts everything in flight.
+// hands the compiled model to the current display mode (modes.js), which shows it and asks
+// for the cross-section's slice when it wants one. A new edit aborts everything in flight.
 // Dragging a slider or the section plane asks for one coarse answer at a time, the newest.
-// That is the server-mesh display mode; a mode with an `update` (modes.js) is handed the
-// compiled model instead, with the server's slice of the section after it if it wants one.
 import * as api from './api.js';
 
 const PAUSE_MS = 400;
-const COARSE = 32;
-export const FINE = 96;
-const IDLE = 160;
-const IDLE_MS = 1200;
-const SLICE_RESOLUTION = { [COARSE]: 128, [FINE]: 256, [IDLE]: 320 };
+/** The pixels of the section's slice at each quality a mode asks for. */
+const SLICE_RESOLUTION = { coarse: 128, fine: 256, finest: 320 };
 
-export function createLive({ getSource, getParams, getObject, getMode, section, onCompiled, onMesh, onSlice, status }) {
+export function createLive({ getSource, getParams, getObject, getMode, section, onCompiled, onSlice, status }) {
   let pauseTimer = 0;
-  let idleTimer = 0;
   let controller = null; // of the current job: an edit, a committed slider, a section move
   let compiled = null; // { source, ok } of the last compile
-  let shownResolution = 0;
   const dragging = { mesh: null, slice: null }; // a drag's request in flight, and whether a newer one waits
 
   const model = () => {
@@ -30,7 +23,6 @@ export function createLive({ getSource, getParams, getObject, getMode, section, 
 
   function newJob() {
     controller?.abort();
-    clearTimeout(idleTimer);
     controller = new AbortController();
     return controller.signal;
   }
@@ -46,8 +38,8 @@ export function createLive({ getSource, getParams, getObject, getMode, section, 
     status.busy(false);
   }
 
-  async function slice(resolution, signal) {
-    const plane = section.request(SLICE_RESOLUTION[resolution] ?? resolution);
+  async function slice(quality, signal) {
+    const plane = section.request(SLICE_RESOLUTION[quality]);
     if (!plane || !compiled?.ok) return;
     const started = performance.now();
     const result = await api.slice({ ...model(), ...plane }, signal);
@@ -56,53 +48,19 @@ export function createLive({ getSource, getParams, getObject, getMode, section, 
     status.sliced(result.size, performance.now() - started);
   }
 
-  async function mesh(resolution, signal) {
-    status.meshing(resolution);
-    const started = performance.now();
-    const result = await api.mesh({ ...model(), resolution }, signal);
-    if (signal.aborted) return;
-    shownResolution = resolution;
-    onMesh(result);
-    status.meshed(resolution, result.triangleCount, performance.now() - started);
-    await slice(resolution, signal);
-  }
+  /** What a mode's update() is handed (modes.js). */
+  const job = (change, commit, signal) => ({ model: model(), change, commit, signal, slice: (quality) => slice(quality, signal), failed });
 
-  /** Meshes at each resolution in turn, then the idle one after a quiet moment. */
-  async function refine(resolutions, signal) {
-    if (signal.aborted) return;
+  /** Hands the model to the display mode, with the status busy until it has shown it. */
+  async function showIn(mode, change, signal) {
     status.busy(true);
     try {
-      for (const r of resolutions) {
-        await mesh(r, signal);
-        if (signal.aborted) return;
-      }
-    } catch (error) {
-      failed(error, 'mesh');
-      return;
-    }
-    status.busy(false);
-    if (shownResolution < IDLE) idleTimer = setTimeout(() => refine([IDLE], signal), IDLE_MS);
-  }
-
-  /** Hands the model to a display mode of its own, then slices it if the mode wants that. */
-  async function showIn(mode, change, commit, signal) {
-    status.busy(true);
-    try {
-      await mode.update({ model: model(), change, commit, signal });
-      if (signal.aborted) return;
-      if (mode.slices) await slice(commit ? FINE : COARSE, signal);
+      await mode.update(job(change, true, signal));
     } catch (error) {
       failed(error, mode.label.toLowerCase());
       return;
     }
     if (!signal.aborted) status.busy(false);
-  }
-
-  /** Shows the compiled model in the current display mode. */
-  function display(signal) {
-    const mode = getMode();
-    if (mode.update) showIn(mode, 'model', true, signal);
-    else refine([COARSE, FINE], signal);
   }
 
   async function rebuild() {
@@ -124,7 +82,7 @@ export function createLive({ getSource, getParams, getObject, getMode, section, 
     compiled = { source, ok: result.ok };
     onCompiled(result);
     status.compiled(result, performance.now() - started);
-    if (result.ok) display(signal);
+    if (result.ok) showIn(getMode(), 'model', signal);
     else status.busy(false);
   }
 
@@ -155,32 +113,21 @@ export function createLive({ getSource, getParams, getObject, getMode, section, 
     paramsChanged(commit) {
       if (!compiled?.ok) return;
       const mode = getMode();
-      if (mode.update) {
-        if (commit) showIn(mode, 'params', true, newJob());
-        else dragStep('mesh', (signal) => mode.update({ model: model(), change: 'params', commit: false, signal }));
-      } else if (commit) refine([FINE], newJob());
-      else dragStep('mesh', (signal) => mesh(COARSE, signal));
+      if (commit) showIn(mode, 'params', newJob());
+      else dragStep('mesh', (signal) => mode.update(job('params', false, signal)));
     },
-    /** The section plane moved or changed axis: a coarse slice while dragging, a fine one after. */
+    /** The section plane moved or changed axis. A mode that shows the server's slice gets a
+     * coarse one while the plane is dragged and is told when it rests; any other is told of
+     * every move. */
     sectionChanged(commit) {
       if (!compiled?.ok) return;
       const mode = getMode();
-      if (mode.update && !mode.slices) {
-        mode.update({ model: model(), change: 'section', commit, signal: newJob() }).catch((error) => failed(error, mode.label));
-      } else if (mode.update) {
-        if (commit) slice(FINE, newJob()).catch((error) => failed(error, 'slice'));
-        else dragStep('slice', (signal) => slice(COARSE, signal));
-      } else if (commit) {
-        const signal = newJob();
-        slice(Math.max(shownResolution, FINE), signal).catch((error) => failed(error, 'slice'));
-        if (shownResolution < IDLE) refine([], signal);
-      } else {
-        dragStep('slice', (signal) => slice(COARSE, signal));
-      }
+      if (mode.slices && !commit) dragStep('slice', (signal) => slice('coarse', signal));
+      else mode.update(job('section', commit, newJob())).catch((error) => failed(error, mode.slices ? 'slice' : mode.label));
     },
     /** Shows the last compiled model again, in a display mode just switched to. */
     redisplay() {
-      if (compiled?.ok) display(newJob());
+      if (compiled?.ok) showIn(getMode(), 'model', newJob());
     },
     /** Stops everything in flight (an imported mesh replaced the model in the view). */
     stop() {

@@ -3,21 +3,22 @@
 // other and to the page's buttons, menus, keyboard shortcuts, theme switch and splitter.
 import * as api from './api.js';
 import { createEditor } from './editor.js';
-import { createViewer, geometryFromMesh } from './viewer.js';
+import { createViewer } from './viewer.js';
 import { createSection } from './section.js';
 import { createParams } from './params.js';
-import { createLive, FINE } from './live.js';
+import { createLive } from './live.js';
 import { createStatus } from './status.js';
 import { createDocuments } from './documents.js';
 import { createLibrary } from './library.js';
 import { pickFile, download, readMeshFile, fileStem } from './files.js';
 import { showProblems } from './problems.js';
 import { createModes } from './modes.js';
+import { createServerMesh, RESOLUTION } from './server-mesh.js';
 import { createClientMesh } from './client-mesh.js';
 import { createRaymarch } from './raymarch.js';
 import { createServerImages } from './server-images.js';
 import { createDelivery } from './delivery.js';
-import { modeStarted, frameShown } from './frames.js';
+import { modeStarted } from './frames.js';
 
 const $ = (id) => document.getElementById(id);
 const DEFAULT_EXAMPLE = 'toy_car.hf';
@@ -73,8 +74,7 @@ const serverImages = createServerImages({
 });
 // Without WebGL only the server's pictures can show the model.
 const available = viewer.drawing
-  ? [{ name: 'server-mesh', label: 'Server mesh', title: 'Meshed by the server, coarse first, then finer' },
-    createClientMesh({ viewer, status }), createRaymarch({ viewer, status }), serverImages]
+  ? [createServerMesh({ viewer, status }), createClientMesh({ viewer, status }), createRaymarch({ viewer, status }), serverImages]
   : [serverImages];
 for (const mode of available) modes.register(mode);
 
@@ -112,10 +112,6 @@ const live = createLive({
       delivery.setModel({ source: editor.getSource(), object: objectSelect.hidden ? null : objectSelect.value });
     }
   },
-  onMesh(mesh) {
-    viewer.show([geometryFromMesh(mesh)]);
-    frameShown('server-mesh');
-  },
   onSlice: (slice) => section.show(slice),
 });
 
@@ -129,7 +125,6 @@ const delivery = createDelivery({
   reason: $('delivery-reason'),
   interval: 30_000,
 });
-window.wrmr = { viewer, modes, delivery }; // for the browser tests
 
 const documents = createDocuments({
   editor,
@@ -281,6 +276,9 @@ async function start() {
     if (first) await documents.openExample(first);
     else await documents.newModel();
   }
-  status.message(`Ready. Edits recompile after a pause; meshes refine from coarse to ${FINE} and finer.`);
+  status.message(`Ready. Edits recompile after a pause; meshes refine from coarse to ${RESOLUTION.fine} and finer.`);
 }
 start();
+
+// The page's parts, for scripts that import this module (the browser tests).
+export { viewer, modes, delivery };

@@ -1,16 +1,19 @@
 // The viewer's display modes and the control that switches them. A mode decides how the
-// current model reaches the screen: `server-mesh` (meshes from /api/mesh, the live
-// pipeline's own), `client-mesh` (the model's JavaScript meshed in a worker), and
-// `client-raymarch` (its GLSL traced on a full-screen pass). All share the viewer, its camera
+// current model reaches the screen: `server-mesh` (meshes from /api/mesh), `client-mesh` (the
+// model's JavaScript meshed in a worker), `client-raymarch` (its GLSL traced on a full-screen
+// pass) and `server-images` (pictures the server renders). All share the viewer, its camera
 // and the cross-section, so switching keeps the view.
 //
-// A mode is an object { name, label, title, activate(), deactivate(), update(job) } where
-// every member but name and label may be left out; one without `update` is drawn by the live
-// pipeline itself (the server mesh). `update({ model, change, commit, signal })` is called
-// with the compiled model's request ({ source, params, object? }) when the model, its
-// parameters or the section changed (change 'model' | 'params' | 'section'); `commit` is
-// false while a slider is dragged. More modes (server-rendered images) join with register(),
-// and anything (an adaptive engine) may call setMode(); a 'change' event tells of a switch.
+// A mode is an object { name, label, title, slices, activate(), deactivate(), update(job) }
+// where activate and deactivate may be left out. The live pipeline (live.js) calls
+// `update({ model, change, commit, signal, slice, failed })` with the compiled model's request
+// ({ source, params, object? }) when the model, its parameters or the section changed (change
+// 'model' | 'params' | 'section'); `commit` is false while a slider is dragged. A mode that
+// shows the server's slice on the cut face (`slices`) asks for it with `slice(quality)`
+// ('coarse' | 'fine' | 'finest'), and is told of the section only once the plane rests: the
+// pipeline slices a dragged plane itself. `failed(error, what)` reports a failure of work the
+// mode goes on with after update has settled. Modes join with register(), and anything (the
+// adaptive engine) may call setMode(); a 'change' event tells of a switch.
 
 export function createModes({ container, onSwitch }) {
   const modes = new Map();

@@ -72,9 +72,9 @@ async function waitPictures(page, test, arg, timeout = 90_000) {
 /** Waits for the engine's decision to be `mode`, with the viewer in it, and returns the reason. */
 async function waitMode(page, mode, timeout = 60_000) {
   try {
-    await page.waitForFunction((m) => document.body.dataset.delivery === m && window.wrmr.modes.current.name === m, mode, { timeout, polling: 100 });
+    await page.waitForFunction((m) => document.body.dataset.delivery === m && document.getElementById('display-modes').dataset.current === m, mode, { timeout, polling: 100 });
   } catch {
-    const now = await page.evaluate(() => `${window.wrmr.modes.current.name}: ${document.getElementById('delivery-reason').textContent}`);
+    const now = await page.evaluate(async () => `${(await import('/js/main.js')).modes.current.name}: ${document.getElementById('delivery-reason').textContent}`);
     throw new Error(`the mode did not become ${mode} in ${timeout / 1000} s; it is ${now}`);
   }
   return page.locator('#delivery-reason').innerText();
@@ -82,10 +82,10 @@ async function waitMode(page, mode, timeout = 60_000) {
 
 /** Measures the browser and its link `times` times, as the periodic probe would. */
 async function measure(page, times) {
-  for (let n = 0; n < times; n++) await page.evaluate(() => window.wrmr.delivery.measureNow());
+  for (let n = 0; n < times; n++) await page.evaluate(async () => (await import('/js/main.js')).delivery.measureNow());
 }
 
-const cameraOf = (page) => page.evaluate(() => window.wrmr.viewer.camera.position.toArray());
+const cameraOf = (page) => page.evaluate(async () => (await import('/js/main.js')).viewer.camera.position.toArray());
 
 /**
  * The page with the mode left to the engine, once it has decided: on `hash`, with `hardware`
@@ -95,7 +95,7 @@ async function decidedPage(browser, url, { hash, hardware, network, deviceScaleF
   const page = await openPage(browser, url, {
     hash, viewport: SMALL, screen: SCREEN, deviceScaleFactor, mode: null, network, clock, ...(hardware && { init: presentHardware, initArg: hardware }),
   });
-  await page.waitForFunction(() => window.wrmr && document.body.dataset.compile === 'ok' && Number(document.body.dataset.decisions) > 0, null, { timeout: 90_000 });
+  await page.waitForFunction(() => document.body.dataset.compile === 'ok' && Number(document.body.dataset.decisions) > 0, null, { timeout: 90_000 });
   return page;
 }
 
@@ -113,7 +113,10 @@ const SLOW_MBPS = 0.06;
 /** How often the page measures again (web/js/main.js; "every 30 s" in docs/API.md). */
 const PROBE_PERIOD_MS = 30_000;
 
-const viewOf = (page) => page.evaluate(() => ({ eye: window.wrmr.viewer.camera.position.toArray(), target: window.wrmr.viewer.controls.target.toArray() }));
+const viewOf = (page) => page.evaluate(async () => {
+  const { viewer } = await import('/js/main.js');
+  return { eye: viewer.camera.position.toArray(), target: viewer.controls.target.toArray() };
+});
 
 export const tests = [
   ['delivery: without WebGL the server\'s pictures follow the camera and the image slides turn', async ({ url }) => {
@@ -200,7 +203,7 @@ export const tests = [
     await throttle(page, 0.5, 300);
     await measure(page, 3);
     await page.waitForFunction((n) => Number(document.body.dataset.decisions) >= n + 3, decisions, { timeout: 30_000 });
-    assert((await page.evaluate(() => window.wrmr.modes.current.name)) === 'server-mesh', 'the pinned mode was left');
+    assert((await page.evaluate(async () => (await import('/js/main.js')).modes.current.name)) === 'server-mesh', 'the pinned mode was left');
     assert((await page.evaluate(() => localStorage.getItem('wrmr.override'))) === 'server-mesh', 'the choice is not kept');
 
     await page.locator('#delivery-menu').selectOption('');
@@ -217,8 +220,8 @@ export const tests = [
     const page = await decidedPage(browser, url, { hash: RAY_MARCHED, hardware: STRONG, clock: true, network: { mbps: 20, latency: 0 } });
     await waitMode(page, 'client-raymarch');
     await page.waitForFunction(() => Number(document.getElementById('viewer').dataset.frames) > 0, null, { timeout: 60_000 });
-    const view = await page.evaluate(() => {
-      const { camera, controls } = window.wrmr.viewer;
+    const view = await page.evaluate(async () => {
+      const { camera, controls } = (await import('/js/main.js')).viewer;
       camera.position.set(-31, -22, 28);
       controls.update();
       return { eye: camera.position.toArray(), target: controls.target.toArray() };

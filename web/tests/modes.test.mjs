@@ -187,7 +187,10 @@ export const tests = [
     await page.mouse.move(box.x + box.width / 2 + 80, box.y + box.height / 2 + 30, { steps: 5 });
     await page.mouse.up();
     await page.waitForTimeout(800); // the orbit's damping glides to rest
-    const camera = () => page.evaluate(() => ({ position: wrmr.viewer.camera.position.toArray(), target: wrmr.viewer.controls.target.toArray() }));
+    const camera = () => page.evaluate(async () => {
+      const { viewer } = await import('/js/main.js');
+      return { position: viewer.camera.position.toArray(), target: viewer.controls.target.toArray() };
+    });
     const start = await camera();
     assert(Math.hypot(...start.position.map((v, k) => v - [26, -34, 20][k])) > 1, 'the drag did not move the camera');
     for (const mode of ['client-mesh', 'client-raymarch', 'server-mesh']) {

@@ -1,0 +1,68 @@
+// The server-mesh display mode: meshes from /api/mesh of rising resolution, coarse first,
+// finer next, the finest once the user is idle, each followed by the cross-section's slice at
+// the same quality; while a slider is dragged, coarse meshes only. A new job (an edit, another
+// slider value, a mode switch) aborts the meshes in flight and the finest one waiting.
+import * as api from './api.js';
+import { geometryFromMesh } from './viewer.js';
+import { frameShown } from './frames.js';
+
+/** The cells along the box's longest side of the mesh of each quality. */
+export const RESOLUTION = { coarse: 32, fine: 96, finest: 160 };
+/** The finest mesh is asked for once the model has rested this long. */
+const IDLE_MS = 1200;
+
+export function createServerMesh({ viewer, status }) {
+  let shown = null; // the quality of the mesh in view
+
+  async function mesh(quality, { model, signal, slice }) {
+    const resolution = RESOLUTION[quality];
+    status.meshing(resolution);
+    const started = performance.now();
+    const result = await api.mesh({ ...model, resolution }, signal);
+    if (signal.aborted) return;
+    shown = quality;
+    viewer.show([geometryFromMesh(result)]);
+    frameShown('server-mesh');
+    status.meshed(resolution, result.triangleCount, performance.now() - started);
+    await slice(quality);
+  }
+
+  /** Meshes at each quality in turn, then the finest after a quiet moment. */
+  async function refine(qualities, job) {
+    const { signal } = job;
+    if (signal.aborted) return;
+    status.busy(true);
+    try {
+      for (const quality of qualities) {
+        await mesh(quality, job);
+        if (signal.aborted) return;
+      }
+    } catch (error) {
+      job.failed(error, 'mesh');
+      return;
+    }
+    status.busy(false);
+    if (shown !== 'finest') {
+      const idle = setTimeout(() => refine(['finest'], job), IDLE_MS);
+      signal.addEventListener('abort', () => clearTimeout(idle), { once: true });
+    }
+  }
+
+  return {
+    name: 'server-mesh',
+    label: 'Server mesh',
+    title: 'Meshed by the server, coarse first, then finer',
+    slices: true,
+    async update(job) {
+      const { change, commit } = job;
+      if (change === 'section') {
+        // The plane came to rest: its slice as fine as the mesh, and the finest mesh if not yet.
+        const sliced = job.slice(shown === 'finest' ? 'finest' : 'fine');
+        if (shown !== 'finest') refine([], job);
+        return sliced;
+      }
+      if (!commit) return mesh('coarse', job);
+      return refine(change === 'model' ? ['coarse', 'fine'] : ['fine'], job);
+    },
+  };
+}
