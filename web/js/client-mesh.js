@@ -6,11 +6,11 @@
 import * as api from './api.js';
 import { geometryFromMesh } from './viewer.js';
 import { frameShown } from './frames.js';
+import { DEFAULT_BOUNDS } from './facts.js';
 
 const RESOLUTIONS = [32, 64, 128];
 /** A finer mesh is started only if it is predicted to take less than this. */
 const BUDGET_MS = 6000;
-const BOUNDS = [-10, -10, -10, 10, 10, 10];
 
 export function createClientMesh({ viewer, status }) {
   let worker = null;
@@ -52,7 +52,7 @@ export function createClientMesh({ viewer, status }) {
         }
       };
       mine.onerror = (event) => end(new Error(event.message || 'the mesh worker failed'));
-      mine.postMessage({ code: text, params: model.params, bounds: BOUNDS, resolutions, budgetMs: BUDGET_MS });
+      mine.postMessage({ code: text, params: model.params, bounds: DEFAULT_BOUNDS, resolutions, budgetMs: BUDGET_MS });
     });
   }
 

@@ -4,9 +4,11 @@
 // at every measure(); the GPU and JavaScript benchmarks once per page, since they cost the
 // device half a second and do not change while it is open.
 
-/** The GPU benchmark frame: SIZE x SIZE pixels, ITERATIONS loops of 8 operations each; the
- * server scales ray-marching frames from it (adapt::profile::GPU_BENCH_OPS). */
-export const GPU_BENCH = { size: 256, iterations: 256, opsPerIteration: 8 };
+// The GPU benchmark frame (GPU_BENCH: size x size pixels, iterations loops of 8 operations
+// each), from which the server scales ray-marching frames; the largest download timed; the
+// renderer strings of GPUs that run on the CPU.
+import { GPU_BENCH, MAX_PROBE_BYTES, SOFTWARE_RENDERERS } from './facts.js';
+
 /** Time the benchmark frames may take, after the first. */
 const GPU_BENCH_BUDGET_MS = 150;
 /** Operations of one point of the JavaScript benchmark, counted as the model's tape counts. */
@@ -18,7 +20,6 @@ const JS_SLICE_MS = 15;
 /** A download is grown until one takes this long, to be long enough to time. */
 const TRANSFER_TARGET_MS = 400;
 const FIRST_TRANSFER_BYTES = 64 << 10;
-export const MAX_TRANSFER_BYTES = 16 << 20;
 /** The whole bandwidth measurement stops growing once this much time has gone. */
 const BANDWIDTH_BUDGET_MS = 6000;
 const PING_ROUNDS = 5;
@@ -45,7 +46,7 @@ export async function measureLatency(ping = () => fetch('/api/health', { cache: 
  * each four times the last until one takes long enough to time (or the cap or the time
  * budget is reached). `latencyMs`, the round trip, is taken off each transfer's time.
  */
-export async function measureBandwidth({ latencyMs = 0, maxBytes = MAX_TRANSFER_BYTES } = {}) {
+export async function measureBandwidth({ latencyMs = 0, maxBytes = MAX_PROBE_BYTES } = {}) {
   const started = now();
   let bytes = FIRST_TRANSFER_BYTES;
   for (;;) {
@@ -66,7 +67,7 @@ export async function measureBandwidth({ latencyMs = 0, maxBytes = MAX_TRANSFER_
   }
 }
 
-const SOFTWARE = /swiftshader|llvmpipe|softpipe|software|basic render/i;
+const software = (renderer) => SOFTWARE_RENDERERS.some((name) => renderer.toLowerCase().includes(name));
 
 /** WebGL 1/2 availability, the unmasked renderer string and some limits. */
 export function webglInfo() {
@@ -84,7 +85,7 @@ export function webglInfo() {
     max_viewport_dims: Array.from(gl.getParameter(gl.MAX_VIEWPORT_DIMS)),
   };
   gl.getExtension('WEBGL_lose_context')?.loseContext();
-  return { webgl: gl2 ? 2 : 1, renderer: String(renderer), vendor: String(vendor), limits, software: SOFTWARE.test(renderer) };
+  return { webgl: gl2 ? 2 : 1, renderer: String(renderer), vendor: String(vendor), limits, software: software(String(renderer)) };
 }
 
 const VERTEX = 'attribute vec2 p; void main() { gl_Position = vec4(p, 0.0, 1.0); }';

@@ -2,9 +2,11 @@
 // puts on the viewer's materials, and the cut face: a quad on the plane textured with the
 // server's slice of the model (alpha-tested, so the inside shows with its colours).
 import * as THREE from '../vendor/three.module.js';
+import { DEFAULT_BOUNDS } from './facts.js';
 
 const AXES = { x: [1, 0, 0], y: [0, 1, 0], z: [0, 0, 1] };
-const EXTENT = 10;
+/** Half the side of the cut face, which covers the box models are drawn in. */
+const EXTENT = Math.max(...DEFAULT_BOUNDS.map(Math.abs));
 
 /** The in-plane basis the server uses for a slice (docs/API.md, POST /api/slice). */
 function basis(normal) {

@@ -10,6 +10,7 @@ import * as api from './api.js';
 import { createLiveImages } from './live-images.js';
 import { createImageSlides } from './image-slides.js';
 import { frameShown } from './frames.js';
+import { DEFAULT_EYE } from './facts.js';
 
 /** A draft is this fraction of the full frame's size on each side. */
 const DRAFT_SCALE = 0.35;
@@ -19,7 +20,7 @@ const MAX_SLIDE = 480;
 /** After the camera has not moved for this long, the full frame is asked for. */
 const REST_MS = 180;
 /** Slides look from the viewer's default eye distance (render::slides). */
-const SLIDE_DISTANCE = Math.hypot(26, -34, 20);
+const SLIDE_DISTANCE = Math.hypot(...DEFAULT_EYE);
 
 export function createServerImages({ viewer, status, surface, img, tools, onSlides = () => {} }) {
   const { viewButtons, gridSelect, speedInput, speedOutput, slideTools } = tools;

@@ -5,9 +5,11 @@
 import * as api from './api.js';
 import { geometryFromMesh } from './viewer.js';
 import { frameShown } from './frames.js';
+import { SHOWN_MESH_RESOLUTION } from './facts.js';
 
-/** The cells along the box's longest side of the mesh of each quality. */
-export const RESOLUTION = { coarse: 32, fine: 96, finest: 160 };
+/** The cells along the box's longest side of the mesh of each quality; the fine one is what
+ * the server's cost estimate takes the viewer to show. */
+export const RESOLUTION = { coarse: 32, fine: SHOWN_MESH_RESOLUTION, finest: 160 };
 /** The finest mesh is asked for once the model has rested this long. */
 const IDLE_MS = 1200;
 

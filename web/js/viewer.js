@@ -4,8 +4,11 @@
 // draw the model another way add a pass drawn after the scene and may hide the mesh.
 import * as THREE from '../vendor/three.module.js';
 import { OrbitControls } from '../vendor/OrbitControls.js';
+import { DEFAULT_BOUNDS, DEFAULT_COLOUR, DEFAULT_EYE, DEFAULT_FOV } from './facts.js';
 
-const DEFAULT_COLOR = new THREE.Color().setRGB(50 / 255, 200 / 255, 80 / 255, THREE.SRGBColorSpace);
+const DEFAULT_COLOR = new THREE.Color().setRGB(...DEFAULT_COLOUR.map((c) => c / 255), THREE.SRGBColorSpace);
+/** The box models are drawn in unless they say otherwise. */
+const defaultBox = () => new THREE.Box3(new THREE.Vector3(...DEFAULT_BOUNDS.slice(0, 3)), new THREE.Vector3(...DEFAULT_BOUNDS.slice(3)));
 
 /** A WebGL renderer, or null where the browser cannot draw WebGL (the rest of the page still works). */
 function makeRenderer() {
@@ -25,9 +28,9 @@ export function createViewer(container) {
   container.appendChild(canvas);
 
   const scene = new THREE.Scene();
-  const camera = new THREE.PerspectiveCamera(35, 1, 0.05, 500);
+  const camera = new THREE.PerspectiveCamera(DEFAULT_FOV, 1, 0.05, 500);
   camera.up.set(0, 0, 1);
-  camera.position.set(26, -34, 20);
+  camera.position.set(...DEFAULT_EYE);
   const controls = new OrbitControls(camera, canvas);
   controls.enableDamping = true;
   controls.dampingFactor = 0.12;
@@ -42,7 +45,7 @@ export function createViewer(container) {
 
   const helpers = new THREE.Group();
   helpers.add(new THREE.AxesHelper(11));
-  const box = new THREE.Box3Helper(new THREE.Box3(new THREE.Vector3(-10, -10, -10), new THREE.Vector3(10, 10, 10)), 0x808890);
+  const box = new THREE.Box3Helper(defaultBox(), 0x808890);
   box.material.transparent = true;
   box.material.opacity = 0.25;
   helpers.add(box);
@@ -118,7 +121,7 @@ export function createViewer(container) {
 
   /** Frames the shown model (or the -10..10 box when there is none), keeping the view direction. */
   function fit() {
-    const target = bounds && !bounds.isEmpty() ? bounds : new THREE.Box3(new THREE.Vector3(-10, -10, -10), new THREE.Vector3(10, 10, 10));
+    const target = bounds && !bounds.isEmpty() ? bounds : defaultBox();
     const sphere = target.getBoundingSphere(new THREE.Sphere());
     const direction = camera.position.clone().sub(controls.target).normalize();
     const distance = sphere.radius / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2)) * (camera.aspect < 1 ? 1.1 / camera.aspect : 1.1);

@@ -3,6 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The mesh the viewer shows once a model rests, in cells along the box's longest side (the
+/// page's server mesh, web/js/server-mesh.js, is coarser while the model changes).
+pub const SHOWN_MESH_RESOLUTION: usize = 96;
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ModelCost {
     /// Operations of the whole register tape: f, the attributes, the fault flag.

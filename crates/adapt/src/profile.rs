@@ -60,9 +60,26 @@ pub struct Profile {
     pub browser: String,
 }
 
-/// The work of the probe's GPU benchmark frame: a 256 x 256 canvas whose fragment shader runs
-/// 256 iterations of 8 arithmetic operations (web/js/probe.js).
-pub const GPU_BENCH_OPS: f64 = 256.0 * 256.0 * 256.0 * 8.0;
+/// The probe's GPU benchmark frame (web/js/probe.js): a `size` x `size` canvas whose fragment
+/// shader runs `iterations` loops of `ops_per_iteration` arithmetic operations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GpuBench {
+    pub size: u32,
+    pub iterations: u32,
+    pub ops_per_iteration: u32,
+}
+
+pub const GPU_BENCH: GpuBench = GpuBench { size: 256, iterations: 256, ops_per_iteration: 8 };
+
+/// The work of the probe's GPU benchmark frame, in shader operations.
+pub const GPU_BENCH_OPS: f64 = GPU_BENCH.size as f64
+    * GPU_BENCH.size as f64
+    * GPU_BENCH.iterations as f64
+    * GPU_BENCH.ops_per_iteration as f64;
+
+/// The largest download the probe times, in bytes: 16 MiB, 9 s at 14 Mbit/s (the server's
+/// `/api/probe/download` sends no more).
+pub const MAX_PROBE_BYTES: u64 = 16 << 20;
 
 /// The link speed from which the classic table counts a link as good.
 pub const GOOD_BANDWIDTH_MBPS: f64 = 5.0;
@@ -75,8 +92,8 @@ pub const WEAK_MEMORY_GB: f64 = 2.0;
 /// A JavaScript benchmark score (Mop/s) below this is weak.
 pub const WEAK_JS_SCORE: f64 = 50.0;
 
-/// Renderer strings of GPUs that run on the CPU.
-const SOFTWARE_RENDERERS: [&str; 6] =
+/// Renderer strings, in lower case, of GPUs that run on the CPU.
+pub const SOFTWARE_RENDERERS: [&str; 6] =
     ["swiftshader", "llvmpipe", "softpipe", "software", "microsoft basic render", "apple software renderer"];
 
 impl Default for Profile {

@@ -17,8 +17,8 @@ use crate::pool::Deadline;
 use crate::state::Limits;
 use crate::wire::{encode_mesh, MESH_HEADER_BYTES};
 
-/// The mesh the viewer shows first when it rests (web/js/live.js meshes at 32, then 96).
-pub const SHOWN_RESOLUTION: usize = 96;
+/// The mesh the viewer shows first when it rests.
+pub const SHOWN_RESOLUTION: usize = adapt::cost::SHOWN_MESH_RESOLUTION;
 /// The resolution measured here; triangles and time grow with the surface, the square of the
 /// resolution (the mesher skips empty and full blocks by interval arithmetic).
 pub const MEASURED_RESOLUTION: usize = 32;

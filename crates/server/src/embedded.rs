@@ -1,5 +1,6 @@
 //! The files built into the binary by build.rs: the bundled example models and the web client,
-//! so one executable runs anywhere.
+//! so one executable runs anywhere. The client's `js/facts.js` is written by build.rs from the
+//! Rust constants the page shares (`crates/server/tests/facts.rs` checks its values).
 
 include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
 

@@ -16,8 +16,11 @@ use crate::state::Limits;
 
 /// Cells along the box's longest side.
 pub const RESOLUTIONS: std::ops::RangeInclusive<usize> = 4..=512;
-/// The box of every example model.
-pub const DEFAULT_BOUNDS: [f64; 6] = [-10.0, -10.0, -10.0, 10.0, 10.0, 10.0];
+/// The box of every example model (render's), as `[xmin, ymin, zmin, xmax, ymax, zmax]`.
+pub const DEFAULT_BOUNDS: [f64; 6] = {
+    let [lo, hi] = render::DEFAULT_BOUNDS;
+    [lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]]
+};
 
 /// What `/api/mesh` and `/api/export` take.
 #[derive(Debug, Deserialize)]

@@ -16,8 +16,7 @@ use serde::Deserialize;
 use crate::error::ApiError;
 use crate::state::SharedState;
 
-/// The largest probe: 16 MiB, 9 s at 14 Mbit/s.
-pub const MAX_PROBE_BYTES: u64 = 16 << 20;
+pub use adapt::profile::MAX_PROBE_BYTES;
 /// The probe when `bytes` is not given.
 const DEFAULT_PROBE_BYTES: u64 = 64 << 10;
 const CHUNK: usize = 64 << 10;
