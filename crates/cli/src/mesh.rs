@@ -92,7 +92,7 @@ pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
         .ok_or_else(|| format!("{}: the extension must be obj, x3d, stl, ply or glb", args.output.display()))?;
     let (lo, hi) = match &args.bounds {
         Some(text) => parse_bounds(text)?,
-        None => ([-10.0; 3], [10.0; 3]),
+        None => (render::DEFAULT_BOUNDS[0], render::DEFAULT_BOUNDS[1]),
     };
     let loaded = crate::load_model(&args.file, args.object.as_deref(), args.params.as_deref())?;
     let Some((model, params)) = loaded else { return Ok(ExitCode::FAILURE) };

@@ -25,7 +25,7 @@ use crate::pool::Deadline;
 use crate::state::{Limits, SharedState};
 
 /// The box the shader traces: that of every example, as the viewer shows.
-const BOX: [f64; 6] = [-10.0, -10.0, -10.0, 10.0, 10.0, 10.0];
+const BOX: [f64; 6] = crate::meshing::DEFAULT_BOUNDS;
 /// Points the step-bound estimate samples per parameter setting (`lipschitz`: 33³).
 const ESTIMATE_SAMPLES: usize = 33 * 33 * 33;
 /// The most tape operations times samples one setting of the estimate may cost: about a
