@@ -4,7 +4,7 @@
 //! the [`expand`]ed library functions written as IR, and the [`callee`]s of the library
 //! functions left as calls (with the interval bounds, `call_bounds`, of the convolution surfaces).
 
-mod call_bounds;
+pub mod call_bounds;
 pub mod callee;
 pub mod compile;
 pub mod expand;
