@@ -1,58 +1,53 @@
 //! The one error type of the API: a status and the JSON body `{"error": MESSAGE, "detail": ...}`
-//! every failing route answers with (docs/API.md lists the statuses).
+//! every failing route answers with (docs/API.md lists the statuses), and the one mapping of
+//! the evaluation layer's [`EvalError`] onto it.
 
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde_json::{json, Value};
 
+use crate::eval::EvalError;
+use crate::limits::SourceTooLarge;
+
 #[derive(Debug)]
-pub struct ApiError {
-    pub status: StatusCode,
-    pub message: String,
-    pub detail: Option<Value>,
+pub(crate) struct ApiError {
+    pub(crate) status: StatusCode,
+    pub(crate) message: String,
+    pub(crate) detail: Option<Value>,
     /// Compiler diagnostics, top-level in the body, for requests whose model does not compile.
-    pub diagnostics: Option<Value>,
+    pub(crate) diagnostics: Option<Value>,
 }
 
 impl ApiError {
-    pub fn new(status: StatusCode, message: impl Into<String>) -> ApiError {
+    pub(crate) fn new(status: StatusCode, message: impl Into<String>) -> ApiError {
         ApiError { status, message: message.into(), detail: None, diagnostics: None }
     }
 
-    pub fn with_detail(mut self, detail: impl Into<Value>) -> ApiError {
+    pub(crate) fn with_detail(mut self, detail: impl Into<Value>) -> ApiError {
         self.detail = Some(detail.into());
         self
     }
 
-    pub fn bad_request(message: impl Into<String>) -> ApiError {
+    pub(crate) fn bad_request(message: impl Into<String>) -> ApiError {
         ApiError::new(StatusCode::BAD_REQUEST, message)
     }
 
     /// A well-formed request whose values are out of range or of the wrong kind.
-    pub fn invalid(message: impl Into<String>) -> ApiError {
+    pub(crate) fn invalid(message: impl Into<String>) -> ApiError {
         ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, message)
     }
 
-    pub fn not_found(message: impl Into<String>) -> ApiError {
+    pub(crate) fn not_found(message: impl Into<String>) -> ApiError {
         ApiError::new(StatusCode::NOT_FOUND, message)
     }
 
-    pub fn too_large(message: impl Into<String>) -> ApiError {
+    pub(crate) fn too_large(message: impl Into<String>) -> ApiError {
         ApiError::new(StatusCode::PAYLOAD_TOO_LARGE, message)
     }
 
-    pub fn busy() -> ApiError {
-        ApiError::new(StatusCode::SERVICE_UNAVAILABLE, "the server is busy evaluating other models; try again shortly")
-    }
-
-    pub fn time_limit(seconds: f64) -> ApiError {
-        ApiError::new(StatusCode::GATEWAY_TIMEOUT, format!("the evaluation took longer than the limit of {seconds} s"))
-            .with_detail(json!({ "limit_seconds": seconds }))
-    }
-
     /// A failure of the server itself; the cause goes to the log, not to the client.
-    pub fn internal(cause: impl std::fmt::Display) -> ApiError {
+    pub(crate) fn internal(cause: impl std::fmt::Display) -> ApiError {
         tracing::error!("internal error: {cause}");
         ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal server error")
     }
@@ -71,6 +66,36 @@ impl IntoResponse for ApiError {
             body["diagnostics"] = diagnostics;
         }
         (self.status, Json(body)).into_response()
+    }
+}
+
+impl From<SourceTooLarge> for ApiError {
+    fn from(e: SourceTooLarge) -> ApiError {
+        ApiError::too_large(e.to_string()).with_detail(json!({ "limit_bytes": e.limit }))
+    }
+}
+
+/// Each kind of evaluation failure as its status, message and detail.
+impl From<EvalError> for ApiError {
+    fn from(e: EvalError) -> ApiError {
+        let message = e.to_string();
+        match e {
+            EvalError::DoesNotCompile { diagnostics } => {
+                let mut error = ApiError::bad_request(message);
+                error.diagnostics = Some(json!(diagnostics));
+                error
+            }
+            EvalError::SourceTooLarge(too_large) => too_large.into(),
+            EvalError::TooComplex { operations, limit, .. } => {
+                ApiError::invalid(message).with_detail(json!({ "operations": operations, "limit": limit }))
+            }
+            EvalError::Invalid(_) => ApiError::invalid(message),
+            EvalError::TimeLimit { seconds } => ApiError::new(StatusCode::GATEWAY_TIMEOUT, message)
+                .with_detail(json!({ "limit_seconds": seconds })),
+            EvalError::Busy => ApiError::new(StatusCode::SERVICE_UNAVAILABLE, message),
+            EvalError::Panicked(panic) => ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, message).with_detail(panic),
+            EvalError::Cancelled | EvalError::Internal(_) => ApiError::internal(message),
+        }
     }
 }
 

@@ -11,20 +11,20 @@ use serde::de::DeserializeOwned;
 use serde_json::json;
 
 use crate::error::ApiError;
-use crate::state::SharedState;
+use crate::app::SharedState;
 
 /// A body past the limit is still read, up to this many times the limit, and dropped: a client
 /// cut off while sending often loses the 413 that explains why.
 const DRAIN_FACTOR: usize = 8;
 
 /// A JSON body. The content type is not checked: clients that post JSON as text still work.
-pub struct Json<T>(pub T);
+pub(crate) struct Json<T>(pub(crate) T);
 
 impl<T: DeserializeOwned> FromRequest<SharedState> for Json<T> {
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &SharedState) -> Result<Json<T>, ApiError> {
-        let bytes = read_limited(req, state.limits.body_bytes).await?;
+        let bytes = read_limited(req, state.body_bytes).await?;
         serde_json::from_slice(&bytes).map(Json).map_err(|e| match e.classify() {
             serde_json::error::Category::Data => ApiError::invalid(format!("the request does not fit: {e}")),
             _ => ApiError::bad_request(format!("the request body is not valid JSON: {e}")),
@@ -62,7 +62,7 @@ async fn read_limited(req: Request, limit: usize) -> Result<Vec<u8>, ApiError> {
 }
 
 /// Path parameters, such as the model id and version number.
-pub struct Path<T>(pub T);
+pub(crate) struct Path<T>(pub(crate) T);
 
 impl<T: DeserializeOwned + Send, S: Send + Sync> FromRequestParts<S> for Path<T> {
     type Rejection = ApiError;

@@ -1,24 +1,34 @@
-//! The wrmr web environment's server: the JSON API of docs/API.md over axum, the model
-//! [`store`] in SQLite, model evaluation on a bounded [`pool`], and the web client and example
-//! models [`embedded`] in the binary. `wrmr serve` calls [`run`]; tests call [`serve`] with a
-//! listener of their own and tighter [`Limits`].
+//! The wrmr web environment's server: the JSON API of docs/API.md over axum, and the web
+//! client and example models built into the binary (`embedded`). `wrmr serve` calls [`run`];
+//! tests call [`serve`] with a listener of their own and tighter [`ServerLimits`].
+//!
+//! It is built in layers, each depending only on those below it:
+//!
+//! - `routes`, one module per feature, only translate: they parse a request (`extract`),
+//!   resolve the model it names (`model_choice`, the one resolver every route uses), call a
+//!   layer and map its answer to HTTP (`error`: `ApiError`, with the one mapping of the
+//!   evaluation layer's errors to statuses and the JSON error body).
+//! - `slides`: decks of views around a model, their image cache and the decks rendered ahead.
+//! - `eval`, the evaluation layer: compile reports, meshes, images, slices, code and delivery
+//!   costs, with its own error type (`EvalError`), on a bounded worker pool whose jobs hold a
+//!   `frep::Cancel` (the time limit, and the request going away), over a cache of compiled
+//!   models that a burst of requests for one model compiles once.
+//! - `store`: the saved models in SQLite, with their history.
+//!
+//! [`AppState`] composes the state each part owns (`app`); `limits` holds the bounds they are
+//! set up with and `wire` the binary formats the viewer reads.
 
-pub mod analysis;
-pub mod cost;
-pub mod embedded;
-pub mod error;
-pub mod extract;
-pub mod imaging;
-pub mod meshing;
-pub mod model_choice;
-pub mod plane;
-pub mod pool;
-pub mod routes;
-pub mod slide_cache;
-pub mod slides_ahead;
-pub mod state;
-pub mod store;
-pub mod wire;
+mod app;
+mod embedded;
+mod error;
+mod eval;
+mod extract;
+mod limits;
+mod model_choice;
+mod routes;
+mod slides;
+mod store;
+mod wire;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -28,8 +38,10 @@ use std::time::Duration;
 use axum::http::StatusCode;
 use axum::Router;
 
-pub use state::{AppState, Limits, Settings, SharedState};
+pub use app::{AppState, Settings};
+pub use limits::ServerLimits;
 
+use app::SharedState;
 use error::ApiError;
 
 /// The stack of every runtime thread: the compiler recurses over deeply nested sources.
@@ -38,7 +50,7 @@ const THREAD_STACK_BYTES: usize = 16 << 20;
 const SHUTDOWN_WAIT: Duration = Duration::from_secs(5);
 
 /// The whole application: every route over the shared state.
-pub fn app(state: SharedState) -> Router {
+fn app(state: SharedState) -> Router {
     Router::new()
         .merge(routes::health::router())
         .merge(routes::models::router())
@@ -93,7 +105,7 @@ pub fn run(addr: SocketAddr, data: Option<PathBuf>) -> Result<(), String> {
         .ok_or("this system has no user data folder; pass --data DIR")?;
     let listener = std::net::TcpListener::bind(addr).map_err(|e| format!("cannot listen on {addr}: {e}"))?;
     let local = listener.local_addr().map_err(|e| e.to_string())?;
-    let state = AppState::open(&Settings { data_dir: data_dir.clone(), limits: Limits::default() })?;
+    let state = AppState::open(&Settings { data_dir: data_dir.clone(), limits: ServerLimits::default() })?;
     println!("wrmr: serving on http://{local}/ (models in {})", data_dir.display());
     serve(listener, state)
 }

@@ -1,32 +1,60 @@
-//! How a request names its model, the same for every route that evaluates one (`/api/adapt`,
-//! the session, the image routes): `source`, its text, or `model`, a saved model's id (its
-//! latest version), with the parameter values and the object; and the one place such a choice
-//! becomes a [`ModelRequest`].
+//! How a request names its model, and the one place such a name becomes the evaluation
+//! layer's [`ModelRequest`]: [`ModelChoice`], for the routes that take `source` (its text) or
+//! `model` (a saved model's id, its latest version) with the parameter values and the object
+//! (`/api/adapt`, the session, the image routes), and [`SourceChoice`], for those that take
+//! the text only (mesh, export, slice, convert).
 
 use serde::Deserialize;
 
-use crate::analysis::ModelRequest;
+use crate::app::SharedState;
 use crate::error::ApiError;
-use crate::state::SharedState;
+use crate::eval::model::ModelRequest;
 use crate::store::ModelId;
 
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
-pub struct ModelChoice {
+pub(crate) struct ModelChoice {
     #[serde(default)]
-    pub source: Option<String>,
+    source: Option<String>,
     #[serde(default)]
-    pub model: Option<ModelId>,
+    model: Option<ModelId>,
     #[serde(default)]
-    pub params: Option<Vec<f64>>,
+    params: Option<Vec<f64>>,
     #[serde(default)]
-    pub object: Option<String>,
+    object: Option<String>,
+}
+
+/// A model given by its text.
+#[derive(Debug, Deserialize)]
+pub(crate) struct SourceChoice {
+    source: String,
+    #[serde(default)]
+    params: Option<Vec<f64>>,
+    #[serde(default)]
+    object: Option<String>,
+}
+
+impl From<SourceChoice> for ModelChoice {
+    fn from(c: SourceChoice) -> ModelChoice {
+        ModelChoice { source: Some(c.source), model: None, params: c.params, object: c.object }
+    }
+}
+
+impl SourceChoice {
+    pub(crate) fn new(source: String, params: Option<Vec<f64>>, object: Option<String>) -> SourceChoice {
+        SourceChoice { source, params, object }
+    }
+
+    /// [`ModelChoice::resolve`] of the text.
+    pub(crate) async fn resolve(self, state: &SharedState) -> Result<ModelRequest, ApiError> {
+        ModelChoice::from(self).resolve(state).await
+    }
 }
 
 impl ModelChoice {
     /// The model to evaluate: the source given or the saved model's latest version. 422 for
     /// both or neither of `source` and `model` (the request's shape is wrong), 404 for no such
     /// saved model, 413 for a source past the limit.
-    pub async fn resolve(&self, state: &SharedState) -> Result<ModelRequest, ApiError> {
+    pub(crate) async fn resolve(&self, state: &SharedState) -> Result<ModelRequest, ApiError> {
         let source = match (&self.source, self.model) {
             (Some(source), None) => source.clone(),
             (None, Some(id)) => {
@@ -38,7 +66,6 @@ impl ModelChoice {
             }
             (Some(_), Some(_)) => return Err(ApiError::invalid("give either `source` or `model`, not both")),
         };
-        state.limits.check_source(&source)?;
-        Ok(ModelRequest { source, params: self.params.clone(), object: self.object.clone() })
+        Ok(ModelRequest::new(source, self.params.clone(), self.object.clone(), state.source_bytes)?)
     }
 }

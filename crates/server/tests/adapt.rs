@@ -273,7 +273,7 @@ fn the_session_route_without_a_websocket_is_a_json_400() {
 
 #[test]
 fn a_model_too_slow_to_measure_stops_at_the_time_limit() {
-    let server = common::start_with(server::Limits { time: Duration::from_secs(1), ..server::Limits::default() });
+    let server = common::start_with(server::ServerLimits { time: Duration::from_secs(1), ..server::ServerLimits::default() });
     let started = std::time::Instant::now();
     let reply = server.post("/api/adapt", &json!({ "profile": {}, "source": common::heavy_model() }));
     assert_eq!(reply.status, 504, "{}", String::from_utf8_lossy(&reply.body));
@@ -379,7 +379,7 @@ fn in_server_images_mode_the_slides_are_rendered_ahead_and_shared() {
 
 #[test]
 fn slides_rendered_ahead_stop_at_their_byte_limit() {
-    let server = common::start_with(server::Limits { slides_ahead_bytes: 1, ..server::Limits::default() });
+    let server = common::start_with(server::ServerLimits { slides_ahead_bytes: 1, ..server::ServerLimits::default() });
     let (_socket, key) = deck_ahead(&server, json!({ "source": BALL, "grid": [4, 3], "size": [32, 24] }));
     // The first view makes more than the byte, so the job ends with it: the rest wait to be asked for.
     let done = progress_until(&server, &key, |p| p["rendering_ahead"] == false && p["kept"] != 0);

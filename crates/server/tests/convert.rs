@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use common::{heavy_model, start, start_with, BALL};
 use serde_json::json;
-use server::Limits;
+use server::ServerLimits;
 
 /// Runs `script` as an ES module in Node with the generated module at `module.mjs` beside it;
 /// `None` where Node is missing outside CI.
@@ -96,7 +96,7 @@ fn a_broken_model_answers_400_with_the_diagnostics_compile_reports() {
 
 #[test]
 fn bad_requests_are_refused_with_their_reasons() {
-    let server = start_with(Limits { source_bytes: 4096, operations: 1000, ..Limits::default() });
+    let server = start_with(ServerLimits { source_bytes: 4096, operations: 1000, ..ServerLimits::default() });
     let wrong = server.post("/api/convert", &json!({ "source": BALL, "to": "wasm" }));
     assert_eq!(wrong.status, 422);
     wrong.error();
@@ -120,7 +120,7 @@ fn shaders_of_models_too_heavy_to_estimate_are_refused() {
 
 #[test]
 fn a_slow_estimate_stops_at_the_time_limit_and_frees_its_worker() {
-    let server = start_with(Limits { time: Duration::from_millis(300), workers: 1, ..Limits::default() });
+    let server = start_with(ServerLimits { time: Duration::from_millis(300), workers: 1, ..ServerLimits::default() });
     // 41 parameter settings of a few hundred operations each: far longer than the limit.
     let mut source: String = (1..=20).map(|i| format!("-- @param a[{i}] p{i} 0..1 = 0.5\n")).collect();
     source.push_str("m(x[3], a[20])\n{\n  r = 0;\n  i = 1;\n  while i < 300 loop\n    r = r + sin(x[1] * i + a[1]) * cos(x[2] + a[2]);\n    i = i + 1;\n  endloop;\n  m = r;\n}\n");

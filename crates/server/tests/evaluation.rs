@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use common::{heavy_model, start, start_with, Reply, Server, Slice, BALL};
 use serde_json::json;
-use server::Limits;
+use server::ServerLimits;
 
 #[test]
 fn a_slice_is_coloured_inside_and_clear_outside() {
@@ -75,7 +75,7 @@ fn evaluating_a_broken_model_is_400_with_diagnostics() {
 
 #[test]
 fn models_past_the_complexity_limit_are_422() {
-    let server = start_with(Limits { operations: 1000, ..Limits::default() });
+    let server = start_with(ServerLimits { operations: 1000, ..ServerLimits::default() });
     let reply = server.post("/api/slice", &json!({ "source": heavy_model(), "resolution": 8 }));
     assert_eq!(reply.status, 422);
     assert!(reply.error().contains("too complex"));
@@ -83,7 +83,7 @@ fn models_past_the_complexity_limit_are_422() {
 
 #[test]
 fn evaluation_past_the_time_limit_is_504_and_frees_its_worker() {
-    let server = start_with(Limits { time: Duration::from_millis(500), workers: 1, ..Limits::default() });
+    let server = start_with(ServerLimits { time: Duration::from_millis(500), workers: 1, ..ServerLimits::default() });
     for (route, resolution) in [("/api/mesh", 512), ("/api/slice", 512), ("/api/export", 256)] {
         let started = Instant::now();
         let reply = server.post(route, &json!({ "source": heavy_model(), "resolution": resolution, "format": "glb" }));
@@ -99,7 +99,7 @@ fn evaluation_past_the_time_limit_is_504_and_frees_its_worker() {
 
 #[test]
 fn a_heavy_mesh_stalls_neither_health_nor_compile_and_a_full_pool_is_503() {
-    let limits = Limits { workers: 1, queue: 0, time: Duration::from_secs(4), ..Limits::default() };
+    let limits = ServerLimits { workers: 1, queue: 0, time: Duration::from_secs(4), ..ServerLimits::default() };
     let server = std::sync::Arc::new(start_with(limits));
     let heavy = {
         let server = server.clone();

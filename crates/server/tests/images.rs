@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use common::{heavy_model, start, start_with, Reply, BALL};
 use serde_json::{json, Value};
-use server::Limits;
+use server::ServerLimits;
 use tungstenite::{Message, WebSocket};
 
 fn png(reply: &Reply) -> (u32, u32, Vec<u8>) {
@@ -112,7 +112,7 @@ fn bad_render_requests_are_refused() {
 
 #[test]
 fn a_render_past_the_time_limit_is_504() {
-    let server = start_with(Limits { time: Duration::from_millis(500), workers: 1, ..Limits::default() });
+    let server = start_with(ServerLimits { time: Duration::from_millis(500), workers: 1, ..ServerLimits::default() });
     let started = Instant::now();
     let reply = server.post("/api/render", &json!({ "source": heavy_model(), "width": 512, "height": 512 }));
     assert_eq!(reply.status, 504, "{}", String::from_utf8_lossy(&reply.body));
@@ -168,7 +168,7 @@ fn slides_are_rendered_on_demand_and_kept() {
 
 #[test]
 fn the_slide_cache_keeps_to_its_budget() {
-    let server = start_with(Limits { slide_cache_bytes: 4000, ..Limits::default() });
+    let server = start_with(ServerLimits { slide_cache_bytes: 4000, ..ServerLimits::default() });
     let deck = server.post("/api/slides", &json!({ "source": COLOURS, "grid": [8, 3], "size": [48, 48] })).json();
     let key = deck["key"].as_str().unwrap();
     let mut bytes = 0;

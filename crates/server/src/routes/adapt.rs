@@ -1,6 +1,6 @@
 //! `/api/adapt`: the display mode for a client's profile and a model (crates/adapt), with the
-//! reason and every mode's estimated time to the first frame. The model's cost is measured on
-//! the evaluation pool; [`session`](super::session) uses the same pieces over a WebSocket.
+//! reason and every mode's estimated time to the first frame. The model's cost is measured by
+//! the evaluation layer; [`session`](super::session) uses the same pieces over a WebSocket.
 
 use adapt::{decide, ModelCost, Profile};
 use axum::extract::State;
@@ -9,13 +9,12 @@ use axum::Router;
 use serde::Deserialize;
 use serde_json::{json, Value};
 
-use crate::cost;
+use crate::app::SharedState;
 use crate::error::ApiError;
 use crate::extract::Json;
 use crate::model_choice::ModelChoice;
-use crate::state::SharedState;
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/adapt", post(adapt))
 }
 
@@ -36,14 +35,13 @@ async fn adapt(State(state): State<SharedState>, Json(body): Json<Value>) -> Res
 }
 
 /// A profile as JSON, validated: 400 saying which field is wrong.
-pub fn profile(value: &Value) -> Result<Profile, ApiError> {
+pub(crate) fn profile(value: &Value) -> Result<Profile, ApiError> {
     Profile::deserialize(value).map_err(|e| ApiError::bad_request(format!("the profile is malformed: {e}")))
 }
 
-/// The cost of the chosen model ([`ModelChoice::resolve`]), measured on the pool with the
-/// errors of `/api/mesh`.
-pub async fn model_cost(state: &SharedState, choice: &ModelChoice) -> Result<ModelCost, ApiError> {
+/// The cost of the chosen model ([`ModelChoice::resolve`]), measured with the errors of
+/// `/api/mesh`.
+pub(crate) async fn model_cost(state: &SharedState, choice: &ModelChoice) -> Result<ModelCost, ApiError> {
     let req = choice.resolve(state).await?;
-    let limits = state.limits.clone();
-    state.pool.run(move |deadline| cost::measure(&req, deadline, &limits)).await
+    Ok(state.eval.cost(req).await?)
 }

@@ -7,12 +7,13 @@ use axum::routing::post;
 use axum::Router;
 use serde::Deserialize;
 
-use crate::analysis::{self, Report};
+use crate::app::SharedState;
 use crate::error::ApiError;
+use crate::eval::model::{self, Report};
 use crate::extract::Json;
-use crate::state::SharedState;
+use crate::limits::check_source;
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/compile", post(compile))
 }
 
@@ -25,8 +26,7 @@ async fn compile(
     State(state): State<SharedState>,
     Json(req): Json<CompileRequest>,
 ) -> Result<axum::Json<Report>, ApiError> {
-    state.limits.check_source(&req.source)?;
-    let report =
-        tokio::task::spawn_blocking(move || analysis::report(&req.source)).await.map_err(ApiError::internal)?;
+    check_source(&req.source, state.source_bytes)?;
+    let report = tokio::task::spawn_blocking(move || model::report(&req.source)).await.map_err(ApiError::internal)?;
     Ok(axum::Json(report))
 }

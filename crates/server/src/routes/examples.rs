@@ -8,13 +8,13 @@ use axum::{Json, Router};
 use serde::Serialize;
 use serde_json::{json, Value};
 
+use crate::app::SharedState;
 use crate::embedded::EXAMPLES;
-use crate::state::SharedState;
 
 /// The longest description, in characters.
 const MAX_DESCRIPTION_CHARS: usize = 300;
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/examples", get(list))
 }
 

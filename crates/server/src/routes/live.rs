@@ -5,7 +5,6 @@
 //! latest (stale ones are dropped), and a new scene redraws the last camera.
 
 use std::sync::Arc;
-use std::time::Instant;
 
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::State;
@@ -19,21 +18,23 @@ use serde_json::{json, Value};
 use tokio::sync::mpsc;
 use tokio::task::JoinHandle;
 
-use crate::analysis::Prepared;
+use super::scene::SceneRequest;
+use crate::app::SharedState;
 use crate::error::ApiError;
-use crate::imaging::{self, CameraRequest, SceneRequest, SIDES};
-use crate::state::SharedState;
+use crate::eval::EvalError;
+use crate::eval::imaging::{self, CameraRequest, SIDES};
+use crate::eval::model::Prepared;
 
 /// JPEG qualities of draft and full frames.
 const DRAFT_JPEG: u8 = 70;
 const FULL_JPEG: u8 = render::encode::JPEG_QUALITY;
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/live", get(live))
 }
 
 async fn live(State(state): State<SharedState>, ws: WebSocketUpgrade) -> Response {
-    let limit = state.limits.body_bytes;
+    let limit = state.body_bytes;
     ws.max_message_size(limit).on_upgrade(move |socket| Session::new(state).run(socket))
 }
 
@@ -171,7 +172,7 @@ impl Session {
                 self.cameras += 1;
                 let seq = camera.seq.unwrap_or(self.cameras);
                 if let Err(e) = imaging::check_size(camera.width, camera.height, &SIDES).and_then(|_| imaging::camera(Some(camera.camera), None)) {
-                    return vec![error_message(&e)];
+                    return vec![error_message(&ApiError::from(e))];
                 }
                 if self.scene.is_none() {
                     return vec![error_message(&ApiError::invalid("send a scene before cameras"))];
@@ -189,9 +190,8 @@ impl Session {
 
     async fn compile(&self, request: SceneRequest) -> Result<(Arc<Prepared>, Option<Cut>), ApiError> {
         let scene = request.resolve(&self.state).await?;
-        let limits = self.state.limits.clone();
-        let prepared = self.state.pool.run(move |_| scene.model.prepare(&limits)).await?;
-        Ok((Arc::new(prepared), scene.cut))
+        let prepared = self.state.eval.prepare(scene.model).await?;
+        Ok((prepared, scene.cut))
     }
 
     /// Starts rendering `camera` for the current scene.
@@ -208,16 +208,15 @@ impl Session {
         let (state, done, generation) = (self.state.clone(), self.done.0.clone(), self.generation);
         self.rendering = Some(tokio::spawn(async move {
             let result = state
-                .pool
-                .run(move |deadline| {
-                    let started = Instant::now();
-                    let frame = imaging::draw(&prepared, &settings, deadline)?;
-                    let bytes = jpeg(&frame, quality).map_err(ApiError::internal)?;
+                .eval
+                .draw(prepared, settings, move |frame, started| {
+                    let bytes = jpeg(&frame, quality).map_err(EvalError::internal)?;
                     let ms = started.elapsed().as_secs_f64() * 1000.0;
                     let message = json!({ "type": "frame", "seq": seq, "width": frame.width, "height": frame.height, "ms": ms });
                     Ok((message, bytes))
                 })
-                .await;
+                .await
+                .map_err(ApiError::from);
             let _ = done.send((generation, result)).await;
         }));
     }

@@ -11,17 +11,30 @@ use mesh::Mesh;
 use serde::Deserialize;
 use serde_json::json;
 
+use crate::app::SharedState;
 use crate::error::ApiError;
+use crate::eval::EvalError;
+use crate::eval::meshing::MeshBox;
 use crate::extract::Json;
-use crate::meshing::{polygonise, MeshRequest};
-use crate::state::SharedState;
+use crate::model_choice::SourceChoice;
 use crate::wire::encode_mesh;
 
 /// The format names `/api/export` takes (`mesh::io::Format::from_extension`).
 const FORMATS: [&str; 6] = ["obj", "x3d", "stl", "stl-ascii", "ply", "glb"];
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/mesh", post(mesh)).route("/api/export", post(export))
+}
+
+/// What `/api/mesh` and `/api/export` take.
+#[derive(Deserialize)]
+struct MeshRequest {
+    #[serde(flatten)]
+    model: SourceChoice,
+    resolution: usize,
+    /// `[xmin, ymin, zmin, xmax, ymax, zmax]`.
+    #[serde(default)]
+    bounds: Option<[f64; 6]>,
 }
 
 #[derive(Deserialize)]
@@ -42,7 +55,7 @@ async fn export(State(state): State<SharedState>, Json(req): Json<ExportRequest>
     })?;
     let bytes = meshed(&state, req.mesh, move |mesh| {
         let mut file = Vec::new();
-        mesh::io::write(&mesh, format, &mut file).map_err(ApiError::internal)?;
+        mesh::io::write(&mesh, format, &mut file).map_err(EvalError::internal)?;
         Ok(file)
     })
     .await?;
@@ -50,19 +63,13 @@ async fn export(State(state): State<SharedState>, Json(req): Json<ExportRequest>
     Ok(([(CONTENT_TYPE, format.mime_type().to_string()), (CONTENT_DISPOSITION, disposition)], bytes).into_response())
 }
 
-/// Meshes the request's model on the pool and turns the mesh into bytes there too.
+/// Meshes the request's model and turns the mesh into bytes on the pool too.
 async fn meshed(
     state: &SharedState,
     req: MeshRequest,
-    encode: impl FnOnce(Mesh) -> Result<Vec<u8>, ApiError> + Send + 'static,
+    encode: impl FnOnce(Mesh) -> Result<Vec<u8>, EvalError> + Send + 'static,
 ) -> Result<Vec<u8>, ApiError> {
-    let grid = req.grid()?;
-    let limits = state.limits.clone();
-    state
-        .pool
-        .run(move |deadline| {
-            let prepared = req.model.prepare(&limits)?;
-            encode(polygonise(&prepared, &grid, deadline, &limits)?)
-        })
-        .await
+    let over = MeshBox::new(req.resolution, req.bounds)?;
+    let model = req.model.resolve(state).await?;
+    Ok(state.eval.mesh(model, over, encode).await?)
 }

@@ -9,15 +9,16 @@ use axum::Router;
 use serde::Deserialize;
 use serde_json::{json, Value};
 
+use crate::app::SharedState;
 use crate::error::ApiError;
 use crate::extract::{Json, Path};
-use crate::state::SharedState;
+use crate::limits::check_source;
 use crate::store::{ModelId, Version};
 
 /// The longest model name, in characters.
 const MAX_NAME_CHARS: usize = 200;
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new()
         .route("/api/models", get(list).post(create))
         .route("/api/models/{id}", get(read).put(save).delete(delete))
@@ -45,7 +46,7 @@ async fn list(State(state): State<SharedState>) -> Result<axum::Json<Value>, Api
 
 async fn create(State(state): State<SharedState>, Json(body): Json<NewModel>) -> Result<impl IntoResponse, ApiError> {
     let name = valid_name(&body.name)?;
-    state.limits.check_source(&body.source)?;
+    check_source(&body.source, state.source_bytes)?;
     let (id, version) = state.db(move |store| Ok(store.create(&name, &body.source)?)).await?;
     let location = [(LOCATION, format!("/api/models/{id}"))];
     Ok((StatusCode::CREATED, location, axum::Json(json!({ "id": id, "version": version }))))
@@ -62,7 +63,7 @@ async fn save(
     Json(body): Json<Save>,
 ) -> Result<axum::Json<Value>, ApiError> {
     let name = body.name.as_deref().map(valid_name).transpose()?;
-    state.limits.check_source(&body.source)?;
+    check_source(&body.source, state.source_bytes)?;
     let version =
         state.db(move |store| store.save(id, &body.source, name.as_deref())?.ok_or_else(|| no_model(id))).await?;
     Ok(axum::Json(json!({ "id": id, "version": version })))

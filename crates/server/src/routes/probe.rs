@@ -13,8 +13,8 @@ use axum::routing::get;
 use axum::Router;
 use serde::Deserialize;
 
+use crate::app::SharedState;
 use crate::error::ApiError;
-use crate::state::SharedState;
 
 /// The largest probe: 16 MiB, 9 s at 14 Mbit/s.
 pub const MAX_PROBE_BYTES: u64 = 16 << 20;
@@ -22,7 +22,7 @@ pub const MAX_PROBE_BYTES: u64 = 16 << 20;
 const DEFAULT_PROBE_BYTES: u64 = 64 << 10;
 const CHUNK: usize = 64 << 10;
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/probe/download", get(download))
 }
 

@@ -9,12 +9,14 @@ use render::encode::{encode, Format};
 use render::Settings;
 use serde::Deserialize;
 
+use super::scene::SceneRequest;
+use crate::app::SharedState;
 use crate::error::ApiError;
+use crate::eval::EvalError;
+use crate::eval::imaging::{self, CameraRequest, ViewRequest, SIDES};
 use crate::extract::Json;
-use crate::imaging::{self, CameraRequest, SceneRequest, ViewRequest, SIDES};
-use crate::state::SharedState;
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/render", post(render_image))
 }
 
@@ -42,13 +44,6 @@ async fn render_image(State(state): State<SharedState>, Json(req): Json<RenderRe
     let mut settings = Settings::new(req.width, req.height, imaging::camera(req.camera, req.view)?);
     let scene = req.scene.resolve(&state).await?;
     settings.cut = scene.cut;
-    let limits = state.limits.clone();
-    let bytes = state
-        .pool
-        .run(move |deadline| {
-            let frame = imaging::draw(&scene.model.prepare(&limits)?, &settings, deadline)?;
-            encode(&frame, format).map_err(ApiError::internal)
-        })
-        .await?;
+    let bytes = state.eval.render(scene.model, settings, move |frame| encode(&frame, format).map_err(EvalError::internal)).await?;
     Ok(([(CONTENT_TYPE, format.mime_type())], bytes).into_response())
 }

@@ -5,7 +5,7 @@
 //! the session. A model's cost is measured on the evaluation pool while pings go on being
 //! answered; a newer model cancels the measurement of the older one. When the decision is
 //! server-images and the client has said which slides it would show, that deck is announced
-//! to it and rendered ahead ([`crate::slides_ahead`]).
+//! to it and rendered ahead ([`crate::slides::ahead`]).
 
 use adapt::{Decider, Mode, ModelCost, Profile};
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
@@ -19,13 +19,13 @@ use tokio::task::JoinHandle;
 
 use super::adapt::{model_cost, profile};
 use super::slides::{announce_deck, DeckRequest};
+use crate::app::SharedState;
 use crate::error::ApiError;
-use crate::imaging::ViewRequest;
+use crate::eval::imaging::ViewRequest;
 use crate::model_choice::ModelChoice;
-use crate::slides_ahead::{nearest, Claim, SlidesAhead};
-use crate::state::SharedState;
+use crate::slides::ahead::{self, nearest, Claim};
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/session", get(upgrade))
 }
 
@@ -35,7 +35,7 @@ async fn upgrade(
 ) -> Response {
     match ws {
         Ok(ws) => {
-            let limit = state.limits.body_bytes;
+            let limit = state.body_bytes;
             ws.max_message_size(limit).on_upgrade(move |socket| session(socket, state)).into_response()
         }
         Err(e) => ApiError::bad_request(format!("/api/session is a WebSocket: {}", e.body_text())).into_response(),
@@ -166,7 +166,7 @@ async fn announce(state: SharedState, slides: Slides) -> Result<(Value, Claim), 
     let announced = announce_deck(&state, &slides.deck).await?;
     let grid = announced.grid;
     let first = slides.view.map_or((0, grid.lat / 2), |v| nearest(grid, v.azimuth, v.elevation));
-    let claim = SlidesAhead::claim(&state, &announced.key, first);
+    let claim = ahead::claim(&state.slides, &announced.key, first);
     let mut message = announced.answer;
     message["type"] = json!("slides");
     Ok((message, claim))

@@ -7,20 +7,21 @@ use axum::routing::post;
 use axum::Router;
 use serde::Deserialize;
 
-use crate::analysis::ModelRequest;
+use crate::app::SharedState;
 use crate::error::ApiError;
+use crate::eval::imaging::z_axis;
+use crate::eval::plane::{Plane, DEFAULT_EXTENT};
 use crate::extract::Json;
-use crate::plane::{self, Plane};
-use crate::state::SharedState;
+use crate::model_choice::SourceChoice;
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/slice", post(slice))
 }
 
 #[derive(Deserialize)]
 struct SliceRequest {
     #[serde(flatten)]
-    model: ModelRequest,
+    model: SourceChoice,
     #[serde(default)]
     point: [f64; 3],
     #[serde(default = "z_axis")]
@@ -30,17 +31,13 @@ struct SliceRequest {
     resolution: usize,
 }
 
-fn z_axis() -> [f64; 3] {
-    [0.0, 0.0, 1.0]
-}
-
 fn default_extent() -> f64 {
-    10.0
+    DEFAULT_EXTENT
 }
 
 async fn slice(State(state): State<SharedState>, Json(req): Json<SliceRequest>) -> Result<Response, ApiError> {
     let plane = Plane::new(req.point, req.normal, req.extent, req.resolution)?;
-    let limits = state.limits.clone();
-    let picture = state.pool.run(move |deadline| plane::render(&req.model.prepare(&limits)?, &plane, deadline)).await?;
+    let model = req.model.resolve(&state).await?;
+    let picture = state.eval.slice(model, plane).await?;
     Ok(([(CONTENT_TYPE, "application/octet-stream")], picture).into_response())
 }

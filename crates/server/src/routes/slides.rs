@@ -1,9 +1,7 @@
 //! `/api/slides`: a matrix of views around a model (`render::slides`), announced by `POST`
 //! (which compiles the model once) and fetched image by image by `GET`, each JPEG rendered on
-//! first request and kept in the server's [`crate::slide_cache`], unless it was rendered ahead
-//! ([`crate::slides_ahead`]); `GET /api/slides/{key}` tells how much is kept.
-
-use std::sync::Arc;
+//! first request and kept in the server's [`crate::slides::cache`], unless it was rendered
+//! ahead ([`crate::slides::ahead`]); `GET /api/slides/{key}` tells how much is kept.
 
 use axum::extract::State;
 use axum::http::header::{CACHE_CONTROL, CONTENT_TYPE};
@@ -14,13 +12,13 @@ use render::slides::Grid;
 use serde::Deserialize;
 use serde_json::{json, Value};
 
+use super::scene::SceneRequest;
+use crate::app::SharedState;
 use crate::error::ApiError;
+use crate::eval::imaging::{self, SLIDE_SIDES};
 use crate::extract::{Json, Path};
-use crate::imaging::{self, SceneRequest, SLIDE_SIDES};
-use crate::slide_cache::{key, Deck};
-use crate::state::SharedState;
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new()
         .route("/api/slides", post(announce))
         .route("/api/slides/{key}", get(progress))
@@ -29,34 +27,27 @@ pub fn router() -> Router<SharedState> {
 
 /// A deck of slides as `POST /api/slides` and the session's `slides` message name it.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct DeckRequest {
+pub(crate) struct DeckRequest {
     #[serde(flatten)]
-    pub scene: SceneRequest,
-    pub grid: [usize; 2],
-    pub size: [usize; 2],
+    scene: SceneRequest,
+    grid: [usize; 2],
+    size: [usize; 2],
 }
 
 /// A deck announced: its key, grid and the answer that names it to the client.
-pub struct Announced {
-    pub key: String,
-    pub grid: Grid,
-    pub answer: Value,
+pub(crate) struct Announced {
+    pub(crate) key: String,
+    pub(crate) grid: Grid,
+    pub(crate) answer: Value,
 }
 
 /// Checks the request, and compiles the model into a deck in the cache unless it is there.
-pub async fn announce_deck(state: &SharedState, req: &DeckRequest) -> Result<Announced, ApiError> {
+pub(crate) async fn announce_deck(state: &SharedState, req: &DeckRequest) -> Result<Announced, ApiError> {
     let grid = Grid::new(req.grid[0], req.grid[1]).map_err(ApiError::invalid)?;
     let [width, height] = req.size;
     imaging::check_size(width, height, &SLIDE_SIDES)?;
     let scene = req.scene.resolve(state).await?;
-    let m = &scene.model;
-    let key = key(&m.source, m.params.as_deref(), m.object.as_deref(), scene.cut, grid, req.size);
-    if state.slides.deck(&key).is_none() {
-        let limits = state.limits.clone();
-        let prepared = state.pool.run(move |_| scene.model.prepare(&limits)).await?;
-        let deck = Deck { prepared: Arc::new(prepared), grid, width, height, cut: scene.cut };
-        state.slides.add_deck(&key, deck);
-    }
+    let key = state.slides.announce(scene.model, scene.cut, grid, req.size).await?;
     let answer = json!({
         "key": key,
         "grid": [grid.lon, grid.lat],
@@ -78,33 +69,26 @@ fn unknown(key: &str) -> ApiError {
 
 /// How much of a deck is rendered: the views kept and whether more are being rendered ahead.
 async fn progress(State(state): State<SharedState>, Path(key): Path<String>) -> Result<axum::Json<Value>, ApiError> {
-    let deck = state.slides.deck(&key).ok_or_else(|| unknown(&key))?;
+    let deck = state.slides.cache.deck(&key).ok_or_else(|| unknown(&key))?;
     Ok(axum::Json(json!({
         "key": key,
         "grid": [deck.grid.lon, deck.grid.lat],
         "size": [deck.width, deck.height],
         "views": deck.grid.len(),
-        "kept": state.slides.kept(&key),
-        "rendering_ahead": state.ahead.rendering(&key),
+        "kept": state.slides.cache.kept(&key),
+        "rendering_ahead": state.slides.ahead.rendering(&key),
     })))
 }
 
 async fn slide(State(state): State<SharedState>, Path((key, i, j)): Path<(String, usize, usize)>) -> Result<Response, ApiError> {
-    let deck = state.slides.deck(&key).ok_or_else(|| unknown(&key))?;
+    let deck = state.slides.cache.deck(&key).ok_or_else(|| unknown(&key))?;
     if i >= deck.grid.lon || j >= deck.grid.lat {
         return Err(ApiError::not_found(format!(
             "the slides `{key}` have views 0..{} by 0..{}, not ({i}, {j})",
             deck.grid.lon, deck.grid.lat
         )));
     }
-    let bytes = match state.slides.image(&key, i, j) {
-        Some(bytes) => bytes,
-        None => {
-            let bytes = Arc::new(state.pool.run(move |deadline| deck.render(i, j, deadline)).await?);
-            state.slides.put(&key, i, j, bytes.clone());
-            bytes
-        }
-    };
+    let bytes = state.slides.image(&key, deck, i, j).await?;
     let headers = [(CONTENT_TYPE, "image/jpeg"), (CACHE_CONTROL, "private, max-age=3600")];
     Ok((headers, bytes.as_ref().clone()).into_response())
 }

@@ -6,11 +6,11 @@ use axum::http::{Method, Uri};
 use axum::response::{IntoResponse, Response};
 use axum::Router;
 
+use crate::app::SharedState;
 use crate::embedded::web_file;
 use crate::error::ApiError;
-use crate::state::SharedState;
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new().fallback(serve)
 }
 

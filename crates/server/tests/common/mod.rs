@@ -6,7 +6,7 @@ use std::net::TcpListener;
 use std::time::Duration;
 
 use serde_json::Value;
-use server::{AppState, Limits, Settings};
+use server::{AppState, ServerLimits, Settings};
 
 pub struct Server {
     pub base: String,
@@ -36,10 +36,10 @@ impl Reply {
 }
 
 pub fn start() -> Server {
-    start_with(Limits::default())
+    start_with(ServerLimits::default())
 }
 
-pub fn start_with(limits: Limits) -> Server {
+pub fn start_with(limits: ServerLimits) -> Server {
     let data = tempfile::tempdir().unwrap();
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let base = format!("http://{}", listener.local_addr().unwrap());

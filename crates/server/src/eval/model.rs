@@ -1,43 +1,44 @@
 //! From a model's source to what the API reports and evaluates: the compile [`Report`]
-//! (diagnostics with line and column, `@param` specs, objects) and a [`Prepared`] model,
-//! compiled with its parameter values and held to the complexity limit, for the evaluators.
+//! (diagnostics with line and column, `@param` specs, objects), the [`ModelRequest`] that names
+//! a model with its parameters and object (and the [`ModelKey`] caches know it by), and a
+//! [`Prepared`] model, compiled with its parameter values and held to the complexity limit, for
+//! the evaluators.
 
 use frep::compile::{compile_with, Model, Params};
 use frep::tape::Tape;
 use hyperfun::params::{self, ParamSpec};
 use hyperfun::{Diagnostic, SourceFile};
-use serde::{Deserialize, Serialize};
-use serde_json::json;
+use serde::Serialize;
 
-use crate::error::ApiError;
-use crate::state::Limits;
+use crate::eval::error::{Complexity, EvalError};
+use crate::limits::{check_source, SourceTooLarge};
 
 /// The name diagnostics refer to the source by.
 const SOURCE_NAME: &str = "model.hf";
 
 #[derive(Debug, Serialize)]
-pub struct Report {
-    pub ok: bool,
-    pub diagnostics: Vec<DiagnosticJson>,
-    pub params: Vec<ParamSpec>,
-    pub objects: Vec<String>,
-    pub s_dim: usize,
+pub(crate) struct Report {
+    pub(crate) ok: bool,
+    pub(crate) diagnostics: Vec<DiagnosticJson>,
+    pub(crate) params: Vec<ParamSpec>,
+    pub(crate) objects: Vec<String>,
+    pub(crate) s_dim: usize,
 }
 
 /// A diagnostic at 1-based lines and columns (columns count characters); the end is just past
 /// the span.
-#[derive(Debug, Serialize, PartialEq)]
-pub struct DiagnosticJson {
-    pub line: usize,
-    pub col: usize,
-    pub end_line: usize,
-    pub end_col: usize,
-    pub severity: &'static str,
-    pub message: String,
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub(crate) struct DiagnosticJson {
+    pub(crate) line: usize,
+    pub(crate) col: usize,
+    pub(crate) end_line: usize,
+    pub(crate) end_col: usize,
+    pub(crate) severity: &'static str,
+    pub(crate) message: String,
 }
 
 /// Compiles a source for its diagnostics; malformed `@param` lines are warnings.
-pub fn report(source: &str) -> Report {
+pub(crate) fn report(source: &str) -> Report {
     let file = SourceFile::new(SOURCE_NAME, source);
     let compiled = hyperfun::compile(&file);
     let (specs, problems) = params::parse(source);
@@ -84,54 +85,102 @@ fn to_json(file: &SourceFile, diagnostics: &[Diagnostic]) -> Vec<DiagnosticJson>
         .collect()
 }
 
-/// The model part of an evaluation request (mesh, export, slice).
-#[derive(Debug, Deserialize)]
-pub struct ModelRequest {
-    pub source: String,
+/// A model to evaluate: its source, within the size limit, the values of its parameters and
+/// the object.
+#[derive(Clone, Debug)]
+pub(crate) struct ModelRequest {
+    source: String,
     /// Values of `a[1..]`; missing ones take their `@param` default (or 0), extra ones are
     /// ignored.
-    #[serde(default)]
-    pub params: Option<Vec<f64>>,
+    params: Option<Vec<f64>>,
     /// The object to evaluate; by default `my_model` or the first.
-    #[serde(default)]
-    pub object: Option<String>,
+    object: Option<String>,
+}
+
+/// What a compiled model depends on: the source, the parameter values (by their bits) and the
+/// object as named.
+#[derive(Clone, Debug, Hash, PartialEq, Eq)]
+pub(crate) struct ModelKey {
+    source: String,
+    params: Option<Vec<u64>>,
+    object: Option<String>,
+}
+
+impl ModelKey {
+    /// The bytes the key holds.
+    pub(crate) fn bytes(&self) -> usize {
+        self.source.len() + 8 * self.params.as_ref().map_or(0, Vec::len) + self.object.as_ref().map_or(0, String::len)
+    }
 }
 
 /// A model compiled for evaluation with fixed parameters, within the limits.
-pub struct Prepared {
-    pub model: Model,
+pub(crate) struct Prepared {
+    pub(crate) model: Model,
     /// Every output: `f`, `s[1..]`, `fault`.
-    pub tape: Tape,
+    pub(crate) tape: Tape,
+}
+
+/// The bytes of one IR node with its share of the context's tables, for the estimate of a
+/// compiled model's memory.
+const IR_NODE_BYTES: usize = 64;
+
+impl Prepared {
+    /// About how much memory the model takes.
+    pub(crate) fn estimated_bytes(&self) -> usize {
+        self.model.ctx.len() * IR_NODE_BYTES + self.tape.len() * std::mem::size_of::<frep::tape::Instr>()
+    }
 }
 
 impl ModelRequest {
-    /// Compiles the model for evaluation: 413 for a source past the limit, 400 with
-    /// diagnostics if it does not compile, 422 for an unknown object or a model past the
-    /// complexity limit.
-    pub fn prepare(&self, limits: &Limits) -> Result<Prepared, ApiError> {
-        limits.check_source(&self.source)?;
+    /// The model `source` with `params` and `object`; refused past `source_limit` bytes.
+    pub(crate) fn new(
+        source: String,
+        params: Option<Vec<f64>>,
+        object: Option<String>,
+        source_limit: usize,
+    ) -> Result<ModelRequest, SourceTooLarge> {
+        check_source(&source, source_limit)?;
+        Ok(ModelRequest { source, params, object })
+    }
+
+    pub(crate) fn source(&self) -> &str {
+        &self.source
+    }
+
+    pub(crate) fn params(&self) -> Option<&[f64]> {
+        self.params.as_deref()
+    }
+
+    pub(crate) fn object(&self) -> Option<&str> {
+        self.object.as_deref()
+    }
+
+    pub(crate) fn key(&self) -> ModelKey {
+        ModelKey {
+            source: self.source.clone(),
+            params: self.params.as_ref().map(|p| p.iter().map(|v| v.to_bits()).collect()),
+            object: self.object.clone(),
+        }
+    }
+
+    /// Compiles the model for evaluation: diagnostics if it does not compile, invalid for an
+    /// unknown object, too complex past `operations` tape operations.
+    pub(crate) fn prepare(&self, operations: usize) -> Result<Prepared, EvalError> {
         let file = SourceFile::new(SOURCE_NAME, self.source.as_str());
         let compiled = hyperfun::compile(&file);
         let Some(program) = compiled.program else {
-            let mut error = ApiError::bad_request("the model does not compile");
-            error.diagnostics = Some(json!(to_json(&file, &compiled.diagnostics)));
-            return Err(error);
+            return Err(EvalError::DoesNotCompile { diagnostics: to_json(&file, &compiled.diagnostics) });
         };
-        let object = program.select(self.object.as_deref()).map_err(ApiError::invalid)?;
+        let object = program.select(self.object.as_deref()).map_err(EvalError::Invalid)?;
         let (specs, _) = params::parse(&self.source);
         let mut values = params::defaults(&specs, program.objects[object].a_dim());
         for (value, given) in values.iter_mut().zip(self.params.iter().flatten()) {
             *value = *given;
         }
-        let model = compile_with(&program, object, Params::Fixed(&values)).map_err(ApiError::invalid)?;
+        let model = compile_with(&program, object, Params::Fixed(&values)).map_err(EvalError::Invalid)?;
         let tape = model.tape();
-        if tape.len() > limits.operations {
-            return Err(ApiError::invalid(format!(
-                "the model is too complex: it compiles to {} operations; the limit is {}",
-                tape.len(),
-                limits.operations
-            ))
-            .with_detail(json!({ "operations": tape.len(), "limit": limits.operations })));
+        if tape.len() > operations {
+            return Err(EvalError::TooComplex { what: Complexity::Evaluation, operations: tape.len(), limit: operations });
         }
         Ok(Prepared { model, tape })
     }

@@ -3,20 +3,22 @@
 //! transparent outside.
 
 use frep::batch::BatchEval;
+use frep::Cancel;
 
-use crate::analysis::Prepared;
-use crate::error::ApiError;
-use crate::pool::Deadline;
+use crate::eval::error::EvalError;
+use crate::eval::model::Prepared;
 use crate::wire::{slice_header, unit_byte};
 
 /// The pixel colour of models without an RGB attribute `s[3]`.
-pub const DEFAULT_COLOUR: [u8; 3] = [50, 200, 80];
+const DEFAULT_COLOUR: [u8; 3] = [50, 200, 80];
 /// Pixels along each side.
-pub const SIZES: std::ops::RangeInclusive<usize> = 8..=512;
+const SIZES: std::ops::RangeInclusive<usize> = 8..=512;
+/// The half side of the square by default.
+pub(crate) const DEFAULT_EXTENT: f64 = 10.0;
 
 /// A square of side `2 * extent` centred at `origin`, spanned by the unit axes `u` and `v`.
 #[derive(Debug)]
-pub struct Plane {
+pub(crate) struct Plane {
     origin: [f64; 3],
     u: [f64; 3],
     v: [f64; 3],
@@ -27,22 +29,23 @@ pub struct Plane {
 impl Plane {
     /// The plane through `point` with `normal`, in-plane axes `u = normalize(helper x n)` with
     /// `helper` the z axis (the x axis when the normal is within about 25 degrees of z) and
-    /// `v = n x u`; 422 for values out of range.
-    pub fn new(point: [f64; 3], normal: [f64; 3], extent: f64, size: usize) -> Result<Plane, ApiError> {
+    /// `v = n x u`; invalid for values out of range.
+    pub(crate) fn new(point: [f64; 3], normal: [f64; 3], extent: f64, size: usize) -> Result<Plane, EvalError> {
+        let invalid = |message: &str| EvalError::Invalid(message.to_string());
         if !SIZES.contains(&size) {
-            return Err(ApiError::invalid(format!(
+            return Err(EvalError::Invalid(format!(
                 "the resolution must be {} to {} pixels, not {size}",
                 SIZES.start(),
                 SIZES.end()
             )));
         }
         if !point.iter().all(|c| c.is_finite()) {
-            return Err(ApiError::invalid("the point must be finite"));
+            return Err(invalid("the point must be finite"));
         }
         if !(extent.is_finite() && extent > 0.0) {
-            return Err(ApiError::invalid("the extent must be a positive number"));
+            return Err(invalid("the extent must be a positive number"));
         }
-        let n = normalize(normal).ok_or_else(|| ApiError::invalid("the normal must be a finite, non-zero vector"))?;
+        let n = normalize(normal).ok_or_else(|| invalid("the normal must be a finite, non-zero vector"))?;
         let helper = if n[2].abs() > 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 0.0, 1.0] };
         let u = normalize(cross(helper, n)).expect("helper is far from the normal");
         Ok(Plane { origin: point, u, v: cross(n, u), extent, size })
@@ -57,8 +60,9 @@ impl Plane {
     }
 }
 
-/// The `WRSL` picture of the model on the plane, a row at a time so that the deadline holds.
-pub fn render(prepared: &Prepared, plane: &Plane, deadline: &Deadline) -> Result<Vec<u8>, ApiError> {
+/// The `WRSL` picture of the model on the plane, a row at a time so that the token is looked
+/// at often.
+pub(crate) fn slice(prepared: &Prepared, plane: &Plane, cancel: &Cancel) -> Result<Vec<u8>, EvalError> {
     let n = plane.size;
     let as_f32 = |a: [f64; 3]| a.map(|c| c as f32);
     let mut out = slice_header(n as u32, as_f32(plane.u), as_f32(plane.v));
@@ -68,7 +72,7 @@ pub fn render(prepared: &Prepared, plane: &Plane, deadline: &Deadline) -> Result
     let mut values = vec![vec![0f32; n]; s_dim + 2];
     let mut coords = [vec![0f32; n], vec![0f32; n], vec![0f32; n]];
     for row in 0..n {
-        deadline.check()?;
+        cancel.check()?;
         let [xs, ys, zs] = &mut coords;
         for (col, ((x, y), z)) in xs.iter_mut().zip(ys.iter_mut()).zip(zs.iter_mut()).enumerate() {
             [*x, *y, *z] = as_f32(plane.at(row, col));

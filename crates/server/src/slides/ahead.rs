@@ -4,130 +4,134 @@
 //! size), one job rendering at a time and a few waiting; every slide is a background job on the
 //! pool, which yields to each request's job (a live frame, a slide asked for). A job starts
 //! from the view the client looks from and works outward, and stops at its own time and byte
-//! limits (`Limits::slides_ahead_*`) or once no client wants it any more (every [`Claim`] on
+//! limits (`ServerLimits::slides_ahead_*`) or once no client wants it any more (every [`Claim`] on
 //! it dropped: the sessions closed, left the mode or moved to other slides); its images go to
 //! the slide cache like any other.
 
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
+use frep::Cancel;
 use render::slides::Grid;
 use tokio::sync::Semaphore;
 
-use crate::state::SharedState;
+use crate::slides::{jpeg, Slides};
 
 /// Decks that may wait for the one being rendered; past them a deck is rendered on request only.
 const WAITING: usize = 4;
 
-pub struct SlidesAhead {
+pub(crate) struct SlidesAhead {
     /// The decks queued or being rendered, by key.
     jobs: Mutex<HashMap<String, Job>>,
     /// Numbers the jobs, so a job ending removes only itself.
     next: AtomicU64,
     /// One deck is rendered at a time.
     turn: Arc<Semaphore>,
+    /// How long one deck may be rendered ahead and the bytes of JPEG it may make.
+    time: Duration,
+    bytes: usize,
 }
 
 struct Job {
     id: u64,
     /// The claims on it; at none it is stopped.
     wanted: usize,
-    stop: Arc<AtomicBool>,
+    stop: Cancel,
 }
 
 /// A client's wish for a deck rendered ahead; dropping it withdraws the wish.
-pub struct Claim {
-    state: SharedState,
+pub(crate) struct Claim {
+    ahead: Arc<SlidesAhead>,
     key: String,
 }
 
 impl Drop for Claim {
     fn drop(&mut self) {
-        let mut jobs = self.state.ahead.jobs();
+        let mut jobs = self.ahead.jobs();
         let Some(job) = jobs.get_mut(&self.key) else { return };
         job.wanted -= 1;
         if job.wanted == 0 {
-            job.stop.store(true, Ordering::Relaxed);
+            job.stop.cancel();
             jobs.remove(&self.key);
         }
     }
 }
 
-impl Default for SlidesAhead {
-    fn default() -> SlidesAhead {
-        SlidesAhead { jobs: Mutex::default(), next: Default::default(), turn: Arc::new(Semaphore::new(1)) }
-    }
-}
-
 impl SlidesAhead {
+    /// Rendering ahead for at most `time` and `bytes` of JPEG per deck.
+    pub(crate) fn new(time: Duration, bytes: usize) -> SlidesAhead {
+        SlidesAhead { jobs: Mutex::default(), next: AtomicU64::new(0), turn: Arc::new(Semaphore::new(1)), time, bytes }
+    }
+
     fn jobs(&self) -> std::sync::MutexGuard<'_, HashMap<String, Job>> {
         // A poisoned lock still guards a consistent map: every update is made under it at once.
         self.jobs.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     /// Whether deck `key` is queued or being rendered ahead.
-    pub fn rendering(&self, key: &str) -> bool {
+    pub(crate) fn rendering(&self, key: &str) -> bool {
         self.jobs().contains_key(key)
-    }
-
-    /// Renders the views of deck `key` (announced, so in the slide cache) that are not kept,
-    /// from view `first` outward, for as long as the claim returned (or another on the same
-    /// deck) lives: joins the deck's job if it has one, starts one unless every view is kept
-    /// or too many wait.
-    pub fn claim(state: &SharedState, key: &str, first: (usize, usize)) -> Claim {
-        let claim = Claim { state: state.clone(), key: key.to_string() };
-        let complete = state.slides.deck(key).is_none_or(|deck| state.slides.kept(key) >= deck.grid.len());
-        let mut jobs = state.ahead.jobs();
-        if let Some(job) = jobs.get_mut(key) {
-            job.wanted += 1;
-            return claim;
-        }
-        if complete || jobs.len() > WAITING {
-            return claim;
-        }
-        let (id, stop) = (state.ahead.next.fetch_add(1, Ordering::Relaxed), Arc::new(AtomicBool::new(false)));
-        jobs.insert(key.to_string(), Job { id, wanted: 1, stop: stop.clone() });
-        let (state, key) = (state.clone(), key.to_string());
-        tokio::spawn(async move {
-            render(&state, &key, first, &stop).await;
-            let mut jobs = state.ahead.jobs();
-            if jobs.get(&key).is_some_and(|job| job.id == id) {
-                jobs.remove(&key);
-            }
-        });
-        claim
     }
 }
 
-async fn render(state: &SharedState, key: &str, first: (usize, usize), stop: &AtomicBool) {
-    let Ok(_turn) = state.ahead.turn.clone().acquire_owned().await else { return };
-    let Some(grid) = state.slides.deck(key).map(|deck| deck.grid) else { return };
-    let (started, limits) = (Instant::now(), &state.limits);
+/// Renders the views of deck `key` (announced, so in the slide cache) that are not kept,
+/// from view `first` outward, for as long as the claim returned (or another on the same
+/// deck) lives: joins the deck's job if it has one, starts one unless every view is kept
+/// or too many wait.
+pub(crate) fn claim(slides: &Slides, key: &str, first: (usize, usize)) -> Claim {
+    let claim = Claim { ahead: slides.ahead.clone(), key: key.to_string() };
+    let complete = slides.cache.deck(key).is_none_or(|deck| slides.cache.kept(key) >= deck.grid.len());
+    let mut jobs = slides.ahead.jobs();
+    if let Some(job) = jobs.get_mut(key) {
+        job.wanted += 1;
+        return claim;
+    }
+    if complete || jobs.len() > WAITING {
+        return claim;
+    }
+    let (id, stop) = (slides.ahead.next.fetch_add(1, Ordering::Relaxed), Cancel::new());
+    jobs.insert(key.to_string(), Job { id, wanted: 1, stop: stop.clone() });
+    let (slides, key) = (slides.clone(), key.to_string());
+    tokio::spawn(async move {
+        render(&slides, &key, first, &stop).await;
+        let mut jobs = slides.ahead.jobs();
+        if jobs.get(&key).is_some_and(|job| job.id == id) {
+            jobs.remove(&key);
+        }
+    });
+    claim
+}
+
+async fn render(slides: &Slides, key: &str, first: (usize, usize), stop: &Cancel) {
+    let ahead = &slides.ahead;
+    let Ok(_turn) = ahead.turn.clone().acquire_owned().await else { return };
+    let Some(grid) = slides.cache.deck(key).map(|deck| deck.grid) else { return };
+    let started = Instant::now();
     let mut bytes = 0;
     for (i, j) in outward(grid, first) {
         loop {
-            if stop.load(Ordering::Relaxed) {
+            if stop.is_cancelled() {
                 return;
             }
-            if started.elapsed() > limits.slides_ahead_time || bytes > limits.slides_ahead_bytes {
+            if started.elapsed() > ahead.time || bytes > ahead.bytes {
                 tracing::info!("slides {key}: rendering ahead stopped at its limit");
                 return;
             }
             // A deck the cache let go of is not rendered for nobody.
-            let Some(deck) = state.slides.deck(key) else { return };
-            if state.slides.has(key, i, j) {
+            let Some(deck) = slides.cache.deck(key) else { return };
+            if slides.cache.has(key, i, j) {
                 break;
             }
-            match state.pool.run_background(move |deadline| deck.render(i, j, deadline)).await {
+            match slides.eval.draw_in_background(deck.prepared.clone(), deck.settings(i, j), jpeg).await {
                 Some(Ok(image)) => {
                     bytes += image.len();
-                    state.slides.put(key, i, j, Arc::new(image));
+                    slides.cache.put(key, i, j, Arc::new(image));
                     break;
                 }
                 Some(Err(e)) => {
-                    tracing::warn!("slides {key}: rendering ahead stopped: {}", e.message);
+                    tracing::warn!("slides {key}: rendering ahead stopped: {e}");
                     return;
                 }
                 None => {} // a request came first: this view again, once the pool is quiet
@@ -137,7 +141,7 @@ async fn render(state: &SharedState, key: &str, first: (usize, usize), stop: &At
 }
 
 /// The view of `grid` nearest to azimuth and elevation in degrees, as the slider picks it.
-pub fn nearest(grid: Grid, azimuth: f64, elevation: f64) -> (usize, usize) {
+pub(crate) fn nearest(grid: Grid, azimuth: f64, elevation: f64) -> (usize, usize) {
     let step = 360.0 / grid.lon as f64;
     let i = (azimuth.rem_euclid(360.0) / step).round() as usize % grid.lon;
     let j = if grid.lat == 1 { 0 } else { (((elevation.clamp(-90.0, 90.0) + 90.0) / 180.0) * (grid.lat - 1) as f64).round() as usize };

@@ -1,59 +1,62 @@
 //! What a model costs to deliver, for the adaptive engine (`adapt::ModelCost`): its tapes,
 //! the size of its JavaScript module and GLSL shader (crates/codegen, compact), and the mesh
 //! the viewer would show, measured by meshing it coarsely here and scaling up, with the time
-//! that took as this server's own throughput. It runs on the evaluation pool, within the
-//! request's deadline, like every other evaluation.
+//! that took as this server's own throughput. It runs on the evaluation pool, until the job's
+//! token stops it, like every other evaluation.
 
 use std::time::Instant;
 
 use adapt::ModelCost;
 use codegen::{glsl, js, lipschitz, Options};
 use frep::batch::BatchEval;
+use frep::Cancel;
 
-use crate::analysis::{ModelRequest, Prepared};
-use crate::error::ApiError;
-use crate::meshing::{polygonise, Grid, DEFAULT_BOUNDS};
-use crate::pool::Deadline;
-use crate::state::Limits;
+use crate::eval::error::EvalError;
+use crate::eval::meshing::{polygonise, MeshBox, DEFAULT_BOUNDS};
+use crate::eval::model::{ModelRequest, Prepared};
 use crate::wire::{encode_mesh, MESH_HEADER_BYTES};
 
 /// The mesh the viewer shows first when it rests (web/js/live.js meshes at 32, then 96).
-pub const SHOWN_RESOLUTION: usize = 96;
+const SHOWN_RESOLUTION: usize = 96;
 /// The resolution measured here; triangles and time grow with the surface, the square of the
 /// resolution (the mesher skips empty and full blocks by interval arithmetic).
-pub const MEASURED_RESOLUTION: usize = 32;
+const MEASURED_RESOLUTION: usize = 32;
 /// Evaluations of f per pixel of a server-rendered picture: the ray's samples up to the
 /// surface and its refinement there.
-pub const RENDER_EVALUATIONS_PER_PIXEL: f64 = 48.0;
+const RENDER_EVALUATIONS_PER_PIXEL: f64 = 48.0;
 /// Points timed for the evaluation throughput, in pieces, stopping early past the time.
 const TIMED_POINTS: usize = 8192;
 const TIMED_PIECE: usize = 512;
 const TIMING_MS: f64 = 50.0;
 
-/// The cost of the request's model, with its parameters.
-pub fn measure(req: &ModelRequest, deadline: &Deadline, limits: &Limits) -> Result<ModelCost, ApiError> {
-    let prepared = req.prepare(limits)?;
+/// The cost of the request's model, `prepared` with its parameters.
+pub(crate) fn measure(
+    req: &ModelRequest,
+    prepared: &Prepared,
+    cancel: &Cancel,
+    max_triangles: usize,
+) -> Result<ModelCost, EvalError> {
     let model = &prepared.model;
     let options = Options { compact: true, ..Options::default() };
     let js_bytes = js::generate(model, &options).ok().map(|text| text.len() as u64);
-    deadline.check()?;
-    let (specs, _) = hyperfun::params::parse(&req.source);
+    cancel.check()?;
+    let (specs, _) = hyperfun::params::parse(req.source());
     let shader_bytes = shader_bytes(model, &options, glsl::Scene { bbox: DEFAULT_BOUNDS, params: specs });
-    deadline.check()?;
+    cancel.check()?;
 
     let [lo, hi] = [
         [DEFAULT_BOUNDS[0], DEFAULT_BOUNDS[1], DEFAULT_BOUNDS[2]],
         [DEFAULT_BOUNDS[3], DEFAULT_BOUNDS[4], DEFAULT_BOUNDS[5]],
     ];
-    let grid = Grid { lo, hi, resolution: MEASURED_RESOLUTION };
+    let over = MeshBox { lo, hi, resolution: MEASURED_RESOLUTION };
     let started = Instant::now();
-    let coarse = polygonise(&prepared, &grid, deadline, limits)?;
+    let coarse = polygonise(prepared, &over, cancel, max_triangles)?;
     let coarse_ms = started.elapsed().as_secs_f64() * 1e3;
     let area = (SHOWN_RESOLUTION as f64 / MEASURED_RESOLUTION as f64).powi(2);
     let payload = (encode_mesh(&coarse).len() - MESH_HEADER_BYTES) as f64;
 
     let cores = std::thread::available_parallelism().map_or(2, |n| n.get()) as f64;
-    let point_ms = point_ms(&prepared, deadline)?;
+    let point_ms = point_ms(prepared, cancel)?;
     Ok(ModelCost {
         tape_ops: prepared.tape.len(),
         shape_ops: model.shape_tape().len(),
@@ -89,7 +92,7 @@ fn shader_bytes(model: &frep::compile::Model, options: &Options, scene: glsl::Sc
 }
 
 /// Milliseconds per evaluation of f on one core, timed over points spread through the box.
-fn point_ms(prepared: &Prepared, deadline: &Deadline) -> Result<f64, ApiError> {
+fn point_ms(prepared: &Prepared, cancel: &Cancel) -> Result<f64, EvalError> {
     let mut eval = BatchEval::new(&prepared.model.shape_tape());
     let coordinate = |axis: usize, i: usize| {
         // A low-discrepancy walk, so the points sample the whole box and not one line of it.
@@ -102,7 +105,7 @@ fn point_ms(prepared: &Prepared, deadline: &Deadline) -> Result<f64, ApiError> {
     let started = Instant::now();
     let mut points = 0;
     while points < TIMED_POINTS && (points == 0 || started.elapsed().as_secs_f64() * 1e3 < TIMING_MS) {
-        deadline.check()?;
+        cancel.check()?;
         eval.eval(&vars, &[], &mut [out.as_mut_slice()]);
         points += TIMED_PIECE;
     }

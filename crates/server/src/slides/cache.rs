@@ -6,40 +6,42 @@ use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
 use std::sync::{Arc, Mutex};
 
-use render::encode::{encode, Format};
 use render::slides::Grid;
 use render::{Cut, Settings};
 
-use crate::analysis::Prepared;
-use crate::error::ApiError;
-use crate::imaging;
-use crate::pool::Deadline;
+use crate::eval::model::Prepared;
 
 /// Decks kept at most (each holds a compiled model).
-pub const MAX_DECKS: usize = 64;
+const MAX_DECKS: usize = 64;
 
 /// A matrix of views of one model.
 #[derive(Clone)]
-pub struct Deck {
-    pub prepared: Arc<Prepared>,
-    pub grid: Grid,
-    pub width: usize,
-    pub height: usize,
-    pub cut: Option<Cut>,
+pub(crate) struct Deck {
+    pub(crate) prepared: Arc<Prepared>,
+    pub(crate) grid: Grid,
+    pub(crate) width: usize,
+    pub(crate) height: usize,
+    pub(crate) cut: Option<Cut>,
 }
 
 impl Deck {
-    /// The JPEG of view (`i`, `j`), rendered within `deadline`.
-    pub fn render(&self, i: usize, j: usize, deadline: &Deadline) -> Result<Vec<u8>, ApiError> {
+    /// The render settings of view (`i`, `j`).
+    pub(crate) fn settings(&self, i: usize, j: usize) -> Settings {
         let mut settings = Settings::new(self.width, self.height, self.grid.camera(i, j));
         settings.cut = self.cut;
-        let frame = imaging::draw(&self.prepared, &settings, deadline)?;
-        encode(&frame, Format::Jpeg).map_err(ApiError::internal)
+        settings
     }
 }
 
 /// What a deck is made from, hashed into its key.
-pub fn key(source: &str, params: Option<&[f64]>, object: Option<&str>, cut: Option<Cut>, grid: Grid, size: [usize; 2]) -> String {
+pub(crate) fn key(
+    source: &str,
+    params: Option<&[f64]>,
+    object: Option<&str>,
+    cut: Option<Cut>,
+    grid: Grid,
+    size: [usize; 2],
+) -> String {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     source.hash(&mut h);
     params.map(|p| p.iter().map(|v| v.to_bits()).collect::<Vec<_>>()).hash(&mut h);
@@ -49,7 +51,7 @@ pub fn key(source: &str, params: Option<&[f64]>, object: Option<&str>, cut: Opti
     format!("{:016x}", h.finish())
 }
 
-pub struct SlideCache {
+pub(crate) struct SlideCache {
     budget: usize,
     inner: Mutex<Inner>,
 }
@@ -75,7 +77,7 @@ impl Inner {
 
 impl SlideCache {
     /// A cache keeping images up to `budget` bytes in all.
-    pub fn new(budget: usize) -> SlideCache {
+    pub(crate) fn new(budget: usize) -> SlideCache {
         SlideCache { budget, inner: Mutex::new(Inner::default()) }
     }
 
@@ -84,7 +86,7 @@ impl SlideCache {
         self.inner.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    pub fn deck(&self, key: &str) -> Option<Deck> {
+    pub(crate) fn deck(&self, key: &str) -> Option<Deck> {
         let mut inner = self.lock();
         let now = inner.now();
         let (deck, used) = inner.decks.get_mut(key)?;
@@ -93,7 +95,7 @@ impl SlideCache {
     }
 
     /// Adds a deck, dropping the least recently used one (and its images) past [`MAX_DECKS`].
-    pub fn add_deck(&self, key: &str, deck: Deck) {
+    pub(crate) fn add_deck(&self, key: &str, deck: Deck) {
         let mut inner = self.lock();
         let now = inner.now();
         inner.decks.insert(key.to_string(), (deck, now));
@@ -110,7 +112,7 @@ impl SlideCache {
         }
     }
 
-    pub fn image(&self, key: &str, i: usize, j: usize) -> Option<Arc<Vec<u8>>> {
+    pub(crate) fn image(&self, key: &str, i: usize, j: usize) -> Option<Arc<Vec<u8>>> {
         let mut inner = self.lock();
         let now = inner.now();
         let (bytes, used) = inner.images.get_mut(&(key.to_string(), i, j))?;
@@ -119,18 +121,18 @@ impl SlideCache {
     }
 
     /// Whether view (`i`, `j`) of deck `key` is kept, without counting as a use.
-    pub fn has(&self, key: &str, i: usize, j: usize) -> bool {
+    pub(crate) fn has(&self, key: &str, i: usize, j: usize) -> bool {
         self.lock().images.contains_key(&(key.to_string(), i, j))
     }
 
     /// How many views of deck `key` are kept.
-    pub fn kept(&self, key: &str) -> usize {
+    pub(crate) fn kept(&self, key: &str) -> usize {
         self.lock().images.keys().filter(|(k, _, _)| k == key).count()
     }
 
     /// Keeps an image, dropping the least recently used ones past the budget (an image larger
     /// than the whole budget is not kept).
-    pub fn put(&self, key: &str, i: usize, j: usize, bytes: Arc<Vec<u8>>) {
+    pub(crate) fn put(&self, key: &str, i: usize, j: usize, bytes: Arc<Vec<u8>>) {
         if bytes.len() > self.budget {
             return;
         }
@@ -150,7 +152,8 @@ impl SlideCache {
     }
 
     /// The bytes of the images kept and how many there are.
-    pub fn usage(&self) -> (usize, usize) {
+    #[cfg(test)]
+    fn usage(&self) -> (usize, usize) {
         let inner = self.lock();
         (inner.used, inner.images.len())
     }

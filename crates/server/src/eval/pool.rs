@@ -1,7 +1,8 @@
 //! The bounded pool that model evaluation runs on: at most `workers` jobs at once on blocking
-//! threads, at most `queue` more waiting (503 beyond that), and a deadline per job (504). A job
-//! sees a [`Deadline`] that also trips when its request goes away (the client cancelled), and
-//! checks it as it works. A job that panics answers 500 and the server carries on.
+//! threads, at most `queue` more waiting ([`EvalError::Busy`] beyond that), and a deadline per
+//! job ([`EvalError::TimeLimit`]). A job is handed a `frep::Cancel` with that deadline, which is
+//! also cancelled when its request goes away (the client cancelled), and checks it as it works.
+//! A job that panics gives [`EvalError::Panicked`] and the server carries on.
 //!
 //! Background jobs (slides rendered ahead) take a worker only while no request's job is
 //! admitted, after a short pause of quiet, and are stopped as soon as one is: the work a client
@@ -11,12 +12,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+use frep::Cancel;
 use tokio::sync::{watch, OwnedSemaphorePermit, Semaphore};
 use tokio::task::JoinError;
 use tokio::time::Instant;
 
-use crate::error::ApiError;
-use crate::state::Limits;
+use crate::eval::error::EvalError;
+use crate::limits::ServerLimits;
 
 /// How long past its deadline a job that does not check it is waited for before the request
 /// gets its 504; the job keeps its worker until it really ends, so the bound holds.
@@ -25,7 +27,7 @@ const GRACE: Duration = Duration::from_secs(2);
 /// the gaps between the frames of a live view are not filled with work stopped at once.
 const QUIET: Duration = Duration::from_millis(150);
 
-pub struct Pool {
+pub(crate) struct WorkerPool {
     workers: Arc<Semaphore>,
     /// Jobs running or waiting.
     admitted: Arc<Semaphore>,
@@ -34,40 +36,12 @@ pub struct Pool {
     time: Duration,
 }
 
-/// When a job should stop: its deadline has passed or its request was dropped.
-#[derive(Clone)]
-pub struct Deadline {
-    at: Instant,
-    cancelled: Arc<AtomicBool>,
-    time: Duration,
-}
-
-impl Deadline {
-    pub fn expired(&self) -> bool {
-        self.cancelled.load(Ordering::Relaxed) || Instant::now() >= self.at
-    }
-
-    /// `Err(504)` once expired, for `?` in loops.
-    pub fn check(&self) -> Result<(), ApiError> {
-        if self.expired() {
-            Err(ApiError::time_limit(self.time.as_secs_f64()))
-        } else {
-            Ok(())
-        }
-    }
-
-    /// The flag a job polls, for libraries that take an `AtomicBool`.
-    pub fn flag(&self) -> &AtomicBool {
-        &self.cancelled
-    }
-}
-
-/// Raises the cancel flag when the request's future ends, finished or dropped.
-struct CancelOnDrop(Arc<AtomicBool>);
+/// Cancels a job's token when the request's future ends, finished or dropped.
+struct CancelOnDrop(Cancel);
 
 impl Drop for CancelOnDrop {
     fn drop(&mut self) {
-        self.0.store(true, Ordering::Relaxed);
+        self.0.cancel();
     }
 }
 
@@ -80,9 +54,9 @@ impl Drop for Admitted<'_> {
     }
 }
 
-impl Pool {
-    pub fn new(limits: &Limits) -> Pool {
-        Pool {
+impl WorkerPool {
+    pub(crate) fn new(limits: &ServerLimits) -> WorkerPool {
+        WorkerPool {
             workers: Arc::new(Semaphore::new(limits.workers.max(1))),
             admitted: Arc::new(Semaphore::new(limits.workers.max(1) + limits.queue)),
             foreground: watch::Sender::new(0),
@@ -90,33 +64,39 @@ impl Pool {
         }
     }
 
-    fn deadline(&self) -> Deadline {
-        Deadline { at: Instant::now() + self.time, cancelled: Arc::new(AtomicBool::new(false)), time: self.time }
+    /// The deadline of a job admitted now.
+    fn deadline(&self) -> Instant {
+        Instant::now() + self.time
+    }
+
+    fn time_limit(&self) -> EvalError {
+        EvalError::TimeLimit { seconds: self.time.as_secs_f64() }
     }
 
     /// Runs `job` on a worker, within the time limit.
-    pub async fn run<T: Send + 'static>(
+    pub(crate) async fn run<T: Send + 'static>(
         &self,
-        job: impl FnOnce(&Deadline) -> Result<T, ApiError> + Send + 'static,
-    ) -> Result<T, ApiError> {
-        let admitted = self.admitted.clone().try_acquire_owned().map_err(|_| ApiError::busy())?;
+        job: impl FnOnce(&Cancel) -> Result<T, EvalError> + Send + 'static,
+    ) -> Result<T, EvalError> {
+        let admitted = self.admitted.clone().try_acquire_owned().map_err(|_| EvalError::Busy)?;
         self.foreground.send_modify(|n| *n += 1);
         let _counted = Admitted(&self.foreground);
         let deadline = self.deadline();
-        let worker = tokio::time::timeout_at(deadline.at, self.workers.clone().acquire_owned())
+        let worker = tokio::time::timeout_at(deadline, self.workers.clone().acquire_owned())
             .await
-            .map_err(|_| ApiError::busy())?
-            .map_err(ApiError::internal)?;
-        self.execute((worker, Some(admitted)), deadline, job).await
+            .map_err(|_| EvalError::Busy)?
+            .map_err(EvalError::internal)?;
+        let cancel = Cancel::with_deadline(deadline.into_std());
+        self.execute((worker, Some(admitted)), deadline, cancel, job).await
     }
 
     /// Runs a background `job` once the pool has been quiet for a moment, within the time
     /// limit. `None` when a request's job was admitted meanwhile and the job was stopped for
-    /// it (its deadline's flag raised): the caller tries again later.
-    pub async fn run_background<T: Send + 'static>(
+    /// it (its token cancelled): the caller tries again later.
+    pub(crate) async fn run_background<T: Send + 'static>(
         &self,
-        job: impl FnOnce(&Deadline) -> Result<T, ApiError> + Send + 'static,
-    ) -> Option<Result<T, ApiError>> {
+        job: impl FnOnce(&Cancel) -> Result<T, EvalError> + Send + 'static,
+    ) -> Option<Result<T, EvalError>> {
         let mut load = self.foreground.subscribe();
         loop {
             load.wait_for(|n| *n == 0).await.ok()?;
@@ -127,50 +107,45 @@ impl Pool {
         }
         let worker = self.workers.clone().acquire_owned().await.ok()?;
         let deadline = self.deadline();
+        let cancel = Cancel::with_deadline(deadline.into_std());
         let preempted = Arc::new(AtomicBool::new(false));
-        let (flag, stopped) = (deadline.cancelled.clone(), preempted.clone());
+        let (token, stopped) = (cancel.clone(), preempted.clone());
         let watcher = tokio::spawn(async move {
             if load.wait_for(|n| *n > 0).await.is_ok() {
                 stopped.store(true, Ordering::Relaxed);
-                flag.store(true, Ordering::Relaxed);
+                token.cancel();
             }
         });
-        let outcome = self.execute((worker, None), deadline, job).await;
+        let outcome = self.execute((worker, None), deadline, cancel, job).await;
         watcher.abort();
         (!preempted.load(Ordering::Relaxed)).then_some(outcome)
     }
 
     /// Runs `job` on a blocking thread holding `held` (its worker and, for a request, its
-    /// place in the queue) until it ends, and answers within the deadline and its grace.
+    /// place in the queue) until it ends, and answers within the deadline and its grace. A
+    /// job that stopped for its token answers the time limit: the token is cancelled only by
+    /// the deadline or by the request going away, which no longer waits for an answer.
     async fn execute<T: Send + 'static>(
         &self,
         held: (OwnedSemaphorePermit, Option<OwnedSemaphorePermit>),
-        deadline: Deadline,
-        job: impl FnOnce(&Deadline) -> Result<T, ApiError> + Send + 'static,
-    ) -> Result<T, ApiError> {
-        let _cancel = CancelOnDrop(deadline.cancelled.clone());
-        // A timer raises the flag too, for jobs that poll only the flag.
-        let (flag, at) = (deadline.cancelled.clone(), deadline.at);
-        let timer = tokio::spawn(async move {
-            tokio::time::sleep_until(at).await;
-            flag.store(true, Ordering::Relaxed);
-        });
-        let seen = deadline.clone();
+        deadline: Instant,
+        cancel: Cancel,
+        job: impl FnOnce(&Cancel) -> Result<T, EvalError> + Send + 'static,
+    ) -> Result<T, EvalError> {
+        let _cancel = CancelOnDrop(cancel.clone());
         let task = tokio::task::spawn_blocking(move || {
             let _held = held;
-            job(&seen)
+            job(&cancel)
         });
-        let outcome = tokio::time::timeout_at(deadline.at + GRACE, task).await;
-        timer.abort();
-        match outcome {
-            Err(_) => Err(ApiError::time_limit(self.time.as_secs_f64())),
+        match tokio::time::timeout_at(deadline + GRACE, task).await {
+            Err(_) | Ok(Ok(Err(EvalError::Cancelled))) => Err(self.time_limit()),
             Ok(joined) => finished(joined),
         }
     }
 }
 
-/// The answer of a job that ended: its own, or 500 for one that panicked.
-fn finished<T>(joined: Result<Result<T, ApiError>, JoinError>) -> Result<T, ApiError> {
+/// The answer of a job that ended: its own, or [`EvalError::Panicked`].
+fn finished<T>(joined: Result<Result<T, EvalError>, JoinError>) -> Result<T, EvalError> {
     match joined {
         Ok(result) => result,
         Err(join) if join.is_panic() => {
@@ -181,10 +156,9 @@ fn finished<T>(joined: Result<Result<T, ApiError>, JoinError>) -> Result<T, ApiE
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_default();
             tracing::error!("an evaluation panicked: {message}");
-            Err(ApiError::new(axum::http::StatusCode::INTERNAL_SERVER_ERROR, "the evaluation failed inside the server")
-                .with_detail(message))
+            Err(EvalError::Panicked(message))
         }
-        Err(join) => Err(ApiError::internal(join)),
+        Err(join) => Err(EvalError::internal(join)),
     }
 }
 
@@ -194,38 +168,37 @@ mod tests {
 
     #[tokio::test]
     async fn a_panicking_job_answers_500_and_frees_its_worker() {
-        let pool = Pool::new(&Limits { workers: 1, queue: 0, ..Limits::default() });
-        let panicked = pool.run(|_| -> Result<(), ApiError> { panic!("index out of bounds") }).await.unwrap_err();
-        assert_eq!(panicked.status, axum::http::StatusCode::INTERNAL_SERVER_ERROR);
-        assert_eq!(panicked.detail, Some("index out of bounds".into()));
+        let pool = WorkerPool::new(&ServerLimits { workers: 1, queue: 0, ..ServerLimits::default() });
+        let panicked = pool.run(|_| -> Result<(), EvalError> { panic!("index out of bounds") }).await.unwrap_err();
+        assert_eq!(panicked, EvalError::Panicked("index out of bounds".into()));
         assert_eq!(pool.run(|_| Ok(7)).await.unwrap(), 7);
     }
 
     #[tokio::test]
     async fn a_job_that_never_looks_at_its_deadline_still_times_out() {
-        let limits = Limits { workers: 1, time: Duration::from_millis(50), ..Limits::default() };
-        let pool = Pool::new(&limits);
+        let limits = ServerLimits { workers: 1, time: Duration::from_millis(50), ..ServerLimits::default() };
+        let pool = WorkerPool::new(&limits);
         let started = std::time::Instant::now();
-        let sleeper = |_: &Deadline| {
+        let sleeper = |_: &Cancel| {
             std::thread::sleep(GRACE + Duration::from_millis(300));
             Ok(())
         };
         let late = pool.run(sleeper).await.unwrap_err();
-        assert_eq!(late.status, axum::http::StatusCode::GATEWAY_TIMEOUT);
+        assert_eq!(late, EvalError::TimeLimit { seconds: 0.05 });
         assert!(started.elapsed() < Duration::from_millis(50) + GRACE + Duration::from_millis(500));
     }
 
     #[tokio::test]
     async fn a_request_stops_a_background_job_and_goes_first() {
-        let pool = Arc::new(Pool::new(&Limits { workers: 1, queue: 0, ..Limits::default() }));
+        let pool = Arc::new(WorkerPool::new(&ServerLimits { workers: 1, queue: 0, ..ServerLimits::default() }));
         let (started, running) = (Arc::new(tokio::sync::Notify::new()), Arc::new(AtomicBool::new(false)));
         let background = tokio::spawn({
             let (pool, started, running) = (pool.clone(), started.clone(), running.clone());
             async move {
-                pool.run_background(move |deadline| {
+                pool.run_background(move |cancel| {
                     running.store(true, Ordering::Relaxed);
                     started.notify_one();
-                    while !deadline.expired() {
+                    while !cancel.is_cancelled() {
                         std::thread::sleep(Duration::from_millis(1));
                     }
                     Ok("finished")
@@ -246,7 +219,7 @@ mod tests {
 
     #[tokio::test]
     async fn a_background_job_waits_while_requests_keep_the_pool_busy() {
-        let pool = Arc::new(Pool::new(&Limits { workers: 2, ..Limits::default() }));
+        let pool = Arc::new(WorkerPool::new(&ServerLimits { workers: 2, ..ServerLimits::default() }));
         let busy = tokio::spawn({
             let pool = pool.clone();
             async move {

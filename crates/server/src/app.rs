@@ -1,0 +1,58 @@
+//! The application's state, composed of what each part owns: the model [`Store`], the
+//! [`Evaluation`] layer (its pool and compiled models), the [`Slides`] layer (its cache and
+//! the decks rendered ahead) and the bounds on requests. Handlers get it as [`SharedState`].
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use crate::error::ApiError;
+use crate::eval::Evaluation;
+use crate::limits::ServerLimits;
+use crate::slides::Slides;
+use crate::store::Store;
+
+pub(crate) type SharedState = Arc<AppState>;
+
+/// Where the server keeps its data and how it limits requests.
+#[derive(Clone, Debug)]
+pub struct Settings {
+    /// The folder of the database, created if missing.
+    pub data_dir: PathBuf,
+    pub limits: ServerLimits,
+}
+
+pub struct AppState {
+    store: Arc<Store>,
+    pub(crate) eval: Arc<Evaluation>,
+    pub(crate) slides: Slides,
+    /// The largest request body.
+    pub(crate) body_bytes: usize,
+    /// The largest model source, saved or evaluated.
+    pub(crate) source_bytes: usize,
+}
+
+impl AppState {
+    /// Opens the store in `settings.data_dir` and sets every part up within the limits.
+    pub fn open(settings: &Settings) -> Result<AppState, String> {
+        let store = Store::open(&settings.data_dir)?;
+        let limits = &settings.limits;
+        let eval = Arc::new(Evaluation::new(limits));
+        let slides = Slides::new(limits, eval.clone());
+        Ok(AppState {
+            store: Arc::new(store),
+            eval,
+            slides,
+            body_bytes: limits.body_bytes,
+            source_bytes: limits.source_bytes,
+        })
+    }
+
+    /// Runs a storage operation off the async threads; SQLite calls block.
+    pub(crate) async fn db<T: Send + 'static>(
+        &self,
+        work: impl FnOnce(&Store) -> Result<T, ApiError> + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let store = self.store.clone();
+        tokio::task::spawn_blocking(move || work(&store)).await.map_err(ApiError::internal)?
+    }
+}

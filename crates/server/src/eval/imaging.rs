@@ -1,0 +1,133 @@
+//! Server-side images: what `/api/render`, `/api/slides` and `/api/live` share. The camera
+//! (explicit, or a view on the orbit around the origin), the size limits, and a render on the
+//! image threads until the job's token stops it.
+
+use std::ops::RangeInclusive;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{channel, RecvTimeoutError};
+use std::sync::OnceLock;
+use std::time::Duration;
+
+use frep::Cancel;
+use rayon::ThreadPool;
+use render::camera::{default_distance, Camera, DEFAULT_FOV};
+use render::{Frame, Settings, Stop};
+use serde::Deserialize;
+
+use crate::eval::error::EvalError;
+use crate::eval::model::Prepared;
+
+/// Pixels along each side of a rendered image or live frame.
+pub(crate) const SIDES: RangeInclusive<usize> = 16..=2048;
+/// Pixels along each side of a slide.
+pub(crate) const SLIDE_SIDES: RangeInclusive<usize> = 16..=1024;
+/// How often a render looks at its token, through the flag `render::Stop` takes.
+const STOP_POLL: Duration = Duration::from_millis(5);
+
+pub(crate) fn z_axis() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+
+/// An explicit camera: three.js's `position`, `target` (default the origin), `up` (default
+/// z) and vertical `fov` in degrees (default 35).
+#[derive(Clone, Copy, Debug, Deserialize)]
+pub(crate) struct CameraRequest {
+    pub(crate) eye: [f64; 3],
+    #[serde(default)]
+    pub(crate) target: [f64; 3],
+    #[serde(default = "z_axis")]
+    pub(crate) up: [f64; 3],
+    #[serde(default = "default_fov")]
+    pub(crate) fov: f64,
+}
+
+fn default_fov() -> f64 {
+    DEFAULT_FOV
+}
+
+/// A camera on the orbit around the origin, in degrees (`Camera::orbit`).
+#[derive(Clone, Copy, Debug, Deserialize)]
+pub(crate) struct ViewRequest {
+    pub(crate) azimuth: f64,
+    pub(crate) elevation: f64,
+    #[serde(default)]
+    pub(crate) distance: Option<f64>,
+}
+
+/// The camera asked for (the viewer's default without one); invalid if it cannot be used.
+pub(crate) fn camera(explicit: Option<CameraRequest>, view: Option<ViewRequest>) -> Result<Camera, EvalError> {
+    let camera = match (explicit, view) {
+        (Some(_), Some(_)) => return Err(EvalError::Invalid("give `camera` or `view`, not both".into())),
+        (Some(c), None) => Camera { eye: c.eye, target: c.target, up: c.up, fov: c.fov },
+        (None, Some(v)) => {
+            let distance = v.distance.unwrap_or_else(default_distance);
+            if !(v.azimuth.is_finite() && v.elevation.is_finite() && distance.is_finite() && distance > 0.0) {
+                return Err(EvalError::Invalid(
+                    "the view's azimuth and elevation must be finite and its distance positive".into(),
+                ));
+            }
+            Camera::orbit(v.azimuth, v.elevation, distance)
+        }
+        (None, None) => Camera::default(),
+    };
+    camera.view(1, 1).map_err(EvalError::Invalid)?;
+    Ok(camera)
+}
+
+/// Invalid unless both sides are within `sides`.
+pub(crate) fn check_size(width: usize, height: usize, sides: &RangeInclusive<usize>) -> Result<(), EvalError> {
+    if sides.contains(&width) && sides.contains(&height) {
+        Ok(())
+    } else {
+        Err(EvalError::Invalid(format!(
+            "images are {} to {} pixels on each side, not {width} x {height}",
+            sides.start(),
+            sides.end()
+        )))
+    }
+}
+
+/// The threads images are rendered on, one per core, shared by every render: a render's
+/// tiles are small tasks, so renders running at once share the threads fairly.
+fn threads() -> Result<&'static ThreadPool, EvalError> {
+    static POOL: OnceLock<Result<ThreadPool, String>> = OnceLock::new();
+    let pool = POOL.get_or_init(|| {
+        let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("wrmr-render-{i}"))
+            .build()
+            .map_err(|e| e.to_string())
+    });
+    pool.as_ref().map_err(EvalError::internal)
+}
+
+/// The image of a prepared model (its parameters are compiled in); cancelled once the token
+/// stops, invalid for settings that cannot be drawn.
+pub(crate) fn draw(prepared: &Prepared, settings: &Settings, cancel: &Cancel) -> Result<Frame, EvalError> {
+    let threads = threads()?;
+    with_stop(cancel, |stop| threads.install(|| render::render(&prepared.model, settings, stop))).map_err(|e| match e {
+        render::Error::Stopped => EvalError::Cancelled,
+        render::Error::Invalid(message) => EvalError::Invalid(message),
+    })
+}
+
+/// Runs `work` with the `render::Stop` of `cancel` (until the renderer takes a `frep::Cancel`):
+/// its deadline, and a flag a watcher raises once the token is cancelled.
+fn with_stop<T>(cancel: &Cancel, work: impl FnOnce(&Stop) -> T) -> T {
+    let flag = &AtomicBool::new(false);
+    let (done, finished) = channel::<()>();
+    std::thread::scope(|scope| {
+        scope.spawn(move || {
+            while let Err(RecvTimeoutError::Timeout) = finished.recv_timeout(STOP_POLL) {
+                if cancel.is_cancelled() {
+                    flag.store(true, Ordering::Relaxed);
+                    return;
+                }
+            }
+        });
+        let outcome = work(&Stop { flag, deadline: cancel.deadline() });
+        drop(done);
+        outcome
+    })
+}
