@@ -1,5 +1,5 @@
 //! What a model costs to deliver ([`ModelCost`]): the server measures it from the compiled
-//! model (crates/server/src/cost.rs) and the estimates turn it into time.
+//! model (crates/server/src/eval/model_cost.rs) and the estimates turn it into time.
 
 use serde::{Deserialize, Serialize};
 

@@ -28,13 +28,13 @@ pub trait Emitter {
     fn output(&self, c: usize, source: Option<(usize, usize)>) -> String;
 }
 
-/// The statements computing `lowered`'s steps, and its outputs as operands.
-pub fn walk<E: Emitter>(e: &mut E, lowered: &Lowered, compact: bool) -> (Vec<String>, Vec<String>) {
+/// Hands the statements computing `lowered`'s steps to `statement`, one at a time, and
+/// returns its outputs as operands.
+pub fn walk<E: Emitter>(e: &mut E, lowered: &Lowered, compact: bool, mut statement: impl FnMut(String)) -> Vec<String> {
     let v = |e: &E, x: &Value| match *x {
         Value::Step(i) => crate::step_name(lowered, i, compact),
         leaf => e.leaf(leaf),
     };
-    let mut body = Vec::new();
     for (i, step) in lowered.steps.iter().enumerate() {
         let expr = match step {
             Step::Unary(op, a) => {
@@ -55,7 +55,7 @@ pub fn walk<E: Emitter>(e: &mut E, lowered: &Lowered, compact: bool) -> (Vec<Str
                         (Arg::Array(items), _) => {
                             let items: Vec<String> = items.iter().map(|x| v(e, x)).collect();
                             let array = format!("c{c}_{j}");
-                            body.push(e.local_array(&array, &items));
+                            statement(e.local_array(&array, &items));
                             array
                         }
                         (Arg::Real(r), _) => v(e, r),
@@ -63,19 +63,18 @@ pub fn walk<E: Emitter>(e: &mut E, lowered: &Lowered, compact: bool) -> (Vec<Str
                     };
                     args.push(text);
                 }
-                body.extend(e.call(*c, call, &args));
+                e.call(*c, call, &args).into_iter().for_each(&mut statement);
                 continue;
             }
             Step::Output { call, k } => e.output(*call, lowered.calls[*call].output_source(*k)),
         };
         let (declare, name) = (E::DECLARE, crate::step_name(lowered, i, compact));
         // Step expressions hold no string, so compact output can drop every space.
-        body.push(if compact {
+        statement(if compact {
             format!("{declare} {name}={};", expr.replace(' ', ""))
         } else {
             format!("{declare} {name} = {expr};")
         });
     }
-    let outputs = lowered.outputs.iter().map(|o| v(e, o)).collect();
-    (body, outputs)
+    lowered.outputs.iter().map(|o| v(e, o)).collect()
 }

@@ -9,6 +9,7 @@ pub mod lipschitz;
 mod emit;
 mod lower;
 mod pieces;
+mod sink;
 
 use std::fmt;
 

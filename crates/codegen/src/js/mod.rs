@@ -16,10 +16,20 @@ use frep::ir::{BinaryOp, UnaryOp};
 
 use crate::emit::{self, Emitter};
 use crate::lower::{Call, Lowered, Step, Value};
+use crate::sink::{Length, Sink};
 use crate::{Error, Options, Target};
 
 /// The ES module of `model`.
 pub fn generate(model: &Model, options: &Options) -> Result<String, Error> {
+    write(model, options)
+}
+
+/// The bytes of [`generate`]'s module, without writing its text.
+pub fn byte_length(model: &Model, options: &Options) -> Result<usize, Error> {
+    write::<Length>(model, options).map(|length| length.0)
+}
+
+fn write<O: Sink>(model: &Model, options: &Options) -> Result<O, Error> {
     let lowered = Lowered::new(&model.ctx, &model.outputs);
     let functions = lowered.functions();
     if let Some(missing) = functions.iter().find(|f| !runtime::has(f)) {
@@ -27,7 +37,7 @@ pub fn generate(model: &Model, options: &Options) -> Result<String, Error> {
     }
     let mut needed: Vec<&str> = helpers(&lowered);
     needed.extend(functions);
-    let mut w = Writer::new(options.compact);
+    let mut w = Writer { out: O::default(), compact: options.compact };
     w.header(model, options);
     w.line("");
     w.line(&format!("export const dims = {};", model.dims));
@@ -99,29 +109,25 @@ fn string_literal(s: &str) -> String {
     out
 }
 
-struct Writer {
-    out: String,
+struct Writer<O> {
+    out: O,
     compact: bool,
 }
 
-impl Writer {
-    fn new(compact: bool) -> Writer {
-        Writer { out: String::new(), compact }
-    }
-
+impl<O: Sink> Writer<O> {
     fn line(&mut self, text: &str) {
         if self.compact && text.is_empty() {
             return;
         }
         self.out.push_str(text);
-        self.out.push('\n');
+        self.out.push_str("\n");
     }
 
     /// A comment line, only in readable output.
     fn comment(&mut self, text: &str) {
         if !self.compact {
             if text.is_empty() {
-                self.out.push('\n');
+                self.out.push_str("\n");
             } else {
                 self.line(&format!("// {text}"));
             }
@@ -136,7 +142,7 @@ impl Writer {
     fn stmt(&mut self, text: &str) {
         if self.compact {
             self.out.push_str(text);
-            self.out.push('\n');
+            self.out.push_str("\n");
         } else {
             self.line(&format!("  {text}"));
         }
@@ -160,11 +166,14 @@ impl Writer {
     fn model(&mut self, lowered: &Lowered) {
         let sep = if self.compact { "," } else { ", " };
         let mut steps = Steps { compact: self.compact, constants: Vec::new() };
-        let (statements, outputs) = emit::walk(&mut steps, lowered, self.compact);
-        let mut body: Vec<String> = (0..lowered.params).map(|k| format!("const a{} = a[{k}] ?? 0;", k + 1)).collect();
-        body.extend(statements);
+        // The body is written aside: the constants it reads, found as it is written, come first.
+        let mut body = Writer { out: O::default(), compact: self.compact };
+        for k in 0..lowered.params {
+            body.stmt(&format!("const a{} = a[{k}] ?? 0;", k + 1));
+        }
+        let outputs = emit::walk(&mut steps, lowered, self.compact, |statement| body.stmt(&statement));
         for (j, out) in outputs.iter().enumerate() {
-            body.push(format!("out[{j}] = {out};"));
+            body.stmt(&format!("out[{j}] = {out};"));
         }
         for (_, line) in &steps.constants {
             self.line(line);
@@ -175,9 +184,7 @@ impl Writer {
         let mut params = vars;
         params.extend(["a".to_string(), "out".to_string()]);
         self.line(&format!("function model({}) {{", params.join(sep)));
-        for line in body {
-            self.stmt(&line);
-        }
+        self.out.append(body.out);
         self.line("}");
     }
 

@@ -1,7 +1,7 @@
 //! What a model costs to deliver, for the adaptive engine (`adapt::ModelCost`): its tapes,
-//! the size of its JavaScript module and GLSL shader (crates/codegen, compact), and the mesh
-//! the viewer would show, measured by meshing it coarsely here and scaling up, with the time
-//! that took as this server's own throughput. It runs on the evaluation pool, until the job's
+//! the size of its JavaScript module and GLSL shader (crates/codegen, compact, counted
+//! without writing the text), and the mesh the viewer would show, measured by meshing it
+//! coarsely here and scaling up, with the time that took as this server's own throughput. It runs on the evaluation pool, until the job's
 //! token stops it, like every other evaluation.
 
 use std::time::Instant;
@@ -38,7 +38,7 @@ pub(crate) fn measure(
 ) -> Result<ModelCost, EvalError> {
     let model = &prepared.model;
     let options = Options { compact: true, ..Options::default() };
-    let js_bytes = js::generate(model, &options).ok().map(|text| text.len() as u64);
+    let js_bytes = js::byte_length(model, &options).ok().map(|bytes| bytes as u64);
     cancel.check()?;
     let (specs, _) = hyperfun::params::parse(req.source());
     let shader_bytes = shader_bytes(model, &options, glsl::Scene { bbox: DEFAULT_BOUNDS, params: specs });
@@ -88,7 +88,7 @@ fn shader_bytes(model: &frep::compile::Model, options: &Options, scene: glsl::Sc
         settings: 1,
         samples: 0,
     };
-    glsl::shader(model, options, &scene, &typical).ok().map(|text| text.len() as u64)
+    glsl::shader_byte_length(model, options, &scene, &typical).ok().map(|bytes| bytes as u64)
 }
 
 /// Milliseconds per evaluation of f on one core, timed over points spread through the box.
