@@ -62,7 +62,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render::run(&args),
         Command::Slides(args) => slides::run(&args),
         Command::Bench(bench) => bench::run(&bench),
-        Command::Serve { addr, data } => server::run(addr, data).map(|()| ExitCode::SUCCESS),
+        Command::Serve { addr, data } => server::run(addr, data).map(|()| ExitCode::SUCCESS).map_err(|e| e.to_string()),
     };
     match result {
         Ok(code) => code,

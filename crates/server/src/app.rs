@@ -9,13 +9,13 @@ use crate::error::ApiError;
 use crate::eval::Evaluation;
 use crate::limits::ServerLimits;
 use crate::slides::Slides;
-use crate::store::Store;
+use crate::store::{OpenError, Store};
 
 pub(crate) type SharedState = Arc<AppState>;
 
 /// Where the server keeps its data and how it limits requests.
 #[derive(Clone, Debug)]
-pub struct Settings {
+pub struct ServerSettings {
     /// The folder of the database, created if missing.
     pub data_dir: PathBuf,
     pub limits: ServerLimits,
@@ -33,7 +33,7 @@ pub struct AppState {
 
 impl AppState {
     /// Opens the store in `settings.data_dir` and sets every part up within the limits.
-    pub fn open(settings: &Settings) -> Result<AppState, String> {
+    pub fn open(settings: &ServerSettings) -> Result<AppState, OpenError> {
         let store = Store::open(&settings.data_dir)?;
         let limits = &settings.limits;
         let eval = Arc::new(Evaluation::new(limits));

@@ -4,6 +4,6 @@
 include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
 
 /// A file of the web client by its path below `web/`.
-pub fn web_file(path: &str) -> Option<&'static [u8]> {
+pub(crate) fn web_file(path: &str) -> Option<&'static [u8]> {
     WEB.binary_search_by(|(p, _)| (*p).cmp(path)).ok().map(|i| WEB[i].1)
 }

@@ -38,8 +38,9 @@ use std::time::Duration;
 use axum::http::StatusCode;
 use axum::Router;
 
-pub use app::{AppState, Settings};
+pub use app::{AppState, ServerSettings};
 pub use limits::ServerLimits;
+pub use store::OpenError;
 
 use app::SharedState;
 use error::ApiError;
@@ -72,21 +73,50 @@ fn app(state: SharedState) -> Router {
         .with_state(state)
 }
 
+/// Why the server could not start or stopped.
+#[derive(Debug)]
+pub enum ServerError {
+    /// No `--data` folder was given and the system has no user data folder.
+    NoDataFolder,
+    /// The address cannot be listened on.
+    Listen { addr: SocketAddr, cause: std::io::Error },
+    /// The store cannot be opened.
+    Store(OpenError),
+    /// The async runtime cannot be started.
+    Runtime(std::io::Error),
+    /// Serving failed.
+    Stopped(std::io::Error),
+}
+
+impl std::fmt::Display for ServerError {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match self {
+            ServerError::NoDataFolder => f.write_str("this system has no user data folder; pass --data DIR"),
+            ServerError::Listen { addr, cause } => write!(f, "cannot listen on {addr}: {cause}"),
+            ServerError::Store(e) => e.fmt(f),
+            ServerError::Runtime(cause) => write!(f, "cannot start the runtime: {cause}"),
+            ServerError::Stopped(cause) => write!(f, "the server stopped: {cause}"),
+        }
+    }
+}
+
+impl std::error::Error for ServerError {}
+
 /// Serves on `listener` until Ctrl-C.
-pub fn serve(listener: std::net::TcpListener, state: AppState) -> Result<(), String> {
+pub fn serve(listener: std::net::TcpListener, state: AppState) -> Result<(), ServerError> {
     let state = Arc::new(state);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .thread_stack_size(THREAD_STACK_BYTES)
         .build()
-        .map_err(|e| format!("cannot start the runtime: {e}"))?;
+        .map_err(ServerError::Runtime)?;
     let served = runtime.block_on(async {
         listener.set_nonblocking(true)?;
         let listener = tokio::net::TcpListener::from_std(listener)?;
         axum::serve(listener, app(state)).with_graceful_shutdown(ctrl_c()).await
     });
     runtime.shutdown_timeout(SHUTDOWN_WAIT);
-    served.map_err(|e| format!("the server stopped: {e}"))
+    served.map_err(ServerError::Stopped)
 }
 
 async fn ctrl_c() {
@@ -98,14 +128,16 @@ async fn ctrl_c() {
 
 /// `wrmr serve`: binds `addr`, says where on stdout, and serves with the data in `data` (by
 /// default the user's data folder, `.../wrmr`).
-pub fn run(addr: SocketAddr, data: Option<PathBuf>) -> Result<(), String> {
+pub fn run(addr: SocketAddr, data: Option<PathBuf>) -> Result<(), ServerError> {
     let _ = tracing_subscriber::fmt().with_writer(std::io::stderr).try_init();
     let data_dir = data
         .or_else(|| dirs::data_dir().map(|d| d.join("wrmr")))
-        .ok_or("this system has no user data folder; pass --data DIR")?;
-    let listener = std::net::TcpListener::bind(addr).map_err(|e| format!("cannot listen on {addr}: {e}"))?;
-    let local = listener.local_addr().map_err(|e| e.to_string())?;
-    let state = AppState::open(&Settings { data_dir: data_dir.clone(), limits: ServerLimits::default() })?;
+        .ok_or(ServerError::NoDataFolder)?;
+    let listen = |cause| ServerError::Listen { addr, cause };
+    let listener = std::net::TcpListener::bind(addr).map_err(listen)?;
+    let local = listener.local_addr().map_err(listen)?;
+    let state = AppState::open(&ServerSettings { data_dir: data_dir.clone(), limits: ServerLimits::default() })
+        .map_err(ServerError::Store)?;
     println!("wrmr: serving on http://{local}/ (models in {})", data_dir.display());
     serve(listener, state)
 }

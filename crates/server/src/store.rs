@@ -4,13 +4,14 @@
 //!
 //! Timestamps are RFC 3339 UTC text made by SQLite (`2024-05-01T12:00:00.123Z`).
 
-use std::path::Path;
+use std::fmt;
+use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
 
 use rusqlite::{params, Connection, OptionalExtension, Transaction};
 
 /// The database file inside the data folder.
-pub const DATABASE_FILE: &str = "wrmr.sqlite3";
+const DATABASE_FILE: &str = "wrmr.sqlite3";
 
 /// Schema migrations, in order; `schema_version` records how many have run.
 const MIGRATIONS: &[&str] = &[r"
@@ -32,49 +33,79 @@ const MIGRATIONS: &[&str] = &[r"
 
 const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
 
-pub type ModelId = i64;
+pub(crate) type ModelId = i64;
 
 /// A model in the list: its latest version.
 #[derive(Debug, serde::Serialize)]
-pub struct Summary {
-    pub id: ModelId,
-    pub name: String,
-    pub version: u32,
-    pub updated: String,
+pub(crate) struct Summary {
+    pub(crate) id: ModelId,
+    pub(crate) name: String,
+    pub(crate) version: u32,
+    pub(crate) updated: String,
 }
 
 /// One stored version of a model, with the name it was saved under.
 #[derive(Debug)]
-pub struct Version {
-    pub id: ModelId,
-    pub name: String,
-    pub version: u32,
-    pub source: String,
-    pub created: String,
+pub(crate) struct Version {
+    pub(crate) id: ModelId,
+    pub(crate) name: String,
+    pub(crate) version: u32,
+    pub(crate) source: String,
+    pub(crate) created: String,
 }
 
 #[derive(Debug, serde::Serialize)]
-pub struct VersionInfo {
-    pub version: u32,
-    pub created: String,
-    pub bytes: i64,
+pub(crate) struct VersionInfo {
+    pub(crate) version: u32,
+    pub(crate) created: String,
+    pub(crate) bytes: i64,
 }
 
-pub struct Store {
+pub(crate) struct Store {
     conn: Mutex<Connection>,
 }
 
+/// Why the store could not be opened.
+#[derive(Debug)]
+pub enum OpenError {
+    /// The data folder cannot be created.
+    DataFolder { dir: PathBuf, cause: std::io::Error },
+    /// The database file cannot be opened or set up.
+    Database { path: PathBuf, cause: rusqlite::Error },
+    /// A schema migration failed; `step` counts from 1.
+    Migration { path: PathBuf, step: usize, cause: rusqlite::Error },
+    /// The database was made by a newer wrmr.
+    NewerSchema { path: PathBuf, found: usize, known: usize },
+}
+
+impl fmt::Display for OpenError {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        match self {
+            OpenError::DataFolder { dir, cause } => write!(f, "cannot create the data folder {}: {cause}", dir.display()),
+            OpenError::Database { path, cause } => write!(f, "database {}: {cause}", path.display()),
+            OpenError::Migration { path, step, cause } => write!(f, "database {}: migration {step}: {cause}", path.display()),
+            OpenError::NewerSchema { path, found, known } => write!(
+                f,
+                "database {}: the database has schema version {found}, newer than this wrmr knows ({known}); use a newer wrmr",
+                path.display()
+            ),
+        }
+    }
+}
+
+impl std::error::Error for OpenError {}
+
 impl Store {
     /// Opens (creating the folder and the file if needed) and migrates the database.
-    pub fn open(dir: &Path) -> Result<Store, String> {
-        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create the data folder {}: {e}", dir.display()))?;
+    pub(crate) fn open(dir: &Path) -> Result<Store, OpenError> {
+        std::fs::create_dir_all(dir).map_err(|cause| OpenError::DataFolder { dir: dir.to_path_buf(), cause })?;
         let path = dir.join(DATABASE_FILE);
-        let fail = |e: rusqlite::Error| format!("database {}: {e}", path.display());
+        let fail = |cause: rusqlite::Error| OpenError::Database { path: path.clone(), cause };
         let mut conn = Connection::open(&path).map_err(fail)?;
         conn.pragma_update(None, "journal_mode", "WAL").map_err(fail)?;
         conn.pragma_update(None, "synchronous", "FULL").map_err(fail)?;
         conn.pragma_update(None, "foreign_keys", true).map_err(fail)?;
-        migrate(&mut conn).map_err(|e| format!("database {}: {e}", path.display()))?;
+        migrate(&mut conn, &path)?;
         Ok(Store { conn: Mutex::new(conn) })
     }
 
@@ -85,7 +116,7 @@ impl Store {
     }
 
     /// The models not deleted, most recently saved first.
-    pub fn list(&self) -> rusqlite::Result<Vec<Summary>> {
+    pub(crate) fn list(&self) -> rusqlite::Result<Vec<Summary>> {
         let conn = self.conn();
         let mut stmt = conn.prepare(
             "SELECT m.id, m.name, v.version, v.created FROM models m JOIN versions v ON v.model_id = m.id
@@ -99,7 +130,7 @@ impl Store {
     }
 
     /// A new model with its first version.
-    pub fn create(&self, name: &str, source: &str) -> rusqlite::Result<(ModelId, u32)> {
+    pub(crate) fn create(&self, name: &str, source: &str) -> rusqlite::Result<(ModelId, u32)> {
         let mut conn = self.conn();
         let tx = conn.transaction()?;
         tx.execute(&format!("INSERT INTO models (name, created) VALUES (?1, {NOW})"), [name])?;
@@ -111,7 +142,7 @@ impl Store {
 
     /// Saves a new version, renaming the model when `name` is given; `None` if there is no
     /// such model (or it was deleted).
-    pub fn save(&self, id: ModelId, source: &str, name: Option<&str>) -> rusqlite::Result<Option<u32>> {
+    pub(crate) fn save(&self, id: ModelId, source: &str, name: Option<&str>) -> rusqlite::Result<Option<u32>> {
         let mut conn = self.conn();
         let tx = conn.transaction()?;
         let Some(current) = live_name(&tx, id)? else { return Ok(None) };
@@ -125,12 +156,12 @@ impl Store {
     }
 
     /// The latest version of a model.
-    pub fn latest(&self, id: ModelId) -> rusqlite::Result<Option<Version>> {
+    pub(crate) fn latest(&self, id: ModelId) -> rusqlite::Result<Option<Version>> {
         self.version_where(id, "v.version = (SELECT MAX(version) FROM versions WHERE model_id = m.id)", None)
     }
 
     /// Version `n` of a model.
-    pub fn version(&self, id: ModelId, n: u32) -> rusqlite::Result<Option<Version>> {
+    pub(crate) fn version(&self, id: ModelId, n: u32) -> rusqlite::Result<Option<Version>> {
         self.version_where(id, "v.version = ?2", Some(n))
     }
 
@@ -151,7 +182,7 @@ impl Store {
     }
 
     /// Whether there is a model `id` that is not deleted.
-    pub fn exists(&self, id: ModelId) -> rusqlite::Result<bool> {
+    pub(crate) fn exists(&self, id: ModelId) -> rusqlite::Result<bool> {
         let conn = self.conn();
         conn.query_row("SELECT 1 FROM models WHERE id = ?1 AND deleted IS NULL", [id], |_| Ok(()))
             .optional()
@@ -159,7 +190,7 @@ impl Store {
     }
 
     /// Every version of a model, oldest first; `None` if there is no such model.
-    pub fn versions(&self, id: ModelId) -> rusqlite::Result<Option<Vec<VersionInfo>>> {
+    pub(crate) fn versions(&self, id: ModelId) -> rusqlite::Result<Option<Vec<VersionInfo>>> {
         let mut conn = self.conn();
         // One read transaction, so a save in between cannot split the answer.
         let tx = conn.transaction()?;
@@ -176,7 +207,7 @@ impl Store {
 
     /// Hides a model from the list and from reads; its versions stay in the database. `false`
     /// if there was no such model.
-    pub fn delete(&self, id: ModelId) -> rusqlite::Result<bool> {
+    pub(crate) fn delete(&self, id: ModelId) -> rusqlite::Result<bool> {
         let conn = self.conn();
         let changed =
             conn.execute(&format!("UPDATE models SET deleted = {NOW} WHERE id = ?1 AND deleted IS NULL"), [id])?;
@@ -184,16 +215,14 @@ impl Store {
     }
 }
 
-fn migrate(conn: &mut Connection) -> Result<(), String> {
-    let done = schema_version(conn).map_err(|e| e.to_string())?;
+fn migrate(conn: &mut Connection, path: &Path) -> Result<(), OpenError> {
+    let path = path.to_path_buf();
+    let done = schema_version(conn).map_err(|cause| OpenError::Database { path: path.clone(), cause })?;
     if done > MIGRATIONS.len() {
-        return Err(format!(
-            "the database has schema version {done}, newer than this wrmr knows ({}); use a newer wrmr",
-            MIGRATIONS.len()
-        ));
+        return Err(OpenError::NewerSchema { path, found: done, known: MIGRATIONS.len() });
     }
     for (i, sql) in MIGRATIONS.iter().enumerate().skip(done) {
-        apply(conn, sql, i + 1).map_err(|e| format!("migration {}: {e}", i + 1))?;
+        apply(conn, sql, i + 1).map_err(|cause| OpenError::Migration { path: path.clone(), step: i + 1, cause })?;
     }
     Ok(())
 }

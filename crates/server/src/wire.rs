@@ -3,16 +3,16 @@
 
 use mesh::Mesh;
 
-pub const MESH_MAGIC: &[u8; 4] = b"WRMS";
-pub const SLICE_MAGIC: &[u8; 4] = b"WRSL";
-pub const FORMAT_VERSION: u32 = 1;
+const MESH_MAGIC: &[u8; 4] = b"WRMS";
+const SLICE_MAGIC: &[u8; 4] = b"WRSL";
+const FORMAT_VERSION: u32 = 1;
 /// The mesh header: magic, version, vertex and triangle counts, flags, bounds.
-pub const MESH_HEADER_BYTES: usize = 44;
+pub(crate) const MESH_HEADER_BYTES: usize = 44;
 const FLAG_NORMALS: u32 = 1;
 const FLAG_COLOURS: u32 = 2;
 
 /// A mesh as positions, then normals and colours when it has them, then indices.
-pub fn encode_mesh(mesh: &Mesh) -> Vec<u8> {
+pub(crate) fn encode_mesh(mesh: &Mesh) -> Vec<u8> {
     let n = mesh.vertex_count();
     let flags = if mesh.has_normals() { FLAG_NORMALS } else { 0 } | if mesh.has_colors() { FLAG_COLOURS } else { 0 };
     let size = MESH_HEADER_BYTES
@@ -42,7 +42,7 @@ pub fn encode_mesh(mesh: &Mesh) -> Vec<u8> {
 
 /// The slice header: magic, version, size, and the plane's in-plane axes; the RGBA pixels
 /// follow.
-pub fn slice_header(size: u32, u: [f32; 3], v: [f32; 3]) -> Vec<u8> {
+pub(crate) fn slice_header(size: u32, u: [f32; 3], v: [f32; 3]) -> Vec<u8> {
     let mut out = Vec::with_capacity(36 + 4 * (size as usize).pow(2));
     out.extend_from_slice(SLICE_MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -52,7 +52,7 @@ pub fn slice_header(size: u32, u: [f32; 3], v: [f32; 3]) -> Vec<u8> {
 }
 
 /// A colour channel in 0..1 as a byte; out-of-range values clamp, NaN is 0.
-pub fn unit_byte(v: f32) -> u8 {
+pub(crate) fn unit_byte(v: f32) -> u8 {
     (v.clamp(0.0, 1.0) * 255.0).round() as u8
 }
 

@@ -21,7 +21,7 @@ use crate::eval::error::EvalError;
 use crate::limits::ServerLimits;
 
 /// How long past its deadline a job that does not check it is waited for before the request
-/// gets its 504; the job keeps its worker until it really ends, so the bound holds.
+/// gets its time limit; the job keeps its worker until it really ends, so the bound holds.
 const GRACE: Duration = Duration::from_secs(2);
 /// How long the pool must have had no request's job before a background job starts, so that
 /// the gaps between the frames of a live view are not filled with work stopped at once.

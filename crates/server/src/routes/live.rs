@@ -35,7 +35,7 @@ pub(crate) fn router() -> Router<SharedState> {
 
 async fn live(State(state): State<SharedState>, ws: WebSocketUpgrade) -> Response {
     let limit = state.body_bytes;
-    ws.max_message_size(limit).on_upgrade(move |socket| Session::new(state).run(socket))
+    ws.max_message_size(limit).on_upgrade(move |socket| LiveView::new(state).run(socket))
 }
 
 #[derive(Deserialize)]
@@ -69,7 +69,7 @@ enum Quality {
 /// A finished render: the scene generation it drew, its frame message and JPEG.
 type Done = (u64, Result<(Value, Vec<u8>), ApiError>);
 
-struct Session {
+struct LiveView {
     state: SharedState,
     scene: Option<(Arc<Prepared>, Option<Cut>)>,
     /// Bumped by each scene, so a render of an older one is not sent.
@@ -89,9 +89,9 @@ fn error_message(e: &ApiError) -> Value {
     message
 }
 
-impl Session {
-    fn new(state: SharedState) -> Session {
-        Session {
+impl LiveView {
+    fn new(state: SharedState) -> LiveView {
+        LiveView {
             state,
             scene: None,
             generation: 0,

@@ -73,7 +73,7 @@ struct Slides {
 }
 
 #[derive(Default)]
-struct Session {
+struct AdaptiveSession {
     decider: Decider,
     profile: Option<Profile>,
     cost: Option<ModelCost>,
@@ -85,7 +85,7 @@ struct Session {
     claim: Option<Claim>,
 }
 
-impl Session {
+impl AdaptiveSession {
     /// The decision for what is known, once there is a profile and a model.
     fn decision(&mut self) -> Option<Value> {
         let (profile, cost) = (self.profile.as_ref()?, self.cost.as_ref()?);
@@ -173,7 +173,7 @@ async fn announce(state: SharedState, slides: Slides) -> Result<(Value, Claim), 
 }
 
 async fn session(mut socket: WebSocket, state: SharedState) {
-    let mut session = Session::default();
+    let mut session = AdaptiveSession::default();
     let mut measuring: Option<JoinHandle<Result<ModelCost, ApiError>>> = None;
     let mut announcing: Option<JoinHandle<Result<(Value, Claim), ApiError>>> = None;
     loop {

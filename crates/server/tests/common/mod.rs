@@ -6,7 +6,7 @@ use std::net::TcpListener;
 use std::time::Duration;
 
 use serde_json::Value;
-use server::{AppState, ServerLimits, Settings};
+use server::{AppState, ServerLimits, ServerSettings};
 
 pub struct Server {
     pub base: String,
@@ -43,7 +43,7 @@ pub fn start_with(limits: ServerLimits) -> Server {
     let data = tempfile::tempdir().unwrap();
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let base = format!("http://{}", listener.local_addr().unwrap());
-    let state = AppState::open(&Settings { data_dir: data.path().join("wrmr"), limits }).unwrap();
+    let state = AppState::open(&ServerSettings { data_dir: data.path().join("wrmr"), limits }).unwrap();
     std::thread::spawn(move || server::serve(listener, state).unwrap());
     let agent = ureq::Agent::config_builder()
         .http_status_as_error(false)
