@@ -53,7 +53,7 @@ pub(crate) fn polygonise(prepared: &Prepared, over: &MeshBox, cancel: &Cancel, m
     // The mesher takes a flag (until it takes a `frep::Cancel`): the field raises it once it
     // sees the token stopped.
     let stopped = AtomicBool::new(false);
-    let field = Polled { field: ModelField::new(&prepared.model, &[]), cancel, stopped: &stopped };
+    let field = PolledField { field: ModelField::new(&prepared.model, &[]), cancel, stopped: &stopped };
     let options = McOptions { max_triangles, ..McOptions::new(over.lo, over.hi, over.resolution) };
     // A pool of its own per mesh: in a shared one, a small mesh would queue behind the long
     // tasks of a big one, and a cancelled mesh wait to be told.
@@ -73,7 +73,7 @@ pub(crate) fn polygonise(prepared: &Prepared, over: &MeshBox, cancel: &Cancel, m
 /// the mesher looks only between slabs, and one slab of a heavy model can take far longer
 /// than the time limit. What is left unevaluated reads NaN (outside), and the mesher then
 /// reports the cancellation.
-struct Polled<'a, F> {
+struct PolledField<'a, F> {
     field: F,
     cancel: &'a Cancel,
     /// Raised once `cancel` is seen stopped, for the mesher.
@@ -83,7 +83,7 @@ struct Polled<'a, F> {
 /// Points evaluated between two looks at the token.
 const PIECE: usize = 512;
 
-impl<F> Polled<'_, F> {
+impl<F> PolledField<'_, F> {
     fn is_cancelled(&self) -> bool {
         let cancelled = self.cancel.is_cancelled();
         if cancelled {
@@ -103,7 +103,7 @@ impl<F> Polled<'_, F> {
     }
 }
 
-impl<F: Field> Field for Polled<'_, F> {
+impl<F: Field> Field for PolledField<'_, F> {
     fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
         out.fill(f32::NAN);
         self.pieces(out.len(), |r| self.field.eval_batch(&xs[r.clone()], &ys[r.clone()], &zs[r.clone()], &mut out[r]));
@@ -126,7 +126,7 @@ impl<F: Field> Field for Polled<'_, F> {
     /// The inner field's specialisation, cancellable alike.
     fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
         let field = self.field.specialise(lo, hi)?;
-        Some(Box::new(Polled { field, cancel: self.cancel, stopped: self.stopped }))
+        Some(Box::new(PolledField { field, cancel: self.cancel, stopped: self.stopped }))
     }
 
     fn has_color(&self) -> bool {

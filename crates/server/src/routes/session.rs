@@ -60,12 +60,12 @@ enum ClientMessage {
         #[serde(default)]
         t: Value,
     },
-    Slides(Slides),
+    Slides(WantedSlides),
 }
 
 /// The slides the client would turn through in server-images mode, and the view it looks from.
 #[derive(Clone, Deserialize)]
-struct Slides {
+struct WantedSlides {
     #[serde(flatten)]
     deck: DeckRequest,
     #[serde(default)]
@@ -78,7 +78,7 @@ struct AdaptiveSession {
     profile: Option<Profile>,
     cost: Option<ModelCost>,
     mode: Option<Mode>,
-    slides: Option<Slides>,
+    slides: Option<WantedSlides>,
     /// The last deck announced (or tried) in server-images mode, so each is announced once.
     announced: Option<DeckRequest>,
     /// This client's wish for that deck rendered ahead, withdrawn as it leaves the mode.
@@ -99,7 +99,7 @@ impl AdaptiveSession {
     }
 
     /// The slides to announce and render ahead: the client's, once in server-images mode.
-    fn slides_due(&mut self) -> Option<Slides> {
+    fn slides_due(&mut self) -> Option<WantedSlides> {
         if self.mode != Some(Mode::ServerImages) {
             (self.announced, self.claim) = (None, None);
             return None;
@@ -162,7 +162,7 @@ fn api_error(e: ApiError) -> Value {
 
 /// Announces the deck and has it rendered ahead from the client's view: the `slides` message
 /// for the client, and its claim on the rendering.
-async fn announce(state: SharedState, slides: Slides) -> Result<(Value, Claim), ApiError> {
+async fn announce(state: SharedState, slides: WantedSlides) -> Result<(Value, Claim), ApiError> {
     let announced = announce_deck(&state, &slides.deck).await?;
     let grid = announced.grid;
     let first = slides.view.map_or((0, grid.lat / 2), |v| nearest(grid, v.azimuth, v.elevation));
