@@ -144,3 +144,32 @@ impl Evaluation {
             .await
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_burst_of_requests_through_the_pool_shares_one_compile() {
+        let limits = ServerLimits { workers: 8, queue: 8, ..ServerLimits::default() };
+        let eval = Arc::new(Evaluation::new(&limits));
+        let source = "-- @param a[1] r 1..5 = 3\nball(x[3], a[1]) { ball = a[1] - sqrt(x[1]^2 + x[2]^2 + x[3]^2); }";
+        let req = ModelRequest::new(source.to_string(), Some(vec![2.0]), None, limits.source_bytes).unwrap();
+        let burst: Vec<_> = (0..8)
+            .map(|_| {
+                let (eval, req) = (eval.clone(), req.clone());
+                tokio::spawn(async move { eval.prepare(req).await.unwrap() })
+            })
+            .collect();
+        let mut models = Vec::new();
+        for request in burst {
+            models.push(request.await.unwrap());
+        }
+        assert!(models.iter().all(|m| Arc::ptr_eq(m, &models[0])), "more than one compile");
+        // A mesh of the same model takes the compiled one and keeps it.
+        let over = MeshBox::new(8, None).unwrap();
+        let triangles = eval.mesh(req.clone(), over, |mesh| Ok(mesh.triangle_count())).await.unwrap();
+        assert!(triangles > 0);
+        assert!(Arc::ptr_eq(&eval.prepare(req).await.unwrap(), &models[0]));
+    }
+}
