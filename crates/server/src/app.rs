@@ -1,15 +1,14 @@
-//! The application's state, composed of what each part owns: the model [`Store`], the
+//! The application's state, composed of what each part owns: the model store, the
 //! [`Evaluation`] layer (its pool and compiled models), the [`Slides`] layer (its cache and
 //! the decks rendered ahead) and the bounds on requests. Handlers get it as [`SharedState`].
 
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use crate::error::ApiError;
 use crate::eval::Evaluation;
 use crate::limits::ServerLimits;
 use crate::slides::Slides;
-use crate::store::{OpenError, Store};
+use crate::store::{OpenError, SharedStore, Store};
 
 pub(crate) type SharedState = Arc<AppState>;
 
@@ -22,7 +21,7 @@ pub struct ServerSettings {
 }
 
 pub struct AppState {
-    store: Arc<Store>,
+    pub(crate) store: SharedStore,
     pub(crate) eval: Arc<Evaluation>,
     pub(crate) slides: Slides,
     /// The largest request body.
@@ -39,7 +38,7 @@ impl AppState {
         let eval = Arc::new(Evaluation::new(limits));
         let slides = Slides::new(limits, eval.clone());
         Ok(AppState {
-            store: Arc::new(store),
+            store,
             eval,
             slides,
             body_bytes: limits.body_bytes,
@@ -47,12 +46,4 @@ impl AppState {
         })
     }
 
-    /// Runs a storage operation off the async threads; SQLite calls block.
-    pub(crate) async fn db<T: Send + 'static>(
-        &self,
-        work: impl FnOnce(&Store) -> Result<T, ApiError> + Send + 'static,
-    ) -> Result<T, ApiError> {
-        let store = self.store.clone();
-        tokio::task::spawn_blocking(move || work(&store)).await.map_err(ApiError::internal)?
-    }
 }

@@ -9,6 +9,7 @@ use serde_json::{json, Value};
 
 use crate::eval::EvalError;
 use crate::limits::SourceTooLarge;
+use crate::store::StoreError;
 
 #[derive(Debug)]
 pub(crate) struct ApiError {
@@ -99,8 +100,8 @@ impl From<EvalError> for ApiError {
     }
 }
 
-impl From<rusqlite::Error> for ApiError {
-    fn from(e: rusqlite::Error) -> ApiError {
-        ApiError::internal(format!("database: {e}"))
+impl From<StoreError> for ApiError {
+    fn from(e: StoreError) -> ApiError {
+        ApiError::internal(e)
     }
 }

@@ -58,7 +58,7 @@ impl ModelChoice {
         let source = match (&self.source, self.model) {
             (Some(source), None) => source.clone(),
             (None, Some(id)) => {
-                let latest = state.db(move |store| Ok(store.latest(id)?)).await?;
+                let latest = state.store.run(move |store| store.latest(id)).await?;
                 latest.ok_or_else(|| ApiError::not_found(format!("there is no model {id}")))?.source
             }
             (None, None) => {

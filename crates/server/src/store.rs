@@ -2,11 +2,13 @@
 //! overwritten; deleting only marks the model. A save is one transaction, committed with WAL
 //! and `synchronous=FULL` before it is acknowledged, so a crash loses no acknowledged save.
 //!
-//! Timestamps are RFC 3339 UTC text made by SQLite (`2024-05-01T12:00:00.123Z`).
+//! Timestamps are RFC 3339 UTC text made by SQLite (`2024-05-01T12:00:00.123Z`). Handlers
+//! reach the store through [`SharedStore`], which runs each operation on a blocking thread;
+//! its failures are [`StoreError`]s, failures of the server.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use rusqlite::{params, Connection, OptionalExtension, Transaction};
 
@@ -65,6 +67,39 @@ pub(crate) struct Store {
     conn: Mutex<Connection>,
 }
 
+/// The store as the async handlers share it: each operation runs off the async threads, since
+/// SQLite calls block.
+#[derive(Clone)]
+pub(crate) struct SharedStore(Arc<Store>);
+
+/// Why a store operation failed: a failure of the server, not of the request.
+#[derive(Debug)]
+pub(crate) enum StoreError {
+    Database(rusqlite::Error),
+    /// The blocking thread the operation ran on went away.
+    Worker(tokio::task::JoinError),
+}
+
+impl fmt::Display for StoreError {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        match self {
+            StoreError::Database(e) => write!(f, "database: {e}"),
+            StoreError::Worker(e) => e.fmt(f),
+        }
+    }
+}
+
+impl SharedStore {
+    /// Runs `work` on the store on a blocking thread.
+    pub(crate) async fn run<T: Send + 'static>(
+        &self,
+        work: impl FnOnce(&Store) -> rusqlite::Result<T> + Send + 'static,
+    ) -> Result<T, StoreError> {
+        let store = self.0.clone();
+        tokio::task::spawn_blocking(move || work(&store)).await.map_err(StoreError::Worker)?.map_err(StoreError::Database)
+    }
+}
+
 /// Why the store could not be opened.
 #[derive(Debug)]
 pub enum OpenError {
@@ -97,7 +132,7 @@ impl std::error::Error for OpenError {}
 
 impl Store {
     /// Opens (creating the folder and the file if needed) and migrates the database.
-    pub(crate) fn open(dir: &Path) -> Result<Store, OpenError> {
+    pub(crate) fn open(dir: &Path) -> Result<SharedStore, OpenError> {
         std::fs::create_dir_all(dir).map_err(|cause| OpenError::DataFolder { dir: dir.to_path_buf(), cause })?;
         let path = dir.join(DATABASE_FILE);
         let fail = |cause: rusqlite::Error| OpenError::Database { path: path.clone(), cause };
@@ -106,7 +141,7 @@ impl Store {
         conn.pragma_update(None, "synchronous", "FULL").map_err(fail)?;
         conn.pragma_update(None, "foreign_keys", true).map_err(fail)?;
         migrate(&mut conn, &path)?;
-        Ok(Store { conn: Mutex::new(conn) })
+        Ok(SharedStore(Arc::new(Store { conn: Mutex::new(conn) })))
     }
 
     fn conn(&self) -> MutexGuard<'_, Connection> {
@@ -265,6 +300,7 @@ mod tests {
     fn saves_add_versions_and_delete_hides() {
         let dir = tempfile::tempdir().unwrap();
         let store = Store::open(dir.path()).unwrap();
+        let store = &*store.0;
         let (id, v) = store.create("ball", "one").unwrap();
         assert_eq!(v, 1);
         assert_eq!(store.save(id, "two", None).unwrap(), Some(2));
@@ -285,8 +321,8 @@ mod tests {
     #[test]
     fn reopening_keeps_everything_and_does_not_migrate_twice() {
         let dir = tempfile::tempdir().unwrap();
-        let id = Store::open(dir.path()).unwrap().create("m", "é").unwrap().0;
-        let store = Store::open(dir.path()).unwrap();
+        let id = Store::open(dir.path()).unwrap().0.create("m", "é").unwrap().0;
+        let store = &*Store::open(dir.path()).unwrap().0;
         assert_eq!(store.versions(id).unwrap().unwrap()[0].bytes, 2);
         assert_eq!(store.list().unwrap().len(), 1);
     }

@@ -40,20 +40,20 @@ struct Save {
 }
 
 async fn list(State(state): State<SharedState>) -> Result<axum::Json<Value>, ApiError> {
-    let models = state.db(|store| Ok(store.list()?)).await?;
+    let models = state.store.run(|store| store.list()).await?;
     Ok(axum::Json(json!({ "models": models })))
 }
 
 async fn create(State(state): State<SharedState>, Json(body): Json<NewModel>) -> Result<impl IntoResponse, ApiError> {
     let name = valid_name(&body.name)?;
     check_source(&body.source, state.source_bytes)?;
-    let (id, version) = state.db(move |store| Ok(store.create(&name, &body.source)?)).await?;
+    let (id, version) = state.store.run(move |store| store.create(&name, &body.source)).await?;
     let location = [(LOCATION, format!("/api/models/{id}"))];
     Ok((StatusCode::CREATED, location, axum::Json(json!({ "id": id, "version": version }))))
 }
 
 async fn read(State(state): State<SharedState>, Path(id): Path<ModelId>) -> Result<axum::Json<Value>, ApiError> {
-    let latest = state.db(move |store| store.latest(id)?.ok_or_else(|| no_model(id))).await?;
+    let latest = state.store.run(move |store| store.latest(id)).await?.ok_or_else(|| no_model(id))?;
     Ok(axum::Json(version_json(latest, "updated")))
 }
 
@@ -65,12 +65,12 @@ async fn save(
     let name = body.name.as_deref().map(valid_name).transpose()?;
     check_source(&body.source, state.source_bytes)?;
     let version =
-        state.db(move |store| store.save(id, &body.source, name.as_deref())?.ok_or_else(|| no_model(id))).await?;
+        state.store.run(move |store| store.save(id, &body.source, name.as_deref())).await?.ok_or_else(|| no_model(id))?;
     Ok(axum::Json(json!({ "id": id, "version": version })))
 }
 
 async fn delete(State(state): State<SharedState>, Path(id): Path<ModelId>) -> Result<StatusCode, ApiError> {
-    let deleted = state.db(move |store| Ok(store.delete(id)?)).await?;
+    let deleted = state.store.run(move |store| store.delete(id)).await?;
     if deleted {
         Ok(StatusCode::NO_CONTENT)
     } else {
@@ -79,7 +79,7 @@ async fn delete(State(state): State<SharedState>, Path(id): Path<ModelId>) -> Re
 }
 
 async fn versions(State(state): State<SharedState>, Path(id): Path<ModelId>) -> Result<axum::Json<Value>, ApiError> {
-    let versions = state.db(move |store| store.versions(id)?.ok_or_else(|| no_model(id))).await?;
+    let versions = state.store.run(move |store| store.versions(id)).await?.ok_or_else(|| no_model(id))?;
     Ok(axum::Json(json!({ "versions": versions })))
 }
 
@@ -87,13 +87,19 @@ async fn version(
     State(state): State<SharedState>,
     Path((id, n)): Path<(ModelId, u32)>,
 ) -> Result<axum::Json<Value>, ApiError> {
+    // The version, or whether the model exists (for which 404 to answer).
     let found = state
-        .db(move |store| match store.version(id, n)? {
-            Some(v) => Ok(v),
-            None if store.exists(id)? => Err(ApiError::not_found(format!("model {id} has no version {n}"))),
-            None => Err(no_model(id)),
+        .store
+        .run(move |store| match store.version(id, n)? {
+            Some(v) => Ok(Ok(v)),
+            None => Ok(Err(store.exists(id)?)),
         })
         .await?;
+    let found = match found {
+        Ok(v) => v,
+        Err(true) => return Err(ApiError::not_found(format!("model {id} has no version {n}"))),
+        Err(false) => return Err(no_model(id)),
+    };
     Ok(axum::Json(version_json(found, "created")))
 }
 
