@@ -96,8 +96,8 @@ pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
     };
     let loaded = crate::load_model(&args.file, args.object.as_deref(), args.params.as_deref())?;
     let Some((model, params)) = loaded else { return Ok(ExitCode::FAILURE) };
-    if model.dims != 3 {
-        return Err(format!("{}: only models of x[3] can be meshed, this one has x[{}]", args.file.display(), model.dims));
+    if model.x_dim != 3 {
+        return Err(format!("{}: only models of x[3] can be meshed, this one has x[{}]", args.file.display(), model.x_dim));
     }
     let params: Vec<f32> = params.iter().map(|&v| v as f32).collect();
     let field = ModelField::new(&model, &params);
@@ -111,7 +111,7 @@ pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
     let name = args.file.file_name().map_or_else(|| args.file.display().to_string(), |n| n.to_string_lossy().into_owned());
     let message = format!("{name}, {} cells, {}", args.resolution, args.method.name());
     let started = Instant::now();
-    let result = with_progress_bar(&progress, message, || polygonise(&field, &options, &AtomicBool::new(false)));
+    let result = with_progress_bar(&progress, message, || polygonise(&field, &options, &frep::Cancel::never()));
     let seconds = started.elapsed().as_secs_f64();
     let mesh = result.map_err(|e| format!("{}: {e}", args.file.display()))?;
 

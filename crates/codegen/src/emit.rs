@@ -4,7 +4,7 @@
 
 use frep::ir::{BinaryOp, UnaryOp};
 
-use crate::lower::{Arg, Call, Lowered, Step, Value};
+use crate::steps::{Arg, Call, Lowered, Step, Value};
 
 /// How a language spells the parts of a step. Call `c`'s value is the variable `c{c}` and
 /// its `j`th array argument, where not a shared constant, `c{c}_{j}`.
@@ -49,9 +49,9 @@ pub fn walk<E: Emitter>(e: &mut E, lowered: &Lowered, compact: bool, mut stateme
             Step::Call(c) => {
                 let call = &lowered.calls[*c];
                 let mut args = Vec::new();
-                for (j, (arg, param)) in call.args.iter().zip(call.function.params).enumerate() {
+                for (j, arg) in call.args.iter().enumerate() {
                     let text = match (arg, arg.constant_items()) {
-                        (_, Some(items)) if !param.writes() => e.constant_array(&items),
+                        (_, Some(items)) if !call.callee.writes(j) => e.constant_array(&items),
                         (Arg::Array(items), _) => {
                             let items: Vec<String> = items.iter().map(|x| v(e, x)).collect();
                             let array = format!("c{c}_{j}");

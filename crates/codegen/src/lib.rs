@@ -1,5 +1,5 @@
 //! HyperFun models compiled for the browser, from the same IR the native evaluators run
-//! (`frep::compile::Model`): [`js`] writes a self-contained ES module that evaluates the model
+//! (`frep::model::Model`): [`js`] writes a self-contained ES module that evaluates the model
 //! in f64, [`glsl`] a GLSL ES 3.00 fragment shader that ray-marches it, with the step bound
 //! that [`lipschitz`] estimates. docs/CODEGEN.md describes both.
 
@@ -7,9 +7,9 @@ pub mod glsl;
 pub mod js;
 pub mod lipschitz;
 mod emit;
-mod lower;
 mod pieces;
 mod sink;
+mod steps;
 
 use std::fmt;
 
@@ -61,7 +61,7 @@ pub struct Options {
 /// The variable name of step `i`: readable names say what it computes (`t12_sqrt`),
 /// compact ones are `_` and the index in base 36 (a letter prefix could spell a keyword or a
 /// built-in, such as `try` or `tan`).
-fn step_name(lowered: &lower::Lowered, i: usize, compact: bool) -> String {
+fn step_name(lowered: &steps::Lowered, i: usize, compact: bool) -> String {
     if compact {
         let mut digits = Vec::new();
         let mut n = i;
@@ -91,7 +91,7 @@ mod tests {
         for _ in 0..1300 {
             v = ctx.binary(BinaryOp::Add, v, x);
         }
-        let lowered = lower::Lowered::new(&ctx, &[v]);
+        let lowered = steps::Lowered::new(&ctx, &[v]);
         assert_eq!(step_name(&lowered, 12, false), "t12_add");
         assert_eq!(step_name(&lowered, 0, true), "_0");
         assert_eq!(step_name(&lowered, 1297, true), "_101");

@@ -6,7 +6,7 @@ mod common;
 
 use codegen::lipschitz::{Estimate, CELLS};
 use codegen::{glsl, js, Options};
-use frep::compile::Model;
+use frep::model::Model;
 
 use common::{cases, model_calling, Lcg};
 

@@ -1,12 +1,14 @@
 //! The SSA IR: a DAG of operations on f64 values, hash-consed (common subexpressions are one
-//! node) and constant-folded as it is built. HyperFun models and `.vm` files compile into it;
-//! tapes are made from it. The meaning of every operation is defined here, once, generically
-//! over the [`Float`] it is computed in: f64 is the IR's meaning, f32 the batch evaluator's.
+//! node) and constant-folded as it is built. Languages are lowered into it (HyperFun by the
+//! `lower` crate, `.vm` files by [`crate::vm`]); tapes are made from it. Library functions it
+//! does not expand are [`Call`]s of an opaque [`Callee`]. The meaning of every operation is
+//! defined here, once, generically over the [`Float`] it is computed in: f64 is the IR's
+//! meaning, f32 the batch evaluator's.
 
 use std::collections::HashMap;
 
+use crate::callee::{ArgLayout, Callee};
 use crate::float::{bool_value, hf_round, truth, Float};
-use hyperfun::library::{self, Function};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct NodeId(pub u32);
@@ -37,7 +39,7 @@ pub enum UnaryOp {
     Trunc,
     /// `HF_round`: half up.
     Round,
-    /// 1 where |v| < EPS (false in HyperFun), else 0.
+    /// 1 where |v| < EPS (false), else 0.
     Not,
     /// 1 where v is NaN, else 0.
     IsNan,
@@ -48,7 +50,7 @@ pub enum BinaryOp {
     Add,
     Sub,
     Mul,
-    /// IEEE division (HyperFun's EPS check is a separate fault condition).
+    /// IEEE division (a language's check of small divisors is a separate fault condition).
     Div,
     Min,
     Max,
@@ -65,7 +67,7 @@ pub enum BinaryOp {
     /// 1 where both are true (|v| >= EPS), else 0.
     And,
     Or,
-    /// `a + b + sqrt(a² + b²)`: HyperFun's `|`, the R-union with α = 0 (`library::r_union`).
+    /// `a + b + sqrt(a² + b²)`: HyperFun's `|`, the R-union with α = 0.
     /// Non-decreasing in each operand (its slopes 1 + a/r and 1 + b/r lie in [0, 2]).
     RUnion,
     /// `a + b - sqrt(a² + b²)`: HyperFun's `&`, the R-intersection with α = 0; `a \ b` is
@@ -137,7 +139,7 @@ pub enum CallArg {
 /// A library function the IR does not expand, evaluated by its reference implementation.
 #[derive(Clone, Debug)]
 pub struct Call {
-    pub function: &'static Function,
+    pub callee: &'static dyn Callee,
     pub args: Vec<CallArg>,
 }
 
@@ -156,28 +158,32 @@ impl Call {
         1 + self
             .args
             .iter()
-            .zip(self.function.params)
-            .filter(|(_, p)| p.writes())
-            .map(|(a, _)| match a {
+            .enumerate()
+            .filter(|&(i, _)| self.callee.writes(i))
+            .map(|(_, a)| match a {
                 CallArg::Array(items) => items.len(),
                 _ => 0,
             })
             .sum::<usize>()
     }
 
+    /// The shape of each argument.
+    pub fn layout(&self) -> Vec<ArgLayout> {
+        self.args
+            .iter()
+            .map(|a| match a {
+                CallArg::Real(_) => ArgLayout::Real,
+                CallArg::Array(items) => ArgLayout::Array(items.len()),
+                CallArg::Str(s) => ArgLayout::Str(s.clone()),
+            })
+            .collect()
+    }
+
     /// Runs the reference implementation on argument values; returns every output, or `None`
     /// where the function faults.
     pub fn eval(&self, value: impl Fn(NodeId) -> f64) -> Option<Vec<f64>> {
-        let mut args: Vec<library::Arg> = self
-            .args
-            .iter()
-            .map(|a| match a {
-                CallArg::Real(n) => library::Arg::Real(value(*n)),
-                CallArg::Array(items) => library::Arg::Array(items.iter().map(|n| value(*n)).collect()),
-                CallArg::Str(s) => library::Arg::Str(s.clone()),
-            })
-            .collect();
-        library::eval_outputs(self.function, &mut args).ok()
+        let inputs: Vec<NodeId> = self.inputs().collect();
+        self.callee.eval(&self.layout(), &|k| value(inputs[k]))
     }
 }
 
@@ -187,6 +193,7 @@ pub struct Context {
     nodes: Vec<Node>,
     index: HashMap<Key, NodeId>,
     calls: Vec<Call>,
+    /// Calls by callee name and arguments (callees of one name are one function).
     call_index: HashMap<(&'static str, Vec<CallArg>), CallId>,
 }
 
@@ -408,7 +415,7 @@ impl Context {
 
     /// Adds a library call (identical calls are shared) and returns its id.
     pub fn add_call(&mut self, call: Call) -> CallId {
-        let key = (call.function.name, call.args.clone());
+        let key = (call.callee.name(), call.args.clone());
         if let Some(&id) = self.call_index.get(&key) {
             return id;
         }
@@ -477,6 +484,7 @@ impl Context {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::callee::testing::Sphere;
 
     #[test]
     fn common_subexpressions_are_one_node() {
@@ -528,9 +536,8 @@ mod tests {
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
         let zero = ctx.constant(0.0);
         let r = ctx.constant(2.0);
-        let sphere = library::lookup("hfSphere").unwrap();
-        let call = ctx.add_call(Call { function: sphere, args: vec![CallArg::Array(p.clone()), CallArg::Array(vec![zero; 3]), CallArg::Real(r)] });
-        let again = ctx.add_call(Call { function: sphere, args: vec![CallArg::Array(p), CallArg::Array(vec![zero; 3]), CallArg::Real(r)] });
+        let call = ctx.add_call(Call { callee: &Sphere, args: vec![CallArg::Array(p.clone()), CallArg::Array(vec![zero; 3]), CallArg::Real(r)] });
+        let again = ctx.add_call(Call { callee: &Sphere, args: vec![CallArg::Array(p), CallArg::Array(vec![zero; 3]), CallArg::Real(r)] });
         assert_eq!(call, again);
         let f = ctx.call_output(call, 0);
         assert_eq!(ctx.eval(&[f], &[1.0, 1.0, 0.0], &[]), vec![2.0]);

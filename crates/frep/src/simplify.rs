@@ -11,10 +11,10 @@
 //! only where `a = 0` and `b <= 0` (the intersection likewise), so over no box with volume is
 //! it exactly an operand; their steps stay, bounded exactly by interval evaluation.
 
+use crate::callee::{ArgLayout, Callee};
 use crate::interval::{Choice, IntervalEval, LANES};
 use crate::ir::{BinaryOp, UnaryOp};
-use crate::tape::{ArgLayout, Instr, Op, Reg, Tape};
-use hyperfun::library::Function;
+use crate::tape::{Instr, Op, Reg, Tape};
 
 /// The tape `eval`'s last evaluation (its lane 0) leaves over its box: the same outputs
 /// everywhere in the box, with every decided choice replaced by its operand and what no output
@@ -124,7 +124,7 @@ impl Step {
 /// registers.
 #[derive(Clone, Debug)]
 pub(crate) struct ProgramCall {
-    pub(crate) function: &'static Function,
+    pub(crate) callee: &'static dyn Callee,
     pub(crate) layout: Vec<ArgLayout>,
     pub(crate) inputs: Vec<Value>,
     /// The values written: the call's value, then the items of the written arrays; `None`
@@ -219,7 +219,7 @@ impl Program {
     /// it (only in a malformed tape) reads NaN, and a call naming no call of the tape writes
     /// nothing.
     pub(crate) fn from_tape(tape: &Tape) -> Program {
-        let mut p = Program { vars: tape.vars, params: tape.params, ..Program::default() };
+        let mut p = Program { vars: tape.x_dim, params: tape.a_dim, ..Program::default() };
         let mut current: Vec<Option<Value>> = vec![None; tape.num_regs];
         let mut undefined = None;
         let mut read = |p: &mut Program, current: &[Option<Value>], r: Reg| match current.get(r as usize).copied().flatten() {
@@ -253,7 +253,7 @@ impl Program {
                         })
                     })
                     .collect();
-                p.calls.push(ProgramCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                p.calls.push(ProgramCall { callee: call.callee, layout: call.layout.clone(), inputs, outputs });
                 p.steps.push(Step::Call(p.calls.len() as u32 - 1));
                 continue;
             }
@@ -376,7 +376,7 @@ impl Program {
                             })
                         })
                         .collect();
-                    out.calls.push(ProgramCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                    out.calls.push(ProgramCall { callee: call.callee, layout: call.layout.clone(), inputs, outputs });
                     out.steps.push(Step::Call(out.calls.len() as u32 - 1));
                 }
                 continue;
@@ -432,7 +432,7 @@ impl Program {
                 // (a call reads all its inputs before writing, point by point).
                 let inputs = call.inputs.iter().map(|&i| regs.ensure(i)).collect();
                 regs.free.extend(outputs.iter().flatten());
-                calls.push(crate::tape::TapeCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                calls.push(crate::tape::TapeCall { callee: call.callee, layout: call.layout.clone(), inputs, outputs });
                 instrs.push(Instr { out, op: Op::Call(calls.len() as u32 - 1) });
                 continue;
             }
@@ -454,7 +454,7 @@ impl Program {
             }
         }
         let outputs = self.outputs.iter().map(|&v| regs.reg_of[v as usize]).collect();
-        Tape { instrs, num_regs: regs.high_water as usize, outputs, calls, vars: self.vars, params: self.params }
+        Tape { instrs, num_regs: regs.high_water as usize, outputs, calls, x_dim: self.vars, a_dim: self.params }
     }
 }
 
@@ -462,6 +462,7 @@ impl Program {
 mod tests {
     use super::*;
     use crate::interval::tests::{load_vm, points_in_box, random_box, random_dag, Rng};
+    use crate::callee::testing::Shift;
     use crate::interval::{Interval, LANES};
     use crate::ir::{Call, CallArg, Context, NodeId};
     use crate::point::PointEval;
@@ -563,10 +564,9 @@ mod tests {
     fn calls_survive_with_their_outputs() {
         let mut ctx = Context::new();
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
-        let shift = hyperfun::library::lookup("hfShift3D").unwrap();
         let one = ctx.constant(1.0);
         let call = ctx.add_call(Call {
-            function: shift,
+            callee: &Shift,
             args: vec![CallArg::Array(p.clone()), CallArg::Real(one), CallArg::Real(one), CallArg::Real(one)],
         });
         let (mx, my) = (ctx.call_output(call, 1), ctx.call_output(call, 2));
@@ -600,8 +600,8 @@ mod tests {
             num_regs: 2,
             outputs: vec![0, 5],
             calls: Vec::new(),
-            vars: 0,
-            params: 0,
+            x_dim: 0,
+            a_dim: 0,
         };
         let mut eval = IntervalEval::new(&tape);
         assert_eq!(eval.eval(&[], &[]), &[Interval::UNKNOWN, Interval::UNKNOWN]);

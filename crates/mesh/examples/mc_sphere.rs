@@ -4,7 +4,6 @@
 //! evaluator would give; `model` is `hfSphere` compiled from HyperFun and run by frep's batch
 //! and gradient evaluators. Threads come from RAYON_NUM_THREADS.
 
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use mesh::field::{Field, FnField, ModelField, Region};
@@ -43,13 +42,13 @@ fn main() {
         "model" => {
             let text = "ball(x[3], a[1]) { array c[3]; c = [0, 0, 0]; ball = hfSphere(x, c, 5); }";
             let program = hyperfun::compile(&hyperfun::SourceFile::new("ball.hf", text)).program.expect("compiles");
-            let model = frep::compile::compile_model(&program, 0).expect("compiles to IR");
+            let model = lower::compile::compile_model(&program, 0).expect("compiles to IR");
             Box::new(ModelField::new(&model, &[]))
         }
         _ => Box::new(FnField::new(sphere)),
     };
     let opts = McOptions::new([-6.0; 3], [6.0; 3], res);
-    let cancel = AtomicBool::new(false);
+    let cancel = frep::Cancel::never();
     let mut best = f64::INFINITY;
     let mut triangles = 0;
     let runs = if res > 512 { 1 } else { 7 };

@@ -3,9 +3,8 @@
 //! contouring.
 
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
-use frep::compile::compile_model;
+use lower::compile::compile_model;
 use hyperfun::{compile, params, SourceFile};
 use mesh::field::ModelField;
 use mesh::mc::{polygonise, McOptions, Method};
@@ -22,11 +21,11 @@ fn every_example_meshes_into_a_closed_manifold() {
         let program = compile(&source).program.unwrap();
         let object = program.select(None).unwrap();
         let model = compile_model(&program, object).unwrap();
-        let a: Vec<f32> = params::defaults(&params::parse(&source.text).0, model.params).iter().map(|&v| v as f32).collect();
+        let a: Vec<f32> = params::defaults(&params::parse(&source.text).0, model.a_dim).iter().map(|&v| v as f32).collect();
         let field = ModelField::new(&model, &a);
         for method in [Method::Mc, Method::Dc] {
             let options = McOptions { method, ..McOptions::new([-10.0; 3], [10.0; 3], 40) };
-            let mesh = polygonise(&field, &options, &AtomicBool::new(false)).unwrap();
+            let mesh = polygonise(&field, &options, &frep::Cancel::never()).unwrap();
             let name = format!("{} ({method:?})", path.display());
             assert!(mesh.triangle_count() > 50, "{name}: {} triangles", mesh.triangle_count());
             is_closed_manifold(&mesh).unwrap_or_else(|e| panic!("{name}: {e}"));

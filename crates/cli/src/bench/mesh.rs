@@ -5,10 +5,9 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use frep::compile::Model;
+use frep::model::Model;
 use frep::ir::UnaryOp;
 use mesh::field::{Field, ModelField};
 use mesh::mc::{polygonise, McOptions};
@@ -69,7 +68,7 @@ fn load(path: &PathBuf) -> Result<(Model, Vec<f32>, f64), String> {
         let mut vm = frep::vm::parse(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         let f = vm.ctx.unary(UnaryOp::Neg, vm.root);
         let no_fault = vm.ctx.constant(0.0);
-        let model = Model { ctx: vm.ctx, outputs: vec![f, no_fault], dims: 3, params: 0, s_dim: 0 };
+        let model = Model { ctx: vm.ctx, outputs: vec![f, no_fault], x_dim: 3, a_dim: 0, s_dim: 0 };
         return Ok((model, Vec::new(), 1.0));
     }
     let (model, params) = crate::load_model(path, None, None)?.ok_or_else(|| format!("{} does not compile", path.display()))?;
@@ -111,7 +110,7 @@ pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
                 for &method in &args.methods {
                     let options = McOptions { method: method.method(), ..McOptions::new([-half; 3], [half; 3], size) };
                     let mesh_with = |f: &dyn Field| {
-                        pool.install(|| polygonise(f, &options, &AtomicBool::new(false)))
+                        pool.install(|| polygonise(f, &options, &frep::Cancel::never()))
                             .map(|m| m.triangle_count())
                             .map_err(|e| format!("{}: {e}", path.display()))
                     };

@@ -8,9 +8,10 @@
 
 use codegen::lipschitz::{self, Estimate};
 use codegen::{glsl, js, Options, Target};
-use frep::compile::{compile_model, Model};
+use frep::model::Model;
 use frep::Cancel;
 use hyperfun::SourceFile;
+use lower::compile::compile_model;
 
 use crate::eval::error::{Complexity, EvalError};
 use crate::eval::meshing::DEFAULT_BOUNDS;
@@ -37,8 +38,8 @@ pub(crate) fn generate(
     let Some(program) = hyperfun::compile(&file).program else {
         return Err(EvalError::DoesNotCompile { diagnostics: model::report(source).diagnostics });
     };
-    let object = program.select(req.object()).map_err(EvalError::Invalid)?;
-    let model = compile_model(&program, object).map_err(EvalError::Invalid)?;
+    let object = program.select(req.object()).map_err(|e| EvalError::Invalid(e.to_string()))?;
+    let model = compile_model(&program, object).map_err(|e| EvalError::Invalid(e.to_string()))?;
     let count = model.tape().len();
     if count > operations {
         return Err(EvalError::TooComplex { what: Complexity::Conversion, operations: count, limit: operations });
@@ -71,7 +72,7 @@ fn estimate(
         let limit = ESTIMATE_BUDGET / ESTIMATE_SAMPLES;
         return Err(EvalError::TooComplex { what: Complexity::Shader, operations, limit });
     }
-    let settings = lipschitz::settings(&scene.params, model.params);
+    let settings = lipschitz::settings(&scene.params, model.a_dim);
     cancel.check()?;
     let mut all = lipschitz::estimate(model, scene.bbox, &settings[..1]);
     for setting in &settings[1..] {
@@ -105,7 +106,7 @@ mod tests {
         let model = compile_model(&program, 0).unwrap();
         let (params, _) = hyperfun::params::parse(source);
         let scene = glsl::Scene { bbox: DEFAULT_BOUNDS, params };
-        let settings = lipschitz::settings(&scene.params, model.params);
+        let settings = lipschitz::settings(&scene.params, model.a_dim);
         assert_eq!(settings.len(), 5);
         let all_at_once = lipschitz::estimate(&model, DEFAULT_BOUNDS, &settings);
         assert_eq!(estimate(&model, &scene, &Cancel::never()).unwrap(), all_at_once);

@@ -2,11 +2,10 @@
 //! polygonisation of a prepared model over it by `mesh::mc`, until the job's token stops it.
 
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use frep::Cancel;
 use mesh::field::{Field, ModelField, Region};
-use mesh::mc::{marching_cubes, McError, McOptions};
+use mesh::mc::{marching_cubes, McOptions};
 use mesh::Mesh;
 
 use crate::eval::error::EvalError;
@@ -50,10 +49,7 @@ impl MeshBox {
 /// The surface `f = 0` of the model over the box, with normals and, where the model has
 /// RGB attributes, colours; cancelled once the token stops, invalid past `max_triangles`.
 pub(crate) fn polygonise(prepared: &Prepared, over: &MeshBox, cancel: &Cancel, max_triangles: usize) -> Result<Mesh, EvalError> {
-    // The mesher takes a flag (until it takes a `frep::Cancel`): the field raises it once it
-    // sees the token stopped.
-    let stopped = AtomicBool::new(false);
-    let field = PolledField { field: ModelField::new(&prepared.model, &[]), cancel, stopped: &stopped };
+    let field = PolledField { field: ModelField::new(&prepared.model, &[]), cancel };
     let options = McOptions { max_triangles, ..McOptions::new(over.lo, over.hi, over.resolution) };
     // A pool of its own per mesh: in a shared one, a small mesh would queue behind the long
     // tasks of a big one, and a cancelled mesh wait to be told.
@@ -63,8 +59,8 @@ pub(crate) fn polygonise(prepared: &Prepared, over: &MeshBox, cancel: &Cancel, m
         .thread_name(|i| format!("wrmr-mesh-{i}"))
         .build()
         .map_err(EvalError::internal)?;
-    pool.install(|| marching_cubes(&field, &options, &stopped)).map_err(|e| match e {
-        McError::Cancelled => EvalError::Cancelled,
+    pool.install(|| marching_cubes(&field, &options, cancel)).map_err(|e| match e {
+        mesh::Error::Cancelled => EvalError::Cancelled,
         other => EvalError::Invalid(other.to_string()),
     })
 }
@@ -76,26 +72,16 @@ pub(crate) fn polygonise(prepared: &Prepared, over: &MeshBox, cancel: &Cancel, m
 struct PolledField<'a, F> {
     field: F,
     cancel: &'a Cancel,
-    /// Raised once `cancel` is seen stopped, for the mesher.
-    stopped: &'a AtomicBool,
 }
 
 /// Points evaluated between two looks at the token.
 const PIECE: usize = 512;
 
 impl<F> PolledField<'_, F> {
-    fn is_cancelled(&self) -> bool {
-        let cancelled = self.cancel.is_cancelled();
-        if cancelled {
-            self.stopped.store(true, Ordering::Relaxed);
-        }
-        cancelled
-    }
-
     /// Runs `work` on consecutive ranges of `0..len` until cancelled.
     fn pieces(&self, len: usize, mut work: impl FnMut(Range<usize>)) {
         for start in (0..len).step_by(PIECE) {
-            if self.is_cancelled() {
+            if self.cancel.is_cancelled() {
                 return;
             }
             work(start..len.min(start + PIECE));
@@ -117,7 +103,7 @@ impl<F: Field> Field for PolledField<'_, F> {
 
     fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
         // Once cancelled, the remaining blocks are skipped: the mesh is thrown away anyway.
-        if self.is_cancelled() {
+        if self.cancel.is_cancelled() {
             return Region::Outside;
         }
         self.field.classify(lo, hi, iso)
@@ -126,7 +112,7 @@ impl<F: Field> Field for PolledField<'_, F> {
     /// The inner field's specialisation, cancellable alike.
     fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
         let field = self.field.specialise(lo, hi)?;
-        Some(Box::new(PolledField { field, cancel: self.cancel, stopped: self.stopped }))
+        Some(Box::new(PolledField { field, cancel: self.cancel }))
     }
 
     fn has_color(&self) -> bool {

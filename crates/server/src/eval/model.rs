@@ -4,8 +4,9 @@
 //! [`Prepared`] model, compiled with its parameter values and held to the complexity limit, for
 //! the evaluators.
 
-use frep::compile::{compile_with, Model, Params};
+use frep::model::Model;
 use frep::tape::Tape;
+use lower::compile::{compile_with, Params};
 use hyperfun::params::{self, ParamSpec};
 use hyperfun::{Diagnostic, SourceFile};
 use serde::Serialize;
@@ -171,13 +172,13 @@ impl ModelRequest {
         let Some(program) = compiled.program else {
             return Err(EvalError::DoesNotCompile { diagnostics: to_json(&file, &compiled.diagnostics) });
         };
-        let object = program.select(self.object.as_deref()).map_err(EvalError::Invalid)?;
+        let object = program.select(self.object.as_deref()).map_err(|e| EvalError::Invalid(e.to_string()))?;
         let (specs, _) = params::parse(&self.source);
         let mut values = params::defaults(&specs, program.objects[object].a_dim());
         for (value, given) in values.iter_mut().zip(self.params.iter().flatten()) {
             *value = *given;
         }
-        let model = compile_with(&program, object, Params::Fixed(&values)).map_err(EvalError::Invalid)?;
+        let model = compile_with(&program, object, Params::Fixed(&values)).map_err(|e| EvalError::Invalid(e.to_string()))?;
         let tape = model.tape();
         if tape.len() > operations {
             return Err(EvalError::TooComplex { what: Complexity::Evaluation, operations: tape.len(), limit: operations });

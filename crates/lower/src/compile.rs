@@ -10,10 +10,11 @@ use hyperfun::ast::{BinaryOp as HfBinary, CompareOp, LogicOp, UnaryOp as HfUnary
 use hyperfun::checked::{Arg, Expr, ExprKind, Object, Program, Stmt, S};
 use hyperfun::library::{Param, EPS};
 
+use frep::ir::{BinaryOp, CallArg, Context, NodeId, UnaryOp};
+use frep::model::Model;
+
 use crate::expand::library_call;
-use crate::ir::{BinaryOp, CallArg, Context, NodeId, UnaryOp};
 use crate::ranges::Ranges;
-use crate::tape::Tape;
 
 /// Point-dependent `while` loops are unrolled this many times, or until no input can still be
 /// looping; a point still looping after that faults (the reference interpreter allows
@@ -31,42 +32,6 @@ pub const MAX_STATIC_ITERATIONS: usize = 1_000_000;
 /// Nesting of expressions and inlined object calls, as in the reference interpreter.
 pub const MAX_NESTING: usize = 1500;
 
-/// A compiled model: outputs `f`, the attributes `s[1..]`, and `fault`, which is 1 where the
-/// reference interpreter reports a runtime fault (there its `f` and `s` are NaN).
-#[derive(Clone, Debug)]
-pub struct Model {
-    pub ctx: Context,
-    pub outputs: Vec<NodeId>,
-    /// The sizes of `x`, `a` and `s`.
-    pub dims: usize,
-    pub params: usize,
-    pub s_dim: usize,
-}
-
-impl Model {
-    pub fn f(&self) -> NodeId {
-        self.outputs[0]
-    }
-
-    pub fn s(&self) -> &[NodeId] {
-        &self.outputs[1..1 + self.s_dim]
-    }
-
-    pub fn fault(&self) -> NodeId {
-        self.outputs[1 + self.s_dim]
-    }
-
-    /// The tape of every output: `f`, then `s`, then `fault`.
-    pub fn tape(&self) -> Tape {
-        Tape::new(&self.ctx, &self.outputs)
-    }
-
-    /// The tape of `f` alone, for meshers and renderers that only need the shape.
-    pub fn shape_tape(&self) -> Tape {
-        Tape::new(&self.ctx, &[self.f()])
-    }
-}
-
 /// How the parameters `a[]` enter the model.
 #[derive(Clone, Copy, Debug)]
 pub enum Params<'a> {
@@ -77,12 +42,46 @@ pub enum Params<'a> {
     Fixed(&'a [f64]),
 }
 
+/// Why a program does not compile to IR: it would exceed one of the limits above.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum CompileError {
+    /// Its loops and calls unroll to more than [`MAX_NODES`] operations.
+    TooManyNodes,
+    /// Its loops resolved at compile time run more than [`MAX_STATIC_ITERATIONS`] iterations.
+    TooManyIterations,
+    /// An array indexed by a point-dependent value has more than [`MAX_DYNAMIC_INDEX_ITEMS`]
+    /// items.
+    IndexedArrayTooLarge { array: String, size: usize },
+    /// Expressions inside object calls nest more than [`MAX_NESTING`] deep.
+    NestedTooDeeply,
+}
+
+impl std::fmt::Display for CompileError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CompileError::TooManyNodes => {
+                write!(f, "the model is too large to compile: its loops and calls unroll to more than {MAX_NODES} operations")
+            }
+            CompileError::TooManyIterations => {
+                write!(f, "the model is too large to compile: its loops run more than {MAX_STATIC_ITERATIONS} iterations")
+            }
+            CompileError::IndexedArrayTooLarge { array, size } => write!(
+                f,
+                "`{array}` has {size} items, too many to index by a value that changes from point to point (the limit is {MAX_DYNAMIC_INDEX_ITEMS})"
+            ),
+            CompileError::NestedTooDeeply => f.write_str("the model is nested too deeply to compile (expressions inside object calls)"),
+        }
+    }
+}
+
+impl std::error::Error for CompileError {}
+
 /// Compiles object `object` of `program` with its parameters as tape inputs.
-pub fn compile_model(program: &Program, object: usize) -> Result<Model, String> {
+pub fn compile_model(program: &Program, object: usize) -> Result<Model, CompileError> {
     compile_with(program, object, Params::Inputs)
 }
 
-pub fn compile_with(program: &Program, object: usize, params: Params) -> Result<Model, String> {
+pub fn compile_with(program: &Program, object: usize, params: Params) -> Result<Model, CompileError> {
     let target = &program.objects[object];
     let mut c = Compiler::new(program);
     let x: Vec<Value> = (0..target.x_dim())
@@ -109,7 +108,7 @@ pub fn compile_with(program: &Program, object: usize, params: Params) -> Result<
     let mut outputs = vec![f];
     outputs.extend(s.iter().map(|v| v.node));
     outputs.push(c.fault);
-    Ok(Model { ctx: c.ctx, outputs, dims: target.x_dim(), params: target.a_dim(), s_dim: target.s_dim() })
+    Ok(Model { ctx: c.ctx, outputs, x_dim: target.x_dim(), a_dim: target.a_dim(), s_dim: target.s_dim() })
 }
 
 /// A symbolic value, and the condition (1 or 0) under which it has been assigned.
@@ -140,7 +139,7 @@ struct Compiler<'p> {
     nesting: usize,
 }
 
-type Compiled<T> = Result<T, String>;
+type Compiled<T> = Result<T, CompileError>;
 
 impl<'p> Compiler<'p> {
     fn new(program: &'p Program) -> Compiler<'p> {
@@ -160,9 +159,7 @@ impl<'p> Compiler<'p> {
 
     fn check_size(&self) -> Compiled<()> {
         if self.ctx.len() > MAX_NODES {
-            return Err(format!(
-                "the model is too large to compile: its loops and calls unroll to more than {MAX_NODES} operations"
-            ));
+            return Err(CompileError::TooManyNodes);
         }
         Ok(())
     }
@@ -191,7 +188,7 @@ impl<'p> Compiler<'p> {
     }
 
     fn is_boolean(&self, v: NodeId) -> bool {
-        use crate::ir::Node;
+        use frep::ir::Node;
         match self.ctx.node(v) {
             Node::Const(c) => c == 0.0 || c == 1.0,
             Node::Unary(UnaryOp::Not | UnaryOp::IsNan, _) => true,
@@ -321,9 +318,7 @@ impl<'p> Compiler<'p> {
                 Some(true) => {
                     self.static_iterations += 1;
                     if self.static_iterations > MAX_STATIC_ITERATIONS {
-                        return Err(format!(
-                            "the model is too large to compile: its loops run more than {MAX_STATIC_ITERATIONS} iterations"
-                        ));
+                        return Err(CompileError::TooManyIterations);
                     }
                     self.statements(frame, body)?
                 }
@@ -367,10 +362,8 @@ impl<'p> Compiler<'p> {
             return Ok(Index::Known(0));
         }
         if last - first + 1 > MAX_DYNAMIC_INDEX_ITEMS {
-            let name = &frame.object.arrays[array].name;
-            return Err(format!(
-                "`{name}` has {size} items, too many to index by a value that changes from point to point (the limit is {MAX_DYNAMIC_INDEX_ITEMS})"
-            ));
+            let array = frame.object.arrays[array].name.clone();
+            return Err(CompileError::IndexedArrayTooLarge { array, size });
         }
         if range.maybe_nan || range.lo < 1.0 || range.hi > size as f32 {
             let one = self.one;
@@ -429,7 +422,7 @@ impl<'p> Compiler<'p> {
     fn expr(&mut self, frame: &mut Frame<'p>, e: &Expr) -> Compiled<NodeId> {
         self.nesting += 1;
         let result = if self.nesting > MAX_NESTING {
-            Err("the model is nested too deeply to compile (expressions inside object calls)".to_string())
+            Err(CompileError::NestedTooDeeply)
         } else {
             self.expr_inner(frame, e)
         };
@@ -675,7 +668,8 @@ impl<'p> Compiler<'p> {
         for (arg, param) in args.iter().zip(function.params) {
             if let (Arg::Array(slot), true) = (arg, param.writes()) {
                 for item in 0..frame.arrays[*slot].len() {
-                    let node = *outputs.next().ok_or("a library expansion returned too few outputs")?;
+                    // Every expansion has an output per written item (expand's tests check it).
+                    let node = *outputs.next().expect("an expansion's outputs include every written item");
                     frame.arrays[*slot][item] = self.defined(node);
                 }
             }

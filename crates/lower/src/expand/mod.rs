@@ -14,8 +14,10 @@ mod transforms;
 #[cfg(test)]
 mod tests;
 
-use crate::ir::{BinaryOp, Call, CallArg, Context, NodeId, UnaryOp};
+use frep::ir::{BinaryOp, Call, CallArg, Context, NodeId, UnaryOp};
 use hyperfun::library::{Function, EPS, SENTINEL};
+
+use crate::callee::library_callee;
 
 /// The outputs of one library call (its value, then the items of the arrays it writes, in
 /// parameter order, as [`Call::output_count`] counts them) and the condition, if any, under
@@ -36,7 +38,7 @@ pub fn library_call(ctx: &mut Context, function: &'static Function, args: Vec<Ca
 
 /// A call of the reference implementation; it faults where its value is NaN.
 fn opaque_call(ctx: &mut Context, function: &'static Function, args: Vec<CallArg>) -> Expansion {
-    let call = Call { function, args };
+    let call = Call { callee: library_callee(function), args };
     let count = call.output_count() as u32;
     let id = ctx.add_call(call);
     let outputs: Vec<NodeId> = (0..count).map(|i| ctx.call_output(id, i)).collect();
