@@ -10,6 +10,7 @@ pub mod js;
 pub mod lipschitz;
 mod emit;
 mod pieces;
+mod sink;
 mod steps;
 
 use std::fmt;

@@ -1,24 +1,34 @@
-//! The wrmr web environment's server: the JSON API of docs/API.md over axum, the model
-//! [`store`] in SQLite, model evaluation on a bounded [`pool`], and the web client and example
-//! models [`embedded`] in the binary. `wrmr serve` calls [`run`]; tests call [`serve`] with a
-//! listener of their own and tighter [`Limits`].
+//! The wrmr web environment's server: the JSON API of docs/API.md over axum, and the web
+//! client and example models built into the binary (`embedded`). `wrmr serve` calls [`run`];
+//! tests call [`serve`] with a listener of their own and tighter [`ServerLimits`].
+//!
+//! It is built in layers, each depending only on those below it:
+//!
+//! - `routes`, one module per feature, only translate: they parse a request (`extract`),
+//!   resolve the model it names (`model_choice`, the one resolver every route uses), call a
+//!   layer and map its answer to HTTP (`error`: `ApiError`, with the one mapping of the
+//!   evaluation layer's errors to statuses and the JSON error body).
+//! - `slides`: decks of views around a model, their image cache and the decks rendered ahead.
+//! - `eval`, the evaluation layer: compile reports, meshes, images, slices, code and delivery
+//!   costs, with its own error type (`EvalError`), on a bounded worker pool whose jobs hold a
+//!   `frep::Cancel` (the time limit, and the request going away), over a cache of compiled
+//!   models that a burst of requests for one model compiles once.
+//! - `store`: the saved models in SQLite, with their history.
+//!
+//! [`AppState`] composes the state each part owns (`app`); `limits` holds the bounds they are
+//! set up with and `wire` the binary formats the viewer reads.
 
-pub mod analysis;
-pub mod cost;
-pub mod embedded;
-pub mod error;
-pub mod extract;
-pub mod imaging;
-pub mod meshing;
-pub mod model_choice;
-pub mod plane;
-pub mod pool;
-pub mod routes;
-pub mod slide_cache;
-pub mod slides_ahead;
-pub mod state;
-pub mod store;
-pub mod wire;
+mod app;
+mod embedded;
+mod error;
+mod eval;
+mod extract;
+mod limits;
+mod model_choice;
+mod routes;
+mod slides;
+mod store;
+mod wire;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -28,8 +38,11 @@ use std::time::Duration;
 use axum::http::StatusCode;
 use axum::Router;
 
-pub use state::{AppState, Limits, Settings, SharedState};
+pub use app::{AppState, ServerSettings};
+pub use limits::ServerLimits;
+pub use store::OpenError;
 
+use app::SharedState;
 use error::ApiError;
 
 /// The stack of every runtime thread: the compiler recurses over deeply nested sources.
@@ -38,7 +51,7 @@ const THREAD_STACK_BYTES: usize = 16 << 20;
 const SHUTDOWN_WAIT: Duration = Duration::from_secs(5);
 
 /// The whole application: every route over the shared state.
-pub fn app(state: SharedState) -> Router {
+fn app(state: SharedState) -> Router {
     Router::new()
         .merge(routes::health::router())
         .merge(routes::models::router())
@@ -60,21 +73,50 @@ pub fn app(state: SharedState) -> Router {
         .with_state(state)
 }
 
+/// Why the server could not start or stopped.
+#[derive(Debug)]
+pub enum ServerError {
+    /// No `--data` folder was given and the system has no user data folder.
+    NoDataFolder,
+    /// The address cannot be listened on.
+    Listen { addr: SocketAddr, cause: std::io::Error },
+    /// The store cannot be opened.
+    Store(OpenError),
+    /// The async runtime cannot be started.
+    Runtime(std::io::Error),
+    /// Serving failed.
+    Stopped(std::io::Error),
+}
+
+impl std::fmt::Display for ServerError {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match self {
+            ServerError::NoDataFolder => f.write_str("this system has no user data folder; pass --data DIR"),
+            ServerError::Listen { addr, cause } => write!(f, "cannot listen on {addr}: {cause}"),
+            ServerError::Store(e) => e.fmt(f),
+            ServerError::Runtime(cause) => write!(f, "cannot start the runtime: {cause}"),
+            ServerError::Stopped(cause) => write!(f, "the server stopped: {cause}"),
+        }
+    }
+}
+
+impl std::error::Error for ServerError {}
+
 /// Serves on `listener` until Ctrl-C.
-pub fn serve(listener: std::net::TcpListener, state: AppState) -> Result<(), String> {
+pub fn serve(listener: std::net::TcpListener, state: AppState) -> Result<(), ServerError> {
     let state = Arc::new(state);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .thread_stack_size(THREAD_STACK_BYTES)
         .build()
-        .map_err(|e| format!("cannot start the runtime: {e}"))?;
+        .map_err(ServerError::Runtime)?;
     let served = runtime.block_on(async {
         listener.set_nonblocking(true)?;
         let listener = tokio::net::TcpListener::from_std(listener)?;
         axum::serve(listener, app(state)).with_graceful_shutdown(ctrl_c()).await
     });
     runtime.shutdown_timeout(SHUTDOWN_WAIT);
-    served.map_err(|e| format!("the server stopped: {e}"))
+    served.map_err(ServerError::Stopped)
 }
 
 async fn ctrl_c() {
@@ -86,14 +128,16 @@ async fn ctrl_c() {
 
 /// `wrmr serve`: binds `addr`, says where on stdout, and serves with the data in `data` (by
 /// default the user's data folder, `.../wrmr`).
-pub fn run(addr: SocketAddr, data: Option<PathBuf>) -> Result<(), String> {
+pub fn run(addr: SocketAddr, data: Option<PathBuf>) -> Result<(), ServerError> {
     let _ = tracing_subscriber::fmt().with_writer(std::io::stderr).try_init();
     let data_dir = data
         .or_else(|| dirs::data_dir().map(|d| d.join("wrmr")))
-        .ok_or("this system has no user data folder; pass --data DIR")?;
-    let listener = std::net::TcpListener::bind(addr).map_err(|e| format!("cannot listen on {addr}: {e}"))?;
-    let local = listener.local_addr().map_err(|e| e.to_string())?;
-    let state = AppState::open(&Settings { data_dir: data_dir.clone(), limits: Limits::default() })?;
+        .ok_or(ServerError::NoDataFolder)?;
+    let listen = |cause| ServerError::Listen { addr, cause };
+    let listener = std::net::TcpListener::bind(addr).map_err(listen)?;
+    let local = listener.local_addr().map_err(listen)?;
+    let state = AppState::open(&ServerSettings { data_dir: data_dir.clone(), limits: ServerLimits::default() })
+        .map_err(ServerError::Store)?;
     println!("wrmr: serving on http://{local}/ (models in {})", data_dir.display());
     serve(listener, state)
 }

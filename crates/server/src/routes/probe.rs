@@ -13,15 +13,15 @@ use axum::routing::get;
 use axum::Router;
 use serde::Deserialize;
 
+use crate::app::SharedState;
 use crate::error::ApiError;
-use crate::state::SharedState;
 
 pub use adapt::profile::MAX_PROBE_BYTES;
 /// The probe when `bytes` is not given.
 const DEFAULT_PROBE_BYTES: u64 = 64 << 10;
 const CHUNK: usize = 64 << 10;
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/probe/download", get(download))
 }
 

@@ -5,7 +5,7 @@
 //! the session. A model's cost is measured on the evaluation pool while pings go on being
 //! answered; a newer model cancels the measurement of the older one. When the decision is
 //! server-images and the client has said which slides it would show, that deck is announced
-//! to it and rendered ahead ([`crate::slides_ahead`]).
+//! to it and rendered ahead ([`crate::slides::ahead`]).
 
 use adapt::{Decider, Mode, ModelCost, Profile};
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
@@ -19,13 +19,13 @@ use tokio::task::JoinHandle;
 
 use super::adapt::{model_cost, profile};
 use super::slides::{announce_deck, DeckRequest};
+use crate::app::SharedState;
 use crate::error::ApiError;
-use crate::imaging::ViewRequest;
+use crate::eval::imaging::ViewRequest;
 use crate::model_choice::ModelChoice;
-use crate::slides_ahead::{nearest, Claim, SlidesAhead};
-use crate::state::SharedState;
+use crate::slides::ahead::{self, nearest, Claim};
 
-pub fn router() -> Router<SharedState> {
+pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/session", get(upgrade))
 }
 
@@ -35,7 +35,7 @@ async fn upgrade(
 ) -> Response {
     match ws {
         Ok(ws) => {
-            let limit = state.limits.body_bytes;
+            let limit = state.body_bytes;
             ws.max_message_size(limit).on_upgrade(move |socket| session(socket, state)).into_response()
         }
         Err(e) => ApiError::bad_request(format!("/api/session is a WebSocket: {}", e.body_text())).into_response(),
@@ -60,12 +60,12 @@ enum ClientMessage {
         #[serde(default)]
         t: Value,
     },
-    Slides(Slides),
+    Slides(WantedSlides),
 }
 
 /// The slides the client would turn through in server-images mode, and the view it looks from.
 #[derive(Clone, Deserialize)]
-struct Slides {
+struct WantedSlides {
     #[serde(flatten)]
     deck: DeckRequest,
     #[serde(default)]
@@ -73,19 +73,19 @@ struct Slides {
 }
 
 #[derive(Default)]
-struct Session {
+struct AdaptiveSession {
     decider: Decider,
     profile: Option<Profile>,
     cost: Option<ModelCost>,
     mode: Option<Mode>,
-    slides: Option<Slides>,
+    slides: Option<WantedSlides>,
     /// The last deck announced (or tried) in server-images mode, so each is announced once.
     announced: Option<DeckRequest>,
     /// This client's wish for that deck rendered ahead, withdrawn as it leaves the mode.
     claim: Option<Claim>,
 }
 
-impl Session {
+impl AdaptiveSession {
     /// The decision for what is known, once there is a profile and a model.
     fn decision(&mut self) -> Option<Value> {
         let (profile, cost) = (self.profile.as_ref()?, self.cost.as_ref()?);
@@ -99,7 +99,7 @@ impl Session {
     }
 
     /// The slides to announce and render ahead: the client's, once in server-images mode.
-    fn slides_due(&mut self) -> Option<Slides> {
+    fn slides_due(&mut self) -> Option<WantedSlides> {
         if self.mode != Some(Mode::ServerImages) {
             (self.announced, self.claim) = (None, None);
             return None;
@@ -162,18 +162,18 @@ fn api_error(e: ApiError) -> Value {
 
 /// Announces the deck and has it rendered ahead from the client's view: the `slides` message
 /// for the client, and its claim on the rendering.
-async fn announce(state: SharedState, slides: Slides) -> Result<(Value, Claim), ApiError> {
+async fn announce(state: SharedState, slides: WantedSlides) -> Result<(Value, Claim), ApiError> {
     let announced = announce_deck(&state, &slides.deck).await?;
     let grid = announced.grid;
     let first = slides.view.map_or((0, grid.lat / 2), |v| nearest(grid, v.azimuth, v.elevation));
-    let claim = SlidesAhead::claim(&state, &announced.key, first);
+    let claim = ahead::claim(&state.slides, &announced.key, first);
     let mut message = announced.answer;
     message["type"] = json!("slides");
     Ok((message, claim))
 }
 
 async fn session(mut socket: WebSocket, state: SharedState) {
-    let mut session = Session::default();
+    let mut session = AdaptiveSession::default();
     let mut measuring: Option<JoinHandle<Result<ModelCost, ApiError>>> = None;
     let mut announcing: Option<JoinHandle<Result<(Value, Claim), ApiError>>> = None;
     loop {

@@ -1,0 +1,49 @@
+//! The application's state, composed of what each part owns: the model store, the
+//! [`Evaluation`] layer (its pool and compiled models), the [`Slides`] layer (its cache and
+//! the decks rendered ahead) and the bounds on requests. Handlers get it as [`SharedState`].
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use crate::eval::Evaluation;
+use crate::limits::ServerLimits;
+use crate::slides::Slides;
+use crate::store::{OpenError, SharedStore, Store};
+
+pub(crate) type SharedState = Arc<AppState>;
+
+/// Where the server keeps its data and how it limits requests.
+#[derive(Clone, Debug)]
+pub struct ServerSettings {
+    /// The folder of the database, created if missing.
+    pub data_dir: PathBuf,
+    pub limits: ServerLimits,
+}
+
+pub struct AppState {
+    pub(crate) store: SharedStore,
+    pub(crate) eval: Arc<Evaluation>,
+    pub(crate) slides: Slides,
+    /// The largest request body.
+    pub(crate) body_bytes: usize,
+    /// The largest model source, saved or evaluated.
+    pub(crate) source_bytes: usize,
+}
+
+impl AppState {
+    /// Opens the store in `settings.data_dir` and sets every part up within the limits.
+    pub fn open(settings: &ServerSettings) -> Result<AppState, OpenError> {
+        let store = Store::open(&settings.data_dir)?;
+        let limits = &settings.limits;
+        let eval = Arc::new(Evaluation::new(limits));
+        let slides = Slides::new(limits, eval.clone());
+        Ok(AppState {
+            store,
+            eval,
+            slides,
+            body_bytes: limits.body_bytes,
+            source_bytes: limits.source_bytes,
+        })
+    }
+
+}
