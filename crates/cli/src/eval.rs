@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
+use frep::eval::{PointEval, PointEvaluator};
 use hyperfun::interp::{self, Evaluation};
 use hyperfun::library::FaultKind;
 use hyperfun::SourceFile;
@@ -61,7 +62,7 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
         points.into_iter().map(|x| (x.clone(), reference(&x))).collect()
     } else {
         let model = frep::compile::compile_model(&program, object)?;
-        let mut eval = frep::point::PointEval::new(&model.tape());
+        let mut eval = PointEval::new(&model.tape());
         points
             .into_iter()
             .map(|x| {

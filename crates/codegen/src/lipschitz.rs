@@ -18,7 +18,7 @@
 //! (`x | x` is 2x + √2 |x|): steeper than either operand, which the samples see.
 
 use frep::compile::Model;
-use frep::gradient::{Grad, GradientEval};
+use frep::eval::{BulkEvaluator, Grad, GradientEval};
 
 /// The padding over the largest sampled slope.
 pub const SAFETY: f64 = 2.0;

@@ -12,7 +12,7 @@
 mod common;
 
 use common::*;
-use frep::point::PointEval;
+use frep::eval::{PointEval, PointEvaluator};
 use serde_json::{json, Value};
 
 const POINTS: usize = 2000;

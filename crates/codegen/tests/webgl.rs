@@ -18,7 +18,7 @@ use std::path::Path;
 use std::process::Command;
 
 use common::*;
-use frep::batch::BatchEval;
+use frep::eval::{BatchEval, BulkEvaluator};
 use frep::compile::Model;
 use serde_json::Value;
 

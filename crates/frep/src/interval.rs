@@ -1,6 +1,7 @@
-//! Interval evaluation: conservative bounds of every tape output over a box of coordinates, and
-//! the operand each `min`, `max` and `select` is known to pick there (the input of
-//! [`crate::simplify`]).
+//! Interval arithmetic: the [`Interval`] type, conservative bounds of every IR operation over
+//! intervals, the [`Choice`] a `min`, `max` or `select` is known to make over them, and the
+//! lane form that bounds [`LANES`] boxes at once in vector registers. The interval evaluator
+//! ([`crate::eval::interval`]) runs tapes with it.
 //!
 //! Bounds are f32 and sound both for the f64 meaning of the IR (`UnaryOp::apply`,
 //! `BinaryOp::apply`) and for the f32 batch evaluator, which computes the same operations in
@@ -15,17 +16,10 @@
 //! NaN is tracked by a flag: [`Interval::maybe_nan`] says the value may be NaN, and
 //! `[lo, hi]` bounds the values that are not. A library call's outputs are unknown
 //! ([`Interval::UNKNOWN`]).
-//!
-//! [`IntervalEval`] runs a tape over up to [`LANES`] boxes at once (one dispatch per step for
-//! all of them, the common operations lane-wise in vector registers), which is how a renderer
-//! bounds the four quarters of a tile.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use crate::call_bounds;
 use crate::ir::{BinaryOp, UnaryOp};
-use crate::simplify::{Program, PruneScratch, Step, Value};
-use crate::tape::Tape;
 use hyperfun::library::{hf_round, EPS};
 
 /// The values an expression may take over a box: every value that is not NaN lies in
@@ -257,7 +251,7 @@ impl Interval {
         self.lo == f32::NEG_INFINITY || self.hi == f32::INFINITY
     }
 
-    fn constant(v: f32) -> Interval {
+    pub(crate) fn constant(v: f32) -> Interval {
         Interval { lo: v, hi: v, maybe_nan: false }
     }
 
@@ -536,7 +530,7 @@ impl Interval {
     }
 
     #[inline(always)]
-    fn mul(self, b: Interval) -> Interval {
+    pub(crate) fn mul(self, b: Interval) -> Interval {
         let a = self;
         let zero_times_inf = (contains_zero(a.lo, a.hi) && b.has_infinite_end())
             || (contains_zero(b.lo, b.hi) && a.has_infinite_end());
@@ -695,7 +689,7 @@ const R_UNDERFLOW: f64 = 1e-21;
 /// Below this magnitude neither f32 square nor their sum overflows (2 * 1.3e19² < f32::MAX).
 const R_OVERFLOW: f32 = 1.3e19;
 
-/// How many boxes [`IntervalEval::eval_lanes`] evaluates at once: the quarters of a tile.
+/// How many boxes [`Lanes`] bound at once: the quarters of a tile.
 pub const LANES: usize = 4;
 
 const ALL_LANES: u8 = (1 << LANES) - 1;
@@ -705,7 +699,7 @@ const ALL_LANES: u8 = (1 << LANES) - 1;
 /// have lane-wise fast paths; everything else, and the rare cases (infinities, NaN), runs
 /// the [`Interval`] operation lane by lane.
 #[derive(Clone, Copy, Debug, Default)]
-struct Lanes {
+pub(crate) struct Lanes {
     lo: [f32; LANES],
     hi: [f32; LANES],
     nan: u8,
@@ -720,15 +714,15 @@ fn all_finite(a: &[f32; LANES], b: &[f32; LANES]) -> bool {
 }
 
 impl Lanes {
-    fn splat(v: Interval) -> Lanes {
+    pub(crate) fn splat(v: Interval) -> Lanes {
         Lanes { lo: [v.lo; LANES], hi: [v.hi; LANES], nan: if v.maybe_nan { ALL_LANES } else { 0 } }
     }
 
-    fn lane(&self, i: usize) -> Interval {
+    pub(crate) fn lane(&self, i: usize) -> Interval {
         Interval { lo: self.lo[i], hi: self.hi[i], maybe_nan: self.nan >> i & 1 != 0 }
     }
 
-    fn from_fn(f: impl Fn(usize) -> Interval) -> Lanes {
+    pub(crate) fn from_fn(f: impl Fn(usize) -> Interval) -> Lanes {
         let mut v = Lanes::default();
         for i in 0..LANES {
             let x = f(i);
@@ -739,16 +733,16 @@ impl Lanes {
         v
     }
 
-    fn map(self, f: impl Fn(Interval) -> Interval) -> Lanes {
+    pub(crate) fn map(self, f: impl Fn(Interval) -> Interval) -> Lanes {
         Lanes::from_fn(|i| f(self.lane(i)))
     }
 
-    fn zip(self, b: Lanes, f: impl Fn(Interval, Interval) -> Interval) -> Lanes {
+    pub(crate) fn zip(self, b: Lanes, f: impl Fn(Interval, Interval) -> Interval) -> Lanes {
         Lanes::from_fn(|i| f(self.lane(i), b.lane(i)))
     }
 
     #[inline(always)]
-    fn add(self, b: Lanes) -> Lanes {
+    pub(crate) fn add(self, b: Lanes) -> Lanes {
         let (lo, hi) = (lanewise(|i| self.lo[i] + b.lo[i]), lanewise(|i| self.hi[i] + b.hi[i]));
         if !all_finite(&lo, &hi) {
             return self.zip(b, Interval::add);
@@ -757,7 +751,7 @@ impl Lanes {
     }
 
     #[inline(always)]
-    fn sub(self, b: Lanes) -> Lanes {
+    pub(crate) fn sub(self, b: Lanes) -> Lanes {
         let (lo, hi) = (lanewise(|i| self.lo[i] - b.hi[i]), lanewise(|i| self.hi[i] - b.lo[i]));
         if !all_finite(&lo, &hi) {
             return self.zip(b, Interval::sub);
@@ -767,7 +761,7 @@ impl Lanes {
 
     /// [`Interval::r_union`], lane-wise where no operand reaches [`R_OVERFLOW`] in magnitude.
     #[inline(always)]
-    fn r_union(self, b: Lanes) -> Lanes {
+    pub(crate) fn r_union(self, b: Lanes) -> Lanes {
         let small = (0..LANES).fold(true, |ok, i| {
             ok & (self.lo[i].abs() < R_OVERFLOW)
                 & (self.hi[i].abs() < R_OVERFLOW)
@@ -782,12 +776,12 @@ impl Lanes {
     }
 
     #[inline(always)]
-    fn neg(self) -> Lanes {
+    pub(crate) fn neg(self) -> Lanes {
         Lanes { lo: self.hi.map(|v| -v), hi: self.lo.map(|v| -v), nan: self.nan }
     }
 
     #[inline(always)]
-    fn square(self) -> Lanes {
+    pub(crate) fn square(self) -> Lanes {
         let mut v = self;
         for i in 0..LANES {
             (v.lo[i], v.hi[i]) = square_bounds(self.lo[i], self.hi[i]);
@@ -796,7 +790,7 @@ impl Lanes {
     }
 
     #[inline(always)]
-    fn sqrt(self) -> Lanes {
+    pub(crate) fn sqrt(self) -> Lanes {
         if self.lo.iter().any(|&v| v < 0.0) {
             return self.map(Interval::sqrt);
         }
@@ -805,7 +799,7 @@ impl Lanes {
 
     /// `min` and each lane's choice.
     #[inline(always)]
-    fn min(self, b: Lanes) -> (Lanes, [Choice; LANES]) {
+    pub(crate) fn min(self, b: Lanes) -> (Lanes, [Choice; LANES]) {
         if self.nan | b.nan != 0 {
             return Lanes::choose(|i| self.lane(i).min(b.lane(i)));
         }
@@ -815,7 +809,7 @@ impl Lanes {
     }
 
     #[inline(always)]
-    fn max(self, b: Lanes) -> (Lanes, [Choice; LANES]) {
+    pub(crate) fn max(self, b: Lanes) -> (Lanes, [Choice; LANES]) {
         if self.nan | b.nan != 0 {
             return Lanes::choose(|i| self.lane(i).max(b.lane(i)));
         }
@@ -824,209 +818,9 @@ impl Lanes {
     }
 
     /// A choosing operation, lane by lane.
-    fn choose(f: impl Fn(usize) -> (Interval, Choice)) -> (Lanes, [Choice; LANES]) {
+    pub(crate) fn choose(f: impl Fn(usize) -> (Interval, Choice)) -> (Lanes, [Choice; LANES]) {
         let results: [(Interval, Choice); LANES] = std::array::from_fn(f);
         (Lanes::from_fn(|i| results[i].0), results.map(|(_, c)| c))
-    }
-}
-
-/// Evaluates a tape over boxes, one or [`LANES`] at a time, remembering the [`Choice`] each
-/// step made for each box; it runs the tape in SSA form (see [`crate::simplify`]), which it
-/// can simplify by each box's choices.
-#[derive(Clone, Debug, Default)]
-pub struct IntervalEval {
-    program: Program,
-    /// One slot per value; constants are written once, when the program is loaded.
-    values: Vec<Lanes>,
-    choices: Vec<[Choice; LANES]>,
-    decided: [usize; LANES],
-    /// The first lane's outputs, for [`IntervalEval::eval`].
-    results: Vec<Interval>,
-    /// Whether `choices` hold an evaluation of the current program.
-    evaluated: bool,
-    /// See [`IntervalEval::program_id`].
-    program_id: u64,
-    scratch: PruneScratch,
-}
-
-/// The next [`IntervalEval::program_id`] to hand out.
-static NEXT_PROGRAM_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
-
-fn new_program_id() -> u64 {
-    NEXT_PROGRAM_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
-}
-
-impl IntervalEval {
-    pub fn new(tape: &Tape) -> IntervalEval {
-        let mut eval = IntervalEval { program: Program::from_tape(tape), program_id: new_program_id(), ..IntervalEval::default() };
-        eval.values.resize(eval.program.values, Lanes::default());
-        for (j, &step) in eval.program.steps.iter().enumerate() {
-            if let Step::Const(c) = step {
-                eval.values[j] = Lanes::splat(Interval::point(c));
-            }
-        }
-        eval.loaded();
-        eval
-    }
-
-    /// Sizes the buffers for a newly loaded program, whose constants are written.
-    fn loaded(&mut self) {
-        let p = &self.program;
-        self.choices.resize(p.steps.len(), [Choice::Both; LANES]);
-        self.results.resize(p.outputs.len(), Interval::UNKNOWN);
-        self.evaluated = false;
-    }
-
-    /// Bounds every output over the box `vars` (missing coordinates and parameters are 0, as
-    /// in point evaluation), recording each step's choice as lane 0's.
-    pub fn eval(&mut self, vars: &[Interval], params: &[f64]) -> &[Interval] {
-        self.eval_lanes(&[vars], params);
-        for (result, &v) in self.results.iter_mut().zip(&self.program.outputs) {
-            *result = self.values[v as usize].lane(0);
-        }
-        &self.results
-    }
-
-    /// Bounds every output over each of the boxes (at most [`LANES`]; box `i` is lane `i`,
-    /// and lanes past the last box repeat it), recording each step's choices.
-    pub fn eval_lanes(&mut self, boxes: &[&[Interval]], params: &[f64]) {
-        let values = &mut self.values;
-        let choices = &mut self.choices;
-        let mut decided = [0; LANES];
-        let coordinate = |k: u32| {
-            let of = |i: usize| boxes.get(i.min(boxes.len().saturating_sub(1))).and_then(|b| b.get(k as usize)).copied();
-            Lanes::from_fn(|i| of(i).unwrap_or(Interval::constant(0.0)))
-        };
-        for (j, &step) in self.program.steps.iter().enumerate() {
-            let out = j;
-            // Each arm stores its own result, which keeps it in registers.
-            macro_rules! put {
-                ($v:expr) => {{
-                    let v = $v;
-                    values[out] = v;
-                }};
-            }
-            macro_rules! choose {
-                ($e:expr) => {{
-                    let (v, c) = $e;
-                    choices[j] = c;
-                    for (d, c) in decided.iter_mut().zip(c) {
-                        *d += (c != Choice::Both) as usize;
-                    }
-                    values[out] = v;
-                }};
-            }
-            let at = |v: Value| values[v as usize];
-            match step {
-                Step::Const(_) => {}
-                Step::Var(k) => put!(coordinate(k)),
-                Step::Param(k) => put!(Lanes::splat(Interval::point(params.get(k as usize).copied().unwrap_or(0.0)))),
-                Step::Neg(a) => put!(at(a).neg()),
-                Step::Square(a) => put!(at(a).square()),
-                Step::Sqrt(a) => put!(at(a).sqrt()),
-                Step::Add(a, b) => put!(at(a).add(at(b))),
-                Step::Sub(a, b) => put!(at(a).sub(at(b))),
-                Step::RUnion(a, b) => put!(at(a).r_union(at(b))),
-                Step::RIntersection(a, b) => put!(at(a).neg().r_union(at(b).neg()).neg()),
-                Step::Mul(a, b) => put!(at(a).zip(at(b), Interval::mul)),
-                Step::Min(a, b) => choose!(at(a).min(at(b))),
-                Step::Max(a, b) => choose!(at(a).max(at(b))),
-                Step::Unary(op, a) => put!(at(a).map(|v| v.unary(op))),
-                Step::Binary(op, a, b) => put!(at(a).zip(at(b), |x, y| x.binary(op, y))),
-                Step::Select(c, a, b) => {
-                    let (c, a, b) = (at(c), at(a), at(b));
-                    choose!(Lanes::choose(|i| Interval::select(c.lane(i), a.lane(i), b.lane(i))))
-                }
-                Step::Call(c) => {
-                    let call = &self.program.calls[c as usize];
-                    for &v in call.outputs.iter().flatten() {
-                        values[v as usize] = Lanes::splat(Interval::UNKNOWN);
-                    }
-                    // Calls that write arrays keep them unknown; a few values have bounds.
-                    if let [Some(value)] = call.outputs[..] {
-                        let lane = |i: usize| {
-                            let input = |k: usize| values[call.inputs[k] as usize].lane(i);
-                            call_bounds::bound(call.function.name, &call.layout, input).unwrap_or(Interval::UNKNOWN)
-                        };
-                        values[value as usize] = Lanes::from_fn(lane);
-                    }
-                }
-            }
-        }
-        self.decided = decided;
-        self.evaluated = true;
-    }
-
-    /// Output `output` of lane `lane` in the last evaluation.
-    pub fn result(&self, lane: usize, output: usize) -> Interval {
-        self.values[self.program.outputs[output] as usize].lane(lane)
-    }
-
-    /// The choice of each step for lane `lane` in the last evaluation (`Both` for steps that
-    /// choose nothing).
-    pub fn choices(&self, lane: usize) -> impl Iterator<Item = Choice> + '_ {
-        self.choices.iter().take(if self.evaluated { self.len() } else { 0 }).map(move |c| c[lane])
-    }
-
-    /// How many steps the last evaluation decided for lane `lane` (so simplifying would
-    /// shorten the tape where this is not 0).
-    pub fn decided(&self, lane: usize) -> usize {
-        if self.evaluated {
-            self.decided[lane]
-        } else {
-            0
-        }
-    }
-
-    /// How many steps the evaluator runs.
-    pub fn len(&self) -> usize {
-        self.program.steps.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.program.steps.is_empty()
-    }
-
-    /// Loads into `simplified` this evaluator's program simplified by lane `lane`'s choices in
-    /// the last evaluation (reusing `simplified`'s buffers): over that lane's box it computes
-    /// the same outputs.
-    pub fn simplify_into(&self, lane: usize, simplified: &mut IntervalEval) {
-        self.simplify_lanes(&mut [(lane, simplified)]);
-    }
-
-    /// [`IntervalEval::simplify_into`] for several lanes at once (`(lane, simplified)` each),
-    /// in one pass over the program.
-    pub fn simplify_lanes(&self, targets: &mut [(usize, &mut IntervalEval)]) {
-        let Some((_, first)) = targets.first_mut() else { return };
-        let mut scratch = std::mem::take(&mut first.scratch);
-        let (choices, evaluated) = (&self.choices, self.evaluated);
-        let choice = |j: usize| if evaluated { choices[j] } else { [Choice::Both; LANES] };
-        let (mut outs, mut values): (Vec<(usize, &mut Program)>, Vec<&mut Vec<Lanes>>) =
-            targets.iter_mut().map(|(lane, eval)| ((*lane, &mut eval.program), &mut eval.values)).unzip();
-        // A simplified program has no more values than this one.
-        for v in values.iter_mut() {
-            v.resize(self.program.values.max(v.len()), Lanes::default());
-        }
-        let constant = |k: usize, v: Value, c: f64| values[k][v as usize] = Lanes::splat(Interval::point(c));
-        self.program.prune(choice, &mut outs, &mut scratch, constant);
-        for (lane, eval) in targets.iter_mut() {
-            eval.loaded();
-            // Deciding nothing removes nothing from a tape's program, or only dead code.
-            eval.program_id = if self.decided(*lane) > 0 { new_program_id() } else { self.program_id };
-        }
-        targets[0].1.scratch = scratch;
-    }
-
-    /// Evaluators with the same id run programs that compute the same outputs everywhere: a
-    /// simplification that decided nothing keeps its source's id (so a renderer can reuse what
-    /// it built for one tile for the next).
-    pub fn program_id(&self) -> u64 {
-        self.program_id
-    }
-
-    /// The evaluator's program as a register tape.
-    pub fn tape(&self) -> Tape {
-        self.program.to_tape()
     }
 }
 
@@ -1148,7 +942,7 @@ pub(crate) mod tests {
         points
     }
 
-    fn check(v: Interval) {
+    pub(crate) fn check(v: Interval) {
         assert!(!v.lo.is_nan() && !v.hi.is_nan() && v.lo <= v.hi, "malformed {v:?}");
     }
 
@@ -1363,60 +1157,5 @@ pub(crate) mod tests {
             points.push(area.iter().map(|v| rng.range(v.lo as f64, v.hi as f64)).collect());
         }
         points
-    }
-
-    fn assert_tape_bounds(ctx: &Context, root: NodeId, dims: usize, rng: &mut Rng, boxes: usize) {
-        let tape = Tape::new(ctx, &[root]);
-        let mut eval = IntervalEval::new(&tape);
-        for _ in 0..boxes {
-            let area = random_box(rng, dims);
-            let r = eval.eval(&area, &[])[0];
-            check(r);
-            for p in points_in_box(rng, &area, 20) {
-                let v = ctx.eval(&[root], &p, &[])[0];
-                assert!(r.contains(v), "at {p:?} in {area:?}: {v} outside {r:?}");
-            }
-        }
-    }
-
-    #[test]
-    fn random_models_with_every_op_are_bounded() {
-        let mut rng = Rng(4);
-        for _ in 0..300 {
-            let (ctx, root) = random_dag(&mut rng, 30);
-            assert_tape_bounds(&ctx, root, 3, &mut rng, 20);
-        }
-    }
-
-    #[test]
-    fn the_benchmark_models_are_bounded() {
-        let mut rng = Rng(5);
-        for name in ["quarter.vm", "hi.vm", "tanglecube.vm", "bear.vm", "colonnade.vm", "prospero.vm"] {
-            let Some(m) = load_vm(name) else { continue };
-            assert_tape_bounds(&m.ctx, m.root, if m.is_3d { 3 } else { 2 }, &mut rng, 40);
-        }
-    }
-
-    #[test]
-    fn calls_are_unknown_and_missing_inputs_are_zero() {
-        let mut ctx = Context::new();
-        let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
-        let zero = ctx.constant(0.0);
-        let sphere = hyperfun::library::lookup("hfSphere").unwrap();
-        let call = ctx.add_call(crate::ir::Call {
-            function: sphere,
-            args: vec![crate::ir::CallArg::Array(p), crate::ir::CallArg::Array(vec![zero; 3]), crate::ir::CallArg::Real(zero)],
-        });
-        let f = ctx.call_output(call, 0);
-        let a = ctx.param(0);
-        let y = ctx.var(1);
-        let sum = ctx.binary(BinaryOp::Add, a, y);
-        let tape = Tape::new(&ctx, &[f, sum]);
-        let mut eval = IntervalEval::new(&tape);
-        let r = eval.eval(&[Interval::new(0.0, 1.0)], &[]);
-        assert_eq!(r[0], Interval::UNKNOWN);
-        assert_eq!(r[1], Interval::constant(0.0));
-        let empty = Tape::new(&Context::new(), &[]);
-        assert!(IntervalEval::new(&empty).eval(&[], &[]).is_empty());
     }
 }

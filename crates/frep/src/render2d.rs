@@ -17,8 +17,8 @@
 use rayon::prelude::*;
 use rayon::ThreadPool;
 
-use crate::batch::BatchEval;
-use crate::interval::{Interval, IntervalEval, LANES};
+use crate::eval::{BatchEval, BulkEvaluator, IntervalEval, IntervalEvaluator};
+use crate::interval::{Interval, LANES};
 use crate::tape::Tape;
 
 /// Tile edges from the top level down; each divides the one before. Halving keeps every
@@ -354,7 +354,7 @@ fn simplify_undecided(eval: &IntervalEval, outcomes: &[Option<u8>; LANES], group
 }
 
 /// Batch evaluation of the pixels of undecided tiles: the tiles queued, their coordinates, the
-/// values, and the batch evaluator of the last program (by [`IntervalEval::program_id`]:
+/// values, and the batch evaluator of the last program (by [`IntervalEvaluator::program_id`]:
 /// where intervals decide nothing, tile after tile runs the same one).
 #[derive(Default)]
 struct Pixels {

@@ -12,13 +12,10 @@
 
 use std::path::{Path, PathBuf};
 
-use frep::batch::BatchEval;
 use frep::compile::{compile_model, Model};
-use frep::gradient::{Grad, GradientEval};
-use frep::interval::{Interval, IntervalEval};
+use frep::eval::{BatchEval, BulkEvaluator, Grad, GradientEval, IntervalEval, IntervalEvaluator, PointEval, PointEvaluator};
+use frep::interval::Interval;
 use frep::ir::NodeId;
-use frep::simplify::simplify;
-use frep::point::PointEval;
 use hyperfun::checked::Program;
 use hyperfun::interp::{evaluate, Limits};
 use hyperfun::{compile, params, SourceFile};
@@ -211,7 +208,7 @@ fn interval_bounds_contain_the_values_and_simplified_tapes_agree() {
             let half = case.scale * 10f64.powf(-3.0 + 3.0 * rng.unit());
             let bounds: Vec<Interval> = centre.iter().map(|c| Interval::new((c - half) as f32, (c + half) as f32)).collect();
             let outputs = interval.eval(&bounds, &case.params).to_vec();
-            let simplified = simplify(&interval);
+            let simplified = interval.simplify(0);
             shorter += usize::from(simplified.len() < tape.len());
             boxes += 1;
             let mut simple = PointEval::new(&simplified);

@@ -4,9 +4,9 @@
 //! which computes the same values bit for bit but is bounded term by term. On the 512 blocks
 //! of 8³ cells of a 64³ grid, term by term decides none; the R-functions' bounds decide 424.
 
-use frep::batch::BatchEval;
 use frep::compile::{compile_model, Model};
-use frep::interval::{Interval, IntervalEval};
+use frep::eval::{BatchEval, BulkEvaluator, IntervalEval, IntervalEvaluator};
+use frep::interval::Interval;
 use frep::tape::Tape;
 use hyperfun::interp::{evaluate, Limits};
 use hyperfun::{compile, SourceFile};

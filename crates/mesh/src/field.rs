@@ -4,10 +4,9 @@
 
 use std::sync::{Mutex, OnceLock};
 
-use frep::batch::BatchEval;
 use frep::compile::Model;
-use frep::gradient::{Grad, GradientEval};
-use frep::interval::{Interval, IntervalEval};
+use frep::eval::{BatchEval, BulkEvaluator, Grad, GradientEval, IntervalEval, IntervalEvaluator};
+use frep::interval::Interval;
 use frep::ir::BinaryOp;
 use frep::tape::{Op, Tape};
 
@@ -175,7 +174,7 @@ impl<F: Fn([f32; 3]) -> f32 + Sync, C: Fn([f32; 3]) -> [f32; 3] + Sync> Field fo
 /// A compiled model as a field: `f` where the model does not fault, NaN (outside) where it
 /// does; colours from `s[1..3]` where the model has them; bounds over boxes from interval
 /// evaluation of `f` and `fault`, and specialised fields over boxes from the tape that
-/// evaluation simplifies (see [`frep::simplify`]: a decided `min`, `max` or `select` is its
+/// evaluation simplifies (see [`frep::ssa`]: a decided `min`, `max` or `select` is its
 /// operand's f32 value at every point of the box, and the R-functions are never simplified,
 /// so the values are the full tape's bit for bit; a decided `min` or `max` also passes its
 /// operand's gradient on unchanged, so gradients are too). Evaluators are pooled, one per
@@ -217,7 +216,7 @@ impl ModelField {
 
 /// Points per call of an evaluator from the functions below, which keep their scratch on the
 /// stack (the mesher calls them for every few dozen points).
-const PIECE: usize = frep::batch::CHUNK;
+const PIECE: usize = frep::eval::batch::CHUNK;
 
 /// Evaluates a tape of `[f, fault]` into `out`: `f`, or NaN where the model faults.
 fn eval_shape(shape: &mut BatchEval, params: &[f32], xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {

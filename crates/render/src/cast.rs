@@ -25,10 +25,9 @@
 
 use rayon::prelude::*;
 
-use frep::batch::BatchEval;
 use frep::compile::Model;
-use frep::gradient::{Grad, GradientEval};
-use frep::interval::{Interval, IntervalEval, LANES};
+use frep::eval::{BatchEval, BulkEvaluator, Grad, GradientEval, IntervalEval, IntervalEvaluator};
+use frep::interval::{Interval, LANES};
 use frep::tape::Tape;
 
 use crate::camera::{dot, length, normalize, View};

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use adapt::ModelCost;
 use codegen::{glsl, js, lipschitz, Options};
-use frep::batch::BatchEval;
+use frep::eval::{BatchEval, BulkEvaluator};
 
 use crate::analysis::{ModelRequest, Prepared};
 use crate::error::ApiError;

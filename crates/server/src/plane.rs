@@ -2,7 +2,7 @@
 //! picture the viewer fills a cut face with: the attribute colour where the point is inside,
 //! transparent outside.
 
-use frep::batch::BatchEval;
+use frep::eval::{BatchEval, BulkEvaluator};
 
 use crate::analysis::Prepared;
 use crate::error::ApiError;

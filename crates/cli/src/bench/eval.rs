@@ -5,7 +5,7 @@
 use std::process::ExitCode;
 use std::time::Instant;
 
-use frep::batch::BatchEval;
+use frep::eval::{BatchEval, BulkEvaluator};
 use serde_json::json;
 
 use super::subject::{Defaults, SubjectArgs};

@@ -8,7 +8,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use frep::interval::{Interval, IntervalEval, LANES};
+use frep::eval::{IntervalEval, IntervalEvaluator};
+use frep::interval::{Interval, LANES};
 use frep::render2d::{self, Grid, Inside, INSIDE};
 use frep::tape::Tape;
 use serde_json::json;

@@ -1,29 +1,20 @@
-//! Tape simplification. Interval evaluation runs a tape in SSA form, a [`Program`]: every
-//! register renamed to the value it holds, so each value has one slot. Given the [`Choice`]s
-//! an evaluation made over its boxes, [`Program::prune`] keeps what the outputs still need in
-//! each box (a decided `min`, `max` or `select` is its chosen operand's value, and whatever
-//! only the other operand needed goes), for up to four boxes in two linear passes and with no
-//! register allocation, so a renderer can simplify tile after tile; [`Program::to_tape`]
-//! allocates registers afresh (each value from its last read back to its definition) and gives
-//! a [`Tape`] for the other evaluators. [`simplify`] is the two together.
+//! The SSA program that simplification and interval evaluation share: a tape with every
+//! register renamed to the value it holds, so each value has one slot ([`SsaProgram`]). The
+//! interval evaluator runs it; given the [`Choice`]s an evaluation made over its boxes,
+//! [`SsaProgram::prune`] keeps what the outputs still need in each box (a decided `min`, `max`
+//! or `select` is its chosen operand's value, and whatever only the other operand needed goes),
+//! for up to four boxes in two linear passes and with no register allocation, so a renderer can
+//! simplify tile after tile; [`SsaProgram::to_tape`] allocates registers afresh (each value
+//! from its last read back to its definition) and gives a [`Tape`] for the other evaluators.
 //!
 //! The R-functions (`RUnion`, `RIntersection`) decide nothing: `a + b + sqrt(a² + b²)` is `a`
 //! only where `a = 0` and `b <= 0` (the intersection likewise), so over no box with volume is
 //! it exactly an operand; their steps stay, bounded exactly by interval evaluation.
 
-use crate::interval::{Choice, IntervalEval, LANES};
+use crate::interval::{Choice, LANES};
 use crate::ir::{BinaryOp, UnaryOp};
 use crate::tape::{ArgLayout, Instr, Op, Reg, Tape};
 use hyperfun::library::Function;
-
-/// The tape `eval`'s last evaluation (its lane 0) leaves over its box: the same outputs
-/// everywhere in the box, with every decided choice replaced by its operand and what no output
-/// needs removed. It reads the same `vars` and `params` as the original.
-pub fn simplify(eval: &IntervalEval) -> Tape {
-    let mut simplified = IntervalEval::default();
-    eval.simplify_into(0, &mut simplified);
-    simplified.tape()
-}
 
 pub(crate) type Value = u32;
 
@@ -31,7 +22,7 @@ pub(crate) type Value = u32;
 /// HyperFun's set operations are made of have their own variants, so interval evaluation
 /// dispatches them directly.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum Step {
+pub(crate) enum SsaStep {
     Const(f64),
     Var(u32),
     Param(u32),
@@ -48,74 +39,74 @@ pub(crate) enum Step {
     Unary(UnaryOp, Value),
     Binary(BinaryOp, Value, Value),
     Select(Value, Value, Value),
-    /// A library call, by index into [`Program::calls`]; it writes the values listed there.
+    /// A library call, by index into [`SsaProgram::calls`]; it writes the values listed there.
     Call(u32),
 }
 
-impl Step {
+impl SsaStep {
     /// The step of a tape operation whose operands are already values.
-    fn from_op(op: &Op) -> Step {
+    fn from_op(op: &Op) -> SsaStep {
         match *op {
-            Op::Var(k) => Step::Var(k),
-            Op::Param(k) => Step::Param(k),
-            Op::Const(v) => Step::Const(v),
-            Op::Unary(UnaryOp::Neg, a) => Step::Neg(a),
-            Op::Unary(UnaryOp::Square, a) => Step::Square(a),
-            Op::Unary(UnaryOp::Sqrt, a) => Step::Sqrt(a),
-            Op::Unary(op, a) => Step::Unary(op, a),
-            Op::Binary(BinaryOp::Add, a, b) => Step::Add(a, b),
-            Op::Binary(BinaryOp::Sub, a, b) => Step::Sub(a, b),
-            Op::Binary(BinaryOp::Mul, a, b) => Step::Mul(a, b),
-            Op::Binary(BinaryOp::Min, a, b) => Step::Min(a, b),
-            Op::Binary(BinaryOp::Max, a, b) => Step::Max(a, b),
-            Op::Binary(BinaryOp::RUnion, a, b) => Step::RUnion(a, b),
-            Op::Binary(BinaryOp::RIntersection, a, b) => Step::RIntersection(a, b),
-            Op::Binary(op, a, b) => Step::Binary(op, a, b),
-            Op::Select(c, a, b) => Step::Select(c, a, b),
-            Op::Call(i) => Step::Call(i),
+            Op::Var(k) => SsaStep::Var(k),
+            Op::Param(k) => SsaStep::Param(k),
+            Op::Const(v) => SsaStep::Const(v),
+            Op::Unary(UnaryOp::Neg, a) => SsaStep::Neg(a),
+            Op::Unary(UnaryOp::Square, a) => SsaStep::Square(a),
+            Op::Unary(UnaryOp::Sqrt, a) => SsaStep::Sqrt(a),
+            Op::Unary(op, a) => SsaStep::Unary(op, a),
+            Op::Binary(BinaryOp::Add, a, b) => SsaStep::Add(a, b),
+            Op::Binary(BinaryOp::Sub, a, b) => SsaStep::Sub(a, b),
+            Op::Binary(BinaryOp::Mul, a, b) => SsaStep::Mul(a, b),
+            Op::Binary(BinaryOp::Min, a, b) => SsaStep::Min(a, b),
+            Op::Binary(BinaryOp::Max, a, b) => SsaStep::Max(a, b),
+            Op::Binary(BinaryOp::RUnion, a, b) => SsaStep::RUnion(a, b),
+            Op::Binary(BinaryOp::RIntersection, a, b) => SsaStep::RIntersection(a, b),
+            Op::Binary(op, a, b) => SsaStep::Binary(op, a, b),
+            Op::Select(c, a, b) => SsaStep::Select(c, a, b),
+            Op::Call(i) => SsaStep::Call(i),
         }
     }
 
     /// The tape operation, its operands still values.
     fn to_op(self) -> Op {
         match self {
-            Step::Const(v) => Op::Const(v),
-            Step::Var(k) => Op::Var(k),
-            Step::Param(k) => Op::Param(k),
-            Step::Neg(a) => Op::Unary(UnaryOp::Neg, a),
-            Step::Square(a) => Op::Unary(UnaryOp::Square, a),
-            Step::Sqrt(a) => Op::Unary(UnaryOp::Sqrt, a),
-            Step::Unary(op, a) => Op::Unary(op, a),
-            Step::Add(a, b) => Op::Binary(BinaryOp::Add, a, b),
-            Step::Sub(a, b) => Op::Binary(BinaryOp::Sub, a, b),
-            Step::Mul(a, b) => Op::Binary(BinaryOp::Mul, a, b),
-            Step::Min(a, b) => Op::Binary(BinaryOp::Min, a, b),
-            Step::Max(a, b) => Op::Binary(BinaryOp::Max, a, b),
-            Step::RUnion(a, b) => Op::Binary(BinaryOp::RUnion, a, b),
-            Step::RIntersection(a, b) => Op::Binary(BinaryOp::RIntersection, a, b),
-            Step::Binary(op, a, b) => Op::Binary(op, a, b),
-            Step::Select(c, a, b) => Op::Select(c, a, b),
-            Step::Call(i) => Op::Call(i),
+            SsaStep::Const(v) => Op::Const(v),
+            SsaStep::Var(k) => Op::Var(k),
+            SsaStep::Param(k) => Op::Param(k),
+            SsaStep::Neg(a) => Op::Unary(UnaryOp::Neg, a),
+            SsaStep::Square(a) => Op::Unary(UnaryOp::Square, a),
+            SsaStep::Sqrt(a) => Op::Unary(UnaryOp::Sqrt, a),
+            SsaStep::Unary(op, a) => Op::Unary(op, a),
+            SsaStep::Add(a, b) => Op::Binary(BinaryOp::Add, a, b),
+            SsaStep::Sub(a, b) => Op::Binary(BinaryOp::Sub, a, b),
+            SsaStep::Mul(a, b) => Op::Binary(BinaryOp::Mul, a, b),
+            SsaStep::Min(a, b) => Op::Binary(BinaryOp::Min, a, b),
+            SsaStep::Max(a, b) => Op::Binary(BinaryOp::Max, a, b),
+            SsaStep::RUnion(a, b) => Op::Binary(BinaryOp::RUnion, a, b),
+            SsaStep::RIntersection(a, b) => Op::Binary(BinaryOp::RIntersection, a, b),
+            SsaStep::Binary(op, a, b) => Op::Binary(op, a, b),
+            SsaStep::Select(c, a, b) => Op::Select(c, a, b),
+            SsaStep::Call(i) => Op::Call(i),
         }
     }
 
     /// The same step reading `rename(v)` for each operand `v`.
-    fn renamed(self, rename: impl Fn(Value) -> Value) -> Step {
+    fn renamed(self, rename: impl Fn(Value) -> Value) -> SsaStep {
         match self {
-            Step::Const(_) | Step::Var(_) | Step::Param(_) | Step::Call(_) => self,
-            Step::Neg(a) => Step::Neg(rename(a)),
-            Step::Square(a) => Step::Square(rename(a)),
-            Step::Sqrt(a) => Step::Sqrt(rename(a)),
-            Step::Unary(op, a) => Step::Unary(op, rename(a)),
-            Step::Add(a, b) => Step::Add(rename(a), rename(b)),
-            Step::Sub(a, b) => Step::Sub(rename(a), rename(b)),
-            Step::Mul(a, b) => Step::Mul(rename(a), rename(b)),
-            Step::Min(a, b) => Step::Min(rename(a), rename(b)),
-            Step::Max(a, b) => Step::Max(rename(a), rename(b)),
-            Step::RUnion(a, b) => Step::RUnion(rename(a), rename(b)),
-            Step::RIntersection(a, b) => Step::RIntersection(rename(a), rename(b)),
-            Step::Binary(op, a, b) => Step::Binary(op, rename(a), rename(b)),
-            Step::Select(c, a, b) => Step::Select(rename(c), rename(a), rename(b)),
+            SsaStep::Const(_) | SsaStep::Var(_) | SsaStep::Param(_) | SsaStep::Call(_) => self,
+            SsaStep::Neg(a) => SsaStep::Neg(rename(a)),
+            SsaStep::Square(a) => SsaStep::Square(rename(a)),
+            SsaStep::Sqrt(a) => SsaStep::Sqrt(rename(a)),
+            SsaStep::Unary(op, a) => SsaStep::Unary(op, rename(a)),
+            SsaStep::Add(a, b) => SsaStep::Add(rename(a), rename(b)),
+            SsaStep::Sub(a, b) => SsaStep::Sub(rename(a), rename(b)),
+            SsaStep::Mul(a, b) => SsaStep::Mul(rename(a), rename(b)),
+            SsaStep::Min(a, b) => SsaStep::Min(rename(a), rename(b)),
+            SsaStep::Max(a, b) => SsaStep::Max(rename(a), rename(b)),
+            SsaStep::RUnion(a, b) => SsaStep::RUnion(rename(a), rename(b)),
+            SsaStep::RIntersection(a, b) => SsaStep::RIntersection(rename(a), rename(b)),
+            SsaStep::Binary(op, a, b) => SsaStep::Binary(op, rename(a), rename(b)),
+            SsaStep::Select(c, a, b) => SsaStep::Select(rename(c), rename(a), rename(b)),
         }
     }
 }
@@ -123,7 +114,7 @@ impl Step {
 /// A library call of a program: what [`crate::tape::TapeCall`] says, with values for
 /// registers.
 #[derive(Clone, Debug)]
-pub(crate) struct ProgramCall {
+pub(crate) struct SsaCall {
     pub(crate) function: &'static Function,
     pub(crate) layout: Vec<ArgLayout>,
     pub(crate) inputs: Vec<Value>,
@@ -136,9 +127,9 @@ pub(crate) struct ProgramCall {
 /// values after the steps (a call step's own value is unused), so values number
 /// `0..values`.
 #[derive(Clone, Debug, Default)]
-pub(crate) struct Program {
-    pub(crate) steps: Vec<Step>,
-    pub(crate) calls: Vec<ProgramCall>,
+pub(crate) struct SsaProgram {
+    pub(crate) steps: Vec<SsaStep>,
+    pub(crate) calls: Vec<SsaCall>,
     pub(crate) outputs: Vec<Value>,
     pub(crate) values: usize,
     vars: usize,
@@ -186,7 +177,7 @@ impl Registers {
     }
 }
 
-/// Work space of [`Program::prune`], kept between calls: for each value, the lanes whose
+/// Work space of [`SsaProgram::prune`], kept between calls: for each value, the lanes whose
 /// outputs need it (a bit each) and its number in each lane's program.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct PruneScratch {
@@ -214,18 +205,18 @@ fn lanes_of(mut mask: u8) -> impl Iterator<Item = usize> {
 
 const NO_REG: Reg = Reg::MAX;
 
-impl Program {
+impl SsaProgram {
     /// Renames the registers of `tape` into values. A register read before anything writes
     /// it (only in a malformed tape) reads NaN, and a call naming no call of the tape writes
     /// nothing.
-    pub(crate) fn from_tape(tape: &Tape) -> Program {
-        let mut p = Program { vars: tape.vars, params: tape.params, ..Program::default() };
+    pub(crate) fn from_tape(tape: &Tape) -> SsaProgram {
+        let mut p = SsaProgram { vars: tape.vars, params: tape.params, ..SsaProgram::default() };
         let mut current: Vec<Option<Value>> = vec![None; tape.num_regs];
         let mut undefined = None;
-        let mut read = |p: &mut Program, current: &[Option<Value>], r: Reg| match current.get(r as usize).copied().flatten() {
+        let mut read = |p: &mut SsaProgram, current: &[Option<Value>], r: Reg| match current.get(r as usize).copied().flatten() {
             Some(v) => v,
             None => *undefined.get_or_insert_with(|| {
-                p.steps.push(Step::Const(f64::NAN));
+                p.steps.push(SsaStep::Const(f64::NAN));
                 p.steps.len() as Value - 1
             }),
         };
@@ -253,11 +244,11 @@ impl Program {
                         })
                     })
                     .collect();
-                p.calls.push(ProgramCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
-                p.steps.push(Step::Call(p.calls.len() as u32 - 1));
+                p.calls.push(SsaCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                p.steps.push(SsaStep::Call(p.calls.len() as u32 - 1));
                 continue;
             }
-            let step = Step::from_op(&rename_operands(&instr.op, |r| read(&mut p, &current, r)));
+            let step = SsaStep::from_op(&rename_operands(&instr.op, |r| read(&mut p, &current, r)));
             p.steps.push(step);
             set(&mut current, instr.out, p.steps.len() as Value - 1);
         }
@@ -291,7 +282,7 @@ impl Program {
     pub(crate) fn prune(
         &self,
         choices: impl Fn(usize) -> [Choice; LANES],
-        outs: &mut [(usize, &mut Program)],
+        outs: &mut [(usize, &mut SsaProgram)],
         scratch: &mut PruneScratch,
         mut constant: impl FnMut(usize, Value, f64),
     ) {
@@ -310,7 +301,7 @@ impl Program {
         for &v in &self.outputs {
             live[v as usize] |= lanes;
         }
-        let calls_live = |live: &[u8], call: &ProgramCall| call.outputs.iter().flatten().fold(0, |m, &o| m | live[o as usize]);
+        let calls_live = |live: &[u8], call: &SsaCall| call.outputs.iter().flatten().fold(0, |m, &o| m | live[o as usize]);
         // Backwards: a step makes what it reads live in its lanes; a decided one only its
         // choice.
         for (j, &step) in self.steps.iter().enumerate().rev() {
@@ -321,31 +312,31 @@ impl Program {
                 }};
             }
             match step {
-                Step::Call(c) => {
+                SsaStep::Call(c) => {
                     let call = &self.calls[c as usize];
                     let m = calls_live(live, call);
                     call.inputs.iter().for_each(|&i| live[i as usize] |= m);
                 }
                 _ if m == 0 => {}
-                Step::Const(_) | Step::Var(_) | Step::Param(_) => {}
-                Step::Neg(a) | Step::Square(a) | Step::Sqrt(a) | Step::Unary(_, a) => mark!(m, a),
-                Step::Min(a, b) | Step::Max(a, b) => {
+                SsaStep::Const(_) | SsaStep::Var(_) | SsaStep::Param(_) => {}
+                SsaStep::Neg(a) | SsaStep::Square(a) | SsaStep::Sqrt(a) | SsaStep::Unary(_, a) => mark!(m, a),
+                SsaStep::Min(a, b) | SsaStep::Max(a, b) => {
                     let (left, right) = sides(choices(j));
                     mark!(m & !right, a);
                     mark!(m & !left, b);
                 }
-                Step::Select(c, a, b) => {
+                SsaStep::Select(c, a, b) => {
                     let (left, right) = sides(choices(j));
                     mark!(m & !(left | right), c);
                     mark!(m & !right, a);
                     mark!(m & !left, b);
                 }
-                Step::Add(a, b)
-                | Step::Sub(a, b)
-                | Step::Mul(a, b)
-                | Step::RUnion(a, b)
-                | Step::RIntersection(a, b)
-                | Step::Binary(_, a, b) => mark!(m, a, b),
+                SsaStep::Add(a, b)
+                | SsaStep::Sub(a, b)
+                | SsaStep::Mul(a, b)
+                | SsaStep::RUnion(a, b)
+                | SsaStep::RIntersection(a, b)
+                | SsaStep::Binary(_, a, b) => mark!(m, a, b),
             }
         }
         // Forwards: each lane numbers its steps densely (call outputs after them, once
@@ -360,7 +351,7 @@ impl Program {
         let mut call_outputs = [0; LANES];
         let renamed = &mut scratch.renamed;
         for (j, &step) in self.steps.iter().enumerate() {
-            if let Step::Call(c) = step {
+            if let SsaStep::Call(c) = step {
                 let call = &self.calls[c as usize];
                 for lane in lanes_of(calls_live(live, call)) {
                     let out = &mut *outs[slot[lane]].1;
@@ -376,8 +367,8 @@ impl Program {
                             })
                         })
                         .collect();
-                    out.calls.push(ProgramCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
-                    out.steps.push(Step::Call(out.calls.len() as u32 - 1));
+                    out.calls.push(SsaCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                    out.steps.push(SsaStep::Call(out.calls.len() as u32 - 1));
                 }
                 continue;
             }
@@ -386,7 +377,7 @@ impl Program {
                 continue;
             }
             let ((left, right), chosen) = match step {
-                Step::Min(a, b) | Step::Max(a, b) | Step::Select(_, a, b) => (sides(choices(j)), [a, b]),
+                SsaStep::Min(a, b) | SsaStep::Max(a, b) | SsaStep::Select(_, a, b) => (sides(choices(j)), [a, b]),
                 _ => ((0, 0), [0, 0]),
             };
             for lane in lanes_of(m) {
@@ -397,7 +388,7 @@ impl Program {
                 }
                 let out = &mut *outs[slot[lane]].1;
                 let new = out.steps.len() as Value;
-                if let Step::Const(c) = step {
+                if let SsaStep::Const(c) = step {
                     constant(slot[lane], new, c);
                 }
                 out.steps.push(step.renamed(|u| renamed[u as usize][lane]));
@@ -423,7 +414,7 @@ impl Program {
         let mut instrs: Vec<Instr> = Vec::new();
         let mut calls = Vec::new();
         for (v, &step) in self.steps.iter().enumerate().rev() {
-            if let Step::Call(c) = step {
+            if let SsaStep::Call(c) = step {
                 let call = &self.calls[c as usize];
                 let outputs: Vec<Option<Reg>> =
                     call.outputs.iter().map(|o| o.map(|o| regs.reg_of[o as usize]).filter(|&r| r != NO_REG)).collect();
@@ -461,10 +452,10 @@ impl Program {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::eval::{IntervalEval, IntervalEvaluator, PointEval, PointEvaluator};
     use crate::interval::tests::{load_vm, points_in_box, random_box, random_dag, Rng};
     use crate::interval::{Interval, LANES};
     use crate::ir::{Call, CallArg, Context, NodeId};
-    use crate::point::PointEval;
 
     /// The tape's outputs at a point, in f64.
     fn run(tape: &Tape, vars: &[f64]) -> Vec<f64> {
@@ -513,7 +504,7 @@ mod tests {
                 let inner: Vec<Interval> = area.iter().map(|v| Interval::new(v.lo, v.lo + (v.hi - v.lo) / 2.0)).collect();
                 simplified.eval(&inner, &[]);
                 simplified.simplify_into(0, &mut twice);
-                let short = simplify(&single);
+                let short = single.simplify(0);
                 assert!(short.len() <= tape.len());
                 assert!(short.num_regs <= tape.num_regs, "{} registers became {}", tape.num_regs, short.num_regs);
                 ratio += short.len() as f64 / tape.len().max(1) as f64;
@@ -579,7 +570,7 @@ mod tests {
         let mut eval = IntervalEval::new(&tape);
         eval.eval(&[Interval::new(0.0, 1.0), Interval::new(-1.0, 1.0), Interval::new(0.0, 0.0)], &[]);
         assert_eq!(eval.decided(0), 1);
-        let short = simplify(&eval);
+        let short = eval.simplify(0);
         assert_eq!(short.len(), tape.len() - 1);
         // hfShift3D moves the point by -1 on each axis.
         assert_eq!(run(&short, &[0.5, 0.25, 0.0]), vec![10.5, -1.25]);
@@ -593,7 +584,7 @@ mod tests {
         let empty = Tape::new(&Context::new(), &[]);
         let mut eval = IntervalEval::new(&empty);
         assert!(eval.eval(&[], &[]).is_empty());
-        assert!(simplify(&eval).is_empty());
+        assert!(eval.simplify(0).is_empty());
         // A register read before it is written, and a call that does not exist.
         let tape = Tape {
             instrs: vec![Instr { out: 0, op: Op::Binary(BinaryOp::Min, 3, 1) }, Instr { out: 1, op: Op::Call(7) }],
@@ -605,7 +596,7 @@ mod tests {
         };
         let mut eval = IntervalEval::new(&tape);
         assert_eq!(eval.eval(&[], &[]), &[Interval::UNKNOWN, Interval::UNKNOWN]);
-        let short = simplify(&eval);
+        let short = eval.simplify(0);
         assert!(run(&short, &[]).iter().all(|v| v.is_nan()));
     }
 }

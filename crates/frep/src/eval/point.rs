@@ -1,6 +1,7 @@
 //! Point evaluation in f64: one point at a time, straight off the tape, with exactly the
 //! meaning of [`crate::ir::Context::eval`] (the same `apply` functions, in the same order).
 
+use super::PointEvaluator;
 use crate::tape::{Op, Tape};
 
 /// Evaluates a tape at one point at a time in f64.
@@ -11,14 +12,12 @@ pub struct PointEval {
     outputs: Vec<f64>,
 }
 
-impl PointEval {
-    pub fn new(tape: &Tape) -> PointEval {
+impl PointEvaluator for PointEval {
+    fn new(tape: &Tape) -> PointEval {
         PointEval { tape: tape.clone(), regs: vec![f64::NAN; tape.num_regs], outputs: vec![0.0; tape.outputs.len()] }
     }
 
-    /// Every output of the tape at the point `vars`; missing coordinates and parameters read
-    /// 0, and a faulting library call gives NaN in all its outputs.
-    pub fn eval(&mut self, vars: &[f64], params: &[f64]) -> &[f64] {
+    fn eval(&mut self, vars: &[f64], params: &[f64]) -> &[f64] {
         let regs = &mut self.regs;
         let read = |regs: &[f64], r: u32| regs.get(r as usize).copied().unwrap_or(f64::NAN);
         for instr in &self.tape.instrs {
@@ -60,7 +59,7 @@ impl PointEval {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::batch::testing::*;
+    use crate::eval::testing::*;
     use crate::ir::{BinaryOp, Context};
 
     /// Bitwise equality, with every NaN equal to every other.

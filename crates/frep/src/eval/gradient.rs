@@ -1,5 +1,5 @@
 //! Gradient evaluation: forward-mode derivatives in f32, a value with d/dx, d/dy, d/dz per
-//! point, over slices of points like [`crate::batch::BatchEval`] (meshers want normals for
+//! point, over slices of points like [`super::BatchEval`] (meshers want normals for
 //! many vertices at once). It runs the batch interpreter with [`Grad`] lanes, so its values are
 //! exactly the batch evaluator's.
 //!
@@ -10,7 +10,8 @@
 //! zero gradient at `a[1] = 0`). Library calls are differentiated by central finite
 //! differences of their f64 reference implementation along each axis's direction.
 
-use crate::batch::{ChunkedEval, Lane};
+use super::batch::{ChunkedEval, Lane, CHUNK, SMALL_CHUNK};
+use super::BulkEvaluator;
 use crate::ir::{BinaryOp, UnaryOp};
 use crate::tape::{Tape, TapeCall};
 
@@ -173,32 +174,26 @@ impl Lane for Grad {
 }
 
 /// Evaluates a tape and its gradient in f32 at many points at once, with the conventions of
-/// [`crate::batch::BatchEval::eval`]: `vars[k]` holds coordinate `k` of each point (the
-/// derivatives are along coordinates 0, 1 and 2), `out[j]` receives output `j`.
+/// [`BulkEvaluator::eval`]; the derivatives are along coordinates 0, 1 and 2.
 #[derive(Clone)]
 pub struct GradientEval(ChunkedEval<Grad>);
 
-impl GradientEval {
-    pub fn new(tape: &Tape) -> GradientEval {
-        GradientEval(ChunkedEval::new(tape, crate::batch::CHUNK))
+impl BulkEvaluator for GradientEval {
+    type Value = Grad;
+
+    fn new(tape: &Tape) -> GradientEval {
+        GradientEval(ChunkedEval::new(tape, CHUNK))
     }
 
-    /// An evaluator for small batches, as [`crate::batch::BatchEval::for_small_batches`].
-    pub fn for_small_batches(tape: &Tape) -> GradientEval {
-        GradientEval(ChunkedEval::new(tape, crate::batch::SMALL_CHUNK))
+    fn for_small_batches(tape: &Tape) -> GradientEval {
+        GradientEval(ChunkedEval::new(tape, SMALL_CHUNK))
     }
 
-    pub fn eval(&mut self, vars: &[&[f32]], params: &[f32], out: &mut [&mut [Grad]]) {
+    fn eval(&mut self, vars: &[&[f32]], params: &[f32], out: &mut [&mut [Grad]]) {
         self.0.eval(vars, params, out)
     }
 
-    /// [`GradientEval::eval`] across the threads of the current rayon pool.
-    pub fn eval_parallel(&self, vars: &[&[f32]], params: &[f32], out: &mut [&mut [Grad]]) {
-        self.0.eval_parallel(vars, params, out)
-    }
-
-    /// How many outputs the tape has.
-    pub fn outputs(&self) -> usize {
+    fn outputs(&self) -> usize {
         self.0.outputs()
     }
 }
@@ -206,8 +201,8 @@ impl GradientEval {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::batch::testing::*;
-    use crate::batch::BatchEval;
+    use crate::eval::testing::*;
+    use crate::eval::BatchEval;
 
     /// The step of the f64 reference differences.
     const H: f64 = 1e-5;

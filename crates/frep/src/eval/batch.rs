@@ -1,5 +1,5 @@
 //! Batch evaluation in f32 over slices of points, the speed-critical evaluator, and the
-//! machinery it shares with [`crate::gradient`]: a tape lowered into [`Program`] form
+//! machinery it shares with [`super::gradient`]: a tape lowered into [`BatchProgram`] form
 //! (constants folded into register-immediate steps, fresh registers that never alias an
 //! operand) and an interpreter that runs each step as one tight loop over a chunk of points,
 //! compiled once per instruction set and picked at run time.
@@ -11,8 +11,7 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use rayon::prelude::*;
-
+use super::{point_count, BulkEvaluator};
 use crate::ir::{BinaryOp, UnaryOp};
 use crate::tape::{Op, Tape, TapeCall};
 
@@ -21,14 +20,10 @@ use crate::tape::{Op, Tape, TapeCall};
 /// and 256 measured slower, 1024 the same, 2048 slower (docs/BENCHMARKS.md).
 pub const CHUNK: usize = 512;
 
-/// Points per chunk of the evaluators made for small batches ([`BatchEval::for_small_batches`]):
+/// Points per chunk of the evaluators made for small batches ([`BulkEvaluator::for_small_batches`]):
 /// a batch of tens of points costs a 64-lane pass over each step rather than a 512-lane one,
 /// and the registers of a short tape take a few kilobytes, cheap to make for every little box.
 pub const SMALL_CHUNK: usize = 64;
-
-/// Points per task of [`BatchEval::eval_parallel`]: enough chunks that a task's dispatch is
-/// negligible, few enough that the work balances across threads.
-const PARALLEL_PIECE: usize = 16 * CHUNK;
 
 /// Binds `$f` to a closure computing `$apply(op, a)` for the one `op` matched, then evaluates
 /// `$body`: the op is a constant inside each arm, so the loop in `$body` is specialised to
@@ -71,9 +66,9 @@ pub(crate) enum CallInput {
     Const(f32),
 }
 
-/// One step of a [`Program`]. No step writes a register it reads.
+/// One step of a [`BatchProgram`]. No step writes a register it reads.
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) enum Step {
+pub(crate) enum BatchStep {
     /// Coordinate `var` of each point.
     Load { out: u32, var: u32 },
     /// Parameter `index`, the same for every point.
@@ -92,23 +87,23 @@ pub(crate) enum Step {
     Call { call: u32, inputs: Vec<CallInput>, outputs: Vec<Option<u32>> },
 }
 
-impl Step {
+impl BatchStep {
     /// Calls `f` on every register the step reads.
     fn reads(&self, mut f: impl FnMut(u32)) {
         match self {
-            Step::Load { .. } | Step::Param { .. } | Step::Fill { .. } => {}
-            Step::Unary { a, .. } | Step::BinaryImm { a, .. } => f(*a),
-            Step::ImmBinary { b, .. } => f(*b),
-            Step::Binary { a, b, .. } => {
+            BatchStep::Load { .. } | BatchStep::Param { .. } | BatchStep::Fill { .. } => {}
+            BatchStep::Unary { a, .. } | BatchStep::BinaryImm { a, .. } => f(*a),
+            BatchStep::ImmBinary { b, .. } => f(*b),
+            BatchStep::Binary { a, b, .. } => {
                 f(*a);
                 f(*b);
             }
-            Step::Select { c, a, b, .. } => {
+            BatchStep::Select { c, a, b, .. } => {
                 f(*c);
                 f(*a);
                 f(*b);
             }
-            Step::Call { inputs, .. } => inputs.iter().for_each(|i| {
+            BatchStep::Call { inputs, .. } => inputs.iter().for_each(|i| {
                 if let CallInput::Reg(r) = i {
                     f(*r)
                 }
@@ -119,27 +114,27 @@ impl Step {
     /// Calls `f` on every register the step writes.
     fn writes(&self, mut f: impl FnMut(u32)) {
         match self {
-            Step::Load { out, .. }
-            | Step::Param { out, .. }
-            | Step::Fill { out, .. }
-            | Step::Unary { out, .. }
-            | Step::Binary { out, .. }
-            | Step::BinaryImm { out, .. }
-            | Step::ImmBinary { out, .. }
-            | Step::Select { out, .. } => f(*out),
-            Step::Call { outputs, .. } => outputs.iter().flatten().for_each(|r| f(*r)),
+            BatchStep::Load { out, .. }
+            | BatchStep::Param { out, .. }
+            | BatchStep::Fill { out, .. }
+            | BatchStep::Unary { out, .. }
+            | BatchStep::Binary { out, .. }
+            | BatchStep::BinaryImm { out, .. }
+            | BatchStep::ImmBinary { out, .. }
+            | BatchStep::Select { out, .. } => f(*out),
+            BatchStep::Call { outputs, .. } => outputs.iter().flatten().for_each(|r| f(*r)),
         }
     }
 
     /// Renames every register the step reads or writes.
     fn rename(&mut self, name: impl Fn(u32) -> u32) {
         match self {
-            Step::Load { out, .. } | Step::Param { out, .. } | Step::Fill { out, .. } => *out = name(*out),
-            Step::Unary { out, a, .. } | Step::BinaryImm { out, a, .. } => (*out, *a) = (name(*out), name(*a)),
-            Step::ImmBinary { out, b, .. } => (*out, *b) = (name(*out), name(*b)),
-            Step::Binary { out, a, b, .. } => (*out, *a, *b) = (name(*out), name(*a), name(*b)),
-            Step::Select { out, c, a, b } => (*out, *c, *a, *b) = (name(*out), name(*c), name(*a), name(*b)),
-            Step::Call { inputs, outputs, .. } => {
+            BatchStep::Load { out, .. } | BatchStep::Param { out, .. } | BatchStep::Fill { out, .. } => *out = name(*out),
+            BatchStep::Unary { out, a, .. } | BatchStep::BinaryImm { out, a, .. } => (*out, *a) = (name(*out), name(*a)),
+            BatchStep::ImmBinary { out, b, .. } => (*out, *b) = (name(*out), name(*b)),
+            BatchStep::Binary { out, a, b, .. } => (*out, *a, *b) = (name(*out), name(*a), name(*b)),
+            BatchStep::Select { out, c, a, b } => (*out, *c, *a, *b) = (name(*out), name(*c), name(*a), name(*b)),
+            BatchStep::Call { inputs, outputs, .. } => {
                 for input in inputs.iter_mut() {
                     if let CallInput::Reg(r) = input {
                         *r = name(*r);
@@ -155,8 +150,8 @@ impl Step {
 
 /// A tape lowered for the batch interpreters.
 #[derive(Clone, Debug)]
-pub(crate) struct Program {
-    pub steps: Vec<Step>,
+pub(crate) struct BatchProgram {
+    pub steps: Vec<BatchStep>,
     pub num_regs: usize,
     /// The register of each output of the tape, in order.
     pub outputs: Vec<u32>,
@@ -173,7 +168,7 @@ enum Held {
 /// The first lowering pass: steps over single-assignment values (numbered in creation order).
 #[derive(Default)]
 struct SsaBuilder {
-    steps: Vec<Step>,
+    steps: Vec<BatchStep>,
     values: u32,
     /// Constants already put in a value, by their bits.
     filled: HashMap<u32, u32>,
@@ -185,7 +180,7 @@ impl SsaBuilder {
         self.values - 1
     }
 
-    fn push(&mut self, make: impl FnOnce(u32) -> Step) -> u32 {
+    fn push(&mut self, make: impl FnOnce(u32) -> BatchStep) -> u32 {
         let out = self.fresh();
         self.steps.push(make(out));
         out
@@ -200,7 +195,7 @@ impl SsaBuilder {
                 if let Some(&v) = self.filled.get(&c.to_bits()) {
                     return v;
                 }
-                let v = self.push(|out| Step::Fill { out, value: c });
+                let v = self.push(|out| BatchStep::Fill { out, value: c });
                 self.filled.insert(c.to_bits(), v);
                 v
             }
@@ -210,38 +205,38 @@ impl SsaBuilder {
     fn binary(&mut self, op: BinaryOp, a: Held, b: Held) -> u32 {
         let commutes = op.commutes();
         match (a, b) {
-            (Held::Value(a), Held::Const(imm)) => self.push(|out| Step::BinaryImm { out, op, a, imm: imm as f32 }),
+            (Held::Value(a), Held::Const(imm)) => self.push(|out| BatchStep::BinaryImm { out, op, a, imm: imm as f32 }),
             (Held::Const(imm), Held::Value(a)) if commutes => {
-                self.push(|out| Step::BinaryImm { out, op, a, imm: imm as f32 })
+                self.push(|out| BatchStep::BinaryImm { out, op, a, imm: imm as f32 })
             }
-            (Held::Const(imm), Held::Value(b)) => self.push(|out| Step::ImmBinary { out, op, imm: imm as f32, b }),
+            (Held::Const(imm), Held::Value(b)) => self.push(|out| BatchStep::ImmBinary { out, op, imm: imm as f32, b }),
             (a, b) => {
                 let (a, b) = (self.value(a), self.value(b));
-                self.push(|out| Step::Binary { out, op, a, b })
+                self.push(|out| BatchStep::Binary { out, op, a, b })
             }
         }
     }
 }
 
-impl Program {
-    pub(crate) fn lower(tape: &Tape) -> Program {
+impl BatchProgram {
+    pub(crate) fn lower(tape: &Tape) -> BatchProgram {
         let mut ssa = SsaBuilder::default();
         let mut held: Vec<Option<Held>> = vec![None; tape.num_regs];
         // A tape register is always written before it is read; a malformed read gives NaN.
         let get = |held: &[Option<Held>], r: u32| held.get(r as usize).copied().flatten().unwrap_or(Held::Const(f64::NAN));
         for instr in &tape.instrs {
             let result = match instr.op {
-                Op::Var(var) => Held::Value(ssa.push(|out| Step::Load { out, var })),
-                Op::Param(index) => Held::Value(ssa.push(|out| Step::Param { out, index })),
+                Op::Var(var) => Held::Value(ssa.push(|out| BatchStep::Load { out, var })),
+                Op::Param(index) => Held::Value(ssa.push(|out| BatchStep::Param { out, index })),
                 Op::Const(c) => Held::Const(c),
                 Op::Unary(op, a) => {
                     let a = ssa.value(get(&held, a));
-                    Held::Value(ssa.push(|out| Step::Unary { out, op, a }))
+                    Held::Value(ssa.push(|out| BatchStep::Unary { out, op, a }))
                 }
                 Op::Binary(op, a, b) => Held::Value(ssa.binary(op, get(&held, a), get(&held, b))),
                 Op::Select(c, a, b) => {
                     let (c, a, b) = (ssa.value(get(&held, c)), ssa.value(get(&held, a)), ssa.value(get(&held, b)));
-                    Held::Value(ssa.push(|out| Step::Select { out, c, a, b }))
+                    Held::Value(ssa.push(|out| BatchStep::Select { out, c, a, b }))
                 }
                 Op::Call(call) => {
                     let Some(tape_call) = tape.calls.get(call as usize) else { continue };
@@ -261,7 +256,7 @@ impl Program {
                             }
                         }
                     }
-                    ssa.steps.push(Step::Call { call, inputs, outputs });
+                    ssa.steps.push(BatchStep::Call { call, inputs, outputs });
                     continue;
                 }
             };
@@ -271,13 +266,13 @@ impl Program {
         }
         let outputs: Vec<u32> = tape.outputs.iter().map(|&r| ssa.value(get(&held, r))).collect();
         let (steps, num_regs, outputs) = allocate(ssa.steps, ssa.values as usize, outputs);
-        Program { steps, num_regs, outputs, calls: tape.calls.clone() }
+        BatchProgram { steps, num_regs, outputs, calls: tape.calls.clone() }
     }
 }
 
 /// Gives the single-assignment values registers: a step's outputs are taken before its dead
 /// operands are freed, so no step writes a register it reads.
-fn allocate(mut steps: Vec<Step>, values: usize, outputs: Vec<u32>) -> (Vec<Step>, usize, Vec<u32>) {
+fn allocate(mut steps: Vec<BatchStep>, values: usize, outputs: Vec<u32>) -> (Vec<BatchStep>, usize, Vec<u32>) {
     const LIVE_TO_END: usize = usize::MAX;
     let mut last_read: Vec<Option<usize>> = vec![None; values];
     for (i, step) in steps.iter().enumerate() {
@@ -319,7 +314,7 @@ fn allocate(mut steps: Vec<Step>, values: usize, outputs: Vec<u32>) -> (Vec<Step
 }
 
 /// A value per point that the batch interpreter computes with: f32 for [`BatchEval`], a
-/// value with its gradient for [`crate::gradient::GradientEval`].
+/// value with its gradient for [`super::GradientEval`].
 pub(crate) trait Lane: Copy + Default + Send + Sync + 'static {
     /// Coordinate `var` with value `v`.
     fn var(v: f32, var: u32) -> Self;
@@ -371,7 +366,7 @@ fn block<T, const W: usize>(regs: &[T], r: u32) -> &[T] {
 }
 
 /// The block of register `out`, writable, and the blocks of `inputs`, which must differ from
-/// `out` (as every [`Step`] guarantees).
+/// `out` (as every [`BatchStep`] guarantees).
 #[inline(always)]
 fn blocks<T, const W: usize, const K: usize>(regs: &mut [T], out: u32, inputs: [u32; K]) -> (&mut [T], [&[T]; K]) {
     let start = out as usize * W;
@@ -416,10 +411,10 @@ struct ChunkInput<'a> {
 /// Runs every step of `program` over one chunk of `W` lanes. Lanes past `len` hold zeros in
 /// and whatever follows from them out.
 #[inline(always)]
-fn run_chunk_body<T: Lane, const W: usize>(program: &Program, regs: &mut [T], input: ChunkInput) {
+fn run_chunk_body<T: Lane, const W: usize>(program: &BatchProgram, regs: &mut [T], input: ChunkInput) {
     for step in &program.steps {
         match *step {
-            Step::Load { out, var } => {
+            BatchStep::Load { out, var } => {
                 let (o, []) = blocks::<T, W, _>(regs, out, []);
                 let (head, tail) = o.split_at_mut(input.len);
                 match input.vars.get(var as usize) {
@@ -432,39 +427,39 @@ fn run_chunk_body<T: Lane, const W: usize>(program: &Program, regs: &mut [T], in
                 }
                 tail.fill(T::default());
             }
-            Step::Param { out, index } => {
+            BatchStep::Param { out, index } => {
                 let (o, []) = blocks::<T, W, _>(regs, out, []);
                 o.fill(T::splat(input.params.get(index as usize).copied().unwrap_or(0.0)));
             }
-            Step::Fill { out, value } => {
+            BatchStep::Fill { out, value } => {
                 let (o, []) = blocks::<T, W, _>(regs, out, []);
                 o.fill(T::splat(value));
             }
-            Step::Unary { out, op, a } => {
+            BatchStep::Unary { out, op, a } => {
                 let (o, [a]) = blocks::<T, W, _>(regs, out, [a]);
                 with_unary_fn!(op, T::unary, |f| map1(o, a, f))
             }
-            Step::Binary { out, op, a, b } => {
+            BatchStep::Binary { out, op, a, b } => {
                 let (o, [a, b]) = blocks::<T, W, _>(regs, out, [a, b]);
                 with_binary_fn!(op, T::binary, |f| map2(o, a, b, f))
             }
-            Step::BinaryImm { out, op, a, imm } => {
+            BatchStep::BinaryImm { out, op, a, imm } => {
                 let (o, [a]) = blocks::<T, W, _>(regs, out, [a]);
                 let imm = T::splat(imm);
                 with_binary_fn!(op, T::binary, |f| map1(o, a, |a| f(a, imm)))
             }
-            Step::ImmBinary { out, op, imm, b } => {
+            BatchStep::ImmBinary { out, op, imm, b } => {
                 let (o, [b]) = blocks::<T, W, _>(regs, out, [b]);
                 let imm = T::splat(imm);
                 with_binary_fn!(op, T::binary, |f| map1(o, b, |b| f(imm, b)))
             }
-            Step::Select { out, c, a, b } => {
+            BatchStep::Select { out, c, a, b } => {
                 let (o, [c, a, b]) = blocks::<T, W, _>(regs, out, [c, a, b]);
                 for (((o, c), &a), &b) in o.iter_mut().zip(c).zip(a).zip(b) {
                     *o = if c.is_nonzero() { a } else { b };
                 }
             }
-            Step::Call { call, ref inputs, ref outputs } => run_call::<T, W>(&program.calls[call as usize], inputs, outputs, regs, input.len),
+            BatchStep::Call { call, ref inputs, ref outputs } => run_call::<T, W>(&program.calls[call as usize], inputs, outputs, regs, input.len),
         }
     }
 }
@@ -515,17 +510,17 @@ impl Isa {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn run_chunk_avx2<T: Lane, const W: usize>(program: &Program, regs: &mut [T], input: ChunkInput) {
+fn run_chunk_avx2<T: Lane, const W: usize>(program: &BatchProgram, regs: &mut [T], input: ChunkInput) {
     run_chunk_body::<T, W>(program, regs, input)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
-fn run_chunk_avx512<T: Lane, const W: usize>(program: &Program, regs: &mut [T], input: ChunkInput) {
+fn run_chunk_avx512<T: Lane, const W: usize>(program: &BatchProgram, regs: &mut [T], input: ChunkInput) {
     run_chunk_body::<T, W>(program, regs, input)
 }
 
-fn run_chunk<T: Lane, const W: usize>(isa: Isa, program: &Program, regs: &mut [T], input: ChunkInput) {
+fn run_chunk<T: Lane, const W: usize>(isa: Isa, program: &BatchProgram, regs: &mut [T], input: ChunkInput) {
     match isa {
         Isa::Baseline => run_chunk_body::<T, W>(program, regs, input),
         // SAFETY: `Isa::detect` found these features on this processor.
@@ -536,16 +531,11 @@ fn run_chunk<T: Lane, const W: usize>(isa: Isa, program: &Program, regs: &mut [T
     }
 }
 
-/// How many points a call evaluates: the length of the shortest slice given.
-fn point_count<T>(vars: &[&[f32]], out: &[&mut [T]]) -> usize {
-    vars.iter().map(|v| v.len()).chain(out.iter().map(|o| o.len())).min().unwrap_or(0)
-}
-
-/// The evaluator behind [`BatchEval`] and [`crate::gradient::GradientEval`], generic over
-/// what a lane holds.
+/// The evaluator behind [`BatchEval`] and [`crate::eval::GradientEval`], generic over what a
+/// lane holds.
 #[derive(Clone)]
 pub(crate) struct ChunkedEval<T> {
-    program: Arc<Program>,
+    program: Arc<BatchProgram>,
     regs: Vec<T>,
     isa: Isa,
     /// Lanes per register: [`CHUNK`] or [`SMALL_CHUNK`].
@@ -556,7 +546,7 @@ impl<T: Lane> ChunkedEval<T> {
     /// An evaluator whose registers are `width` lanes: [`CHUNK`] or [`SMALL_CHUNK`].
     pub(crate) fn new(tape: &Tape, width: usize) -> ChunkedEval<T> {
         debug_assert!(width == CHUNK || width == SMALL_CHUNK);
-        let program = Program::lower(tape);
+        let program = BatchProgram::lower(tape);
         let regs = vec![T::default(); program.num_regs * width];
         ChunkedEval { program: Arc::new(program), regs, isa: Isa::detect(), width }
     }
@@ -577,259 +567,41 @@ impl<T: Lane> ChunkedEval<T> {
         }
     }
 
-    pub(crate) fn eval_parallel(&self, vars: &[&[f32]], params: &[f32], out: &mut [&mut [T]]) {
-        let n = point_count(vars, out);
-        let mut pieces: Vec<Vec<&mut [T]>> = (0..n.div_ceil(PARALLEL_PIECE)).map(|_| Vec::with_capacity(out.len())).collect();
-        for o in out.iter_mut() {
-            for (piece, part) in pieces.iter_mut().zip(o[..n].chunks_mut(PARALLEL_PIECE)) {
-                piece.push(part);
-            }
-        }
-        pieces.into_par_iter().enumerate().for_each_init(
-            || self.clone(),
-            |eval, (i, mut piece)| {
-                let range = i * PARALLEL_PIECE..((i + 1) * PARALLEL_PIECE).min(n);
-                let vars: Vec<&[f32]> = vars.iter().map(|v| &v[range.clone()]).collect();
-                eval.eval(&vars, params, &mut piece);
-            },
-        );
-    }
-
     pub(crate) fn outputs(&self) -> usize {
         self.program.outputs.len()
     }
 }
 
-/// Evaluates a tape in f32 at many points at once.
-///
-/// `vars[k]` holds coordinate `k` of each point and `out[j]` receives output `j`. The number
-/// of points is the length of the shortest slice given; missing coordinates and parameters
-/// read 0, and outputs without a slice are not computed into anything.
+/// Evaluates a tape in f32 at many points at once, with the conventions of
+/// [`BulkEvaluator::eval`].
 #[derive(Clone)]
 pub struct BatchEval(ChunkedEval<f32>);
 
-impl BatchEval {
-    pub fn new(tape: &Tape) -> BatchEval {
+impl BulkEvaluator for BatchEval {
+    type Value = f32;
+
+    fn new(tape: &Tape) -> BatchEval {
         BatchEval(ChunkedEval::new(tape, CHUNK))
     }
 
-    /// An evaluator for batches of up to a few hundred points, with registers of
-    /// [`SMALL_CHUNK`] lanes; the same values as [`BatchEval::new`]'s, bit for bit.
-    pub fn for_small_batches(tape: &Tape) -> BatchEval {
+    /// Registers of [`SMALL_CHUNK`] lanes.
+    fn for_small_batches(tape: &Tape) -> BatchEval {
         BatchEval(ChunkedEval::new(tape, SMALL_CHUNK))
     }
 
-    pub fn eval(&mut self, vars: &[&[f32]], params: &[f32], out: &mut [&mut [f32]]) {
+    fn eval(&mut self, vars: &[&[f32]], params: &[f32], out: &mut [&mut [f32]]) {
         self.0.eval(vars, params, out)
     }
 
-    /// [`BatchEval::eval`] across the threads of the current rayon pool, each with its own
-    /// copy of the evaluator (run it inside `ThreadPool::install` to choose the threads).
-    pub fn eval_parallel(&self, vars: &[&[f32]], params: &[f32], out: &mut [&mut [f32]]) {
-        self.0.eval_parallel(vars, params, out)
-    }
-
-    /// How many outputs the tape has.
-    pub fn outputs(&self) -> usize {
+    fn outputs(&self) -> usize {
         self.0.outputs()
-    }
-}
-
-/// Test support shared by the evaluator tests: random points, a case per operation, the
-/// shared `.vm` models, and tapes with selects, calls and several outputs.
-#[cfg(test)]
-pub(crate) mod testing {
-    use crate::ir::{BinaryOp, Call, CallArg, Context, NodeId, UnaryOp};
-    use crate::tape::Tape;
-
-    pub const UNARY: [UnaryOp; 22] = UnaryOp::ALL;
-
-    pub const BINARY: [BinaryOp; 16] = BinaryOp::ALL;
-
-    /// A small deterministic generator (xorshift64*).
-    pub struct Rng(u64);
-
-    impl Rng {
-        pub fn new(seed: u64) -> Rng {
-            Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-        }
-
-        pub fn next(&mut self) -> u64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-        }
-
-        /// Uniform in `lo..hi`, as an f32.
-        pub fn uniform(&mut self, lo: f32, hi: f32) -> f32 {
-            lo + (hi - lo) * ((self.next() >> 40) as f32 / (1u64 << 24) as f32)
-        }
-
-        /// Mostly uniform in -10..10, a quarter of the time a value where operations have
-        /// edges: zeros, integers, halves, NaN, infinities.
-        pub fn edgy(&mut self) -> f32 {
-            const EDGES: [f32; 12] = [0.0, -0.0, 1.0, -1.0, 0.5, -0.5, 2.0, 1e-7, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -3.0];
-            if self.next().is_multiple_of(4) {
-                EDGES[(self.next() % EDGES.len() as u64) as usize]
-            } else {
-                self.uniform(-10.0, 10.0)
-            }
-        }
-
-        /// `n` points of `dims` coordinates, one vector per coordinate.
-        pub fn points(&mut self, dims: usize, n: usize, mut coordinate: impl FnMut(&mut Rng) -> f32) -> Vec<Vec<f32>> {
-            (0..dims).map(|_| (0..n).map(|_| coordinate(self)).collect()).collect()
-        }
-    }
-
-    /// A model of the IR with the outputs to check.
-    pub struct Case {
-        pub name: String,
-        pub ctx: Context,
-        pub roots: Vec<NodeId>,
-    }
-
-    impl Case {
-        pub fn tape(&self) -> Tape {
-            Tape::new(&self.ctx, &self.roots)
-        }
-
-        /// The reference outputs at one point.
-        pub fn expected(&self, point: &[f32], params: &[f32]) -> Vec<f64> {
-            let vars: Vec<f64> = point.iter().map(|&v| v as f64).collect();
-            let params: Vec<f64> = params.iter().map(|&v| v as f64).collect();
-            self.ctx.eval(&self.roots, &vars, &params)
-        }
-
-        /// Whether every intermediate value at the point stays in f32's normal range (or is 0,
-        /// infinite or NaN), so f32 and f64 can be compared: elsewhere f32 underflows or
-        /// overflows where f64 does not, e.g. a soft minimum's `ln(exp(-108))`.
-        pub fn f32_comparable(&self, point: &[f32]) -> bool {
-            let vars: Vec<f64> = point.iter().map(|&v| v as f64).collect();
-            let every: Vec<NodeId> = (0..self.ctx.len() as u32).map(NodeId).collect();
-            self.ctx.eval(&every, &vars, &[]).iter().all(|v| {
-                let m = v.abs();
-                m == 0.0 || !m.is_finite() || (f32::MIN_POSITIVE as f64..=f32::MAX as f64).contains(&m)
-            })
-        }
-    }
-
-    /// Each operation alone on coordinates, and with a constant on either side (the
-    /// register-immediate steps).
-    pub fn op_cases() -> Vec<Case> {
-        let mut cases = Vec::new();
-        for op in UNARY {
-            let mut ctx = Context::new();
-            let x = ctx.var(0);
-            let root = ctx.unary(op, x);
-            cases.push(Case { name: format!("{op:?}(x)"), ctx, roots: vec![root] });
-        }
-        for op in BINARY {
-            for form in ["x, y", "x, c", "c, x", "x, x"] {
-                let mut ctx = Context::new();
-                let (x, y, c) = (ctx.var(0), ctx.var(1), ctx.constant(1.75));
-                let (a, b) = match form {
-                    "x, y" => (x, y),
-                    "x, c" => (x, c),
-                    "c, x" => (c, x),
-                    _ => (x, x),
-                };
-                let root = ctx.binary(op, a, b);
-                cases.push(Case { name: format!("{op:?}({form})"), ctx, roots: vec![root] });
-            }
-        }
-        cases
-    }
-
-    /// Selects on computed conditions, with a constant branch.
-    pub fn select_case() -> Case {
-        let mut ctx = Context::new();
-        let (x, y, z) = (ctx.var(0), ctx.var(1), ctx.var(2));
-        let lt = ctx.binary(BinaryOp::Lt, x, y);
-        let two = ctx.constant(2.0);
-        let xx = ctx.binary(BinaryOp::Mul, x, two);
-        let yz = ctx.binary(BinaryOp::Add, y, z);
-        let inner = ctx.select(lt, xx, yz);
-        let half = ctx.constant(0.5);
-        let far = ctx.binary(BinaryOp::Lt, half, z);
-        let root = ctx.select(far, half, inner);
-        Case { name: "select".into(), ctx, roots: vec![root, inner] }
-    }
-
-    /// Library calls: `hfSphere` with a constant centre and a parameter radius, `hfShift3D`
-    /// writing several outputs, `hfConeZ` with a radius `floor(y)`, which faults where it is
-    /// 0, and `hfTorusZ` (not a polynomial); outputs are the call values, arithmetic on them,
-    /// and a coordinate.
-    pub fn call_case() -> Case {
-        let mut ctx = Context::new();
-        let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
-        let zero = ctx.constant(0.0);
-        let r = ctx.param(0);
-        let lib = |name| hyperfun::library::lookup(name).unwrap();
-        let sphere = ctx.add_call(Call {
-            function: lib("hfSphere"),
-            args: vec![CallArg::Array(p.clone()), CallArg::Array(vec![zero; 3]), CallArg::Real(r)],
-        });
-        let sphere = ctx.call_output(sphere, 0);
-        let d = ctx.constant(0.25);
-        let shift = ctx.add_call(Call {
-            function: lib("hfShift3D"),
-            args: vec![CallArg::Array(p.clone()), CallArg::Real(d), CallArg::Real(r), CallArg::Real(zero)],
-        });
-        let moved: Vec<NodeId> = (1..4).map(|k| ctx.call_output(shift, k)).collect();
-        let shifted = ctx.binary(BinaryOp::Mul, moved[0], moved[1]);
-        let radius = ctx.unary(UnaryOp::Floor, p[1]);
-        let cone = ctx.add_call(Call {
-            function: lib("hfConeZ"),
-            args: vec![CallArg::Array(moved), CallArg::Array(vec![zero; 3]), CallArg::Real(radius)],
-        });
-        let cone = ctx.call_output(cone, 0);
-        let blend = ctx.binary(BinaryOp::Max, sphere, cone);
-        let two = ctx.constant(2.0);
-        let torus = ctx.add_call(Call {
-            function: lib("hfTorusZ"),
-            args: vec![CallArg::Array(p.clone()), CallArg::Array(vec![zero; 3]), CallArg::Real(two), CallArg::Real(r)],
-        });
-        let torus = ctx.call_output(torus, 0);
-        Case { name: "calls".into(), ctx, roots: vec![blend, sphere, shifted, cone, torus, p[2]] }
-    }
-
-    /// The shared `.vm` benchmark models, or none (with a message) where they are absent.
-    pub fn vm_models() -> Vec<(String, crate::vm::VmModel)> {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/prospero");
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            eprintln!("skipping the .vm models: {} is absent", dir.display());
-            return Vec::new();
-        };
-        let mut models: Vec<_> = entries
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|e| e == "vm"))
-            .map(|p| {
-                let text = std::fs::read_to_string(&p).unwrap();
-                (p.file_name().unwrap().to_string_lossy().into_owned(), crate::vm::parse(&text).unwrap())
-            })
-            .collect();
-        models.sort_by(|a, b| a.0.cmp(&b.0));
-        models
-    }
-
-    /// Whether an f32 result matches the f64 reference: both NaN, or within `tolerance`
-    /// relative to the reference's magnitude (absolute below 1), after rounding the reference
-    /// to f32 (so values past f32's range compare as infinities).
-    pub fn close(got: f32, expected: f64, tolerance: f32) -> bool {
-        let want = expected as f32;
-        if want.is_nan() || got.is_nan() {
-            return want.is_nan() && got.is_nan();
-        }
-        got == want || (got - want).abs() <= tolerance * want.abs().max(1.0)
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::testing::*;
     use super::*;
+    use crate::eval::testing::*;
     use crate::ir::Context;
 
     /// One ulp of f32 and a little: each operation alone on f32 inputs rounds once.
@@ -886,11 +658,11 @@ mod tests {
     #[test]
     fn constants_become_immediates() {
         let case = &op_cases().into_iter().find(|c| c.name == "Sub(c, x)").unwrap();
-        let program = Program::lower(&case.tape());
-        assert!(matches!(program.steps.as_slice(), [Step::Load { .. }, Step::ImmBinary { op: BinaryOp::Sub, imm, .. }] if *imm == 1.75));
+        let program = BatchProgram::lower(&case.tape());
+        assert!(matches!(program.steps.as_slice(), [BatchStep::Load { .. }, BatchStep::ImmBinary { op: BinaryOp::Sub, imm, .. }] if *imm == 1.75));
         let case = &op_cases().into_iter().find(|c| c.name == "Add(c, x)").unwrap();
-        let program = Program::lower(&case.tape());
-        assert!(matches!(program.steps.as_slice(), [Step::Load { .. }, Step::BinaryImm { op: BinaryOp::Add, .. }]));
+        let program = BatchProgram::lower(&case.tape());
+        assert!(matches!(program.steps.as_slice(), [BatchStep::Load { .. }, BatchStep::BinaryImm { op: BinaryOp::Add, .. }]));
     }
 
     #[test]
@@ -898,7 +670,7 @@ mod tests {
         let mut cases = vec![select_case(), call_case()];
         cases.extend(op_cases());
         for case in &cases {
-            let program = Program::lower(&case.tape());
+            let program = BatchProgram::lower(&case.tape());
             for step in &program.steps {
                 let mut reads = Vec::new();
                 step.reads(|r| reads.push(r));
@@ -967,7 +739,7 @@ mod tests {
     fn parallel_equals_serial() {
         let case = call_case();
         let tape = case.tape();
-        let n = 3 * PARALLEL_PIECE + 7;
+        let n = 3 * super::super::PARALLEL_PIECE + 7;
         let mut rng = Rng::new(5);
         let points = rng.points(3, n, |r| r.uniform(-3.0, 3.0));
         let vars: Vec<&[f32]> = points.iter().map(Vec::as_slice).collect();
