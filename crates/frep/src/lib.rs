@@ -17,6 +17,7 @@ pub mod interval;
 pub mod ir;
 pub mod ranges;
 pub mod render2d;
+pub mod shape;
 pub mod ssa;
 pub mod tape;
 pub mod vm;

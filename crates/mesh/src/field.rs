@@ -1,14 +1,11 @@
 //! The fields meshers sample: the [`Field`] trait (batch values, gradients, bounds over boxes,
-//! colours), [`FnField`] over closures, and [`ModelField`] over a compiled FRep model's batch,
-//! gradient and interval evaluators.
-
-use std::sync::{Mutex, OnceLock};
+//! colours), [`FnField`] over closures, and [`ModelField`] over a compiled FRep model's
+//! [`Shape`].
 
 use frep::compile::Model;
-use frep::eval::{BatchEval, BulkEvaluator, Grad, GradientEval, IntervalEval, IntervalEvaluator};
 use frep::interval::Interval;
-use frep::ir::BinaryOp;
-use frep::tape::{Op, Tape};
+use frep::shape::{Bounds, Shape};
+use frep::tape::Tape;
 
 /// A scalar field to mesh: the solid is where `f >= iso`; NaN is outside.
 ///
@@ -171,251 +168,89 @@ impl<F: Fn([f32; 3]) -> f32 + Sync, C: Fn([f32; 3]) -> [f32; 3] + Sync> Field fo
     }
 }
 
-/// A compiled model as a field: `f` where the model does not fault, NaN (outside) where it
-/// does; colours from `s[1..3]` where the model has them; bounds over boxes from interval
-/// evaluation of `f` and `fault`, and specialised fields over boxes from the tape that
-/// evaluation simplifies (see [`frep::ssa`]: a decided `min`, `max` or `select` is its
-/// operand's f32 value at every point of the box, and the R-functions are never simplified,
-/// so the values are the full tape's bit for bit; a decided `min` or `max` also passes its
-/// operand's gradient on unchanged, so gradients are too). Evaluators are pooled, one per
-/// thread that asks at once.
+/// A compiled model as a field, an adapter over its [`Shape`]: `f` where the model does not
+/// fault, NaN (outside) where it does; colours from `s[1..3]` where the model has them;
+/// bounds over boxes from interval evaluation of `f` and `fault`, and specialised fields over
+/// boxes from the shape specialised to them ([`Shape::specialise`]: the values and gradients
+/// of the full tape, bit for bit; colours stay the full tape's). The shape pools its
+/// evaluators, one per thread that asks at once.
 pub struct ModelField {
-    shape: Pool<BatchEval>,
-    gradient: Pool<GradientEval>,
-    bounds: Pool<IntervalEval>,
-    /// Interval evaluators that simplified tapes are pruned into.
-    pruned: Pool<IntervalEval>,
-    color: Option<Pool<BatchEval>>,
-    /// Whether the shape tape has a `min`, `max` or `select`, which a box can decide.
-    has_choices: bool,
-    params: Vec<f32>,
-    params_f64: Vec<f64>,
+    shape: Shape,
 }
 
 impl ModelField {
     /// `params` are the model's `a[]`, as its tape reads them (missing ones read 0).
     pub fn new(model: &Model, params: &[f32]) -> ModelField {
         let tape = |roots: &[frep::ir::NodeId]| Tape::new(&model.ctx, roots);
-        let color = (model.s_dim >= 3).then(|| Pool::new(BatchEval::new(&tape(&model.s()[..3]))));
-        let shape = tape(&[model.f(), model.fault()]);
-        let has_choices = shape.instrs.iter().any(|i| {
-            matches!(i.op, Op::Select(..) | Op::Binary(BinaryOp::Min | BinaryOp::Max, ..))
-        });
-        ModelField {
-            has_choices,
-            shape: Pool::new(BatchEval::new(&shape)),
-            gradient: Pool::new(GradientEval::new(&tape(&[model.f()]))),
-            bounds: Pool::new(IntervalEval::new(&shape)),
-            pruned: Pool::new(IntervalEval::default()),
-            color,
-            params: params.to_vec(),
-            params_f64: params.iter().map(|&p| p as f64).collect(),
+        let params: Vec<f64> = params.iter().map(|&p| p as f64).collect();
+        let mut shape = Shape::new(tape(&[model.f(), model.fault()])).with_params(&params);
+        if model.s_dim >= 3 {
+            shape = shape.with_attributes(tape(&model.s()[..3]));
         }
+        ModelField::of_shape(shape)
+    }
+
+    /// The field of `shape`: `f` its values, colours its first three attributes.
+    pub fn of_shape(shape: Shape) -> ModelField {
+        ModelField { shape }
     }
 }
 
-/// Points per call of an evaluator from the functions below, which keep their scratch on the
-/// stack (the mesher calls them for every few dozen points).
-const PIECE: usize = frep::eval::batch::CHUNK;
-
-/// Evaluates a tape of `[f, fault]` into `out`: `f`, or NaN where the model faults.
-fn eval_shape(shape: &mut BatchEval, params: &[f32], xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
-    let mut fault = [0f32; PIECE];
-    for start in (0..out.len()).step_by(PIECE) {
-        let r = start..out.len().min(start + PIECE);
-        let (out, fault) = (&mut out[r.clone()], &mut fault[..r.len()]);
-        shape.eval(&[&xs[r.clone()], &ys[r.clone()], &zs[r]], params, &mut [&mut *out, &mut *fault]);
-        for (o, &fault) in out.iter_mut().zip(&*fault) {
-            if fault != 0.0 {
-                *o = f32::NAN;
-            }
-        }
-    }
-}
-
-/// Writes the gradient of a tape's first output at each point to `out[i]`.
-fn eval_gradient(gradient: &mut GradientEval, params: &[f32], xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
-    let mut g = [Grad::default(); PIECE];
-    for start in (0..out.len()).step_by(PIECE) {
-        let r = start..out.len().min(start + PIECE);
-        let g = &mut g[..r.len()];
-        gradient.eval(&[&xs[r.clone()], &ys[r.clone()], &zs[r.clone()]], params, &mut [&mut *g]);
-        for (o, g) in out[r].iter_mut().zip(&*g) {
-            *o = g.d;
-        }
-    }
+/// The box `lo..=hi`.
+fn area(lo: [f32; 3], hi: [f32; 3]) -> [Interval; 3] {
+    std::array::from_fn(|k| Interval::new(lo[k], hi[k]))
 }
 
 impl Field for ModelField {
     fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
-        self.shape.with(|e| eval_shape(e, &self.params, xs, ys, zs, out));
+        self.shape.values(&[xs, ys, zs], out);
     }
 
     fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], _step: f32, out: &mut [[f32; 3]]) {
-        self.gradient.with(|e| eval_gradient(e, &self.params, xs, ys, zs, out));
+        self.shape.gradients(&[xs, ys, zs], out);
     }
 
     /// Sound for the batch evaluator's f32 values, so pruning changes no sample's sign.
     fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
-        self.bounds.with(|e| region(self.bound(e, lo, hi), iso))
+        region(self.shape.bounds(&area(lo, hi)), iso)
     }
 
-    /// The shape tape simplified by an interval evaluation over the box, where that decides
-    /// a choice; colours stay the full tape's.
+    /// The shape specialised to the box, where that decides a choice.
     fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
-        if !self.has_choices {
-            return None;
-        }
-        self.bounds.with(|e| {
-            self.bound(e, lo, hi);
-            self.simplified(e)
-        })
+        let shape = self.shape.specialise(&area(lo, hi))?;
+        Some(Box::new(ModelField::of_shape(shape)))
     }
 
     fn classify_and_specialise(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> (Region, Option<Box<dyn Field + Send + '_>>) {
-        self.bounds.with(|e| match region(self.bound(e, lo, hi), iso) {
-            Region::Mixed if self.has_choices => (Region::Mixed, self.simplified(e)),
-            region => (region, None),
-        })
+        let (bounds, shape) = self.shape.bound_and_specialise(&area(lo, hi), |b| region(*b, iso) == Region::Mixed);
+        let field = shape.map(|shape| Box::new(ModelField::of_shape(shape)) as Box<dyn Field + Send>);
+        (region(bounds, iso), field)
     }
 
     fn has_color(&self) -> bool {
-        self.color.is_some()
+        self.shape.has_attributes()
     }
 
     fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
-        let Some(color) = &self.color else { return };
         let mut rgb: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0f32; out.len()]);
         let [r, g, b] = &mut rgb;
-        color.with(|e| e.eval(&[xs, ys, zs], &self.params, &mut [r, g, b]));
+        self.shape.attributes(&[xs, ys, zs], &mut [r, g, b]);
         for (i, o) in out.iter_mut().enumerate() {
             *o = [rgb[0][i], rgb[1][i], rgb[2][i]];
         }
     }
 }
 
-impl ModelField {
-    /// Bounds `f` and `fault` over the box with `bounds` (an interval evaluator of the shape
-    /// tape or of one simplified from it).
-    fn bound(&self, bounds: &mut IntervalEval, lo: [f32; 3], hi: [f32; 3]) -> (Interval, Interval) {
-        let vars: [Interval; 3] = std::array::from_fn(|k| Interval::new(lo[k], hi[k]));
-        let out = bounds.eval(&vars, &self.params_f64);
-        (out[0], out[1])
-    }
-
-    /// The field of the tape `bounds` runs simplified by its last evaluation, if that is at
-    /// most [`SHORTER`] of it: less does not repay the work of making it and evaluating
-    /// it in small batches (most HyperFun models, whose R-functions never simplify).
-    fn simplified(&self, bounds: &IntervalEval) -> Option<Box<dyn Field + Send + '_>> {
-        if bounds.decided(0) == 0 {
-            return None;
-        }
-        let tape = self.pruned.with(|pruned| {
-            bounds.simplify_into(0, pruned);
-            (pruned.len() as f64 <= SHORTER * bounds.len() as f64).then(|| pruned.tape())
-        })?;
-        Some(Box::new(Specialised {
-            model: self,
-            tape,
-            bounds: OnceLock::new(),
-            shape: OnceLock::new(),
-            gradient: OnceLock::new(),
-        }))
-    }
-}
-
 /// What bounds on `f` and `fault` over a box tell of it.
-fn region((f, fault): (Interval, Interval), iso: f32) -> Region {
-    let never_faults = !fault.maybe_nan && fault.lo == 0.0 && fault.hi == 0.0;
-    let always_faults = !fault.maybe_nan && (fault.lo > 0.0 || fault.hi < 0.0);
+fn region(bounds: Bounds, iso: f32) -> Region {
+    let f = bounds.f;
     // NaN is outside, so values below iso or NaN everywhere are outside.
-    if always_faults || f.hi < iso {
+    if bounds.always_faults() || f.hi < iso {
         Region::Outside
-    } else if never_faults && !f.maybe_nan && f.lo >= iso {
+    } else if bounds.never_faults() && !f.maybe_nan && f.lo >= iso {
         Region::Inside
     } else {
         Region::Mixed
-    }
-}
-
-/// The most steps, as a fraction of its source's, a simplified tape may keep to be used.
-const SHORTER: f64 = 0.75;
-
-/// A [`ModelField`] over a box, with the shape tape simplified for it. Its evaluators, made
-/// when first needed, have small registers: a mesher asks a block's field for a few hundred
-/// points at a time.
-struct Specialised<'a> {
-    model: &'a ModelField,
-    /// The simplified `[f, fault]`.
-    tape: Tape,
-    bounds: OnceLock<Pool<IntervalEval>>,
-    shape: OnceLock<Pool<BatchEval>>,
-    gradient: OnceLock<Pool<GradientEval>>,
-}
-
-impl Field for Specialised<'_> {
-    fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
-        let shape = self.shape.get_or_init(|| Pool::new(BatchEval::for_small_batches(&self.tape)));
-        shape.with(|e| eval_shape(e, &self.model.params, xs, ys, zs, out));
-    }
-
-    /// The gradient of `f` on the simplified tape (its `fault` output is not read).
-    fn gradient_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], _step: f32, out: &mut [[f32; 3]]) {
-        let gradient = self.gradient.get_or_init(|| Pool::new(GradientEval::for_small_batches(&self.tape)));
-        gradient.with(|e| eval_gradient(e, &self.model.params, xs, ys, zs, out));
-    }
-
-    fn classify(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> Region {
-        self.bounds().with(|e| region(self.model.bound(e, lo, hi), iso))
-    }
-
-    fn specialise(&self, lo: [f32; 3], hi: [f32; 3]) -> Option<Box<dyn Field + Send + '_>> {
-        self.bounds().with(|e| {
-            self.model.bound(e, lo, hi);
-            self.model.simplified(e)
-        })
-    }
-
-    fn classify_and_specialise(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> (Region, Option<Box<dyn Field + Send + '_>>) {
-        self.bounds().with(|e| match region(self.model.bound(e, lo, hi), iso) {
-            Region::Mixed => (Region::Mixed, self.model.simplified(e)),
-            region => (region, None),
-        })
-    }
-
-    fn has_color(&self) -> bool {
-        self.model.has_color()
-    }
-
-    fn color_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [[f32; 3]]) {
-        self.model.color_batch(xs, ys, zs, out)
-    }
-}
-
-impl Specialised<'_> {
-    fn bounds(&self) -> &Pool<IntervalEval> {
-        self.bounds.get_or_init(|| Pool::new(IntervalEval::new(&self.tape)))
-    }
-}
-
-/// Evaluators that need `&mut` for their registers, lent out one per caller at a time.
-struct Pool<T> {
-    template: T,
-    free: Mutex<Vec<T>>,
-}
-
-impl<T: Clone> Pool<T> {
-    fn new(template: T) -> Pool<T> {
-        Pool { template, free: Mutex::new(Vec::new()) }
-    }
-
-    fn with<R>(&self, f: impl FnOnce(&mut T) -> R) -> R {
-        // A poisoned lock still guards a valid list of evaluators.
-        let taken = self.free.lock().unwrap_or_else(|e| e.into_inner()).pop();
-        let mut e = taken.unwrap_or_else(|| self.template.clone());
-        let r = f(&mut e);
-        self.free.lock().unwrap_or_else(|e| e.into_inner()).push(e);
-        r
     }
 }
 

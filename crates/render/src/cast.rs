@@ -26,8 +26,9 @@
 use rayon::prelude::*;
 
 use frep::compile::Model;
-use frep::eval::{BatchEval, BulkEvaluator, Grad, GradientEval, IntervalEval, IntervalEvaluator};
+use frep::eval::{IntervalEval, IntervalEvaluator};
 use frep::interval::{Interval, LANES};
+use frep::shape::{Bounds, Shape, SimplifiedBatch};
 use frep::tape::Tape;
 
 use crate::camera::{dot, length, normalize, View};
@@ -88,9 +89,8 @@ pub fn render_dense(model: &Model, settings: &Settings, stop: &Stop) -> Result<F
     Tracer::new(model, settings, stop)?.run(false)
 }
 
-/// What every tile shares: the frame, the clipping, the sample spacing and the evaluators
-/// (templates that each thread clones); and when to stop, which tiles check before each
-/// evaluation.
+/// What every tile shares: the frame, the clipping, the sample spacing and the model's shape
+/// (with its pooled evaluators); and when to stop, which tiles check before each evaluation.
 struct Tracer<'a> {
     stop: Stop<'a>,
     view: View,
@@ -101,14 +101,9 @@ struct Tracer<'a> {
     dz: f64,
     always_prune: bool,
     background: [u8; 3],
-    /// `f` and `fault`.
-    shape: IntervalEval,
-    batch: BatchEval,
-    gradient: GradientEval,
-    /// `s[1..3]`, `f` and `fault`, for models with colours.
-    colour: Option<BatchEval>,
-    params32: Vec<f32>,
-    params64: Vec<f64>,
+    /// `f` and `fault`, with the attributes `s[1..3]`, `f` and `fault` for models with
+    /// colours.
+    shape: Shape,
 }
 
 /// A tile's pixels, row by row: colour and depth.
@@ -158,11 +153,7 @@ impl Ray {
 struct Scratch {
     root: IntervalEval,
     segments: [IntervalEval; LANES],
-    /// The batch evaluator of the last simplified program, by program id.
-    cached: Option<(u64, BatchEval)>,
-    batch: BatchEval,
-    gradient: GradientEval,
-    colour: Option<BatchEval>,
+    cached: SimplifiedBatch,
     rays: Vec<Ray>,
     quads: Vec<Quad>,
     selected: Vec<bool>,
@@ -193,8 +184,8 @@ struct Samples {
     taken: usize,
     owners: Vec<(usize, usize)>,
     xyz: [Vec<f32>; 3],
+    /// `f`, NaN where the model faults.
     f: Vec<f32>,
-    fault: Vec<f32>,
 }
 
 impl Samples {
@@ -210,25 +201,24 @@ impl Samples {
         }
     }
 
-    /// Evaluates `f` and `fault` at every point: whether each is inside.
-    fn evaluate(&mut self, batch: &mut BatchEval, params: &[f32]) -> impl Iterator<Item = ((usize, usize), bool)> + '_ {
-        let n = self.owners.len();
-        self.f.resize(n, 0.0);
-        self.fault.resize(n, 0.0);
+    /// Evaluates the shape at every point with `values` (`f`, NaN where the model faults, as
+    /// [`Shape::values`] gives it): whether each is inside.
+    fn evaluate(&mut self, values: impl FnOnce(&[&[f32]], &mut [f32])) -> impl Iterator<Item = ((usize, usize), bool)> + '_ {
+        self.f.resize(self.owners.len(), 0.0);
         let [x, y, z] = &self.xyz;
-        batch.eval(&[x, y, z], params, &mut [&mut self.f, &mut self.fault]);
-        self.owners.iter().zip(self.f.iter().zip(&self.fault)).map(|(&o, (&f, &fault))| (o, inside(f, fault)))
+        values(&[x, y, z], &mut self.f);
+        self.owners.iter().zip(&self.f).map(|(&o, &f)| (o, inside(f)))
     }
 }
 
-fn inside(f: f32, fault: f32) -> bool {
-    f >= 0.0 && fault == 0.0
+/// Whether a value of the shape is inside (NaN, a fault, is not).
+fn inside(f: f32) -> bool {
+    f >= 0.0
 }
 
-/// Whether an interval evaluation of `f` and `fault` shows no point of its box inside.
-fn outside(f: Interval, fault: Interval) -> bool {
-    let always_faults = !fault.maybe_nan && (fault.lo > 0.0 || fault.hi < 0.0);
-    f.hi < 0.0 || always_faults
+/// Whether bounds over a box show no point of it inside.
+fn outside(bounds: Bounds) -> bool {
+    bounds.f.hi < 0.0 || bounds.always_faults()
 }
 
 /// The f32 just below (`down`) or above an f64, with room for its rounding.
@@ -268,11 +258,11 @@ impl<'a> Tracer<'a> {
             }
         };
         let tape = |roots: &[frep::ir::NodeId]| Tape::new(&model.ctx, roots);
-        let shape = tape(&[model.f(), model.fault()]);
-        let colour = (model.s_dim >= 3).then(|| {
-            let s = model.s();
-            BatchEval::new(&tape(&[s[0], s[1], s[2], model.f(), model.fault()]))
-        });
+        let mut shape = Shape::new(tape(&[model.f(), model.fault()])).with_params(&s.params);
+        if model.s_dim >= 3 {
+            let attributes = model.s();
+            shape = shape.with_attributes(tape(&[attributes[0], attributes[1], attributes[2], model.f(), model.fault()]));
+        }
         Ok(Tracer {
             stop: *stop,
             view,
@@ -282,12 +272,7 @@ impl<'a> Tracer<'a> {
             dz: length(std::array::from_fn(|k| hi[k] - lo[k])) / s.steps as f64,
             always_prune: s.always_prune,
             background: s.background,
-            shape: IntervalEval::new(&shape),
-            batch: BatchEval::new(&shape),
-            gradient: GradientEval::new(&tape(&[model.f()])),
-            colour,
-            params32: s.params.iter().map(|&v| v as f32).collect(),
-            params64: s.params.clone(),
+            shape,
         })
     }
 
@@ -298,12 +283,9 @@ impl<'a> Tracer<'a> {
             .map(|(x, y)| [x, y, TILE.min(w - x), TILE.min(h - y)])
             .collect();
         let scratch = || Scratch {
-            root: self.shape.clone(),
+            root: self.shape.interval(),
             segments: Default::default(),
-            cached: None,
-            batch: self.batch.clone(),
-            gradient: self.gradient.clone(),
-            colour: self.colour.clone(),
+            cached: SimplifiedBatch::default(),
             rays: Vec::new(),
             quads: Vec::new(),
             selected: Vec::new(),
@@ -356,7 +338,7 @@ impl<'a> Tracer<'a> {
                 self.prune(s, [x, y, w, h], zmin, zmax);
                 s.pruned_samples += s.samples.taken - before;
             } else {
-                self.march(&mut s.rays, None, &mut s.samples, &mut s.batch, zmin, zmax, true);
+                self.march(&mut s.rays, None, &mut s.samples, |vars, out| self.shape.values(vars, out), zmin, zmax, true);
             }
         }
         self.finish(s)
@@ -469,13 +451,11 @@ impl<'a> Tracer<'a> {
                     } else if !self.select(segment, &s.quads, &s.rays, a, b, &mut s.selected, (&mut s.quads_bounded, &mut s.quads_culled)) {
                         continue;
                     }
-                    let batch = match &mut s.cached {
-                        Some((id, batch)) if *id == segment.program_id() => batch,
-                        cached => &mut cached.insert((segment.program_id(), BatchEval::new(&segment.tape()))).1,
-                    };
                     let last = group + lane == SEGMENTS - 1 && m == SPLIT - 1;
                     let selected = bound_quads.then_some(s.selected.as_slice());
-                    self.march(&mut s.rays, selected, &mut s.samples, batch, a, b, last);
+                    let cached = &mut s.cached;
+                    let values = |vars: &[&[f32]], out: &mut [f32]| self.shape.simplified_values(segment, cached, vars, out);
+                    self.march(&mut s.rays, selected, &mut s.samples, values, a, b, last);
                 }
             }
         }
@@ -488,8 +468,8 @@ impl<'a> Tracer<'a> {
         // Lanes without a box are evaluated over another and ignored.
         let filled = boxes.map(|b| b.unwrap_or(any));
         let views: [&[Interval]; LANES] = filled.each_ref().map(|b| b.as_slice());
-        eval.eval_lanes(&views, &self.params64);
-        std::array::from_fn(|lane| boxes[lane].is_some() && !outside(eval.result(lane, 0), eval.result(lane, 1)))
+        self.shape.bound_lanes(eval, &views);
+        std::array::from_fn(|lane| boxes[lane].is_some() && !outside(self.shape.lane_bounds(eval, lane)))
     }
 
     /// Marks in `selected` the pending rays of the quads whose frustum pieces at depths
@@ -524,7 +504,7 @@ impl<'a> Tracer<'a> {
         any
     }
 
-    /// Evaluates with `batch` the samples of the pending rays (those `selected`, if given) at
+    /// Evaluates with `values` the samples of the pending rays (those `selected`, if given) at
     /// depths `za..zb` (`..=zb` if `closed`), and records the hits.
     #[allow(clippy::too_many_arguments)]
     fn march(
@@ -532,7 +512,7 @@ impl<'a> Tracer<'a> {
         rays: &mut [Ray],
         selected: Option<&[bool]>,
         samples: &mut Samples,
-        batch: &mut BatchEval,
+        values: impl FnOnce(&[&[f32]], &mut [f32]),
         za: f64,
         zb: f64,
         closed: bool,
@@ -557,7 +537,7 @@ impl<'a> Tracer<'a> {
             return;
         }
         samples.taken += samples.owners.len();
-        for ((i, j), hit) in samples.evaluate(batch, &self.params32) {
+        for ((i, j), hit) in samples.evaluate(values) {
             let ray = &mut rays[i];
             if hit && ray.hit == Hit::Pending {
                 ray.hit = if j == 0 { Hit::Cap } else { Hit::Bracket(ray.sample(self.dz, j - 1), ray.sample(self.dz, j)) };
@@ -578,7 +558,7 @@ impl<'a> Tracer<'a> {
             if samples.owners.is_empty() || self.stop.stopped() {
                 break;
             }
-            for ((i, _), hit) in samples.evaluate(&mut s.batch, &self.params32) {
+            for ((i, _), hit) in samples.evaluate(|vars, out| self.shape.values(vars, out)) {
                 if let Hit::Bracket(a, b) = &mut s.rays[i].hit {
                     let mid = (*a + *b) / 2.0;
                     if hit {
@@ -598,14 +578,14 @@ impl<'a> Tracer<'a> {
         let points: Vec<[f64; 3]> = hits.iter().map(|&i| self.view.at(s.rays[i].dir, depth(&s.rays[i]).unwrap())).collect();
         let coords = |pts: &[[f64; 3]]| -> [Vec<f32>; 3] { std::array::from_fn(|k| pts.iter().map(|p| p[k] as f32).collect()) };
         let xyz = coords(&points);
-        let mut grads = vec![Grad::default(); hits.len()];
-        s.gradient.eval(&[&xyz[0], &xyz[1], &xyz[2]], &self.params32, &mut [&mut grads]);
+        let mut grads = vec![[0f32; 3]; hits.len()];
+        self.shape.gradients(&[&xyz[0], &xyz[1], &xyz[2]], &mut grads);
         let normals: Vec<[f64; 3]> = hits
             .iter()
             .zip(&grads)
             .map(|(&i, g)| {
                 let ray = &s.rays[i];
-                let surface = normalize(g.d.map(|d| -d as f64));
+                let surface = normalize(g.map(|d| -d as f64));
                 match (ray.hit, surface) {
                     (Hit::Bracket(..), Some(n)) => n,
                     _ => ray.face,
@@ -623,9 +603,9 @@ impl<'a> Tracer<'a> {
 
     /// The sRGB colour (0..1) of each hit: `s[1..3]` a little inside, else at the hit.
     fn colours(&self, s: &mut Scratch, hits: &[usize], points: &[[f64; 3]], normals: &[[f64; 3]]) -> Vec<[f32; 3]> {
-        let Some(colour) = &mut s.colour else {
+        if !self.shape.has_attributes() {
             return vec![DEFAULT_COLOUR.map(|c| c as f32 / 255.0); hits.len()];
-        };
+        }
         let n = hits.len();
         let inset = self.dz / 4.0;
         let mut xyz: [Vec<f32>; 3] = Default::default();
@@ -644,10 +624,10 @@ impl<'a> Tracer<'a> {
         }
         let mut out: [Vec<f32>; 5] = std::array::from_fn(|_| vec![0.0; 2 * n]);
         let [r, g, b, f, fault] = &mut out;
-        colour.eval(&[&xyz[0], &xyz[1], &xyz[2]], &self.params32, &mut [r, g, b, f, fault]);
+        self.shape.attributes(&[&xyz[0], &xyz[1], &xyz[2]], &mut [r, g, b, f, fault]);
         (0..n)
             .map(|k| {
-                let at = if inside(out[3][k], out[4][k]) { k } else { n + k };
+                let at = if out[3][k] >= 0.0 && out[4][k] == 0.0 { k } else { n + k };
                 std::array::from_fn(|c| {
                     let v = out[c][at];
                     if v.is_nan() {
