@@ -19,8 +19,8 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
+use crate::float::{hf_round, EPS};
 use crate::ir::{BinaryOp, UnaryOp};
-use hyperfun::library::{hf_round, EPS};
 
 /// The values an expression may take over a box: every value that is not NaN lies in
 /// `[lo, hi]` (`lo <= hi`, neither NaN, infinities allowed), and NaN is possible only where

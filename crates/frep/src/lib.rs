@@ -1,22 +1,21 @@
-//! FRep models compiled for speed: the SSA [`ir`] that HyperFun programs and Fidget `.vm`
-//! files compile into (its operations generic over the [`float`] type), register [`tape`]s,
-//! and the evaluators that run them, each kind behind a trait of [`eval`]: point (f64, one
-//! point), batch (f32 over slices), gradient (values with d/dx, d/dy, d/dz) and interval
-//! (bounds over boxes with the [`interval`] arithmetic, simplifying the tape by a box through
-//! the [`ssa`] program). A [`shape`] bundles a model's tapes and pooled evaluators for the
-//! mesher and the renderers. [`ranges`] bounds values over all inputs, which the [`compile`]r
-//! uses to resolve conditions; [`render2d`] draws 2-D sign images.
+//! The language-neutral FRep kernel: the SSA [`ir`] that models are lowered into (its
+//! operations generic over the [`float`] type, their meaning defined here), compiled
+//! [`model`]s, register [`tape`]s, and the evaluators that run them, each kind behind a trait
+//! of [`eval`]: point (f64, one point), batch (f32 over slices), gradient (values with d/dx,
+//! d/dy, d/dz) and interval (bounds over boxes with the [`interval`] arithmetic, simplifying
+//! the tape by a box through the [`ssa`] program). A [`shape`] bundles a model's tapes and
+//! pooled evaluators for the mesher and the renderers. The IR calls what it does not expand
+//! through an opaque [`callee::Callee`], so the kernel knows nothing of the languages lowered
+//! into it (HyperFun's lowering is the `lower` crate; Fidget's `.vm` files are read by
+//! [`vm`]).
 
-mod call_bounds;
+pub mod callee;
 pub mod cancel;
-pub mod compile;
 pub mod eval;
-pub mod expand;
 pub mod float;
 pub mod interval;
 pub mod ir;
-pub mod ranges;
-pub mod render2d;
+pub mod model;
 pub mod shape;
 pub mod ssa;
 pub mod tape;

@@ -11,10 +11,10 @@
 //! only where `a = 0` and `b <= 0` (the intersection likewise), so over no box with volume is
 //! it exactly an operand; their steps stay, bounded exactly by interval evaluation.
 
+use crate::callee::{ArgLayout, Callee};
 use crate::interval::{Choice, LANES};
 use crate::ir::{BinaryOp, UnaryOp};
-use crate::tape::{ArgLayout, Instr, Op, Reg, Tape};
-use hyperfun::library::Function;
+use crate::tape::{Instr, Op, Reg, Tape};
 
 pub(crate) type Value = u32;
 
@@ -115,7 +115,7 @@ impl SsaStep {
 /// registers.
 #[derive(Clone, Debug)]
 pub(crate) struct SsaCall {
-    pub(crate) function: &'static Function,
+    pub(crate) callee: &'static dyn Callee,
     pub(crate) layout: Vec<ArgLayout>,
     pub(crate) inputs: Vec<Value>,
     /// The values written: the call's value, then the items of the written arrays; `None`
@@ -244,7 +244,7 @@ impl SsaProgram {
                         })
                     })
                     .collect();
-                p.calls.push(SsaCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                p.calls.push(SsaCall { callee: call.callee, layout: call.layout.clone(), inputs, outputs });
                 p.steps.push(SsaStep::Call(p.calls.len() as u32 - 1));
                 continue;
             }
@@ -367,7 +367,7 @@ impl SsaProgram {
                             })
                         })
                         .collect();
-                    out.calls.push(SsaCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                    out.calls.push(SsaCall { callee: call.callee, layout: call.layout.clone(), inputs, outputs });
                     out.steps.push(SsaStep::Call(out.calls.len() as u32 - 1));
                 }
                 continue;
@@ -423,7 +423,7 @@ impl SsaProgram {
                 // (a call reads all its inputs before writing, point by point).
                 let inputs = call.inputs.iter().map(|&i| regs.ensure(i)).collect();
                 regs.free.extend(outputs.iter().flatten());
-                calls.push(crate::tape::TapeCall { function: call.function, layout: call.layout.clone(), inputs, outputs });
+                calls.push(crate::tape::TapeCall { callee: call.callee, layout: call.layout.clone(), inputs, outputs });
                 instrs.push(Instr { out, op: Op::Call(calls.len() as u32 - 1) });
                 continue;
             }
@@ -454,6 +454,7 @@ mod tests {
     use super::*;
     use crate::eval::{IntervalEval, IntervalEvaluator, PointEval, PointEvaluator};
     use crate::interval::tests::{load_vm, points_in_box, random_box, random_dag, Rng};
+    use crate::callee::testing::Shift;
     use crate::interval::{Interval, LANES};
     use crate::ir::{Call, CallArg, Context, NodeId};
 
@@ -554,10 +555,9 @@ mod tests {
     fn calls_survive_with_their_outputs() {
         let mut ctx = Context::new();
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
-        let shift = hyperfun::library::lookup("hfShift3D").unwrap();
         let one = ctx.constant(1.0);
         let call = ctx.add_call(Call {
-            function: shift,
+            callee: &Shift,
             args: vec![CallArg::Array(p.clone()), CallArg::Real(one), CallArg::Real(one), CallArg::Real(one)],
         });
         let (mx, my) = (ctx.call_output(call, 1), ctx.call_output(call, 2));

@@ -2,8 +2,8 @@
 //! colours), [`FnField`] over closures, and [`ModelField`] over a compiled FRep model's
 //! [`Shape`].
 
-use frep::compile::Model;
 use frep::interval::Interval;
+use frep::model::Model;
 use frep::shape::{Bounds, Shape};
 use frep::tape::Tape;
 
@@ -265,7 +265,7 @@ mod tests {
         let compiled = hyperfun::compile(&hyperfun::SourceFile::new("test.hf", text));
         let program = compiled.program.expect("the model compiles");
         let object = program.select(None).expect("one object");
-        frep::compile::compile_model(&program, object).expect("it compiles to IR")
+        lower::compile::compile_model(&program, object).expect("it compiles to IR")
     }
 
     #[test]

@@ -25,9 +25,9 @@
 
 use rayon::prelude::*;
 
-use frep::compile::Model;
 use frep::eval::{IntervalEval, IntervalEvaluator};
 use frep::interval::{Interval, LANES};
+use frep::model::Model;
 use frep::shape::{Bounds, Shape, SimplifiedBatch};
 use frep::tape::Tape;
 

@@ -3,8 +3,8 @@
 
 use std::path::PathBuf;
 
-use frep::compile::{compile_model, compile_with, Params};
-use frep::render2d::Inside;
+use lower::compile::{compile_model, compile_with, Params};
+use render::sign_image::Inside;
 use frep::tape::Tape;
 
 #[derive(clap::Args)]

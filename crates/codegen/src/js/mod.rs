@@ -11,7 +11,7 @@ pub mod runtime;
 
 use std::fmt::Write;
 
-use frep::compile::Model;
+use frep::model::Model;
 use frep::ir::{BinaryOp, UnaryOp};
 
 use crate::emit::{self, Emitter};
@@ -276,9 +276,9 @@ impl Emitter for Steps {
     fn call(&mut self, c: usize, call: &Call, args: &[String]) -> Vec<String> {
         let mut lines = Vec::new();
         if !self.compact {
-            lines.push(format!("// {}", call.function.name));
+            lines.push(format!("// {}", call.callee.name()));
         }
-        lines.push(format!("const c{c} = {}({});", call.function.name, args.join(self.sep())));
+        lines.push(format!("const c{c} = {}({});", call.callee.name(), args.join(self.sep())));
         lines
     }
 

@@ -5,7 +5,6 @@
 //! [`SsaProgram::prune`].
 
 use super::IntervalEvaluator;
-use crate::call_bounds;
 use crate::interval::{Choice, Interval, Lanes, LANES};
 use crate::ssa::{PruneScratch, SsaProgram, SsaStep, Value};
 use crate::tape::Tape;
@@ -122,7 +121,7 @@ impl IntervalEvaluator for IntervalEval {
                     if let [Some(value)] = call.outputs[..] {
                         let lane = |i: usize| {
                             let input = |k: usize| values[call.inputs[k] as usize].lane(i);
-                            call_bounds::bound(call.function.name, &call.layout, input).unwrap_or(Interval::UNKNOWN)
+                            call.callee.bound(&call.layout, &input).unwrap_or(Interval::UNKNOWN)
                         };
                         values[value as usize] = Lanes::from_fn(lane);
                     }
@@ -226,9 +225,8 @@ mod tests {
         let mut ctx = Context::new();
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
         let zero = ctx.constant(0.0);
-        let sphere = hyperfun::library::lookup("hfSphere").unwrap();
         let call = ctx.add_call(crate::ir::Call {
-            function: sphere,
+            callee: &crate::callee::testing::Sphere,
             args: vec![crate::ir::CallArg::Array(p), crate::ir::CallArg::Array(vec![zero; 3]), crate::ir::CallArg::Real(zero)],
         });
         let f = ctx.call_output(call, 0);

@@ -12,9 +12,10 @@
 
 use std::path::{Path, PathBuf};
 
-use frep::compile::{compile_model, Model};
 use frep::eval::{BatchEval, BulkEvaluator, Grad, GradientEval, IntervalEval, IntervalEvaluator, PointEval, PointEvaluator};
 use frep::interval::Interval;
+use frep::model::Model;
+use lower::compile::compile_model;
 use frep::ir::NodeId;
 use hyperfun::checked::Program;
 use hyperfun::interp::{evaluate, Limits};
