@@ -17,9 +17,9 @@
 use rayon::prelude::*;
 use rayon::ThreadPool;
 
-use frep::eval::{BatchEval, BulkEvaluator, IntervalEval, IntervalEvaluator};
+use frep::eval::{IntervalEval, IntervalEvaluator};
 use frep::interval::{Interval, LANES};
-use frep::tape::Tape;
+use frep::shape::{Bounds, Shape, SimplifiedBatch};
 
 /// Tile edges from the top level down; each divides the one before. Halving keeps every
 /// level's intervals tight for the tape its parent simplified.
@@ -53,11 +53,15 @@ impl Inside {
         }
     }
 
-    /// Whether every value of `v` is inside (`Some(true)`) or outside (`Some(false)`); NaN
-    /// is outside.
-    fn decide(self, v: Interval) -> Option<bool> {
-        let (all_negative, none_negative) = (!v.maybe_nan && v.hi < 0.0, v.lo >= 0.0);
-        let (all_non_negative, none_non_negative) = (!v.maybe_nan && v.lo >= 0.0, v.hi < 0.0);
+    /// Whether every value over a box is inside (`Some(true)`) or outside (`Some(false)`);
+    /// NaN (a fault) is outside.
+    fn decide(self, bounds: Bounds) -> Option<bool> {
+        if bounds.always_faults() {
+            return Some(false);
+        }
+        let (v, sure) = (bounds.f, bounds.never_faults() && !bounds.f.maybe_nan);
+        let (all_negative, none_negative) = (sure && v.hi < 0.0, v.lo >= 0.0);
+        let (all_non_negative, none_non_negative) = (sure && v.lo >= 0.0, v.hi < 0.0);
         match self {
             Inside::Negative if all_negative => Some(true),
             Inside::Negative if none_negative => Some(false),
@@ -127,12 +131,13 @@ enum Job {
     Tiles { area: Rect, tiles: Group, level: usize, eval: Box<IntervalEval> },
 }
 
-/// The sign image of `tape`'s first output, by interval pruning, on `pool`'s threads; row-major
-/// `size * size` bytes. A tape without outputs is outside everywhere.
-pub fn render(tape: &Tape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+/// The sign image of `shape` (in the plane of its first two coordinates), by interval pruning,
+/// on `pool`'s threads; row-major `size * size` bytes. A shape without outputs is outside
+/// everywhere.
+pub fn render(shape: &Shape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
     let size = grid.size;
     let mut image = vec![OUTSIDE; size * size];
-    if tape.outputs.is_empty() {
+    if shape.tape().outputs.is_empty() {
         return image;
     }
     let (columns, rows) = (grid.columns(), grid.rows());
@@ -143,8 +148,8 @@ pub fn render(tape: &Tape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) 
             Rect { x, y, w: TOP_TILE.min(size - x), h: TOP_TILE.min(size - y) }
         })
         .collect();
-    let root = IntervalEval::new(tape);
-    let tiles = Tiles { columns: &columns, rows: &rows, inside };
+    let root = shape.interval();
+    let tiles = Tiles { shape, columns: &columns, rows: &rows, inside };
     let pieces: Vec<(Rect, Vec<u8>)> = pool.install(|| {
         let jobs: Vec<Job> = tops
             .par_chunks(LANES)
@@ -187,16 +192,16 @@ pub fn render(tape: &Tape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) 
 
 /// The sign image evaluating every pixel with the whole tape, no pruning: the reference for
 /// [`render`] and the baseline of its speed-up.
-pub fn render_brute_force(tape: &Tape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+pub fn render_brute_force(shape: &Shape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
     let size = grid.size;
-    if tape.outputs.is_empty() {
+    if shape.tape().outputs.is_empty() {
         return vec![OUTSIDE; size * size];
     }
     let (columns, rows) = (grid.columns(), grid.rows());
     let xs: Vec<f32> = (0..size).flat_map(|_| columns.iter().copied()).collect();
     let ys: Vec<f32> = rows.iter().flat_map(|&y| std::iter::repeat_n(y, size)).collect();
     let mut fs = vec![0.0f32; size * size];
-    pool.install(|| BatchEval::new(tape).eval_parallel(&[&xs, &ys], &[], &mut [&mut fs]));
+    pool.install(|| shape.values_parallel(&[&xs, &ys], &mut fs));
     fs.iter().map(|&f| inside.pixel(f)).collect()
 }
 
@@ -238,9 +243,10 @@ impl Group {
     }
 }
 
-/// What every tile needs: the grid's coordinates and which sign is inside.
+/// What every tile needs: the shape, the grid's coordinates and which sign is inside.
 #[derive(Clone, Copy)]
 struct Tiles<'a> {
+    shape: &'a Shape,
     columns: &'a [f32],
     rows: &'a [f32],
     inside: Inside,
@@ -257,9 +263,9 @@ impl Tiles<'_> {
         let area = |r: &Rect| [Interval::new(x[r.x], x[r.x + r.w - 1]), Interval::new(y[r.y], y[r.y + r.h - 1])];
         let boxes: [[Interval; 2]; LANES] = std::array::from_fn(|i| area(&group.rects[i.min(group.len - 1)]));
         let views: [&[Interval]; LANES] = boxes.each_ref().map(|b| b.as_slice());
-        eval.eval_lanes(&views[..group.len], &[]);
+        self.shape.bound_lanes(eval, &views[..group.len]);
         std::array::from_fn(|lane| {
-            let inside = self.inside.decide(eval.result(lane, 0))?;
+            let inside = self.inside.decide(self.shape.lane_bounds(eval, lane))?;
             Some(if inside { INSIDE } else { OUTSIDE })
         })
     }
@@ -354,15 +360,14 @@ fn simplify_undecided(eval: &IntervalEval, outcomes: &[Option<u8>; LANES], group
 }
 
 /// Batch evaluation of the pixels of undecided tiles: the tiles queued, their coordinates, the
-/// values, and the batch evaluator of the last program (by [`IntervalEvaluator::program_id`]:
-/// where intervals decide nothing, tile after tile runs the same one).
+/// values, and the batch evaluator of the last simplified tape.
 #[derive(Default)]
 struct Pixels {
     tiles: Vec<Rect>,
     xs: Vec<f32>,
     ys: Vec<f32>,
     fs: Vec<f32>,
-    batch: Option<(u64, BatchEval)>,
+    batch: SimplifiedBatch,
 }
 
 impl Pixels {
@@ -380,11 +385,7 @@ impl Pixels {
             return;
         }
         self.fs.resize(self.xs.len(), 0.0);
-        let batch = match &mut self.batch {
-            Some((id, batch)) if *id == eval.program_id() => batch,
-            cached => &mut cached.insert((eval.program_id(), BatchEval::new(&eval.tape()))).1,
-        };
-        batch.eval(&[&self.xs, &self.ys], &[], &mut [&mut self.fs]);
+        tiles.shape.simplified_values(eval, &mut self.batch, &[&self.xs, &self.ys], &mut self.fs);
         let mut values = self.fs.iter();
         for &r in &self.tiles {
             for row in 0..r.h {
@@ -403,6 +404,7 @@ impl Pixels {
 mod tests {
     use super::*;
     use frep::ir::{BinaryOp, Context, UnaryOp};
+    use frep::tape::Tape;
     use frep::vm::{self, VmModel};
 
     /// A Fidget benchmark model from shared/, or `None` (with a note) where it is absent.
@@ -430,12 +432,12 @@ mod tests {
         let pool = pool(2);
         for name in ["quarter.vm", "hi.vm", "prospero.vm"] {
             let Some(m) = load_vm(name) else { continue };
-            let tape = Tape::new(&m.ctx, &[m.root]);
+            let shape = Shape::new(Tape::new(&m.ctx, &[m.root]));
             let sizes: &[usize] = if name == "prospero.vm" { &[256] } else { &[256, 300, 100, 5, 1, 0] };
             for &size in sizes {
                 let grid = PixelGrid::prospero(size);
-                let pruned = render(&tape, &grid, Inside::Negative, &pool);
-                let brute = render_brute_force(&tape, &grid, Inside::Negative, &pool);
+                let pruned = render(&shape, &grid, Inside::Negative, &pool);
+                let brute = render_brute_force(&shape, &grid, Inside::Negative, &pool);
                 assert_eq!(pruned.len(), size * size);
                 let differ = pruned.iter().zip(&brute).filter(|(a, b)| a != b).count();
                 assert_eq!(differ, 0, "{name} at {size}: {differ} pixels differ");
@@ -450,9 +452,9 @@ mod tests {
     #[test]
     fn the_quarter_disc_has_its_area() {
         let Some(m) = load_vm("quarter.vm") else { return };
-        let tape = Tape::new(&m.ctx, &[m.root]);
+        let shape = Shape::new(Tape::new(&m.ctx, &[m.root]));
         let size = 512;
-        let image = render(&tape, &PixelGrid::prospero(size), Inside::Negative, &pool(1));
+        let image = render(&shape, &PixelGrid::prospero(size), Inside::Negative, &pool(1));
         // x < 0, y < 0, x^2 + y^2 < 0.5: a quarter of a disc of radius sqrt(0.5), in the
         // lower left. Pixel centres are 2 / (N - 1) apart; the count may be off by about the
         // boundary's length in pixels.
@@ -478,7 +480,7 @@ mod tests {
         let r = ctx.binary(BinaryOp::Add, xx, yy);
         let quarter = ctx.constant(0.25);
         let f = ctx.binary(BinaryOp::Sub, quarter, r);
-        let tape = Tape::new(&ctx, &[f]);
+        let shape = Shape::new(Tape::new(&ctx, &[f]));
         let pool = pool(2);
         #[rustfmt::skip]
         let expected = [
@@ -489,13 +491,13 @@ mod tests {
             0, 0, 0, 0, 0,
         ];
         let five = PixelGrid::prospero(5);
-        assert_eq!(render(&tape, &five, Inside::NonNegative, &pool), expected);
-        assert_eq!(render_brute_force(&tape, &five, Inside::NonNegative, &pool), expected);
+        assert_eq!(render(&shape, &five, Inside::NonNegative, &pool), expected);
+        assert_eq!(render_brute_force(&shape, &five, Inside::NonNegative, &pool), expected);
         // Over [0, 1]^2 the disc covers the lower left corner: (0, 0), (0.25, 0), (0.5, 0),
         // (0, 0.25), (0.25, 0.25) and (0, 0.5), in the last three rows.
         let corner = PixelGrid { size: 5, lo: 0.0, hi: 1.0 };
-        let image = render(&tape, &corner, Inside::NonNegative, &pool);
-        assert_eq!(image, render_brute_force(&tape, &corner, Inside::NonNegative, &pool));
+        let image = render(&shape, &corner, Inside::NonNegative, &pool);
+        assert_eq!(image, render_brute_force(&shape, &corner, Inside::NonNegative, &pool));
         #[rustfmt::skip]
         let expected = [
             0, 0, 0, 0, 0,
@@ -506,9 +508,9 @@ mod tests {
         ];
         assert_eq!(image, expected);
         let big = PixelGrid { size: 300, lo: -0.7, hi: 0.6 };
-        assert_eq!(render(&tape, &big, Inside::NonNegative, &pool), render_brute_force(&tape, &big, Inside::NonNegative, &pool));
+        assert_eq!(render(&shape, &big, Inside::NonNegative, &pool), render_brute_force(&shape, &big, Inside::NonNegative, &pool));
         // No outputs: nothing is inside.
-        let none = Tape::new(&ctx, &[]);
+        let none = Shape::new(Tape::new(&ctx, &[]));
         let eight = PixelGrid::prospero(8);
         assert_eq!(inside_count(&render(&none, &eight, Inside::NonNegative, &pool)), 0);
         assert_eq!(inside_count(&render_brute_force(&none, &eight, Inside::NonNegative, &pool)), 0);

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use adapt::ModelCost;
 use codegen::{glsl, js, lipschitz, Options};
-use frep::eval::{BatchEval, BulkEvaluator};
+use frep::shape::Shape;
 
 use crate::analysis::{ModelRequest, Prepared};
 use crate::error::ApiError;
@@ -90,7 +90,7 @@ fn shader_bytes(model: &frep::model::Model, options: &Options, scene: glsl::Scen
 
 /// Milliseconds per evaluation of f on one core, timed over points spread through the box.
 fn point_ms(prepared: &Prepared, deadline: &Deadline) -> Result<f64, ApiError> {
-    let mut eval = BatchEval::new(&prepared.model.shape_tape());
+    let shape: Shape = Shape::new(prepared.model.shape_tape());
     let coordinate = |axis: usize, i: usize| {
         // A low-discrepancy walk, so the points sample the whole box and not one line of it.
         let t = ((i as f64 + 0.5) * [0.618_034, 0.754_878, 0.569_840][axis]).fract();
@@ -103,7 +103,7 @@ fn point_ms(prepared: &Prepared, deadline: &Deadline) -> Result<f64, ApiError> {
     let mut points = 0;
     while points < TIMED_POINTS && (points == 0 || started.elapsed().as_secs_f64() * 1e3 < TIMING_MS) {
         deadline.check()?;
-        eval.eval(&vars, &[], &mut [out.as_mut_slice()]);
+        shape.values(&vars, &mut out);
         points += TIMED_PIECE;
     }
     Ok(started.elapsed().as_secs_f64() * 1e3 / points as f64)

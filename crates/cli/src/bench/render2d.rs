@@ -9,9 +9,9 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use frep::eval::{IntervalEval, IntervalEvaluator};
+use frep::shape::Shape;
 use frep::interval::{Interval, LANES};
 use render::sign_image::{self, Inside, PixelGrid, INSIDE};
-use frep::tape::Tape;
 use serde_json::json;
 
 use super::subject::{Defaults, Subject, SubjectArgs};
@@ -45,7 +45,7 @@ pub struct Render2dArgs {
 /// The mean time of interval evaluation and of simplification of the whole tape per
 /// top-level tile, in microseconds, the tiles taken [`LANES`] at a time as the renderer takes
 /// them.
-fn root_costs(tape: &Tape, grid: &PixelGrid) -> (f64, f64) {
+fn root_costs(shape: &Shape, grid: &PixelGrid) -> (f64, f64) {
     let (size, columns, rows) = (grid.size, grid.columns(), grid.rows());
     let tile = sign_image::TOP_TILE;
     let boxes: Vec<[Interval; 2]> = (0..size)
@@ -56,7 +56,7 @@ fn root_costs(tape: &Tape, grid: &PixelGrid) -> (f64, f64) {
             [Interval::new(columns[x], columns[x1]), Interval::new(rows[y], rows[y1])]
         })
         .collect();
-    let mut eval = IntervalEval::new(tape);
+    let mut eval = shape.interval();
     let mut simplified: [IntervalEval; LANES] = Default::default();
     let (mut interval, mut simplify) = (0.0, 0.0);
     // The first pass sizes the buffers; the second is timed.
@@ -92,6 +92,7 @@ fn measure(args: &Render2dArgs) -> Result<serde_json::Value, String> {
         return Err("--size, --threads and --runs must be at least 1".into());
     }
     let Subject { tape, inside, bounds: (lo, hi), dims, .. } = args.subject.load(Defaults::CompiledIn)?;
+    let shape = Shape::new(tape);
     // A `.vm` file has no plane to draw in; HyperFun models are drawn at z = 0.
     if matches!(inside, Inside::Negative) && dims > 2 {
         return Err(format!("{}: the model reads z; render2d draws 2-D models", args.subject.file.display()));
@@ -100,9 +101,9 @@ fn measure(args: &Render2dArgs) -> Result<serde_json::Value, String> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
     let render = || {
         if args.brute_force {
-            sign_image::render_brute_force(&tape, &grid, inside, &pool)
+            sign_image::render_brute_force(&shape, &grid, inside, &pool)
         } else {
-            sign_image::render(&tape, &grid, inside, &pool)
+            sign_image::render(&shape, &grid, inside, &pool)
         }
     };
     let image = render(); // warm-up
@@ -114,7 +115,7 @@ fn measure(args: &Render2dArgs) -> Result<serde_json::Value, String> {
         })
         .collect();
     ms.sort_by(f64::total_cmp);
-    let (interval_us, simplify_us) = root_costs(&tape, &grid);
+    let (interval_us, simplify_us) = root_costs(&shape, &grid);
     if let Some(path) = &args.output {
         write_pgm(path, args.size, &image)?;
     }
@@ -128,7 +129,7 @@ fn measure(args: &Render2dArgs) -> Result<serde_json::Value, String> {
         "median_ms": ms[ms.len() / 2],
         "min_ms": ms[0],
         "inside_pixels": image.iter().filter(|&&p| p == INSIDE).count(),
-        "tape_instructions": tape.len(),
+        "tape_instructions": shape.tape().len(),
         "root_interval_us": interval_us,
         "root_simplify_us": simplify_us,
     }))
