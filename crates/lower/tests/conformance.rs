@@ -1,6 +1,7 @@
-//! One conformance suite for every evaluator: on every example and corpus model, at thousands
-//! of random points, the point (f64), batch (f32) and gradient evaluators agree with the
-//! reference interpreter. Tolerances: f64 1e-9 relative, at every point; f32 values 1e-5
+//! One conformance suite for every evaluator back end, written against the traits of
+//! `frep::eval` and instantiated per back end by [`conformance_tests!`]: on every example and
+//! corpus model, at thousands of random points, the point (f64), batch (f32) and gradient
+//! evaluators agree with the reference interpreter. Tolerances: f64 1e-9 relative, at every point; f32 values 1e-5
 //! relative to the largest magnitude among the point's intermediate values (at least 1),
 //! since f32 rounding errors scale with what a sum cancels, not with its result, at 99% of
 //! the points or more (the rest are ill-conditioned in f32: hash-like noise such as
@@ -12,7 +13,7 @@
 
 use std::path::{Path, PathBuf};
 
-use frep::eval::{BatchEval, BulkEvaluator, Grad, GradientEval, IntervalEval, IntervalEvaluator, PointEval, PointEvaluator};
+use frep::eval::{BackEnd, BulkEvaluator, Grad, IntervalEvaluator, PointEvaluator};
 use frep::interval::Interval;
 use frep::model::Model;
 use lower::compile::compile_model;
@@ -72,10 +73,39 @@ fn points(case: &Case, n: usize) -> Vec<Vec<f64>> {
     (0..n).map(|_| (0..dims).map(|_| ((2.0 * rng.unit() - 1.0) * case.scale) as f32 as f64).collect()).collect()
 }
 
-#[test]
-fn point_evaluation_matches_the_reference() {
+/// The suite's tests for a back end, in a module of their own: `conformance_tests!(name,
+/// BackEndType);` for each back end.
+macro_rules! conformance_tests {
+    ($name:ident, $back_end:ty) => {
+        mod $name {
+            #[test]
+            fn point_evaluation_matches_the_reference() {
+                super::point_evaluation_matches_the_reference::<$back_end>();
+            }
+
+            #[test]
+            fn batch_evaluation_matches_the_reference_in_f32() {
+                super::batch_evaluation_matches_the_reference_in_f32::<$back_end>();
+            }
+
+            #[test]
+            fn gradients_match_finite_differences() {
+                super::gradients_match_finite_differences::<$back_end>();
+            }
+
+            #[test]
+            fn interval_bounds_contain_the_values_and_simplified_tapes_agree() {
+                super::interval_bounds_contain_the_values_and_simplified_tapes_agree::<$back_end>();
+            }
+        }
+    };
+}
+
+conformance_tests!(interpreter, frep::eval::Interpreter);
+
+fn point_evaluation_matches_the_reference<B: BackEnd>() {
     for case in cases() {
-        let mut eval = PointEval::new(&case.model.tape());
+        let mut eval = B::Point::new(&case.model.tape());
         let s_dim = case.model.s_dim;
         for x in points(&case, 2000) {
             let reference = evaluate(&case.program, case.object, &x, &case.params, Limits::default());
@@ -92,8 +122,7 @@ fn point_evaluation_matches_the_reference() {
     }
 }
 
-#[test]
-fn batch_evaluation_matches_the_reference_in_f32() {
+fn batch_evaluation_matches_the_reference_in_f32<B: BackEnd>() {
     for case in cases() {
         let tape = case.model.tape();
         let points = points(&case, 4096);
@@ -103,7 +132,7 @@ fn batch_evaluation_matches_the_reference_in_f32() {
         let params: Vec<f32> = case.params.iter().map(|&v| v as f32).collect();
         let mut outputs = vec![vec![0.0f32; points.len()]; tape.outputs.len()];
         let mut out: Vec<&mut [f32]> = outputs.iter_mut().map(|o| o.as_mut_slice()).collect();
-        BatchEval::new(&tape).eval(&vars, &params, &mut out);
+        B::Batch::new(&tape).eval(&vars, &params, &mut out);
         let s_dim = case.model.s_dim;
         let (mut compared, mut fault_mismatches) = (0, 0);
         let mut outside = Vec::new();
@@ -142,12 +171,11 @@ fn batch_evaluation_matches_the_reference_in_f32() {
     }
 }
 
-#[test]
-fn gradients_match_finite_differences() {
+fn gradients_match_finite_differences<B: BackEnd>() {
     for case in cases() {
         let tape = case.model.shape_tape();
-        let mut point = PointEval::new(&tape);
-        let mut full = PointEval::new(&case.model.tape());
+        let mut point = B::Point::new(&tape);
+        let mut full = B::Point::new(&case.model.tape());
         let fault_output = case.model.s_dim + 1;
         let points = points(&case, 512);
         let dims = case.program.objects[case.object].x_dim();
@@ -158,7 +186,7 @@ fn gradients_match_finite_differences() {
         let vars: Vec<&[f32]> = columns.iter().map(|c| c.as_slice()).collect();
         let params: Vec<f32> = case.params.iter().map(|&v| v as f32).collect();
         let mut grads = vec![Grad::default(); points.len()];
-        GradientEval::new(&tape).eval(&vars, &params, &mut [grads.as_mut_slice()]);
+        B::Gradient::new(&tape).eval(&vars, &params, &mut [grads.as_mut_slice()]);
         let h = 1e-4 * case.scale;
         let mut checked = 0;
         let mut off = Vec::new();
@@ -195,12 +223,11 @@ fn gradients_match_finite_differences() {
     }
 }
 
-#[test]
-fn interval_bounds_contain_the_values_and_simplified_tapes_agree() {
+fn interval_bounds_contain_the_values_and_simplified_tapes_agree<B: BackEnd>() {
     for case in cases() {
         let tape = case.model.tape();
-        let mut interval = IntervalEval::new(&tape);
-        let mut point = PointEval::new(&tape);
+        let mut interval = B::Interval::new(&tape);
+        let mut point = B::Point::new(&tape);
         let dims = case.program.objects[case.object].x_dim();
         let mut rng = Lcg(0xb0c5);
         let (mut shorter, mut boxes) = (0, 0);
@@ -212,7 +239,7 @@ fn interval_bounds_contain_the_values_and_simplified_tapes_agree() {
             let simplified = interval.simplify(0);
             shorter += usize::from(simplified.len() < tape.len());
             boxes += 1;
-            let mut simple = PointEval::new(&simplified);
+            let mut simple = B::Point::new(&simplified);
             for _ in 0..40 {
                 let x: Vec<f64> = bounds.iter().map(|b| (b.lo as f64 + (b.hi as f64 - b.lo as f64) * rng.unit()) as f32 as f64).collect();
                 let values = point.eval(&x, &case.params).to_vec();
