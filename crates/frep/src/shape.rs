@@ -104,10 +104,18 @@ impl Bounds {
 /// scratch on the stack (the mesher calls them for every few dozen points).
 const PIECE: usize = CHUNK;
 
+impl Shape {
+    /// The shape of `tape`'s output 0, `f`, evaluated by the [`Interpreter`]; its output 1, if
+    /// any, is the fault flag: not 0 where the model faults, where the value is NaN (outside).
+    /// Gradients are `f`'s.
+    pub fn new(tape: Tape) -> Shape {
+        Shape::with_back_end(tape)
+    }
+}
+
 impl<B: BackEnd> Shape<B> {
-    /// The shape of `tape`'s output 0, `f`; its output 1, if any, is the fault flag: not 0
-    /// where the model faults, where the value is NaN (outside). Gradients are `f`'s.
-    pub fn new(tape: Tape) -> Shape<B> {
+    /// [`Shape::new`] evaluated by the back end `B`.
+    pub fn with_back_end(tape: Tape) -> Shape<B> {
         Shape::with_evaluators(tape, false, None, Arc::default(), Cancel::never())
     }
 

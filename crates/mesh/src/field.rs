@@ -2,6 +2,7 @@
 //! colours), [`FnField`] over closures, and [`ModelField`] over a compiled FRep model's
 //! [`Shape`].
 
+use frep::eval::{BackEnd, Interpreter};
 use frep::interval::Interval;
 use frep::model::Model;
 use frep::shape::{Bounds, Shape};
@@ -174,8 +175,8 @@ impl<F: Fn([f32; 3]) -> f32 + Sync, C: Fn([f32; 3]) -> [f32; 3] + Sync> Field fo
 /// boxes from the shape specialised to them ([`Shape::specialise`]: the values and gradients
 /// of the full tape, bit for bit; colours stay the full tape's). The shape pools its
 /// evaluators, one per thread that asks at once.
-pub struct ModelField {
-    shape: Shape,
+pub struct ModelField<B: BackEnd = Interpreter> {
+    shape: Shape<B>,
 }
 
 impl ModelField {
@@ -189,9 +190,11 @@ impl ModelField {
         }
         ModelField::of_shape(shape)
     }
+}
 
+impl<B: BackEnd> ModelField<B> {
     /// The field of `shape`: `f` its values, colours its first three attributes.
-    pub fn of_shape(shape: Shape) -> ModelField {
+    pub fn of_shape(shape: Shape<B>) -> ModelField<B> {
         ModelField { shape }
     }
 }
@@ -201,7 +204,7 @@ fn area(lo: [f32; 3], hi: [f32; 3]) -> [Interval; 3] {
     std::array::from_fn(|k| Interval::new(lo[k], hi[k]))
 }
 
-impl Field for ModelField {
+impl<B: BackEnd> Field for ModelField<B> {
     fn eval_batch(&self, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
         self.shape.values(&[xs, ys, zs], out);
     }

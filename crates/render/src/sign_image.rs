@@ -17,7 +17,7 @@
 use rayon::prelude::*;
 use rayon::ThreadPool;
 
-use frep::eval::{IntervalEval, IntervalEvaluator};
+use frep::eval::{BackEnd, IntervalEvaluator};
 use frep::interval::{Interval, LANES};
 use frep::shape::{Bounds, Shape, SimplifiedBatch};
 
@@ -126,15 +126,15 @@ const JOB_LEVEL: usize = 2;
 
 /// Part of the image: a tile found inside or outside, or a job for the threads: sibling tiles
 /// (the quarters of `area`) and the program simplified for `area`.
-enum Job {
+enum Job<I> {
     Fill(Rect, u8),
-    Tiles { area: Rect, tiles: Group, level: usize, eval: Box<IntervalEval> },
+    Tiles { area: Rect, tiles: Group, level: usize, eval: Box<I> },
 }
 
 /// The sign image of `shape` (in the plane of its first two coordinates), by interval pruning,
 /// on `pool`'s threads; row-major `size * size` bytes. A shape without outputs is outside
 /// everywhere.
-pub fn render(shape: &Shape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+pub fn render<B: BackEnd>(shape: &Shape<B>, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
     let size = grid.size;
     let mut image = vec![OUTSIDE; size * size];
     if shape.tape().outputs.is_empty() {
@@ -151,7 +151,7 @@ pub fn render(shape: &Shape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool
     let root = shape.interval();
     let tiles = Tiles { shape, columns: &columns, rows: &rows, inside };
     let pieces: Vec<(Rect, Vec<u8>)> = pool.install(|| {
-        let jobs: Vec<Job> = tops
+        let jobs: Vec<Job<B::Interval>> = tops
             .par_chunks(LANES)
             .map_init(
                 || root.clone(),
@@ -167,8 +167,8 @@ pub fn render(shape: &Shape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool
             .map_init(
                 || {
                     // Evaluators for the programs simplified below a job's, a lane each per level.
-                    let below: Vec<[IntervalEval; LANES]> = (0..TILE_SIZES.len()).map(|_| Default::default()).collect();
-                    (below, Pixels::default())
+                    let below: Vec<[B::Interval; LANES]> = (0..TILE_SIZES.len()).map(|_| Default::default()).collect();
+                    (below, Pixels::<B>::default())
                 },
                 |(below, pixels), job| match job {
                     Job::Fill(rect, value) => (rect, vec![value; rect.w * rect.h]),
@@ -192,7 +192,7 @@ pub fn render(shape: &Shape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool
 
 /// The sign image evaluating every pixel with the whole tape, no pruning: the reference for
 /// [`render`] and the baseline of its speed-up.
-pub fn render_brute_force(shape: &Shape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+pub fn render_brute_force<B: BackEnd>(shape: &Shape<B>, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
     let size = grid.size;
     if shape.tape().outputs.is_empty() {
         return vec![OUTSIDE; size * size];
@@ -244,18 +244,17 @@ impl Group {
 }
 
 /// What every tile needs: the shape, the grid's coordinates and which sign is inside.
-#[derive(Clone, Copy)]
-struct Tiles<'a> {
-    shape: &'a Shape,
+struct Tiles<'a, B: BackEnd> {
+    shape: &'a Shape<B>,
     columns: &'a [f32],
     rows: &'a [f32],
     inside: Inside,
 }
 
-impl Tiles<'_> {
+impl<B: BackEnd> Tiles<'_, B> {
     /// Bounds f over each tile of `group` with `eval` (a lane each): whether each is all
     /// inside (`Some(INSIDE)`), all outside, or undecided, with `eval`'s choices made for it.
-    fn decide(&self, eval: &mut IntervalEval, group: &Group) -> [Option<u8>; LANES] {
+    fn decide(&self, eval: &mut B::Interval, group: &Group) -> [Option<u8>; LANES] {
         if group.len == 0 {
             return [None; LANES];
         }
@@ -285,16 +284,16 @@ impl Tiles<'_> {
 
     /// Splits the tiles of `group` at `level` (above [`JOB_LEVEL`]) into decided tiles and
     /// jobs.
-    fn split(&self, eval: &mut IntervalEval, level: usize, group: &Group, jobs: &mut Vec<Job>) {
+    fn split(&self, eval: &mut B::Interval, level: usize, group: &Group, jobs: &mut Vec<Job<B::Interval>>) {
         let outcomes = self.decide(eval, group);
-        let mut simplified: [IntervalEval; LANES] = Default::default();
+        let mut simplified: [B::Interval; LANES] = Default::default();
         simplify_undecided(eval, &outcomes, group, &mut simplified);
         for ((lane, &r), mut simplified) in group.as_slice().iter().enumerate().zip(simplified) {
             if let Some(value) = outcomes[lane] {
                 jobs.push(Job::Fill(r, value));
                 continue;
             }
-            match Tiles::subtiles(r, level) {
+            match Self::subtiles(r, level) {
                 Some(subtiles) if level + 1 < JOB_LEVEL => self.split(&mut simplified, level + 1, &subtiles, jobs),
                 Some(subtiles) => jobs.push(Job::Tiles { area: r, tiles: subtiles, level: level + 1, eval: Box::new(simplified) }),
                 None => jobs.push(Job::Tiles { area: r, tiles: Group::of(&[r]), level, eval: Box::new(simplified) }),
@@ -307,9 +306,9 @@ impl Tiles<'_> {
     /// each tile and the levels under them.
     fn render(
         &self,
-        pixels: &mut Pixels,
-        eval: &mut IntervalEval,
-        below: &mut [[IntervalEval; LANES]],
+        pixels: &mut Pixels<B>,
+        eval: &mut B::Interval,
+        below: &mut [[B::Interval; LANES]],
         level: usize,
         group: &Group,
         image: &mut TileImage,
@@ -323,7 +322,7 @@ impl Tiles<'_> {
                 continue;
             }
             let simplified = &mut simplified[lane];
-            match Tiles::subtiles(r, level) {
+            match Self::subtiles(r, level) {
                 Some(subtiles) if level < BATCH_LEVEL => self.render(pixels, simplified, below, level + 1, &subtiles, image),
                 Some(subtiles) => {
                     self.cull(pixels, simplified, level + 1, &subtiles, image);
@@ -339,10 +338,10 @@ impl Tiles<'_> {
 
     /// Fills the parts of the tiles of `group` that `eval` decides and queues the pixels of
     /// the smallest tiles it leaves undecided.
-    fn cull(&self, pixels: &mut Pixels, eval: &mut IntervalEval, level: usize, group: &Group, image: &mut TileImage) {
+    fn cull(&self, pixels: &mut Pixels<B>, eval: &mut B::Interval, level: usize, group: &Group, image: &mut TileImage) {
         let outcomes = self.decide(eval, group);
         for (lane, &r) in group.as_slice().iter().enumerate() {
-            match (outcomes[lane], Tiles::subtiles(r, level)) {
+            match (outcomes[lane], Self::subtiles(r, level)) {
                 (Some(value), _) => image.fill(r, value),
                 (None, Some(subtiles)) => self.cull(pixels, eval, level + 1, &subtiles, image),
                 (None, None) => pixels.add(self, r),
@@ -353,25 +352,30 @@ impl Tiles<'_> {
 
 /// Loads into `simplified[lane]` the program of `eval` simplified for each undecided tile of
 /// `group` (all in one pass).
-fn simplify_undecided(eval: &IntervalEval, outcomes: &[Option<u8>; LANES], group: &Group, simplified: &mut [IntervalEval; LANES]) {
-    let mut targets: Vec<(usize, &mut IntervalEval)> =
+fn simplify_undecided<I: IntervalEvaluator>(eval: &I, outcomes: &[Option<u8>; LANES], group: &Group, simplified: &mut [I; LANES]) {
+    let mut targets: Vec<(usize, &mut I)> =
         simplified.iter_mut().enumerate().take(group.len).filter(|(lane, _)| outcomes[*lane].is_none()).collect();
     eval.simplify_lanes(&mut targets);
 }
 
 /// Batch evaluation of the pixels of undecided tiles: the tiles queued, their coordinates, the
 /// values, and the batch evaluator of the last simplified tape.
-#[derive(Default)]
-struct Pixels {
+struct Pixels<B: BackEnd> {
     tiles: Vec<Rect>,
     xs: Vec<f32>,
     ys: Vec<f32>,
     fs: Vec<f32>,
-    batch: SimplifiedBatch,
+    batch: SimplifiedBatch<B>,
 }
 
-impl Pixels {
-    fn add(&mut self, tiles: &Tiles, r: Rect) {
+impl<B: BackEnd> Default for Pixels<B> {
+    fn default() -> Self {
+        Pixels { tiles: Vec::new(), xs: Vec::new(), ys: Vec::new(), fs: Vec::new(), batch: SimplifiedBatch::default() }
+    }
+}
+
+impl<B: BackEnd> Pixels<B> {
+    fn add(&mut self, tiles: &Tiles<B>, r: Rect) {
         self.tiles.push(r);
         for row in r.y..r.y + r.h {
             self.xs.extend_from_slice(&tiles.columns[r.x..r.x + r.w]);
@@ -380,7 +384,7 @@ impl Pixels {
     }
 
     /// Evaluates the queued pixels with `eval`'s program and empties the queue.
-    fn evaluate(&mut self, tiles: &Tiles, eval: &IntervalEval, image: &mut TileImage) {
+    fn evaluate(&mut self, tiles: &Tiles<B>, eval: &B::Interval, image: &mut TileImage) {
         if self.tiles.is_empty() {
             return;
         }

@@ -90,7 +90,7 @@ fn shader_bytes(model: &frep::model::Model, options: &Options, scene: glsl::Scen
 
 /// Milliseconds per evaluation of f on one core, timed over points spread through the box.
 fn point_ms(prepared: &Prepared, deadline: &Deadline) -> Result<f64, ApiError> {
-    let shape: Shape = Shape::new(prepared.model.shape_tape());
+    let shape = Shape::new(prepared.model.shape_tape());
     let coordinate = |axis: usize, i: usize| {
         // A low-discrepancy walk, so the points sample the whole box and not one line of it.
         let t = ((i as f64 + 0.5) * [0.618_034, 0.754_878, 0.569_840][axis]).fract();
