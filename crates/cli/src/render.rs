@@ -3,13 +3,12 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use clap::Args;
 use render::camera::{default_distance, Camera};
 use render::encode::{encode, Format};
-use render::{Cut, Settings, Stop};
+use render::{Cut, Settings};
 use serde_json::json;
 
 #[derive(Args)]
@@ -96,7 +95,7 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode, String> {
     };
     settings.params = params;
     let started = Instant::now();
-    let frame = render::render(&model, &settings, &Stop { flag: &AtomicBool::new(false), deadline: None })
+    let frame = render::render(&model, &settings, &frep::Cancel::never())
         .map_err(|e| e.to_string())?;
     let ms = started.elapsed().as_secs_f64() * 1000.0;
     let bytes = encode(&frame, format)?;

@@ -4,14 +4,13 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use clap::Args;
 use rayon::prelude::*;
 use render::encode::{encode, Format};
 use render::slides::Grid;
-use render::{Settings, Stop};
+use render::Settings;
 use serde_json::json;
 
 #[derive(Args)]
@@ -55,7 +54,7 @@ pub fn render_all<T: Send>(
     steps: usize,
     keep: impl Fn((usize, usize), &[u8]) -> Result<T, String> + Sync,
 ) -> Result<Vec<T>, String> {
-    let go = AtomicBool::new(false);
+    let go = frep::Cancel::never();
     let cells: Vec<(usize, usize)> = grid.cells().collect();
     cells
         .par_iter()
@@ -63,7 +62,7 @@ pub fn render_all<T: Send>(
             let mut settings = Settings::new(width, height, grid.camera(i, j));
             settings.params = params.to_vec();
             settings.steps = steps;
-            let frame = render::render(model, &settings, &Stop { flag: &go, deadline: None }).map_err(|e| e.to_string())?;
+            let frame = render::render(model, &settings, &go).map_err(|e| e.to_string())?;
             keep((i, j), &encode(&frame, Format::Jpeg)?)
         })
         .collect()

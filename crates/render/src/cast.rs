@@ -28,12 +28,13 @@ use rayon::prelude::*;
 use frep::eval::{IntervalEval, IntervalEvaluator};
 use frep::interval::{Interval, LANES};
 use frep::model::Model;
+use frep::Cancel;
 use frep::shape::{Bounds, Shape, SimplifiedBatch};
 use frep::tape::Tape;
 
 use crate::camera::{dot, length, normalize, View};
 use crate::shade::Lights;
-use crate::{Error, Settings, Stop, DEFAULT_COLOUR};
+use crate::{Error, Settings, DEFAULT_COLOUR};
 
 /// The edge of a tile, in pixels.
 const TILE: usize = 16;
@@ -78,21 +79,21 @@ impl Frame {
     }
 }
 
-/// The image of `model` with interval-pruned tiles, on the current rayon pool's threads.
-pub fn render(model: &Model, settings: &Settings, stop: &Stop) -> Result<Frame, Error> {
-    Tracer::new(model, settings, stop)?.run(true)
+/// The image of `model` with interval-pruned tiles, on the current rayon pool's threads;
+/// [`Error::Stopped`] once `cancel` stops.
+pub fn render(model: &Model, settings: &Settings, cancel: &Cancel) -> Result<Frame, Error> {
+    Tracer::new(model, settings, cancel)?.run(true)
 }
 
 /// The same image sampling every ray everywhere with the whole tape: the reference that
 /// [`render`] is tested and measured against.
-pub fn render_dense(model: &Model, settings: &Settings, stop: &Stop) -> Result<Frame, Error> {
-    Tracer::new(model, settings, stop)?.run(false)
+pub fn render_dense(model: &Model, settings: &Settings, cancel: &Cancel) -> Result<Frame, Error> {
+    Tracer::new(model, settings, cancel)?.run(false)
 }
 
 /// What every tile shares: the frame, the clipping, the sample spacing and the model's shape
-/// (with its pooled evaluators); and when to stop, which tiles check before each evaluation.
-struct Tracer<'a> {
-    stop: Stop<'a>,
+/// (with its pooled evaluators and the token that tiles check before each evaluation).
+struct Tracer {
     view: View,
     lights: Lights,
     bounds: [[f64; 3]; 2],
@@ -233,8 +234,8 @@ fn outward(v: f64, down: bool) -> f32 {
     }
 }
 
-impl<'a> Tracer<'a> {
-    fn new(model: &Model, s: &Settings, stop: &Stop<'a>) -> Result<Tracer<'a>, Error> {
+impl Tracer {
+    fn new(model: &Model, s: &Settings, cancel: &Cancel) -> Result<Tracer, Error> {
         let invalid = |m: &str| Error::Invalid(m.to_string());
         if s.width > MAX_SIDE || s.height > MAX_SIDE {
             return Err(Error::Invalid(format!("the image may be at most {MAX_SIDE} pixels on a side")));
@@ -258,13 +259,12 @@ impl<'a> Tracer<'a> {
             }
         };
         let tape = |roots: &[frep::ir::NodeId]| Tape::new(&model.ctx, roots);
-        let mut shape = Shape::new(tape(&[model.f(), model.fault()])).with_params(&s.params);
+        let mut shape = Shape::new(tape(&[model.f(), model.fault()])).with_params(&s.params).with_cancel(cancel.clone());
         if model.s_dim >= 3 {
             let attributes = model.s();
             shape = shape.with_attributes(tape(&[attributes[0], attributes[1], attributes[2], model.f(), model.fault()]));
         }
         Ok(Tracer {
-            stop: *stop,
             view,
             lights: Lights::new(&view),
             bounds: s.bounds,
@@ -274,6 +274,11 @@ impl<'a> Tracer<'a> {
             background: s.background,
             shape,
         })
+    }
+
+    /// Whether the render's token has stopped.
+    fn stopped(&self) -> bool {
+        self.shape.cancel().is_cancelled()
     }
 
     fn run(&self, prune: bool) -> Result<Frame, Error> {
@@ -298,10 +303,10 @@ impl<'a> Tracer<'a> {
         };
         let pieces: Vec<Option<TilePixels>> = tiles
             .par_iter()
-            .map_init(scratch, |s, &tile| (!self.stop.stopped()).then(|| self.tile(s, tile, prune)))
+            .map_init(scratch, |s, &tile| (!self.stopped()).then(|| self.tile(s, tile, prune)))
             .collect();
         // A tile stopped part way is unfinished too.
-        if self.stop.stopped() {
+        if self.stopped() {
             return Err(Error::Stopped);
         }
         let mut frame = Frame { width: w, height: h, rgb: vec![0; 3 * w * h], depth: vec![f32::INFINITY; w * h] };
@@ -428,7 +433,7 @@ impl<'a> Tracer<'a> {
             }
         }
         for group in (0..SEGMENTS).step_by(LANES) {
-            if self.stop.stopped() || !s.rays.iter().any(|r| r.hit == Hit::Pending) {
+            if self.stopped() || !s.rays.iter().any(|r| r.hit == Hit::Pending) {
                 return;
             }
             let ends: [(f64, f64); LANES] = std::array::from_fn(|lane| Self::split(zmin, zmax, group + lane, SEGMENTS));
@@ -518,7 +523,7 @@ impl<'a> Tracer<'a> {
         closed: bool,
     ) {
         samples.clear();
-        if self.stop.stopped() {
+        if self.stopped() {
             return;
         }
         let chosen = |i: usize| selected.is_none_or(|s| s[i]);
@@ -555,7 +560,7 @@ impl<'a> Tracer<'a> {
                     samples.push((i, 0), self.view.at(ray.dir, (a + b) / 2.0));
                 }
             }
-            if samples.owners.is_empty() || self.stop.stopped() {
+            if samples.owners.is_empty() || self.stopped() {
                 break;
             }
             for ((i, _), hit) in samples.evaluate(|vars, out| self.shape.values(vars, out)) {

@@ -5,8 +5,8 @@
 //! JPEG ([`encode`]); [`slides`] names the views of an image matrix around the model.
 //! [`sign_image`] draws 2-D sign images of tapes (the Prospero task).
 //!
-//! A render is bounded: [`Stop`] carries a cancellation flag and a deadline that the caster
-//! checks tile by tile.
+//! A render is bounded: the caster polls a [`frep::Cancel`] (a flag someone else raises, and an
+//! optional deadline) tile by tile.
 
 pub mod camera;
 pub mod cast;
@@ -14,9 +14,6 @@ pub mod encode;
 pub mod shade;
 pub mod sign_image;
 pub mod slides;
-
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
 
 pub use camera::Camera;
 pub use cast::{render, render_dense, Frame};
@@ -76,25 +73,12 @@ impl Settings {
     }
 }
 
-/// When a render should give up: a flag someone else raises, and an optional deadline.
-#[derive(Clone, Copy)]
-pub struct Stop<'a> {
-    pub flag: &'a AtomicBool,
-    pub deadline: Option<Instant>,
-}
-
-impl Stop<'_> {
-    pub fn stopped(&self) -> bool {
-        self.flag.load(Ordering::Relaxed) || self.deadline.is_some_and(|d| Instant::now() >= d)
-    }
-}
-
 /// Why a render gave no image.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Error {
     /// The settings cannot be drawn (a bad camera, box, plane or size); a sentence.
     Invalid(String),
-    /// The flag was raised or the deadline passed.
+    /// The render's token was cancelled or its deadline passed.
     Stopped,
 }
 

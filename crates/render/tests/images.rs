@@ -2,14 +2,14 @@
 //! the dense ray march of the same models, colours on the sides they belong to, the cut face,
 //! the encoded files decoded back, and models that fault.
 
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use frep::model::Model;
 use lower::compile::compile_model;
 use render::camera::{default_distance, Camera};
 use render::encode::{encode, Format};
-use render::{render, render_dense, Cut, Error, Frame, Settings, Stop};
+use frep::Cancel;
+use render::{render, render_dense, Cut, Error, Frame, Settings};
 
 fn model(text: &str) -> Model {
     let compiled = hyperfun::compile(&hyperfun::SourceFile::new("test.hf", text));
@@ -18,12 +18,12 @@ fn model(text: &str) -> Model {
     compile_model(&program, object).unwrap()
 }
 
-fn go() -> AtomicBool {
-    AtomicBool::new(false)
+fn go() -> Cancel {
+    Cancel::never()
 }
 
 fn draw(m: &Model, settings: &Settings) -> Frame {
-    render(m, settings, &Stop { flag: &go(), deadline: None }).unwrap()
+    render(m, settings, &go()).unwrap()
 }
 
 const BALL: &str = "ball(x[3], a[1]) { ball = a[1] * a[1] - x[1]*x[1] - x[2]*x[2] - x[3]*x[3]; }";
@@ -96,7 +96,7 @@ fn pruning_draws_what_the_dense_march_draws() {
             let mut settings = Settings::new(96, 80, camera);
             settings.params = params.clone();
             settings.always_prune = true;
-            let stop = Stop { flag: &go(), deadline: None };
+            let stop = go();
             let pruned = render(&m, &settings, &stop).unwrap();
             let dense = render_dense(&m, &settings, &stop).unwrap();
             let differ = pruned.mask().iter().zip(dense.mask()).filter(|(a, b)| **a != *b).count();
@@ -220,11 +220,12 @@ fn faulting_models_draw_without_panicking() {
 fn a_render_stops_when_asked() {
     let m = model(BALL);
     let settings = Settings::new(256, 256, Camera::default());
-    let raised = AtomicBool::new(true);
-    assert_eq!(render(&m, &settings, &Stop { flag: &raised, deadline: None }).unwrap_err(), Error::Stopped);
-    let past = Stop { flag: &go(), deadline: Some(Instant::now()) };
+    let raised = Cancel::new();
+    raised.cancel();
+    assert_eq!(render(&m, &settings, &raised).unwrap_err(), Error::Stopped);
+    let past = Cancel::with_deadline(Instant::now());
     assert_eq!(render(&m, &settings, &past).unwrap_err(), Error::Stopped);
-    let stop = Stop { flag: &go(), deadline: None };
+    let stop = go();
     for bad in [
         Settings { width: 0, ..settings.clone() },
         Settings { steps: 0, ..settings.clone() },

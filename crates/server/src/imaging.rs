@@ -8,7 +8,8 @@ use std::sync::OnceLock;
 
 use rayon::ThreadPool;
 use render::camera::{default_distance, Camera, DEFAULT_FOV};
-use render::{Cut, Frame, Settings, Stop};
+use frep::Cancel;
+use render::{Cut, Frame, Settings};
 use serde::Deserialize;
 
 use crate::analysis::{ModelRequest, Prepared};
@@ -135,9 +136,32 @@ fn threads() -> Result<&'static ThreadPool, ApiError> {
 /// The image of a prepared model (its parameters are compiled in); 504 once the deadline
 /// passes, 422 for settings that cannot be drawn.
 pub fn draw(prepared: &Prepared, settings: &Settings, deadline: &Deadline) -> Result<Frame, ApiError> {
-    let stop = Stop { flag: deadline.flag(), deadline: None };
-    threads()?.install(|| render::render(&prepared.model, settings, &stop)).map_err(|e| match e {
+    let threads = threads()?;
+    with_cancel(deadline, |cancel| threads.install(|| render::render(&prepared.model, settings, cancel))).map_err(|e| match e {
         render::Error::Stopped => deadline.check().err().unwrap_or_else(|| ApiError::internal("a render stopped early")),
         render::Error::Invalid(message) => ApiError::invalid(message),
+    })
+}
+
+/// How often the token of [`with_cancel`] looks at the deadline.
+const DEADLINE_POLL: std::time::Duration = std::time::Duration::from_millis(5);
+
+/// Runs `work` with a [`Cancel`] that a watcher cancels once `deadline` expires.
+fn with_cancel<T>(deadline: &Deadline, work: impl FnOnce(&Cancel) -> T) -> T {
+    let cancel = Cancel::new();
+    let (done, finished) = std::sync::mpsc::channel::<()>();
+    std::thread::scope(|scope| {
+        let watched = &cancel;
+        scope.spawn(move || {
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = finished.recv_timeout(DEADLINE_POLL) {
+                if deadline.expired() {
+                    watched.cancel();
+                    return;
+                }
+            }
+        });
+        let outcome = work(&cancel);
+        drop(done);
+        outcome
     })
 }

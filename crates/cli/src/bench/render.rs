@@ -4,11 +4,10 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use render::slides::Grid;
-use render::{Camera, Frame, Settings, Stop};
+use render::{Camera, Frame, Settings};
 use serde_json::json;
 
 #[derive(clap::Args)]
@@ -63,8 +62,7 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode, String> {
             settings.params = params.clone();
             for &threads in &args.threads {
                 let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| e.to_string())?;
-                let go = AtomicBool::new(false);
-                let stop = Stop { flag: &go, deadline: None };
+                let stop = frep::Cancel::never();
                 let pruned = |dense: bool| {
                     let draw = if dense { render::render_dense } else { render::render };
                     pool.install(|| draw(&model, &settings, &stop)).map_err(|e| format!("{}: {e}", path.display()))
