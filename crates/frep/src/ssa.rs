@@ -132,8 +132,8 @@ pub(crate) struct SsaProgram {
     pub(crate) calls: Vec<SsaCall>,
     pub(crate) outputs: Vec<Value>,
     pub(crate) values: usize,
-    vars: usize,
-    params: usize,
+    x_dim: usize,
+    a_dim: usize,
 }
 
 /// While a program is read from a tape, call output `k` is `CALL_OUTPUT | k`, renumbered to
@@ -210,7 +210,7 @@ impl SsaProgram {
     /// it (only in a malformed tape) reads NaN, and a call naming no call of the tape writes
     /// nothing.
     pub(crate) fn from_tape(tape: &Tape) -> SsaProgram {
-        let mut p = SsaProgram { vars: tape.vars, params: tape.params, ..SsaProgram::default() };
+        let mut p = SsaProgram { x_dim: tape.x_dim, a_dim: tape.a_dim, ..SsaProgram::default() };
         let mut current: Vec<Option<Value>> = vec![None; tape.num_regs];
         let mut undefined = None;
         let mut read = |p: &mut SsaProgram, current: &[Option<Value>], r: Reg| match current.get(r as usize).copied().flatten() {
@@ -345,8 +345,8 @@ impl SsaProgram {
             out.steps.clear();
             out.steps.reserve(self.steps.len());
             out.calls.clear();
-            out.vars = self.vars;
-            out.params = self.params;
+            out.x_dim = self.x_dim;
+            out.a_dim = self.a_dim;
         }
         let mut call_outputs = [0; LANES];
         let renamed = &mut scratch.renamed;
@@ -445,7 +445,7 @@ impl SsaProgram {
             }
         }
         let outputs = self.outputs.iter().map(|&v| regs.reg_of[v as usize]).collect();
-        Tape { instrs, num_regs: regs.high_water as usize, outputs, calls, vars: self.vars, params: self.params }
+        Tape { instrs, num_regs: regs.high_water as usize, outputs, calls, x_dim: self.x_dim, a_dim: self.a_dim }
     }
 }
 
@@ -591,8 +591,8 @@ mod tests {
             num_regs: 2,
             outputs: vec![0, 5],
             calls: Vec::new(),
-            vars: 0,
-            params: 0,
+            x_dim: 0,
+            a_dim: 0,
         };
         let mut eval = IntervalEval::new(&tape);
         assert_eq!(eval.eval(&[], &[]), &[Interval::UNKNOWN, Interval::UNKNOWN]);
