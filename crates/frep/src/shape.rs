@@ -17,7 +17,7 @@
 
 use std::sync::{Arc, Mutex, OnceLock};
 
-use crate::cancel::{Cancel, Cancelled};
+use crate::cancel::Cancel;
 use crate::eval::batch::CHUNK;
 use crate::eval::{BackEnd, BulkEvaluator, Grad, Interpreter, IntervalEvaluator};
 use crate::interval::{Interval, LANES};
@@ -163,11 +163,6 @@ impl<B: BackEnd> Shape<B> {
     /// The token work on this shape polls.
     pub fn cancel(&self) -> &Cancel {
         &self.cancel
-    }
-
-    /// `Err` once the shape's token is cancelled or its deadline has passed.
-    pub fn check(&self) -> Result<(), Cancelled> {
-        self.cancel.check()
     }
 
     /// `f` at each point (`vars[k]` holds coordinate `k` of each), NaN where the model faults;
