@@ -41,7 +41,8 @@ pub struct Shape<B: BackEnd = Interpreter> {
     batch: Arc<Pool<B::Batch>>,
     gradient: Arc<Pool<B::Gradient>>,
     interval: Arc<Pool<B::Interval>>,
-    /// The evaluators simplifications are loaded into.
+    /// The evaluators simplifications are loaded into, shared with every shape specialised
+    /// from this one (their buffers fit the longest tape).
     simplified: Arc<Pool<B::Interval>>,
     /// Shared with every shape specialised from this one.
     attributes: Option<Arc<Attributes<B>>>,
@@ -116,24 +117,20 @@ impl Shape {
 impl<B: BackEnd> Shape<B> {
     /// [`Shape::new`] evaluated by the back end `B`.
     pub fn with_back_end(tape: Tape) -> Shape<B> {
-        Shape::with_evaluators(tape, false, None, Arc::default(), Cancel::never())
-    }
-
-    fn with_evaluators(tape: Tape, small: bool, attributes: Option<Arc<Attributes<B>>>, params: Arc<Params>, cancel: Cancel) -> Shape<B> {
         let has_choices =
             tape.instrs.iter().any(|i| matches!(i.op, Op::Select(..) | Op::Binary(BinaryOp::Min | BinaryOp::Max, ..)));
         Shape {
             has_fault: tape.outputs.len() > 1,
             has_choices,
-            small,
+            small: false,
             tape: Arc::new(tape),
             batch: Arc::default(),
             gradient: Arc::default(),
             interval: Arc::default(),
             simplified: Arc::default(),
-            attributes,
-            params,
-            cancel,
+            attributes: None,
+            params: Arc::default(),
+            cancel: Cancel::never(),
         }
     }
 
@@ -255,7 +252,14 @@ impl<B: BackEnd> Shape<B> {
             eval.simplify_into(0, simplified);
             (simplified.len() as f64 <= SHORTER * eval.len() as f64).then(|| simplified.tape())
         })?;
-        Some(Shape::with_evaluators(tape, true, self.attributes.clone(), self.params.clone(), self.cancel.clone()))
+        Some(Shape {
+            small: true,
+            simplified: self.simplified.clone(),
+            attributes: self.attributes.clone(),
+            params: self.params.clone(),
+            cancel: self.cancel.clone(),
+            ..Shape::with_back_end(tape)
+        })
     }
 
     /// An interval evaluator of the shape's tape of its own, for a renderer that bounds and
