@@ -22,6 +22,7 @@ use crate::eval::batch::CHUNK;
 use crate::eval::{BackEnd, BulkEvaluator, Grad, Interpreter, IntervalEvaluator};
 use crate::interval::{Interval, LANES};
 use crate::ir::BinaryOp;
+use crate::ssa;
 use crate::tape::{Op, Tape};
 
 /// The most steps, as a fraction of its source's, a specialised shape may keep to be made:
@@ -33,6 +34,9 @@ const SHORTER: f64 = 0.75;
 /// tapes and pools.
 pub struct Shape<B: BackEnd = Interpreter> {
     tape: Arc<Tape>,
+    /// The tape gradients are taken of: `f` alone where the fault flag costs (it is
+    /// `tape` for specialised shapes, made too often to pay for a tape of their own).
+    gradient_tape: Arc<Tape>,
     has_fault: bool,
     /// Whether the tape has a `min`, `max` or `select`, which a box can decide.
     has_choices: bool,
@@ -54,6 +58,7 @@ impl<B: BackEnd> Clone for Shape<B> {
     fn clone(&self) -> Self {
         Shape {
             tape: self.tape.clone(),
+            gradient_tape: self.gradient_tape.clone(),
             has_fault: self.has_fault,
             has_choices: self.has_choices,
             small: self.small,
@@ -117,13 +122,22 @@ impl Shape {
 impl<B: BackEnd> Shape<B> {
     /// [`Shape::new`] evaluated by the back end `B`.
     pub fn with_back_end(tape: Tape) -> Shape<B> {
+        let gradient_tape = Arc::new(if tape.outputs.len() > 1 { ssa::leading_outputs(&tape, 1) } else { tape.clone() });
+        Shape { gradient_tape, ..Shape::of_tape(tape) }
+    }
+
+    /// A shape of `tape` with no attributes, parameters or token, whose gradients are taken
+    /// of `tape` itself.
+    fn of_tape(tape: Tape) -> Shape<B> {
+        let tape = Arc::new(tape);
         let has_choices =
             tape.instrs.iter().any(|i| matches!(i.op, Op::Select(..) | Op::Binary(BinaryOp::Min | BinaryOp::Max, ..)));
         Shape {
             has_fault: tape.outputs.len() > 1,
             has_choices,
             small: false,
-            tape: Arc::new(tape),
+            gradient_tape: tape.clone(),
+            tape,
             batch: Arc::default(),
             gradient: Arc::default(),
             interval: Arc::default(),
@@ -186,7 +200,7 @@ impl<B: BackEnd> Shape<B> {
     /// The gradient of `f` at each point, along coordinates 0, 1 and 2; as many points as
     /// `out` has.
     pub fn gradients(&self, vars: &[&[f32]], out: &mut [[f32; 3]]) {
-        let make = || self.bulk(&self.tape);
+        let make = || self.bulk(&self.gradient_tape);
         self.gradient.with(make, |e| {
             let mut g = [Grad::default(); PIECE];
             for start in (0..out.len()).step_by(PIECE) {
@@ -258,7 +272,7 @@ impl<B: BackEnd> Shape<B> {
             attributes: self.attributes.clone(),
             params: self.params.clone(),
             cancel: self.cancel.clone(),
-            ..Shape::with_back_end(tape)
+            ..Shape::of_tape(tape)
         })
     }
 

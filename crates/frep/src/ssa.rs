@@ -157,6 +157,14 @@ fn rename_operands(op: &Op, mut rename: impl FnMut(Reg) -> Reg) -> Op {
     }
 }
 
+/// `tape` with only its first `count` outputs and the instructions they need; each output has
+/// the value it has in `tape`, bit for bit.
+pub fn leading_outputs(tape: &Tape, count: usize) -> Tape {
+    let mut program = SsaProgram::from_tape(tape);
+    program.outputs.truncate(count);
+    program.to_tape()
+}
+
 /// Registers for values, allocated backwards from each value's last read.
 struct Registers {
     reg_of: Vec<Reg>,
@@ -577,6 +585,10 @@ mod tests {
         // A call none of whose outputs is needed goes.
         let only_m = Tape::new(&ctx, &[m]);
         assert!(IntervalEval::new(&only_m).tape().calls.is_empty());
+        // And so does it when the outputs that need it are dropped.
+        let leading = leading_outputs(&tape, 1);
+        assert!(leading.calls.is_empty() && leading.len() < tape.len());
+        assert_eq!(run(&leading, &[0.5, 0.25, 0.0]), vec![10.5]);
     }
 
     #[test]
