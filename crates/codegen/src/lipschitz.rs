@@ -17,8 +17,8 @@
 //! one of at most (1 + √2) sqrt(L1² + L2²), and (2 + √2) L for parallel gradients of L each
 //! (`x | x` is 2x + √2 |x|): steeper than either operand, which the samples see.
 
+use frep::eval::{BulkEvaluator, Grad, GradientEval};
 use frep::model::Model;
-use frep::gradient::{Grad, GradientEval};
 
 /// The padding over the largest sampled slope.
 pub const SAFETY: f64 = 2.0;

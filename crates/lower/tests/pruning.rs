@@ -4,10 +4,10 @@
 //! which computes the same values bit for bit but is bounded term by term. On the 512 blocks
 //! of 8³ cells of a 64³ grid, term by term decides none; the R-functions' bounds decide 424.
 
-use frep::batch::BatchEval;
+use frep::eval::{BatchEval, BulkEvaluator, IntervalEval, IntervalEvaluator};
+use frep::interval::Interval;
 use frep::model::Model;
 use lower::compile::compile_model;
-use frep::interval::{Interval, IntervalEval};
 use frep::tape::Tape;
 use hyperfun::interp::{evaluate, Limits};
 use hyperfun::{compile, SourceFile};

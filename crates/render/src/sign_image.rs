@@ -17,9 +17,9 @@
 use rayon::prelude::*;
 use rayon::ThreadPool;
 
-use frep::batch::BatchEval;
-use frep::interval::{Interval, IntervalEval, LANES};
-use frep::tape::Tape;
+use frep::eval::{BackEnd, IntervalEvaluator};
+use frep::interval::{Interval, LANES};
+use frep::shape::{Bounds, Shape, SimplifiedBatch};
 
 /// Tile edges from the top level down; each divides the one before. Halving keeps every
 /// level's intervals tight for the tape its parent simplified.
@@ -53,11 +53,15 @@ impl Inside {
         }
     }
 
-    /// Whether every value of `v` is inside (`Some(true)`) or outside (`Some(false)`); NaN
-    /// is outside.
-    fn decide(self, v: Interval) -> Option<bool> {
-        let (all_negative, none_negative) = (!v.maybe_nan && v.hi < 0.0, v.lo >= 0.0);
-        let (all_non_negative, none_non_negative) = (!v.maybe_nan && v.lo >= 0.0, v.hi < 0.0);
+    /// Whether every value over a box is inside (`Some(true)`) or outside (`Some(false)`);
+    /// NaN (a fault) is outside.
+    fn decide(self, bounds: Bounds) -> Option<bool> {
+        if bounds.always_faults() {
+            return Some(false);
+        }
+        let (v, sure) = (bounds.f, bounds.never_faults() && !bounds.f.maybe_nan);
+        let (all_negative, none_negative) = (sure && v.hi < 0.0, v.lo >= 0.0);
+        let (all_non_negative, none_non_negative) = (sure && v.lo >= 0.0, v.hi < 0.0);
         match self {
             Inside::Negative if all_negative => Some(true),
             Inside::Negative if none_negative => Some(false),
@@ -122,17 +126,18 @@ const JOB_LEVEL: usize = 2;
 
 /// Part of the image: a tile found inside or outside, or a job for the threads: sibling tiles
 /// (the quarters of `area`) and the program simplified for `area`.
-enum Job {
+enum Job<I> {
     Fill(Rect, u8),
-    Tiles { area: Rect, tiles: Group, level: usize, eval: Box<IntervalEval> },
+    Tiles { area: Rect, tiles: Group, level: usize, eval: Box<I> },
 }
 
-/// The sign image of `tape`'s first output, by interval pruning, on `pool`'s threads; row-major
-/// `size * size` bytes. A tape without outputs is outside everywhere.
-pub fn render(tape: &Tape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+/// The sign image of `shape` (in the plane of its first two coordinates), by interval pruning,
+/// on `pool`'s threads; row-major `size * size` bytes. A shape without outputs is outside
+/// everywhere.
+pub fn render<B: BackEnd>(shape: &Shape<B>, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
     let size = grid.size;
     let mut image = vec![OUTSIDE; size * size];
-    if tape.outputs.is_empty() {
+    if shape.tape().outputs.is_empty() {
         return image;
     }
     let (columns, rows) = (grid.columns(), grid.rows());
@@ -143,10 +148,10 @@ pub fn render(tape: &Tape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) 
             Rect { x, y, w: TOP_TILE.min(size - x), h: TOP_TILE.min(size - y) }
         })
         .collect();
-    let root = IntervalEval::new(tape);
-    let tiles = Tiles { columns: &columns, rows: &rows, inside };
+    let root = shape.interval();
+    let tiles = Tiles { shape, columns: &columns, rows: &rows, inside };
     let pieces: Vec<(Rect, Vec<u8>)> = pool.install(|| {
-        let jobs: Vec<Job> = tops
+        let jobs: Vec<Job<B::Interval>> = tops
             .par_chunks(LANES)
             .map_init(
                 || root.clone(),
@@ -162,8 +167,8 @@ pub fn render(tape: &Tape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) 
             .map_init(
                 || {
                     // Evaluators for the programs simplified below a job's, a lane each per level.
-                    let below: Vec<[IntervalEval; LANES]> = (0..TILE_SIZES.len()).map(|_| Default::default()).collect();
-                    (below, Pixels::default())
+                    let below: Vec<[B::Interval; LANES]> = (0..TILE_SIZES.len()).map(|_| Default::default()).collect();
+                    (below, Pixels::<B>::default())
                 },
                 |(below, pixels), job| match job {
                     Job::Fill(rect, value) => (rect, vec![value; rect.w * rect.h]),
@@ -187,16 +192,16 @@ pub fn render(tape: &Tape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) 
 
 /// The sign image evaluating every pixel with the whole tape, no pruning: the reference for
 /// [`render`] and the baseline of its speed-up.
-pub fn render_brute_force(tape: &Tape, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+pub fn render_brute_force<B: BackEnd>(shape: &Shape<B>, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
     let size = grid.size;
-    if tape.outputs.is_empty() {
+    if shape.tape().outputs.is_empty() {
         return vec![OUTSIDE; size * size];
     }
     let (columns, rows) = (grid.columns(), grid.rows());
     let xs: Vec<f32> = (0..size).flat_map(|_| columns.iter().copied()).collect();
     let ys: Vec<f32> = rows.iter().flat_map(|&y| std::iter::repeat_n(y, size)).collect();
     let mut fs = vec![0.0f32; size * size];
-    pool.install(|| BatchEval::new(tape).eval_parallel(&[&xs, &ys], &[], &mut [&mut fs]));
+    pool.install(|| shape.values_parallel(&[&xs, &ys], &mut fs));
     fs.iter().map(|&f| inside.pixel(f)).collect()
 }
 
@@ -238,18 +243,18 @@ impl Group {
     }
 }
 
-/// What every tile needs: the grid's coordinates and which sign is inside.
-#[derive(Clone, Copy)]
-struct Tiles<'a> {
+/// What every tile needs: the shape, the grid's coordinates and which sign is inside.
+struct Tiles<'a, B: BackEnd> {
+    shape: &'a Shape<B>,
     columns: &'a [f32],
     rows: &'a [f32],
     inside: Inside,
 }
 
-impl Tiles<'_> {
+impl<B: BackEnd> Tiles<'_, B> {
     /// Bounds f over each tile of `group` with `eval` (a lane each): whether each is all
     /// inside (`Some(INSIDE)`), all outside, or undecided, with `eval`'s choices made for it.
-    fn decide(&self, eval: &mut IntervalEval, group: &Group) -> [Option<u8>; LANES] {
+    fn decide(&self, eval: &mut B::Interval, group: &Group) -> [Option<u8>; LANES] {
         if group.len == 0 {
             return [None; LANES];
         }
@@ -257,9 +262,9 @@ impl Tiles<'_> {
         let area = |r: &Rect| [Interval::new(x[r.x], x[r.x + r.w - 1]), Interval::new(y[r.y], y[r.y + r.h - 1])];
         let boxes: [[Interval; 2]; LANES] = std::array::from_fn(|i| area(&group.rects[i.min(group.len - 1)]));
         let views: [&[Interval]; LANES] = boxes.each_ref().map(|b| b.as_slice());
-        eval.eval_lanes(&views[..group.len], &[]);
+        self.shape.bound_lanes(eval, &views[..group.len]);
         std::array::from_fn(|lane| {
-            let inside = self.inside.decide(eval.result(lane, 0))?;
+            let inside = self.inside.decide(self.shape.lane_bounds(eval, lane))?;
             Some(if inside { INSIDE } else { OUTSIDE })
         })
     }
@@ -279,16 +284,16 @@ impl Tiles<'_> {
 
     /// Splits the tiles of `group` at `level` (above [`JOB_LEVEL`]) into decided tiles and
     /// jobs.
-    fn split(&self, eval: &mut IntervalEval, level: usize, group: &Group, jobs: &mut Vec<Job>) {
+    fn split(&self, eval: &mut B::Interval, level: usize, group: &Group, jobs: &mut Vec<Job<B::Interval>>) {
         let outcomes = self.decide(eval, group);
-        let mut simplified: [IntervalEval; LANES] = Default::default();
+        let mut simplified: [B::Interval; LANES] = Default::default();
         simplify_undecided(eval, &outcomes, group, &mut simplified);
         for ((lane, &r), mut simplified) in group.as_slice().iter().enumerate().zip(simplified) {
             if let Some(value) = outcomes[lane] {
                 jobs.push(Job::Fill(r, value));
                 continue;
             }
-            match Tiles::subtiles(r, level) {
+            match Self::subtiles(r, level) {
                 Some(subtiles) if level + 1 < JOB_LEVEL => self.split(&mut simplified, level + 1, &subtiles, jobs),
                 Some(subtiles) => jobs.push(Job::Tiles { area: r, tiles: subtiles, level: level + 1, eval: Box::new(simplified) }),
                 None => jobs.push(Job::Tiles { area: r, tiles: Group::of(&[r]), level, eval: Box::new(simplified) }),
@@ -301,9 +306,9 @@ impl Tiles<'_> {
     /// each tile and the levels under them.
     fn render(
         &self,
-        pixels: &mut Pixels,
-        eval: &mut IntervalEval,
-        below: &mut [[IntervalEval; LANES]],
+        pixels: &mut Pixels<B>,
+        eval: &mut B::Interval,
+        below: &mut [[B::Interval; LANES]],
         level: usize,
         group: &Group,
         image: &mut TileImage,
@@ -317,7 +322,7 @@ impl Tiles<'_> {
                 continue;
             }
             let simplified = &mut simplified[lane];
-            match Tiles::subtiles(r, level) {
+            match Self::subtiles(r, level) {
                 Some(subtiles) if level < BATCH_LEVEL => self.render(pixels, simplified, below, level + 1, &subtiles, image),
                 Some(subtiles) => {
                     self.cull(pixels, simplified, level + 1, &subtiles, image);
@@ -333,10 +338,10 @@ impl Tiles<'_> {
 
     /// Fills the parts of the tiles of `group` that `eval` decides and queues the pixels of
     /// the smallest tiles it leaves undecided.
-    fn cull(&self, pixels: &mut Pixels, eval: &mut IntervalEval, level: usize, group: &Group, image: &mut TileImage) {
+    fn cull(&self, pixels: &mut Pixels<B>, eval: &mut B::Interval, level: usize, group: &Group, image: &mut TileImage) {
         let outcomes = self.decide(eval, group);
         for (lane, &r) in group.as_slice().iter().enumerate() {
-            match (outcomes[lane], Tiles::subtiles(r, level)) {
+            match (outcomes[lane], Self::subtiles(r, level)) {
                 (Some(value), _) => image.fill(r, value),
                 (None, Some(subtiles)) => self.cull(pixels, eval, level + 1, &subtiles, image),
                 (None, None) => pixels.add(self, r),
@@ -347,26 +352,30 @@ impl Tiles<'_> {
 
 /// Loads into `simplified[lane]` the program of `eval` simplified for each undecided tile of
 /// `group` (all in one pass).
-fn simplify_undecided(eval: &IntervalEval, outcomes: &[Option<u8>; LANES], group: &Group, simplified: &mut [IntervalEval; LANES]) {
-    let mut targets: Vec<(usize, &mut IntervalEval)> =
+fn simplify_undecided<I: IntervalEvaluator>(eval: &I, outcomes: &[Option<u8>; LANES], group: &Group, simplified: &mut [I; LANES]) {
+    let mut targets: Vec<(usize, &mut I)> =
         simplified.iter_mut().enumerate().take(group.len).filter(|(lane, _)| outcomes[*lane].is_none()).collect();
     eval.simplify_lanes(&mut targets);
 }
 
 /// Batch evaluation of the pixels of undecided tiles: the tiles queued, their coordinates, the
-/// values, and the batch evaluator of the last program (by [`IntervalEval::program_id`]:
-/// where intervals decide nothing, tile after tile runs the same one).
-#[derive(Default)]
-struct Pixels {
+/// values, and the batch evaluator of the last simplified tape.
+struct Pixels<B: BackEnd> {
     tiles: Vec<Rect>,
     xs: Vec<f32>,
     ys: Vec<f32>,
     fs: Vec<f32>,
-    batch: Option<(u64, BatchEval)>,
+    batch: SimplifiedBatch<B>,
 }
 
-impl Pixels {
-    fn add(&mut self, tiles: &Tiles, r: Rect) {
+impl<B: BackEnd> Default for Pixels<B> {
+    fn default() -> Self {
+        Pixels { tiles: Vec::new(), xs: Vec::new(), ys: Vec::new(), fs: Vec::new(), batch: SimplifiedBatch::default() }
+    }
+}
+
+impl<B: BackEnd> Pixels<B> {
+    fn add(&mut self, tiles: &Tiles<B>, r: Rect) {
         self.tiles.push(r);
         for row in r.y..r.y + r.h {
             self.xs.extend_from_slice(&tiles.columns[r.x..r.x + r.w]);
@@ -375,16 +384,12 @@ impl Pixels {
     }
 
     /// Evaluates the queued pixels with `eval`'s program and empties the queue.
-    fn evaluate(&mut self, tiles: &Tiles, eval: &IntervalEval, image: &mut TileImage) {
+    fn evaluate(&mut self, tiles: &Tiles<B>, eval: &B::Interval, image: &mut TileImage) {
         if self.tiles.is_empty() {
             return;
         }
         self.fs.resize(self.xs.len(), 0.0);
-        let batch = match &mut self.batch {
-            Some((id, batch)) if *id == eval.program_id() => batch,
-            cached => &mut cached.insert((eval.program_id(), BatchEval::new(&eval.tape()))).1,
-        };
-        batch.eval(&[&self.xs, &self.ys], &[], &mut [&mut self.fs]);
+        tiles.shape.simplified_values(eval, &mut self.batch, &[&self.xs, &self.ys], &mut self.fs);
         let mut values = self.fs.iter();
         for &r in &self.tiles {
             for row in 0..r.h {
@@ -403,6 +408,7 @@ impl Pixels {
 mod tests {
     use super::*;
     use frep::ir::{BinaryOp, Context, UnaryOp};
+    use frep::tape::Tape;
     use frep::vm::{self, VmModel};
 
     /// A Fidget benchmark model from shared/, or `None` (with a note) where it is absent.
@@ -430,12 +436,12 @@ mod tests {
         let pool = pool(2);
         for name in ["quarter.vm", "hi.vm", "prospero.vm"] {
             let Some(m) = load_vm(name) else { continue };
-            let tape = Tape::new(&m.ctx, &[m.root]);
+            let shape = Shape::new(Tape::new(&m.ctx, &[m.root]));
             let sizes: &[usize] = if name == "prospero.vm" { &[256] } else { &[256, 300, 100, 5, 1, 0] };
             for &size in sizes {
                 let grid = PixelGrid::prospero(size);
-                let pruned = render(&tape, &grid, Inside::Negative, &pool);
-                let brute = render_brute_force(&tape, &grid, Inside::Negative, &pool);
+                let pruned = render(&shape, &grid, Inside::Negative, &pool);
+                let brute = render_brute_force(&shape, &grid, Inside::Negative, &pool);
                 assert_eq!(pruned.len(), size * size);
                 let differ = pruned.iter().zip(&brute).filter(|(a, b)| a != b).count();
                 assert_eq!(differ, 0, "{name} at {size}: {differ} pixels differ");
@@ -450,9 +456,9 @@ mod tests {
     #[test]
     fn the_quarter_disc_has_its_area() {
         let Some(m) = load_vm("quarter.vm") else { return };
-        let tape = Tape::new(&m.ctx, &[m.root]);
+        let shape = Shape::new(Tape::new(&m.ctx, &[m.root]));
         let size = 512;
-        let image = render(&tape, &PixelGrid::prospero(size), Inside::Negative, &pool(1));
+        let image = render(&shape, &PixelGrid::prospero(size), Inside::Negative, &pool(1));
         // x < 0, y < 0, x^2 + y^2 < 0.5: a quarter of a disc of radius sqrt(0.5), in the
         // lower left. Pixel centres are 2 / (N - 1) apart; the count may be off by about the
         // boundary's length in pixels.
@@ -478,7 +484,7 @@ mod tests {
         let r = ctx.binary(BinaryOp::Add, xx, yy);
         let quarter = ctx.constant(0.25);
         let f = ctx.binary(BinaryOp::Sub, quarter, r);
-        let tape = Tape::new(&ctx, &[f]);
+        let shape = Shape::new(Tape::new(&ctx, &[f]));
         let pool = pool(2);
         #[rustfmt::skip]
         let expected = [
@@ -489,13 +495,13 @@ mod tests {
             0, 0, 0, 0, 0,
         ];
         let five = PixelGrid::prospero(5);
-        assert_eq!(render(&tape, &five, Inside::NonNegative, &pool), expected);
-        assert_eq!(render_brute_force(&tape, &five, Inside::NonNegative, &pool), expected);
+        assert_eq!(render(&shape, &five, Inside::NonNegative, &pool), expected);
+        assert_eq!(render_brute_force(&shape, &five, Inside::NonNegative, &pool), expected);
         // Over [0, 1]^2 the disc covers the lower left corner: (0, 0), (0.25, 0), (0.5, 0),
         // (0, 0.25), (0.25, 0.25) and (0, 0.5), in the last three rows.
         let corner = PixelGrid { size: 5, lo: 0.0, hi: 1.0 };
-        let image = render(&tape, &corner, Inside::NonNegative, &pool);
-        assert_eq!(image, render_brute_force(&tape, &corner, Inside::NonNegative, &pool));
+        let image = render(&shape, &corner, Inside::NonNegative, &pool);
+        assert_eq!(image, render_brute_force(&shape, &corner, Inside::NonNegative, &pool));
         #[rustfmt::skip]
         let expected = [
             0, 0, 0, 0, 0,
@@ -506,9 +512,9 @@ mod tests {
         ];
         assert_eq!(image, expected);
         let big = PixelGrid { size: 300, lo: -0.7, hi: 0.6 };
-        assert_eq!(render(&tape, &big, Inside::NonNegative, &pool), render_brute_force(&tape, &big, Inside::NonNegative, &pool));
+        assert_eq!(render(&shape, &big, Inside::NonNegative, &pool), render_brute_force(&shape, &big, Inside::NonNegative, &pool));
         // No outputs: nothing is inside.
-        let none = Tape::new(&ctx, &[]);
+        let none = Shape::new(Tape::new(&ctx, &[]));
         let eight = PixelGrid::prospero(8);
         assert_eq!(inside_count(&render(&none, &eight, Inside::NonNegative, &pool)), 0);
         assert_eq!(inside_count(&render_brute_force(&none, &eight, Inside::NonNegative, &pool)), 0);

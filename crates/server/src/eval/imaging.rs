@@ -3,15 +3,12 @@
 //! image threads until the job's token stops it.
 
 use std::ops::RangeInclusive;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{channel, RecvTimeoutError};
 use std::sync::OnceLock;
-use std::time::Duration;
 
 use frep::Cancel;
 use rayon::ThreadPool;
 use render::camera::{default_distance, Camera, DEFAULT_FOV};
-use render::{Frame, Settings, Stop};
+use render::{Frame, Settings};
 use serde::Deserialize;
 
 use crate::eval::error::EvalError;
@@ -21,8 +18,6 @@ use crate::eval::model::Prepared;
 pub(crate) const SIDES: RangeInclusive<usize> = 16..=2048;
 /// Pixels along each side of a slide.
 pub(crate) const SLIDE_SIDES: RangeInclusive<usize> = 16..=1024;
-/// How often a render looks at its token, through the flag `render::Stop` takes.
-const STOP_POLL: Duration = Duration::from_millis(5);
 
 pub(crate) fn z_axis() -> [f64; 3] {
     [0.0, 0.0, 1.0]
@@ -106,28 +101,8 @@ fn threads() -> Result<&'static ThreadPool, EvalError> {
 /// stops, invalid for settings that cannot be drawn.
 pub(crate) fn draw(prepared: &Prepared, settings: &Settings, cancel: &Cancel) -> Result<Frame, EvalError> {
     let threads = threads()?;
-    with_stop(cancel, |stop| threads.install(|| render::render(&prepared.model, settings, stop))).map_err(|e| match e {
+    threads.install(|| render::render(&prepared.model, settings, cancel)).map_err(|e| match e {
         render::Error::Stopped => EvalError::Cancelled,
         render::Error::Invalid(message) => EvalError::Invalid(message),
-    })
-}
-
-/// Runs `work` with the `render::Stop` of `cancel` (until the renderer takes a `frep::Cancel`):
-/// its deadline, and a flag a watcher raises once the token is cancelled.
-fn with_stop<T>(cancel: &Cancel, work: impl FnOnce(&Stop) -> T) -> T {
-    let flag = &AtomicBool::new(false);
-    let (done, finished) = channel::<()>();
-    std::thread::scope(|scope| {
-        scope.spawn(move || {
-            while let Err(RecvTimeoutError::Timeout) = finished.recv_timeout(STOP_POLL) {
-                if cancel.is_cancelled() {
-                    flag.store(true, Ordering::Relaxed);
-                    return;
-                }
-            }
-        });
-        let outcome = work(&Stop { flag, deadline: cancel.deadline() });
-        drop(done);
-        outcome
     })
 }
