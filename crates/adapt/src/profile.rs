@@ -72,10 +72,8 @@ pub struct GpuBench {
 pub const GPU_BENCH: GpuBench = GpuBench { size: 256, iterations: 256, ops_per_iteration: 8 };
 
 /// The work of the probe's GPU benchmark frame, in shader operations.
-pub const GPU_BENCH_OPS: f64 = GPU_BENCH.size as f64
-    * GPU_BENCH.size as f64
-    * GPU_BENCH.iterations as f64
-    * GPU_BENCH.ops_per_iteration as f64;
+pub const GPU_BENCH_OPS: f64 =
+    GPU_BENCH.size as f64 * GPU_BENCH.size as f64 * GPU_BENCH.iterations as f64 * GPU_BENCH.ops_per_iteration as f64;
 
 /// The largest download the probe times, in bytes: 16 MiB, 9 s at 14 Mbit/s (the server's
 /// `/api/probe/download` sends no more).

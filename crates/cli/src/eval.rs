@@ -52,7 +52,12 @@ pub fn run(args: &EvalArgs) -> Result<ExitCode, String> {
         .map(|text| {
             let x = crate::numbers(text, "--at")?;
             if x.len() != target.x_dim() {
-                return Err(format!("--at {text}: `{}` takes x[{}], so give {} coordinates", target.name, target.x_dim(), target.x_dim()));
+                return Err(format!(
+                    "--at {text}: `{}` takes x[{}], so give {} coordinates",
+                    target.name,
+                    target.x_dim(),
+                    target.x_dim()
+                ));
             }
             Ok(x)
         })

@@ -77,7 +77,11 @@ fn main() -> ExitCode {
 pub(crate) fn read_source(path: &PathBuf) -> Result<SourceFile, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let text = String::from_utf8(bytes).map_err(|e| {
-        format!("{}: the file is not UTF-8 text (invalid byte at offset {})", path.display(), e.utf8_error().valid_up_to())
+        format!(
+            "{}: the file is not UTF-8 text (invalid byte at offset {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        )
     })?;
     Ok(SourceFile::new(path.display().to_string(), text))
 }

@@ -97,7 +97,11 @@ pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
     let loaded = crate::load_model(&args.file, args.object.as_deref(), args.params.as_deref())?;
     let Some((model, params)) = loaded else { return Ok(ExitCode::FAILURE) };
     if model.x_dim != 3 {
-        return Err(format!("{}: only models of x[3] can be meshed, this one has x[{}]", args.file.display(), model.x_dim));
+        return Err(format!(
+            "{}: only models of x[3] can be meshed, this one has x[{}]",
+            args.file.display(),
+            model.x_dim
+        ));
     }
     let params: Vec<f32> = params.iter().map(|&v| v as f32).collect();
     let field = ModelField::new(&model, &params);
@@ -108,15 +112,18 @@ pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
         progress: Some(progress.clone()),
         ..McOptions::new(lo, hi, args.resolution)
     };
-    let name = args.file.file_name().map_or_else(|| args.file.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let name =
+        args.file.file_name().map_or_else(|| args.file.display().to_string(), |n| n.to_string_lossy().into_owned());
     let message = format!("{name}, {} cells, {}", args.resolution, args.method.name());
     let started = Instant::now();
     let result = with_progress_bar(&progress, message, || polygonise(&field, &options, &frep::Cancel::never()));
     let seconds = started.elapsed().as_secs_f64();
     let mesh = result.map_err(|e| format!("{}: {e}", args.file.display()))?;
 
-    let file = std::fs::File::create(&args.output).map_err(|e| format!("cannot create {}: {e}", args.output.display()))?;
-    let bytes = mesh::io::write(&mesh, format, file).map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
+    let file =
+        std::fs::File::create(&args.output).map_err(|e| format!("cannot create {}: {e}", args.output.display()))?;
+    let bytes =
+        mesh::io::write(&mesh, format, file).map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     if args.json {
         let summary = json!({
             "vertices": mesh.vertex_count(),

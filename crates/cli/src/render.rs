@@ -95,16 +95,22 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode, String> {
     };
     settings.params = params;
     let started = Instant::now();
-    let frame = render::render(&model, &settings, &frep::Cancel::never())
-        .map_err(|e| e.to_string())?;
+    let frame = render::render(&model, &settings, &frep::Cancel::never()).map_err(|e| e.to_string())?;
     let ms = started.elapsed().as_secs_f64() * 1000.0;
     let bytes = encode(&frame, format)?;
     std::fs::write(&args.output, &bytes).map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let shown = frame.mask().iter().filter(|&&m| m).count();
     if args.json {
-        println!("{}", json!({ "width": width, "height": height, "ms": ms, "bytes": bytes.len(), "pixels_hit": shown }));
+        println!(
+            "{}",
+            json!({ "width": width, "height": height, "ms": ms, "bytes": bytes.len(), "pixels_hit": shown })
+        );
     } else {
-        println!("{}: {width}x{height} in {ms:.0} ms, {} bytes, the model on {shown} pixels", args.output.display(), bytes.len());
+        println!(
+            "{}: {width}x{height} in {ms:.0} ms, {} bytes, the model on {shown} pixels",
+            args.output.display(),
+            bytes.len()
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

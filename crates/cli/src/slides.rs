@@ -98,7 +98,11 @@ pub fn run(args: &SlidesArgs) -> Result<ExitCode, String> {
     if args.json {
         println!("{}", json!({ "images": grid.len(), "seconds": seconds, "bytes": total }));
     } else {
-        println!("{}: {} images of {width}x{height} in {seconds:.1} s, {total} bytes", args.output.display(), grid.len());
+        println!(
+            "{}: {} images of {width}x{height} in {seconds:.1} s, {total} bytes",
+            args.output.display(),
+            grid.len()
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

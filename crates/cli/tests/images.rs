@@ -27,7 +27,8 @@ fn model(dir: &Path) -> String {
 }
 
 fn png_pixels(path: &Path) -> (u32, u32, Vec<u8>) {
-    let mut reader = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap())).read_info().unwrap();
+    let mut reader =
+        png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap())).read_info().unwrap();
     let mut pixels = vec![0; reader.output_buffer_size()];
     let info = reader.next_frame(&mut pixels).unwrap();
     (info.width, info.height, pixels)
@@ -38,7 +39,17 @@ fn render_writes_the_image_of_its_extension() {
     let dir = tempfile::tempdir().unwrap();
     let ball = model(dir.path());
     let out = dir.path().join("ball.png");
-    let summary = stdout_json(&wrmr(&["render", &ball, "-o", out.to_str().unwrap(), "--size", "40x30", "--view", "0,0", "--json"]));
+    let summary = stdout_json(&wrmr(&[
+        "render",
+        &ball,
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "40x30",
+        "--view",
+        "0,0",
+        "--json",
+    ]));
     assert_eq!((summary["width"].as_u64(), summary["height"].as_u64()), (Some(40), Some(30)));
     assert_eq!(summary["bytes"].as_u64(), Some(std::fs::metadata(&out).unwrap().len()));
     let (w, h, pixels) = png_pixels(&out);
@@ -48,14 +59,28 @@ fn render_writes_the_image_of_its_extension() {
     assert!(pixels[centre] > 100 && pixels[centre + 2] == 0, "{:?}", &pixels[centre..centre + 3]);
     // The blue side from behind, as JPEG; a smaller radius hits fewer pixels.
     let jpg = dir.path().join("back.jpg");
-    let back = stdout_json(&wrmr(&["render", &ball, "-o", jpg.to_str().unwrap(), "--size", "40x30", "--view", "180,0", "-a", "3", "--json"]));
+    let back = stdout_json(&wrmr(&[
+        "render",
+        &ball,
+        "-o",
+        jpg.to_str().unwrap(),
+        "--size",
+        "40x30",
+        "--view",
+        "180,0",
+        "-a",
+        "3",
+        "--json",
+    ]));
     assert!(back["pixels_hit"].as_u64().unwrap() * 3 < summary["pixels_hit"].as_u64().unwrap());
     let mut decoder = jpeg_decoder::Decoder::new(std::fs::File::open(&jpg).unwrap());
     let decoded = decoder.decode().unwrap();
     assert!(decoded[centre + 2] > 100 && decoded[centre] < 40);
     // A cut through the middle, and bad arguments.
     let cut = dir.path().join("cut.png");
-    assert!(wrmr(&["render", &ball, "-o", cut.to_str().unwrap(), "--size", "20x20", "--cut", "0,0,0,1,0,0"]).status.success());
+    assert!(wrmr(&["render", &ball, "-o", cut.to_str().unwrap(), "--size", "20x20", "--cut", "0,0,0,1,0,0"])
+        .status
+        .success());
     for bad in [
         vec!["--size", "0x10"],
         vec!["--size", "ten"],
@@ -78,10 +103,25 @@ fn slides_write_the_matrix_and_its_manifest() {
     let dir = tempfile::tempdir().unwrap();
     let ball = model(dir.path());
     let out = dir.path().join("slides");
-    let summary = stdout_json(&wrmr(&["slides", &ball, "--grid", "22x22", "--size", "16x16", "-o", out.to_str().unwrap(), "--steps", "128", "--json"]));
+    let summary = stdout_json(&wrmr(&[
+        "slides",
+        &ball,
+        "--grid",
+        "22x22",
+        "--size",
+        "16x16",
+        "-o",
+        out.to_str().unwrap(),
+        "--steps",
+        "128",
+        "--json",
+    ]));
     assert_eq!(summary["images"].as_u64(), Some(484));
     let manifest: Value = serde_json::from_str(&std::fs::read_to_string(out.join("index.json")).unwrap()).unwrap();
-    assert_eq!((manifest["grid"].clone(), manifest["size"].clone()), (serde_json::json!([22, 22]), serde_json::json!([16, 16])));
+    assert_eq!(
+        (manifest["grid"].clone(), manifest["size"].clone()),
+        (serde_json::json!([22, 22]), serde_json::json!([16, 16]))
+    );
     assert_eq!((manifest["latitudes"][0].as_f64(), manifest["latitudes"][21].as_f64()), (Some(-90.0), Some(90.0)));
     let mut total = 0;
     for i in 0..22 {

@@ -4,11 +4,11 @@
 //! that [`lipschitz`] estimates. docs/CODEGEN.md describes both, with the table of which
 //! library functions each runs and how ([`implementations`]).
 
+mod emit;
 pub mod glsl;
 pub mod implementations;
 pub mod js;
 pub mod lipschitz;
-mod emit;
 mod pieces;
 mod sink;
 mod steps;

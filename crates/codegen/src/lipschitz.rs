@@ -197,7 +197,11 @@ mod tests {
     fn set_operations_reach_their_derived_slopes() {
         // Along x = y (> 0 for the union, < 0 for the intersection), orthogonal unit gradients
         // give 1 + √2; one gradient twice gives 2 + √2. The grid has points on those lines.
-        let cases = [("x[1] | x[2]", 1.0 + 2f64.sqrt()), ("x[1] & x[2]", 1.0 + 2f64.sqrt()), ("x[1] | x[1]", 2.0 + 2f64.sqrt())];
+        let cases = [
+            ("x[1] | x[2]", 1.0 + 2f64.sqrt()),
+            ("x[1] & x[2]", 1.0 + 2f64.sqrt()),
+            ("x[1] | x[1]", 2.0 + 2f64.sqrt()),
+        ];
         for (body, slope) in cases {
             let e = estimate(&model(&format!("m(x[3], a[1]) {{ m = {body}; }}")), BOX, &[vec![]]);
             assert!(e.largest_gradient <= slope + 1e-5 && e.largest_gradient >= slope - 1e-5, "{body}: {e:?}");

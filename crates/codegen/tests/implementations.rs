@@ -15,7 +15,8 @@ fn codegen_md_prints_the_table_of_implementations() {
     let end = start + document[start..].find(END).expect("docs/CODEGEN.md marks the table's end");
     let table = codegen::implementations::markdown();
     if std::env::var_os("UPDATE_DOCS").is_some() {
-        std::fs::write(&path, format!("{}{table}{}", &document[..start], &document[end..])).expect("docs/CODEGEN.md is writable");
+        std::fs::write(&path, format!("{}{table}{}", &document[..start], &document[end..]))
+            .expect("docs/CODEGEN.md is writable");
         return;
     }
     assert!(

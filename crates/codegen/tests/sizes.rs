@@ -14,7 +14,14 @@ use common::{cases, model_calling, Lcg};
 fn estimate(random: &mut Lcg) -> Estimate {
     let cells = (0..CELLS.pow(3)).map(|_| 10f64.powf(random.uniform(-3.0, 4.0))).collect::<Vec<_>>();
     let bound = cells.iter().cloned().fold(0.0, f64::max);
-    Estimate { cells, bound, largest_gradient: random.uniform(0.0, 50.0), largest_difference: 1.0 / 3.0, settings: 3, samples: 107_811 }
+    Estimate {
+        cells,
+        bound,
+        largest_gradient: random.uniform(0.0, 50.0),
+        largest_difference: 1.0 / 3.0,
+        settings: 3,
+        samples: 107_811,
+    }
 }
 
 fn check(name: &str, model: &Model, scene: &glsl::Scene, random: &mut Lcg) {
@@ -22,7 +29,11 @@ fn check(name: &str, model: &Model, scene: &glsl::Scene, random: &mut Lcg) {
     for compact in [false, true] {
         let options = Options { compact, source: Some(format!("{name}.hf")), object: Some("my_model".into()) };
         let module = js::generate(model, &options);
-        assert_eq!(js::byte_length(model, &options), module.map(|text| text.len()), "{name}, compact {compact}: JavaScript");
+        assert_eq!(
+            js::byte_length(model, &options),
+            module.map(|text| text.len()),
+            "{name}, compact {compact}: JavaScript"
+        );
         let shader = glsl::shader(model, &options, scene, &estimate);
         let length = glsl::shader_byte_length(model, &options, scene, &estimate);
         assert_eq!(length, shader.map(|text| text.len()), "{name}, compact {compact}: GLSL");

@@ -102,7 +102,10 @@ pub(crate) mod testing {
                 Torus => {
                     let (big, small) = (v[6], v[7]);
                     let squares = [d(0) * d(0), d(1) * d(1), d(2) * d(2)];
-                    vec![small * small - squares[0] - squares[1] - squares[2] - big * big + 2.0 * big * (squares[0] + squares[1]).sqrt()]
+                    vec![
+                        small * small - squares[0] - squares[1] - squares[2] - big * big
+                            + 2.0 * big * (squares[0] + squares[1]).sqrt(),
+                    ]
                 }
             })
         }

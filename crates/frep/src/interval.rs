@@ -472,8 +472,8 @@ impl Interval {
         if lo.is_finite() & hi.is_finite() {
             return Interval { lo: down(lo), hi: up(hi), maybe_nan: nan };
         }
-        let inf_minus_inf =
-            (a.hi == f32::INFINITY && b.lo == f32::NEG_INFINITY) || (a.lo == f32::NEG_INFINITY && b.hi == f32::INFINITY);
+        let inf_minus_inf = (a.hi == f32::INFINITY && b.lo == f32::NEG_INFINITY)
+            || (a.lo == f32::NEG_INFINITY && b.hi == f32::INFINITY);
         Interval::checked(down(lo), up(hi), nan || inf_minus_inf)
     }
 
@@ -485,8 +485,8 @@ impl Interval {
         if lo.is_finite() & hi.is_finite() {
             return Interval { lo: down(lo), hi: up(hi), maybe_nan: nan };
         }
-        let inf_minus_inf =
-            (a.hi == f32::INFINITY && b.hi == f32::INFINITY) || (a.lo == f32::NEG_INFINITY && b.lo == f32::NEG_INFINITY);
+        let inf_minus_inf = (a.hi == f32::INFINITY && b.hi == f32::INFINITY)
+            || (a.lo == f32::NEG_INFINITY && b.lo == f32::NEG_INFINITY);
         Interval::checked(down(lo), up(hi), nan || inf_minus_inf)
     }
 
@@ -532,8 +532,8 @@ impl Interval {
     #[inline(always)]
     pub(crate) fn mul(self, b: Interval) -> Interval {
         let a = self;
-        let zero_times_inf = (contains_zero(a.lo, a.hi) && b.has_infinite_end())
-            || (contains_zero(b.lo, b.hi) && a.has_infinite_end());
+        let zero_times_inf =
+            (contains_zero(a.lo, a.hi) && b.has_infinite_end()) || (contains_zero(b.lo, b.hi) && a.has_infinite_end());
         Interval::corners(a, b, |x, y| x * y, a.maybe_nan || b.maybe_nan || zero_times_inf)
     }
 
@@ -804,7 +804,11 @@ impl Lanes {
             return Lanes::choose(|i| self.lane(i).min(b.lane(i)));
         }
         // Where one operand is taken, the hull below is that operand.
-        let v = Lanes { lo: lanewise(|i| lesser(self.lo[i], b.lo[i])), hi: lanewise(|i| lesser(self.hi[i], b.hi[i])), nan: 0 };
+        let v = Lanes {
+            lo: lanewise(|i| lesser(self.lo[i], b.lo[i])),
+            hi: lanewise(|i| lesser(self.hi[i], b.hi[i])),
+            nan: 0,
+        };
         (v, std::array::from_fn(|i| choice_of(self.hi[i] < b.lo[i], b.hi[i] < self.lo[i])))
     }
 
@@ -813,7 +817,11 @@ impl Lanes {
         if self.nan | b.nan != 0 {
             return Lanes::choose(|i| self.lane(i).max(b.lane(i)));
         }
-        let v = Lanes { lo: lanewise(|i| greater(self.lo[i], b.lo[i])), hi: lanewise(|i| greater(self.hi[i], b.hi[i])), nan: 0 };
+        let v = Lanes {
+            lo: lanewise(|i| greater(self.lo[i], b.lo[i])),
+            hi: lanewise(|i| greater(self.hi[i], b.hi[i])),
+            nan: 0,
+        };
         (v, std::array::from_fn(|i| choice_of(self.lo[i] > b.hi[i], b.lo[i] > self.hi[i])))
     }
 
@@ -931,7 +939,19 @@ pub(crate) mod tests {
             points.push((x as f32).clamp(v.lo, v.hi) as f64);
         }
         let half = (a.ceil() + 0.5) as f32;
-        for candidate in [0.0, -0.0, a.ceil(), half as f64, half.next_down() as f64, half.next_up() as f64, b.floor() - 0.5, FRAC_PI_2, -FRAC_PI_2, 1.0, -1.0] {
+        for candidate in [
+            0.0,
+            -0.0,
+            a.ceil(),
+            half as f64,
+            half.next_down() as f64,
+            half.next_up() as f64,
+            b.floor() - 0.5,
+            FRAC_PI_2,
+            -FRAC_PI_2,
+            1.0,
+            -1.0,
+        ] {
             if lo <= candidate && candidate <= hi {
                 points.push(candidate);
             }
@@ -976,7 +996,8 @@ pub(crate) mod tests {
         for op in BINARY {
             for _ in 0..3000 {
                 let (a, b) = (random_interval(&mut rng), random_interval(&mut rng));
-                let b = if rng.next().is_multiple_of(5) { Interval { lo: b.lo.round(), hi: b.lo.round(), ..b } } else { b };
+                let b =
+                    if rng.next().is_multiple_of(5) { Interval { lo: b.lo.round(), hi: b.lo.round(), ..b } } else { b };
                 let r = a.binary(op, b);
                 check(r);
                 let (xs, ys) = (points_in(a, &mut rng), points_in(b, &mut rng));
@@ -987,7 +1008,10 @@ pub(crate) mod tests {
                         let (x32, y32) = (x as f32, y as f32);
                         if (x.is_nan() || x32 as f64 == x) && (y.is_nan() || y32 as f64 == y) {
                             let single = op.apply(x32, y32) as f64;
-                            assert!(r.contains(single), "{op:?} {a:?} {b:?} at {x}, {y} in f32: {single} outside {r:?}");
+                            assert!(
+                                r.contains(single),
+                                "{op:?} {a:?} {b:?} at {x}, {y} in f32: {single} outside {r:?}"
+                            );
                         }
                     }
                 }
@@ -1044,7 +1068,10 @@ pub(crate) mod tests {
         assert_eq!(within, Interval::new(0.5, 1.5));
         let across = Interval::new(5.5, 6.5).binary(BinaryOp::Mod, Interval::point(2.0));
         assert_eq!(across, Interval::new(0.0, 2.0));
-        assert_eq!(Interval::new(2.0, 3.0).binary(BinaryOp::Pow, Interval::point(2.0)).lo, 4f32.next_down().next_down());
+        assert_eq!(
+            Interval::new(2.0, 3.0).binary(BinaryOp::Pow, Interval::point(2.0)).lo,
+            4f32.next_down().next_down()
+        );
         assert!(!Interval::new(-2.0, 3.0).binary(BinaryOp::Pow, Interval::point(2.0)).maybe_nan);
         assert!(Interval::new(-2.0, 3.0).binary(BinaryOp::Pow, Interval::point(0.5)).maybe_nan);
         assert_eq!(Interval::point(0.1), Interval { lo: 0.1f32.next_down(), hi: 0.1, maybe_nan: false });
@@ -1068,7 +1095,10 @@ pub(crate) mod tests {
                 let slack = 1e-6 * magnitudes + 1e-20;
                 let (low, high) = (exact(a.lo, b.lo), exact(a.hi, b.hi));
                 assert!((r.lo as f64) <= low && low - r.lo as f64 <= slack, "{op:?} {a:?} {b:?}: {r:?}, corner {low}");
-                assert!((r.hi as f64) >= high && r.hi as f64 - high <= slack, "{op:?} {a:?} {b:?}: {r:?}, corner {high}");
+                assert!(
+                    (r.hi as f64) >= high && r.hi as f64 - high <= slack,
+                    "{op:?} {a:?} {b:?}: {r:?}, corner {high}"
+                );
                 for _ in 0..20 {
                     let (x, y) = (rng.range(a.lo as f64, a.hi as f64), rng.range(b.lo as f64, b.hi as f64));
                     assert!(r.contains(op.apply(x, y)), "{op:?} {a:?} {b:?} at {x}, {y}: outside {r:?}");
@@ -1092,7 +1122,10 @@ pub(crate) mod tests {
         assert!(terms.lo < 0.25 && terms.lo < u.lo - 0.9, "{terms:?}");
         // The intersection of two negative ranges stays negative, its exact range.
         let i = Interval::new(-2.0, -1.0).binary(BinaryOp::RIntersection, Interval::new(-4.0, -3.0));
-        assert!((i.lo as f64 - (-6.0 - 20f64.sqrt())).abs() < 1e-5 && (i.hi as f64 - (-4.0 - 10f64.sqrt())).abs() < 1e-5, "{i:?}");
+        assert!(
+            (i.lo as f64 - (-6.0 - 20f64.sqrt())).abs() < 1e-5 && (i.hi as f64 - (-4.0 - 10f64.sqrt())).abs() < 1e-5,
+            "{i:?}"
+        );
         // Infinite and huge ends: sound, NaN where -inf + inf can happen.
         let huge = Interval::new(-1e30, 1e30).binary(BinaryOp::RUnion, Interval::new(0.0, 1.0));
         assert!(huge.hi == f32::INFINITY && !huge.maybe_nan, "{huge:?}");
@@ -1152,7 +1185,8 @@ pub(crate) mod tests {
 
     /// Random points of a box, corners included.
     pub(crate) fn points_in_box(rng: &mut Rng, area: &[Interval], count: usize) -> Vec<Vec<f64>> {
-        let mut points: Vec<Vec<f64>> = vec![area.iter().map(|v| v.lo as f64).collect(), area.iter().map(|v| v.hi as f64).collect()];
+        let mut points: Vec<Vec<f64>> =
+            vec![area.iter().map(|v| v.lo as f64).collect(), area.iter().map(|v| v.hi as f64).collect()];
         for _ in 0..count {
             points.push(area.iter().map(|v| rng.range(v.lo as f64, v.hi as f64)).collect());
         }

@@ -146,11 +146,14 @@ pub struct Call {
 impl Call {
     /// Every node the call reads, in argument order.
     pub fn inputs(&self) -> impl Iterator<Item = NodeId> + '_ {
-        self.args.iter().flat_map(|a| match a {
-            CallArg::Real(n) => std::slice::from_ref(n),
-            CallArg::Array(items) => items.as_slice(),
-            CallArg::Str(_) => &[],
-        }).copied()
+        self.args
+            .iter()
+            .flat_map(|a| match a {
+                CallArg::Real(n) => std::slice::from_ref(n),
+                CallArg::Array(items) => items.as_slice(),
+                CallArg::Str(_) => &[],
+            })
+            .copied()
     }
 
     /// How many outputs the call has: its value and the items of the arrays it writes.
@@ -536,8 +539,14 @@ mod tests {
         let p: Vec<NodeId> = (0..3).map(|i| ctx.var(i)).collect();
         let zero = ctx.constant(0.0);
         let r = ctx.constant(2.0);
-        let call = ctx.add_call(Call { callee: &Sphere, args: vec![CallArg::Array(p.clone()), CallArg::Array(vec![zero; 3]), CallArg::Real(r)] });
-        let again = ctx.add_call(Call { callee: &Sphere, args: vec![CallArg::Array(p), CallArg::Array(vec![zero; 3]), CallArg::Real(r)] });
+        let call = ctx.add_call(Call {
+            callee: &Sphere,
+            args: vec![CallArg::Array(p.clone()), CallArg::Array(vec![zero; 3]), CallArg::Real(r)],
+        });
+        let again = ctx.add_call(Call {
+            callee: &Sphere,
+            args: vec![CallArg::Array(p), CallArg::Array(vec![zero; 3]), CallArg::Real(r)],
+        });
         assert_eq!(call, again);
         let f = ctx.call_output(call, 0);
         assert_eq!(ctx.eval(&[f], &[1.0, 1.0, 0.0], &[]), vec![2.0]);

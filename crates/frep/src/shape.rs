@@ -122,7 +122,8 @@ impl Shape {
 impl<B: BackEnd> Shape<B> {
     /// [`Shape::new`] evaluated by the back end `B`.
     pub fn with_back_end(tape: Tape) -> Shape<B> {
-        let gradient_tape = Arc::new(if tape.outputs.len() > 1 { ssa::leading_outputs(&tape, 1) } else { tape.clone() });
+        let gradient_tape =
+            Arc::new(if tape.outputs.len() > 1 { ssa::leading_outputs(&tape, 1) } else { tape.clone() });
         Shape { gradient_tape, ..Shape::of_tape(tape) }
     }
 
@@ -228,10 +229,13 @@ impl<B: BackEnd> Shape<B> {
 
     /// Bounds the shape over the box `area` (missing coordinates are 0).
     pub fn bounds(&self, area: &[Interval]) -> Bounds {
-        self.interval.with(|| B::Interval::new(&self.tape), |e| {
-            e.eval(area, &self.params.f64);
-            self.lane_bounds(e, 0)
-        })
+        self.interval.with(
+            || B::Interval::new(&self.tape),
+            |e| {
+                e.eval(area, &self.params.f64);
+                self.lane_bounds(e, 0)
+            },
+        )
     }
 
     /// A shape with this one's values and gradients, bit for bit, at every point of the box
@@ -247,13 +251,20 @@ impl<B: BackEnd> Shape<B> {
 
     /// [`Shape::bounds`] over `area`, and [`Shape::specialise`] too where `wanted` says so of
     /// the bounds, with one interval evaluation.
-    pub fn bound_and_specialise(&self, area: &[Interval], wanted: impl FnOnce(&Bounds) -> bool) -> (Bounds, Option<Shape<B>>) {
-        self.interval.with(|| B::Interval::new(&self.tape), |e| {
-            e.eval(area, &self.params.f64);
-            let bounds = self.lane_bounds(e, 0);
-            let specialised = (self.has_choices && wanted(&bounds)).then(|| self.simplify(e)).flatten();
-            (bounds, specialised)
-        })
+    pub fn bound_and_specialise(
+        &self,
+        area: &[Interval],
+        wanted: impl FnOnce(&Bounds) -> bool,
+    ) -> (Bounds, Option<Shape<B>>) {
+        self.interval.with(
+            || B::Interval::new(&self.tape),
+            |e| {
+                e.eval(area, &self.params.f64);
+                let bounds = self.lane_bounds(e, 0);
+                let specialised = (self.has_choices && wanted(&bounds)).then(|| self.simplify(e)).flatten();
+                (bounds, specialised)
+            },
+        )
     }
 
     /// The shape of the tape `eval` (an evaluator of this shape's tape) leaves by lane 0's
@@ -299,7 +310,13 @@ impl<B: BackEnd> Shape<B> {
 
     /// [`Shape::values`] of the tape `eval` runs (a simplification of this shape's tape), with
     /// the batch evaluator `cache` keeps for it.
-    pub fn simplified_values(&self, eval: &B::Interval, cache: &mut SimplifiedBatch<B>, vars: &[&[f32]], out: &mut [f32]) {
+    pub fn simplified_values(
+        &self,
+        eval: &B::Interval,
+        cache: &mut SimplifiedBatch<B>,
+        vars: &[&[f32]],
+        out: &mut [f32],
+    ) {
         let batch = match &mut cache.last {
             Some((id, batch)) if *id == eval.program_id() => batch,
             last => &mut last.insert((eval.program_id(), B::Batch::new(&eval.tape()))).1,
@@ -331,7 +348,13 @@ impl<B: BackEnd> Default for SimplifiedBatch<B> {
 
 /// Evaluates output 0 of `eval`'s tape into `out`, NaN where output 1 (if `has_fault`) is not
 /// 0, [`PIECE`] points at a time.
-fn masked_values<E: BulkEvaluator<Value = f32>>(eval: &mut E, has_fault: bool, params: &[f32], vars: &[&[f32]], out: &mut [f32]) {
+fn masked_values<E: BulkEvaluator<Value = f32>>(
+    eval: &mut E,
+    has_fault: bool,
+    params: &[f32],
+    vars: &[&[f32]],
+    out: &mut [f32],
+) {
     let mut fault = [0f32; PIECE];
     for start in (0..out.len()).step_by(PIECE) {
         let r = start..out.len().min(start + PIECE);

@@ -221,13 +221,14 @@ impl SsaProgram {
         let mut p = SsaProgram { x_dim: tape.x_dim, a_dim: tape.a_dim, ..SsaProgram::default() };
         let mut current: Vec<Option<Value>> = vec![None; tape.num_regs];
         let mut undefined = None;
-        let mut read = |p: &mut SsaProgram, current: &[Option<Value>], r: Reg| match current.get(r as usize).copied().flatten() {
-            Some(v) => v,
-            None => *undefined.get_or_insert_with(|| {
-                p.steps.push(SsaStep::Const(f64::NAN));
-                p.steps.len() as Value - 1
-            }),
-        };
+        let mut read =
+            |p: &mut SsaProgram, current: &[Option<Value>], r: Reg| match current.get(r as usize).copied().flatten() {
+                Some(v) => v,
+                None => *undefined.get_or_insert_with(|| {
+                    p.steps.push(SsaStep::Const(f64::NAN));
+                    p.steps.len() as Value - 1
+                }),
+            };
         let set = |current: &mut Vec<Option<Value>>, r: Reg, v: Value| {
             let r = r as usize;
             if r >= current.len() {
@@ -309,7 +310,8 @@ impl SsaProgram {
         for &v in &self.outputs {
             live[v as usize] |= lanes;
         }
-        let calls_live = |live: &[u8], call: &SsaCall| call.outputs.iter().flatten().fold(0, |m, &o| m | live[o as usize]);
+        let calls_live =
+            |live: &[u8], call: &SsaCall| call.outputs.iter().flatten().fold(0, |m, &o| m | live[o as usize]);
         // Backwards: a step makes what it reads live in its lanes; a decided one only its
         // choice.
         for (j, &step) in self.steps.iter().enumerate().rev() {
@@ -460,9 +462,9 @@ impl SsaProgram {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::callee::testing::Shift;
     use crate::eval::{IntervalEval, IntervalEvaluator, PointEval, PointEvaluator};
     use crate::interval::tests::{load_vm, points_in_box, random_box, random_dag, Rng};
-    use crate::callee::testing::Shift;
     use crate::interval::{Interval, LANES};
     use crate::ir::{Call, CallArg, Context, NodeId};
 
@@ -483,7 +485,10 @@ mod tests {
         let mut single = IntervalEval::new(tape);
         assert_ne!(eval.program_id(), single.program_id());
         let (mut simplified, mut twice) = (IntervalEval::default(), IntervalEval::default());
-        assert!(same(&run(&eval.tape(), &vec![0.5; dims]), &run(tape, &vec![0.5; dims])), "the program's own tape differs");
+        assert!(
+            same(&run(&eval.tape(), &vec![0.5; dims]), &run(tape, &vec![0.5; dims])),
+            "the program's own tape differs"
+        );
         let mut ratio = 0.0;
         for _ in 0..rounds {
             let boxes: Vec<Vec<Interval>> = (0..LANES)
@@ -510,7 +515,8 @@ mod tests {
                 // The same function everywhere keeps the id.
                 assert_eq!(simplified.program_id() == eval.program_id(), eval.decided(lane) == 0);
                 // Evaluating the simplified program on a smaller box and simplifying again.
-                let inner: Vec<Interval> = area.iter().map(|v| Interval::new(v.lo, v.lo + (v.hi - v.lo) / 2.0)).collect();
+                let inner: Vec<Interval> =
+                    area.iter().map(|v| Interval::new(v.lo, v.lo + (v.hi - v.lo) / 2.0)).collect();
                 simplified.eval(&inner, &[]);
                 simplified.simplify_into(0, &mut twice);
                 let short = single.simplify(0);

@@ -118,7 +118,8 @@ mod tests {
 
     #[test]
     fn a_quarter_circle() {
-        let m = parse("# comment\nx var-x\ny var-y\nxx square x\nyy square y\nr add xx yy\none const 1\nf sub r one\n").unwrap();
+        let m = parse("# comment\nx var-x\ny var-y\nxx square x\nyy square y\nr add xx yy\none const 1\nf sub r one\n")
+            .unwrap();
         assert_eq!(m.clauses, 7);
         assert!(!m.is_3d);
         assert_eq!(m.ctx.eval(&[m.root], &[0.6, 0.8], &[]), vec![0.0]);
@@ -127,7 +128,10 @@ mod tests {
 
     #[test]
     fn errors_name_the_line() {
-        assert_eq!(parse("a var-x\nb add a c").err().unwrap().to_string(), "line 2: `c` is not defined before it is used");
+        assert_eq!(
+            parse("a var-x\nb add a c").err().unwrap().to_string(),
+            "line 2: `c` is not defined before it is used"
+        );
         let unknown = parse("a frobnicate").err().unwrap();
         assert_eq!(unknown, ParseError { line: Some(1), message: "unknown opcode `frobnicate`".into() });
         assert_eq!(unknown.to_string(), "line 1: unknown opcode `frobnicate`");

@@ -41,13 +41,32 @@ pub struct ArrayDecl {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Stmt {
     /// `v = expr;`
-    Assign { target: Ident, value: Expr },
+    Assign {
+        target: Ident,
+        value: Expr,
+    },
     /// `arr[index] = expr;`
-    AssignItem { target: Ident, index: Expr, value: Expr },
+    AssignItem {
+        target: Ident,
+        index: Expr,
+        value: Expr,
+    },
     /// `arr = [e1, ..., eN];` (the original allows only signed numeric constants).
-    AssignList { target: Ident, items: Vec<Expr>, span: Span },
-    If { cond: Expr, then: Vec<Stmt>, otherwise: Vec<Stmt> },
-    While { cond: Expr, body: Vec<Stmt>, span: Span },
+    AssignList {
+        target: Ident,
+        items: Vec<Expr>,
+        span: Span,
+    },
+    If {
+        cond: Expr,
+        then: Vec<Stmt>,
+        otherwise: Vec<Stmt>,
+    },
+    While {
+        cond: Expr,
+        body: Vec<Stmt>,
+        span: Span,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -63,14 +82,35 @@ pub enum ExprKind {
     Number(f64),
     Str(String),
     Name(Ident),
-    Index { array: Ident, index: Box<Expr> },
-    Call { callee: Ident, args: Vec<Expr> },
-    Unary { op: UnaryOp, operand: Box<Expr> },
-    Binary { op: BinaryOp, lhs: Box<Expr>, rhs: Box<Expr> },
+    Index {
+        array: Ident,
+        index: Box<Expr>,
+    },
+    Call {
+        callee: Ident,
+        args: Vec<Expr>,
+    },
+    Unary {
+        op: UnaryOp,
+        operand: Box<Expr>,
+    },
+    Binary {
+        op: BinaryOp,
+        lhs: Box<Expr>,
+        rhs: Box<Expr>,
+    },
     /// Only in conditions: a comparison, 1 or 0.
-    Compare { op: CompareOp, lhs: Box<Expr>, rhs: Box<Expr> },
+    Compare {
+        op: CompareOp,
+        lhs: Box<Expr>,
+        rhs: Box<Expr>,
+    },
     /// Only in conditions: `and` / `or` on truth values.
-    Logic { op: LogicOp, lhs: Box<Expr>, rhs: Box<Expr> },
+    Logic {
+        op: LogicOp,
+        lhs: Box<Expr>,
+        rhs: Box<Expr>,
+    },
     Not(Box<Expr>),
 }
 

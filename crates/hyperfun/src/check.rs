@@ -60,7 +60,10 @@ impl Checker<'_, '_> {
             self.error(name.span, format!("`{}` is a library function and cannot name an object", name.text));
         }
         if self.object_index.contains_key(&name.name) {
-            self.error(name.span, format!("an object named `{}` is already defined (object names must be unique)", name.text));
+            self.error(
+                name.span,
+                format!("an object named `{}` is already defined (object names must be unique)", name.text),
+            );
         }
 
         let mut scope = Scope {
@@ -125,7 +128,10 @@ impl Checker<'_, '_> {
         let size = if !(1.0..=MAX_ARRAY_SIZE as f64).contains(&rounded) {
             self.error(
                 decl.size_span,
-                format!("the size of `{}` must be a whole number from 1 to {MAX_ARRAY_SIZE}, not {}", decl.name.text, decl.size),
+                format!(
+                    "the size of `{}` must be a whole number from 1 to {MAX_ARRAY_SIZE}, not {}",
+                    decl.name.text, decl.size
+                ),
             );
             1
         } else {
@@ -133,7 +139,10 @@ impl Checker<'_, '_> {
         };
         self.total_items += size;
         if self.total_items > MAX_TOTAL_ARRAY_ITEMS && self.total_items - size <= MAX_TOTAL_ARRAY_ITEMS {
-            self.error(decl.size_span, format!("the model declares more than {MAX_TOTAL_ARRAY_ITEMS} array items in all"));
+            self.error(
+                decl.size_span,
+                format!("the model declares more than {MAX_TOTAL_ARRAY_ITEMS} array items in all"),
+            );
         }
         scope.array_index.insert(decl.name.name.clone(), scope.arrays.len());
         scope.arrays.push(ArrayInfo { name: decl.name.text.clone(), size });
@@ -160,7 +169,11 @@ impl Checker<'_, '_> {
                 if items.len() != size {
                     self.error(
                         *span,
-                        format!("array size mismatch: `{}` has {size} items but the list has {}", target.text, items.len()),
+                        format!(
+                            "array size mismatch: `{}` has {size} items but the list has {}",
+                            target.text,
+                            items.len()
+                        ),
                     );
                     return None;
                 }
@@ -319,7 +332,10 @@ impl Checker<'_, '_> {
         } else if self.object_index.contains_key(&id.name) {
             format!("`{}` is an object; call it with arrays, as in `{0}(x, a)`", id.text)
         } else if scope.assigned.contains(&id.name) {
-            format!("`{}` is used before it is assigned (a variable is declared by its first assignment in the text)", id.text)
+            format!(
+                "`{}` is used before it is assigned (a variable is declared by its first assignment in the text)",
+                id.text
+            )
         } else {
             let candidates = scope.vars.iter().map(|v| v.to_ascii_lowercase());
             format!("unknown name `{}`{}", id.text, suggestion(&id.name, candidates))
@@ -351,11 +367,13 @@ impl Checker<'_, '_> {
         let message = if callee.name == scope.object.name.name {
             format!("an object cannot call itself (`{}`)", callee.text)
         } else if self.all_names.contains(callee.name.as_str()) {
-            format!("the object `{}` is defined later in the file; an object can only call objects defined before it", callee.text)
+            format!(
+                "the object `{}` is defined later in the file; an object can only call objects defined before it",
+                callee.text
+            )
         } else {
-            let candidates = library::functions()
-                .map(|f| f.name.to_ascii_lowercase())
-                .chain(self.object_index.keys().cloned());
+            let candidates =
+                library::functions().map(|f| f.name.to_ascii_lowercase()).chain(self.object_index.keys().cloned());
             format!("unknown function or object `{}`{}", callee.text, suggestion(&callee.name, candidates))
         };
         self.error(callee.span, message);
@@ -376,7 +394,19 @@ impl Checker<'_, '_> {
     ) -> ExprKind {
         let mut ok = true;
         if args.len() != function.params.len() {
-            let kinds: Vec<&str> = function.params.iter().map(|p| if p.is_array() { "array" } else if *p == Param::Str { "string" } else { "number" }).collect();
+            let kinds: Vec<&str> = function
+                .params
+                .iter()
+                .map(|p| {
+                    if p.is_array() {
+                        "array"
+                    } else if *p == Param::Str {
+                        "string"
+                    } else {
+                        "number"
+                    }
+                })
+                .collect();
             self.error(
                 span,
                 format!(
@@ -430,7 +460,10 @@ impl Checker<'_, '_> {
                     if let Some(n) = arg.as_name().filter(|n| scope.array(&n.name).is_some()) {
                         self.error(
                             arg.span,
-                            format!("argument {position} of `{}` must be a number, but `{}` is an array", function.name, n.text),
+                            format!(
+                                "argument {position} of `{}` must be a number, but `{}` is an array",
+                                function.name, n.text
+                            ),
                         );
                         ok = false;
                         continue;
@@ -464,7 +497,10 @@ impl Checker<'_, '_> {
         if !(2..=3).contains(&args.len()) {
             self.error(
                 span,
-                format!("the object `{}` is called with two or three arrays, as in `{0}(x, a)` or `{0}(x, a, s)`", callee.text),
+                format!(
+                    "the object `{}` is called with two or three arrays, as in `{0}(x, a)` or `{0}(x, a, s)`",
+                    callee.text
+                ),
             );
             return ExprKind::Const(f64::NAN);
         }
@@ -474,7 +510,10 @@ impl Checker<'_, '_> {
         let mut ok = true;
         for (i, arg) in args.iter().enumerate() {
             let Some((name, slot)) = arg.as_name().and_then(|n| scope.array(&n.name).map(|s| (n, s))) else {
-                self.error(arg.span, format!("argument {} of the object `{}` must be an array name", i + 1, callee.text));
+                self.error(
+                    arg.span,
+                    format!("argument {} of the object `{}` must be an array name", i + 1, callee.text),
+                );
                 ok = false;
                 continue;
             };
@@ -483,7 +522,10 @@ impl Checker<'_, '_> {
             if have != size {
                 self.error(
                     arg.span,
-                    format!("array size mismatch: `{}` has {have} items but `{}` takes {param}[{size}]", name.text, callee.text),
+                    format!(
+                        "array size mismatch: `{}` has {have} items but `{}` takes {param}[{size}]",
+                        name.text, callee.text
+                    ),
                 );
                 ok = false;
             }

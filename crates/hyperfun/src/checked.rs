@@ -51,14 +51,36 @@ pub struct ArrayInfo {
 
 #[derive(Clone, Debug)]
 pub enum Stmt {
-    Assign { var: usize, value: Expr },
-    AssignItem { array: usize, index: Expr, value: Expr },
+    Assign {
+        var: usize,
+        value: Expr,
+    },
+    AssignItem {
+        array: usize,
+        index: Expr,
+        value: Expr,
+    },
     /// `arr = [e1, ..., eN];`, evaluated left to right.
-    AssignList { array: usize, items: Vec<Expr> },
+    AssignList {
+        array: usize,
+        items: Vec<Expr>,
+    },
     /// `arr = other;` for arrays of one size.
-    CopyArray { array: usize, from: usize, span: Span },
-    If { cond: Expr, then: Vec<Stmt>, otherwise: Vec<Stmt> },
-    While { cond: Expr, body: Vec<Stmt>, span: Span },
+    CopyArray {
+        array: usize,
+        from: usize,
+        span: Span,
+    },
+    If {
+        cond: Expr,
+        then: Vec<Stmt>,
+        otherwise: Vec<Stmt>,
+    },
+    While {
+        cond: Expr,
+        body: Vec<Stmt>,
+        span: Span,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -71,15 +93,41 @@ pub struct Expr {
 pub enum ExprKind {
     Const(f64),
     Var(usize),
-    Item { array: usize, index: Box<Expr> },
-    Call { function: &'static Function, args: Vec<Arg> },
+    Item {
+        array: usize,
+        index: Box<Expr>,
+    },
+    Call {
+        function: &'static Function,
+        args: Vec<Arg>,
+    },
     /// A call of an earlier object with the caller's arrays as `x`, `a` and `s`; the callee's
     /// `s` is copied back into the caller's `s` argument.
-    ObjectCall { object: usize, x: usize, a: usize, s: usize },
-    Unary { op: UnaryOp, operand: Box<Expr> },
-    Binary { op: BinaryOp, lhs: Box<Expr>, rhs: Box<Expr> },
-    Compare { op: CompareOp, lhs: Box<Expr>, rhs: Box<Expr> },
-    Logic { op: LogicOp, lhs: Box<Expr>, rhs: Box<Expr> },
+    ObjectCall {
+        object: usize,
+        x: usize,
+        a: usize,
+        s: usize,
+    },
+    Unary {
+        op: UnaryOp,
+        operand: Box<Expr>,
+    },
+    Binary {
+        op: BinaryOp,
+        lhs: Box<Expr>,
+        rhs: Box<Expr>,
+    },
+    Compare {
+        op: CompareOp,
+        lhs: Box<Expr>,
+        rhs: Box<Expr>,
+    },
+    Logic {
+        op: LogicOp,
+        lhs: Box<Expr>,
+        rhs: Box<Expr>,
+    },
     Not(Box<Expr>),
 }
 

@@ -75,8 +75,7 @@ pub struct SourceFile {
 impl SourceFile {
     pub fn new(name: impl Into<String>, text: impl Into<String>) -> SourceFile {
         let text = text.into();
-        let line_starts =
-            std::iter::once(0).chain(text.match_indices('\n').map(|(i, _)| i + 1)).collect();
+        let line_starts = std::iter::once(0).chain(text.match_indices('\n').map(|(i, _)| i + 1)).collect();
         SourceFile { name: name.into(), text, line_starts }
     }
 
@@ -101,8 +100,7 @@ impl SourceFile {
         let line = self.line_text(at.line);
         let mut out = format!("{}:{}:{}: {}: {}\n", self.name, at.line, at.col, d.severity.as_str(), d.message);
         // Keep tabs in the indentation so the caret lines up in any terminal.
-        let indent: String =
-            line.chars().take(at.col - 1).map(|c| if c == '\t' { '\t' } else { ' ' }).collect();
+        let indent: String = line.chars().take(at.col - 1).map(|c| if c == '\t' { '\t' } else { ' ' }).collect();
         let rest = line.chars().count().saturating_sub(at.col - 1);
         let width = self.text[d.span.start.min(self.text.len())..floor_char_boundary(&self.text, d.span.end)]
             .chars()

@@ -101,7 +101,10 @@ impl<'p> Machine<'p> {
             return fault_at(
                 Fault::new(
                     FaultKind::StepLimit,
-                    format!("the evaluation of one point took more than {} steps (does a loop never end?)", self.limits.max_steps),
+                    format!(
+                        "the evaluation of one point took more than {} steps (does a loop never end?)",
+                        self.limits.max_steps
+                    ),
                 ),
                 span,
             );
@@ -205,7 +208,10 @@ impl<'p> Machine<'p> {
                 None => {
                     let name = &frame.object.vars[*var];
                     fault_at(
-                        Fault::new(FaultKind::Uninitialised, format!("the variable `{name}` is read before it is assigned")),
+                        Fault::new(
+                            FaultKind::Uninitialised,
+                            format!("the variable `{name}` is read before it is assigned"),
+                        ),
                         e.span,
                     )
                 }
@@ -217,7 +223,10 @@ impl<'p> Machine<'p> {
                     None => {
                         let name = &frame.object.arrays[*array].name;
                         fault_at(
-                            Fault::new(FaultKind::Uninitialised, format!("`{name}[{}]` is read before it is assigned", i + 1)),
+                            Fault::new(
+                                FaultKind::Uninitialised,
+                                format!("`{name}[{}]` is read before it is assigned", i + 1),
+                            ),
                             e.span,
                         )
                     }

@@ -275,8 +275,7 @@ impl Lexer<'_, '_> {
         }
         let mut exponent_start = None;
         if matches!(self.peek(0), b'e' | b'E')
-            && (self.peek(1).is_ascii_digit()
-                || (matches!(self.peek(1), b'+' | b'-') && self.peek(2).is_ascii_digit()))
+            && (self.peek(1).is_ascii_digit() || (matches!(self.peek(1), b'+' | b'-') && self.peek(2).is_ascii_digit()))
         {
             self.pos += if self.peek(1).is_ascii_digit() { 1 } else { 2 };
             exponent_start = Some(self.pos);
@@ -358,8 +357,7 @@ mod tests {
     fn numbers() {
         let (t, d) = toks("1 1. .5 2.25e3 1e-5 3E+2");
         assert!(d.is_empty(), "{d:?}");
-        let values: Vec<f64> =
-            t.iter().filter_map(|t| if let Tok::Number(v) = t { Some(*v) } else { None }).collect();
+        let values: Vec<f64> = t.iter().filter_map(|t| if let Tok::Number(v) = t { Some(*v) } else { None }).collect();
         assert_eq!(values, vec![1.0, 1.0, 0.5, 2250.0, 1e-5, 300.0]);
         // The value is correctly rounded, unlike the original's digit-by-digit conversion.
         let (t, _) = toks("0.1");
@@ -388,8 +386,8 @@ mod tests {
         assert_eq!(
             t,
             vec![
-                Ne, Slash, Le, Lt, Ge, Gt, Eq, Caret, Tilde, Backslash, At, Amp, Pipe, LBrace, RBrace,
-                LBracket, RBracket, LParen, RParen, Comma, Semi, Eof
+                Ne, Slash, Le, Lt, Ge, Gt, Eq, Caret, Tilde, Backslash, At, Amp, Pipe, LBrace, RBrace, LBracket,
+                RBracket, LParen, RParen, Comma, Semi, Eof
             ]
         );
     }

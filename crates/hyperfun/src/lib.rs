@@ -59,7 +59,10 @@ pub fn compile(source: &SourceFile) -> Compiled {
         let first = &ast.objects[0].name;
         diagnostics.push(Diagnostic::warning(
             first.span,
-            format!("no object is named `my_model`, so the first object `{}` is the model; name the main object `my_model`", first.text),
+            format!(
+                "no object is named `my_model`, so the first object `{}` is the model; name the main object `my_model`",
+                first.text
+            ),
         ));
     }
     diagnostics.sort_by_key(|d| d.span.start);

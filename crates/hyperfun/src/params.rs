@@ -74,7 +74,14 @@ mod tests {
         assert_eq!(specs.len(), 2);
         assert_eq!(
             specs[0],
-            ParamSpec { index: 2, name: "radius".into(), min: 0.5, max: 3.0, default: 1.5, description: "radius of the ball".into() }
+            ParamSpec {
+                index: 2,
+                name: "radius".into(),
+                min: 0.5,
+                max: 3.0,
+                default: 1.5,
+                description: "radius of the ball".into()
+            }
         );
         assert_eq!(specs[1].default, 1.0);
         assert_eq!(problems, vec![(5, "`x` is not an index".to_string())]);

@@ -152,9 +152,7 @@ impl Parser<'_, '_> {
                 Tok::RBrace | Tok::Eof => return,
                 Tok::Keyword(Keyword::Endif | Keyword::Else | Keyword::Endloop) => return,
                 Tok::Keyword(Keyword::If | Keyword::While | Keyword::Array) if self.pos > start => return,
-                Tok::Ident(n) if *n == self.object && *self.peek_at(self.pos + 1) == Tok::Eq => {
-                    return
-                }
+                Tok::Ident(n) if *n == self.object && *self.peek_at(self.pos + 1) == Tok::Eq => return,
                 _ => {
                     self.bump();
                 }

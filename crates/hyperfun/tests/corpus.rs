@@ -42,9 +42,7 @@ fn every_corpus_file_compiles_and_evaluates_on_a_grid() {
     for path in corpus_files() {
         let source = SourceFile::new(path.display().to_string(), std::fs::read_to_string(&path).unwrap());
         let compiled = compile(&source);
-        let program = compiled
-            .program
-            .unwrap_or_else(|| panic!("{}", source.render_all(&compiled.diagnostics)));
+        let program = compiled.program.unwrap_or_else(|| panic!("{}", source.render_all(&compiled.diagnostics)));
         let object = program.select(None).unwrap();
         let (mut faults, mut points) = (0, 0);
         for i in 0..7 {

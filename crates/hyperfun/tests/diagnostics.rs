@@ -86,10 +86,20 @@ fn assignments_to_x_and_a_are_rejected() {
 
 #[test]
 fn arity_and_argument_kinds() {
-    one_error(&model("  array c[3];\n  r = hfSphere(x, c);"), 4, 7, "`hfSphere` takes 3 arguments (array, array, number), not 2");
+    one_error(
+        &model("  array c[3];\n  r = hfSphere(x, c);"),
+        4,
+        7,
+        "`hfSphere` takes 3 arguments (array, array, number), not 2",
+    );
     one_error(&model("  r = sqrt(1, 2);"), 3, 7, "`sqrt` takes 1 argument (number), not 2");
     one_error(&model("  r = hfSphere(x, x[1], 1);"), 3, 19, "argument 2 of `hfSphere` must be an array name");
-    one_error(&model("  array c[3];\n  r = hfSphere(x, c, c);"), 4, 22, "argument 3 of `hfSphere` must be a number, but `c` is an array");
+    one_error(
+        &model("  array c[3];\n  r = hfSphere(x, c, c);"),
+        4,
+        22,
+        "argument 3 of `hfSphere` must be a number, but `c` is an array",
+    );
     one_error(&model("  t = 1;\n  r = hfSphere(t, x, 1);"), 4, 16, "`t` is a number");
     one_error(&model("  r = sin(\"a\");"), 3, 11, "a string is only allowed");
 }

@@ -21,7 +21,9 @@ fn examples() -> Vec<PathBuf> {
 #[test]
 fn the_required_models_are_there() {
     let names: Vec<String> = examples().iter().map(|p| p.file_stem().unwrap().to_string_lossy().into_owned()).collect();
-    for required in ["hemisphere_lattice", "sake_pot", "android", "double_helix", "faucet", "infinity", "spiral", "rabbit", "sand"] {
+    for required in
+        ["hemisphere_lattice", "sake_pot", "android", "double_helix", "faucet", "infinity", "spiral", "rabbit", "sand"]
+    {
         assert!(names.iter().any(|n| n == required), "examples/{required}.hf is missing");
     }
 }
@@ -39,7 +41,13 @@ fn every_example_compiles_cleanly_and_evaluates_without_faults() {
         let (specs, problems) = params::parse(&text);
         assert!(problems.is_empty(), "{}: {problems:?}", path.display());
         for spec in &specs {
-            assert!(spec.index <= model.a_dim(), "{}: a[{}] is beyond a[{}]", path.display(), spec.index, model.a_dim());
+            assert!(
+                spec.index <= model.a_dim(),
+                "{}: a[{}] is beyond a[{}]",
+                path.display(),
+                spec.index,
+                model.a_dim()
+            );
         }
         for a in [params::defaults(&specs, model.a_dim()), vec![0.0; model.a_dim()]] {
             let (mut inside, mut outside) = (0, 0);
@@ -51,7 +59,13 @@ fn every_example_compiles_cleanly_and_evaluates_without_faults() {
                         let e = evaluate(&program, object, &x, &a, Limits::default());
                         if let Some(fault) = &e.fault {
                             let at = source.line_col(fault.span.start);
-                            panic!("{}:{}:{}: {} at {x:?} with a = {a:?}", path.display(), at.line, at.col, fault.fault);
+                            panic!(
+                                "{}:{}:{}: {} at {x:?} with a = {a:?}",
+                                path.display(),
+                                at.line,
+                                at.col,
+                                fault.fault
+                            );
                         }
                         if e.f >= 0.0 {
                             inside += 1;
@@ -63,7 +77,11 @@ fn every_example_compiles_cleanly_and_evaluates_without_faults() {
                 }
             }
             if a.iter().any(|v| *v != 0.0) || specs.is_empty() {
-                assert!(inside > 0 && outside > 0, "{}: {inside} inside, {outside} outside with a = {a:?}", path.display());
+                assert!(
+                    inside > 0 && outside > 0,
+                    "{}: {inside} inside, {outside} outside with a = {a:?}",
+                    path.display()
+                );
             }
         }
     }
@@ -90,7 +108,12 @@ fn coloured_examples_write_rgb_in_range_inside() {
             let x = [(t * 0.618).fract(), (t * 0.414).fract(), (t * 0.732).fract()].map(|u| -10.0 + 20.0 * u);
             let e = evaluate(&program, object, &x, &a, Limits::default());
             if e.f >= 0.0 {
-                assert!(e.s.iter().take(3).all(|c| (0.0..=1.0).contains(c)), "{}: s = {:?} at {x:?}", path.display(), e.s);
+                assert!(
+                    e.s.iter().take(3).all(|c| (0.0..=1.0).contains(c)),
+                    "{}: s = {:?} at {x:?}",
+                    path.display(),
+                    e.s
+                );
                 seen_colour |= e.s.iter().take(3).any(|c| *c > 0.0);
             }
         }

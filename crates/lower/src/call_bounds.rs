@@ -64,7 +64,8 @@ pub(crate) fn bound(function: &str, layout: &[ArgLayout], input: impl Fn(usize) 
         let ok = !v.maybe_nan && v.lo as f64 >= -MAX_COORDINATE && v.hi as f64 <= MAX_COORDINATE;
         ok.then_some((v.lo as f64, v.hi as f64))
     };
-    let point = |arg: usize, at: usize| -> Option<Box3> { Some([item(arg, at)?, item(arg, at + 1)?, item(arg, at + 2)?]) };
+    let point =
+        |arg: usize, at: usize| -> Option<Box3> { Some([item(arg, at)?, item(arg, at + 1)?, item(arg, at + 2)?]) };
     let x = point(0, 0)?;
     let (sum_lo, sum_hi, items, threshold) = match convolution {
         Convolution::Points => {
@@ -82,7 +83,8 @@ pub(crate) fn bound(function: &str, layout: &[ArgLayout], input: impl Fn(usize) 
             let widths = sizes[s_arg];
             let mut sum = (0.0, 0.0);
             for n in 0..widths {
-                let (begin, end) = if curve { (point(1, 3 * n)?, point(1, 3 * n + 3)?) } else { (point(1, 3 * n)?, point(2, 3 * n)?) };
+                let (begin, end) =
+                    if curve { (point(1, 3 * n)?, point(1, 3 * n + 3)?) } else { (point(1, 3 * n)?, point(2, 3 * n)?) };
                 let (k, length) = segment_range(&x, &begin, &end, width(item(s_arg, n)?)?)?;
                 sum = (sum.0 + length.0 * k.0, sum.1 + length.1 * k.1);
             }
@@ -151,7 +153,8 @@ mod tests {
     /// The reference value of `function` at `x` with the other arguments fixed.
     fn reference(function: &str, x: [f64; 3], rest: &[Vec<f64>], t: f64) -> f64 {
         let f = lookup(function).unwrap();
-        let mut args: Vec<Arg> = std::iter::once(Arg::Array(x.to_vec())).chain(rest.iter().map(|v| Arg::Array(v.clone()))).collect();
+        let mut args: Vec<Arg> =
+            std::iter::once(Arg::Array(x.to_vec())).chain(rest.iter().map(|v| Arg::Array(v.clone()))).collect();
         args.push(Arg::Real(t));
         (f.eval)(&mut Args(&mut args)).unwrap()
     }

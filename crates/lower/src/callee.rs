@@ -63,7 +63,9 @@ mod tests {
     fn the_kernel_means_what_hyperfun_means() {
         assert_eq!(EPS, library::EPS);
         assert_eq!(<f32 as Float>::EPS, 1e-6f32);
-        for v in [-2.5, -2.4999, -0.5, -0.0, 0.0, 0.4999999, 0.5, 1.5, 2.5, 1e-6, 9.9e-7, -1e-6, f64::NAN, f64::INFINITY] {
+        for v in
+            [-2.5, -2.4999, -0.5, -0.0, 0.0, 0.4999999, 0.5, 1.5, 2.5, 1e-6, 9.9e-7, -1e-6, f64::NAN, f64::INFINITY]
+        {
             assert_eq!(hf_round(v).to_bits(), library::hf_round(v).to_bits(), "{v}");
             assert_eq!(truth(v), library::truth(v), "{v}");
             assert_eq!(bool_value::<f64>(truth(v)), library::bool_value(truth(v)));

@@ -146,7 +146,17 @@ impl<'p> Compiler<'p> {
         let mut ctx = Context::new();
         let zero = ctx.constant(0.0);
         let one = ctx.constant(1.0);
-        Compiler { program, ctx, path: one, fault: zero, zero, one, ranges: Ranges::new(), static_iterations: 0, nesting: 0 }
+        Compiler {
+            program,
+            ctx,
+            path: one,
+            fault: zero,
+            zero,
+            one,
+            ranges: Ranges::new(),
+            static_iterations: 0,
+            nesting: 0,
+        }
     }
 
     fn defined(&self, node: NodeId) -> Value {
@@ -309,7 +319,13 @@ impl<'p> Compiler<'p> {
 
     /// Runs the loop on `frame` until its condition fails for every input, pushing the
     /// point-dependent tests passed on the way.
-    fn unroll(&mut self, frame: &mut Frame<'p>, cond: &Expr, body: &[Stmt], tests: &mut Vec<LoopTest<'p>>) -> Compiled<()> {
+    fn unroll(
+        &mut self,
+        frame: &mut Frame<'p>,
+        cond: &Expr,
+        body: &[Stmt],
+        tests: &mut Vec<LoopTest<'p>>,
+    ) -> Compiled<()> {
         loop {
             let v = self.expr(frame, cond)?;
             let c = self.truth(v);
@@ -421,11 +437,8 @@ impl<'p> Compiler<'p> {
 
     fn expr(&mut self, frame: &mut Frame<'p>, e: &Expr) -> Compiled<NodeId> {
         self.nesting += 1;
-        let result = if self.nesting > MAX_NESTING {
-            Err(CompileError::NestedTooDeeply)
-        } else {
-            self.expr_inner(frame, e)
-        };
+        let result =
+            if self.nesting > MAX_NESTING { Err(CompileError::NestedTooDeeply) } else { self.expr_inner(frame, e) };
         self.nesting -= 1;
         result
     }
@@ -643,7 +656,12 @@ impl<'p> Compiler<'p> {
 
     /// A library function: arrays are passed by their items, written arrays take the call's
     /// outputs back, unset items read by the function fault.
-    fn library(&mut self, frame: &mut Frame<'p>, function: &'static hyperfun::library::Function, args: &[Arg]) -> Compiled<NodeId> {
+    fn library(
+        &mut self,
+        frame: &mut Frame<'p>,
+        function: &'static hyperfun::library::Function,
+        args: &[Arg],
+    ) -> Compiled<NodeId> {
         let mut call_args = vec![CallArg::Real(self.zero); args.len()];
         for (i, arg) in args.iter().enumerate().rev() {
             call_args[i] = match arg {
@@ -681,7 +699,10 @@ impl<'p> Compiler<'p> {
 enum Index {
     Known(usize),
     /// The item `r - 1`, one of `items`.
-    Dynamic { r: NodeId, items: std::ops::Range<usize> },
+    Dynamic {
+        r: NodeId,
+        items: std::ops::Range<usize>,
+    },
 }
 
 /// A point-dependent loop test passed while unrolling: the state before it and the condition.

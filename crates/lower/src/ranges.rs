@@ -31,7 +31,8 @@ impl Ranges {
                 continue;
             }
             let known = |m: NodeId| self.memo[m.0 as usize];
-            let missing = |operands: &[NodeId]| operands.iter().copied().filter(|&m| known(m).is_none()).collect::<Vec<_>>();
+            let missing =
+                |operands: &[NodeId]| operands.iter().copied().filter(|&m| known(m).is_none()).collect::<Vec<_>>();
             let (value, pending) = match ctx.node(n) {
                 Node::Var(_) | Node::Param(_) | Node::CallOutput(..) => (Some(Interval::UNKNOWN), Vec::new()),
                 Node::Const(v) => (Some(Interval::point(v)), Vec::new()),

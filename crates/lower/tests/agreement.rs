@@ -4,21 +4,21 @@
 
 use std::path::{Path, PathBuf};
 
-use frep::model::Model;
-use lower::compile::{compile_model, compile_with, Params};
 use frep::ir::{BinaryOp, Node, NodeId};
+use frep::model::Model;
 use hyperfun::checked::Program;
 use hyperfun::interp::{evaluate, Limits};
 use hyperfun::{compile, params, SourceFile};
+use lower::compile::{compile_model, compile_with, Params};
 
 fn models() -> Vec<PathBuf> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mut files = Vec::new();
     for dir in ["examples", "../shared/hyperfun/corpus"] {
         match std::fs::read_dir(root.join(dir)) {
-            Ok(entries) => files.extend(
-                entries.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "hf")),
-            ),
+            Ok(entries) => {
+                files.extend(entries.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "hf")))
+            }
             Err(_) => eprintln!("skipping {dir}: absent"),
         }
     }
@@ -56,12 +56,22 @@ fn agree(name: &str, program: &Program, object: usize, model: &Model, a: &[f64],
         let reference = evaluate(program, object, &x, a, Limits::default());
         let compiled = model.ctx.eval(&model.outputs, &x, a);
         let faulted = compiled[model.s_dim + 1] != 0.0;
-        assert_eq!(faulted, reference.fault.is_some(), "{name} at {x:?}: fault {:?} vs compiled {faulted}", reference.fault);
+        assert_eq!(
+            faulted,
+            reference.fault.is_some(),
+            "{name} at {x:?}: fault {:?} vs compiled {faulted}",
+            reference.fault
+        );
         if faulted {
             faults += 1;
             continue;
         }
-        assert!(close(compiled[0], reference.f), "{name} at {x:?}: f = {} but the reference gives {}", compiled[0], reference.f);
+        assert!(
+            close(compiled[0], reference.f),
+            "{name} at {x:?}: f = {} but the reference gives {}",
+            compiled[0],
+            reference.f
+        );
         for (k, (c, r)) in compiled[1..=model.s_dim].iter().zip(&reference.s).enumerate() {
             assert!(close(*c, *r), "{name} at {x:?}: s[{}] = {c} but the reference gives {r}", k + 1);
         }
@@ -85,7 +95,9 @@ fn every_model_agrees_with_the_reference_interpreter() {
 
 #[test]
 fn fixed_parameters_give_the_same_values() {
-    for path in models().into_iter().filter(|p| p.starts_with(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples"))) {
+    for path in
+        models().into_iter().filter(|p| p.starts_with(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")))
+    {
         let (source, program) = load(&path);
         let object = program.select(None).unwrap();
         let (specs, _) = params::parse(&source.text);
@@ -116,7 +128,8 @@ fn check_snippet(src: &str, points: &[[f64; 3]]) {
 
 #[test]
 fn control_flow_faults_and_operators_agree() {
-    let points: Vec<[f64; 3]> = (-4..=4).flat_map(|i| [[i as f64 * 0.5, 1.0 - i as f64 * 0.25, 0.3], [0.0, i as f64, -1.0]]).collect();
+    let points: Vec<[f64; 3]> =
+        (-4..=4).flat_map(|i| [[i as f64 * 0.5, 1.0 - i as f64 * 0.25, 0.3], [0.0, i as f64, -1.0]]).collect();
     let snippets = [
         // Point-dependent if, with a variable set on one branch only.
         "m(x[3], a[1]) { if x[1] > 0 then t = x[1] * 2; endif; m = t; }",
@@ -222,7 +235,8 @@ fn loops_bounded_by_a_clamped_parameter_unroll_only_as_far_as_it_reaches() {
 
 #[test]
 fn loops_bounded_by_a_nan_able_parameter_still_unroll_and_fault() {
-    let src = "m(x[3], a[1]) { n = floor(a[1]); i = 1; t = 0; while i <= n loop t = t + x[1]; i = i + 1; endloop; m = t; }";
+    let src =
+        "m(x[3], a[1]) { n = floor(a[1]); i = 1; t = 0; while i <= n loop t = t + x[1]; i = i + 1; endloop; m = t; }";
     let (program, model) = compile_snippet(src);
     assert_eq!(model.ctx.constant_value(model.fault()), None);
     for a in [-2.0, 5.0, 64.0, f64::NAN] {

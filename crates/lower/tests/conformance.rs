@@ -15,12 +15,12 @@ use std::path::{Path, PathBuf};
 
 use frep::eval::{BackEnd, BulkEvaluator, Grad, IntervalEvaluator, PointEvaluator};
 use frep::interval::Interval;
-use frep::model::Model;
-use lower::compile::compile_model;
 use frep::ir::NodeId;
+use frep::model::Model;
 use hyperfun::checked::Program;
 use hyperfun::interp::{evaluate, Limits};
 use hyperfun::{compile, params, SourceFile};
+use lower::compile::compile_model;
 
 struct Case {
     name: String,
@@ -36,7 +36,9 @@ fn cases() -> Vec<Case> {
     let mut files: Vec<PathBuf> = Vec::new();
     for dir in ["examples", "../shared/hyperfun/corpus"] {
         match std::fs::read_dir(root.join(dir)) {
-            Ok(entries) => files.extend(entries.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "hf"))),
+            Ok(entries) => {
+                files.extend(entries.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "hf")))
+            }
             Err(_) => eprintln!("skipping {dir}: absent"),
         }
     }
@@ -52,7 +54,14 @@ fn cases() -> Vec<Case> {
             let (specs, _) = params::parse(&source.text);
             let params = params::defaults(&specs, program.objects[object].a_dim());
             let scale = if path.to_string_lossy().contains("corpus") { 2.0 } else { 10.0 };
-            Case { name: path.file_name().unwrap().to_string_lossy().into_owned(), program, object, model, params, scale }
+            Case {
+                name: path.file_name().unwrap().to_string_lossy().into_owned(),
+                program,
+                object,
+                model,
+                params,
+                scale,
+            }
         })
         .collect()
 }
@@ -113,7 +122,13 @@ fn point_evaluation_matches_the_reference<B: BackEnd>() {
             assert_eq!(out[s_dim + 1] != 0.0, reference.fault.is_some(), "{} at {x:?}", case.name);
             if reference.fault.is_none() {
                 let tolerance = 1e-9 * reference.f.abs().max(1.0);
-                assert!((out[0] - reference.f).abs() <= tolerance, "{} at {x:?}: {} vs {}", case.name, out[0], reference.f);
+                assert!(
+                    (out[0] - reference.f).abs() <= tolerance,
+                    "{} at {x:?}: {} vs {}",
+                    case.name,
+                    out[0],
+                    reference.f
+                );
                 for (c, r) in out[1..=s_dim].iter().zip(&reference.s) {
                     assert!((c - r).abs() <= 1e-9 * r.abs().max(1.0), "{} s at {x:?}: {c} vs {r}", case.name);
                 }
@@ -137,7 +152,8 @@ fn batch_evaluation_matches_the_reference_in_f32<B: BackEnd>() {
         let (mut compared, mut fault_mismatches) = (0, 0);
         let mut outside = Vec::new();
         let needed = case.model.ctx.reachable(&case.model.outputs);
-        let reachable: Vec<NodeId> = (0..case.model.ctx.len() as u32).map(NodeId).filter(|n| needed[n.0 as usize]).collect();
+        let reachable: Vec<NodeId> =
+            (0..case.model.ctx.len() as u32).map(NodeId).filter(|n| needed[n.0 as usize]).collect();
         for (i, x) in points.iter().enumerate() {
             let reference = evaluate(&case.program, case.object, x, &case.params, Limits::default());
             let faulted = outputs[s_dim + 1][i] != 0.0;
@@ -166,7 +182,13 @@ fn batch_evaluation_matches_the_reference_in_f32<B: BackEnd>() {
             compared += 1;
         }
         let off = outside.len() + fault_mismatches;
-        assert!(off * 100 <= points.len(), "{}: {off} of {} points differ in f32, e.g. {:?}", case.name, points.len(), outside.first());
+        assert!(
+            off * 100 <= points.len(),
+            "{}: {off} of {} points differ in f32, e.g. {:?}",
+            case.name,
+            points.len(),
+            outside.first()
+        );
         eprintln!("{}: {compared} points compared in f32, {off} ill-conditioned", case.name);
     }
 }
@@ -218,7 +240,13 @@ fn gradients_match_finite_differences<B: BackEnd>() {
             }
             checked += 1;
         }
-        assert!(off.len() * 100 <= checked.max(1), "{}: {} of {checked} gradients differ, e.g. {:?}", case.name, off.len(), off.first());
+        assert!(
+            off.len() * 100 <= checked.max(1),
+            "{}: {} of {checked} gradients differ, e.g. {:?}",
+            case.name,
+            off.len(),
+            off.first()
+        );
         eprintln!("{}: {checked} gradients checked, {} ill-conditioned", case.name, off.len());
     }
 }
@@ -234,14 +262,18 @@ fn interval_bounds_contain_the_values_and_simplified_tapes_agree<B: BackEnd>() {
         for _ in 0..60 {
             let centre: Vec<f64> = (0..dims).map(|_| (2.0 * rng.unit() - 1.0) * case.scale).collect();
             let half = case.scale * 10f64.powf(-3.0 + 3.0 * rng.unit());
-            let bounds: Vec<Interval> = centre.iter().map(|c| Interval::new((c - half) as f32, (c + half) as f32)).collect();
+            let bounds: Vec<Interval> =
+                centre.iter().map(|c| Interval::new((c - half) as f32, (c + half) as f32)).collect();
             let outputs = interval.eval(&bounds, &case.params).to_vec();
             let simplified = interval.simplify(0);
             shorter += usize::from(simplified.len() < tape.len());
             boxes += 1;
             let mut simple = B::Point::new(&simplified);
             for _ in 0..40 {
-                let x: Vec<f64> = bounds.iter().map(|b| (b.lo as f64 + (b.hi as f64 - b.lo as f64) * rng.unit()) as f32 as f64).collect();
+                let x: Vec<f64> = bounds
+                    .iter()
+                    .map(|b| (b.lo as f64 + (b.hi as f64 - b.lo as f64) * rng.unit()) as f32 as f64)
+                    .collect();
                 let values = point.eval(&x, &case.params).to_vec();
                 for (k, (v, b)) in values.iter().zip(&outputs).enumerate() {
                     assert!(b.contains(*v), "{}: output {k} = {v} at {x:?} outside {b:?} over {bounds:?}", case.name);

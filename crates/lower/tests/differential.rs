@@ -5,10 +5,10 @@
 #[path = "../../hyperfun/tests/mutate/mod.rs"]
 mod mutate;
 
-use lower::compile::compile_model;
 use hyperfun::interp::{evaluate, Limits};
 use hyperfun::library::FaultKind;
 use hyperfun::{compile, SourceFile};
+use lower::compile::compile_model;
 use mutate::{apply, mutation, seeds};
 use proptest::prelude::*;
 

@@ -7,10 +7,10 @@
 use frep::eval::{BatchEval, BulkEvaluator, IntervalEval, IntervalEvaluator};
 use frep::interval::Interval;
 use frep::model::Model;
-use lower::compile::compile_model;
 use frep::tape::Tape;
 use hyperfun::interp::{evaluate, Limits};
 use hyperfun::{compile, SourceFile};
+use lower::compile::compile_model;
 
 /// Two overlapping balls, cut to a slab and bored through by a cylinder.
 const SET_OPERATIONS: &str = "
@@ -115,7 +115,10 @@ fn a_blend_adds_at_most_its_bump_to_the_union_bounds() {
         // The bump 0.5 / (1 + x² + (y/2)²) lies in [0, 0.5]: up to rounding, the blend's
         // bounds are the union's, its upper one raised by at most 0.5.
         let slack = 1e-5 * (1.0 + u.lo.abs().max(u.hi.abs()));
-        assert!(!b.maybe_nan && b.lo >= u.lo - slack && b.hi <= u.hi + 0.5 + slack && b.hi >= u.hi - slack, "{area:?}: {b:?} vs {u:?}");
+        assert!(
+            !b.maybe_nan && b.lo >= u.lo - slack && b.hi <= u.hi + 0.5 + slack && b.hi >= u.hi - slack,
+            "{area:?}: {b:?} vs {u:?}"
+        );
     }
     // Away from both surfaces the bump's bound is as small as the bump: here at most
     // 0.5 / (1 + 10² + 5²).

@@ -130,7 +130,8 @@ impl Cells<'_> {
         std::array::from_fn(|a| {
             let c = cell[a] as usize;
             let lo = points.iter().map(|p| p[a]).fold(f64::INFINITY, f64::min).max(self.coords[a][c] as f64 + inset);
-            let hi = points.iter().map(|p| p[a]).fold(f64::NEG_INFINITY, f64::max).min(self.coords[a][c + 1] as f64 - inset);
+            let hi =
+                points.iter().map(|p| p[a]).fold(f64::NEG_INFINITY, f64::max).min(self.coords[a][c + 1] as f64 - inset);
             x[a].clamp(lo.min(hi), hi) as f32
         })
     }
@@ -150,9 +151,12 @@ fn separate_sheets(hermite: &Mesh, loops: &CellLoops, cells: &Cells, positions: 
                 let d = (0..3).map(|a| (positions[i][a] as f64 - positions[j][a] as f64).powi(2)).sum::<f64>();
                 if d.sqrt() < gap {
                     for k in [i, j] {
-                        let points: Vec<[f64; 3]> =
-                            loops.ids[loops.range(k)].iter().map(|&v| hermite.positions[v as usize].map(|c| c as f64)).collect();
-                        let mean = std::array::from_fn(|a| points.iter().map(|p| p[a]).sum::<f64>() / points.len() as f64);
+                        let points: Vec<[f64; 3]> = loops.ids[loops.range(k)]
+                            .iter()
+                            .map(|&v| hermite.positions[v as usize].map(|c| c as f64))
+                            .collect();
+                        let mean =
+                            std::array::from_fn(|a| points.iter().map(|p| p[a]).sum::<f64>() / points.len() as f64);
                         positions[k] = cells.clamp(loops.cells[k], &points, mean);
                     }
                 }
@@ -365,7 +369,8 @@ fn dual_vertices<F: Field + ?Sized>(field: &F, hermite: &Mesh, loops: &CellLoops
         .collect();
     let (mut positions, normals): (Vec<_>, Vec<_>) = placed.into_iter().unzip();
     separate_sheets(hermite, loops, cells, &mut positions);
-    let colors = if field.has_color() { dual_colors(field, hermite, loops, cells, &positions, &normals) } else { Vec::new() };
+    let colors =
+        if field.has_color() { dual_colors(field, hermite, loops, cells, &positions, &normals) } else { Vec::new() };
     Mesh { positions, normals, colors, triangles: Vec::new() }
 }
 
@@ -479,9 +484,9 @@ mod tests {
     use super::*;
     use crate::field::FnField;
     use crate::mc::{polygonise, McOptions, Method};
-    use frep::Cancel;
     use crate::testing::{assert_near, assert_solid, block, mesh_with, sample_value, sphere, Counted, Lattice};
     use crate::topology::{area, check_finite, euler_characteristic, is_closed_manifold_surface};
+    use frep::Cancel;
     use proptest::prelude::*;
     use std::f64::consts::PI;
     use std::sync::atomic::AtomicUsize;
@@ -566,7 +571,8 @@ mod tests {
         assert!(mc_off > 0.2 * cell, "marching cubes is {mc_off} off");
         assert!(dc_off < 1e-3 * cell, "dual contouring is {dc_off} off, marching cubes {mc_off}");
         for corner in 0..8 {
-            let c: [f64; 3] = std::array::from_fn(|k| if corner >> k & 1 == 1 { 1.0 } else { -1.0 } * [4.0, 3.0, 2.0][k]);
+            let c: [f64; 3] =
+                std::array::from_fn(|k| if corner >> k & 1 == 1 { 1.0 } else { -1.0 } * [4.0, 3.0, 2.0][k]);
             let nearest = dc
                 .positions
                 .iter()

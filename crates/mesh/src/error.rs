@@ -39,22 +39,50 @@ pub enum Error {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Defect {
     /// Triangle `triangle` uses vertex `vertex`, but there are only `vertices`.
-    VertexOutOfRange { triangle: usize, vertex: u32, vertices: usize },
-    RepeatedVertex { triangle: usize, corners: [u32; 3] },
+    VertexOutOfRange {
+        triangle: usize,
+        vertex: u32,
+        vertices: usize,
+    },
+    RepeatedVertex {
+        triangle: usize,
+        corners: [u32; 3],
+    },
     UnusedVertex(usize),
     /// The directed edge `from -> to` is used by two triangles.
-    EdgeUsedTwice { from: u32, to: u32 },
+    EdgeUsedTwice {
+        from: u32,
+        to: u32,
+    },
     /// No triangle runs the edge `from -> to` the other way: the surface is open there.
-    OpenEdge { from: u32, to: u32 },
+    OpenEdge {
+        from: u32,
+        to: u32,
+    },
     /// The triangles around the vertex form more than one fan.
     Pinched(u32),
-    NoArea { triangle: usize, corners: [u32; 3] },
+    NoArea {
+        triangle: usize,
+        corners: [u32; 3],
+    },
     /// Two vertices at the same position.
-    Coincident { first: usize, second: usize, at: [f32; 3] },
+    Coincident {
+        first: usize,
+        second: usize,
+        at: [f32; 3],
+    },
     /// A list of normals or colours that is neither empty nor one per vertex.
-    AttributeCount { what: &'static str, count: usize, vertices: usize },
+    AttributeCount {
+        what: &'static str,
+        count: usize,
+        vertices: usize,
+    },
     /// A position, normal or colour that is not finite.
-    NotFinite { what: &'static str, vertex: usize, value: [f32; 3] },
+    NotFinite {
+        what: &'static str,
+        vertex: usize,
+        value: [f32; 3],
+    },
 }
 
 /// Where in its input a reader found a problem.

@@ -67,7 +67,12 @@ pub trait Field: Sync {
 
     /// [`Field::classify`], and for a mixed box [`Field::specialise`] too (a field may do
     /// both with one evaluation).
-    fn classify_and_specialise(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> (Region, Option<Box<dyn Field + Send + '_>>) {
+    fn classify_and_specialise(
+        &self,
+        lo: [f32; 3],
+        hi: [f32; 3],
+        iso: f32,
+    ) -> (Region, Option<Box<dyn Field + Send + '_>>) {
         match self.classify(lo, hi, iso) {
             Region::Mixed => (Region::Mixed, self.specialise(lo, hi)),
             region => (region, None),
@@ -224,7 +229,12 @@ impl<B: BackEnd> Field for ModelField<B> {
         Some(Box::new(ModelField::of_shape(shape)))
     }
 
-    fn classify_and_specialise(&self, lo: [f32; 3], hi: [f32; 3], iso: f32) -> (Region, Option<Box<dyn Field + Send + '_>>) {
+    fn classify_and_specialise(
+        &self,
+        lo: [f32; 3],
+        hi: [f32; 3],
+        iso: f32,
+    ) -> (Region, Option<Box<dyn Field + Send + '_>>) {
         let (bounds, shape) = self.shape.bound_and_specialise(&area(lo, hi), |b| region(*b, iso) == Region::Mixed);
         let field = shape.map(|shape| Box::new(ModelField::of_shape(shape)) as Box<dyn Field + Send>);
         (region(bounds, iso), field)
@@ -305,7 +315,9 @@ mod tests {
              c = hfConvLine(x, b, e, k, 0.4) + hfConvPoint(x, p, w, 0.1); }";
         let opts = McOptions::new([-4.0, -3.0, -2.0], [4.0, 3.0, 2.0], 96);
         let cancel = Cancel::never();
-        for (text, saves, specialises) in [(ball, true, false), (mixed, false, false), (MIN_MAX, false, true), (conv, true, false)] {
+        for (text, saves, specialises) in
+            [(ball, true, false), (mixed, false, false), (MIN_MAX, false, true), (conv, true, false)]
+        {
             let field = ModelField::new(&model(text), &[]);
             let [all, some, specialised] = [0, 0, 0].map(std::sync::atomic::AtomicUsize::new);
             let pruned_field = Counting { field: &field, count: &some, specialised: &specialised, prune: true };
@@ -325,7 +337,8 @@ mod tests {
     /// block by block) meshes as dense, and the same on one thread and on three.
     #[test]
     fn a_min_max_tree_meshes_as_dense() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/prospero/colonnade.vm");
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/prospero/colonnade.vm");
         let Ok(text) = std::fs::read_to_string(&path) else {
             eprintln!("skipping: {} is absent", path.display());
             return;
@@ -381,7 +394,15 @@ mod tests {
             // The corners, and points inside.
             let mut points = |lo: [f32; 3], side: f32| -> Vec<[f32; 3]> {
                 (0..64)
-                    .map(|i| std::array::from_fn(|a| if i < 8 { [lo[a], lo[a] + side][i >> a & 1] } else { lo[a] + next() * side }))
+                    .map(|i| {
+                        std::array::from_fn(|a| {
+                            if i < 8 {
+                                [lo[a], lo[a] + side][i >> a & 1]
+                            } else {
+                                lo[a] + next() * side
+                            }
+                        })
+                    })
                     .map(|p: [f32; 3]| std::array::from_fn(|a| p[a].min(lo[a] + side)))
                     .collect()
             };
@@ -391,7 +412,10 @@ mod tests {
             let part_hi = std::array::from_fn(|a| (part[a] + side / 2.0).min(hi[a]));
             if let Some(inner) = special.specialise(part, part_hi) {
                 nested += 1;
-                let pts: Vec<[f32; 3]> = points(part, side / 2.0).into_iter().map(|p| std::array::from_fn(|a| p[a].min(part_hi[a]))).collect();
+                let pts: Vec<[f32; 3]> = points(part, side / 2.0)
+                    .into_iter()
+                    .map(|p| std::array::from_fn(|a| p[a].min(part_hi[a])))
+                    .collect();
                 assert_exact(&field, &*inner, &pts, part, part_hi);
             };
         }

@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use lower::compile::compile_model;
 use hyperfun::{compile, params, SourceFile};
+use lower::compile::compile_model;
 use mesh::field::ModelField;
 use mesh::mc::{polygonise, McOptions, Method};
 use mesh::topology::{check_finite, is_closed_manifold, volume};
@@ -13,7 +13,11 @@ use mesh::topology::{check_finite, is_closed_manifold, volume};
 #[test]
 fn every_example_meshes_into_a_closed_manifold() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
-    let mut files: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "hf")).collect();
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "hf"))
+        .collect();
     files.sort();
     assert!(files.len() >= 9);
     for path in files {
@@ -21,7 +25,8 @@ fn every_example_meshes_into_a_closed_manifold() {
         let program = compile(&source).program.unwrap();
         let object = program.select(None).unwrap();
         let model = compile_model(&program, object).unwrap();
-        let a: Vec<f32> = params::defaults(&params::parse(&source.text).0, model.a_dim).iter().map(|&v| v as f32).collect();
+        let a: Vec<f32> =
+            params::defaults(&params::parse(&source.text).0, model.a_dim).iter().map(|&v| v as f32).collect();
         let field = ModelField::new(&model, &a);
         for method in [Method::Mc, Method::Dc] {
             let options = McOptions { method, ..McOptions::new([-10.0; 3], [10.0; 3], 40) };

@@ -28,9 +28,9 @@ use rayon::prelude::*;
 use frep::eval::{IntervalEval, IntervalEvaluator};
 use frep::interval::{Interval, LANES};
 use frep::model::Model;
-use frep::Cancel;
 use frep::shape::{Bounds, Shape, SimplifiedBatch};
 use frep::tape::Tape;
+use frep::Cancel;
 
 use crate::camera::{dot, length, normalize, View};
 use crate::shade::Lights;
@@ -204,7 +204,10 @@ impl Samples {
 
     /// Evaluates the shape at every point with `values` (`f`, NaN where the model faults, as
     /// [`Shape::values`] gives it): whether each is inside.
-    fn evaluate(&mut self, values: impl FnOnce(&[&[f32]], &mut [f32])) -> impl Iterator<Item = ((usize, usize), bool)> + '_ {
+    fn evaluate(
+        &mut self,
+        values: impl FnOnce(&[&[f32]], &mut [f32]),
+    ) -> impl Iterator<Item = ((usize, usize), bool)> + '_ {
         self.f.resize(self.owners.len(), 0.0);
         let [x, y, z] = &self.xyz;
         values(&[x, y, z], &mut self.f);
@@ -251,7 +254,8 @@ impl Tracer {
         let cut = match s.cut {
             None => None,
             Some(cut) => {
-                let n = normalize(cut.normal).ok_or_else(|| invalid("the plane's normal must be a finite, non-zero vector"))?;
+                let n = normalize(cut.normal)
+                    .ok_or_else(|| invalid("the plane's normal must be a finite, non-zero vector"))?;
                 if !cut.point.iter().all(|c| c.is_finite()) {
                     return Err(invalid("the plane's point must be finite"));
                 }
@@ -259,10 +263,12 @@ impl Tracer {
             }
         };
         let tape = |roots: &[frep::ir::NodeId]| Tape::new(&model.ctx, roots);
-        let mut shape = Shape::new(tape(&[model.f(), model.fault()])).with_params(&s.params).with_cancel(cancel.clone());
+        let mut shape =
+            Shape::new(tape(&[model.f(), model.fault()])).with_params(&s.params).with_cancel(cancel.clone());
         if model.s_dim >= 3 {
             let attributes = model.s();
-            shape = shape.with_attributes(tape(&[attributes[0], attributes[1], attributes[2], model.f(), model.fault()]));
+            shape =
+                shape.with_attributes(tape(&[attributes[0], attributes[1], attributes[2], model.f(), model.fault()]));
         }
         Ok(Tracer {
             view,
@@ -334,16 +340,27 @@ impl Tracer {
             // Pruning is worth its intervals where it leaves under half of the samples; a
             // thread that finds otherwise marches densely, looking again every few tiles.
             let pays = self.always_prune
-                || s.tiles < PROBE_TILES || 2 * s.pruned_samples < s.dense_samples || s.tiles.is_multiple_of(PROBE_TILES);
+                || s.tiles < PROBE_TILES
+                || 2 * s.pruned_samples < s.dense_samples
+                || s.tiles.is_multiple_of(PROBE_TILES);
             s.tiles += 1;
             if prune && pays {
-                let dense: f64 = s.rays.iter().filter(|r| r.hit == Hit::Pending).map(|r| (r.t_out - r.t_in) / self.dz + 1.0).sum();
+                let dense: f64 =
+                    s.rays.iter().filter(|r| r.hit == Hit::Pending).map(|r| (r.t_out - r.t_in) / self.dz + 1.0).sum();
                 s.dense_samples += dense as usize;
                 let before = s.samples.taken;
                 self.prune(s, [x, y, w, h], zmin, zmax);
                 s.pruned_samples += s.samples.taken - before;
             } else {
-                self.march(&mut s.rays, None, &mut s.samples, |vars, out| self.shape.values(vars, out), zmin, zmax, true);
+                self.march(
+                    &mut s.rays,
+                    None,
+                    &mut s.samples,
+                    |vars, out| self.shape.values(vars, out),
+                    zmin,
+                    zmax,
+                    true,
+                );
             }
         }
         self.finish(s)
@@ -353,7 +370,13 @@ impl Tracer {
     fn clip(&self, dir: [f64; 3]) -> Ray {
         let eye = self.view.eye;
         let [lo, hi] = self.bounds;
-        let mut ray = Ray { dir, t_in: NEAR, t_out: f64::INFINITY, face: normalize(dir.map(|c| -c)).unwrap_or([0.0; 3]), hit: Hit::Pending };
+        let mut ray = Ray {
+            dir,
+            t_in: NEAR,
+            t_out: f64::INFINITY,
+            face: normalize(dir.map(|c| -c)).unwrap_or([0.0; 3]),
+            hit: Hit::Pending,
+        };
         for k in 0..3 {
             if dir[k] == 0.0 {
                 if eye[k] < lo[k] || eye[k] > hi[k] {
@@ -453,13 +476,22 @@ impl Tracer {
                     let bound_quads = bounded < PROBE || culled * 10 >= bounded || (bounded / PROBE).is_multiple_of(16);
                     if !bound_quads {
                         s.quads_bounded += 1;
-                    } else if !self.select(segment, &s.quads, &s.rays, a, b, &mut s.selected, (&mut s.quads_bounded, &mut s.quads_culled)) {
+                    } else if !self.select(
+                        segment,
+                        &s.quads,
+                        &s.rays,
+                        a,
+                        b,
+                        &mut s.selected,
+                        (&mut s.quads_bounded, &mut s.quads_culled),
+                    ) {
                         continue;
                     }
                     let last = group + lane == SEGMENTS - 1 && m == SPLIT - 1;
                     let selected = bound_quads.then_some(s.selected.as_slice());
                     let cached = &mut s.cached;
-                    let values = |vars: &[&[f32]], out: &mut [f32]| self.shape.simplified_values(segment, cached, vars, out);
+                    let values =
+                        |vars: &[&[f32]], out: &mut [f32]| self.shape.simplified_values(segment, cached, vars, out);
                     self.march(&mut s.rays, selected, &mut s.samples, values, a, b, last);
                 }
             }
@@ -545,7 +577,8 @@ impl Tracer {
         for ((i, j), hit) in samples.evaluate(values) {
             let ray = &mut rays[i];
             if hit && ray.hit == Hit::Pending {
-                ray.hit = if j == 0 { Hit::Cap } else { Hit::Bracket(ray.sample(self.dz, j - 1), ray.sample(self.dz, j)) };
+                ray.hit =
+                    if j == 0 { Hit::Cap } else { Hit::Bracket(ray.sample(self.dz, j - 1), ray.sample(self.dz, j)) };
             }
         }
     }
@@ -580,8 +613,10 @@ impl Tracer {
             _ => None,
         };
         let hits: Vec<usize> = (0..s.rays.len()).filter(|&i| depth(&s.rays[i]).is_some()).collect();
-        let points: Vec<[f64; 3]> = hits.iter().map(|&i| self.view.at(s.rays[i].dir, depth(&s.rays[i]).unwrap())).collect();
-        let coords = |pts: &[[f64; 3]]| -> [Vec<f32>; 3] { std::array::from_fn(|k| pts.iter().map(|p| p[k] as f32).collect()) };
+        let points: Vec<[f64; 3]> =
+            hits.iter().map(|&i| self.view.at(s.rays[i].dir, depth(&s.rays[i]).unwrap())).collect();
+        let coords =
+            |pts: &[[f64; 3]]| -> [Vec<f32>; 3] { std::array::from_fn(|k| pts.iter().map(|p| p[k] as f32).collect()) };
         let xyz = coords(&points);
         let mut grads = vec![[0f32; 3]; hits.len()];
         self.shape.gradients(&[&xyz[0], &xyz[1], &xyz[2]], &mut grads);
@@ -617,7 +652,8 @@ impl Tracer {
         for (k, &i) in hits.iter().enumerate() {
             let ray = &s.rays[i];
             // Into the solid: against the outward normal, or on along the ray behind a face.
-            let along = if ray.hit == Hit::Cap { normalize(ray.dir).unwrap_or([0.0; 3]) } else { normals[k].map(|c| -c) };
+            let along =
+                if ray.hit == Hit::Cap { normalize(ray.dir).unwrap_or([0.0; 3]) } else { normals[k].map(|c| -c) };
             for axis in 0..3 {
                 xyz[axis].push((points[k][axis] + inset * along[axis]) as f32);
             }

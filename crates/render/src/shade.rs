@@ -26,7 +26,8 @@ impl Lights {
     pub fn new(view: &View) -> Lights {
         // The viewer's lights sit at these offsets in camera space (x right, y up, z back).
         let at = |[x, y, z]: [f64; 3]| {
-            let p: [f64; 3] = std::array::from_fn(|k| view.eye[k] + x * view.right[k] + y * view.up[k] - z * view.forward[k]);
+            let p: [f64; 3] =
+                std::array::from_fn(|k| view.eye[k] + x * view.right[k] + y * view.up[k] - z * view.forward[k]);
             normalize(p).unwrap_or(view.forward.map(|c| -c))
         };
         Lights { key: at([0.6, -0.8, 1.4]), rim: at([-1.0, 1.0, 0.4]), sky: [SKY, GROUND].map(|c| c.map(to_linear)) }
@@ -77,7 +78,10 @@ mod tests {
         let red = lights.shade([1.0, 0.0, 0.0], towards, view.forward);
         assert!(red[0] > 150 && red[1] == 0 && red[2] == 0, "{red:?}");
         // Two-sided: the back of the face shades as its front.
-        assert_eq!(lights.shade([0.5, 0.5, 0.5], view.forward, view.forward), lights.shade([0.5, 0.5, 0.5], towards, view.forward));
+        assert_eq!(
+            lights.shade([0.5, 0.5, 0.5], view.forward, view.forward),
+            lights.shade([0.5, 0.5, 0.5], towards, view.forward)
+        );
         // A face turned away from the key light is darker.
         let side = lights.shade([0.5, 0.5, 0.5], view.right, view.forward);
         assert!(side[0] < lights.shade([0.5, 0.5, 0.5], towards, view.forward)[0]);

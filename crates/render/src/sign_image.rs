@@ -99,7 +99,9 @@ impl PixelGrid {
     /// `linspace(from, to, size)`: `from + i * step`, the last exactly `to`.
     fn linspace(&self, from: f64, to: f64) -> Vec<f32> {
         let step = (to - from) / (self.size.max(2) - 1) as f64;
-        (0..self.size).map(|i| if i + 1 == self.size && i > 0 { to as f32 } else { (from + i as f64 * step) as f32 }).collect()
+        (0..self.size)
+            .map(|i| if i + 1 == self.size && i > 0 { to as f32 } else { (from + i as f64 * step) as f32 })
+            .collect()
     }
 
     pub fn columns(&self) -> Vec<f32> {
@@ -192,7 +194,12 @@ pub fn render<B: BackEnd>(shape: &Shape<B>, grid: &PixelGrid, inside: Inside, po
 
 /// The sign image evaluating every pixel with the whole tape, no pruning: the reference for
 /// [`render`] and the baseline of its speed-up.
-pub fn render_brute_force<B: BackEnd>(shape: &Shape<B>, grid: &PixelGrid, inside: Inside, pool: &ThreadPool) -> Vec<u8> {
+pub fn render_brute_force<B: BackEnd>(
+    shape: &Shape<B>,
+    grid: &PixelGrid,
+    inside: Inside,
+    pool: &ThreadPool,
+) -> Vec<u8> {
     let size = grid.size;
     if shape.tape().outputs.is_empty() {
         return vec![OUTSIDE; size * size];
@@ -295,7 +302,9 @@ impl<B: BackEnd> Tiles<'_, B> {
             }
             match Self::subtiles(r, level) {
                 Some(subtiles) if level + 1 < JOB_LEVEL => self.split(&mut simplified, level + 1, &subtiles, jobs),
-                Some(subtiles) => jobs.push(Job::Tiles { area: r, tiles: subtiles, level: level + 1, eval: Box::new(simplified) }),
+                Some(subtiles) => {
+                    jobs.push(Job::Tiles { area: r, tiles: subtiles, level: level + 1, eval: Box::new(simplified) })
+                }
                 None => jobs.push(Job::Tiles { area: r, tiles: Group::of(&[r]), level, eval: Box::new(simplified) }),
             }
         }
@@ -323,7 +332,9 @@ impl<B: BackEnd> Tiles<'_, B> {
             }
             let simplified = &mut simplified[lane];
             match Self::subtiles(r, level) {
-                Some(subtiles) if level < BATCH_LEVEL => self.render(pixels, simplified, below, level + 1, &subtiles, image),
+                Some(subtiles) if level < BATCH_LEVEL => {
+                    self.render(pixels, simplified, below, level + 1, &subtiles, image)
+                }
                 Some(subtiles) => {
                     self.cull(pixels, simplified, level + 1, &subtiles, image);
                     pixels.evaluate(self, simplified, image);
@@ -352,7 +363,12 @@ impl<B: BackEnd> Tiles<'_, B> {
 
 /// Loads into `simplified[lane]` the program of `eval` simplified for each undecided tile of
 /// `group` (all in one pass).
-fn simplify_undecided<I: IntervalEvaluator>(eval: &I, outcomes: &[Option<u8>; LANES], group: &Group, simplified: &mut [I; LANES]) {
+fn simplify_undecided<I: IntervalEvaluator>(
+    eval: &I,
+    outcomes: &[Option<u8>; LANES],
+    group: &Group,
+    simplified: &mut [I; LANES],
+) {
     let mut targets: Vec<(usize, &mut I)> =
         simplified.iter_mut().enumerate().take(group.len).filter(|(lane, _)| outcomes[*lane].is_none()).collect();
     eval.simplify_lanes(&mut targets);
@@ -470,7 +486,9 @@ mod tests {
         let count = inside_count(&image) as f64;
         assert!((count - expected).abs() <= boundary / spacing, "{count} pixels, expected {expected}");
         // Lower left: (-0.25, -0.25) is inside, (0.25, 0.25) and (-0.25, 0.25) are not.
-        let at = |x: f64, y: f64| image[((1.0 - y) / spacing).round() as usize * size + ((x + 1.0) / spacing).round() as usize];
+        let at = |x: f64, y: f64| {
+            image[((1.0 - y) / spacing).round() as usize * size + ((x + 1.0) / spacing).round() as usize]
+        };
         assert_eq!((at(-0.25, -0.25), at(0.25, 0.25), at(-0.25, 0.25)), (INSIDE, OUTSIDE, OUTSIDE));
     }
 
@@ -512,7 +530,10 @@ mod tests {
         ];
         assert_eq!(image, expected);
         let big = PixelGrid { size: 300, lo: -0.7, hi: 0.6 };
-        assert_eq!(render(&shape, &big, Inside::NonNegative, &pool), render_brute_force(&shape, &big, Inside::NonNegative, &pool));
+        assert_eq!(
+            render(&shape, &big, Inside::NonNegative, &pool),
+            render_brute_force(&shape, &big, Inside::NonNegative, &pool)
+        );
         // No outputs: nothing is inside.
         let none = Shape::new(Tape::new(&ctx, &[]));
         let eight = PixelGrid::prospero(8);

@@ -5,10 +5,10 @@
 use std::time::Instant;
 
 use frep::model::Model;
+use frep::Cancel;
 use lower::compile::compile_model;
 use render::camera::{default_distance, Camera};
 use render::encode::{encode, Format};
-use frep::Cancel;
 use render::{render, render_dense, Cut, Error, Frame, Settings};
 
 fn model(text: &str) -> Model {
@@ -88,7 +88,8 @@ fn pruning_draws_what_the_dense_march_draws() {
             .to_string(),
     ];
     let examples = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
-    let files = ["gear.hf", "csg_colours.hf", "sake_pot.hf", "snowflake.hf"].map(|f| std::fs::read_to_string(examples.join(f)).unwrap());
+    let files = ["gear.hf", "csg_colours.hf", "sake_pot.hf", "snowflake.hf"]
+        .map(|f| std::fs::read_to_string(examples.join(f)).unwrap());
     for text in sources.iter().chain(&files) {
         let m = model(text);
         let params = hyperfun::params::defaults(&hyperfun::params::parse(text).0, m.a_dim);
@@ -193,7 +194,8 @@ fn files_decode_back() {
     let decoded = decoder.decode().unwrap();
     let info = decoder.info().unwrap();
     assert_eq!((info.width, info.height), (70, 50));
-    let error: f64 = decoded.iter().zip(&frame.rgb).map(|(&a, &b)| (a as f64 - b as f64).abs()).sum::<f64>() / decoded.len() as f64;
+    let error: f64 =
+        decoded.iter().zip(&frame.rgb).map(|(&a, &b)| (a as f64 - b as f64).abs()).sum::<f64>() / decoded.len() as f64;
     assert!(error < 6.0, "mean JPEG error {error}");
     assert_eq!(Format::from_extension("JPG"), Some(Format::Jpeg));
 }

@@ -37,13 +37,6 @@ impl AppState {
         let limits = &settings.limits;
         let eval = Arc::new(Evaluation::new(limits));
         let slides = Slides::new(limits, eval.clone());
-        Ok(AppState {
-            store,
-            eval,
-            slides,
-            body_bytes: limits.body_bytes,
-            source_bytes: limits.source_bytes,
-        })
+        Ok(AppState { store, eval, slides, body_bytes: limits.body_bytes, source_bytes: limits.source_bytes })
     }
-
 }

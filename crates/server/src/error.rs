@@ -91,8 +91,9 @@ impl From<EvalError> for ApiError {
                 ApiError::invalid(message).with_detail(json!({ "operations": operations, "limit": limit }))
             }
             EvalError::Invalid(_) => ApiError::invalid(message),
-            EvalError::TimeLimit { seconds } => ApiError::new(StatusCode::GATEWAY_TIMEOUT, message)
-                .with_detail(json!({ "limit_seconds": seconds })),
+            EvalError::TimeLimit { seconds } => {
+                ApiError::new(StatusCode::GATEWAY_TIMEOUT, message).with_detail(json!({ "limit_seconds": seconds }))
+            }
             EvalError::Busy => ApiError::new(StatusCode::SERVICE_UNAVAILABLE, message),
             EvalError::Panicked(panic) => ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, message).with_detail(panic),
             EvalError::Cancelled | EvalError::Internal(_) => ApiError::internal(message),

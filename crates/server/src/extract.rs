@@ -10,8 +10,8 @@ use http_body_util::BodyExt;
 use serde::de::DeserializeOwned;
 use serde_json::json;
 
-use crate::error::ApiError;
 use crate::app::SharedState;
+use crate::error::ApiError;
 
 /// A body past the limit is still read, up to this many times the limit, and dropped: a client
 /// cut off while sending often loses the 413 that explains why.

@@ -130,9 +130,7 @@ async fn ctrl_c() {
 /// default the user's data folder, `.../wrmr`).
 pub fn run(addr: SocketAddr, data: Option<PathBuf>) -> Result<(), ServerError> {
     let _ = tracing_subscriber::fmt().with_writer(std::io::stderr).try_init();
-    let data_dir = data
-        .or_else(|| dirs::data_dir().map(|d| d.join("wrmr")))
-        .ok_or(ServerError::NoDataFolder)?;
+    let data_dir = data.or_else(|| dirs::data_dir().map(|d| d.join("wrmr"))).ok_or(ServerError::NoDataFolder)?;
     let listen = |cause| ServerError::Listen { addr, cause };
     let listener = std::net::TcpListener::bind(addr).map_err(listen)?;
     let local = listener.local_addr().map_err(listen)?;

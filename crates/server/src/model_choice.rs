@@ -62,7 +62,9 @@ impl ModelChoice {
                 latest.ok_or_else(|| ApiError::not_found(format!("there is no model {id}")))?.source
             }
             (None, None) => {
-                return Err(ApiError::invalid("name the model: give `source` (its text) or `model` (a saved model's id)"))
+                return Err(ApiError::invalid(
+                    "name the model: give `source` (its text) or `model` (a saved model's id)",
+                ))
             }
             (Some(_), Some(_)) => return Err(ApiError::invalid("give either `source` or `model`, not both")),
         };

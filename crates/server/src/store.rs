@@ -96,7 +96,10 @@ impl SharedStore {
         work: impl FnOnce(&Store) -> rusqlite::Result<T> + Send + 'static,
     ) -> Result<T, StoreError> {
         let store = self.0.clone();
-        tokio::task::spawn_blocking(move || work(&store)).await.map_err(StoreError::Worker)?.map_err(StoreError::Database)
+        tokio::task::spawn_blocking(move || work(&store))
+            .await
+            .map_err(StoreError::Worker)?
+            .map_err(StoreError::Database)
     }
 }
 

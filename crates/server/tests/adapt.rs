@@ -273,7 +273,8 @@ fn the_session_route_without_a_websocket_is_a_json_400() {
 
 #[test]
 fn a_model_too_slow_to_measure_stops_at_the_time_limit() {
-    let server = common::start_with(server::ServerLimits { time: Duration::from_secs(1), ..server::ServerLimits::default() });
+    let server =
+        common::start_with(server::ServerLimits { time: Duration::from_secs(1), ..server::ServerLimits::default() });
     let started = std::time::Instant::now();
     let reply = server.post("/api/adapt", &json!({ "profile": {}, "source": common::heavy_model() }));
     assert_eq!(reply.status, 504, "{}", String::from_utf8_lossy(&reply.body));
@@ -368,7 +369,11 @@ fn in_server_images_mode_the_slides_are_rendered_ahead_and_shared() {
     let shared = receive(&mut other);
     assert_eq!((shared["type"].as_str(), shared["key"].as_str()), (Some("slides"), Some(key.as_str())), "{shared}");
     let progress = server.get(&format!("/api/slides/{key}")).json();
-    assert_eq!((progress["kept"].as_u64(), progress["rendering_ahead"].as_bool()), (Some(18), Some(false)), "{progress}");
+    assert_eq!(
+        (progress["kept"].as_u64(), progress["rendering_ahead"].as_bool()),
+        (Some(18), Some(false)),
+        "{progress}"
+    );
 
     // A deck that cannot be made is an error message, once.
     send(&mut other, slides_message(&json!({ "source": BALL, "grid": [0, 3], "size": [32, 24] })));

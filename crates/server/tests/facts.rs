@@ -42,7 +42,10 @@ fn the_facts_module_has_the_values_of_the_rust_constants() {
         ("DEFAULT_FOV", json!(render::camera::DEFAULT_FOV)),
         ("DEFAULT_COLOUR", json!(render::DEFAULT_COLOUR)),
         ("SHOWN_MESH_RESOLUTION", json!(adapt::cost::SHOWN_MESH_RESOLUTION)),
-        ("GPU_BENCH", json!({ "size": bench.size, "iterations": bench.iterations, "opsPerIteration": bench.ops_per_iteration })),
+        (
+            "GPU_BENCH",
+            json!({ "size": bench.size, "iterations": bench.iterations, "opsPerIteration": bench.ops_per_iteration }),
+        ),
         ("MAX_PROBE_BYTES", json!(adapt::profile::MAX_PROBE_BYTES)),
         ("SOFTWARE_RENDERERS", json!(adapt::profile::SOFTWARE_RENDERERS)),
         ("LIBRARY_SIGNATURES", json!(signatures)),

@@ -79,7 +79,8 @@ fn a_saved_model_renders_as_its_source() {
     let by_source = server.post("/api/render", &json!({ "source": BALL, "width": 40, "height": 40 }));
     assert_eq!(png(&by_id).2, png(&by_source).2);
     assert_eq!(server.post("/api/render", &json!({ "model": 999, "width": 40, "height": 40 })).status, 404);
-    let both = server.post("/api/render", &json!({ "model": created["id"], "source": BALL, "width": 40, "height": 40 }));
+    let both =
+        server.post("/api/render", &json!({ "model": created["id"], "source": BALL, "width": 40, "height": 40 }));
     assert_eq!(both.status, 422);
     assert!(both.error().contains("not both"), "{}", both.error());
     let neither = server.post("/api/render", &json!({ "width": 40, "height": 40 }));
@@ -105,7 +106,8 @@ fn bad_render_requests_are_refused() {
         assert_eq!(reply.status, 422, "{body}: {}", String::from_utf8_lossy(&reply.body));
         reply.error();
     }
-    let broken = server.post("/api/render", &json!({ "source": "m(x[3], a[1]) { m = q; }", "width": 40, "height": 40 }));
+    let broken =
+        server.post("/api/render", &json!({ "source": "m(x[3], a[1]) { m = q; }", "width": 40, "height": 40 }));
     assert_eq!(broken.status, 400);
     assert!(broken.json()["diagnostics"][0]["message"].as_str().unwrap().contains('q'));
 }
@@ -163,7 +165,10 @@ fn slides_are_rendered_on_demand_and_kept() {
     ] {
         assert_eq!(server.post("/api/slides", &body).status, 422, "{body}");
     }
-    assert_eq!(server.post("/api/slides", &json!({ "source": "m(x[3]) { m = q; }", "grid": [4, 4], "size": [64, 64] })).status, 400);
+    assert_eq!(
+        server.post("/api/slides", &json!({ "source": "m(x[3]) { m = q; }", "grid": [4, 4], "size": [64, 64] })).status,
+        400
+    );
 }
 
 #[test]

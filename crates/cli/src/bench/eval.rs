@@ -160,7 +160,8 @@ mod tests {
     fn a_vm_file_is_measured_over_its_grid() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("circle.vm");
-        std::fs::write(&path, "x var-x\ny var-y\nxx square x\nyy square y\nr add xx yy\none const 1\nf sub r one\n").unwrap();
+        std::fs::write(&path, "x var-x\ny var-y\nxx square x\nyy square y\nr add xx yy\none const 1\nf sub r one\n")
+            .unwrap();
         for threads in [1, 2] {
             let r = measure(&args(path.clone(), 4, threads)).unwrap();
             assert_eq!((r.points, r.dims, r.clauses), (16, 2, 7));

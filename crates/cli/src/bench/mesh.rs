@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use frep::model::Model;
 use frep::ir::UnaryOp;
+use frep::model::Model;
 use mesh::field::{Field, ModelField};
 use mesh::mc::{polygonise, McOptions};
 use serde_json::json;
@@ -71,7 +71,8 @@ fn load(path: &PathBuf) -> Result<(Model, Vec<f32>, f64), String> {
         let model = Model { ctx: vm.ctx, outputs: vec![f, no_fault], x_dim: 3, a_dim: 0, s_dim: 0 };
         return Ok((model, Vec::new(), 1.0));
     }
-    let (model, params) = crate::load_model(path, None, None)?.ok_or_else(|| format!("{} does not compile", path.display()))?;
+    let (model, params) =
+        crate::load_model(path, None, None)?.ok_or_else(|| format!("{} does not compile", path.display()))?;
     Ok((model, params.iter().map(|&v| v as f32).collect(), 10.0))
 }
 
@@ -105,7 +106,8 @@ pub fn run(args: &MeshArgs) -> Result<ExitCode, String> {
         let name = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
         for &size in &args.sizes {
             for &threads in &args.threads {
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| e.to_string())?;
+                let pool =
+                    rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| e.to_string())?;
                 let mut row = format!("| {name} | {size} | {threads} |");
                 for &method in &args.methods {
                     let options = McOptions { method: method.method(), ..McOptions::new([-half; 3], [half; 3], size) };

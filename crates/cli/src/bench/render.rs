@@ -52,7 +52,8 @@ fn median_ms(runs: usize, mut once: impl FnMut() -> Result<Frame, String>) -> Re
 
 pub fn run(args: &RenderArgs) -> Result<ExitCode, String> {
     for path in &args.files {
-        let (model, params) = crate::load_model(path, None, None)?.ok_or_else(|| format!("{} does not compile", path.display()))?;
+        let (model, params) =
+            crate::load_model(path, None, None)?.ok_or_else(|| format!("{} does not compile", path.display()))?;
         if !args.slides.is_empty() {
             slides(args, path, &model, &params)?;
             continue;
@@ -61,7 +62,8 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode, String> {
             let mut settings = Settings::new(size, size, Camera::default());
             settings.params = params.clone();
             for &threads in &args.threads {
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| e.to_string())?;
+                let pool =
+                    rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().map_err(|e| e.to_string())?;
                 let stop = frep::Cancel::never();
                 let pruned = |dense: bool| {
                     let draw = if dense { render::render_dense } else { render::render };
@@ -70,7 +72,8 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode, String> {
                 let (ms, frame) = median_ms(args.runs, || pruned(false))?;
                 let dense = if args.no_dense { None } else { Some(median_ms(args.runs, || pruned(true))?) };
                 let shown = frame.mask().iter().filter(|&&m| m).count();
-                let differ = dense.as_ref().map(|(_, d)| d.mask().iter().zip(frame.mask()).filter(|(a, b)| **a != *b).count());
+                let differ =
+                    dense.as_ref().map(|(_, d)| d.mask().iter().zip(frame.mask()).filter(|(a, b)| **a != *b).count());
                 let dense_ms = dense.as_ref().map(|(ms, _)| *ms);
                 if args.json {
                     let line = json!({
@@ -79,7 +82,9 @@ pub fn run(args: &RenderArgs) -> Result<ExitCode, String> {
                     });
                     println!("{line}");
                 } else {
-                    let anchor = dense_ms.map_or(String::new(), |d| format!(" (dense {d:.0} ms, {} pixels differ)", differ.unwrap_or(0)));
+                    let anchor = dense_ms.map_or(String::new(), |d| {
+                        format!(" (dense {d:.0} ms, {} pixels differ)", differ.unwrap_or(0))
+                    });
                     println!(
                         "{} at {size}x{size}, {threads} thread{}: {ms:.0} ms, {shown} pixels hit{anchor}",
                         path.display(),
@@ -97,14 +102,21 @@ fn slides(args: &RenderArgs, path: &std::path::Path, model: &frep::model::Model,
     for text in &args.slides {
         let grid = Grid::parse(text)?;
         let started = Instant::now();
-        let bytes: usize = crate::slides::render_all(model, params, grid, size, render::FULL_STEPS, |_, b| Ok(b.len()))?.iter().sum();
+        let bytes: usize =
+            crate::slides::render_all(model, params, grid, size, render::FULL_STEPS, |_, b| Ok(b.len()))?.iter().sum();
         let seconds = started.elapsed().as_secs_f64();
         if args.json {
             let line = json!({ "file": path.display().to_string(), "grid": [grid.lon, grid.lat], "size": [size.0, size.1],
                 "images": grid.len(), "seconds": seconds, "bytes": bytes });
             println!("{line}");
         } else {
-            println!("{} slides {text} of {}x{}: {} images in {seconds:.1} s, {bytes} bytes", path.display(), size.0, size.1, grid.len());
+            println!(
+                "{} slides {text} of {}x{}: {} images in {seconds:.1} s, {bytes} bytes",
+                path.display(),
+                size.0,
+                size.1,
+                grid.len()
+            );
         }
     }
     Ok(())

@@ -9,8 +9,8 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use frep::eval::{IntervalEval, IntervalEvaluator};
-use frep::shape::Shape;
 use frep::interval::{Interval, LANES};
+use frep::shape::Shape;
 use render::sign_image::{self, Inside, PixelGrid, INSIDE};
 use serde_json::json;
 
@@ -66,7 +66,8 @@ fn root_costs(shape: &Shape, grid: &PixelGrid) -> (f64, f64) {
             let start = Instant::now();
             eval.eval_lanes(&views, &[]);
             let evaluated = start.elapsed().as_secs_f64();
-            let mut targets: Vec<(usize, &mut IntervalEval)> = simplified.iter_mut().enumerate().take(group.len()).collect();
+            let mut targets: Vec<(usize, &mut IntervalEval)> =
+                simplified.iter_mut().enumerate().take(group.len()).collect();
             let start = Instant::now();
             eval.simplify_lanes(&mut targets);
             if timed {
@@ -206,10 +207,14 @@ mod tests {
         let spacing = 2.0 / 63.0;
         let (area, circumference) = (std::f64::consts::PI * 0.25, std::f64::consts::PI);
         assert!((inside as f64 - area / (spacing * spacing)).abs() < circumference / spacing, "{inside}");
-        assert_eq!((report["size"].as_u64(), report["threads"].as_u64(), report["runs"].as_u64()), (Some(64), Some(2), Some(2)));
+        assert_eq!(
+            (report["size"].as_u64(), report["threads"].as_u64(), report["runs"].as_u64()),
+            (Some(64), Some(2), Some(2))
+        );
         assert!(report["median_ms"].as_f64().unwrap() >= report["min_ms"].as_f64().unwrap());
         // The HyperFun disc over the same square, and by brute force.
-        let hf_report = measure(&args(&[&hf, "--size", "64", "--runs", "1", "--bounds", "-1,1", "--brute-force"])).unwrap();
+        let hf_report =
+            measure(&args(&[&hf, "--size", "64", "--runs", "1", "--bounds", "-1,1", "--brute-force"])).unwrap();
         assert_eq!(hf_report["inside_pixels"], inside);
         assert_eq!(hf_report["method"], "brute force");
         // HyperFun's default square is -10..10: the disc is a few pixels.

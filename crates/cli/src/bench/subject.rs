@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
+use frep::tape::Tape;
 use lower::compile::{compile_model, compile_with, Params};
 use render::sign_image::Inside;
-use frep::tape::Tape;
 
 #[derive(clap::Args)]
 pub struct SubjectArgs {
@@ -69,9 +69,11 @@ impl SubjectArgs {
     fn load_hyperfun(&self, defaults: Defaults) -> Result<Subject, String> {
         let path = &self.file;
         let source = crate::read_source(path)?;
-        let program = crate::compile_reporting(&source).program.ok_or_else(|| format!("{} does not compile", path.display()))?;
+        let program =
+            crate::compile_reporting(&source).program.ok_or_else(|| format!("{} does not compile", path.display()))?;
         let object = program.select(self.object.as_deref()).map_err(|e| e.to_string())?;
-        let values = hyperfun::params::defaults(&hyperfun::params::parse(&source.text).0, program.objects[object].a_dim());
+        let values =
+            hyperfun::params::defaults(&hyperfun::params::parse(&source.text).0, program.objects[object].a_dim());
         let compiled = match defaults {
             Defaults::Inputs => compile_model(&program, object),
             Defaults::CompiledIn => compile_with(&program, object, Params::Fixed(&values)),
@@ -82,12 +84,20 @@ impl SubjectArgs {
             Defaults::CompiledIn => Vec::new(),
         };
         let tape = model.shape_tape();
-        Ok(Subject { clauses: tape.len(), tape, x_dim: model.x_dim, inside: Inside::NonNegative, params, bounds: (-10.0, 10.0) })
+        Ok(Subject {
+            clauses: tape.len(),
+            tape,
+            x_dim: model.x_dim,
+            inside: Inside::NonNegative,
+            params,
+            bounds: (-10.0, 10.0),
+        })
     }
 }
 
 fn parse_bounds(text: &str) -> Result<(f64, f64), String> {
-    let parsed = text.split_once(',').and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)));
+    let parsed =
+        text.split_once(',').and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)));
     match parsed {
         Some((lo, hi)) if lo.is_finite() && hi.is_finite() && lo < hi => Ok((lo, hi)),
         _ => Err(format!("--bounds {text}: expected MIN,MAX with MIN < MAX")),

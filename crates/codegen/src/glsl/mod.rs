@@ -6,15 +6,15 @@
 //! a smallest and a largest step, and bisects the first sign change; the parameters `a[]`,
 //! the camera, the cross-section plane and the light are uniforms (`shader.glsl`).
 
-use frep::model::Model;
 use frep::ir::{BinaryOp, UnaryOp};
+use frep::model::Model;
 use hyperfun::params::ParamSpec;
 
 use crate::emit::{self, Emitter};
 use crate::lipschitz;
-use crate::steps::{Arg, Call, Lowered, Value};
 use crate::pieces::{self, Piece};
 use crate::sink::{Length, Sink};
+use crate::steps::{Arg, Call, Lowered, Value};
 use crate::{Error, Options, Target};
 
 const LIBRARY: &str = include_str!("library.glsl");

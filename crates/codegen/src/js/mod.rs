@@ -11,8 +11,8 @@ pub mod runtime;
 
 use std::fmt::Write;
 
-use frep::model::Model;
 use frep::ir::{BinaryOp, UnaryOp};
+use frep::model::Model;
 
 use crate::emit::{self, Emitter};
 use crate::sink::{Length, Sink};
@@ -232,7 +232,11 @@ struct Steps {
 
 impl Steps {
     fn sep(&self) -> &'static str {
-        if self.compact { "," } else { ", " }
+        if self.compact {
+            ","
+        } else {
+            ", "
+        }
     }
 }
 

@@ -8,9 +8,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use frep::model::Model;
-use lower::compile::compile_model;
 use hyperfun::params::ParamSpec;
 use hyperfun::{compile, params, SourceFile};
+use lower::compile::compile_model;
 use serde_json::Value;
 
 #[derive(Clone)]
@@ -166,8 +166,7 @@ pub fn model_calling(function: &'static hyperfun::library::Function) -> frep::mo
     let p: Vec<_> = (0..3).map(|i| ctx.var(i)).collect();
     let varying = ctx.binary(BinaryOp::Add, p[0], p[1]);
     // Scattered constants, so that points are not collinear and bounds not equal.
-    let scattered =
-        |ctx: &mut Context, i: usize, j: usize| ctx.constant(((i * 7 + j * 5) % 11) as f64 * 0.35 - 1.5);
+    let scattered = |ctx: &mut Context, i: usize, j: usize| ctx.constant(((i * 7 + j * 5) % 11) as f64 * 0.35 - 1.5);
     let args = sizes(function.name, 2, 3)
         .iter()
         .zip(function.params)

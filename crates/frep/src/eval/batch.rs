@@ -70,21 +70,58 @@ pub(crate) enum CallInput {
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum BatchStep {
     /// Coordinate `var` of each point.
-    Load { out: u32, var: u32 },
+    Load {
+        out: u32,
+        var: u32,
+    },
     /// Parameter `index`, the same for every point.
-    Param { out: u32, index: u32 },
+    Param {
+        out: u32,
+        index: u32,
+    },
     /// A constant that some step needs in a register.
-    Fill { out: u32, value: f32 },
-    Unary { out: u32, op: UnaryOp, a: u32 },
-    Binary { out: u32, op: BinaryOp, a: u32, b: u32 },
+    Fill {
+        out: u32,
+        value: f32,
+    },
+    Unary {
+        out: u32,
+        op: UnaryOp,
+        a: u32,
+    },
+    Binary {
+        out: u32,
+        op: BinaryOp,
+        a: u32,
+        b: u32,
+    },
     /// `op(a, imm)`.
-    BinaryImm { out: u32, op: BinaryOp, a: u32, imm: f32 },
+    BinaryImm {
+        out: u32,
+        op: BinaryOp,
+        a: u32,
+        imm: f32,
+    },
     /// `op(imm, b)`, for operations that do not commute.
-    ImmBinary { out: u32, op: BinaryOp, imm: f32, b: u32 },
-    Select { out: u32, c: u32, a: u32, b: u32 },
+    ImmBinary {
+        out: u32,
+        op: BinaryOp,
+        imm: f32,
+        b: u32,
+    },
+    Select {
+        out: u32,
+        c: u32,
+        a: u32,
+        b: u32,
+    },
     /// `calls[call]` of the program; `outputs[k]` receives its output `k` where some step
     /// reads it.
-    Call { call: u32, inputs: Vec<CallInput>, outputs: Vec<Option<u32>> },
+    Call {
+        call: u32,
+        inputs: Vec<CallInput>,
+        outputs: Vec<Option<u32>>,
+    },
 }
 
 impl BatchStep {
@@ -129,8 +166,12 @@ impl BatchStep {
     /// Renames every register the step reads or writes.
     fn rename(&mut self, name: impl Fn(u32) -> u32) {
         match self {
-            BatchStep::Load { out, .. } | BatchStep::Param { out, .. } | BatchStep::Fill { out, .. } => *out = name(*out),
-            BatchStep::Unary { out, a, .. } | BatchStep::BinaryImm { out, a, .. } => (*out, *a) = (name(*out), name(*a)),
+            BatchStep::Load { out, .. } | BatchStep::Param { out, .. } | BatchStep::Fill { out, .. } => {
+                *out = name(*out)
+            }
+            BatchStep::Unary { out, a, .. } | BatchStep::BinaryImm { out, a, .. } => {
+                (*out, *a) = (name(*out), name(*a))
+            }
             BatchStep::ImmBinary { out, b, .. } => (*out, *b) = (name(*out), name(*b)),
             BatchStep::Binary { out, a, b, .. } => (*out, *a, *b) = (name(*out), name(*a), name(*b)),
             BatchStep::Select { out, c, a, b } => (*out, *c, *a, *b) = (name(*out), name(*c), name(*a), name(*b)),
@@ -223,7 +264,8 @@ impl BatchProgram {
         let mut ssa = SsaBuilder::default();
         let mut held: Vec<Option<Held>> = vec![None; tape.num_regs];
         // A tape register is always written before it is read; a malformed read gives NaN.
-        let get = |held: &[Option<Held>], r: u32| held.get(r as usize).copied().flatten().unwrap_or(Held::Const(f64::NAN));
+        let get =
+            |held: &[Option<Held>], r: u32| held.get(r as usize).copied().flatten().unwrap_or(Held::Const(f64::NAN));
         for instr in &tape.instrs {
             let result = match instr.op {
                 Op::Var(var) => Held::Value(ssa.push(|out| BatchStep::Load { out, var })),
@@ -459,13 +501,21 @@ fn run_chunk_body<T: Lane, const W: usize>(program: &BatchProgram, regs: &mut [T
                     *o = if c.is_nonzero() { a } else { b };
                 }
             }
-            BatchStep::Call { call, ref inputs, ref outputs } => run_call::<T, W>(&program.calls[call as usize], inputs, outputs, regs, input.len),
+            BatchStep::Call { call, ref inputs, ref outputs } => {
+                run_call::<T, W>(&program.calls[call as usize], inputs, outputs, regs, input.len)
+            }
         }
     }
 }
 
 /// A library call, point by point over the first `len` lanes (the rest are zeroed).
-fn run_call<T: Lane, const W: usize>(call: &TapeCall, inputs: &[CallInput], outputs: &[Option<u32>], regs: &mut [T], len: usize) {
+fn run_call<T: Lane, const W: usize>(
+    call: &TapeCall,
+    inputs: &[CallInput],
+    outputs: &[Option<u32>],
+    regs: &mut [T],
+    len: usize,
+) {
     for lane in 0..len {
         let result = T::call(call, |k| match inputs.get(k) {
             Some(CallInput::Reg(r)) => block::<T, W>(regs, *r)[lane],
@@ -474,7 +524,8 @@ fn run_call<T: Lane, const W: usize>(call: &TapeCall, inputs: &[CallInput], outp
         });
         for (k, r) in outputs.iter().enumerate() {
             if let Some(r) = r {
-                regs[*r as usize * W + lane] = result.as_ref().and_then(|values| values.get(k).copied()).unwrap_or(T::nan());
+                regs[*r as usize * W + lane] =
+                    result.as_ref().and_then(|values| values.get(k).copied()).unwrap_or(T::nan());
             }
         }
     }
@@ -497,7 +548,10 @@ impl Isa {
     fn detect() -> Isa {
         #[cfg(target_arch = "x86_64")]
         {
-            if is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+            if is_x86_feature_detected!("avx512f")
+                && is_x86_feature_detected!("avx2")
+                && is_x86_feature_detected!("fma")
+            {
                 return Isa::Avx512;
             }
             if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
@@ -659,10 +713,15 @@ mod tests {
     fn constants_become_immediates() {
         let case = &op_cases().into_iter().find(|c| c.name == "Sub(c, x)").unwrap();
         let program = BatchProgram::lower(&case.tape());
-        assert!(matches!(program.steps.as_slice(), [BatchStep::Load { .. }, BatchStep::ImmBinary { op: BinaryOp::Sub, imm, .. }] if *imm == 1.75));
+        assert!(
+            matches!(program.steps.as_slice(), [BatchStep::Load { .. }, BatchStep::ImmBinary { op: BinaryOp::Sub, imm, .. }] if *imm == 1.75)
+        );
         let case = &op_cases().into_iter().find(|c| c.name == "Add(c, x)").unwrap();
         let program = BatchProgram::lower(&case.tape());
-        assert!(matches!(program.steps.as_slice(), [BatchStep::Load { .. }, BatchStep::BinaryImm { op: BinaryOp::Add, .. }]));
+        assert!(matches!(
+            program.steps.as_slice(),
+            [BatchStep::Load { .. }, BatchStep::BinaryImm { op: BinaryOp::Add, .. }]
+        ));
     }
 
     #[test]
@@ -696,7 +755,8 @@ mod tests {
             let case = Case { name, ctx: model.ctx, roots: vec![model.root] };
             let mut rng = Rng::new(3);
             let points = rng.points(3, 2000, |r| r.uniform(-1.0, 1.0));
-            let comparable = (0..2000).filter(|&i| case.f32_comparable(&[points[0][i], points[1][i], points[2][i]])).count();
+            let comparable =
+                (0..2000).filter(|&i| case.f32_comparable(&[points[0][i], points[1][i], points[2][i]])).count();
             // bear.vm's soft minima take exp(-k d) for large k: about half its points go
             // subnormal somewhere; the other models stay in range everywhere.
             assert!(comparable >= 500, "{}: only {comparable} of 2000 points stay in f32's range", case.name);

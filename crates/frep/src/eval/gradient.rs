@@ -318,7 +318,9 @@ mod tests {
         assert_eq!(got[0][0], Grad { v: 0.0, d: [1.0, 1.0, 0.0] });
         assert_eq!(got[1][0], Grad { v: 0.0, d: [1.0, 1.0, 0.0] });
         // At (3, 4), r = 5: 1 + (0.6, 0.8) and 1 - (0.6, 0.8).
-        let near = |g: Grad, want: [f32; 2]| (g.d[0] - want[0]).abs() < 1e-6 && (g.d[1] - want[1]).abs() < 1e-6 && g.d[2] == 0.0;
+        let near = |g: Grad, want: [f32; 2]| {
+            (g.d[0] - want[0]).abs() < 1e-6 && (g.d[1] - want[1]).abs() < 1e-6 && g.d[2] == 0.0
+        };
         assert!(near(got[0][1], [1.6, 1.8]) && got[0][1].v == 12.0, "{:?}", got[0][1]);
         assert!(near(got[1][1], [0.4, 0.2]) && got[1][1].v == 2.0, "{:?}", got[1][1]);
     }

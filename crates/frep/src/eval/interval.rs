@@ -45,7 +45,11 @@ impl IntervalEval {
 
 impl IntervalEvaluator for IntervalEval {
     fn new(tape: &Tape) -> IntervalEval {
-        let mut eval = IntervalEval { program: SsaProgram::from_tape(tape), program_id: new_program_id(), ..IntervalEval::default() };
+        let mut eval = IntervalEval {
+            program: SsaProgram::from_tape(tape),
+            program_id: new_program_id(),
+            ..IntervalEval::default()
+        };
         eval.values.resize(eval.program.values, Lanes::default());
         for (j, &step) in eval.program.steps.iter().enumerate() {
             if let SsaStep::Const(c) = step {
@@ -69,7 +73,8 @@ impl IntervalEvaluator for IntervalEval {
         let choices = &mut self.choices;
         let mut decided = [0; LANES];
         let coordinate = |k: u32| {
-            let of = |i: usize| boxes.get(i.min(boxes.len().saturating_sub(1))).and_then(|b| b.get(k as usize)).copied();
+            let of =
+                |i: usize| boxes.get(i.min(boxes.len().saturating_sub(1))).and_then(|b| b.get(k as usize)).copied();
             Lanes::from_fn(|i| of(i).unwrap_or(Interval::constant(0.0)))
         };
         for (j, &step) in self.program.steps.iter().enumerate() {
@@ -95,7 +100,9 @@ impl IntervalEvaluator for IntervalEval {
             match step {
                 SsaStep::Const(_) => {}
                 SsaStep::Var(k) => put!(coordinate(k)),
-                SsaStep::Param(k) => put!(Lanes::splat(Interval::point(params.get(k as usize).copied().unwrap_or(0.0)))),
+                SsaStep::Param(k) => {
+                    put!(Lanes::splat(Interval::point(params.get(k as usize).copied().unwrap_or(0.0))))
+                }
                 SsaStep::Neg(a) => put!(at(a).neg()),
                 SsaStep::Square(a) => put!(at(a).square()),
                 SsaStep::Sqrt(a) => put!(at(a).sqrt()),
@@ -227,7 +234,11 @@ mod tests {
         let zero = ctx.constant(0.0);
         let call = ctx.add_call(crate::ir::Call {
             callee: &crate::callee::testing::Sphere,
-            args: vec![crate::ir::CallArg::Array(p), crate::ir::CallArg::Array(vec![zero; 3]), crate::ir::CallArg::Real(zero)],
+            args: vec![
+                crate::ir::CallArg::Array(p),
+                crate::ir::CallArg::Array(vec![zero; 3]),
+                crate::ir::CallArg::Real(zero),
+            ],
         });
         let f = ctx.call_output(call, 0);
         let a = ctx.param(0);

@@ -32,7 +32,8 @@ impl Rng {
     /// Mostly uniform in -10..10, a quarter of the time a value where operations have
     /// edges: zeros, integers, halves, NaN, infinities.
     pub fn edgy(&mut self) -> f32 {
-        const EDGES: [f32; 12] = [0.0, -0.0, 1.0, -1.0, 0.5, -0.5, 2.0, 1e-7, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -3.0];
+        const EDGES: [f32; 12] =
+            [0.0, -0.0, 1.0, -1.0, 0.5, -0.5, 2.0, 1e-7, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -3.0];
         if self.next().is_multiple_of(4) {
             EDGES[(self.next() % EDGES.len() as u64) as usize]
         } else {

@@ -7,9 +7,8 @@ use crate::{compile, SourceFile};
 fn run_with(src: &str, x: &[f64], a: &[f64], limits: Limits) -> Evaluation {
     let source = SourceFile::new("t.hf", src);
     let compiled = compile(&source);
-    let program = compiled
-        .program
-        .unwrap_or_else(|| panic!("does not compile:\n{}", source.render_all(&compiled.diagnostics)));
+    let program =
+        compiled.program.unwrap_or_else(|| panic!("does not compile:\n{}", source.render_all(&compiled.diagnostics)));
     let object = program.select(None).unwrap();
     evaluate(&program, object, x, a, limits)
 }
@@ -282,7 +281,8 @@ fn arrays_passed_to_functions_must_be_set_unless_only_written() {
     assert_eq!(f.fault.kind, FaultKind::Uninitialised);
     assert!(f.fault.detail.contains("`c`") && f.fault.detail.contains("item 3"), "{}", f.fault.detail);
     // hfA_RGBToHSV only writes its second argument.
-    let out_only = "m(x[3], a[1], s[3]) { array rgb[3], hsv[3]; rgb = [1, 0, 0]; t = hfA_RGBToHSV(rgb, hsv); s = hsv; m = 1; }";
+    let out_only =
+        "m(x[3], a[1], s[3]) { array rgb[3], hsv[3]; rgb = [1, 0, 0]; t = hfA_RGBToHSV(rgb, hsv); s = hsv; m = 1; }";
     let e = run(out_only, &[0.0; 3]);
     assert!(e.fault.is_none(), "{:?}", e.fault);
     assert_eq!(e.s[1], 1.0, "pure red has full saturation");

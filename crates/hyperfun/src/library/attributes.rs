@@ -47,10 +47,7 @@ pub(super) fn c_int(v: f64) -> f64 {
 pub(super) fn normalise(function: &str, v: f64, lo: f64, hi: f64) -> Eval {
     let range = hi - lo;
     if range == 0.0 {
-        Err(Fault::new(
-            FaultKind::DivisionByZero,
-            format!("{function}: the lower and upper bounds are both {lo}"),
-        ))
+        Err(Fault::new(FaultKind::DivisionByZero, format!("{function}: the lower and upper bounds are both {lo}")))
     } else {
         Ok((v - lo) / range)
     }
@@ -278,14 +275,8 @@ mod tests {
 
     /// hfA_Union(f1, f2, out, c1 = (1, 5, 3), c2 = (4, 2, 3), op) from out = (9, 9, 9).
     fn union_colour(f1: f64, f2: f64, op: f64) -> (f64, Vec<f64>) {
-        let mut args = [
-            Arg::Real(f1),
-            Arg::Real(f2),
-            arr(&[9.0; 3]),
-            arr(&[1.0, 5.0, 3.0]),
-            arr(&[4.0, 2.0, 3.0]),
-            Arg::Real(op),
-        ];
+        let mut args =
+            [Arg::Real(f1), Arg::Real(f2), arr(&[9.0; 3]), arr(&[1.0, 5.0, 3.0]), arr(&[4.0, 2.0, 3.0]), Arg::Real(op)];
         let u = call("hfA_Union", &mut args).unwrap();
         (u, items_of(&args[2]))
     }
@@ -428,8 +419,7 @@ mod tests {
         let size_choices = [1usize, 3, 6, 12];
         let groups = [FUNCTIONS, super::super::colourmaps::FUNCTIONS, super::super::patterns::FUNCTIONS];
         for function in groups.into_iter().flatten() {
-            let arrays: Vec<usize> =
-                (0..function.params.len()).filter(|&i| function.params[i].is_array()).collect();
+            let arrays: Vec<usize> = (0..function.params.len()).filter(|&i| function.params[i].is_array()).collect();
             let combinations = size_choices.len().pow(arrays.len() as u32);
             let mut tried = 0;
             for combination in 0..combinations {

@@ -2,8 +2,8 @@
 //! to the box by R-intersection.
 
 use super::convolution::point;
-use super::sizes::exactly;
 use super::maths::r_intersection;
+use super::sizes::exactly;
 use super::{Args, Eval, Fault, FaultKind, Function, Param};
 
 /// The original's table of binomial coefficients stops at degree 20.
@@ -30,10 +30,7 @@ fn bernstein(count: usize, t: f64) -> [f64; MAX_POINTS] {
 fn points(v: f64, what: &str) -> Result<usize, Fault> {
     let k = v.trunc();
     if k.is_nan() || k > MAX_POINTS as f64 {
-        Err(Fault::domain(
-            "hfBezierVolume",
-            format_args!("{what} = {v}: at most {MAX_POINTS} control points per axis"),
-        ))
+        Err(Fault::domain("hfBezierVolume", format_args!("{what} = {v}: at most {MAX_POINTS} control points per axis")))
     } else {
         Ok(k.max(0.0) as usize)
     }
@@ -48,21 +45,14 @@ fn bezier_volume(args: &mut Args) -> Eval {
     if l * m * n > w.len() {
         return Err(Fault::new(
             FaultKind::IndexOutOfRange,
-            format!(
-                "hfBezierVolume: {l}·{m}·{n} control points need {} items of w, not {}",
-                l * m * n,
-                w.len()
-            ),
+            format!("hfBezierVolume: {l}·{m}·{n} control points need {} items of w, not {}", l * m * n, w.len()),
         ));
     }
     let mut t = [0.0; 3];
     for axis in 0..3 {
         let width = bbox[axis + 3] - bbox[axis];
         if width == 0.0 {
-            return Err(Fault::domain(
-                "hfBezierVolume",
-                format_args!("the box has no width along axis {}", axis + 1),
-            ));
+            return Err(Fault::domain("hfBezierVolume", format_args!("the box has no width along axis {}", axis + 1)));
         }
         t[axis] = (x[axis] - bbox[axis]) / width;
     }
@@ -82,14 +72,7 @@ fn bezier_volume(args: &mut Args) -> Eval {
 
 pub(super) const FUNCTIONS: &[Function] = &[Function {
     name: "hfBezierVolume",
-    params: &[
-        Param::Array,
-        Param::Real,
-        Param::Real,
-        Param::Real,
-        Param::Array,
-        Param::Array,
-    ],
+    params: &[Param::Array, Param::Real, Param::Real, Param::Real, Param::Array, Param::Array],
     check_sizes: |sizes| {
         point(sizes)?;
         exactly(sizes, 4, "bbox", 6)
@@ -191,10 +174,7 @@ mod tests {
     fn sizes_are_checked() {
         let f = super::super::lookup("hfBezierVolume").unwrap();
         assert!((f.check_sizes)(&[3, 0, 0, 0, 6, 1]).is_ok());
-        assert_eq!(
-            (f.check_sizes)(&[3, 0, 0, 0, 5, 1]),
-            Err("bbox (argument 5) must have 6 items, not 5".into())
-        );
+        assert_eq!((f.check_sizes)(&[3, 0, 0, 0, 5, 1]), Err("bbox (argument 5) must have 6 items, not 5".into()));
         assert!((f.check_sizes)(&[4, 0, 0, 0, 6, 1]).is_err());
     }
 

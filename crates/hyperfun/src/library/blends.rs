@@ -22,12 +22,7 @@ fn blend(args: &mut Args, name: &str, combine: fn(f64, f64) -> f64) -> Eval {
 const REALS: &[Param] = &[Param::Real; 5];
 
 pub(super) const FUNCTIONS: &[Function] = &[
-    Function {
-        name: "hfBlendUni",
-        params: REALS,
-        check_sizes: any_sizes,
-        eval: |a| blend(a, "hfBlendUni", r_union),
-    },
+    Function { name: "hfBlendUni", params: REALS, check_sizes: any_sizes, eval: |a| blend(a, "hfBlendUni", r_union) },
     Function {
         name: "hfBlendInt",
         params: REALS,
@@ -61,10 +56,9 @@ mod tests {
     #[test]
     fn a_zero_blend_width_is_a_fault() {
         for name in ["hfBlendUni", "hfBlendInt"] {
-            for (args, arg) in [
-                ([1.0, 2.0, 1.0, 0.0, 1.0], "a1 (argument 4)"),
-                ([1.0, 2.0, 1.0, 1.0, -0.0], "a2 (argument 5)"),
-            ] {
+            for (args, arg) in
+                [([1.0, 2.0, 1.0, 0.0, 1.0], "a1 (argument 4)"), ([1.0, 2.0, 1.0, 1.0, -0.0], "a2 (argument 5)")]
+            {
                 let fault = call_reals(name, &args).expect_err(name);
                 assert_eq!(fault.kind, FaultKind::Domain);
                 assert!(fault.detail.starts_with(name) && fault.detail.contains(arg), "{fault}");

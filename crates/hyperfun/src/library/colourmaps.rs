@@ -7,12 +7,8 @@ use super::sizes::{at_least, exactly};
 use super::{Args, Eval, Fault, FaultKind, Function, Param};
 
 /// The Catmull-Rom basis: row k gives the coefficient of t^(3-k) from four knots.
-const CATMULL_ROM: [[f64; 4]; 4] = [
-    [-0.5, 1.5, -1.5, 0.5],
-    [1.0, -2.5, 2.0, -0.5],
-    [-0.5, 0.0, 0.5, 0.0],
-    [0.0, 1.0, 0.0, 0.0],
-];
+const CATMULL_ROM: [[f64; 4]; 4] =
+    [[-0.5, 1.5, -1.5, 0.5], [1.0, -2.5, 2.0, -0.5], [-0.5, 0.0, 0.5, 0.0], [0.0, 1.0, 0.0, 0.0]];
 
 /// `hfA_Spline(s, knots, v, vmin, vmax)`: a Catmull-Rom spline through knots of size(s) items
 /// each, at (v - vmin)/(vmax - vmin); the first or last knot outside 0..1.
@@ -46,9 +42,7 @@ fn spline(args: &mut Args) -> Eval {
         let first = span as usize * n;
         for (i, si) in s.iter_mut().enumerate() {
             let knot = |k: usize| knots[first + k * n + i];
-            let c = CATMULL_ROM.map(|row| {
-                row[0] * knot(0) + row[1] * knot(1) + row[2] * knot(2) + row[3] * knot(3)
-            });
+            let c = CATMULL_ROM.map(|row| row[0] * knot(0) + row[1] * knot(1) + row[2] * knot(2) + row[3] * knot(3));
             *si = ((c[0] * x + c[1]) * x + c[2]) * x + c[3];
         }
     }
@@ -194,7 +188,6 @@ mod tests {
     use super::super::{arr, call, items_of, sizes_ok, Arg};
     use super::*;
 
-
     const NAN3: [f64; 3] = [f64::NAN; 3];
 
     fn spline_call(n: usize, knots: &[f64], v: f64) -> (Eval, Vec<f64>) {
@@ -242,8 +235,7 @@ mod tests {
     }
 
     fn table_call(name: &str, t: f64) -> Vec<f64> {
-        let mut args =
-            [Arg::Real(t), arr(&[f64::NAN; 2]), arr(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]), arr(&[0.0, 0.5, 1.0])];
+        let mut args = [Arg::Real(t), arr(&[f64::NAN; 2]), arr(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]), arr(&[0.0, 0.5, 1.0])];
         assert_eq!(call(name, &mut args), Ok(1.0));
         items_of(&args[1])
     }
@@ -348,5 +340,4 @@ mod tests {
         );
         assert!(sizes_ok("hfA_HSVToRGB", &[2, 3]).is_err());
     }
-
 }

@@ -30,12 +30,7 @@ fn per_item(
         (_, 0) => format!("{per} per item of {}", counted.1),
         _ => format!("{per} per item of {} plus {extra}", counted.1),
     };
-    Err(format!(
-        "{what} (argument {}) must have {} ({rule}), not {}",
-        index + 1,
-        items(expected),
-        sizes[index]
-    ))
+    Err(format!("{what} (argument {}) must have {} ({rule}), not {}", index + 1, items(expected), sizes[index]))
 }
 
 /// The first argument of every function here is the point `x`.
@@ -489,11 +484,7 @@ mod tests {
     /// closed form of the original is S³ times this.
     fn triangle_quadrature(s: f64, x: V3, a: V3, b: V3, c: V3) -> f64 {
         let (e1, e2) = (sub(b, a), sub(c, a));
-        let cross = [
-            e1[1] * e2[2] - e1[2] * e2[1],
-            e1[2] * e2[0] - e1[0] * e2[2],
-            e1[0] * e2[1] - e1[1] * e2[0],
-        ];
+        let cross = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
         let jacobian = norm(cross);
         let at = |u: f64, v: f64| [0, 1, 2].map(|i| a[i] + u * e1[i] + v * e2[i]);
         let inner = |u: f64| simpson(|v| kernel(s, x, at(u, v)), 0.0, 1.0 - u, 600);
@@ -507,32 +498,17 @@ mod tests {
     #[test]
     fn conv_point_sums_the_kernel() {
         // r = 0.5 with S = 2 gives 1/(1+1)^2; r = 2 with S = 1 gives 1/(1+4)^2.
-        let mut args = [
-            arr(&[1.0, 2.0, 3.0]),
-            arr(&[1.0, 2.0, 3.5, 1.0, 0.0, 3.0]),
-            arr(&[2.0, 1.0]),
-            Arg::Real(0.1),
-        ];
+        let mut args = [arr(&[1.0, 2.0, 3.0]), arr(&[1.0, 2.0, 3.5, 1.0, 0.0, 3.0]), arr(&[2.0, 1.0]), Arg::Real(0.1)];
         close(ok("hfConvPoint", &mut args), 0.25 + 0.04 - 0.1, 1e-15);
     }
 
     #[test]
     fn conv_line_matches_quadrature() {
         let (b1, e1, b2, e2) = ([0.0, 0.0, 0.0], [2.0, 1.0, -1.0], [1.0, 1.0, 1.0], [1.0, 3.0, 1.0]);
-        for x in [
-            [0.5, 1.0, 0.7],
-            [1.0, 0.5, -0.5],
-            [3.0, -1.0, 2.0],
-            [1.0, 2.0, 1.0],
-        ] {
+        for x in [[0.5, 1.0, 0.7], [1.0, 0.5, -0.5], [3.0, -1.0, 2.0], [1.0, 2.0, 1.0]] {
             let want = line_quadrature(1.3, x, b1, e1) + line_quadrature(0.7, x, b2, e2);
-            let mut args = [
-                arr(&x),
-                arr(&[b1, b2].concat()),
-                arr(&[e1, e2].concat()),
-                arr(&[1.3, 0.7]),
-                Arg::Real(0.25),
-            ];
+            let mut args =
+                [arr(&x), arr(&[b1, b2].concat()), arr(&[e1, e2].concat()), arr(&[1.3, 0.7]), Arg::Real(0.25)];
             close(ok("hfConvLine", &mut args) + 0.25, want, 1e-9);
         }
     }
@@ -540,43 +516,21 @@ mod tests {
     #[test]
     fn conv_line_faults_on_a_zero_length_segment_or_zero_width() {
         let x = arr(&[0.0, 0.0, 0.0]);
-        let mut args = [
-            x.clone(),
-            arr(&[1.0, 1.0, 1.0]),
-            arr(&[1.0, 1.0, 1.0]),
-            arr(&[1.0]),
-            Arg::Real(0.0),
-        ];
+        let mut args = [x.clone(), arr(&[1.0, 1.0, 1.0]), arr(&[1.0, 1.0, 1.0]), arr(&[1.0]), Arg::Real(0.0)];
         assert!(fault("hfConvLine", &mut args).detail.contains("segment 1 has zero length"));
-        let mut args = [
-            x,
-            arr(&[0.0, 0.0, 0.0]),
-            arr(&[1.0, 1.0, 1.0]),
-            arr(&[0.0]),
-            Arg::Real(0.0),
-        ];
+        let mut args = [x, arr(&[0.0, 0.0, 0.0]), arr(&[1.0, 1.0, 1.0]), arr(&[0.0]), Arg::Real(0.0)];
         assert_eq!(fault("hfConvLine", &mut args).kind, FaultKind::Domain);
     }
 
     #[test]
     fn conv_curve_matches_quadrature_along_the_polyline() {
-        let p = [
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [1.0, 2.0, 0.5],
-            [-1.0, 2.0, 1.0],
-        ];
+        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 2.0, 0.5], [-1.0, 2.0, 1.0]];
         let s = [1.0, 2.0, 0.5];
         let x = [0.4, 0.8, 0.3];
         let want: f64 = (0..3).map(|n| line_quadrature(s[n], x, p[n], p[n + 1])).sum();
         let mut args = [arr(&x), arr(&p.concat()), arr(&s), Arg::Real(1.0)];
         close(ok("hfConvCurve", &mut args) + 1.0, want, 1e-9);
-        let mut args = [
-            arr(&x),
-            arr(&[p[0], p[1], p[1]].concat()),
-            arr(&s[..2]),
-            Arg::Real(1.0),
-        ];
+        let mut args = [arr(&x), arr(&[p[0], p[1], p[1]].concat()), arr(&s[..2]), Arg::Real(1.0)];
         assert!(fault("hfConvCurve", &mut args).detail.contains("segment 2 has zero length"));
     }
 
@@ -626,11 +580,7 @@ mod tests {
 
     /// Rodrigues' rotation of v by phi radians about the unit axis u.
     fn rodrigues(v: V3, u: V3, phi: f64) -> V3 {
-        let cross = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
+        let cross = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
         let ud = dot(u, v) * (1.0 - phi.cos());
         [0, 1, 2].map(|i| v[i] * phi.cos() + cross[i] * phi.sin() + u[i] * ud)
     }
@@ -655,16 +605,8 @@ mod tests {
         let x = [1.1, 0.7, -0.4];
         for (theta, s, r) in [(90.0, 1.2, 1.5), (270.0, 0.8, 2.0), (400.0, 1.0, 1.0)] {
             let want = arc_quadrature(s, x, centre, r, theta, axis, 30.0);
-            let mut args = [
-                arr(&x),
-                arr(&centre),
-                arr(&[r]),
-                arr(&[theta]),
-                arr(&axis),
-                arr(&[30.0]),
-                arr(&[s]),
-                Arg::Real(0.5),
-            ];
+            let mut args =
+                [arr(&x), arr(&centre), arr(&[r]), arr(&[theta]), arr(&axis), arr(&[30.0]), arr(&[s]), Arg::Real(0.5)];
             close(ok("hfConvArc", &mut args) + 0.5, want, 1e-9);
             assert_eq!(args[3], arr(&[if theta > 180.0 { 180.0 } else { theta }]));
             assert_eq!(args[5], arr(&[30.0 + EPS]));
@@ -684,8 +626,7 @@ mod tests {
         let x = [0.3, 0.2, 0.1];
         let (c1, c2) = ([0.0, 0.0, 0.0], [1.0, 1.0, 0.0]);
         let (a1, a2) = ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0]);
-        let want = arc_quadrature(1.0, x, c1, 1.0, 120.0, a1, 0.0)
-            + arc_quadrature(2.0, x, c2, 0.5, 200.0, a2, 45.0);
+        let want = arc_quadrature(1.0, x, c1, 1.0, 120.0, a1, 0.0) + arc_quadrature(2.0, x, c2, 0.5, 200.0, a2, 45.0);
         let mut args = [
             arr(&x),
             arr(&[c1, c2].concat()),
@@ -732,25 +673,13 @@ mod tests {
     fn conv_mesh_matches_quadrature_over_its_triangles() {
         let v = [[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.0, 0.0], [0.0, 1.0, 0.3]];
         let x = [1.0, 0.4, 0.5];
-        let want = triangle_quadrature(1.0, x, v[0], v[1], v[2])
-            + 8.0 * triangle_quadrature(2.0, x, v[0], v[2], v[3]);
+        let want = triangle_quadrature(1.0, x, v[0], v[1], v[2]) + 8.0 * triangle_quadrature(2.0, x, v[0], v[2], v[3]);
         // Vertex numbers are 1-based and truncated.
-        let mut args = [
-            arr(&x),
-            arr(&v.concat()),
-            arr(&[1.0, 2.0, 3.9, 1.0, 3.0, 4.0]),
-            arr(&[1.0, 2.0]),
-            Arg::Real(0.0),
-        ];
+        let mut args =
+            [arr(&x), arr(&v.concat()), arr(&[1.0, 2.0, 3.9, 1.0, 3.0, 4.0]), arr(&[1.0, 2.0]), Arg::Real(0.0)];
         close(ok("hfConvMesh", &mut args), want, 1e-9);
         for bad in [0.9, 5.0, -1.0, f64::NAN] {
-            let mut args = [
-                arr(&x),
-                arr(&v.concat()),
-                arr(&[1.0, 2.0, bad]),
-                arr(&[1.0]),
-                Arg::Real(0.0),
-            ];
+            let mut args = [arr(&x), arr(&v.concat()), arr(&[1.0, 2.0, bad]), arr(&[1.0]), Arg::Real(0.0)];
             assert_eq!(fault("hfConvMesh", &mut args).kind, FaultKind::IndexOutOfRange, "{bad}");
         }
     }
@@ -765,9 +694,7 @@ mod tests {
         assert!(sizes_error("hfConvLine", &[3, 6, 3, 2, 0]).starts_with("end (argument 3) must have 6 items"));
         assert!(sizes_error("hfConvArc", &[3, 3, 1, 2, 3, 1, 1, 0])
             .starts_with("theta (argument 4) must have 1 item (one per item of S), not 2"));
-        assert!(
-            sizes_error("hfConvTriangle", &[3, 9, 2, 0]).starts_with("vect (argument 2) must have 18 items")
-        );
+        assert!(sizes_error("hfConvTriangle", &[3, 9, 2, 0]).starts_with("vect (argument 2) must have 18 items"));
         assert_eq!(
             sizes_error("hfConvCurve", &[3, 6, 2, 0]),
             "vect (argument 2) must have 9 items (3 per item of S plus 3), not 6"
@@ -780,13 +707,7 @@ mod tests {
 
     fn value() -> impl proptest::strategy::Strategy<Value = f64> {
         use proptest::prelude::*;
-        prop_oneof![
-            proptest::num::f64::ANY,
-            -3.0..3.0,
-            Just(0.0),
-            Just(1.0),
-            Just(2.0)
-        ]
+        prop_oneof![proptest::num::f64::ANY, -3.0..3.0, Just(0.0), Just(1.0), Just(2.0)]
     }
 
     proptest::proptest! {

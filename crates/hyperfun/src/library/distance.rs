@@ -41,11 +41,7 @@ fn d_cylinder(args: &mut Args) -> Eval {
     let x2 = [x1[0] + u[0], x1[1] + u[1], x1[2] + u[2]];
     let x21 = [x2[0] - x1[0], x2[1] - x1[1], x2[2] - x1[2]];
     let x10 = [x1[0] - x0[0], x1[1] - x0[1], x1[2] - x0[2]];
-    let cp = [
-        x21[1] * x10[2] - x10[1] * x21[2],
-        x21[2] * x10[0] - x21[0] * x10[2],
-        x21[0] * x10[1] - x21[1] * x10[0],
-    ];
+    let cp = [x21[1] * x10[2] - x10[1] * x21[2], x21[2] * x10[0] - x21[0] * x10[2], x21[0] * x10[1] - x21[1] * x10[0]];
     let d1 = cp[0] * cp[0] + cp[1] * cp[1] + cp[2] * cp[2];
     let d2 = x21[0] * x21[0] + x21[1] * x21[1] + x21[2] * x21[2];
     if d2 == 0.0 {
@@ -91,8 +87,7 @@ fn d_ellipsoid(args: &mut Args) -> Eval {
         }
         let (pq, pr, qr) = (p * q, p * r, q * r);
         let pqr = p * q * r;
-        let ds =
-            2.0 * (pqr * (qr + pr + pq) - a2u2 * qr * (q + r) - b2v2 * pr * (p + r) - c2w2 * pq * (p + q));
+        let ds = 2.0 * (pqr * (qr + pr + pq) - a2u2 * qr * (q + r) - b2v2 * pr * (p + r) - c2w2 * pq * (p + q));
         t -= s / ds;
     }
     let closest = [
@@ -167,11 +162,7 @@ fn fdiv(a: f64, b: f64) -> f64 {
 
 fn quadratic(c2: f64, c1: f64, c0: f64) -> Roots {
     if c2 == 0.0 {
-        return if c1 == 0.0 {
-            Roots::default()
-        } else {
-            Roots::of(&[fdiv(-c0, c1)])
-        };
+        return if c1 == 0.0 { Roots::default() } else { Roots::of(&[fdiv(-c0, c1)]) };
     }
     let d = c1 * c1 - 4.0 * c2 * c0;
     if d == 0.0 {
@@ -211,11 +202,7 @@ fn cubic(c3: f64, c2: f64, c1: f64, c0: f64) -> Roots {
         let a = fdiv(q, 2.0 * p_d3_e3.sqrt()).acos() / 3.0;
         let t = (p * 1.33333333333333).sqrt();
         let (rad_120, rad_240) = (2.0 * std::f64::consts::PI / 3.0, 4.0 * std::f64::consts::PI / 3.0);
-        Roots::of(&[
-            t * a.cos() + k,
-            t * (a + rad_120).cos() + k,
-            t * (a + rad_240).cos() + k,
-        ])
+        Roots::of(&[t * a.cos() + k, t * (a + rad_120).cos() + k, t * (a + rad_240).cos() + k])
     } else if w == 0.0 {
         Roots::of(&[2.0 * (q / 2.0).cbrt() + k])
     } else {
@@ -249,10 +236,7 @@ fn quartic(c4: f64, c3: f64, c2: f64, c1: f64, c0: f64) -> Roots {
     if hi * hi > a0 {
         let b = (hi * hi - a0).sqrt();
         let m = fdiv(a3 * hi - a1, 2.0 * b);
-        for factor in [
-            quadratic(1.0, a3 / 2.0 + m, hi + b),
-            quadratic(1.0, a3 / 2.0 - m, hi - b),
-        ] {
+        for factor in [quadratic(1.0, a3 / 2.0 + m, hi + b), quadratic(1.0, a3 / 2.0 - m, hi - b)] {
             factor.iter().for_each(|r| roots.push(r));
         }
     }
@@ -264,10 +248,7 @@ fn quartic_root(name: &str, index: usize, c: [f64; 5]) -> Result<f64, Fault> {
     quartic(c[0], c[1], c[2], c[3], c[4]).get(index).ok_or_else(|| {
         Fault::domain(
             name,
-            format_args!(
-                "the quartic has no real root number {} (the original reads an unset value)",
-                index + 1
-            ),
+            format_args!("the quartic has no real root number {} (the original reads an unset value)", index + 1),
         )
     })
 }
@@ -381,13 +362,7 @@ fn sardf_union(name: &str, xt: f64, yt: f64, r: f64, alpha: f64) -> Eval {
             let yy = -(yt * yt) / (4.0 * r);
             if xt <= yy && yt <= xx {
                 let sr = r.sqrt();
-                let c = [
-                    1.0,
-                    -4.0 * sr,
-                    -4.0 * r,
-                    -4.0 * sr * (xt + yt),
-                    -(xt * xt + yt * yt),
-                ];
+                let c = [1.0, -4.0 * sr, -4.0 * r, -4.0 * sr * (xt + yt), -(xt * xt + yt * yt)];
                 let m = quartic_root(name, 1, c)?;
                 return Ok(-(m * m));
             }
@@ -442,13 +417,7 @@ fn sardf_intersection(name: &str, xt: f64, yt: f64, r: f64, alpha: f64) -> Eval 
             let yy = yt * yt / (4.0 * r);
             if xx <= yt && yy <= xt {
                 let sr = r.sqrt();
-                let c = [
-                    1.0,
-                    -4.0 * sr,
-                    -4.0 * r,
-                    4.0 * (xt + yt) * sr,
-                    -(xt * xt + yt * yt),
-                ];
+                let c = [1.0, -4.0 * sr, -4.0 * r, 4.0 * (xt + yt) * sr, -(xt * xt + yt * yt)];
                 let m = quartic_root(name, 1, c)?;
                 return Ok(m * m);
             }
@@ -540,12 +509,7 @@ pub(super) const FUNCTIONS: &[Function] = &[
         },
         eval: d_cylinder,
     },
-    Function {
-        name: "hfDEllipsoid",
-        params: &[A, A, R, R, R],
-        check_sizes: point_and_centre,
-        eval: d_ellipsoid,
-    },
+    Function { name: "hfDEllipsoid", params: &[A, A, R, R, R], check_sizes: point_and_centre, eval: d_ellipsoid },
     about_axis!("hfDTorusX", d_torus, 0, &[A, A, R, R]),
     about_axis!("hfDTorusY", d_torus, 1, &[A, A, R, R]),
     about_axis!("hfDTorusZ", d_torus, 2, &[A, A, R, R]),
@@ -625,8 +589,7 @@ mod tests {
                 let on = at(centre, axis, along, slope * along.abs());
                 close(geometric(name, on, centre, &[slope]), 0.0, 1e-15);
                 let delta = 0.3;
-                let (a, r) =
-                    (along - along.signum() * delta * t.sin(), slope * along.abs() + delta * t.cos());
+                let (a, r) = (along - along.signum() * delta * t.sin(), slope * along.abs() + delta * t.cos());
                 close(geometric(name, at(centre, axis, a, r), centre, &[slope]), -delta, 1e-15);
             }
             // On the axis the distance is |along|·sin t, inside.
@@ -661,11 +624,7 @@ mod tests {
     #[test]
     fn a_spherical_ellipsoid_gives_the_distance_to_the_sphere() {
         let centre = [1.0, 1.0, 1.0];
-        for (d, dir) in [
-            (3.5, [0.0, 0.6, 0.8]),
-            (0.5, [1.0, 0.0, 0.0]),
-            (1.9, [0.48, 0.6, 0.64]),
-        ] {
+        for (d, dir) in [(3.5, [0.0, 0.6, 0.8]), (0.5, [1.0, 0.0, 0.0]), (1.9, [0.48, 0.6, 0.64])] {
             let x = [0, 1, 2].map(|i| centre[i] + d * dir[i]);
             close(geometric("hfDEllipsoid", x, centre, &[2.0, 2.0, 2.0]), 2.0 - d, 1e-6);
         }
@@ -691,16 +650,9 @@ mod tests {
         let mut step = pi / 200.0;
         while step > 1e-13 {
             let mut moved = false;
-            for (di, dj) in [
-                (1.0, 0.0),
-                (-1.0, 0.0),
-                (0.0, 1.0),
-                (0.0, -1.0),
-                (1.0, 1.0),
-                (-1.0, -1.0),
-                (1.0, -1.0),
-                (-1.0, 1.0),
-            ] {
+            for (di, dj) in
+                [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0), (1.0, 1.0), (-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0)]
+            {
                 let (th, ph) = (best.1 + di * step, best.2 + dj * step);
                 let d = dist(th, ph);
                 if d < best.0 {
@@ -719,12 +671,9 @@ mod tests {
     fn the_ellipsoid_distance_matches_a_brute_force_search() {
         let axes = (3.0, 2.0, 1.0);
         let centre = [0.5, -1.0, 2.0];
-        for (local, sign) in [
-            ([4.0, 1.0, 0.5], -1.0),
-            ([0.5, 0.3, 0.2], 1.0),
-            ([-1.0, 2.5, -1.5], -1.0),
-            ([2.0, -1.0, 0.3], 1.0),
-        ] {
+        for (local, sign) in
+            [([4.0, 1.0, 0.5], -1.0), ([0.5, 0.3, 0.2], 1.0), ([-1.0, 2.5, -1.5], -1.0), ([2.0, -1.0, 0.3], 1.0)]
+        {
             let x = [0, 1, 2].map(|i| centre[i] + local[i]);
             let want = sign * brute_force_distance(local, axes);
             close(geometric("hfDEllipsoid", x, centre, &[axes.0, axes.1, axes.2]), want, 1e-6);
@@ -876,8 +825,7 @@ mod tests {
             let d = real("hfDUni", &[-x, -y, r, 0.0]);
             assert!(d < 0.0 && d > (-x).max(-y), "hfDUni({}, {}) = {d}", -x, -y);
             let m = (-d).sqrt();
-            let residual =
-                quartic_residual(m, -x, -y, r, -1.0).abs().min(quartic_residual(-m, -x, -y, r, -1.0).abs());
+            let residual = quartic_residual(m, -x, -y, r, -1.0).abs().min(quartic_residual(-m, -x, -y, r, -1.0).abs());
             assert!(residual < 1e-12);
         }
         // Where f2 = f1²/(4R) the quartic branch meets min(f1, f2) (and max for the union).
@@ -907,18 +855,9 @@ mod tests {
     fn sizes_are_checked() {
         let check = |name: &str, sizes: &[usize]| (super::super::lookup(name).unwrap().check_sizes)(sizes);
         assert!(check("hfDConeY", &[3, 3, 0]).is_ok());
-        assert_eq!(
-            check("hfDTorusZ", &[3, 2, 0, 0]),
-            Err("center (argument 2) must have 3 items, not 2".into())
-        );
-        assert_eq!(
-            check("hfDCylinder", &[3, 3, 4, 0]),
-            Err("u (argument 3) must have 3 items, not 4".into())
-        );
-        assert_eq!(
-            check("hfDEllipsoid", &[1, 3, 0, 0, 0]),
-            Err("x (argument 1) must have 3 items, not 1".into())
-        );
+        assert_eq!(check("hfDTorusZ", &[3, 2, 0, 0]), Err("center (argument 2) must have 3 items, not 2".into()));
+        assert_eq!(check("hfDCylinder", &[3, 3, 4, 0]), Err("u (argument 3) must have 3 items, not 4".into()));
+        assert_eq!(check("hfDEllipsoid", &[1, 3, 0, 0, 0]), Err("x (argument 1) must have 3 items, not 1".into()));
     }
 
     fn value() -> impl proptest::strategy::Strategy<Value = f64> {

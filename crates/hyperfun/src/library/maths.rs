@@ -38,11 +38,7 @@ pub fn power(b: f64, e: f64) -> Eval {
     }
     if e - e.floor() < EPS {
         let n = hf_round(e.abs());
-        let product = if n <= MAX_REPEATED_PRODUCT {
-            (0..n as u32).fold(1.0, |p, _| p * b)
-        } else {
-            b.powf(n)
-        };
+        let product = if n <= MAX_REPEATED_PRODUCT { (0..n as u32).fold(1.0, |p, _| p * b) } else { b.powf(n) };
         return Ok(if e < 0.0 { 1.0 / product } else { product });
     }
     if b < 0.0 {

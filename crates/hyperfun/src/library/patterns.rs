@@ -3,8 +3,8 @@
 //! `hfA_Turbulence` (the noise itself is in `perlin`).
 
 use super::attributes::{c_int, output_and_inputs};
-use super::sizes::at_least;
 use super::perlin::noise3;
+use super::sizes::at_least;
 use super::{Args, Eval, Fault, FaultKind, Function, Param};
 
 fn point(x: &[f64]) -> [f64; 3] {
@@ -174,12 +174,7 @@ pub(super) const FUNCTIONS: &[Function] = &[
         check_sizes: check_checkerboard,
         eval: checkerboard,
     },
-    Function {
-        name: "hfA_Crackles",
-        params: &[A, InOut, R, InOut, A],
-        check_sizes: check_crackles,
-        eval: crackles,
-    },
+    Function { name: "hfA_Crackles", params: &[A, InOut, R, InOut, A], check_sizes: check_crackles, eval: crackles },
     Function { name: "hfA_Circles", params: &[A, InOut, InOut, A], check_sizes: check_circles, eval: circles },
     Function { name: "hfA_NoiseG", params: &[A, R, R], check_sizes: |s| check_point(s, 0), eval: noise_g },
     Function { name: "hfA_NoiseP", params: &[A], check_sizes: |s| check_point(s, 0), eval: noise_p },
@@ -191,12 +186,10 @@ mod tests {
     use super::super::{arr, call, items_of, sizes_ok, Arg};
     use super::*;
 
-
     /// hfA_CheckerBoard with blocks of 1 and gaps of 0.5 on every axis, block colour
     /// (1, 1, 1), gap colour (0, 0, 0), out starting at (9, 9, 9, 9).
     fn checker(x: [f64; 3]) -> Vec<f64> {
-        let mut args =
-            [arr(&x), arr(&[1.0; 3]), arr(&[0.5; 3]), arr(&[9.0; 4]), arr(&[1.0; 3]), arr(&[0.0; 3])];
+        let mut args = [arr(&x), arr(&[1.0; 3]), arr(&[0.5; 3]), arr(&[9.0; 4]), arr(&[1.0; 3]), arr(&[0.0; 3])];
         assert_eq!(call("hfA_CheckerBoard", &mut args), Ok(1.0));
         items_of(&args[3])
     }
@@ -220,8 +213,7 @@ mod tests {
     #[test]
     fn checkerboard_degenerate_cases() {
         // Colours of different sizes: out unchanged.
-        let mut args =
-            [arr(&[0.5; 3]), arr(&[1.0; 3]), arr(&[0.5; 3]), arr(&[9.0; 3]), arr(&[1.0; 3]), arr(&[0.0; 2])];
+        let mut args = [arr(&[0.5; 3]), arr(&[1.0; 3]), arr(&[0.5; 3]), arr(&[9.0; 3]), arr(&[1.0; 3]), arr(&[0.0; 2])];
         call("hfA_CheckerBoard", &mut args).unwrap();
         assert_eq!(items_of(&args[3]), [9.0; 3]);
         // A cell of length 0 on an axis divides by zero.

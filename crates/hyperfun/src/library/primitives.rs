@@ -80,8 +80,7 @@ fn torus(args: &mut Args, axis: Axis) -> Eval {
     let squares = offset(args).map(|d| d * d);
     let (big, small) = (args.real(2), args.real(3));
     let (i, j) = axis.others();
-    Ok(small * small - squares[0] - squares[1] - squares[2] - big * big
-        + 2.0 * big * (squares[i] + squares[j]).sqrt())
+    Ok(small * small - squares[0] - squares[1] - squares[2] - big * big + 2.0 * big * (squares[i] + squares[j]).sqrt())
 }
 
 fn cylinder(args: &mut Args, axis: Axis) -> Eval {
@@ -209,15 +208,10 @@ fn soft(args: &mut Args) -> Eval {
             if 9.0 * d4 * d2 == 0.0 {
                 return Err(Fault::domain(
                     "hfSoft",
-                    format_args!(
-                        "the radius of influence d[{}] (argument 5) is {d}, too small to divide by",
-                        i + 1
-                    ),
+                    format_args!("the radius of influence d[{}] (argument 5) is {d}, too small to divide by", i + 1),
                 ));
             }
-            return Ok(
-                sum + 1.0 - 22.0 * r2 / (9.0 * d2) + 17.0 * r4 / (9.0 * d4) - 4.0 * r4 * r2 / (9.0 * d4 * d2)
-            );
+            return Ok(sum + 1.0 - 22.0 * r2 / (9.0 * d2) + 17.0 * r4 / (9.0 * d4) - 4.0 * r4 * r2 / (9.0 * d4 * d2));
         }
         Ok(sum)
     })
@@ -257,12 +251,7 @@ pub(super) const FUNCTIONS: &[Function] = &[
     centred!("hfCylinderX", &[A, A, R], |a| cylinder(a, Axis::X)),
     centred!("hfCylinderY", &[A, A, R], |a| cylinder(a, Axis::Y)),
     centred!("hfCylinderZ", &[A, A, R], |a| cylinder(a, Axis::Z)),
-    Function {
-        name: "hfBlock",
-        params: &[A, A, R, R, R],
-        check_sizes: |s| point_and(s, "the vertex"),
-        eval: block,
-    },
+    Function { name: "hfBlock", params: &[A, A, R, R, R], check_sizes: |s| point_and(s, "the vertex"), eval: block },
     Function {
         name: "hfBlobby",
         params: &[A, A, A, A, A, A, R],
@@ -537,22 +526,10 @@ mod tests {
     fn sizes_are_checked_statically() {
         assert_eq!(size_error("hfSphere", &[4, 3, 0]), "the point x (argument 1) must have 3 items, not 4");
         assert_eq!(size_error("hfTorusY", &[3, 2, 0, 0]), "the centre (argument 2) must have 3 items, not 2");
-        assert_eq!(
-            size_error("hfBlock", &[3, 4, 0, 0, 0]),
-            "the vertex (argument 2) must have 3 items, not 4"
-        );
-        assert_eq!(
-            size_error("hfNoiseG", &[2, 0, 0, 0]),
-            "the point x (argument 1) must have 3 items, not 2"
-        );
-        assert_eq!(
-            size_error("hfBlobby", &[3, 2, 3, 2, 2, 2, 0]),
-            "y0 (argument 3) must have 2 items like x0, not 3"
-        );
-        assert_eq!(
-            size_error("hfMetaBall", &[3, 2, 2, 2, 2, 1, 0]),
-            "d (argument 6) must have 2 items like x0, not 1"
-        );
+        assert_eq!(size_error("hfBlock", &[3, 4, 0, 0, 0]), "the vertex (argument 2) must have 3 items, not 4");
+        assert_eq!(size_error("hfNoiseG", &[2, 0, 0, 0]), "the point x (argument 1) must have 3 items, not 2");
+        assert_eq!(size_error("hfBlobby", &[3, 2, 3, 2, 2, 2, 0]), "y0 (argument 3) must have 2 items like x0, not 3");
+        assert_eq!(size_error("hfMetaBall", &[3, 2, 2, 2, 2, 1, 0]), "d (argument 6) must have 2 items like x0, not 1");
         assert_eq!(
             size_error("hfSoft", &[2, 1, 1, 1, 1, 0]),
             "the point x (argument 1) must have at least 3 items, not 2"
@@ -566,10 +543,8 @@ mod tests {
     #[test]
     fn no_argument_values_panic() {
         let values = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0, 1e308, -5e-324, 1.0];
-        let functions = FUNCTIONS
-            .iter()
-            .chain(super::super::transforms::FUNCTIONS)
-            .chain(super::super::blends::FUNCTIONS);
+        let functions =
+            FUNCTIONS.iter().chain(super::super::transforms::FUNCTIONS).chain(super::super::blends::FUNCTIONS);
         for function in functions {
             for &v in &values {
                 for &w in &values {

@@ -43,9 +43,15 @@ mod tests {
 
     #[test]
     fn messages_name_the_argument_and_both_sizes() {
-        assert_eq!(exactly(&[3, 2], 1, "the centre", 3), Err("the centre (argument 2) must have 3 items, not 2".into()));
+        assert_eq!(
+            exactly(&[3, 2], 1, "the centre", 3),
+            Err("the centre (argument 2) must have 3 items, not 2".into())
+        );
         assert_eq!(exactly(&[3, 3], 1, "the centre", 3), Ok(()));
-        assert_eq!(at_least(&[2], 0, "the point", 3), Err("the point (argument 1) must have at least 3 items, not 2".into()));
+        assert_eq!(
+            at_least(&[2], 0, "the point", 3),
+            Err("the point (argument 1) must have at least 3 items, not 2".into())
+        );
         assert_eq!(at_least(&[1], 0, "the output", 1), Ok(()));
         assert_eq!(
             same_size(&[3, 4, 5], 2, "z0", 1, "x0"),

@@ -29,10 +29,7 @@ fn factors(args: &Args, name: &str, first: usize) -> Result<[f64; 3], Fault> {
     let s = [args.real(first), args.real(first + 1), args.real(first + 2)];
     for (k, (v, axis)) in s.iter().zip(["x", "y", "z"]).enumerate() {
         if *v == 0.0 {
-            return Err(Fault::domain(
-                name,
-                format_args!("the factor s{axis} (argument {}) is 0", first + k + 1),
-            ));
+            return Err(Fault::domain(name, format_args!("the factor s{axis} (argument {}) is 0", first + k + 1)));
         }
     }
     Ok(s)
@@ -154,10 +151,7 @@ fn space_map(args: &mut Args, name: &str, weight: fn(f64) -> Option<f64>) -> Eva
     let triples = source.chunks_exact(3).zip(target.chunks_exact(3)).zip(b.chunks_exact(3));
     for (j, ((from, to), b)) in triples.enumerate() {
         if let Some(k) = b.iter().position(|&v| v == 0.0) {
-            return Err(Fault::domain(
-                name,
-                format_args!("the influence b[{}] (argument 4) is 0", 3 * j + k + 1),
-            ));
+            return Err(Fault::domain(name, format_args!("the influence b[{}] (argument 4) is 0", 3 * j + k + 1)));
         }
         let dt = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
         let u = [0, 1, 2].map(|c| (p[c] - to[c]) / (b[c] * (1.0 + (dt[c] * dt[c]).sqrt())));

@@ -47,7 +47,8 @@ impl<'f> Grid<'f> {
     pub(crate) fn part<'a>(&'a self, blocks: &'a BlockFields<'_>, key: Key) -> Option<&'a dyn Field> {
         let Key::Block(i) = key else { return None };
         let layer = self.blocks[0] * self.blocks[1];
-        let own = blocks.layers.iter().find(|(bz, _)| *bz == i / layer).and_then(|(_, fields)| fields[i % layer].as_ref());
+        let own =
+            blocks.layers.iter().find(|(bz, _)| *bz == i / layer).and_then(|(_, fields)| fields[i % layer].as_ref());
         match own {
             Some(part) => Some(&**part),
             None => {

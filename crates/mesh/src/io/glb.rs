@@ -60,11 +60,7 @@ pub fn write_glb<W: Write>(mesh: &Mesh, writer: W) -> Result<u64, Error> {
     out.finish()
 }
 
-fn write_chunk_header<W: Write>(
-    out: &mut Output<W>,
-    length: usize,
-    kind: &[u8; 4],
-) -> io::Result<()> {
+fn write_chunk_header<W: Write>(out: &mut Output<W>, length: usize, kind: &[u8; 4]) -> io::Result<()> {
     // The caller has bounded the whole file, and so every chunk, by u32.
     out.write_all(&(length as u32).to_le_bytes())?;
     out.write_all(kind)
@@ -76,10 +72,7 @@ fn document(mesh: &Mesh) -> (Value, usize) {
     let asset = json!({ "version": "2.0", "generator": "wrmr" });
     let Some((min, max)) = mesh.bounds().filter(|_| !mesh.triangles.is_empty()) else {
         // Loaders differ on scenes without nodes, so the empty scene holds one empty node.
-        return (
-            json!({ "asset": asset, "scene": 0, "scenes": [{ "nodes": [0] }], "nodes": [{}] }),
-            0,
-        );
+        return (json!({ "asset": asset, "scene": 0, "scenes": [{ "nodes": [0] }], "nodes": [{}] }), 0);
     };
     let mut buffer = Buffer::default();
     let vec3 = |count: usize| json!({ "componentType": FLOAT, "count": count, "type": "VEC3" });

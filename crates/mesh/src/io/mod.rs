@@ -315,9 +315,6 @@ mod tests {
         let small = ReadLimits { max_input_bytes: 100, ..ReadLimits::default() };
         let error = read(Format::StlBinary, bytes.as_slice(), &small).unwrap_err();
         assert!(matches!(error, Error::TooLarge { what: "input bytes", .. }), "{error}");
-        assert!(matches!(
-            read(Format::Ply, &b""[..], &ReadLimits::default()),
-            Err(Error::Unsupported(Format::Ply))
-        ));
+        assert!(matches!(read(Format::Ply, &b""[..], &ReadLimits::default()), Err(Error::Unsupported(Format::Ply))));
     }
 }

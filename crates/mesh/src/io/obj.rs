@@ -162,9 +162,7 @@ impl Parser<'_> {
             }
             6 if self.all_colored => self.colors.push(clamped([r, g, b])),
             6 => {}
-            _ => {
-                return Err(format!("`v` takes x y z, x y z w or x y z r g b, not {count} numbers"))
-            }
+            _ => return Err(format!("`v` takes x y z, x y z w or x y z r g b, not {count} numbers")),
         }
         Ok(())
     }
@@ -182,9 +180,7 @@ impl Parser<'_> {
             }
             let position = resolve(position, self.positions.len(), "vertex")?;
             match (texture, normal) {
-                (Some(b""), None) => {
-                    return Err(format!("`{}` lacks its texture index", excerpt(word)))
-                }
+                (Some(b""), None) => return Err(format!("`{}` lacks its texture index", excerpt(word))),
                 (Some(b""), _) | (None, _) => {}
                 (Some(texture), _) => {
                     resolve(texture, self.texture_coordinates, "texture coordinate")?;
@@ -238,9 +234,7 @@ impl Parser<'_> {
 }
 
 /// The `N` numbers of a statement, and no more.
-fn numbers<'w, const N: usize>(
-    mut words: impl Iterator<Item = &'w [u8]>,
-) -> Result<[f32; N], String> {
+fn numbers<'w, const N: usize>(mut words: impl Iterator<Item = &'w [u8]>) -> Result<[f32; N], String> {
     let mut values = [0.0; N];
     for value in &mut values {
         *value = number(words.next().ok_or("too few numbers")?)?;
@@ -376,11 +370,7 @@ mod tests {
             (&format!("{vertices}f 1/2/3/4 2 3\n"), 4, "not a face corner"),
             (&format!("{vertices}f 1 2\n"), 4, "at least 3 corners"),
             (&format!("{vertices}f 1 2 x\n"), 4, "`x` is not a vertex index"),
-            (
-                &format!("{vertices}\n# comment\nfrobnicate 1\n"),
-                6,
-                "unknown statement `frobnicate`",
-            ),
+            (&format!("{vertices}\n# comment\nfrobnicate 1\n"), 6, "unknown statement `frobnicate`"),
         ] {
             let (at, message) = error_line(text);
             assert_eq!(at, line, "{text:?}: {message}");
@@ -396,16 +386,13 @@ mod tests {
         let few_vertices = ReadLimits { max_vertices: 41, ..ReadLimits::default() };
         let few_triangles = ReadLimits { max_triangles: 79, ..ReadLimits::default() };
         let few_bytes = ReadLimits { max_input_bytes: bytes.len() as u64 - 1, ..ReadLimits::default() };
-        for (limits, what) in
-            [(few_vertices, "vertices"), (few_triangles, "triangles"), (few_bytes, "input bytes")]
-        {
+        for (limits, what) in [(few_vertices, "vertices"), (few_triangles, "triangles"), (few_bytes, "input bytes")] {
             match read_obj(&bytes, &limits) {
                 Err(Error::TooLarge { what: found, .. }) => assert_eq!(found, what),
                 other => panic!("expected {what} to be too many, got {other:?}"),
             }
         }
-        let exact =
-            ReadLimits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
+        let exact = ReadLimits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
         assert!(read_obj(&bytes, &exact).is_ok());
     }
 

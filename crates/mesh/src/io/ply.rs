@@ -82,9 +82,7 @@ mod tests {
                 ["comment", ..] | ["end_header"] => {}
                 ["element", name, count] => elements.push((name, count.parse().unwrap(), vec![])),
                 ["property", kind, name] => elements.last_mut().unwrap().2.push((kind, name)),
-                ["property", "list", "uchar", "int", name] => {
-                    elements.last_mut().unwrap().2.push(("list", name))
-                }
+                ["property", "list", "uchar", "int", name] => elements.last_mut().unwrap().2.push(("list", name)),
                 _ => panic!("unexpected header line {line:?}"),
             }
         }
@@ -110,8 +108,7 @@ mod tests {
                             assert_eq!(take(1)[0], 3);
                             let index = |b: &[u8]| i32::from_le_bytes(b.try_into().unwrap()) as u32;
                             let corners = take(12);
-                            mesh.triangles
-                                .push([0, 1, 2].map(|i| index(&corners[4 * i..4 * i + 4])));
+                            mesh.triangles.push([0, 1, 2].map(|i| index(&corners[4 * i..4 * i + 4])));
                         }
                         _ => panic!("unexpected property type {kind}"),
                     }
@@ -147,9 +144,7 @@ mod tests {
     #[test]
     fn declares_the_documented_header() {
         let bytes = written(&cube());
-        let header = String::from_utf8_lossy(
-            &bytes[..bytes.windows(10).position(|w| w == b"end_header").unwrap()],
-        );
+        let header = String::from_utf8_lossy(&bytes[..bytes.windows(10).position(|w| w == b"end_header").unwrap()]);
         let expected = "element vertex 8\nproperty float x\nproperty float y\nproperty float z\n\
                         property float nx\nproperty float ny\nproperty float nz\nproperty uchar red\n\
                         property uchar green\nproperty uchar blue\nelement face 12\n\

@@ -4,8 +4,8 @@
 use std::collections::HashMap;
 use std::io::Write;
 
-use super::{check_limit, excerpt, facet_normal, number, validate, Output, ReadLimits};
 use super::Format;
+use super::{check_limit, excerpt, facet_normal, number, validate, Output, ReadLimits};
 use crate::{Error, Location, Mesh};
 
 const HEADER_BYTES: usize = 80;
@@ -90,17 +90,20 @@ pub fn read_stl(bytes: &[u8], limits: &ReadLimits) -> Result<Mesh, Error> {
         });
     }
     let at = Location::Byte(bytes.len().min(PREAMBLE_BYTES));
-    Err(super::malformed("STL", at, match binary_size {
-        None => format!(
-            "neither ASCII STL (which begins with `solid`) nor binary STL (at least {PREAMBLE_BYTES} \
+    Err(super::malformed(
+        "STL",
+        at,
+        match binary_size {
+            None => format!(
+                "neither ASCII STL (which begins with `solid`) nor binary STL (at least {PREAMBLE_BYTES} \
              bytes): {} bytes",
-            bytes.len()
-        ),
-        Some(size) => format!(
-            "binary STL whose triangle count needs {size} bytes, but the file has {}",
-            bytes.len()
-        ),
-    }))
+                bytes.len()
+            ),
+            Some(size) => {
+                format!("binary STL whose triangle count needs {size} bytes, but the file has {}", bytes.len())
+            }
+        },
+    ))
 }
 
 /// The length a binary STL file must have for the triangle count in its preamble.
@@ -117,8 +120,7 @@ fn read_binary(bytes: &[u8], limits: &ReadLimits) -> Result<Mesh, Error> {
     let mut welder = Welder::new(limits, facets.len());
     for (index, facet) in facets.enumerate() {
         let mut corners = [[0.0; 3]; 3];
-        let vertices =
-            facet[12..48].chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+        let vertices = facet[12..48].chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]));
         for (component, value) in corners.iter_mut().flatten().zip(vertices) {
             *component = value;
         }
@@ -296,9 +298,7 @@ mod tests {
 
     fn error_offset(bytes: &[u8]) -> (usize, String) {
         match read(bytes) {
-            Err(Error::Malformed { at: Location::Byte(offset), message, .. }) => {
-                (offset, message)
-            }
+            Err(Error::Malformed { at: Location::Byte(offset), message, .. }) => (offset, message),
             other => panic!("expected a malformed-byte error, got {other:?}"),
         }
     }
@@ -324,10 +324,7 @@ mod tests {
             let bytes = binary(&mesh);
             assert_eq!(bytes.len(), PREAMBLE_BYTES + FACET_BYTES * mesh.triangle_count());
             assert!(!bytes.starts_with(b"solid"));
-            assert_eq!(
-                u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize,
-                mesh.triangle_count()
-            );
+            assert_eq!(u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize, mesh.triangle_count());
             assert!(bytes[PREAMBLE_BYTES..].chunks(FACET_BYTES).all(|facet| facet[48..] == [0, 0]));
             assert_stl_io_agrees(&bytes, &mesh);
             let back = read(&bytes).unwrap();
@@ -380,11 +377,8 @@ mod tests {
 
     #[test]
     fn reads_loose_ascii_several_solids_and_any_case() {
-        let facet =
-            "FACET NORMAL 0 0 0 OUTER LOOP VERTEX 0 0 0 VERTEX 1 0 0 VERTEX 0 1 0 ENDLOOP ENDFACET";
-        let text = format!(
-            "  SOLID\r\n{facet}\r\nENDSOLID\r\nsolid second one\n{facet}\nendsolid second one"
-        );
+        let facet = "FACET NORMAL 0 0 0 OUTER LOOP VERTEX 0 0 0 VERTEX 1 0 0 VERTEX 0 1 0 ENDLOOP ENDFACET";
+        let text = format!("  SOLID\r\n{facet}\r\nENDSOLID\r\nsolid second one\n{facet}\nendsolid second one");
         let mesh = read(text.as_bytes()).unwrap();
         assert_eq!((mesh.vertex_count(), mesh.triangle_count()), (3, 2));
     }
@@ -423,8 +417,7 @@ mod tests {
 
         let mut infinite = binary(&cube());
         let second_facet = PREAMBLE_BYTES + FACET_BYTES;
-        infinite[second_facet + 16..second_facet + 20]
-            .copy_from_slice(&f32::INFINITY.to_le_bytes());
+        infinite[second_facet + 16..second_facet + 20].copy_from_slice(&f32::INFINITY.to_le_bytes());
         let (at, message) = error_offset(&infinite);
         assert_eq!(at, second_facet + 12);
         assert!(message.contains("not finite"), "{message}");
@@ -438,18 +431,14 @@ mod tests {
             let few_vertices = ReadLimits { max_vertices: 41, ..ReadLimits::default() };
             let few_triangles = ReadLimits { max_triangles: 79, ..ReadLimits::default() };
             let few_bytes = ReadLimits { max_input_bytes: bytes.len() as u64 - 1, ..ReadLimits::default() };
-            for (limits, what) in [
-                (few_vertices, "vertices"),
-                (few_triangles, "triangles"),
-                (few_bytes, "input bytes"),
-            ] {
+            for (limits, what) in [(few_vertices, "vertices"), (few_triangles, "triangles"), (few_bytes, "input bytes")]
+            {
                 match read_stl(&bytes, &limits) {
                     Err(Error::TooLarge { what: found, .. }) => assert_eq!(found, what),
                     other => panic!("expected {what} to be too many, got {other:?}"),
                 }
             }
-            let exact =
-                ReadLimits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
+            let exact = ReadLimits { max_vertices: 42, max_triangles: 80, max_input_bytes: bytes.len() as u64 };
             assert!(read_stl(&bytes, &exact).is_ok());
         }
     }

@@ -10,11 +10,9 @@ use crate::Mesh;
 /// The cube [-1, 1]³ with a vertex per corner, corner normals and corner colours.
 pub fn cube() -> Mesh {
     // Vertex i has x, y, z = +1 where bit 0, 1, 2 of i is set.
-    let positions: Vec<[f32; 3]> = (0..8)
-        .map(|i| std::array::from_fn(|axis| if i >> axis & 1 == 1 { 1.0 } else { -1.0 }))
-        .collect();
-    let quads =
-        [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
+    let positions: Vec<[f32; 3]> =
+        (0..8).map(|i| std::array::from_fn(|axis| if i >> axis & 1 == 1 { 1.0 } else { -1.0 })).collect();
+    let quads = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
     let triangles = quads.iter().flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]]).collect();
     with_radial_attributes(positions, triangles)
 }
@@ -103,9 +101,7 @@ pub fn bare(mut mesh: Mesh) -> Mesh {
 pub fn assert_same_corners(expected: &Mesh, actual: &Mesh, color_tolerance: f32) {
     assert_eq!(actual.triangle_count(), expected.triangle_count());
     assert_eq!(actual.bounds(), expected.bounds());
-    let close = |a: [f32; 3], b: [f32; 3], tolerance: f32| {
-        a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tolerance)
-    };
+    let close = |a: [f32; 3], b: [f32; 3], tolerance: f32| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tolerance);
     for (t, (e, a)) in expected.triangles.iter().zip(&actual.triangles).enumerate() {
         for (&ei, &ai) in e.iter().zip(a) {
             let (ei, ai) = (ei as usize, ai as usize);

@@ -8,7 +8,9 @@ use super::*;
 use crate::field::FnField;
 use crate::grid::cube::{tables, EDGE_CORNERS, FACE_CORNERS};
 use crate::grid::vertices::REFINE_STEPS;
-use crate::testing::{assert_near, assert_solid, block, len, mesh_lattice, mesh_of, sample_value, sphere, Counted, Lattice};
+use crate::testing::{
+    assert_near, assert_solid, block, len, mesh_lattice, mesh_of, sample_value, sphere, Counted, Lattice,
+};
 use crate::topology::{area, components, euler_characteristic};
 use proptest::prelude::*;
 use std::f64::consts::PI;

@@ -62,11 +62,7 @@ pub(crate) fn generate(
 /// between.
 /// A cell's bound is the largest slope around it over all settings, so the bounds of the
 /// settings taken one by one combine by their maximum into exactly the bounds of all at once.
-fn estimate(
-    model: &Model,
-    scene: &glsl::Scene,
-    cancel: &Cancel,
-) -> Result<Estimate, EvalError> {
+fn estimate(model: &Model, scene: &glsl::Scene, cancel: &Cancel) -> Result<Estimate, EvalError> {
     let operations = model.shape_tape().len();
     if operations.saturating_mul(ESTIMATE_SAMPLES) > ESTIMATE_BUDGET {
         let limit = ESTIMATE_BUDGET / ESTIMATE_SAMPLES;

@@ -51,7 +51,12 @@ impl MeshBox {
 
 /// The surface `f = 0` of the model over the box, with normals and, where the model has
 /// RGB attributes, colours; cancelled once the token stops, invalid past `max_triangles`.
-pub(crate) fn polygonise(prepared: &Prepared, over: &MeshBox, cancel: &Cancel, max_triangles: usize) -> Result<Mesh, EvalError> {
+pub(crate) fn polygonise(
+    prepared: &Prepared,
+    over: &MeshBox,
+    cancel: &Cancel,
+    max_triangles: usize,
+) -> Result<Mesh, EvalError> {
     let field = PolledField { field: ModelField::new(&prepared.model, &[]), cancel };
     let options = McOptions { max_triangles, ..McOptions::new(over.lo, over.hi, over.resolution) };
     // A pool of its own per mesh: in a shared one, a small mesh would queue behind the long

@@ -92,9 +92,7 @@ impl Evaluation {
         encode: impl FnOnce(Frame) -> Result<T, EvalError> + Send + 'static,
     ) -> Result<T, EvalError> {
         let compiler = self.compiler.clone();
-        self.pool
-            .run(move |cancel| encode(imaging::draw(&*compiler.prepare(&req, cancel)?, &settings, cancel)?))
-            .await
+        self.pool.run(move |cancel| encode(imaging::draw(&*compiler.prepare(&req, cancel)?, &settings, cancel)?)).await
     }
 
     /// The image of a model already prepared, encoded by `encode`, which is also told when

@@ -6,9 +6,9 @@
 
 use frep::model::Model;
 use frep::tape::Tape;
-use lower::compile::{compile_with, Params};
 use hyperfun::params::{self, ParamSpec};
 use hyperfun::{Diagnostic, SourceFile};
+use lower::compile::{compile_with, Params};
 use serde::Serialize;
 
 use crate::eval::error::{Complexity, EvalError};
@@ -60,13 +60,7 @@ pub(crate) fn report(source: &str) -> Report {
         }
         None => (Vec::new(), 0),
     };
-    Report {
-        ok: compiled.program.is_some(),
-        diagnostics,
-        params: specs,
-        objects,
-        s_dim,
-    }
+    Report { ok: compiled.program.is_some(), diagnostics, params: specs, objects, s_dim }
 }
 
 fn to_json(file: &SourceFile, diagnostics: &[Diagnostic]) -> Vec<DiagnosticJson> {
@@ -178,10 +172,15 @@ impl ModelRequest {
         for (value, given) in values.iter_mut().zip(self.params.iter().flatten()) {
             *value = *given;
         }
-        let model = compile_with(&program, object, Params::Fixed(&values)).map_err(|e| EvalError::Invalid(e.to_string()))?;
+        let model =
+            compile_with(&program, object, Params::Fixed(&values)).map_err(|e| EvalError::Invalid(e.to_string()))?;
         let tape = model.tape();
         if tape.len() > operations {
-            return Err(EvalError::TooComplex { what: Complexity::Evaluation, operations: tape.len(), limit: operations });
+            return Err(EvalError::TooComplex {
+                what: Complexity::Evaluation,
+                operations: tape.len(),
+                limit: operations,
+            });
         }
         Ok(Prepared { model, tape })
     }

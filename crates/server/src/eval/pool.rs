@@ -234,7 +234,11 @@ mod tests {
         let asked = std::time::Instant::now();
         // A free worker is not enough: the background job waits for the request to end.
         let ran_at = pool.run_background(|_| Ok(std::time::Instant::now())).await.unwrap().unwrap();
-        assert!(ran_at.duration_since(asked) >= Duration::from_millis(300) + QUIET, "{:?}", ran_at.duration_since(asked));
+        assert!(
+            ran_at.duration_since(asked) >= Duration::from_millis(300) + QUIET,
+            "{:?}",
+            ran_at.duration_since(asked)
+        );
         busy.await.unwrap().unwrap();
     }
 }

@@ -21,9 +21,9 @@ use tokio::task::JoinHandle;
 use super::scene::SceneRequest;
 use crate::app::SharedState;
 use crate::error::ApiError;
-use crate::eval::EvalError;
 use crate::eval::imaging::{self, CameraRequest, SIDES};
 use crate::eval::model::Prepared;
+use crate::eval::EvalError;
 
 /// JPEG qualities of draft and full frames.
 const DRAFT_JPEG: u8 = 70;
@@ -149,7 +149,9 @@ impl LiveView {
     async fn receive(&mut self, text: &str) -> Vec<Value> {
         let incoming = match serde_json::from_str::<Incoming>(text) {
             Ok(incoming) => incoming,
-            Err(e) => return vec![error_message(&ApiError::bad_request(format!("not a scene or camera message: {e}")))],
+            Err(e) => {
+                return vec![error_message(&ApiError::bad_request(format!("not a scene or camera message: {e}")))]
+            }
         };
         match incoming {
             Incoming::Scene(request) => match self.compile(request).await {
@@ -171,7 +173,9 @@ impl LiveView {
             Incoming::Camera(camera) => {
                 self.cameras += 1;
                 let seq = camera.seq.unwrap_or(self.cameras);
-                if let Err(e) = imaging::check_size(camera.width, camera.height, &SIDES).and_then(|_| imaging::camera(Some(camera.camera), None)) {
+                if let Err(e) = imaging::check_size(camera.width, camera.height, &SIDES)
+                    .and_then(|_| imaging::camera(Some(camera.camera), None))
+                {
                     return vec![error_message(&ApiError::from(e))];
                 }
                 if self.scene.is_none() {
@@ -198,7 +202,11 @@ impl LiveView {
     fn start(&mut self, (seq, camera): (u64, CameraMessage)) {
         let Some((prepared, cut)) = self.scene.clone() else { return };
         let c = camera.camera;
-        let mut settings = Settings::new(camera.width, camera.height, render::Camera { eye: c.eye, target: c.target, up: c.up, fov: c.fov });
+        let mut settings = Settings::new(
+            camera.width,
+            camera.height,
+            render::Camera { eye: c.eye, target: c.target, up: c.up, fov: c.fov },
+        );
         settings.cut = cut;
         let (steps, quality) = match camera.quality {
             Quality::Draft => (render::DRAFT_STEPS, DRAFT_JPEG),
@@ -212,7 +220,8 @@ impl LiveView {
                 .draw(prepared, settings, move |frame, started| {
                     let bytes = jpeg(&frame, quality).map_err(EvalError::internal)?;
                     let ms = started.elapsed().as_secs_f64() * 1000.0;
-                    let message = json!({ "type": "frame", "seq": seq, "width": frame.width, "height": frame.height, "ms": ms });
+                    let message =
+                        json!({ "type": "frame", "seq": seq, "width": frame.width, "height": frame.height, "ms": ms });
                     Ok((message, bytes))
                 })
                 .await

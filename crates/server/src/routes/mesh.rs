@@ -13,8 +13,8 @@ use serde_json::json;
 
 use crate::app::SharedState;
 use crate::error::ApiError;
-use crate::eval::EvalError;
 use crate::eval::meshing::MeshBox;
+use crate::eval::EvalError;
 use crate::extract::Json;
 use crate::model_choice::SourceChoice;
 use crate::wire::encode_mesh;

@@ -64,8 +64,11 @@ async fn save(
 ) -> Result<axum::Json<Value>, ApiError> {
     let name = body.name.as_deref().map(valid_name).transpose()?;
     check_source(&body.source, state.source_bytes)?;
-    let version =
-        state.store.run(move |store| store.save(id, &body.source, name.as_deref())).await?.ok_or_else(|| no_model(id))?;
+    let version = state
+        .store
+        .run(move |store| store.save(id, &body.source, name.as_deref()))
+        .await?
+        .ok_or_else(|| no_model(id))?;
     Ok(axum::Json(json!({ "id": id, "version": version })))
 }
 

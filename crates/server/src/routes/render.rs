@@ -12,8 +12,8 @@ use serde::Deserialize;
 use super::scene::SceneRequest;
 use crate::app::SharedState;
 use crate::error::ApiError;
-use crate::eval::EvalError;
 use crate::eval::imaging::{self, CameraRequest, ViewRequest, SIDES};
+use crate::eval::EvalError;
 use crate::extract::Json;
 
 pub(crate) fn router() -> Router<SharedState> {
@@ -44,6 +44,9 @@ async fn render_image(State(state): State<SharedState>, Json(req): Json<RenderRe
     let mut settings = Settings::new(req.width, req.height, imaging::camera(req.camera, req.view)?);
     let scene = req.scene.resolve(&state).await?;
     settings.cut = scene.cut;
-    let bytes = state.eval.render(scene.model, settings, move |frame| encode(&frame, format).map_err(EvalError::internal)).await?;
+    let bytes = state
+        .eval
+        .render(scene.model, settings, move |frame| encode(&frame, format).map_err(EvalError::internal))
+        .await?;
     Ok(([(CONTENT_TYPE, format.mime_type())], bytes).into_response())
 }

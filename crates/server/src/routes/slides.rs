@@ -59,12 +59,17 @@ pub(crate) async fn announce_deck(state: &SharedState, req: &DeckRequest) -> Res
     Ok(Announced { key, grid, answer })
 }
 
-async fn announce(State(state): State<SharedState>, Json(req): Json<DeckRequest>) -> Result<axum::Json<Value>, ApiError> {
+async fn announce(
+    State(state): State<SharedState>,
+    Json(req): Json<DeckRequest>,
+) -> Result<axum::Json<Value>, ApiError> {
     Ok(axum::Json(announce_deck(&state, &req).await?.answer))
 }
 
 fn unknown(key: &str) -> ApiError {
-    ApiError::not_found(format!("there are no slides `{key}` (the server may have let them go): POST /api/slides again"))
+    ApiError::not_found(format!(
+        "there are no slides `{key}` (the server may have let them go): POST /api/slides again"
+    ))
 }
 
 /// How much of a deck is rendered: the views kept and whether more are being rendered ahead.
@@ -80,7 +85,10 @@ async fn progress(State(state): State<SharedState>, Path(key): Path<String>) -> 
     })))
 }
 
-async fn slide(State(state): State<SharedState>, Path((key, i, j)): Path<(String, usize, usize)>) -> Result<Response, ApiError> {
+async fn slide(
+    State(state): State<SharedState>,
+    Path((key, i, j)): Path<(String, usize, usize)>,
+) -> Result<Response, ApiError> {
     let deck = state.slides.cache.deck(&key).ok_or_else(|| unknown(&key))?;
     if i >= deck.grid.lon || j >= deck.grid.lat {
         return Err(ApiError::not_found(format!(

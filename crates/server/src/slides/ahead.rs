@@ -144,7 +144,11 @@ async fn render(slides: &Slides, key: &str, first: (usize, usize), stop: &Cancel
 pub(crate) fn nearest(grid: Grid, azimuth: f64, elevation: f64) -> (usize, usize) {
     let step = 360.0 / grid.lon as f64;
     let i = (azimuth.rem_euclid(360.0) / step).round() as usize % grid.lon;
-    let j = if grid.lat == 1 { 0 } else { (((elevation.clamp(-90.0, 90.0) + 90.0) / 180.0) * (grid.lat - 1) as f64).round() as usize };
+    let j = if grid.lat == 1 {
+        0
+    } else {
+        (((elevation.clamp(-90.0, 90.0) + 90.0) / 180.0) * (grid.lat - 1) as f64).round() as usize
+    };
     (i, j)
 }
 

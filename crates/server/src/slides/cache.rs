@@ -175,7 +175,9 @@ mod tests {
         assert!(cache.image("k", 0, 0).is_some()); // (0, 0) is now the more recent
         cache.put("k", 2, 0, image(40));
         assert_eq!(cache.usage(), (80, 2));
-        assert!(cache.image("k", 1, 0).is_none() && cache.image("k", 0, 0).is_some() && cache.image("k", 2, 0).is_some());
+        assert!(
+            cache.image("k", 1, 0).is_none() && cache.image("k", 0, 0).is_some() && cache.image("k", 2, 0).is_some()
+        );
         // Replacing an image counts its bytes once; one past the budget is not kept.
         cache.put("k", 2, 0, image(50));
         assert_eq!(cache.usage(), (90, 2));
