@@ -33,12 +33,7 @@ const FACTS: &str = "js/facts.js";
 fn facts_module() -> String {
     let [lo, hi] = render::DEFAULT_BOUNDS;
     let bench = adapt::profile::GPU_BENCH;
-    let signatures: Vec<String> = hyperfun::library::functions()
-        .map(|f| {
-            let kinds: Vec<&str> = f.params.iter().map(|p| if p.is_array() { "array" } else { "real" }).collect();
-            format!("{}({})", f.name, kinds.join(", "))
-        })
-        .collect();
+    let signatures: Vec<String> = hyperfun::library::functions().map(|f| f.signature()).collect();
     // Debug prints these numbers, strings and lists as JSON (the strings are plain ASCII).
     let facts = [
         ("The box models are drawn in unless they say otherwise: [xmin, ymin, zmin, xmax, ymax, zmax] (render::DEFAULT_BOUNDS).",

@@ -2,7 +2,7 @@
 // (POST /api/convert, to "js") as a closed, consistently oriented manifold triangle mesh with
 // normals and, where the model has three attributes, colours mapped as the server maps them.
 // It runs in the mesh worker (mesh-worker.js) and in Node (tests and benchmark), so it touches
-// no DOM. It is the server's marching cubes (crates/mesh/src/mc.rs), written for one thread and
+// no DOM. It is the server's marching cubes (crates/mesh/src/mc and grid), written for one thread and
 // without pruning (the module has no interval evaluator, so every sample is evaluated):
 //
 // - Grid: cubic cells of the box's longest side over the resolution, the other axes covered by

@@ -30,12 +30,7 @@ fn the_facts_module_has_the_values_of_the_rust_constants() {
 
     let [lo, hi] = render::DEFAULT_BOUNDS;
     let bench = adapt::profile::GPU_BENCH;
-    let signatures: Vec<String> = hyperfun::library::functions()
-        .map(|f| {
-            let kinds: Vec<&str> = f.params.iter().map(|p| if p.is_array() { "array" } else { "real" }).collect();
-            format!("{}({})", f.name, kinds.join(", "))
-        })
-        .collect();
+    let signatures: Vec<String> = hyperfun::library::functions().map(|f| f.signature()).collect();
     let expected: BTreeMap<String, Value> = [
         ("DEFAULT_BOUNDS", json!([lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]])),
         ("DEFAULT_EYE", json!(render::camera::DEFAULT_EYE)),

@@ -172,6 +172,15 @@ pub struct Function {
     pub eval: fn(&mut Args) -> Eval,
 }
 
+impl Function {
+    /// How the editor shows the function, e.g. `hfSphere(array, array, real)`: each
+    /// parameter an `array` or a `real` (a string argument counts as a real there).
+    pub fn signature(&self) -> String {
+        let kinds: Vec<&str> = self.params.iter().map(|p| if p.is_array() { "array" } else { "real" }).collect();
+        format!("{}({})", self.name, kinds.join(", "))
+    }
+}
+
 impl fmt::Debug for Function {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("Function").field("name", &self.name).field("params", &self.params).finish()
@@ -269,6 +278,12 @@ pub(crate) fn call_reals(name: &str, args: &[f64]) -> Eval {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_signature_names_each_parameter_an_array_or_a_real() {
+        assert_eq!(lookup("hfSphere").unwrap().signature(), "hfSphere(array, array, real)");
+        assert_eq!(lookup("sqrt").unwrap().signature(), "sqrt(real)");
+    }
 
     /// Appendix A of LANGUAGE.md: 23 built-ins and 84 library functions.
     const APPENDIX_A: &[(&str, usize)] = &[
