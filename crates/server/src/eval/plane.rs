@@ -9,8 +9,8 @@ use crate::eval::error::EvalError;
 use crate::eval::model::Prepared;
 use crate::wire::{slice_header, unit_byte};
 
-/// The pixel colour of models without an RGB attribute `s[3]`.
-const DEFAULT_COLOUR: [u8; 3] = [50, 200, 80];
+/// The pixel colour of models without an RGB attribute `s[3]`: the viewer's and the ray caster's.
+const DEFAULT_COLOUR: [u8; 3] = render::DEFAULT_COLOUR;
 /// Pixels along each side.
 const SIZES: std::ops::RangeInclusive<usize> = 8..=512;
 /// The half side of the square by default.
