@@ -94,17 +94,29 @@ impl SourceFile {
         self.text[start..end].trim_end_matches('\r')
     }
 
-    /// `FILE:LINE:COL: SEVERITY: MESSAGE`, the source line, and a caret under the span.
+    /// `FILE:LINE:COL: SEVERITY: MESSAGE`, the source line, and a caret under the span. A line
+    /// longer than [`SHOWN_LINE_CHARS`] is shown as that many characters around the column,
+    /// with `...` where it is cut, so a report's size does not grow with its lines' length.
     pub fn render(&self, d: &Diagnostic) -> String {
         let at = self.line_col(d.span.start);
-        let line = self.line_text(at.line);
+        let full = self.line_text(at.line);
         let mut out = format!("{}:{}:{}: {}: {}\n", self.name, at.line, at.col, d.severity.as_str(), d.message);
+        let (mut line, mut col) = (full.to_string(), at.col);
+        if full.chars().nth(SHOWN_LINE_CHARS).is_some() {
+            let from = (at.col - 1).saturating_sub(SHOWN_LINE_CHARS / 2);
+            let shown: String = full.chars().skip(from).take(SHOWN_LINE_CHARS).collect();
+            let cut_end = full.chars().nth(from + SHOWN_LINE_CHARS).is_some();
+            let lead = if from > 0 { "..." } else { "" };
+            col = at.col - from + lead.len();
+            line = format!("{lead}{shown}{}", if cut_end { "..." } else { "" });
+        }
         // Keep tabs in the indentation so the caret lines up in any terminal.
-        let indent: String = line.chars().take(at.col - 1).map(|c| if c == '\t' { '\t' } else { ' ' }).collect();
-        let rest = line.chars().count().saturating_sub(at.col - 1);
+        let indent: String = line.chars().take(col - 1).map(|c| if c == '\t' { '\t' } else { ' ' }).collect();
+        let rest = line.chars().count().saturating_sub(col - 1);
         let width = self.text[d.span.start.min(self.text.len())..floor_char_boundary(&self.text, d.span.end)]
             .chars()
             .take_while(|&c| c != '\n')
+            .take(rest.max(1))
             .count()
             .clamp(1, rest.max(1));
         let _ = writeln!(out, "{line}\n{indent}{}", "^".repeat(width));
@@ -115,6 +127,33 @@ impl SourceFile {
     pub fn render_all(&self, diagnostics: &[Diagnostic]) -> String {
         diagnostics.iter().map(|d| self.render(d)).collect()
     }
+}
+
+/// The most characters of a source line a rendered diagnostic shows.
+pub const SHOWN_LINE_CHARS: usize = 160;
+
+/// An error for a text that is plainly not HyperFun, so it gets one clear hint rather than an
+/// error per line: today a Fidget `.vm` file, whose first clause reads like `_0 var-x`.
+pub fn not_hyperfun(text: &str) -> Option<Diagnostic> {
+    let (offset, line) = text
+        .split_inclusive('\n')
+        .scan(0, |at, line| {
+            let start = *at;
+            *at += line.len();
+            Some((start, line.trim()))
+        })
+        .find(|(_, line)| !line.is_empty() && !line.starts_with('#'))?;
+    let mut words = line.split_ascii_whitespace();
+    let id = words.next()?;
+    let op = words.next()?;
+    let is_id = id.len() > 1 && id.starts_with('_') && id[1..].bytes().all(|b| b.is_ascii_alphanumeric());
+    let is_op = op.bytes().all(|b| b.is_ascii_lowercase() || b == b'-');
+    (is_id && is_op).then(|| {
+        Diagnostic::error(
+            Span::new(offset, offset + line.len()),
+            "this looks like a Fidget .vm file, not HyperFun; `wrmr bench mesh` and `wrmr bench eval` read .vm files",
+        )
+    })
 }
 
 fn floor_char_boundary(text: &str, mut offset: usize) -> usize {
@@ -144,6 +183,25 @@ mod tests {
         let start = file.text.find("foo").unwrap();
         let d = Diagnostic::error(Span::new(start, start + 3), "unknown name `foo`");
         assert_eq!(file.render(&d), "m.hf:3:6: error: unknown name `foo`\n\tr = foo + 1;\n\t    ^^^\n");
+    }
+
+    #[test]
+    fn render_shows_a_window_of_a_long_line() {
+        let text = format!("{}$${}", "a".repeat(500), "b".repeat(500));
+        let file = SourceFile::new("m.hf", text);
+        let d = Diagnostic::error(Span::new(500, 501), "unexpected character `$`");
+        let rendered = file.render(&d);
+        let lines: Vec<&str> = rendered.lines().collect();
+        assert_eq!(lines[0], "m.hf:1:501: error: unexpected character `$`");
+        assert_eq!(lines[1], format!("...{}$${}...", "a".repeat(80), "b".repeat(78)));
+        assert_eq!(lines[2], format!("{}^", " ".repeat(83)));
+    }
+
+    #[test]
+    fn a_vm_file_is_not_hyperfun() {
+        assert!(not_hyperfun("# prospero\n_0 var-x\n_1 const 2.5\n_2 add _0 _1\n").is_some());
+        assert!(not_hyperfun("m(x[3], a[1]) { m = 1; }").is_none());
+        assert!(not_hyperfun("").is_none());
     }
 
     #[test]

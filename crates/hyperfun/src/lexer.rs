@@ -231,10 +231,14 @@ impl Lexer<'_, '_> {
                     '!' => " (`not` negates a condition; `/=` means not equal)",
                     _ => "",
                 };
-                self.diags.push(Diagnostic::error(
-                    Span::new(start, self.pos),
-                    format!("unexpected character `{}`{hint}", ch.escape_debug()),
-                ));
+                // Past the cap `compile` drops them anyway; not making them keeps a file of
+                // garbage from costing a message per byte.
+                if self.diags.len() <= crate::MAX_DIAGNOSTICS {
+                    self.diags.push(Diagnostic::error(
+                        Span::new(start, self.pos),
+                        format!("unexpected character `{}`{hint}", ch.escape_debug()),
+                    ));
+                }
                 return;
             }
         };

@@ -28,6 +28,11 @@ pub use diag::{Diagnostic, Severity, SourceFile, Span};
 /// The largest model source accepted.
 pub const MAX_SOURCE_BYTES: usize = 8 << 20;
 
+/// The most diagnostics one file reports: after this many the compiler adds one "too many
+/// errors" error and reports no more, so a file full of garbage costs time and bytes in
+/// proportion to this, not to its length.
+pub const MAX_DIAGNOSTICS: usize = 100;
+
 /// The outcome of compiling one source file: the program if there was no error, and every
 /// diagnostic (warnings too) in source order.
 #[derive(Debug)]
@@ -51,6 +56,9 @@ pub fn compile(source: &SourceFile) -> Compiled {
         );
         return Compiled { program: None, diagnostics: vec![d] };
     }
+    if let Some(d) = diag::not_hyperfun(&source.text) {
+        return Compiled { program: None, diagnostics: vec![d] };
+    }
     let mut diagnostics = Vec::new();
     let tokens = lexer::lex(&source.text, &mut diagnostics);
     let ast = parser::parse(&tokens, &mut diagnostics);
@@ -66,6 +74,14 @@ pub fn compile(source: &SourceFile) -> Compiled {
         ));
     }
     diagnostics.sort_by_key(|d| d.span.start);
+    if diagnostics.len() > MAX_DIAGNOSTICS {
+        let at = diagnostics[MAX_DIAGNOSTICS].span;
+        diagnostics.truncate(MAX_DIAGNOSTICS);
+        diagnostics.push(Diagnostic::error(
+            at,
+            format!("too many errors; stopping after the first {MAX_DIAGNOSTICS} problems"),
+        ));
+    }
     let failed = diagnostics.iter().any(Diagnostic::is_error);
     Compiled { program: (!failed).then_some(program), diagnostics }
 }
