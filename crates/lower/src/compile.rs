@@ -5,6 +5,11 @@
 //! is ORed into one `fault` output under the path that reaches it. Conditions and indices
 //! that no input can change (by their [`Ranges`]) are resolved too, so a point-dependent loop
 //! unrolls only as far as some input can still be looping.
+//!
+//! A compile is bounded: it charges every expression it evaluates and every value it merges
+//! to a budget of steps ([`MAX_STEPS`] unless told otherwise), since inlining and unrolling
+//! can multiply the work far beyond the size of the IR it makes (the IR shares equal nodes),
+//! and it polls a [`Cancel`] token so a caller with a deadline gets its worker back.
 
 use hyperfun::ast::{BinaryOp as HfBinary, CompareOp, LogicOp, UnaryOp as HfUnary};
 use hyperfun::checked::{Arg, Expr, ExprKind, Object, Program, Stmt, S};
@@ -12,6 +17,8 @@ use hyperfun::library::{Param, EPS};
 
 use frep::ir::{BinaryOp, CallArg, Context, NodeId, UnaryOp};
 use frep::model::Model;
+use frep::Cancel;
+use hyperfun::Span;
 
 use crate::expand::library_call;
 use crate::ranges::Ranges;
@@ -31,6 +38,12 @@ const MAX_REPEATED_PRODUCT: f64 = 1024.0;
 pub const MAX_STATIC_ITERATIONS: usize = 1_000_000;
 /// Nesting of expressions and inlined object calls, as in the reference interpreter.
 pub const MAX_NESTING: usize = 1500;
+/// The steps of symbolic execution (expressions evaluated, values merged) one compile may
+/// take by default: about a second of work, a hundred times what the largest example or
+/// corpus model takes (the spiral, 22,379 steps).
+pub const MAX_STEPS: u64 = 2_000_000;
+/// The token is looked at once every this many steps (a step is well under a microsecond).
+const CANCEL_POLL_STEPS: u64 = 4096;
 
 /// How the parameters `a[]` enter the model.
 #[derive(Clone, Copy, Debug)]
@@ -54,6 +67,11 @@ pub enum CompileError {
     IndexedArrayTooLarge { array: String, size: usize },
     /// Expressions inside object calls nest more than [`MAX_NESTING`] deep.
     NestedTooDeeply,
+    /// The compile took more than `limit` steps; it was compiling `object` at `span` (an
+    /// expression of that object's source) when it stopped.
+    OverBudget { limit: u64, object: String, span: Span },
+    /// The caller's token was cancelled (its deadline passed) before the compile ended.
+    Cancelled,
 }
 
 impl std::fmt::Display for CompileError {
@@ -70,20 +88,54 @@ impl std::fmt::Display for CompileError {
                 "`{array}` has {size} items, too many to index by a value that changes from point to point (the limit is {MAX_DYNAMIC_INDEX_ITEMS})"
             ),
             CompileError::NestedTooDeeply => f.write_str("the model is nested too deeply to compile (expressions inside object calls)"),
+            CompileError::OverBudget { limit, object, .. } => write!(
+                f,
+                "the model is too large to compile: its loops and object calls take more than {limit} steps of work; it ran out in `{object}`"
+            ),
+            CompileError::Cancelled => f.write_str("the compile was cancelled: its time ran out"),
         }
     }
 }
 
 impl std::error::Error for CompileError {}
 
+impl From<frep::Cancelled> for CompileError {
+    fn from(_: frep::Cancelled) -> CompileError {
+        CompileError::Cancelled
+    }
+}
+
+/// What one compile may spend: its steps, and a token that stops it.
+#[derive(Clone, Debug)]
+pub struct Budget {
+    pub steps: u64,
+    pub cancel: Cancel,
+}
+
+impl Default for Budget {
+    /// [`MAX_STEPS`], never cancelled.
+    fn default() -> Budget {
+        Budget { steps: MAX_STEPS, cancel: Cancel::never() }
+    }
+}
+
 /// Compiles object `object` of `program` with its parameters as tape inputs.
 pub fn compile_model(program: &Program, object: usize) -> Result<Model, CompileError> {
     compile_with(program, object, Params::Inputs)
 }
 
+/// Compiles object `object` of `program` with its parameters as `params` says, within the
+/// default [`Budget`].
 pub fn compile_with(program: &Program, object: usize, params: Params) -> Result<Model, CompileError> {
+    compile_within(program, object, params, Budget::default())
+}
+
+/// Compiles as [`compile_with`] does, stopping with [`CompileError::OverBudget`] past
+/// `budget.steps` and with [`CompileError::Cancelled`] once `budget.cancel` is.
+pub fn compile_within(program: &Program, object: usize, params: Params, budget: Budget) -> Result<Model, CompileError> {
+    budget.cancel.check()?;
     let target = &program.objects[object];
-    let mut c = Compiler::new(program);
+    let mut c = Compiler::new(program, budget);
     let x: Vec<Value> = (0..target.x_dim())
         .map(|i| {
             let node = c.ctx.var(i as u32);
@@ -125,6 +177,13 @@ struct Frame<'p> {
     arrays: Vec<Vec<Value>>,
 }
 
+impl Frame<'_> {
+    /// How many values it holds, variables and array items.
+    fn values(&self) -> u64 {
+        (self.vars.len() + self.arrays.iter().map(Vec::len).sum::<usize>()) as u64
+    }
+}
+
 struct Compiler<'p> {
     program: &'p Program,
     ctx: Context,
@@ -137,12 +196,14 @@ struct Compiler<'p> {
     ranges: Ranges,
     static_iterations: usize,
     nesting: usize,
+    budget: Budget,
+    steps: u64,
 }
 
 type Compiled<T> = Result<T, CompileError>;
 
 impl<'p> Compiler<'p> {
-    fn new(program: &'p Program) -> Compiler<'p> {
+    fn new(program: &'p Program, budget: Budget) -> Compiler<'p> {
         let mut ctx = Context::new();
         let zero = ctx.constant(0.0);
         let one = ctx.constant(1.0);
@@ -156,7 +217,24 @@ impl<'p> Compiler<'p> {
             ranges: Ranges::new(),
             static_iterations: 0,
             nesting: 0,
+            budget,
+            steps: 0,
         }
+    }
+
+    /// Charges `steps` of work done for `frame`'s object at `span` to the budget, and looks
+    /// at the token now and then.
+    fn charge(&mut self, frame: &Frame<'p>, span: Span, steps: u64) -> Compiled<()> {
+        let before = self.steps;
+        self.steps += steps;
+        if self.steps > self.budget.steps {
+            let object = frame.object.name.clone();
+            return Err(CompileError::OverBudget { limit: self.budget.steps, object, span });
+        }
+        if before / CANCEL_POLL_STEPS != self.steps / CANCEL_POLL_STEPS {
+            self.budget.cancel.check()?;
+        }
+        Ok(())
     }
 
     fn defined(&self, node: NodeId) -> Value {
@@ -255,7 +333,7 @@ impl<'p> Compiler<'p> {
             Stmt::If { cond, then, otherwise } => {
                 let v = self.expr(frame, cond)?;
                 let c = self.truth(v);
-                self.branch(frame, c, then, otherwise)?;
+                self.branch(frame, c, cond.span, then, otherwise)?;
             }
             Stmt::While { cond, body, .. } => self.while_loop(frame, cond, body)?,
         }
@@ -269,12 +347,21 @@ impl<'p> Compiler<'p> {
 
     /// Both branches under their path conditions, then a select of every value they change;
     /// a condition that is the same for every input runs one branch.
-    fn branch(&mut self, frame: &mut Frame<'p>, c: NodeId, then: &[Stmt], otherwise: &[Stmt]) -> Compiled<()> {
+    fn branch(
+        &mut self,
+        frame: &mut Frame<'p>,
+        c: NodeId,
+        at: Span,
+        then: &[Stmt],
+        otherwise: &[Stmt],
+    ) -> Compiled<()> {
         match self.decide(c) {
             Some(true) => return self.statements(frame, then),
             Some(false) => return self.statements(frame, otherwise),
             None => {}
         }
+        // The copy of the frame and the merge visit every value in it.
+        self.charge(frame, at, 2 * frame.values())?;
         let outer = self.path;
         let not_c = self.not(c);
         let mut then_frame = frame.clone();
@@ -344,6 +431,8 @@ impl<'p> Compiler<'p> {
                     return Ok(());
                 }
                 None => {
+                    // The copy now and the merge on the way out visit every value.
+                    self.charge(frame, cond.span, 2 * frame.values())?;
                     tests.push(LoopTest { frame: frame.clone(), cond: c });
                     self.path = self.ctx.binary(BinaryOp::And, self.path, c);
                     self.statements(frame, body)?;
@@ -381,6 +470,8 @@ impl<'p> Compiler<'p> {
             let array = frame.object.arrays[array].name.clone();
             return Err(CompileError::IndexedArrayTooLarge { array, size });
         }
+        // A select per item it may designate.
+        self.charge(frame, index.span, (last - first + 1) as u64)?;
         if range.maybe_nan || range.lo < 1.0 || range.hi > size as f32 {
             let one = self.one;
             let size_node = self.ctx.constant(size as f64);
@@ -436,6 +527,7 @@ impl<'p> Compiler<'p> {
     }
 
     fn expr(&mut self, frame: &mut Frame<'p>, e: &Expr) -> Compiled<NodeId> {
+        self.charge(frame, e.span, 1)?;
         self.nesting += 1;
         let result =
             if self.nesting > MAX_NESTING { Err(CompileError::NestedTooDeeply) } else { self.expr_inner(frame, e) };

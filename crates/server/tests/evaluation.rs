@@ -122,6 +122,61 @@ fn a_heavy_mesh_stalls_neither_health_nor_compile_and_a_full_pool_is_503() {
     assert_eq!(soon_ok(&server, "/api/mesh", &json!({ "source": BALL, "resolution": 8 })).status, 200);
 }
 
+/// 40 objects, each calling the previous one twice: its lowering's work doubles per level.
+fn doubling_chain() -> String {
+    let mut src = String::from("o1(x[3], a[1]) { o1 = x[1]; }\n");
+    for k in 2..=40 {
+        src += &format!(
+            "o{k}(x[3], a[1]) {{ array y[3]; y = [x[1] + 1, x[2], x[3]]; o{k} = o{}(y, a) | o{}(x, a); }}\n",
+            k - 1,
+            k - 1
+        );
+    }
+    src + "my_model(x[3], a[1]) { my_model = o40(x, a); }\n"
+}
+
+#[test]
+fn expensive_compiles_fail_over_budget_and_leave_the_pool_free() {
+    let server = std::sync::Arc::new(start_with(ServerLimits { workers: 2, ..ServerLimits::default() }));
+    let heavy: Vec<_> = (0..2)
+        .map(|_| {
+            let server = server.clone();
+            std::thread::spawn(move || {
+                server.post("/api/mesh", &json!({ "source": doubling_chain(), "resolution": 8 }))
+            })
+        })
+        .collect();
+    for reply in heavy {
+        let reply = reply.join().unwrap();
+        assert_eq!(reply.status, 422, "{}", String::from_utf8_lossy(&reply.body));
+        let error = reply.error();
+        assert!(error.contains("too large to compile") && error.contains("at line"), "{error}");
+    }
+    let started = Instant::now();
+    let cheap = server.post("/api/mesh", &json!({ "source": BALL, "resolution": 8 }));
+    assert_eq!(cheap.status, 200, "{}", String::from_utf8_lossy(&cheap.body));
+    // Loose, for a shared machine: before the budget these held their workers for minutes.
+    assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
+}
+
+#[test]
+fn a_million_bad_characters_compile_to_a_short_report() {
+    let server = start();
+    let reply = server.post("/api/compile", &json!({ "source": "$".repeat(1_000_000) }));
+    assert_eq!(reply.status, 200, "{}", String::from_utf8_lossy(&reply.body[..reply.body.len().min(500)]));
+    assert!(reply.body.len() < 50_000, "{} bytes", reply.body.len());
+    let report = reply.json();
+    assert_eq!(report["ok"], false);
+    let diagnostics = report["diagnostics"].as_array().unwrap();
+    assert_eq!(diagnostics.len(), hyperfun::MAX_DIAGNOSTICS + 1);
+    assert!(diagnostics.last().unwrap()["message"].as_str().unwrap().starts_with("too many errors"));
+
+    let vm = "_0 var-x\n_1 const 2.5\n_2 add _0 _1\n".repeat(1000);
+    let report = server.post("/api/compile", &json!({ "source": vm })).json();
+    assert_eq!(report["diagnostics"].as_array().unwrap().len(), 1, "{report}");
+    assert!(report["diagnostics"][0]["message"].as_str().unwrap().contains("Fidget .vm file"), "{report}");
+}
+
 /// The reply to a request retried while the server says it is busy, for at most five seconds
 /// (a stopped job may take a moment to give its worker back on a loaded machine).
 fn soon_ok(server: &Server, route: &str, body: &serde_json::Value) -> Reply {

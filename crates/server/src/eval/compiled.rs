@@ -171,7 +171,7 @@ mod tests {
                                 compiles.fetch_add(1, Ordering::SeqCst);
                                 // A slow compile, so that the whole burst arrives while it runs.
                                 std::thread::sleep(Duration::from_millis(200));
-                                req.prepare(usize::MAX)
+                                req.prepare(usize::MAX, &Cancel::never())
                             })
                             .unwrap()
                     })
@@ -183,7 +183,7 @@ mod tests {
         assert!(got.iter().all(|p| Arc::ptr_eq(p, &got[0])));
         // Other parameter values are another model.
         let other = request(3.0);
-        models.get_or_compile(other.key(), &Cancel::never(), || other.prepare(usize::MAX)).unwrap();
+        models.get_or_compile(other.key(), &Cancel::never(), || other.prepare(usize::MAX, &Cancel::never())).unwrap();
         assert_eq!(models.usage().0, 2);
     }
 
@@ -192,7 +192,7 @@ mod tests {
         let models = CompiledModels::new(2, usize::MAX);
         let compile = |radius: f64| {
             let req = request(radius);
-            models.get_or_compile(req.key(), &Cancel::never(), || req.prepare(usize::MAX)).unwrap()
+            models.get_or_compile(req.key(), &Cancel::never(), || req.prepare(usize::MAX, &Cancel::never())).unwrap()
         };
         let first = compile(1.0);
         compile(2.0);
@@ -205,7 +205,7 @@ mod tests {
         models
             .get_or_compile(req.key(), &Cancel::never(), || {
                 recompiled.fetch_add(1, Ordering::SeqCst);
-                req.prepare(usize::MAX)
+                req.prepare(usize::MAX, &Cancel::never())
             })
             .unwrap();
         assert_eq!(recompiled.load(Ordering::SeqCst), 1, "2 was the least recently used and was dropped");
@@ -216,7 +216,7 @@ mod tests {
         let models = CompiledModels::new(8, 1);
         for radius in [1.0, 2.0, 3.0] {
             let req = request(radius);
-            models.get_or_compile(req.key(), &Cancel::never(), || req.prepare(usize::MAX)).unwrap();
+            models.get_or_compile(req.key(), &Cancel::never(), || req.prepare(usize::MAX, &Cancel::never())).unwrap();
         }
         let (count, bytes) = models.usage();
         assert_eq!(count, 1);
@@ -236,7 +236,7 @@ mod tests {
                 models.get_or_compile(req.key(), &Cancel::never(), || {
                     started.wait();
                     std::thread::sleep(Duration::from_millis(400));
-                    req.prepare(usize::MAX)
+                    req.prepare(usize::MAX, &Cancel::never())
                 })
             });
             started.wait();

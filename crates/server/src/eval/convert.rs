@@ -11,7 +11,7 @@ use codegen::{glsl, js, Options, Target};
 use frep::model::Model;
 use frep::Cancel;
 use hyperfun::SourceFile;
-use lower::compile::compile_model;
+use lower::compile::{compile_within, Budget, Params};
 
 use crate::eval::error::{Complexity, EvalError};
 use crate::eval::meshing::DEFAULT_BOUNDS;
@@ -39,7 +39,9 @@ pub(crate) fn generate(
         return Err(EvalError::DoesNotCompile { diagnostics: model::report(source).diagnostics });
     };
     let object = program.select(req.object()).map_err(|e| EvalError::Invalid(e.to_string()))?;
-    let model = compile_model(&program, object).map_err(|e| EvalError::Invalid(e.to_string()))?;
+    let budget = Budget { cancel: cancel.clone(), ..Budget::default() };
+    let model =
+        compile_within(&program, object, Params::Inputs, budget).map_err(|e| model::lowering_error(&file, e))?;
     let count = model.tape().len();
     if count > operations {
         return Err(EvalError::TooComplex { what: Complexity::Conversion, operations: count, limit: operations });
@@ -93,6 +95,7 @@ fn merge(a: Estimate, b: Estimate) -> Estimate {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use lower::compile::compile_model;
 
     #[test]
     fn estimates_made_one_setting_at_a_time_equal_the_estimate_of_all_at_once() {

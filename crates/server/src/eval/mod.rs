@@ -48,7 +48,7 @@ struct Compiler {
 
 impl Compiler {
     fn prepare(&self, req: &ModelRequest, cancel: &Cancel) -> Result<Arc<Prepared>, EvalError> {
-        self.compiled.get_or_compile(req.key(), cancel, || req.prepare(self.operations))
+        self.compiled.get_or_compile(req.key(), cancel, || req.prepare(self.operations, cancel))
     }
 }
 

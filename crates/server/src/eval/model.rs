@@ -6,9 +6,10 @@
 
 use frep::model::Model;
 use frep::tape::Tape;
+use frep::Cancel;
 use hyperfun::params::{self, ParamSpec};
 use hyperfun::{Diagnostic, SourceFile};
-use lower::compile::{compile_with, Params};
+use lower::compile::{compile_within, Budget, CompileError, Params};
 use serde::Serialize;
 
 use crate::eval::error::{Complexity, EvalError};
@@ -159,8 +160,9 @@ impl ModelRequest {
     }
 
     /// Compiles the model for evaluation: diagnostics if it does not compile, invalid for an
-    /// unknown object, too complex past `operations` tape operations.
-    pub(crate) fn prepare(&self, operations: usize) -> Result<Prepared, EvalError> {
+    /// unknown object or past the lowering's budget, too complex past `operations` tape
+    /// operations, cancelled when `cancel` is.
+    pub(crate) fn prepare(&self, operations: usize, cancel: &Cancel) -> Result<Prepared, EvalError> {
         let file = SourceFile::new(SOURCE_NAME, self.source.as_str());
         let compiled = hyperfun::compile(&file);
         let Some(program) = compiled.program else {
@@ -172,8 +174,9 @@ impl ModelRequest {
         for (value, given) in values.iter_mut().zip(self.params.iter().flatten()) {
             *value = *given;
         }
+        let budget = Budget { cancel: cancel.clone(), ..Budget::default() };
         let model =
-            compile_with(&program, object, Params::Fixed(&values)).map_err(|e| EvalError::Invalid(e.to_string()))?;
+            compile_within(&program, object, Params::Fixed(&values), budget).map_err(|e| lowering_error(&file, e))?;
         let tape = model.tape();
         if tape.len() > operations {
             return Err(EvalError::TooComplex {
@@ -183,6 +186,19 @@ impl ModelRequest {
             });
         }
         Ok(Prepared { model, tape })
+    }
+}
+
+/// What a client is told when the lowering of a model that compiled fails: cancelled (the
+/// pool answers its time limit), or invalid with the reason and, past the budget, the line
+/// where the work ran out.
+pub(crate) fn lowering_error(file: &SourceFile, error: CompileError) -> EvalError {
+    match error {
+        CompileError::Cancelled => EvalError::Cancelled,
+        CompileError::OverBudget { span, .. } => {
+            EvalError::Invalid(format!("{error} at line {}", file.line_col(span.start).line))
+        }
+        _ => EvalError::Invalid(error.to_string()),
     }
 }
 

@@ -1,0 +1,94 @@
+//! A compile is bounded: models whose symbolic execution multiplies (object calls that call
+//! the previous object twice, nested point-dependent loops) stop with the budget error
+//! quickly, and a cancelled token stops a compile.
+
+use std::time::{Duration, Instant};
+
+use frep::Cancel;
+use hyperfun::{compile, SourceFile};
+use lower::compile::{compile_model, compile_within, Budget, CompileError, Params, MAX_STEPS};
+
+fn program(src: &str) -> hyperfun::checked::Program {
+    let source = SourceFile::new("t.hf", src);
+    let compiled = compile(&source);
+    compiled.program.unwrap_or_else(|| panic!("{}", source.render_all(&compiled.diagnostics)))
+}
+
+/// 40 objects, each calling the previous one twice: the work doubles per level.
+fn doubling_chain() -> String {
+    let mut src = String::from("o1(x[3], a[1]) { o1 = x[1]; }\n");
+    for k in 2..=40 {
+        src += &format!(
+            "o{k}(x[3], a[1]) {{ array y[3]; y = [x[1] + 1, x[2], x[3]]; o{k} = o{}(y, a) | o{}(x, a); }}\n",
+            k - 1,
+            k - 1
+        );
+    }
+    src + "my_model(x[3], a[1]) { my_model = o40(x, a); }\n"
+}
+
+const NESTED_LOOPS: &str = "m(x[3], a[1]) {
+  i = 0; t = 0;
+  while i < x[1] loop
+    j = 0;
+    while j < x[2] loop
+      k = 0;
+      while k < x[3] loop
+        l = 0;
+        while l < x[1] * x[2] loop
+          t = t + sin(i * j * k * l + x[1]);
+          l = l + 1;
+        endloop;
+        k = k + 1;
+      endloop;
+      j = j + 1;
+    endloop;
+    i = i + 1;
+  endloop;
+  m = t;
+}";
+
+fn over_budget(src: &str) -> (CompileError, Duration) {
+    let program = program(src);
+    let object = program.select(None).unwrap();
+    let start = Instant::now();
+    let error = compile_model(&program, object).unwrap_err();
+    (error, start.elapsed())
+}
+
+#[test]
+fn a_chain_of_doubling_calls_runs_out_of_budget() {
+    let (error, took) = over_budget(&doubling_chain());
+    let CompileError::OverBudget { limit, object, .. } = &error else { panic!("{error:?}") };
+    assert_eq!(*limit, MAX_STEPS);
+    assert!(object.starts_with('o'), "{object}");
+    assert!(error.to_string().contains("too large to compile"), "{error}");
+    // Loose: a shared machine, perhaps a debug build; unbounded, this ran for hours.
+    assert!(took < Duration::from_secs(30), "{took:?}");
+}
+
+#[test]
+fn nested_point_dependent_loops_run_out_of_budget() {
+    let (error, took) = over_budget(NESTED_LOOPS);
+    let CompileError::OverBudget { object, span, .. } = &error else { panic!("{error:?}") };
+    assert_eq!(object, "m");
+    assert!(span.start < NESTED_LOOPS.len());
+    assert!(took < Duration::from_secs(30), "{took:?}");
+}
+
+#[test]
+fn a_smaller_budget_and_a_cancelled_token_stop_a_compile() {
+    let program = program(&doubling_chain());
+    let object = program.select(None).unwrap();
+    let small = Budget { steps: 1000, cancel: Cancel::never() };
+    let error = compile_within(&program, object, Params::Inputs, small).unwrap_err();
+    assert!(matches!(error, CompileError::OverBudget { limit: 1000, .. }), "{error:?}");
+
+    let cancel = Cancel::new();
+    cancel.cancel();
+    let error = compile_within(&program, object, Params::Inputs, Budget { steps: MAX_STEPS, cancel }).unwrap_err();
+    assert_eq!(error, CompileError::Cancelled);
+
+    let late = Budget { steps: u64::MAX, cancel: Cancel::with_timeout(Duration::from_millis(50)) };
+    assert_eq!(compile_within(&program, object, Params::Inputs, late).unwrap_err(), CompileError::Cancelled);
+}
