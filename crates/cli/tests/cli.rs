@@ -39,6 +39,21 @@ fn check_exits_0_for_good_models_and_1_with_diagnostics_for_bad_ones() {
 }
 
 #[test]
+fn check_and_mesh_of_a_fidget_vm_file_say_what_reads_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let vm = write(&dir, "circle.vm", &"_0 var-x\n_1 var-y\n_2 square _0\n_3 square _1\n_4 add _2 _3\n".repeat(2000));
+    let obj = dir.path().join("circle.obj").display().to_string();
+    for args in [vec!["check", &vm], vec!["mesh", &vm, "-o", &obj]] {
+        let out = wrmr(&args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        let stderr = String::from_utf8(out.stderr).unwrap();
+        let first = stderr.lines().next().unwrap_or_default();
+        assert!(first.contains("Fidget .vm file") && first.contains("wrmr bench"), "{stderr}");
+        assert!(stderr.lines().count() < 5, "{stderr}");
+    }
+}
+
+#[test]
 fn check_reports_unreadable_files() {
     let out = wrmr(&["check", "/nonexistent/model.hf"]);
     assert_eq!(out.status.code(), Some(1));
