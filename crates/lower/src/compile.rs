@@ -39,9 +39,10 @@ pub const MAX_STATIC_ITERATIONS: usize = 1_000_000;
 /// Nesting of expressions and inlined object calls, as in the reference interpreter.
 pub const MAX_NESTING: usize = 1500;
 /// The steps of symbolic execution (expressions evaluated, values merged) one compile may
-/// take by default: about a second of work, a hundred times what the largest example or
-/// corpus model takes (the spiral, 22,379 steps).
-pub const MAX_STEPS: u64 = 2_000_000;
+/// take by default: under a second of work (50 to 70 ns a step), 400 times what the largest
+/// example or corpus model takes (the spiral, 22,379 steps), and room for a loop resolved at
+/// compile time to run most of its [`MAX_STATIC_ITERATIONS`] on a small body.
+pub const MAX_STEPS: u64 = 10_000_000;
 /// The token is looked at once every this many steps (a step is well under a microsecond).
 const CANCEL_POLL_STEPS: u64 = 4096;
 

@@ -1,6 +1,7 @@
 //! A compile is bounded: models whose symbolic execution multiplies (object calls that call
 //! the previous object twice, nested point-dependent loops) stop with the budget error
-//! quickly, and a cancelled token stops a compile.
+//! quickly, as does a constant loop of a billion iterations, and a cancelled token stops a
+//! compile.
 
 use std::time::{Duration, Instant};
 
@@ -73,6 +74,15 @@ fn nested_point_dependent_loops_run_out_of_budget() {
     let CompileError::OverBudget { object, span, .. } = &error else { panic!("{error:?}") };
     assert_eq!(object, "m");
     assert!(span.start < NESTED_LOOPS.len());
+    assert!(took < Duration::from_secs(30), "{took:?}");
+}
+
+#[test]
+fn a_billion_iteration_constant_loop_is_refused_quickly() {
+    let src = "m(x[3], a[1]) { i = 0; t = 0; while i < 1000000000 loop t = t + 1; i = i + 1; endloop; m = x[1] + t; }";
+    let (error, took) = over_budget(src);
+    // The iteration limit or the budget, whichever comes first.
+    assert!(error.to_string().contains("too large to compile"), "{error}");
     assert!(took < Duration::from_secs(30), "{took:?}");
 }
 
