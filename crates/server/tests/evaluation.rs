@@ -1,6 +1,7 @@
 //! Slices and the evaluation limits against a real server: pictures where the model is, bad
-//! values, models that do not compile, the time limit, the full pool, and that a heavy mesh
-//! stalls neither health nor compile requests.
+//! values, models that do not compile, the time limit, the full pool, that a heavy mesh
+//! stalls neither health nor compile requests, that expensive compiles stop (over budget or
+//! at the deadline) and free their workers, and that a garbage source gets a short report.
 
 mod common;
 
@@ -157,6 +158,18 @@ fn expensive_compiles_fail_over_budget_and_leave_the_pool_free() {
     assert_eq!(cheap.status, 200, "{}", String::from_utf8_lossy(&cheap.body));
     // Loose, for a shared machine: before the budget these held their workers for minutes.
     assert!(started.elapsed() < Duration::from_secs(5), "{:?}", started.elapsed());
+}
+
+#[test]
+fn a_compile_past_the_time_limit_is_504_and_frees_its_worker() {
+    // The budget's ten million steps take twice this deadline or more.
+    let server = start_with(ServerLimits { time: Duration::from_millis(250), workers: 1, ..ServerLimits::default() });
+    for _ in 0..2 {
+        let reply = server.post("/api/mesh", &json!({ "source": doubling_chain(), "resolution": 8 }));
+        assert_eq!(reply.status, 504, "{}", String::from_utf8_lossy(&reply.body));
+    }
+    let next = soon_ok(&server, "/api/mesh", &json!({ "source": BALL, "resolution": 8 }));
+    assert_eq!(next.status, 200, "{}", String::from_utf8_lossy(&next.body));
 }
 
 #[test]
