@@ -150,7 +150,7 @@ pub struct Token {
 /// Splits `src` into tokens ending with `Tok::Eof`. Problems are pushed to `diags` and the
 /// lexer goes on, so the parser can report further errors.
 pub fn lex(src: &str, diags: &mut Vec<Diagnostic>) -> Vec<Token> {
-    let mut lexer = Lexer { src, bytes: src.as_bytes(), pos: 0, tokens: Vec::new(), diags };
+    let mut lexer = Lexer { src, bytes: src.as_bytes(), pos: 0, tokens: Vec::new(), diags, errors: 0 };
     lexer.run();
     lexer.tokens
 }
@@ -161,6 +161,8 @@ struct Lexer<'a, 'd> {
     pos: usize,
     tokens: Vec<Token>,
     diags: &'d mut Vec<Diagnostic>,
+    /// Errors about characters pushed so far.
+    errors: usize,
 }
 
 impl Lexer<'_, '_> {
@@ -232,8 +234,10 @@ impl Lexer<'_, '_> {
                     _ => "",
                 };
                 // Past the cap `compile` drops them anyway; not making them keeps a file of
-                // garbage from costing a message per byte.
-                if self.diags.len() <= crate::MAX_DIAGNOSTICS {
+                // garbage from costing a message per byte. Counted apart from warnings, so
+                // that the errors kept still fail the file.
+                if self.errors <= crate::MAX_DIAGNOSTICS {
+                    self.errors += 1;
                     self.diags.push(Diagnostic::error(
                         Span::new(start, self.pos),
                         format!("unexpected character `{}`{hint}", ch.escape_debug()),

@@ -29,7 +29,7 @@ pub use diag::{Diagnostic, Severity, SourceFile, Span};
 pub const MAX_SOURCE_BYTES: usize = 8 << 20;
 
 /// The most diagnostics one file reports: after this many the compiler adds one "too many
-/// errors" error and reports no more, so a file full of garbage costs time and bytes in
+/// errors" error (or "too many warnings" warning, when none is an error) and reports no more, so a file full of garbage costs time and bytes in
 /// proportion to this, not to its length.
 pub const MAX_DIAGNOSTICS: usize = 100;
 
@@ -75,12 +75,16 @@ pub fn compile(source: &SourceFile) -> Compiled {
     }
     diagnostics.sort_by_key(|d| d.span.start);
     if diagnostics.len() > MAX_DIAGNOSTICS {
+        // Decided before the cut: an error past it still fails the file.
+        let failed = diagnostics.iter().any(Diagnostic::is_error);
         let at = diagnostics[MAX_DIAGNOSTICS].span;
         diagnostics.truncate(MAX_DIAGNOSTICS);
-        diagnostics.push(Diagnostic::error(
-            at,
-            format!("too many errors; stopping after the first {MAX_DIAGNOSTICS} problems"),
-        ));
+        let last = if failed {
+            Diagnostic::error(at, format!("too many errors; stopping after the first {MAX_DIAGNOSTICS} problems"))
+        } else {
+            Diagnostic::warning(at, format!("too many warnings; stopping after the first {MAX_DIAGNOSTICS}"))
+        };
+        diagnostics.push(last);
     }
     let failed = diagnostics.iter().any(Diagnostic::is_error);
     Compiled { program: (!failed).then_some(program), diagnostics }

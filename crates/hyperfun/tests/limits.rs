@@ -35,3 +35,16 @@ fn a_fidget_vm_file_gets_one_hint() {
     assert_eq!(compiled.diagnostics.len(), 1);
     assert!(compiled.diagnostics[0].message.contains("Fidget .vm file"), "{:?}", compiled.diagnostics);
 }
+
+#[test]
+fn many_warnings_are_capped_without_failing_the_file_and_a_late_error_still_fails_it() {
+    let body = "t = 05;\n".repeat(300);
+    let warned = compile(&SourceFile::new("m.hf", format!("m(x[3], a[1]) {{\n{body}m = t;\n}}\n")));
+    assert!(warned.program.is_some());
+    assert_eq!(warned.diagnostics.len(), MAX_DIAGNOSTICS + 1);
+    assert!(warned.diagnostics.last().unwrap().message.starts_with("too many warnings"));
+
+    let failed = compile(&SourceFile::new("m.hf", format!("m(x[3], a[1]) {{\n{body}m = t $;\n}}\n")));
+    assert!(failed.program.is_none());
+    assert!(failed.diagnostics.last().unwrap().is_error());
+}
