@@ -93,7 +93,7 @@ impl std::fmt::Display for CompileError {
                 f,
                 "the model is too large to compile: its loops and object calls take more than {limit} steps of work; it ran out in `{object}`"
             ),
-            CompileError::Cancelled => f.write_str("the compile was cancelled: its time ran out"),
+            CompileError::Cancelled => f.write_str("the compile was cancelled (its deadline passed or its caller went away)"),
         }
     }
 }
@@ -227,7 +227,7 @@ impl<'p> Compiler<'p> {
     /// at the token now and then.
     fn charge(&mut self, frame: &Frame<'p>, span: Span, steps: u64) -> Compiled<()> {
         let before = self.steps;
-        self.steps += steps;
+        self.steps = self.steps.saturating_add(steps);
         if self.steps > self.budget.steps {
             let object = frame.object.name.clone();
             return Err(CompileError::OverBudget { limit: self.budget.steps, object, span });
