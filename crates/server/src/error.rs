@@ -9,6 +9,7 @@ use serde_json::{json, Value};
 
 use crate::eval::EvalError;
 use crate::limits::SourceTooLarge;
+use crate::log_limit::{self, RateLimit, LOG_INTERVAL};
 use crate::store::StoreError;
 
 #[derive(Debug)]
@@ -56,7 +57,11 @@ impl ApiError {
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
-        if self.status.is_server_error() {
+        if self.status == StatusCode::SERVICE_UNAVAILABLE {
+            // A full pool refuses every request of a burst: one line per interval is enough.
+            static BUSY: RateLimit = RateLimit::new(LOG_INTERVAL);
+            log_limit::warn(&BUSY, format_args!("{}: {}", self.status, self.message));
+        } else if self.status.is_server_error() {
             tracing::warn!("{}: {}", self.status, self.message);
         }
         let mut body = json!({ "error": self.message });

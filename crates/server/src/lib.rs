@@ -24,6 +24,7 @@ mod error;
 mod eval;
 mod extract;
 mod limits;
+pub mod log_limit;
 mod model_choice;
 mod routes;
 mod slides;
