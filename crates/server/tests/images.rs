@@ -269,3 +269,26 @@ fn the_live_view_answers_cameras_with_frames() {
     assert_eq!((frame["type"].as_str(), frame["seq"].as_u64()), (Some("frame"), Some(29)));
     socket.close(None).unwrap();
 }
+
+#[test]
+fn a_view_distance_out_of_range_is_refused_for_what_it_is() {
+    let server = start();
+    for distance in [json!(1e308), json!(-1), json!(0), json!(1e7)] {
+        let body = json!({ "source": BALL, "width": 40, "height": 40,
+            "view": { "azimuth": 0, "elevation": 0, "distance": distance } });
+        let reply = server.post("/api/render", &body);
+        assert_eq!(reply.status, 422, "{body}: {}", String::from_utf8_lossy(&reply.body));
+        let error = reply.error();
+        assert!(error.contains("the view's distance must be more than 0 and at most 1000000"), "{distance}: {error}");
+    }
+    let huge = server.post(
+        "/api/render",
+        &json!({ "source": BALL, "width": 40, "height": 40,
+        "view": { "azimuth": 0, "elevation": 0, "distance": 1e308 } }),
+    );
+    assert!(huge.error().ends_with("not 1e308"), "{}", huge.error());
+    // The bound itself and the default are drawn.
+    let far = json!({ "source": BALL, "width": 16, "height": 16,
+        "view": { "azimuth": 0, "elevation": 0, "distance": 1e6 } });
+    png(&server.post("/api/render", &far));
+}

@@ -19,6 +19,23 @@ pub(crate) const SIDES: RangeInclusive<usize> = 16..=2048;
 /// Pixels along each side of a slide.
 pub(crate) const SLIDE_SIDES: RangeInclusive<usize> = 16..=1024;
 
+/// The farthest a view's eye may be from the origin (the default is about 47.2).
+pub(crate) const MAX_VIEW_DISTANCE: f64 = 1e6;
+
+/// A number as a request would write it, short even when huge (`1e308`, not 309 digits).
+struct Shown(f64);
+
+impl std::fmt::Display for Shown {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if x.is_finite() && (x.abs() >= 1e9 || (x != 0.0 && x.abs() < 1e-6)) {
+            write!(f, "{x:e}")
+        } else {
+            write!(f, "{x}")
+        }
+    }
+}
+
 pub(crate) fn z_axis() -> [f64; 3] {
     [0.0, 0.0, 1.0]
 }
@@ -56,10 +73,16 @@ pub(crate) fn camera(explicit: Option<CameraRequest>, view: Option<ViewRequest>)
         (Some(c), None) => Camera { eye: c.eye, target: c.target, up: c.up, fov: c.fov },
         (None, Some(v)) => {
             let distance = v.distance.unwrap_or_else(default_distance);
-            if !(v.azimuth.is_finite() && v.elevation.is_finite() && distance.is_finite() && distance > 0.0) {
-                return Err(EvalError::Invalid(
-                    "the view's azimuth and elevation must be finite and its distance positive".into(),
-                ));
+            if !(v.azimuth.is_finite() && v.elevation.is_finite()) {
+                return Err(EvalError::Invalid("the view's azimuth and elevation must be finite".into()));
+            }
+            // Past the bound the eye's coordinates overflow when squared, and the camera
+            // would be refused for something else (its eye and target "must differ").
+            if !(distance > 0.0 && distance <= MAX_VIEW_DISTANCE) {
+                return Err(EvalError::Invalid(format!(
+                    "the view's distance must be more than 0 and at most {MAX_VIEW_DISTANCE}, not {}",
+                    Shown(distance)
+                )));
             }
             Camera::orbit(v.azimuth, v.elevation, distance)
         }
