@@ -1,6 +1,7 @@
 //! Request extractors whose rejections are [`ApiError`]s, so a malformed body or path gets the
 //! same JSON error shape as everything else: `Json` (any content type; 400 for malformed JSON,
-//! 422 for wrong types or missing fields, 413 past the body limit) and `Path` (400).
+//! 422 for wrong types or missing fields, 413 past the body limit), `Path` (400) and `Upgrade`, a
+//! WebSocket upgrade (400 for a request that is not an upgrade).
 
 use axum::body::Body;
 use axum::extract::{FromRequest, FromRequestParts, Request};
@@ -72,5 +73,19 @@ impl<T: DeserializeOwned + Send, S: Send + Sync> FromRequestParts<S> for Path<T>
             .await
             .map(|p| Path(p.0))
             .map_err(|rejection| ApiError::bad_request(format!("bad path: {}", rejection.body_text())))
+    }
+}
+
+/// A WebSocket upgrade. A request that is not one (a plain GET of a WebSocket route) is a 400
+/// naming the route and what is missing, in the JSON error shape rather than axum's plain text.
+pub(crate) struct Upgrade(pub(crate) axum::extract::ws::WebSocketUpgrade);
+
+impl<S: Send + Sync> FromRequestParts<S> for Upgrade {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Upgrade, ApiError> {
+        axum::extract::ws::WebSocketUpgrade::from_request_parts(parts, state).await.map(Upgrade).map_err(|rejection| {
+            ApiError::bad_request(format!("{} is a WebSocket: {}", parts.uri.path(), rejection.body_text()))
+        })
     }
 }

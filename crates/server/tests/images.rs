@@ -292,3 +292,21 @@ fn a_view_distance_out_of_range_is_refused_for_what_it_is() {
         "view": { "azimuth": 0, "elevation": 0, "distance": 1e6 } });
     png(&server.post("/api/render", &far));
 }
+
+#[test]
+fn a_plain_get_of_a_websocket_route_answers_the_json_error_shape() {
+    let server = start();
+    for route in ["/api/live", "/api/session"] {
+        let reply = server.get(route);
+        assert_eq!(reply.status, 400, "{route}: {}", String::from_utf8_lossy(&reply.body));
+        assert_eq!(reply.content_type, "application/json", "{route}");
+        let error = reply.error();
+        assert!(error.starts_with(&format!("{route} is a WebSocket: ")), "{error}");
+        assert!(error.to_lowercase().contains("upgrade"), "{error}");
+    }
+    // As docs/API.md shows it.
+    assert_eq!(
+        server.get("/api/live").error(),
+        "/api/live is a WebSocket: Connection header did not include 'upgrade'"
+    );
+}

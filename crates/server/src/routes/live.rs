@@ -6,7 +6,7 @@
 
 use std::sync::Arc;
 
-use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::ws::{Message, WebSocket};
 use axum::extract::State;
 use axum::response::Response;
 use axum::routing::get;
@@ -24,6 +24,7 @@ use crate::error::ApiError;
 use crate::eval::imaging::{self, CameraRequest, SIDES};
 use crate::eval::model::Prepared;
 use crate::eval::EvalError;
+use crate::extract::Upgrade;
 
 /// JPEG qualities of draft and full frames.
 const DRAFT_JPEG: u8 = 70;
@@ -33,7 +34,7 @@ pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/live", get(live))
 }
 
-async fn live(State(state): State<SharedState>, ws: WebSocketUpgrade) -> Response {
+async fn live(State(state): State<SharedState>, Upgrade(ws): Upgrade) -> Response {
     let limit = state.body_bytes;
     ws.max_message_size(limit).on_upgrade(move |socket| LiveView::new(state).run(socket))
 }

@@ -8,9 +8,9 @@
 //! to it and rendered ahead ([`crate::slides::ahead`]).
 
 use adapt::{Decider, Mode, ModelCost, Profile};
-use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::ws::{Message, WebSocket};
 use axum::extract::State;
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use axum::routing::get;
 use axum::Router;
 use serde::Deserialize;
@@ -22,6 +22,7 @@ use super::slides::{announce_deck, DeckRequest};
 use crate::app::SharedState;
 use crate::error::ApiError;
 use crate::eval::imaging::ViewRequest;
+use crate::extract::Upgrade;
 use crate::model_choice::ModelChoice;
 use crate::slides::ahead::{self, nearest, Claim};
 
@@ -29,17 +30,9 @@ pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/session", get(upgrade))
 }
 
-async fn upgrade(
-    State(state): State<SharedState>,
-    ws: Result<WebSocketUpgrade, axum::extract::ws::rejection::WebSocketUpgradeRejection>,
-) -> Response {
-    match ws {
-        Ok(ws) => {
-            let limit = state.body_bytes;
-            ws.max_message_size(limit).on_upgrade(move |socket| session(socket, state)).into_response()
-        }
-        Err(e) => ApiError::bad_request(format!("/api/session is a WebSocket: {}", e.body_text())).into_response(),
-    }
+async fn upgrade(State(state): State<SharedState>, Upgrade(ws): Upgrade) -> Response {
+    let limit = state.body_bytes;
+    ws.max_message_size(limit).on_upgrade(move |socket| session(socket, state))
 }
 
 #[derive(Deserialize)]
