@@ -2,7 +2,9 @@
 //! at random points, the fault flag is set exactly where the interpreter faults, and elsewhere
 //! `f` and `s` are equal within 1e-9 relative.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 
 use frep::ir::{BinaryOp, Node, NodeId};
 use frep::model::Model;
@@ -10,21 +12,6 @@ use hyperfun::checked::Program;
 use hyperfun::interp::{evaluate, Limits};
 use hyperfun::{compile, params, SourceFile};
 use lower::compile::{compile_model, compile_with, Params};
-
-fn models() -> Vec<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let mut files = Vec::new();
-    for dir in ["examples", "../shared/hyperfun/corpus"] {
-        match std::fs::read_dir(root.join(dir)) {
-            Ok(entries) => {
-                files.extend(entries.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "hf")))
-            }
-            Err(_) => eprintln!("skipping {dir}: absent"),
-        }
-    }
-    files.sort();
-    files
-}
 
 /// A small deterministic generator, so failures reproduce.
 struct Lcg(u64);
@@ -82,7 +69,7 @@ fn agree(name: &str, program: &Program, object: usize, model: &Model, a: &[f64],
 
 #[test]
 fn every_model_agrees_with_the_reference_interpreter() {
-    for path in models() {
+    for path in common::model_files() {
         let (source, program) = load(&path);
         let object = program.select(None).unwrap();
         let model = compile_model(&program, object).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -95,8 +82,9 @@ fn every_model_agrees_with_the_reference_interpreter() {
 
 #[test]
 fn fixed_parameters_give_the_same_values() {
-    for path in
-        models().into_iter().filter(|p| p.starts_with(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")))
+    for path in common::model_files()
+        .into_iter()
+        .filter(|p| p.starts_with(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")))
     {
         let (source, program) = load(&path);
         let object = program.select(None).unwrap();

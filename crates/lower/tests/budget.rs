@@ -15,18 +15,8 @@ fn program(src: &str) -> hyperfun::checked::Program {
     compiled.program.unwrap_or_else(|| panic!("{}", source.render_all(&compiled.diagnostics)))
 }
 
-/// 40 objects, each calling the previous one twice: the work doubles per level.
-fn doubling_chain() -> String {
-    let mut src = String::from("o1(x[3], a[1]) { o1 = x[1]; }\n");
-    for k in 2..=40 {
-        src += &format!(
-            "o{k}(x[3], a[1]) {{ array y[3]; y = [x[1] + 1, x[2], x[3]]; o{k} = o{}(y, a) | o{}(x, a); }}\n",
-            k - 1,
-            k - 1
-        );
-    }
-    src + "my_model(x[3], a[1]) { my_model = o40(x, a); }\n"
-}
+/// 40 objects, each calling the previous one twice: the lowering's work doubles per level.
+const DOUBLING_CHAIN: &str = include_str!("models/doubling_chain.hf");
 
 const NESTED_LOOPS: &str = "m(x[3], a[1]) {
   i = 0; t = 0;
@@ -59,7 +49,7 @@ fn over_budget(src: &str) -> (CompileError, Duration) {
 
 #[test]
 fn a_chain_of_doubling_calls_runs_out_of_budget() {
-    let (error, took) = over_budget(&doubling_chain());
+    let (error, took) = over_budget(DOUBLING_CHAIN);
     let CompileError::OverBudget { limit, object, .. } = &error else { panic!("{error:?}") };
     assert_eq!(*limit, MAX_STEPS);
     assert!(object.starts_with('o'), "{object}");
@@ -88,7 +78,7 @@ fn a_billion_iteration_constant_loop_is_refused_quickly() {
 
 #[test]
 fn a_smaller_budget_and_a_cancelled_token_stop_a_compile() {
-    let program = program(&doubling_chain());
+    let program = program(DOUBLING_CHAIN);
     let object = program.select(None).unwrap();
     let small = Budget { steps: 1000, cancel: Cancel::never() };
     let error = compile_within(&program, object, Params::Inputs, small).unwrap_err();

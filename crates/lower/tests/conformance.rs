@@ -11,7 +11,7 @@
 //! every point value sampled in the box, and the tape simplified for a box gives exactly the
 //! same values there.
 
-use std::path::{Path, PathBuf};
+mod common;
 
 use frep::eval::{BackEnd, BulkEvaluator, Grad, IntervalEvaluator, PointEvaluator};
 use frep::interval::Interval;
@@ -32,18 +32,7 @@ struct Case {
 }
 
 fn cases() -> Vec<Case> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let mut files: Vec<PathBuf> = Vec::new();
-    for dir in ["examples", "../shared/hyperfun/corpus"] {
-        match std::fs::read_dir(root.join(dir)) {
-            Ok(entries) => {
-                files.extend(entries.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "hf")))
-            }
-            Err(_) => eprintln!("skipping {dir}: absent"),
-        }
-    }
-    files.sort();
-    files
+    common::model_files()
         .into_iter()
         .map(|path| {
             let text = std::fs::read_to_string(&path).unwrap();

@@ -123,18 +123,8 @@ fn a_heavy_mesh_stalls_neither_health_nor_compile_and_a_full_pool_is_503() {
     assert_eq!(soon_ok(&server, "/api/mesh", &json!({ "source": BALL, "resolution": 8 })).status, 200);
 }
 
-/// 40 objects, each calling the previous one twice: its lowering's work doubles per level.
-fn doubling_chain() -> String {
-    let mut src = String::from("o1(x[3], a[1]) { o1 = x[1]; }\n");
-    for k in 2..=40 {
-        src += &format!(
-            "o{k}(x[3], a[1]) {{ array y[3]; y = [x[1] + 1, x[2], x[3]]; o{k} = o{}(y, a) | o{}(x, a); }}\n",
-            k - 1,
-            k - 1
-        );
-    }
-    src + "my_model(x[3], a[1]) { my_model = o40(x, a); }\n"
-}
+/// 40 objects, each calling the previous one twice: the lowering's work doubles per level.
+const DOUBLING_CHAIN: &str = include_str!("../../lower/tests/models/doubling_chain.hf");
 
 #[test]
 fn expensive_compiles_fail_over_budget_and_leave_the_pool_free() {
@@ -142,9 +132,7 @@ fn expensive_compiles_fail_over_budget_and_leave_the_pool_free() {
     let heavy: Vec<_> = (0..2)
         .map(|_| {
             let server = server.clone();
-            std::thread::spawn(move || {
-                server.post("/api/mesh", &json!({ "source": doubling_chain(), "resolution": 8 }))
-            })
+            std::thread::spawn(move || server.post("/api/mesh", &json!({ "source": DOUBLING_CHAIN, "resolution": 8 })))
         })
         .collect();
     for reply in heavy {
@@ -165,7 +153,7 @@ fn a_compile_past_the_time_limit_is_504_and_frees_its_worker() {
     // The budget's ten million steps take twice this deadline or more.
     let server = start_with(ServerLimits { time: Duration::from_millis(250), workers: 1, ..ServerLimits::default() });
     for _ in 0..2 {
-        let reply = server.post("/api/mesh", &json!({ "source": doubling_chain(), "resolution": 8 }));
+        let reply = server.post("/api/mesh", &json!({ "source": DOUBLING_CHAIN, "resolution": 8 }));
         assert_eq!(reply.status, 504, "{}", String::from_utf8_lossy(&reply.body));
     }
     let next = soon_ok(&server, "/api/mesh", &json!({ "source": BALL, "resolution": 8 }));
