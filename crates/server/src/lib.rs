@@ -13,12 +13,21 @@
 //!   costs, with its own error type (`EvalError`), on a bounded worker pool whose jobs hold a
 //!   `frep::Cancel` (the time limit, and the request going away), over a cache of compiled
 //!   models that a burst of requests for one model compiles once.
+//! - `auth` (who is calling: the `Caller` of every request), `access` (what a caller may do
+//!   with a model, and what its protection lets a viewer receive) and `activity` (the log of
+//!   who did what).
 //! - `store`: the saved models in SQLite, with their history.
 //!
 //! [`AppState`] composes the state each part owns (`app`); `limits` holds the bounds they are
 //! set up with and `wire` the binary formats the viewer reads.
 
+#[allow(dead_code)] // the accounts work (issue 12) puts these to use
+mod access;
+#[allow(dead_code)]
+mod activity;
 mod app;
+#[allow(dead_code)]
+mod auth;
 mod embedded;
 mod error;
 mod eval;
@@ -114,7 +123,9 @@ pub fn serve(listener: std::net::TcpListener, state: AppState) -> Result<(), Ser
     let served = runtime.block_on(async {
         listener.set_nonblocking(true)?;
         let listener = tokio::net::TcpListener::from_std(listener)?;
-        axum::serve(listener, app(state)).with_graceful_shutdown(ctrl_c()).await
+        // The peer's address reaches handlers as `ConnectInfo` (the activity log, rate limits).
+        let app = app(state).into_make_service_with_connect_info::<SocketAddr>();
+        axum::serve(listener, app).with_graceful_shutdown(ctrl_c()).await
     });
     runtime.shutdown_timeout(SHUTDOWN_WAIT);
     served.map_err(ServerError::Stopped)

@@ -15,23 +15,14 @@ use rusqlite::{params, Connection, OptionalExtension, Transaction};
 /// The database file inside the data folder.
 const DATABASE_FILE: &str = "wrmr.sqlite3";
 
-/// Schema migrations, in order; `schema_version` records how many have run.
-const MIGRATIONS: &[&str] = &[r"
-    CREATE TABLE models (
-        id INTEGER PRIMARY KEY AUTOINCREMENT,
-        name TEXT NOT NULL,
-        created TEXT NOT NULL,
-        deleted TEXT
-    );
-    CREATE TABLE versions (
-        model_id INTEGER NOT NULL REFERENCES models(id),
-        version INTEGER NOT NULL,
-        name TEXT NOT NULL,
-        source TEXT NOT NULL,
-        created TEXT NOT NULL,
-        PRIMARY KEY (model_id, version)
-    );
-"];
+/// Schema migrations, in order, one file each in `migrations/`; `schema_version` records how
+/// many have run. A migration, once released, is never edited: a change is a new file.
+const MIGRATIONS: &[&str] = &[
+    include_str!("migrations/0001_models.sql"),
+    include_str!("migrations/0002_accounts.sql"),
+    include_str!("migrations/0003_sharing.sql"),
+    include_str!("migrations/0004_activity.sql"),
+];
 
 const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
 
