@@ -17,6 +17,7 @@ pub mod mc;
 mod testing;
 pub mod topology;
 mod types;
+pub mod visible;
 
 pub use error::{Defect, Error, Location};
 pub use types::Mesh;
