@@ -45,6 +45,7 @@ pub fn run(args: &ConvertArgs) -> Result<ExitCode, String> {
         compact: args.compact,
         source: args.file.file_name().map(|n| n.to_string_lossy().into_owned()),
         object: Some(program.objects[object].name.clone()),
+        ..Default::default()
     };
     let text = match args.to {
         To::Js => js::generate(&model, &options),

@@ -2,7 +2,8 @@
 //! (`frep::model::Model`): [`js`] writes a self-contained ES module that evaluates the model
 //! in f64, [`glsl`] a GLSL ES 3.00 fragment shader that ray-marches it, with the step bound
 //! that [`lipschitz`] estimates. docs/CODEGEN.md describes both, with the table of which
-//! library functions each runs and how ([`implementations`]).
+//! library functions each runs and how ([`implementations`]), and the protected form
+//! ([`Options::protected`]) that a viewer who may not read the source receives.
 
 mod emit;
 pub mod glsl;
@@ -10,6 +11,7 @@ pub mod implementations;
 pub mod js;
 pub mod lipschitz;
 mod pieces;
+mod shuffle;
 mod sink;
 mod steps;
 
@@ -58,6 +60,28 @@ pub struct Options {
     /// The source file and object, named in the output's header.
     pub source: Option<String>,
     pub object: Option<String>,
+    /// The protected form, shuffled by this seed: compact, with no comment or header at all
+    /// (so neither `source` nor `object` appears), every step, call and constant array named
+    /// by a number, and the steps in a random order the seed picks that keeps each after what
+    /// it reads. Compile the model with its parameters fixed
+    /// (`lower::compile::Params::Fixed`) first, so they are baked in and folded away.
+    pub protected: Option<u64>,
+}
+
+impl Options {
+    /// Whether the output is compact: asked for, or protected.
+    fn is_compact(&self) -> bool {
+        self.compact || self.protected.is_some()
+    }
+
+    /// The steps to print for `lowered`, the `k`th program of the output: shuffled when
+    /// protected (each program by its own seed, so two programs are shuffled differently).
+    fn arrange(&self, lowered: steps::Lowered, k: u64) -> steps::Lowered {
+        match self.protected {
+            Some(seed) => shuffle::shuffle(&lowered, seed.wrapping_add(k.wrapping_mul(0x9e37_79b9_7f4a_7c15))),
+            None => lowered,
+        }
+    }
 }
 
 /// The variable name of step `i`: readable names say what it computes (`t12_sqrt`),

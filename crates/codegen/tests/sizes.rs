@@ -1,6 +1,6 @@
 //! The sizes of the outputs without their text (`js::byte_length`, `glsl::shader_byte_length`)
 //! are exactly the byte lengths of the text, for every example and corpus model and a model
-//! calling each ported library function, compact and readable.
+//! calling each ported library function, readable, compact and protected.
 
 mod common;
 
@@ -26,17 +26,18 @@ fn estimate(random: &mut Lcg) -> Estimate {
 
 fn check(name: &str, model: &Model, scene: &glsl::Scene, random: &mut Lcg) {
     let estimate = estimate(random);
-    for compact in [false, true] {
-        let options = Options { compact, source: Some(format!("{name}.hf")), object: Some("my_model".into()) };
+    for (compact, protected) in [(false, None), (true, None), (false, Some(7))] {
+        let options =
+            Options { compact, source: Some(format!("{name}.hf")), object: Some("my_model".into()), protected };
         let module = js::generate(model, &options);
         assert_eq!(
             js::byte_length(model, &options),
             module.map(|text| text.len()),
-            "{name}, compact {compact}: JavaScript"
+            "{name}, compact {compact}, protected {protected:?}: JavaScript"
         );
         let shader = glsl::shader(model, &options, scene, &estimate);
         let length = glsl::shader_byte_length(model, &options, scene, &estimate);
-        assert_eq!(length, shader.map(|text| text.len()), "{name}, compact {compact}: GLSL");
+        assert_eq!(length, shader.map(|text| text.len()), "{name}, compact {compact}, protected {protected:?}: GLSL");
     }
 }
 

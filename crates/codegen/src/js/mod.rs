@@ -30,22 +30,24 @@ pub fn byte_length(model: &Model, options: &Options) -> Result<usize, Error> {
 }
 
 fn write<O: Sink>(model: &Model, options: &Options) -> Result<O, Error> {
-    let lowered = Lowered::new(&model.ctx, &model.outputs);
+    let lowered = options.arrange(Lowered::new(&model.ctx, &model.outputs), 0);
     let functions = lowered.functions();
     if let Some(missing) = functions.iter().find(|f| !runtime::has(f)) {
         return Err(Error::Unsupported { function: missing, target: Target::JavaScript });
     }
     let mut needed: Vec<&str> = helpers(&lowered);
     needed.extend(functions);
-    let mut w = Writer { out: O::default(), compact: options.compact };
-    w.header(model, options);
+    let mut w = Writer { out: O::default(), compact: options.is_compact() };
+    if options.protected.is_none() {
+        w.header(model, options);
+    }
     w.line("");
     w.line(&format!("export const dims = {};", model.x_dim));
     w.line(&format!("export const params = {};", model.a_dim));
     w.line(&format!("export const attributes = {};", model.s_dim));
     w.comment("");
     w.comment("---- runtime: the operations and library functions the model uses ----");
-    w.raw(&runtime::code(&needed, options.compact));
+    w.raw(&runtime::code(&needed, options.is_compact()));
     w.model(&lowered);
     w.entry_points(model, &lowered);
     Ok(w.out)
