@@ -223,7 +223,7 @@ fn protected_shaders_differ_by_seed_and_compile() {
         assert_ne!(shaders[0], shaders[1], "{}: the seeds give the same shader", case.name);
         for (seed, shader) in [5, 6].into_iter().zip(&shaders) {
             let path = dir.path().join(format!("{}.{seed}.frag", case.name));
-            std::fs::write(&path, &shader).unwrap();
+            std::fs::write(&path, shader).unwrap();
             let output = Command::new("glslangValidator").arg("-S").arg("frag").arg(&path).output().unwrap();
             assert!(
                 output.status.success(),

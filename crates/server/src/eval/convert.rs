@@ -46,7 +46,7 @@ pub(crate) fn generate(
     if count > operations {
         return Err(EvalError::TooComplex { what: Complexity::Conversion, operations: count, limit: operations });
     }
-    let options = Options { compact, source: None, object: Some(program.objects[object].name.clone()), ..Default::default() };
+    let options = Options { compact, object: Some(program.objects[object].name.clone()), ..Default::default() };
     let code = match target {
         Target::JavaScript => js::generate(&model, &options),
         Target::Glsl => {
