@@ -65,6 +65,7 @@ fn app(state: SharedState) -> Router {
     Router::new()
         .merge(routes::health::router())
         .merge(routes::models::router())
+        .merge(routes::access::router())
         .merge(routes::examples::router())
         .merge(routes::compile::router())
         .merge(routes::convert::router())

@@ -12,6 +12,12 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use rusqlite::{params, Connection, OptionalExtension, Transaction};
 
+use crate::auth::UserId;
+
+mod access;
+
+pub(crate) use access::{AccessSettings, Grant, Listed, Listing, SettingsRefused};
+
 /// The database file inside the data folder.
 const DATABASE_FILE: &str = "wrmr.sqlite3";
 
@@ -29,7 +35,7 @@ const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
 pub(crate) type ModelId = i64;
 
 /// A model in the list: its latest version.
-#[derive(Debug, serde::Serialize)]
+#[derive(Debug)]
 pub(crate) struct Summary {
     pub(crate) id: ModelId,
     pub(crate) name: String,
@@ -144,34 +150,27 @@ impl Store {
         self.conn.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
-    /// The models not deleted, most recently saved first.
-    pub(crate) fn list(&self) -> rusqlite::Result<Vec<Summary>> {
-        let conn = self.conn();
-        let mut stmt = conn.prepare(
-            "SELECT m.id, m.name, v.version, v.created FROM models m JOIN versions v ON v.model_id = m.id
-             WHERE m.deleted IS NULL AND v.version = (SELECT MAX(version) FROM versions WHERE model_id = m.id)
-             ORDER BY v.created DESC, m.id DESC",
-        )?;
-        let rows = stmt.query_map([], |r| {
-            Ok(Summary { id: r.get(0)?, name: r.get(1)?, version: r.get(2)?, updated: r.get(3)? })
-        })?;
-        rows.collect()
-    }
-
-    /// A new model with its first version.
-    pub(crate) fn create(&self, name: &str, source: &str) -> rusqlite::Result<(ModelId, u32)> {
+    /// A new model with its first version, owned and saved by `owner` (`None`: the local
+    /// user, before any account exists).
+    pub(crate) fn create(&self, name: &str, source: &str, owner: Option<UserId>) -> rusqlite::Result<(ModelId, u32)> {
         let mut conn = self.conn();
         let tx = conn.transaction()?;
-        tx.execute(&format!("INSERT INTO models (name, created) VALUES (?1, {NOW})"), [name])?;
+        tx.execute(&format!("INSERT INTO models (name, created, owner) VALUES (?1, {NOW}, ?2)"), params![name, owner])?;
         let id = tx.last_insert_rowid();
-        let version = add_version(&tx, id, name, source)?;
+        let version = add_version(&tx, id, name, source, owner)?;
         tx.commit()?;
         Ok((id, version))
     }
 
-    /// Saves a new version, renaming the model when `name` is given; `None` if there is no
-    /// such model (or it was deleted).
-    pub(crate) fn save(&self, id: ModelId, source: &str, name: Option<&str>) -> rusqlite::Result<Option<u32>> {
+    /// Saves a new version by `author` (`None`: the local user), renaming the model when
+    /// `name` is given; `None` if there is no such model (or it was deleted).
+    pub(crate) fn save(
+        &self,
+        id: ModelId,
+        source: &str,
+        name: Option<&str>,
+        author: Option<UserId>,
+    ) -> rusqlite::Result<Option<u32>> {
         let mut conn = self.conn();
         let tx = conn.transaction()?;
         let Some(current) = live_name(&tx, id)? else { return Ok(None) };
@@ -179,7 +178,7 @@ impl Store {
         if name != current {
             tx.execute("UPDATE models SET name = ?1 WHERE id = ?2", params![name, id])?;
         }
-        let version = add_version(&tx, id, name, source)?;
+        let version = add_version(&tx, id, name, source, author)?;
         tx.commit()?;
         Ok(Some(version))
     }
@@ -208,14 +207,6 @@ impl Store {
             None => conn.query_row(&sql, params![id], row),
         }
         .optional()
-    }
-
-    /// Whether there is a model `id` that is not deleted.
-    pub(crate) fn exists(&self, id: ModelId) -> rusqlite::Result<bool> {
-        let conn = self.conn();
-        conn.query_row("SELECT 1 FROM models WHERE id = ?1 AND deleted IS NULL", [id], |_| Ok(()))
-            .optional()
-            .map(|r| r.is_some())
     }
 
     /// Every version of a model, oldest first; `None` if there is no such model.
@@ -276,12 +267,14 @@ fn live_name(tx: &Transaction, id: ModelId) -> rusqlite::Result<Option<String>> 
     tx.query_row("SELECT name FROM models WHERE id = ?1 AND deleted IS NULL", [id], |r| r.get(0)).optional()
 }
 
-fn add_version(tx: &Transaction, id: ModelId, name: &str, source: &str) -> rusqlite::Result<u32> {
+fn add_version(tx: &Transaction, id: ModelId, name: &str, source: &str, author: Option<UserId>) -> rusqlite::Result<u32> {
     let version: u32 =
         tx.query_row("SELECT COALESCE(MAX(version), 0) + 1 FROM versions WHERE model_id = ?1", [id], |r| r.get(0))?;
     tx.execute(
-        &format!("INSERT INTO versions (model_id, version, name, source, created) VALUES (?1, ?2, ?3, ?4, {NOW})"),
-        params![id, version, name, source],
+        &format!(
+            "INSERT INTO versions (model_id, version, name, source, created, author) VALUES (?1, ?2, ?3, ?4, {NOW}, ?5)"
+        ),
+        params![id, version, name, source, author],
     )?;
     Ok(version)
 }
@@ -295,10 +288,10 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let store = Store::open(dir.path()).unwrap();
         let store = &*store.0;
-        let (id, v) = store.create("ball", "one").unwrap();
+        let (id, v) = store.create("ball", "one", None).unwrap();
         assert_eq!(v, 1);
-        assert_eq!(store.save(id, "two", None).unwrap(), Some(2));
-        assert_eq!(store.save(id, "three", Some("sphere")).unwrap(), Some(3));
+        assert_eq!(store.save(id, "two", None, None).unwrap(), Some(2));
+        assert_eq!(store.save(id, "three", Some("sphere"), None).unwrap(), Some(3));
         let latest = store.latest(id).unwrap().unwrap();
         assert_eq!((latest.name.as_str(), latest.version, latest.source.as_str()), ("sphere", 3, "three"));
         let first = store.version(id, 1).unwrap().unwrap();
@@ -308,16 +301,16 @@ mod tests {
         assert!(store.delete(id).unwrap());
         assert!(!store.delete(id).unwrap());
         assert!(store.latest(id).unwrap().is_none());
-        assert!(store.list().unwrap().is_empty());
-        assert_eq!(store.save(id, "four", None).unwrap(), None);
+        assert!(store.list(Listing::All).unwrap().is_empty());
+        assert_eq!(store.save(id, "four", None, None).unwrap(), None);
     }
 
     #[test]
     fn reopening_keeps_everything_and_does_not_migrate_twice() {
         let dir = tempfile::tempdir().unwrap();
-        let id = Store::open(dir.path()).unwrap().0.create("m", "é").unwrap().0;
+        let id = Store::open(dir.path()).unwrap().0.create("m", "é", None).unwrap().0;
         let store = &*Store::open(dir.path()).unwrap().0;
         assert_eq!(store.versions(id).unwrap().unwrap()[0].bytes, 2);
-        assert_eq!(store.list().unwrap().len(), 1);
+        assert_eq!(store.list(Listing::All).unwrap().len(), 1);
     }
 }
