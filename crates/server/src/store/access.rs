@@ -275,6 +275,21 @@ mod tests {
     }
 
     #[test]
+    fn models_record_their_owner_and_versions_their_author() {
+        let (_dir, shared, owned, unowned) = store_with_users();
+        let store = &*shared.0;
+        store.save(owned, "by bob", None, Some(2)).unwrap().unwrap();
+        let conn = store.conn();
+        let owner = |id: ModelId| -> Option<UserId> {
+            conn.query_row("SELECT owner FROM models WHERE id = ?1", [id], |r| r.get(0)).unwrap()
+        };
+        assert_eq!((owner(owned), owner(unowned)), (Some(1), None));
+        let mut stmt = conn.prepare("SELECT author FROM versions WHERE model_id = ?1 ORDER BY version").unwrap();
+        let authors: Vec<Option<UserId>> = stmt.query_map([owned], |r| r.get(0)).unwrap().map(Result::unwrap).collect();
+        assert_eq!(authors, [Some(1), Some(2)]);
+    }
+
+    #[test]
     fn settings_are_replaced_whole_and_read_back() {
         let (_dir, shared, owned, _) = store_with_users();
         let store = &*shared.0;
