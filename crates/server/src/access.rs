@@ -227,7 +227,12 @@ mod tests {
         Caller::User(User { id, name: format!("user{id}"), admin })
     }
 
-    fn sharing(owner: Option<UserId>, grant: Option<GrantRole>, visibility: Visibility, protection: Protection) -> Sharing {
+    fn sharing(
+        owner: Option<UserId>,
+        grant: Option<GrantRole>,
+        visibility: Visibility,
+        protection: Protection,
+    ) -> Sharing {
         Sharing { owner, visibility, protection, exports: vec![Format::StlBinary], grant }
     }
 
@@ -266,7 +271,8 @@ mod tests {
                                 _ => Some(Role::Viewer),
                             };
                             let found = decide(caller, &sharing(owner, grant, visibility, protection));
-                            let case = format!("{name}, owner {owner:?}, grant {grant:?}, {visibility:?}, {protection:?}");
+                            let case =
+                                format!("{name}, owner {owner:?}, grant {grant:?}, {visibility:?}, {protection:?}");
                             assert_eq!(found.as_ref().map(|a| a.role), expected, "{case}");
                             if let Some(access) = found {
                                 assert_eq!(access.protection, protection, "{case}");

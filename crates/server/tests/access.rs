@@ -24,7 +24,10 @@ mod local {
             (&json!(id), &json!("owner"), &Value::Null, &json!("private"), &json!("shapes"))
         );
         let read = server.get(&format!("/api/models/{id}")).json();
-        assert_eq!((&read["role"], &read["protection"], &read["source"]), (&json!("owner"), &json!("shapes"), &json!(BALL)));
+        assert_eq!(
+            (&read["role"], &read["protection"], &read["source"]),
+            (&json!("owner"), &json!("shapes"), &json!(BALL))
+        );
         let versions = server.get(&format!("/api/models/{id}/versions")).json();
         assert_eq!(versions["versions"][0]["bytes"], BALL.len());
         let first = server.get(&format!("/api/models/{id}/versions/1")).json();
@@ -39,10 +42,12 @@ mod local {
         let initial = json!({ "visibility": "private", "protection": "shapes", "exports": [], "grants": [] });
         assert_eq!(server.get(&path).json(), initial);
 
-        let asked = json!({ "visibility": "public", "protection": "partial", "exports": ["stl", "obj", "obj"], "grants": [] });
+        let asked =
+            json!({ "visibility": "public", "protection": "partial", "exports": ["stl", "obj", "obj"], "grants": [] });
         let replaced = server.put(&path, &asked);
         assert_eq!(replaced.status, 200);
-        let stored = json!({ "visibility": "public", "protection": "partial", "exports": ["obj", "stl"], "grants": [] });
+        let stored =
+            json!({ "visibility": "public", "protection": "partial", "exports": ["obj", "stl"], "grants": [] });
         assert_eq!(replaced.json(), stored);
         assert_eq!(server.get(&path).json(), stored);
 
@@ -65,7 +70,10 @@ mod local {
             body
         };
         let cases = [
-            (with("exports", json!(["obj", "step"])), "unknown export format `step`: the formats are obj x3d stl stl-ascii ply glb"),
+            (
+                with("exports", json!(["obj", "step"])),
+                "unknown export format `step`: the formats are obj x3d stl stl-ascii ply glb",
+            ),
             (with("grants", json!([{ "user": "nobody", "role": "viewer" }])), "no user named `nobody`"),
             (with("grants", json!([{ "user": "a", "role": "owner" }])), "unknown variant `owner`"),
             (
@@ -151,8 +159,9 @@ mod accounts {
 
     impl Reply {
         fn json(&self) -> Value {
-            serde_json::from_slice(&self.body)
-                .unwrap_or_else(|e| panic!("status {}: not JSON ({e}): {}", self.status, String::from_utf8_lossy(&self.body)))
+            serde_json::from_slice(&self.body).unwrap_or_else(|e| {
+                panic!("status {}: not JSON ({e}): {}", self.status, String::from_utf8_lossy(&self.body))
+            })
         }
 
         fn holds(&self, needle: &str) -> bool {
@@ -231,10 +240,15 @@ mod accounts {
         }
 
         fn login(&self, name: &str) -> Who {
-            let reply =
-                self.send(&Who::default(), "POST", "/api/auth/login", Some(&json!({ "username": name, "password": PASSWORD })));
+            let reply = self.send(
+                &Who::default(),
+                "POST",
+                "/api/auth/login",
+                Some(&json!({ "username": name, "password": PASSWORD })),
+            );
             assert_eq!(reply.status, 200, "{name} signs in: {}", String::from_utf8_lossy(&reply.body));
-            let cookie = reply.cookies.iter().find(|c| c.starts_with("wrmr_session=")).expect("a session cookie").clone();
+            let cookie =
+                reply.cookies.iter().find(|c| c.starts_with("wrmr_session=")).expect("a session cookie").clone();
             let csrf = reply.json()["csrf"].as_str().expect("a CSRF token").to_string();
             Who { cookie: Some(cookie), csrf: Some(csrf), bearer: None }
         }
@@ -242,7 +256,8 @@ mod accounts {
         /// A model `ann` owns with the secret source, shared with `bob` as editor and `cy` as
         /// viewer under `protection` and `visibility`.
         fn shared_model(&self, ann: &Who, visibility: &str, protection: &str) -> i64 {
-            let created = self.send(ann, "POST", "/api/models", Some(&json!({ "name": "secret", "source": secret_source() })));
+            let created =
+                self.send(ann, "POST", "/api/models", Some(&json!({ "name": "secret", "source": secret_source() })));
             assert_eq!(created.status, 201);
             let id = created.json()["id"].as_i64().unwrap();
             let settings = json!({
@@ -285,7 +300,12 @@ mod accounts {
             ("GET", format!("/api/models/{id}/versions"), None, [404, 404, 404, 200, 200, 200]),
             ("GET", format!("/api/models/{id}/versions/1"), None, [404, 404, 404, 200, 200, 200]),
             ("PUT", format!("/api/models/{id}"), Some(&source), [404, 404, 404, 403, 200, 200]),
-            ("POST", format!("/api/models/{id}/restore"), Some(&json!({ "version": 1 })), [404, 404, 404, 403, 200, 200]),
+            (
+                "POST",
+                format!("/api/models/{id}/restore"),
+                Some(&json!({ "version": 1 })),
+                [404, 404, 404, 403, 200, 200],
+            ),
             ("GET", format!("/api/models/{id}/access"), None, [404, 404, 404, 403, 403, 200]),
             ("PUT", format!("/api/models/{id}/access"), Some(&settings), [404, 404, 404, 403, 403, 200]),
             ("DELETE", format!("/api/models/{id}"), None, [404, 404, 404, 403, 403, 204]),
@@ -302,7 +322,11 @@ mod accounts {
                     assert!(!reply.holds(MARKER) && !reply.holds(CONSTANT), "{case} holds the source");
                 }
                 if reply.status == 404 {
-                    assert_eq!(reply.json()["error"], format!("there is no model {id}"), "{case}: existence not revealed");
+                    assert_eq!(
+                        reply.json()["error"],
+                        format!("there is no model {id}"),
+                        "{case}: existence not revealed"
+                    );
                 }
             }
         }
@@ -320,7 +344,10 @@ mod accounts {
         let id = world.shared_model(&ann, "private", "shapes");
 
         let viewer = world.send(&cy, "GET", &format!("/api/models/{id}"), None).json();
-        assert_eq!((&viewer["role"], &viewer["protection"], &viewer["name"]), (&json!("viewer"), &json!("shapes"), &json!("secret")));
+        assert_eq!(
+            (&viewer["role"], &viewer["protection"], &viewer["name"]),
+            (&json!("viewer"), &json!("shapes"), &json!("secret"))
+        );
         assert!(viewer.get("source").is_none());
         let versions = world.send(&cy, "GET", &format!("/api/models/{id}/versions"), None).json();
         assert!(versions["versions"][0].get("bytes").is_none(), "a source's size is something about it");
@@ -330,7 +357,10 @@ mod accounts {
 
         for (who, role) in [(&ann, "owner"), (&bob, "editor"), (&cy, "viewer")] {
             let listed = world.listed(who, id).unwrap_or_else(|| panic!("{role} lists it"));
-            assert_eq!((&listed["role"], &listed["owner"], &listed["visibility"]), (&json!(role), &json!("ann"), &json!("private")));
+            assert_eq!(
+                (&listed["role"], &listed["owner"], &listed["visibility"]),
+                (&json!(role), &json!("ann"), &json!("private"))
+            );
         }
         assert!(world.listed(&dan, id).is_none() && world.listed(&Who::default(), id).is_none());
 
@@ -356,7 +386,10 @@ mod accounts {
             let read = world.send(who, "GET", &format!("/api/models/{public}"), None).json();
             assert_eq!((&read["role"], &read["source"]), (&json!("viewer"), &json!(secret_source())));
             let listed = world.listed(who, public).expect("a public model is listed");
-            assert_eq!((&listed["role"], &listed["owner"], &listed["visibility"]), (&json!("viewer"), &json!("ann"), &json!("public")));
+            assert_eq!(
+                (&listed["role"], &listed["owner"], &listed["visibility"]),
+                (&json!("viewer"), &json!("ann"), &json!("public"))
+            );
             let save = world.send(who, "PUT", &format!("/api/models/{public}"), Some(&json!({ "source": "x" })));
             assert_eq!(save.status, 403);
         }

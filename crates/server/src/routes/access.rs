@@ -58,7 +58,9 @@ async fn replace(
     let outcome = state.store.run(move |store| store.set_access(id, &stored)).await?;
     outcome.map_err(|refused| match refused {
         SettingsRefused::NoModel => no_model(id),
-        SettingsRefused::UnknownUser(name) => ApiError::invalid(format!("there is no user named `{name}` to grant a role")),
+        SettingsRefused::UnknownUser(name) => {
+            ApiError::invalid(format!("there is no user named `{name}` to grant a role"))
+        }
         SettingsRefused::GrantToOwner(name) => {
             ApiError::invalid(format!("`{name}` owns model {id}: an owner needs no grant"))
         }

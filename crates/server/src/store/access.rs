@@ -149,8 +149,9 @@ impl Store {
     ) -> rusqlite::Result<Result<(), SettingsRefused>> {
         let mut conn = self.conn();
         let tx = conn.transaction()?;
-        let owner: Option<Option<UserId>> =
-            tx.query_row("SELECT owner FROM models WHERE id = ?1 AND deleted IS NULL", [id], |r| r.get(0)).optional()?;
+        let owner: Option<Option<UserId>> = tx
+            .query_row("SELECT owner FROM models WHERE id = ?1 AND deleted IS NULL", [id], |r| r.get(0))
+            .optional()?;
         let Some(owner) = owner else { return Ok(Err(SettingsRefused::NoModel)) };
         let mut grants = Vec::with_capacity(settings.grants.len());
         for grant in &settings.grants {
@@ -298,7 +299,10 @@ mod tests {
         stored.exports = vec![Format::Obj, Format::StlAscii];
         assert_eq!(store.access_settings(owned).unwrap().unwrap(), stored);
         let bob = store.sharing(owned, Some(2)).unwrap().unwrap();
-        assert_eq!((bob.grant, bob.visibility, bob.protection), (Some(GrantRole::Viewer), Visibility::Unlisted, Protection::Partial));
+        assert_eq!(
+            (bob.grant, bob.visibility, bob.protection),
+            (Some(GrantRole::Viewer), Visibility::Unlisted, Protection::Partial)
+        );
         assert_eq!(bob.exports, [Format::Obj, Format::StlAscii]);
 
         store.set_access(owned, &settings(&[])).unwrap().unwrap();
@@ -353,7 +357,10 @@ mod tests {
         let listed = store.list(Listing::User(1)).unwrap();
         let of = |id| listed.iter().find(|l| l.summary.id == id).unwrap();
         assert_eq!((of(owned).owner_name.as_deref(), of(owned).sharing.grant), (Some("ann"), None));
-        assert_eq!((of(granted).owner_name.as_deref(), of(granted).sharing.grant), (Some("bob"), Some(GrantRole::Viewer)));
+        assert_eq!(
+            (of(granted).owner_name.as_deref(), of(granted).sharing.grant),
+            (Some("bob"), Some(GrantRole::Viewer))
+        );
         let all = store.list(Listing::All).unwrap();
         assert_eq!(all.iter().find(|l| l.summary.id == unowned).unwrap().owner_name, None);
     }

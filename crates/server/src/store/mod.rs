@@ -267,7 +267,13 @@ fn live_name(tx: &Transaction, id: ModelId) -> rusqlite::Result<Option<String>> 
     tx.query_row("SELECT name FROM models WHERE id = ?1 AND deleted IS NULL", [id], |r| r.get(0)).optional()
 }
 
-fn add_version(tx: &Transaction, id: ModelId, name: &str, source: &str, author: Option<UserId>) -> rusqlite::Result<u32> {
+fn add_version(
+    tx: &Transaction,
+    id: ModelId,
+    name: &str,
+    source: &str,
+    author: Option<UserId>,
+) -> rusqlite::Result<u32> {
     let version: u32 =
         tx.query_row("SELECT COALESCE(MAX(version), 0) + 1 FROM versions WHERE model_id = ?1", [id], |r| r.get(0))?;
     tx.execute(
