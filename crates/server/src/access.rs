@@ -1,7 +1,7 @@
 //! What a caller may do with a model: the [`Access`] that [`model_access`] finds from the
 //! model's owner, its grants and its visibility, and the [`Protection`] its owner set, which
 //! says what a viewer receives. Routes ask an `Access` (`may_read_source`, `may_edit`,
-//! `may_export`, ...) rather than compare roles themselves, so each rule is written once, in
+//! `is_owner`) rather than compare roles themselves, so each rule is written once, in
 //! [`decide`]: the model routes, the evaluation routes and the model list all go through it.
 //!
 //! The rules (docs/SECURITY.md, "Who may do what"): the local user owns every model; a
@@ -101,14 +101,12 @@ pub(crate) fn parse_format(name: &str) -> Result<Format, ApiError> {
 pub(crate) struct Access {
     pub(crate) role: Role,
     pub(crate) protection: Protection,
-    /// The formats the owner lets viewers export (owners and editors export any).
-    pub(crate) exports: Vec<Format>,
 }
 
 impl Access {
     /// Full access: the owner's.
     pub(crate) fn owner() -> Access {
-        Access { role: Role::Owner, protection: Protection::default(), exports: Vec::new() }
+        Access { role: Role::Owner, protection: Protection::default() }
     }
 
     pub(crate) fn may_read_source(&self) -> bool {
@@ -124,41 +122,17 @@ impl Access {
     pub(crate) fn is_owner(&self) -> bool {
         self.role == Role::Owner
     }
-
-    /// Whether the caller only views the model: what it receives is bounded by the protection,
-    /// and each view is recorded.
-    pub(crate) fn is_viewer(&self) -> bool {
-        self.role == Role::Viewer
-    }
-
-    /// Whether the caller may receive the whole mesh at once (meshes, slices, the browser
-    /// modes' compiled form): not a viewer of a `pictures` model (no geometry at all) or of a
-    /// `partial` one (only the part facing the camera).
-    pub(crate) fn may_receive_whole_geometry(&self) -> bool {
-        !self.is_viewer() || matches!(self.protection, Protection::Source | Protection::Shapes)
-    }
-
-    /// Whether the caller may download the model as a file in `format`: owners and editors in
-    /// any format, as may viewers of an open (`source`) model, who could read the source
-    /// anyway; viewers of a `shapes` model only in the formats the owner allows; viewers of a
-    /// `pictures` or `partial` model never.
-    pub(crate) fn may_export(&self, format: Format) -> bool {
-        if self.may_read_source() {
-            return true;
-        }
-        self.protection == Protection::Shapes && self.exports.contains(&format)
-    }
 }
 
 /// A model's sharing settings as the store keeps them, and the grant the caller holds, if any:
-/// everything [`decide`] needs.
+/// everything [`decide`] needs. (The export formats, which only bound what a viewer
+/// downloads, are in the store's `AccessSettings`.)
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Sharing {
     /// `None`: made in local mode before any account existed, and not claimed since.
     pub(crate) owner: Option<UserId>,
     pub(crate) visibility: Visibility,
     pub(crate) protection: Protection,
-    pub(crate) exports: Vec<Format>,
     /// The caller's grant on the model (none for the local user and anonymous visitors).
     pub(crate) grant: Option<GrantRole>,
 }
@@ -174,7 +148,7 @@ pub(crate) fn decide(caller: &Caller, sharing: &Sharing) -> Option<Access> {
         Caller::User(_) if sharing.grant.is_some() => sharing.grant.map(Role::from),
         Caller::User(_) | Caller::Anonymous => (sharing.visibility != Visibility::Private).then_some(Role::Viewer),
     }?;
-    Some(Access { role, protection: sharing.protection, exports: sharing.exports.clone() })
+    Some(Access { role, protection: sharing.protection })
 }
 
 /// The caller's access to model `id`: 404 (the model's existence is not revealed) if there is
@@ -233,11 +207,11 @@ mod tests {
         visibility: Visibility,
         protection: Protection,
     ) -> Sharing {
-        Sharing { owner, visibility, protection, exports: vec![Format::StlBinary], grant }
+        Sharing { owner, visibility, protection, grant }
     }
 
     /// The role every caller gets for every owner, grant and visibility, against the rules
-    /// written out as a table; the protection and exports are passed through unchanged.
+    /// written out as a table; the protection is passed through unchanged.
     #[test]
     fn every_caller_owner_grant_and_visibility() {
         use GrantRole::{Editor as E, Viewer as V};
@@ -276,7 +250,6 @@ mod tests {
                             assert_eq!(found.as_ref().map(|a| a.role), expected, "{case}");
                             if let Some(access) = found {
                                 assert_eq!(access.protection, protection, "{case}");
-                                assert_eq!(access.exports, [Format::StlBinary], "{case}");
                             }
                         }
                     }
@@ -294,32 +267,17 @@ mod tests {
         }
     }
 
-    fn access(role: Role, protection: Protection) -> Access {
-        Access { role, protection, exports: vec![Format::Obj, Format::StlAscii] }
-    }
-
     #[test]
     fn what_each_role_may_do_under_each_protection() {
-        use Protection::{Partial, Pictures, Shapes, Source};
-        for protection in [Source, Shapes, Pictures, Partial] {
+        for protection in [Protection::Source, Protection::Shapes, Protection::Pictures, Protection::Partial] {
             for role in [Role::Owner, Role::Editor] {
-                let a = access(role, protection);
-                assert!(a.may_read_source() && a.may_edit() && a.may_receive_whole_geometry());
-                assert!(Format::ALL.into_iter().all(|f| a.may_export(f)), "{role:?} {protection:?}");
+                let a = Access { role, protection };
+                assert!(a.may_read_source() && a.may_edit(), "{role:?} {protection:?}");
                 assert_eq!(a.is_owner(), role == Role::Owner);
-                assert!(!a.is_viewer());
             }
-            let viewer = access(Role::Viewer, protection);
-            assert!(!viewer.may_edit() && !viewer.is_owner() && viewer.is_viewer());
-            assert_eq!(viewer.may_read_source(), protection == Source, "{protection:?}");
-            assert_eq!(viewer.may_receive_whole_geometry(), matches!(protection, Source | Shapes), "{protection:?}");
-            let exportable: Vec<Format> = Format::ALL.into_iter().filter(|&f| viewer.may_export(f)).collect();
-            let expected = match protection {
-                Source => Format::ALL.to_vec(),
-                Shapes => vec![Format::Obj, Format::StlAscii],
-                Pictures | Partial => vec![],
-            };
-            assert_eq!(exportable, expected, "{protection:?}");
+            let viewer = Access { role: Role::Viewer, protection };
+            assert!(!viewer.may_edit() && !viewer.is_owner());
+            assert_eq!(viewer.may_read_source(), protection == Protection::Source, "{protection:?}");
         }
     }
 

@@ -330,8 +330,16 @@ mod accounts {
                 }
             }
         }
-        let created = world.send(&Who::default(), "POST", "/api/models", Some(&source));
+        let new_model = json!({ "name": "mine", "source": secret_source() });
+        let created = world.send(&Who::default(), "POST", "/api/models", Some(&new_model));
         assert_eq!((created.status, created.json()["error"].as_str()), (401, Some("sign in to save models")));
+        for (name, who) in &callers[1..] {
+            let created = world.send(who, "POST", "/api/models", Some(&new_model));
+            assert_eq!(created.status, 201, "{name} creates a model");
+            let id = created.json()["id"].as_i64().unwrap();
+            let listed = world.listed(who, id).expect("its owner lists it");
+            assert_eq!((&listed["role"], &listed["owner"]), (&json!("owner"), &json!(name)));
+        }
     }
 
     /// What each caller reads of a private `shapes` model and sees of it in the list.

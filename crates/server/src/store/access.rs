@@ -63,19 +63,11 @@ impl Store {
     pub(crate) fn sharing(&self, id: ModelId, user: Option<UserId>) -> rusqlite::Result<Option<Sharing>> {
         let conn = self.conn();
         conn.query_row(
-            "SELECT m.owner, m.visibility, m.protection, m.exports,
+            "SELECT m.owner, m.visibility, m.protection,
                     (SELECT role FROM grants WHERE model_id = m.id AND user_id = ?2)
              FROM models m WHERE m.id = ?1 AND m.deleted IS NULL",
             params![id, user],
-            |r| {
-                Ok(Sharing {
-                    owner: r.get(0)?,
-                    visibility: r.get(1)?,
-                    protection: r.get(2)?,
-                    exports: exports_from(r, 3)?,
-                    grant: r.get(4)?,
-                })
-            },
+            |r| Ok(Sharing { owner: r.get(0)?, visibility: r.get(1)?, protection: r.get(2)?, grant: r.get(3)? }),
         )
         .optional()
     }
@@ -91,7 +83,7 @@ impl Store {
         };
         let conn = self.conn();
         let mut stmt = conn.prepare(
-            "SELECT m.id, m.name, v.version, v.created, m.owner, u.name, m.visibility, m.protection, m.exports, g.role
+            "SELECT m.id, m.name, v.version, v.created, m.owner, u.name, m.visibility, m.protection, g.role
              FROM models m
              JOIN versions v ON v.model_id = m.id
                  AND v.version = (SELECT MAX(version) FROM versions WHERE model_id = m.id)
@@ -105,13 +97,7 @@ impl Store {
             Ok(Listed {
                 summary: Summary { id: r.get(0)?, name: r.get(1)?, version: r.get(2)?, updated: r.get(3)? },
                 owner_name: r.get(5)?,
-                sharing: Sharing {
-                    owner: r.get(4)?,
-                    visibility: r.get(6)?,
-                    protection: r.get(7)?,
-                    exports: exports_from(r, 8)?,
-                    grant: r.get(9)?,
-                },
+                sharing: Sharing { owner: r.get(4)?, visibility: r.get(6)?, protection: r.get(7)?, grant: r.get(8)? },
             })
         })?;
         rows.collect()
@@ -261,13 +247,8 @@ mod tests {
     fn new_models_are_private_shapes_with_no_exports_and_no_grants() {
         let (_dir, shared, owned, unowned) = store_with_users();
         let store = &*shared.0;
-        let expected = Sharing {
-            owner: Some(1),
-            visibility: Visibility::Private,
-            protection: Protection::Shapes,
-            exports: vec![],
-            grant: None,
-        };
+        let expected =
+            Sharing { owner: Some(1), visibility: Visibility::Private, protection: Protection::Shapes, grant: None };
         assert_eq!(store.sharing(owned, Some(2)).unwrap(), Some(expected.clone()));
         assert_eq!(store.sharing(unowned, None).unwrap(), Some(Sharing { owner: None, ..expected }));
         assert_eq!(store.sharing(999, Some(1)).unwrap(), None);
@@ -303,7 +284,6 @@ mod tests {
             (bob.grant, bob.visibility, bob.protection),
             (Some(GrantRole::Viewer), Visibility::Unlisted, Protection::Partial)
         );
-        assert_eq!(bob.exports, [Format::Obj, Format::StlAscii]);
 
         store.set_access(owned, &settings(&[])).unwrap().unwrap();
         assert_eq!(store.sharing(owned, Some(2)).unwrap().unwrap().grant, None);
