@@ -1,21 +1,33 @@
-// The server's HTTP API (docs/API.md): JSON requests, errors as ApiError, and the decoders of
-// the binary mesh ("WRMS") and slice ("WRSL") answers.
+// The server's HTTP API (docs/API.md): JSON requests, errors as ApiError, the session's CSRF
+// token sent with every state-changing request, and the decoders of the binary mesh ("WRMS")
+// and slice ("WRSL") answers. A 401 (the session ended or never began) is told to whoever
+// listens to `events` ('unauthorized'), which shows the sign-in form.
 
-class ApiError extends Error {
-  constructor(status, message, body) {
+export class ApiError extends Error {
+  constructor(status, message, body, response) {
     super(message);
     this.status = status;
     this.diagnostics = body?.diagnostics ?? [];
     this.detail = body?.detail;
+    /** Seconds to wait before trying again (429), from `Retry-After`. */
+    this.retryAfter = Number(response?.headers.get('Retry-After')) || null;
   }
 }
 
-async function call(method, path, { json, signal } = {}) {
+/** 'unauthorized' events: a request answered 401 (its `detail` is the path). */
+export const events = new EventTarget();
+/** The session's CSRF token (from login or /api/auth/me), sent as `X-CSRF-Token`. */
+let csrf = null;
+export const setCsrf = (token) => { csrf = token ?? null; };
+const SAFE = new Set(['GET', 'HEAD', 'OPTIONS']);
+
+async function call(method, path, { json, signal, quiet401 = false } = {}) {
   const init = { method, signal, headers: {} };
   if (json !== undefined) {
     init.headers['Content-Type'] = 'application/json';
     init.body = JSON.stringify(json);
   }
+  if (csrf && !SAFE.has(method)) init.headers['X-CSRF-Token'] = csrf;
   let response;
   try {
     response = await fetch(path, init);
@@ -26,7 +38,9 @@ async function call(method, path, { json, signal } = {}) {
   if (!response.ok) {
     let body = null;
     try { body = await response.json(); } catch { /* not JSON: the status says enough */ }
-    throw new ApiError(response.status, body?.error ?? `${response.status} ${response.statusText}`, body);
+    const error = new ApiError(response.status, body?.error ?? `${response.status} ${response.statusText}`, body, response);
+    if (response.status === 401 && !quiet401) events.dispatchEvent(new CustomEvent('unauthorized', { detail: path }));
+    throw error;
   }
   return response;
 }
@@ -44,7 +58,26 @@ export const saveModel = (id, source, name) => json('PUT', `/api/models/${id}`, 
 export const deleteModel = (id) => json('DELETE', `/api/models/${id}`);
 export const listVersions = (id) => json('GET', `/api/models/${id}/versions`).then((r) => r.versions);
 export const getVersion = (id, n) => json('GET', `/api/models/${id}/versions/${n}`);
-export const compile = (source, signal) => json('POST', '/api/compile', { json: { source }, signal });
+/** Compiles a source text, or a saved model named as `{ model, version? }`. */
+export const compile = (ref, signal) => json('POST', '/api/compile', { json: typeof ref === 'string' ? { source: ref } : ref, signal });
+
+// ---- accounts (docs/API.md, "Accounts") ----
+/** `{ mode: 'local' | 'accounts', user: { name, admin } | null, setup?, csrf? }`. */
+export const me = () => json('GET', '/api/auth/me');
+/** Signs in: `{ user, csrf }`; a 401 here is a wrong name or password, not a lost session. */
+export const login = (username, password) => json('POST', '/api/auth/login', { json: { username, password }, quiet401: true });
+/** Creates the first (admin) account from a local-mode page and signs in: `{ user, csrf }`. */
+export const setup = (username, password) => json('POST', '/api/auth/setup', { json: { username, password }, quiet401: true });
+export const logout = () => json('POST', '/api/auth/logout');
+export const listTokens = () => json('GET', '/api/auth/tokens').then((r) => r.tokens ?? r);
+/** A new API token: `{ id, token, name }`, the token shown this once. */
+export const createToken = (name) => json('POST', '/api/auth/tokens', { json: { name } });
+export const revokeToken = (id) => json('DELETE', `/api/auth/tokens/${id}`);
+
+// ---- sharing ----
+/** `{ visibility, protection, exports, grants: [{ user, role }] }` (the owner only). */
+export const getAccess = (id) => json('GET', `/api/models/${id}/access`);
+export const putAccess = (id, access) => json('PUT', `/api/models/${id}/access`, { json: access });
 
 /** The mesh of a model: { vertexCount, triangleCount, bounds, positions, normals?, colors?, indices }. */
 export async function mesh(request, signal) {

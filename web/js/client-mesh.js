@@ -21,9 +21,11 @@ export function createClientMesh({ viewer, status }) {
     worker = null;
   }
 
+  /** The model's JavaScript; a viewer's model is named by id (the server compiles it without its source). */
   async function moduleFor(model, signal) {
-    const key = JSON.stringify([model.source, model.object ?? null]);
-    if (code?.key !== key) code = { key, text: await api.convert({ source: model.source, object: model.object, to: 'js' }, signal) };
+    const { params, ...named } = model;
+    const key = JSON.stringify(named);
+    if (code?.key !== key) code = { key, text: await api.convert({ ...named, to: 'js' }, signal) };
     return code.text;
   }
 

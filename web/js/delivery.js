@@ -27,7 +27,7 @@ export function createDelivery({ modes, available, menu, reason, interval }) {
   }
 
   function apply(mode) {
-    if (!labels.has(mode) || modes.current?.name === mode) return;
+    if (!labels.has(mode) || !modes.allowed(mode) || modes.current?.name === mode) return;
     applying = true;
     try {
       modes.setMode(mode);
@@ -74,16 +74,23 @@ export function createDelivery({ modes, available, menu, reason, interval }) {
     if (menu.value) apply(menu.value);
   });
   modes.addEventListener('change', ({ detail }) => {
-    if (!applying && detail.mode !== pinned) pin(detail.mode);
+    // A switch forced by the model's protection (a viewer's) is not the user's choice.
+    if (!applying && !detail.forced && detail.mode !== pinned) pin(detail.mode);
   });
 
+  // When a viewed model's protection lets more modes in again, the pinned one comes back.
+  modes.addEventListener('allow', () => { if (pinned) apply(pinned); });
+
   return {
-    /** The model on show changed: `{ source, object? }`; the engine weighs its cost. */
-    setModel({ source, object }) {
-      const key = JSON.stringify([source, object ?? null]);
+    /** The model on show changed: `{ source, object? }`, or a viewer's `{ model, version?,
+     * object? }`; the engine weighs its cost (and for a viewer offers only the modes the
+     * model's protection allows). */
+    setModel(model) {
+      const named = Object.fromEntries(Object.entries(model).filter(([, v]) => v != null));
+      const key = JSON.stringify(named);
       if (key === modelKey) return;
       modelKey = key;
-      session.setModel(object ? { source, object } : { source });
+      session.setModel(named);
     },
     /** The slides the viewer would show in server-images mode, for the server to render ahead. */
     setSlides: (request) => session.setSlides(request),

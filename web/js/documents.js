@@ -1,7 +1,9 @@
 // The model being edited: its name, whether and as which version it is saved, unsaved changes
 // (the title and its dot), the session kept in localStorage so a reload reopens it as it was,
 // the banner shown for an old version, and the storage actions: save, save as, delete, open a
-// version, restore one.
+// version, restore one. A model the caller may only view (role "viewer") is opened without its
+// source: the editor stays empty and every request names the model by id (`ref()`), so no
+// request of the page ever asks for the source.
 import * as api from './api.js';
 import { promptName, confirmAction } from './dialogs.js';
 
@@ -19,7 +21,8 @@ my_model(x[3], a[1])
 const el = (id) => document.getElementById(id);
 
 export function createDocuments({ editor, onOpened, onStored, status }) {
-  // id/latest: the saved model, if any; version: the version in the editor (null = not saved)
+  // id/latest: the saved model, if any; version: the version in the editor (null = not saved);
+  // role/owner/protection/exports: the caller's access to a saved model (null: one's own)
   let doc = { name: 'untitled', id: null, latest: null, version: null };
   let savedSource = '';
 
@@ -35,8 +38,10 @@ export function createDocuments({ editor, onOpened, onStored, status }) {
     const old = doc.id !== null && doc.version !== null && doc.version < doc.latest;
     el('version-banner').hidden = !old;
     if (old) el('version-banner-text').textContent = `Version ${doc.version} of ${doc.latest}: saving or restoring makes it the latest.`;
-    el('act-delete').disabled = doc.id === null;
+    el('act-delete').disabled = doc.id === null || (doc.role != null && doc.role !== 'owner');
   }
+
+  const viewing = () => doc.role === 'viewer';
 
   function keepSession() {
     localStorage.setItem(SESSION_KEY, JSON.stringify({ doc, savedSource, source: editor.getSource() }));
@@ -57,7 +62,8 @@ export function createDocuments({ editor, onOpened, onStored, status }) {
   }
 
   async function stored(result, name) {
-    doc = { name, id: result.id, latest: result.version, version: result.version };
+    const access = result.id === doc.id ? doc : { role: 'owner' }; // a new model is the caller's
+    doc = { ...access, name, id: result.id, latest: result.version, version: result.version };
     savedSource = editor.getSource();
     render();
     keepSession();
@@ -82,13 +88,23 @@ export function createDocuments({ editor, onOpened, onStored, status }) {
 
   return {
     get current() { return doc; },
-    /** Reopens what the last session had open, unsaved changes included; true when there was one. */
-    restoreSession() {
+    /** Whether the open model is one the caller may only view (no source, no saving). */
+    get viewing() { return viewing(); },
+    /** The model as evaluation requests name it: its source, or for a viewer its id and version. */
+    ref() {
+      if (!viewing()) return { source: editor.getSource() };
+      return doc.version !== null && doc.version !== doc.latest ? { model: doc.id, version: doc.version } : { model: doc.id };
+    },
+    /** Reopens what the last session had open, unsaved changes included; true when there was
+     * one. With `viewOnly` (a visitor who is not signed in) only a model being viewed is. */
+    restoreSession({ viewOnly = false } = {}) {
       const session = JSON.parse(localStorage.getItem(SESSION_KEY) ?? 'null');
-      if (!session) return false;
+      if (!session || (viewOnly && session.doc.role !== 'viewer')) return false;
       load(session.doc, session.source, session.savedSource);
       return true;
     },
+    /** Forgets the session kept in this browser (signing out). */
+    forgetSession() { localStorage.removeItem(SESSION_KEY); },
     edited() { render(); keepSession(); },
     newModel: guard(async () => {
       if (!(await discardChanges())) return;
@@ -105,16 +121,26 @@ export function createDocuments({ editor, onOpened, onStored, status }) {
     }),
     openModel: guard(async (id, version) => {
       if (!(await discardChanges())) return;
-      const [latest, shown] = await Promise.all([api.getModel(id), version ? api.getVersion(id, version) : null]);
+      const latest = await api.getModel(id);
+      const access = { role: latest.role ?? 'owner', owner: latest.owner ?? null, protection: latest.protection ?? null, visibility: latest.visibility ?? null, exports: latest.exports ?? null };
+      if (access.role === 'viewer') {
+        // No source: the view asks for the model by id; the owner's name from the list when
+        // the model's own answer does not say it.
+        access.owner ??= (await api.listModels().catch(() => [])).find((m) => m.id === latest.id)?.owner ?? null;
+        load({ name: latest.name, id: latest.id, latest: latest.version, version: version ?? latest.version, ...access }, '');
+        return;
+      }
+      const shown = version ? await api.getVersion(id, version) : null;
       const m = shown ?? latest;
-      load({ name: latest.name, id: latest.id, latest: latest.version, version: m.version }, m.source);
+      load({ name: latest.name, id: latest.id, latest: latest.version, version: m.version, ...access }, m.source);
     }),
     save: guard(async () => {
+      if (viewing()) return undefined;
       if (doc.id === null) return saveAs();
       const result = await api.saveModel(doc.id, editor.getSource(), doc.name);
       return stored(result, doc.name);
     }),
-    saveAs: guard(saveAs),
+    saveAs: guard(async () => (viewing() ? undefined : saveAs())),
     /** Saves version n of a model again as its latest version. */
     restore: guard(async (id, n) => {
       if (doc.id === id && !(await discardChanges())) return;

@@ -1,5 +1,8 @@
 // The library panel: the saved models (each opens its latest version and lists all of them, to
-// open or restore), the bundled examples, and the panel's open/closed state.
+// open or restore), the bundled examples, and the panel's open/closed state. With accounts
+// each model shows the caller's role on it, its owner when that is someone else, and who may
+// see it; a model the caller only views lists no versions to restore, and an owner's model
+// links to its activity log.
 import * as api from './api.js';
 
 const OPEN_KEY = 'wrmr.library';
@@ -34,7 +37,16 @@ function node(tag, props = {}, ...children) {
   return element;
 }
 
-export function createLibrary({ workspace, toggle, modelsList, examplesList, documents, status }) {
+/** The badges of a listed model with accounts on: the caller's role, its owner if another, its visibility. */
+function badges(m, me) {
+  const list = [];
+  if (m.role) list.push(node('span', { className: `badge role role-${m.role}`, textContent: m.role, title: { owner: 'Yours', editor: 'You may edit it', viewer: 'You may view it' }[m.role] ?? '' }));
+  if (m.owner && m.owner !== me) list.push(node('span', { className: 'badge owner', textContent: `by ${m.owner}` }));
+  if (m.visibility) list.push(node('span', { className: `badge visibility visibility-${m.visibility}`, textContent: m.visibility }));
+  return list;
+}
+
+export function createLibrary({ workspace, toggle, modelsList, examplesList, documents, status, account }) {
   let models = [];
   let examples = [];
   let expanded = null; // the model whose versions are listed
@@ -69,7 +81,7 @@ export function createLibrary({ workspace, toggle, modelsList, examplesList, doc
       });
       const li = node('li', { className: current ? 'current' : '' }, open);
       li.dataset.version = v.version;
-      if (v.version !== model.version) {
+      if (v.version !== model.version && model.role !== 'viewer') {
         li.append(node('button', {
           className: 'v-restore', textContent: 'restore', title: `Save version ${v.version} again as the latest`,
           onclick: () => documents.restore(model.id, v.version),
@@ -83,7 +95,10 @@ export function createLibrary({ workspace, toggle, modelsList, examplesList, doc
   function renderModels() {
     const doc = documents.current;
     modelsList.replaceChildren();
-    if (!models.length) modelsList.append(node('li', { className: 'empty', textContent: 'Nothing saved yet: “Save” keeps the model here, with every version.' }));
+    if (!models.length) {
+      const empty = account.mayCompute ? 'Nothing saved yet: “Save” keeps the model here, with every version.' : 'No public models yet.';
+      modelsList.append(node('li', { className: 'empty', textContent: empty }));
+    }
     for (const m of models) {
       const main = node('button', {
         className: 'item-main',
@@ -96,9 +111,16 @@ export function createLibrary({ workspace, toggle, modelsList, examplesList, doc
       },
       node('span', { className: 'item-name' }, node('span', { textContent: m.name }), node('span', { className: 'badge', textContent: `v${m.version}` })),
       node('span', { className: 'item-sub', textContent: `saved ${when(m.updated)}` }));
+      if (account.mode === 'accounts') main.append(node('span', { className: 'item-badges' }, ...badges(m, account.name)));
       const li = node('li', { className: `item${doc.id === m.id ? ' current' : ''}` }, main);
       li.dataset.model = m.id;
-      if (expanded === m.id) li.append(renderVersions(m));
+      if (m.role) li.dataset.role = m.role;
+      if (expanded === m.id) {
+        if (m.role !== 'viewer') li.append(renderVersions(m));
+        if (account.mode === 'accounts' && m.role === 'owner') {
+          li.append(node('a', { className: 'item-link', href: `activity.html?model=${m.id}`, target: '_blank', textContent: 'Activity log', title: `Who opened, saved or exported ${m.name}` }));
+        }
+      }
       modelsList.append(li);
     }
   }
@@ -123,7 +145,8 @@ export function createLibrary({ workspace, toggle, modelsList, examplesList, doc
       models = await api.listModels();
       const doc = documents.current;
       if (doc.id !== null) expanded = doc.id;
-      if (expanded !== null && models.some((m) => m.id === expanded)) versions.set(expanded, await api.listVersions(expanded));
+      const open = models.find((m) => m.id === expanded);
+      if (open && open.role !== 'viewer') versions.set(expanded, await api.listVersions(expanded));
     } catch (error) {
       status.message(`models: ${error.message}`, 'error');
     }

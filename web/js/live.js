@@ -2,20 +2,22 @@
 // hands the compiled model to the current display mode (modes.js), which shows it and asks
 // for the cross-section's slice when it wants one. A new edit aborts everything in flight.
 // Dragging a slider or the section plane asks for one coarse answer at a time, the newest.
+// The model is named by `getRef()`: `{ source }`, or `{ model, version? }` for one the caller
+// may only view (whose source the page never has).
 import * as api from './api.js';
 
 const PAUSE_MS = 400;
 /** The pixels of the section's slice at each quality a mode asks for. */
 const SLICE_RESOLUTION = { coarse: 128, fine: 256, finest: 320 };
 
-export function createLive({ getSource, getParams, getObject, getMode, section, onCompiled, onSlice, status }) {
+export function createLive({ getRef, getParams, getObject, getMode, section, onCompiled, onSlice, status }) {
   let pauseTimer = 0;
   let controller = null; // of the current job: an edit, a committed slider, a section move
-  let compiled = null; // { source, ok } of the last compile
+  let compiled = null; // { ref, ok } of the last compile
   const dragging = { mesh: null, slice: null }; // a drag's request in flight, and whether a newer one waits
 
   const model = () => {
-    const request = { source: compiled.source, params: getParams() };
+    const request = { ...compiled.ref, params: getParams() };
     const object = getObject();
     if (object) request.object = object;
     return request;
@@ -66,20 +68,26 @@ export function createLive({ getSource, getParams, getObject, getMode, section, 
   async function rebuild() {
     clearTimeout(pauseTimer);
     const signal = newJob();
-    const source = getSource();
+    const ref = getRef();
     status.busy(true);
     status.compiling();
     const started = performance.now();
     let result;
     try {
-      result = await api.compile(source, signal);
+      result = await api.compile(ref, signal);
     } catch (error) {
-      if (error.name !== 'AbortError') status.compileFailed();
-      failed(error, 'compile');
-      return;
+      if (error.status === 403 && !('source' in ref)) {
+        // A viewer may not compile this model (its protection shows pictures only): it is
+        // shown without sliders, as the server draws it.
+        result = { ok: true, diagnostics: [], params: [], objects: [] };
+      } else {
+        if (error.name !== 'AbortError') status.compileFailed();
+        failed(error, 'compile');
+        return;
+      }
     }
     if (signal.aborted) return;
-    compiled = { source, ok: result.ok };
+    compiled = { ref, ok: result.ok };
     onCompiled(result);
     status.compiled(result, performance.now() - started);
     if (result.ok) showIn(getMode(), 'model', signal);

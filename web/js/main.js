@@ -1,6 +1,8 @@
 // The client's entry point: builds the editor, the viewer and its section, the sliders, the
-// display modes, the live pipeline, the documents and the library, and wires them to each
-// other and to the page's buttons, menus, keyboard shortcuts, theme switch and splitter.
+// display modes, the live pipeline, the documents and the library, the account and the share
+// dialog, and wires them to each other and to the page's buttons, menus, keyboard shortcuts,
+// theme switch and splitter. A model the caller may only view hides the editor and the save
+// controls and is shown in the modes its protection allows.
 import * as api from './api.js';
 import { createEditor } from './editor.js';
 import { createViewer } from './viewer.js';
@@ -19,9 +21,20 @@ import { createRaymarch } from './raymarch.js';
 import { createServerImages } from './server-images.js';
 import { createDelivery } from './delivery.js';
 import { modeStarted } from './frames.js';
+import { createAccount } from './account.js';
+import { createShare } from './share.js';
 
 const $ = (id) => document.getElementById(id);
 const DEFAULT_EXAMPLE = 'toy_car.hf';
+/** The display modes a viewer of a model of each protection may use (the others: every mode). */
+const VIEWER_MODES = { pictures: ['server-images'], partial: ['server-mesh', 'server-images'] };
+/** What each protection gives a viewer, for the view-only note's title. */
+const PROTECTION = {
+  source: 'viewers may read the source',
+  shapes: 'meshes, pictures and compiled code, never the source',
+  pictures: 'pictures drawn by the server only',
+  partial: 'only the part of the model facing the camera',
+};
 
 const status = createStatus({ compile: $('st-compile'), mesh: $('st-mesh'), time: $('st-time'), message: $('st-message') });
 const viewer = createViewer($('viewer'));
@@ -51,8 +64,8 @@ const params = createParams({
 
 const modes = createModes({
   container: $('display-modes'),
-  onSwitch(mode) {
-    localStorage.setItem('wrmr.mode', mode.name);
+  onSwitch(mode, previous, { forced }) {
+    if (!forced) localStorage.setItem('wrmr.mode', mode.name);
     modeStarted(mode.name);
     live.redisplay();
   },
@@ -74,7 +87,7 @@ const serverImages = createServerImages({
 });
 // Without WebGL only the server's pictures can show the model.
 const available = viewer.drawing
-  ? [createServerMesh({ viewer, status }), createClientMesh({ viewer, status }), createRaymarch({ viewer, status }), serverImages]
+  ? [createServerMesh({ viewer, status, partial: () => documents.viewing && documents.current.protection === 'partial' }), createClientMesh({ viewer, status }), createRaymarch({ viewer, status }), serverImages]
   : [serverImages];
 for (const mode of available) modes.register(mode);
 
@@ -92,7 +105,7 @@ function showObjects(objects) {
 }
 
 const live = createLive({
-  getSource: () => editor.getSource(),
+  getRef: () => documents.ref(),
   getParams: () => params.values(),
   getObject: () => (objectSelect.hidden ? null : objectSelect.value),
   getMode: () => modes.current,
@@ -109,7 +122,7 @@ const live = createLive({
       params.setSpecs(result.params ?? [], { fresh: freshParams });
       freshParams = false;
       showObjects(result.objects ?? []);
-      delivery.setModel({ source: editor.getSource(), object: objectSelect.hidden ? null : objectSelect.value });
+      delivery.setModel({ ...documents.ref(), object: objectSelect.hidden ? null : objectSelect.value });
     }
   },
   onSlice: (slice) => section.show(slice),
@@ -126,15 +139,45 @@ const delivery = createDelivery({
   interval: 30_000,
 });
 
+const account = createAccount({ status, onSignOut: () => documents.forgetSession() });
+const share = createShare({ status, onShared: () => library.refresh() });
+
+/** Shows what the caller may do with the open model: a viewer gets no editor and no saving,
+ * the modes its protection allows and a note that says whose it is; an owner may share it. */
+function showAccess() {
+  const doc = documents.current;
+  const viewing = documents.viewing;
+  document.body.dataset.role = viewing ? 'viewer' : doc.role ?? 'owner';
+  const only = $('view-only');
+  only.hidden = !viewing;
+  if (viewing) {
+    only.textContent = `View only: shared by ${doc.owner ?? 'its owner'} (protection: ${doc.protection ?? 'shapes'})`;
+    only.title = PROTECTION[doc.protection] ?? '';
+  }
+  if (available.length > 1) modes.allow(viewing ? VIEWER_MODES[doc.protection] ?? null : null);
+  // Exports: a viewer's in the formats the owner allows (the server says which, when it does),
+  // none of a model that gives viewers no geometry.
+  const noGeometry = viewing && (doc.protection === 'pictures' || doc.protection === 'partial');
+  $('act-export').disabled = noGeometry;
+  for (const button of $('export-menu').querySelectorAll('[data-format]')) {
+    button.hidden = viewing && Array.isArray(doc.exports) && !doc.exports.includes(button.dataset.format);
+  }
+  const owner = account.mode === 'accounts' && doc.id !== null && doc.role === 'owner';
+  for (const item of document.querySelectorAll('.owner-only')) item.hidden = !owner;
+  if (owner) $('act-activity').href = `activity.html?model=${doc.id}`;
+  $('visitor-note').hidden = true;
+}
+
 const documents = createDocuments({
   editor,
   status,
   onOpened() {
     freshParams = true;
+    showAccess();
     library.highlight();
     live.rebuild();
   },
-  onStored: () => library.refresh(),
+  onStored: () => { showAccess(); library.refresh(); },
 });
 const library = createLibrary({
   workspace: document.querySelector('.workspace'),
@@ -143,6 +186,7 @@ const library = createLibrary({
   examplesList: $('examples'),
   documents,
   status,
+  account,
 });
 
 // ---- buttons and menus ----
@@ -150,6 +194,10 @@ $('act-new').addEventListener('click', () => documents.newModel());
 $('act-save').addEventListener('click', () => documents.save());
 $('act-save-as').addEventListener('click', () => documents.saveAs());
 $('act-delete').addEventListener('click', () => documents.remove());
+$('act-share').addEventListener('click', () => {
+  const { id, name } = documents.current;
+  if (id !== null) share.open({ id, name });
+});
 $('version-restore').addEventListener('click', () => documents.restore(documents.current.id, documents.current.version));
 $('version-latest').addEventListener('click', () => documents.openModel(documents.current.id));
 $('act-open-hf').addEventListener('click', async () => {
@@ -178,7 +226,7 @@ $('act-import-mesh').addEventListener('click', async () => {
 });
 for (const button of $('export-menu').querySelectorAll('[data-format]')) {
   button.addEventListener('click', async () => {
-    const request = { source: editor.getSource(), params: params.values(), resolution: Number($('export-resolution').value), format: button.dataset.format };
+    const request = { ...documents.ref(), params: params.values(), resolution: Number($('export-resolution').value), format: button.dataset.format };
     if (!objectSelect.hidden) request.object = objectSelect.value;
     status.message(`Exporting ${button.dataset.format.toUpperCase()} at ${request.resolution}…`);
     try {
@@ -187,7 +235,7 @@ for (const button of $('export-menu').querySelectorAll('[data-format]')) {
       download(blob, named);
       status.message(`Exported ${named} (${(blob.size / 1024).toFixed(0)} KB)`, 'ok');
     } catch (error) {
-      status.message(`export: ${error.message}`, 'error');
+      status.message(`export: ${error.status === 403 ? `the owner does not allow ${button.dataset.format.toUpperCase()} downloads of this model` : error.message}`, 'error');
     }
   });
 }
@@ -232,6 +280,7 @@ document.addEventListener('keydown', (event) => {
   if (event.key === 'Escape') for (const m of document.querySelectorAll('.menu.open')) m.classList.remove('open');
   if ((event.ctrlKey || event.metaKey) && event.key.toLowerCase() === 's') {
     event.preventDefault();
+    if (documents.viewing) return;
     if (event.shiftKey) documents.saveAs();
     else documents.save();
   }
@@ -260,13 +309,26 @@ splitter.addEventListener('pointerdown', (event) => {
   splitter.addEventListener('pointerup', up, { once: true });
 });
 
-// ---- start: the last session, then what a link asks for: #new, #example=FILE or #model=ID
-// (asking first if that would drop unsaved changes); with neither, an example ----
+// ---- start: who is calling, the last session, then what a link asks for: #new,
+// #example=FILE or #model=ID (asking first if that would drop unsaved changes); with neither,
+// an example. A visitor of a server with accounts (not signed in) may only view models: the
+// sign-in form, unless a link or the last session names a model to view. ----
 async function start() {
+  await account.start();
   const [examples] = await Promise.all([library.loadExamples(), library.refresh()]);
-  const restored = documents.restoreSession();
   const hash = new URLSearchParams(location.hash.slice(1));
   history.replaceState(null, '', location.pathname); // a reload reopens the session, not the link
+  if (!account.mayCompute) {
+    const restored = documents.restoreSession({ viewOnly: true });
+    if (hash.get('model')) await documents.openModel(hash.get('model'));
+    if (!restored && !hash.get('model')) {
+      document.body.dataset.role = 'viewer';
+      $('visitor-note').hidden = false;
+      account.signIn();
+    }
+    return;
+  }
+  const restored = documents.restoreSession();
   const linked = examples.find((e) => e.file === hash.get('example'));
   if (hash.has('new')) await documents.newModel();
   else if (hash.get('model')) await documents.openModel(hash.get('model'));
@@ -281,4 +343,4 @@ async function start() {
 start();
 
 // The page's parts, for scripts that import this module (the browser tests).
-export { viewer, modes, delivery };
+export { viewer, modes, delivery, documents, account };

@@ -13,12 +13,17 @@
 // ('coarse' | 'fine' | 'finest'), and is told of the section only once the plane rests: the
 // pipeline slices a dragged plane itself. `failed(error, what)` reports a failure of work the
 // mode goes on with after update has settled. Modes join with register(), and anything (the
-// adaptive engine) may call setMode(); a 'change' event tells of a switch.
+// adaptive engine) may call setMode(); a 'change' event tells of a switch. `allow(names)`
+// narrows the modes to those a viewed model's protection permits (null: all again): the
+// others' buttons are disabled, and if the current one is not among them the first that is
+// takes over, with a 'change' event whose `forced` is true; an 'allow' event tells of it.
 
 export function createModes({ container, onSwitch }) {
   const modes = new Map();
   const events = new EventTarget();
   let current = null;
+  let permitted = null; // the names allowed, or null for all
+  const allowed = (name) => permitted === null || permitted.includes(name);
 
   function button(mode) {
     const b = Object.assign(document.createElement('button'), { textContent: mode.label, title: mode.title ?? mode.label });
@@ -33,22 +38,24 @@ export function createModes({ container, onSwitch }) {
       const on = b.dataset.mode === current?.name;
       b.classList.toggle('on', on);
       b.setAttribute('aria-checked', String(on));
+      b.disabled = !allowed(b.dataset.mode);
     }
     container.dataset.current = current?.name ?? '';
   }
 
   /** Switches to the mode called `name`; an unknown name is an error, the same one does nothing. */
-  function setMode(name) {
+  function setMode(name, { forced = false } = {}) {
     const next = modes.get(name);
     if (!next) throw new Error(`there is no display mode "${name}"`);
+    if (!allowed(name)) throw new Error(`the display mode "${name}" is not allowed for this model`);
     if (next === current) return;
     const previous = current;
     previous?.deactivate?.();
     current = next;
     next.activate?.();
     showCurrent();
-    onSwitch?.(next, previous);
-    events.dispatchEvent(new CustomEvent('change', { detail: { mode: name, previous: previous?.name ?? null } }));
+    onSwitch?.(next, previous, { forced });
+    events.dispatchEvent(new CustomEvent('change', { detail: { mode: name, previous: previous?.name ?? null, forced } }));
   }
 
   return {
@@ -61,6 +68,15 @@ export function createModes({ container, onSwitch }) {
       showCurrent();
     },
     setMode,
+    allowed,
+    /** Allows only the modes `names` (null: every mode). */
+    allow(names) {
+      permitted = names === null ? null : [...names];
+      const first = [...modes.keys()].find(allowed);
+      if (current && !allowed(current.name) && first) setMode(first, { forced: true });
+      showCurrent();
+      events.dispatchEvent(new CustomEvent('allow', { detail: { modes: permitted } }));
+    },
     get current() { return current; },
     get names() { return [...modes.keys()]; },
     addEventListener: (...args) => events.addEventListener(...args),

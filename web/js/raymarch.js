@@ -69,10 +69,11 @@ export function createRaymarch({ viewer, status }) {
   viewer.addPass(draw);
 
   async function load(model, signal) {
-    const key = JSON.stringify([model.source, model.object ?? null]);
+    const { params, ...named } = model; // the source, or a viewer's model by id, and the object
+    const key = JSON.stringify(named);
     if (shader?.key === key) return;
     status.showing('Converting to GLSL…');
-    const text = await api.convert({ source: model.source, object: model.object, to: 'glsl' }, signal);
+    const text = await api.convert({ ...named, to: 'glsl' }, signal);
     if (signal.aborted) return;
     const slots = Number(/uniform float u_a\[(\d+)\]/.exec(text)?.[1] ?? 1);
     material.fragmentShader = text.replace(/^#version[^\n]*\n/, '');

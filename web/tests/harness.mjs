@@ -92,9 +92,10 @@ export function launchBrowser(extraArgs = []) {
  * `timeout` bounds the page's load (90 s by default: the test server is a debug build and
  * the machine may be busy). `clock: true` installs Playwright's clock (time runs as ever
  * until the test moves it on with `page.clock.fastForward`, which fires the page's timers
- * that fall due, its periodic probe).
+ * that fall due, its periodic probe). `beforeGoto(context, page)` runs just before the page
+ * loads (to route requests or listen to the network from the first byte).
  */
-export async function openPage(browser, url, { hash = '', viewport = { width: 1024, height: 768 }, mode = 'server-mesh', init, initArg, network, timeout = 90_000, clock, ...options } = {}) {
+export async function openPage(browser, url, { hash = '', viewport = { width: 1024, height: 768 }, mode = 'server-mesh', init, initArg, network, timeout = 90_000, clock, beforeGoto, ...options } = {}) {
   const context = await browser.newContext({ viewport, acceptDownloads: true, ...options });
   if (clock) await context.clock.install();
   await context.addInitScript((pinned) => {
@@ -106,6 +107,7 @@ export async function openPage(browser, url, { hash = '', viewport = { width: 10
   page.errors = [];
   page.on('pageerror', (error) => page.errors.push(error.message));
   if (network) await throttle(page, network.mbps, network.latency);
+  if (beforeGoto) await beforeGoto(context, page);
   await page.goto(`${url}/${hash}`, { timeout });
   return page;
 }

@@ -1,7 +1,10 @@
 // Runs every browser test against one real wrmr server (started here on a free port with a
 // temporary data folder) in one headless Chromium; `node run.mjs [TEXT]` runs the tests whose
 // name contains TEXT. Prints one line per test and `N passed, N failed` last; exits 1 on a
-// failure. A failing test leaves a screenshot in the temporary folder it names.
+// failure. A failing test leaves a screenshot in the temporary folder it names. A test whose
+// options list `needs` (branches of the server it waits for) is not run but reported as
+// WAIT, with what it needs, and counted as waiting on the last line; WRMR_RUN_WAITING=1 runs
+// it anyway.
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
@@ -11,10 +14,14 @@ import { tests as storageTests } from './storage.test.mjs';
 import { tests as modesTests } from './modes.test.mjs';
 import { tests as adaptTests } from './adapt.test.mjs';
 import { tests as deliveryTests } from './delivery.test.mjs';
+import { tests as accountsTests } from './accounts.test.mjs';
 
 const TEST_TIMEOUT_MS = 240_000;
 const filter = process.argv[2] ?? '';
-const selected = [...clientTests, ...storageTests, ...modesTests, ...adaptTests, ...deliveryTests].filter(([name]) => name.includes(filter));
+const named = [...clientTests, ...storageTests, ...modesTests, ...adaptTests, ...deliveryTests, ...accountsTests].filter(([name]) => name.includes(filter));
+const waits = ([, , options]) => !process.env.WRMR_RUN_WAITING && options?.needs?.length > 0;
+const waiting = named.filter(waits);
+const selected = named.filter((test) => !waits(test));
 
 function withTimeout(promise, ms, what) {
   let timer;
@@ -23,7 +30,8 @@ function withTimeout(promise, ms, what) {
 }
 
 async function main() {
-  if (!selected.length) {
+  for (const [name, , { needs }] of waiting) console.log(`WAIT ${name}: needs ${needs.join(', ')} (not run)`);
+  if (!named.length) {
     console.log(`no test name contains "${filter}"`);
     console.log('0 passed, 1 failed');
     return 1;
@@ -76,7 +84,7 @@ async function main() {
     await server.stop();
     if (!failed) fs.rmSync(work, { recursive: true, force: true });
   }
-  console.log(`${passed} passed, ${failed} failed`);
+  console.log(`${passed} passed, ${failed} failed${waiting.length ? `, ${waiting.length} waiting for the server (WAIT above)` : ''}`);
   return failed ? 1 : 0;
 }
 
