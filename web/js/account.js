@@ -103,7 +103,9 @@ export function createAccount({ status, onSignOut }) {
       const li = document.createElement('li');
       li.dataset.token = t.id;
       const name = Object.assign(document.createElement('span'), { className: 'token-name', textContent: t.name || `token ${t.id}` });
-      const when = Object.assign(document.createElement('span'), { className: 'token-when', textContent: t.created ? `made ${new Date(t.created).toLocaleDateString()}` : '' });
+      const day = (iso) => new Date(iso).toLocaleDateString(undefined, { year: 'numeric', month: 'short', day: 'numeric' });
+      const dates = [`made ${day(t.created)}`, t.last_used ? `used ${day(t.last_used)}` : 'never used', t.expires ? `expires ${day(t.expires)}` : null];
+      const when = Object.assign(document.createElement('span'), { className: 'token-when', textContent: dates.filter(Boolean).join(' · ') });
       const revoke = Object.assign(document.createElement('button'), { className: 'danger', type: 'button', textContent: 'Revoke', title: 'Scripts using this token are refused from now on' });
       revoke.addEventListener('click', async () => {
         try {

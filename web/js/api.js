@@ -69,7 +69,8 @@ export const login = (username, password) => json('POST', '/api/auth/login', { j
 /** Creates the first (admin) account from a local-mode page and signs in: `{ user, csrf }`. */
 export const setup = (username, password) => json('POST', '/api/auth/setup', { json: { username, password }, quiet401: true });
 export const logout = () => json('POST', '/api/auth/logout');
-export const listTokens = () => json('GET', '/api/auth/tokens').then((r) => r.tokens ?? r);
+/** The caller's tokens: `[{ id, name, created, last_used, expires }]`, never the tokens themselves. */
+export const listTokens = () => json('GET', '/api/auth/tokens').then((r) => r.tokens);
 /** A new API token: `{ id, token, name }`, the token shown this once. */
 export const createToken = (name) => json('POST', '/api/auth/tokens', { json: { name } });
 export const revokeToken = (id) => json('DELETE', `/api/auth/tokens/${id}`);

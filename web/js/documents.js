@@ -22,7 +22,7 @@ const el = (id) => document.getElementById(id);
 
 export function createDocuments({ editor, onOpened, onStored, status }) {
   // id/latest: the saved model, if any; version: the version in the editor (null = not saved);
-  // role/owner/protection/exports: the caller's access to a saved model (null: one's own)
+  // role/owner/protection: the caller's access to a saved model (no role: one's own)
   let doc = { name: 'untitled', id: null, latest: null, version: null };
   let savedSource = '';
 
@@ -122,11 +122,12 @@ export function createDocuments({ editor, onOpened, onStored, status }) {
     openModel: guard(async (id, version) => {
       if (!(await discardChanges())) return;
       const latest = await api.getModel(id);
-      const access = { role: latest.role ?? 'owner', owner: latest.owner ?? null, protection: latest.protection ?? null, visibility: latest.visibility ?? null, exports: latest.exports ?? null };
+      // A server in local mode answers no role: the local user owns every model.
+      const access = { role: latest.role ?? 'owner', owner: null, protection: latest.protection ?? null };
       if (access.role === 'viewer') {
-        // No source: the view asks for the model by id; the owner's name from the list when
-        // the model's own answer does not say it.
-        access.owner ??= (await api.listModels().catch(() => [])).find((m) => m.id === latest.id)?.owner ?? null;
+        // No source: the view asks for the model by id. The owner's name is in the list (an
+        // unlisted model opened by its link is not, and its owner goes unnamed).
+        access.owner = (await api.listModels()).find((m) => m.id === latest.id)?.owner ?? null;
         load({ name: latest.name, id: latest.id, latest: latest.version, version: version ?? latest.version, ...access }, '');
         return;
       }

@@ -10,7 +10,9 @@ const PAUSE_MS = 400;
 /** The pixels of the section's slice at each quality a mode asks for. */
 const SLICE_RESOLUTION = { coarse: 128, fine: 256, finest: 320 };
 
-export function createLive({ getRef, getParams, getObject, getMode, section, onCompiled, onSlice, status }) {
+/** `maySlice()` is false for a model whose viewer may not have its cross-section's picture
+ * (geometry): the section then only clips. */
+export function createLive({ getRef, getParams, getObject, getMode, section, onCompiled, onSlice, status, maySlice = () => true }) {
   let pauseTimer = 0;
   let controller = null; // of the current job: an edit, a committed slider, a section move
   let compiled = null; // { ref, ok } of the last compile
@@ -42,7 +44,7 @@ export function createLive({ getRef, getParams, getObject, getMode, section, onC
 
   async function slice(quality, signal) {
     const plane = section.request(SLICE_RESOLUTION[quality]);
-    if (!plane || !compiled?.ok) return;
+    if (!plane || !compiled?.ok || !maySlice()) return;
     const started = performance.now();
     const result = await api.slice({ ...model(), ...plane }, signal);
     if (signal.aborted) return;

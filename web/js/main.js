@@ -126,6 +126,8 @@ const live = createLive({
     }
   },
   onSlice: (slice) => section.show(slice),
+  // A cut face is geometry: not for viewers of pictures-only or partial models.
+  maySlice: () => !(documents.viewing && ['pictures', 'partial'].includes(documents.current.protection)),
 });
 
 // The mode chosen last time, once the pipeline it hands models to exists; then the engine's.
@@ -155,13 +157,9 @@ function showAccess() {
     only.title = PROTECTION[doc.protection] ?? '';
   }
   if (available.length > 1) modes.allow(viewing ? VIEWER_MODES[doc.protection] ?? null : null);
-  // Exports: a viewer's in the formats the owner allows (the server says which, when it does),
-  // none of a model that gives viewers no geometry.
-  const noGeometry = viewing && (doc.protection === 'pictures' || doc.protection === 'partial');
-  $('act-export').disabled = noGeometry;
-  for (const button of $('export-menu').querySelectorAll('[data-format]')) {
-    button.hidden = viewing && Array.isArray(doc.exports) && !doc.exports.includes(button.dataset.format);
-  }
+  // No exports of a model that gives viewers no geometry; of a `shapes` one, the server
+  // refuses a format the owner does not allow and says which it does.
+  $('act-export').disabled = viewing && (doc.protection === 'pictures' || doc.protection === 'partial');
   const owner = account.mode === 'accounts' && doc.id !== null && doc.role === 'owner';
   for (const item of document.querySelectorAll('.owner-only')) item.hidden = !owner;
   if (owner) $('act-activity').href = `activity.html?model=${doc.id}`;
@@ -235,7 +233,7 @@ for (const button of $('export-menu').querySelectorAll('[data-format]')) {
       download(blob, named);
       status.message(`Exported ${named} (${(blob.size / 1024).toFixed(0)} KB)`, 'ok');
     } catch (error) {
-      status.message(`export: ${error.status === 403 ? `the owner does not allow ${button.dataset.format.toUpperCase()} downloads of this model` : error.message}`, 'error');
+      status.message(`export: ${error.message}`, 'error');
     }
   });
 }
