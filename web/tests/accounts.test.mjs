@@ -34,25 +34,31 @@ my_model(x[3], a[1])
 }
 `;
 
+/** Routes `pattern` of a context or page to `handler`; a request cut off by the test's end
+ * (its page or context closed while the handler fetched) is no failure, any other error is. */
+const play = (target, pattern, handler) => target.route(pattern, (route) => Promise.resolve(handler(route)).catch((error) => {
+  if (!/has been closed|Target closed|Request context disposed/i.test(error.message)) throw error;
+}));
+
 const json = (route, body, status = 200, headers = {}) => route.fulfill({ status, headers: { 'Content-Type': 'application/json', ...headers }, body: JSON.stringify(body) });
 
 /** Plays `/api/auth/me` (and login, setup, logout) for a page: `auth.state` is what me answers. */
 async function playAuth(context, state) {
   const auth = { state, logins: [], setups: [], logouts: 0, login: () => ({ status: 401, body: { error: 'wrong user name or password' } }) };
-  await context.route('**/api/auth/me', (route) => json(route, auth.state));
-  await context.route('**/api/auth/login', async (route) => {
+  await play(context, '**/api/auth/me', (route) => json(route, auth.state));
+  await play(context, '**/api/auth/login', async (route) => {
     auth.logins.push(route.request().postDataJSON());
     const { status, body, headers } = auth.login(auth.logins.length);
     if (status === 200) auth.state = { mode: 'accounts', user: body.user, csrf: body.csrf };
     await json(route, body, status, headers);
   });
-  await context.route('**/api/auth/setup', async (route) => {
+  await play(context, '**/api/auth/setup', async (route) => {
     auth.setups.push(route.request().postDataJSON());
     const { username } = route.request().postDataJSON();
     auth.state = { mode: 'accounts', user: { name: username, admin: true }, csrf: 'csrf-of-setup' };
     await json(route, { user: auth.state.user, csrf: auth.state.csrf });
   });
-  await context.route('**/api/auth/logout', async (route) => {
+  await play(context, '**/api/auth/logout', async (route) => {
     auth.logouts += 1;
     auth.state = { mode: 'accounts', user: null };
     await route.fulfill({ status: 204 });
@@ -79,9 +85,10 @@ async function saveOnServer(url, name, source) {
 
 /**
  * Plays the server's side of a viewer of model `id` (whose source only the test knows):
- * the model's answers say role viewer, owner alice and `protection`, without the source; the
- * evaluation requests the page sends by id are answered as the shared server answers them for
- * the source (today's server takes the source there). Every request the page sends is kept
+ * the model's answers say role viewer, owner alice and `protection`, without the source; a
+ * compile by id is refused (403) as the server refuses it to viewers; the other evaluation
+ * requests the page sends by id are answered as the shared server answers them for the
+ * source (today's server takes the source there). Every request the page sends is kept
  * in `requests` ({ url, method, body }) to check none carries the source or asks for it.
  */
 async function playViewer(context, page, { id, source, protection }) {
@@ -89,18 +96,22 @@ async function playViewer(context, page, { id, source, protection }) {
   context.on('request', (request) => requests.push({ url: request.url(), method: request.method(), body: request.postData() ?? '' }));
   page.on('websocket', (ws) => ws.on('framesent', ({ payload }) => requests.push({ url: ws.url(), method: 'WS', body: String(payload) })));
   const access = { role: 'viewer', owner: 'alice', protection, visibility: 'private' };
-  await context.route(`**/api/models/${id}`, async (route) => {
+  await play(context, `**/api/models/${id}`, async (route) => {
     const response = await route.fetch();
     const { source: _withheld, ...model } = await response.json();
     await json(route, { ...model, ...access });
   });
-  await context.route('**/api/models', async (route) => {
+  await play(context, '**/api/models', async (route) => {
     const response = await route.fetch();
     const { models } = await response.json();
     await json(route, { models: models.map((m) => (m.id === id ? { ...m, ...access } : { ...m, role: 'owner', owner: 'bob', visibility: 'private' })) });
   });
-  for (const route of ['compile', 'mesh', 'slice', 'convert', 'export']) {
-    await context.route(`**/api/${route}`, async (r) => {
+  // Viewers may not compile: the report's diagnostics, parameters and objects tell of the source.
+  await play(context, '**/api/compile', (r) => (r.request().postDataJSON()?.model === id
+    ? json(r, { error: 'viewers may not compile this model: its diagnostics, parameters and objects would reveal the source' }, 403)
+    : r.continue()));
+  for (const route of ['mesh', 'slice', 'convert', 'export']) {
+    await play(context, `**/api/${route}`, async (r) => {
       const body = r.request().postDataJSON();
       if (body?.model !== id) return r.continue();
       const { model: _id, version: _version, view: _view, ...rest } = body;
@@ -200,7 +211,7 @@ export const tests = [
     const { page, auth } = await pageAs(browser, url, viewerState, { hash: '#new' });
     await waitForMesh(page, 32);
     auth.state = { mode: 'accounts', user: null }; // the session expired on the server
-    await page.route('**/api/compile', (route) => json(route, { error: 'sign in first' }, 401));
+    await play(page, '**/api/compile', (route) => json(route, { error: 'sign in first' }, 401));
     await setSource(page, secretBall);
     await page.locator('#signin-dialog[open]').waitFor();
     return page;
@@ -224,6 +235,7 @@ export const tests = [
     }
     const coverage = centreCoverage(await canvasPixels(page));
     assert(coverage > 0.1, `the model is not drawn: ${(coverage * 100).toFixed(0)}% of the centre`);
+    assert(await page.locator('#params').isHidden(), 'a viewer, refused the compile report, has sliders');
     const meshes = requests.filter((r) => r.url.endsWith('/api/mesh'));
     assert(meshes.length && meshes.every((r) => JSON.parse(r.body).model === id), `mesh requests: ${meshes.map((r) => r.body)}`);
     const leaked = leaks(requests, secretBall);
@@ -270,11 +282,9 @@ export const tests = [
         requests = await playViewer(context, p, { id, source: secretBall, protection: 'partial' });
       },
     });
-    await waitForMesh(page, 96);
+    await waitForMesh(page, 160); // the finest mesh of the first view, asked for once idle
     const views = () => requests.filter((r) => r.url.endsWith('/api/mesh')).map((r) => JSON.parse(r.body).view);
-    assert(views().length && views().every((v) => v && v.eye.length === 3 && v.target.length === 3), `mesh views: ${JSON.stringify(views())}`);
-    await page.waitForTimeout(1500); // the finest mesh of the first view, asked for once idle
-    await page.waitForFunction(() => document.body.dataset.busy === 'false');
+    assert(views().length >= 3 && views().every((v) => v && v.eye.length === 3 && v.target.length === 3 && v.fov > 0 && v.aspect > 0), `mesh views: ${JSON.stringify(views())}`);
     const before = views().length;
     const moved = page.waitForRequest((r) => r.url().endsWith('/api/mesh'), { timeout: 30_000 });
     const box = await page.locator('#viewer canvas').boundingBox();
@@ -301,22 +311,22 @@ export const tests = [
       hash: `#model=${id}`,
       async beforeGoto(context) {
         await playAuth(context, { mode: 'accounts', user: { name: 'alice', admin: false }, csrf: 'csrf-of-alice' });
-        await context.route(`**/api/models/${id}`, async (route) => {
+        await play(context, `**/api/models/${id}`, async (route) => {
           if (route.request().method() !== 'GET') return route.continue();
           const model = await (await route.fetch()).json();
           await json(route, { ...model, role: 'owner', owner: 'alice', protection: 'shapes', visibility: 'private' });
         });
-        await context.route(`**/api/models/${id}/access`, async (route) => {
+        await play(context, `**/api/models/${id}/access`, async (route) => {
           if (route.request().method() === 'GET') return json(route, access);
           puts.push({ body: route.request().postDataJSON(), token: route.request().headers()['x-csrf-token'] });
           return json(route, route.request().postDataJSON());
         });
-        await context.route('**/api/auth/tokens', async (route) => {
+        await play(context, '**/api/auth/tokens', async (route) => {
           if (route.request().method() === 'GET') return json(route, { tokens });
           tokens.push({ id: 5, name: route.request().postDataJSON().name, created: '2026-12-22T04:00:00.000Z' });
           return json(route, { id: 5, token: 'wrmr_tok_shown_once', name: route.request().postDataJSON().name }, 201);
         });
-        await context.route('**/api/auth/tokens/*', async (route) => {
+        await play(context, '**/api/auth/tokens/*', async (route) => {
           revoked.push({ id: route.request().url().split('/').at(-1), method: route.request().method() });
           tokens.splice(tokens.findIndex((t) => String(t.id) === route.request().url().split('/').at(-1)), 1);
           await route.fulfill({ status: 204 });
