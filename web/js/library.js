@@ -81,7 +81,7 @@ export function createLibrary({ workspace, toggle, modelsList, examplesList, doc
       });
       const li = node('li', { className: current ? 'current' : '' }, open);
       li.dataset.version = v.version;
-      if (v.version !== model.version && model.role !== 'viewer') {
+      if (v.version !== model.version) {
         li.append(node('button', {
           className: 'v-restore', textContent: 'restore', title: `Save version ${v.version} again as the latest`,
           onclick: () => documents.restore(model.id, v.version),

@@ -43,7 +43,7 @@ export function createServerMesh({ viewer, status, partial = () => false }) {
       viewJob = new AbortController();
       const mine = viewJob;
       job.signal.addEventListener('abort', () => mine.abort(), { once: true });
-      refine(shown === 'finest' ? ['fine', 'finest'] : ['fine'], { ...job, signal: mine.signal });
+      refine(['fine'], { ...job, signal: mine.signal }); // the finest follows once idle
     }, VIEW_EVERY_MS);
   });
 
