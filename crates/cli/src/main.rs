@@ -3,6 +3,7 @@
 mod bench;
 mod convert;
 mod eval;
+mod log;
 mod mesh;
 mod render;
 mod slides;
@@ -49,7 +50,12 @@ enum Command {
         /// The folder of the model database (default: the user's data folder, `.../wrmr`).
         #[arg(long)]
         data: Option<PathBuf>,
+        /// How many days the activity log keeps an entry.
+        #[arg(long, value_name = "N", default_value_t = 365, value_parser = clap::value_parser!(u32).range(1..))]
+        log_retention_days: u32,
     },
+    /// Show the activity log of a data folder: who did what with which model, when, from where.
+    Log(log::LogArgs),
 }
 
 fn main() -> ExitCode {
@@ -62,7 +68,11 @@ fn main() -> ExitCode {
         Command::Render(args) => render::run(&args),
         Command::Slides(args) => slides::run(&args),
         Command::Bench(bench) => bench::run(&bench),
-        Command::Serve { addr, data } => server::run(addr, data).map(|()| ExitCode::SUCCESS).map_err(|e| e.to_string()),
+        Command::Serve { addr, data, log_retention_days } => {
+            let limits = server::ServerLimits { activity_retention_days: log_retention_days, ..Default::default() };
+            server::run(addr, data, limits).map(|()| ExitCode::SUCCESS).map_err(|e| e.to_string())
+        }
+        Command::Log(args) => log::run(&args),
     };
     match result {
         Ok(code) => code,

@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use crate::activity::ActivityLog;
 use crate::eval::Evaluation;
 use crate::limits::ServerLimits;
 use crate::slides::Slides;
@@ -24,6 +25,8 @@ pub struct AppState {
     pub(crate) store: SharedStore,
     pub(crate) eval: Arc<Evaluation>,
     pub(crate) slides: Slides,
+    /// The queue to the activity log's writer.
+    pub(crate) activity: ActivityLog,
     /// The largest request body.
     pub(crate) body_bytes: usize,
     /// The largest model source, saved or evaluated.
@@ -37,6 +40,7 @@ impl AppState {
         let limits = &settings.limits;
         let eval = Arc::new(Evaluation::new(limits));
         let slides = Slides::new(limits, eval.clone());
-        Ok(AppState { store, eval, slides, body_bytes: limits.body_bytes, source_bytes: limits.source_bytes })
+        let activity = ActivityLog::start(&store, limits.activity_retention_days);
+        Ok(AppState { store, eval, slides, activity, body_bytes: limits.body_bytes, source_bytes: limits.source_bytes })
     }
 }

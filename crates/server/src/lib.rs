@@ -23,8 +23,8 @@
 
 #[allow(dead_code)] // the accounts work (issue 12) puts these to use
 mod access;
-#[allow(dead_code)]
-mod activity;
+#[allow(dead_code)] // the routes of auth, access and protect (issue 12) call `record`
+pub mod activity;
 mod app;
 #[allow(dead_code)]
 mod auth;
@@ -76,6 +76,7 @@ fn app(state: SharedState) -> Router {
         .merge(routes::render::router())
         .merge(routes::slides::router())
         .merge(routes::live::router())
+        .merge(routes::activity::router())
         .merge(routes::static_files::router())
         .method_not_allowed_fallback(|| async {
             ApiError::new(StatusCode::METHOD_NOT_ALLOWED, "this route does not take that method")
@@ -138,16 +139,20 @@ async fn ctrl_c() {
     }
 }
 
+/// The data folder: `data` if given, else the user's data folder, `.../wrmr`.
+pub fn data_folder(data: Option<PathBuf>) -> Result<PathBuf, ServerError> {
+    data.or_else(|| dirs::data_dir().map(|d| d.join("wrmr"))).ok_or(ServerError::NoDataFolder)
+}
+
 /// `wrmr serve`: binds `addr`, says where on stdout, and serves with the data in `data` (by
-/// default the user's data folder, `.../wrmr`).
-pub fn run(addr: SocketAddr, data: Option<PathBuf>) -> Result<(), ServerError> {
+/// default [`data_folder`]) within `limits`.
+pub fn run(addr: SocketAddr, data: Option<PathBuf>, limits: ServerLimits) -> Result<(), ServerError> {
     let _ = tracing_subscriber::fmt().with_writer(std::io::stderr).try_init();
-    let data_dir = data.or_else(|| dirs::data_dir().map(|d| d.join("wrmr"))).ok_or(ServerError::NoDataFolder)?;
+    let data_dir = data_folder(data)?;
     let listen = |cause| ServerError::Listen { addr, cause };
     let listener = std::net::TcpListener::bind(addr).map_err(listen)?;
     let local = listener.local_addr().map_err(listen)?;
-    let state = AppState::open(&ServerSettings { data_dir: data_dir.clone(), limits: ServerLimits::default() })
-        .map_err(ServerError::Store)?;
+    let state = AppState::open(&ServerSettings { data_dir: data_dir.clone(), limits }).map_err(ServerError::Store)?;
     println!("wrmr: serving on http://{local}/ (models in {})", data_dir.display());
     serve(listener, state)
 }

@@ -30,6 +30,9 @@ pub struct ServerLimits {
     pub compiled_models: usize,
     /// The memory the compiled models kept may take, by an estimate of their size in bytes.
     pub compiled_bytes: usize,
+    /// How many days the activity log keeps an entry; older ones are deleted at start and once
+    /// a day. At least 1.
+    pub activity_retention_days: u32,
 }
 
 impl Default for ServerLimits {
@@ -48,6 +51,7 @@ impl Default for ServerLimits {
             slides_ahead_bytes: 64 << 20,
             compiled_models: 64,
             compiled_bytes: 256 << 20,
+            activity_retention_days: 365,
         }
     }
 }

@@ -3,6 +3,7 @@
 //! ([`crate::eval`], [`crate::slides`], the store) and maps the result to HTTP
 //! ([`crate::error`]).
 
+pub(crate) mod activity;
 pub(crate) mod adapt;
 pub(crate) mod compile;
 pub(crate) mod convert;
