@@ -220,7 +220,7 @@ impl ActivityLog {
         ActivityLog { sender: Some(sender), lost, writer }
     }
 
-    fn send(&self, row: Row) {
+    pub(crate) fn send(&self, row: Row) {
         static FULL: RateLimit = RateLimit::new(LOG_INTERVAL);
         let Some(sender) = &self.sender else { return };
         match sender.try_send(row) {
@@ -452,6 +452,35 @@ mod tests {
         assert_eq!((local.user_id, local.user_name.as_deref()), (None, Some("local")));
         let anonymous = Row::from_event(&Event::new(&Caller::Anonymous, &client, Action::View), at);
         assert_eq!((anonymous.user_id, anonymous.user_name), (None, None));
+    }
+
+    #[tokio::test]
+    async fn recorded_events_are_in_the_database_once_the_server_stops() {
+        let dir = tempfile::tempdir().unwrap();
+        let settings = crate::ServerSettings { data_dir: dir.path().to_path_buf(), limits: Default::default() };
+        let state = Arc::new(crate::AppState::open(&settings).unwrap());
+        let client = Client { address: Some("127.0.0.1".parse().unwrap()), agent: "test agent".into() };
+        for n in 1..=3 {
+            record(&state, Event::new(&Caller::Local, &client, Action::Save).model(9).version(n)).await;
+        }
+        record(&state, Event::new(&Caller::Anonymous, &client, Action::LoginFailed).detail("name tried: eve")).await;
+        drop(state);
+        let page = read_log(dir.path(), &LogQuery::default()).unwrap();
+        let got: Vec<(&str, Option<&str>, Option<u32>, Option<&str>)> = page
+            .events
+            .iter()
+            .map(|e| (e.action.as_str(), e.user.as_deref(), e.version, e.detail.as_deref()))
+            .collect();
+        assert_eq!(
+            got,
+            [
+                ("login_failed", None, None, Some("name tried: eve")),
+                ("save", Some("local"), Some(3), None),
+                ("save", Some("local"), Some(2), None),
+                ("save", Some("local"), Some(1), None),
+            ]
+        );
+        assert!(page.events.iter().all(|e| e.address.as_deref() == Some("127.0.0.1") && e.agent == "test agent"));
     }
 
     #[test]

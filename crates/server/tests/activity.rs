@@ -21,8 +21,7 @@ struct Server {
 
 impl Server {
     fn get(&self, path: &str) -> (u16, Value) {
-        let mut response = self.agent.get(format!("{}{path}", self.base)).header("user-agent", AGENT).call().unwrap();
-        (response.status().as_u16(), response.body_mut().read_json().unwrap())
+        reply(self.agent.get(format!("{}{path}", self.base)).header("user-agent", AGENT).call())
     }
 
     fn send(&self, method: &str, path: &str, body: &Value) -> (u16, Value) {
@@ -32,9 +31,16 @@ impl Server {
             "PUT" => self.agent.put(url),
             _ => unreachable!("{method}"),
         };
-        let mut response = request.header("user-agent", AGENT).send_json(body).unwrap();
-        (response.status().as_u16(), response.body_mut().read_json().unwrap())
+        let request = request.header("user-agent", AGENT).header("content-type", "application/json");
+        reply(request.send(body.to_string().as_bytes()))
     }
+}
+
+fn reply(result: Result<ureq::http::Response<ureq::Body>, ureq::Error>) -> (u16, Value) {
+    let mut response = result.expect("the server answers");
+    let body = response.body_mut().read_to_vec().unwrap();
+    let json = serde_json::from_slice(&body).unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&body)));
+    (response.status().as_u16(), json)
 }
 
 /// A data folder with a database, the server not started yet.

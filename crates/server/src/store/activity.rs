@@ -211,6 +211,38 @@ mod tests {
     }
 
     #[test]
+    fn a_full_queue_counts_what_it_drops_in_the_log() {
+        use crate::activity::{ActivityLog, QUEUE_EVENTS};
+        let dir = tempfile::tempdir().unwrap();
+        let shared = Store::open(dir.path()).unwrap();
+        let store = shared.inner();
+        let log = ActivityLog::start(&shared, 365);
+        // The writer waits for the database while the queue fills and overflows.
+        let sent = QUEUE_EVENTS + 1000;
+        {
+            let _busy = store.conn();
+            for _ in 0..sent {
+                log.send(row(Action::View, Some(1), None, SystemTime::now()));
+            }
+        }
+        drop(log);
+        let conn = store.conn();
+        let written: i64 = conn.query_row("SELECT COUNT(*) FROM activity WHERE action = 'view'", [], |r| r.get(0)).unwrap();
+        let written = written as usize;
+        let notes: Vec<String> = conn
+            .prepare("SELECT detail FROM activity WHERE action = 'events_lost'")
+            .unwrap()
+            .query_map([], |r| r.get(0))
+            .unwrap()
+            .collect::<rusqlite::Result<_>>()
+            .unwrap();
+        let lost: usize = notes.iter().map(|n| n.split(' ').next().unwrap().parse::<usize>().unwrap()).sum();
+        assert!(lost >= 500, "{notes:?}");
+        assert_eq!(written + lost, sent, "{notes:?}");
+        assert!(notes[0].ends_with("events were not recorded: the log's queue was full"), "{notes:?}");
+    }
+
+    #[test]
     fn retention_deletes_only_old_rows_and_updates_are_refused() {
         let dir = tempfile::tempdir().unwrap();
         let store = Store::open(dir.path()).unwrap().inner();
