@@ -46,8 +46,12 @@ pub fn run(args: &LogArgs) -> Result<ExitCode, String> {
     let mut out = std::io::stdout().lock();
     let mut shown = 0usize;
     if !args.json {
-        writeln!(out, "{:<24}  {:<16}  {:<15}  {:<13}  {:>5}  {:>7}  DETAIL", "TIME", "USER", "ADDRESS", "ACTION", "MODEL", "VERSION")
-            .map_err(|e| e.to_string())?;
+        writeln!(
+            out,
+            "{:<24}  {:<16}  {:<15}  {:<13}  {:>5}  {:>7}  DETAIL",
+            "TIME", "USER", "ADDRESS", "ACTION", "MODEL", "VERSION"
+        )
+        .map_err(|e| e.to_string())?;
     }
     while wanted > 0 {
         query.limit = Some(wanted.min(MAX_LIMIT));

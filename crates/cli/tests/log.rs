@@ -83,7 +83,10 @@ fn json_lines_with_every_field_and_the_filters() {
     let since = all[1]["time"].as_str().unwrap();
     assert_eq!(actions(&json_lines(&wrmr(&["log", "--json", "--since", since, "--data", data]))), ["export", "view"]);
     assert_eq!(actions(&json_lines(&wrmr(&["log", "--json", "--until", since, "--data", data]))), ["save", "login"]);
-    assert_eq!(actions(&json_lines(&wrmr(&["log", "--json", "--limit", "3", "--data", data]))), ["export", "view", "save"]);
+    assert_eq!(
+        actions(&json_lines(&wrmr(&["log", "--json", "--limit", "3", "--data", data]))),
+        ["export", "view", "save"]
+    );
 }
 
 #[test]
@@ -134,15 +137,23 @@ struct Http {
 }
 
 impl Http {
-    fn call(&self, method: &str, path: &str, session: Option<&Session>, body: Option<&Value>) -> (u16, Value, Vec<String>) {
+    fn call(
+        &self,
+        method: &str,
+        path: &str,
+        session: Option<&Session>,
+        body: Option<&Value>,
+    ) -> (u16, Value, Vec<String>) {
         let url = format!("{}{path}", self.base);
-        let mut request = ureq::http::Request::builder().method(method).uri(url).header("content-type", "application/json");
+        let mut request =
+            ureq::http::Request::builder().method(method).uri(url).header("content-type", "application/json");
         if let Some(session) = session {
             request = request.header("cookie", &session.cookie).header("x-csrf-token", &session.csrf);
         }
         let body = body.map_or_else(Vec::new, |b| b.to_string().into_bytes());
         let mut response = self.agent.run(request.body(body).unwrap()).expect("the server answers");
-        let cookies = response.headers().get_all("set-cookie").iter().map(|v| v.to_str().unwrap().to_string()).collect();
+        let cookies =
+            response.headers().get_all("set-cookie").iter().map(|v| v.to_str().unwrap().to_string()).collect();
         let bytes = response.body_mut().read_to_vec().unwrap();
         let json = if bytes.is_empty() { Value::Null } else { serde_json::from_slice(&bytes).unwrap() };
         (response.status().as_u16(), json, cookies)
@@ -153,7 +164,10 @@ impl Http {
             self.call("POST", "/api/auth/login", None, Some(&json!({ "username": name, "password": PASSWORD })));
         assert_eq!(status, 200, "login {name}: {body}");
         let cookie = cookies.iter().find(|c| c.starts_with("wrmr_session=")).expect("a session cookie");
-        Session { cookie: cookie.split(';').next().unwrap().to_string(), csrf: body["csrf"].as_str().unwrap().to_string() }
+        Session {
+            cookie: cookie.split(';').next().unwrap().to_string(),
+            csrf: body["csrf"].as_str().unwrap().to_string(),
+        }
     }
 }
 
@@ -193,7 +207,8 @@ fn owners_read_their_models_log_and_admins_everything() {
     std::thread::spawn(move || server::serve(listener, state).unwrap());
 
     let (ann, bob, root) = (http.login("ann"), http.login("bob"), http.login("root"));
-    let (status, created, _) = http.call("POST", "/api/models", Some(&ann), Some(&json!({ "name": "m", "source": "-- m" })));
+    let (status, created, _) =
+        http.call("POST", "/api/models", Some(&ann), Some(&json!({ "name": "m", "source": "-- m" })));
     assert_eq!(status, 201, "{created}");
     let id = created["id"].as_i64().unwrap();
     let model_log = format!("/api/activity?model={id}");

@@ -369,7 +369,10 @@ pub enum LogError {
     /// The database cannot be opened.
     Open(OpenError),
     /// `since` or `until` is not a time.
-    BadTime { param: &'static str, value: String },
+    BadTime {
+        param: &'static str,
+        value: String,
+    },
     /// `limit` is out of range.
     BadLimit(usize),
     Database(rusqlite::Error),
@@ -379,7 +382,11 @@ impl fmt::Display for LogError {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
         match self {
             LogError::NoDatabase(dir) => {
-                write!(f, "there is no wrmr database in {} (has `wrmr serve` run with this data folder?)", dir.display())
+                write!(
+                    f,
+                    "there is no wrmr database in {} (has `wrmr serve` run with this data folder?)",
+                    dir.display()
+                )
             }
             LogError::Open(e) => e.fmt(f),
             LogError::BadTime { param, value } => write!(
@@ -466,7 +473,7 @@ mod tests {
         record(&state, Event::new(&Caller::Anonymous, &client, Action::LoginFailed).detail("name tried: eve")).await;
         drop(state);
         let page = read_log(dir.path(), &LogQuery::default()).unwrap();
-        let got: Vec<(&str, Option<&str>, Option<u32>, Option<&str>)> = page
+        let got: Vec<_> = page
             .events
             .iter()
             .map(|e| (e.action.as_str(), e.user.as_deref(), e.version, e.detail.as_deref()))
@@ -487,7 +494,8 @@ mod tests {
     fn long_details_are_cut_on_a_character_boundary() {
         let client = Client { address: None, agent: String::new() };
         let detail = "é".repeat(MAX_DETAIL_BYTES);
-        let row = Row::from_event(&Event::new(&Caller::Local, &client, Action::Share).detail(detail), SystemTime::now());
+        let row =
+            Row::from_event(&Event::new(&Caller::Local, &client, Action::Share).detail(detail), SystemTime::now());
         let kept = row.detail.unwrap();
         assert_eq!(kept.len(), MAX_DETAIL_BYTES);
         assert!(kept.chars().all(|c| c == 'é'));

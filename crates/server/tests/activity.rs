@@ -39,7 +39,8 @@ impl Server {
 fn reply(result: Result<ureq::http::Response<ureq::Body>, ureq::Error>) -> (u16, Value) {
     let mut response = result.expect("the server answers");
     let body = response.body_mut().read_to_vec().unwrap();
-    let json = serde_json::from_slice(&body).unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&body)));
+    let json =
+        serde_json::from_slice(&body).unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&body)));
     (response.status().as_u16(), json)
 }
 

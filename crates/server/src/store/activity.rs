@@ -60,7 +60,10 @@ impl Store {
     /// Deletes the rows older than `days` days; how many.
     pub(crate) fn delete_activity_older_than(&self, days: u32) -> rusqlite::Result<usize> {
         let conn = self.conn();
-        conn.execute(&format!("DELETE FROM activity WHERE time < strftime('{TIME_FORMAT}', 'now', ?1)"), [format!("-{days} days")])
+        conn.execute(
+            &format!("DELETE FROM activity WHERE time < strftime('{TIME_FORMAT}', 'now', ?1)"),
+            [format!("-{days} days")],
+        )
     }
 
     /// A page of the rows `query` selects, newest first.
@@ -84,7 +87,8 @@ impl Store {
         filter("time >=", since.map(Value::Text));
         filter("time <", until.map(Value::Text));
         filter("id <", query.before.map(Value::Integer));
-        let condition = if conditions.is_empty() { String::new() } else { format!("WHERE {}", conditions.join(" AND ")) };
+        let condition =
+            if conditions.is_empty() { String::new() } else { format!("WHERE {}", conditions.join(" AND ")) };
         // One more than asked for says whether there is a next page.
         values.push(Value::Integer(limit as i64 + 1));
         let sql = format!(
@@ -129,8 +133,10 @@ impl Store {
             return Err(bad());
         }
         let conn = self.conn();
-        let time: Option<String> =
-            conn.query_row(&format!("SELECT strftime('{TIME_FORMAT}', ?1)"), [text], |r| r.get(0)).optional()?.flatten();
+        let time: Option<String> = conn
+            .query_row(&format!("SELECT strftime('{TIME_FORMAT}', ?1)"), [text], |r| r.get(0))
+            .optional()?
+            .flatten();
         time.ok_or_else(bad)
     }
 }
@@ -168,7 +174,14 @@ mod tests {
         let store = Store::open(dir.path()).unwrap().inner();
         let at = UNIX_EPOCH + Duration::from_millis(1_700_000_000_250);
         let rows: Vec<Row> = (0..5)
-            .map(|i| row(Action::Save, Some(i % 2), Some(if i < 3 { "ann" } else { "bob" }), at + Duration::from_secs(i as u64)))
+            .map(|i| {
+                row(
+                    Action::Save,
+                    Some(i % 2),
+                    Some(if i < 3 { "ann" } else { "bob" }),
+                    at + Duration::from_secs(i as u64),
+                )
+            })
             .collect();
         store.append_activity(&rows).unwrap();
         let all = store.activity_page(&LogQuery::default()).unwrap();
@@ -227,7 +240,8 @@ mod tests {
         }
         drop(log);
         let conn = store.conn();
-        let written: i64 = conn.query_row("SELECT COUNT(*) FROM activity WHERE action = 'view'", [], |r| r.get(0)).unwrap();
+        let written: i64 =
+            conn.query_row("SELECT COUNT(*) FROM activity WHERE action = 'view'", [], |r| r.get(0)).unwrap();
         let written = written as usize;
         let notes: Vec<String> = conn
             .prepare("SELECT detail FROM activity WHERE action = 'events_lost'")
