@@ -34,7 +34,11 @@ pub struct LogArgs {
 }
 
 pub fn run(args: &LogArgs) -> Result<ExitCode, String> {
-    let dir = server::data_folder(args.data.clone()).map_err(|e| e.to_string())?;
+    let dir = args
+        .data
+        .clone()
+        .or_else(server::default_data_dir)
+        .ok_or("this system has no user data folder; pass --data DIR")?;
     let mut wanted = args.limit.map_or(usize::MAX, |n| usize::try_from(n).unwrap_or(usize::MAX));
     let mut query = LogQuery {
         model: args.model,

@@ -190,7 +190,7 @@ fn add_user(data: &str, name: &str, admin: bool) {
 }
 
 #[test]
-#[ignore = "needs acc-auth (wrmr user add, POST /api/auth/login) and acc-access (owners, recording)"]
+#[ignore = "needs acc-auth (wrmr user add, sign-in) and acc-access (owners, recording); passes on a trial merge with both"]
 fn owners_read_their_models_log_and_admins_everything() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("wrmr");

@@ -139,16 +139,16 @@ async fn ctrl_c() {
     }
 }
 
-/// The data folder: `data` if given, else the user's data folder, `.../wrmr`.
-pub fn data_folder(data: Option<PathBuf>) -> Result<PathBuf, ServerError> {
-    data.or_else(|| dirs::data_dir().map(|d| d.join("wrmr"))).ok_or(ServerError::NoDataFolder)
+/// The data folder `wrmr` uses when given none: the user's data folder, `.../wrmr`.
+pub fn default_data_dir() -> Option<PathBuf> {
+    dirs::data_dir().map(|d| d.join("wrmr"))
 }
 
 /// `wrmr serve`: binds `addr`, says where on stdout, and serves with the data in `data` (by
-/// default [`data_folder`]) within `limits`.
+/// default [`default_data_dir`]) within `limits`.
 pub fn run(addr: SocketAddr, data: Option<PathBuf>, limits: ServerLimits) -> Result<(), ServerError> {
     let _ = tracing_subscriber::fmt().with_writer(std::io::stderr).try_init();
-    let data_dir = data_folder(data)?;
+    let data_dir = data.or_else(default_data_dir).ok_or(ServerError::NoDataFolder)?;
     let listen = |cause| ServerError::Listen { addr, cause };
     let listener = std::net::TcpListener::bind(addr).map_err(listen)?;
     let local = listener.local_addr().map_err(listen)?;

@@ -201,7 +201,7 @@ fn model_log(server: &Server, id: i64, count: usize) -> Vec<Value> {
 }
 
 #[test]
-#[ignore = "needs acc-access: the model routes record their events"]
+#[ignore = "needs acc-access (the model routes record their events); passes on a trial merge with it"]
 fn model_routes_record_who_did_what_in_local_mode() {
     let (_dir, data) = data_folder();
     let server = serve(&data);
