@@ -15,6 +15,7 @@ use rusqlite::{params, Connection, OptionalExtension, Transaction};
 use crate::auth::UserId;
 
 mod access;
+mod activity;
 
 pub(crate) use access::{AccessSettings, Grant, Listed, Listing, SettingsRefused};
 
