@@ -65,7 +65,7 @@ async fn replace(
             ApiError::invalid(format!("`{name}` owns model {id}: an owner needs no grant"))
         }
     })?;
-    let event = Event { caller: &caller, client: &client, action: Action::Share, model: Some(id), version: None };
+    let event = Event::new(&caller, &client, Action::Share).model(id);
     record(&state, event).await;
     Ok(axum::Json(settings_json(&settings)))
 }

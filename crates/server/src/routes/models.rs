@@ -153,7 +153,7 @@ async fn delete(
     if !state.store.run(move |store| store.delete(id)).await? {
         return Err(no_model(id));
     }
-    let event = Event { caller: &caller, client: &client, action: Action::Delete, model: Some(id), version: None };
+    let event = Event::new(&caller, &client, Action::Delete).model(id);
     record(&state, event).await;
     Ok(StatusCode::NO_CONTENT)
 }
@@ -212,7 +212,7 @@ async fn answer_version(
 }
 
 fn event<'a>(caller: &'a Caller, client: &'a Client, action: Action, id: ModelId, version: u32) -> Event<'a> {
-    Event { caller, client, action, model: Some(id), version: Some(version) }
+    Event::new(caller, client, action).model(id).version(version)
 }
 
 /// The name trimmed, if it is not empty and not too long.
