@@ -6,6 +6,7 @@ mod eval;
 mod mesh;
 mod render;
 mod slides;
+mod user;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -49,7 +50,14 @@ enum Command {
         /// The folder of the model database (default: the user's data folder, `.../wrmr`).
         #[arg(long)]
         data: Option<PathBuf>,
+        /// A proxy serves this server over TLS: the session cookie is `Secure`, and an account
+        /// must exist (the proxy's requests come from loopback).
+        #[arg(long, env = "WRMR_BEHIND_TLS")]
+        behind_tls: bool,
     },
+    /// Manage the accounts of a data folder.
+    #[command(subcommand)]
+    User(user::UserCommand),
 }
 
 fn main() -> ExitCode {
@@ -62,7 +70,10 @@ fn main() -> ExitCode {
         Command::Render(args) => render::run(&args),
         Command::Slides(args) => slides::run(&args),
         Command::Bench(bench) => bench::run(&bench),
-        Command::Serve { addr, data } => server::run(addr, data).map(|()| ExitCode::SUCCESS).map_err(|e| e.to_string()),
+        Command::Serve { addr, data, behind_tls } => {
+            server::run(addr, data, behind_tls).map(|()| ExitCode::SUCCESS).map_err(|e| e.to_string())
+        }
+        Command::User(command) => user::run(&command),
     };
     match result {
         Ok(code) => code,

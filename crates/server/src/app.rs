@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use crate::auth::Auth;
 use crate::eval::Evaluation;
 use crate::limits::ServerLimits;
 use crate::slides::Slides;
@@ -18,12 +19,23 @@ pub struct ServerSettings {
     /// The folder of the database, created if missing.
     pub data_dir: PathBuf,
     pub limits: ServerLimits,
+    /// The server is behind a proxy that serves it over TLS: the session cookie is `Secure`,
+    /// and there is no local mode (the proxy's requests come from loopback).
+    pub behind_tls: bool,
+}
+
+impl ServerSettings {
+    /// The data in `data_dir`, the default limits, not behind TLS.
+    pub fn new(data_dir: PathBuf) -> ServerSettings {
+        ServerSettings { data_dir, limits: ServerLimits::default(), behind_tls: false }
+    }
 }
 
 pub struct AppState {
     pub(crate) store: SharedStore,
     pub(crate) eval: Arc<Evaluation>,
     pub(crate) slides: Slides,
+    pub(crate) auth: Auth,
     /// The largest request body.
     pub(crate) body_bytes: usize,
     /// The largest model source, saved or evaluated.
@@ -37,6 +49,7 @@ impl AppState {
         let limits = &settings.limits;
         let eval = Arc::new(Evaluation::new(limits));
         let slides = Slides::new(limits, eval.clone());
-        Ok(AppState { store, eval, slides, body_bytes: limits.body_bytes, source_bytes: limits.source_bytes })
+        let auth = Auth::new(&limits.auth, settings.behind_tls);
+        Ok(AppState { store, eval, slides, auth, body_bytes: limits.body_bytes, source_bytes: limits.source_bytes })
     }
 }

@@ -21,12 +21,12 @@
 //! [`AppState`] composes the state each part owns (`app`); `limits` holds the bounds they are
 //! set up with and `wire` the binary formats the viewer reads.
 
+pub mod accounts;
 #[allow(dead_code)] // the accounts work (issue 12) puts these to use
 mod access;
 #[allow(dead_code)]
 mod activity;
 mod app;
-#[allow(dead_code)]
 mod auth;
 mod embedded;
 mod error;
@@ -49,6 +49,7 @@ use axum::http::StatusCode;
 use axum::Router;
 
 pub use app::{AppState, ServerSettings};
+pub use auth::{AuthLimits, NoAccounts};
 pub use limits::ServerLimits;
 pub use store::OpenError;
 
@@ -64,6 +65,7 @@ const SHUTDOWN_WAIT: Duration = Duration::from_secs(5);
 fn app(state: SharedState) -> Router {
     Router::new()
         .merge(routes::health::router())
+        .merge(routes::auth::router())
         .merge(routes::models::router())
         .merge(routes::examples::router())
         .merge(routes::compile::router())
@@ -80,6 +82,7 @@ fn app(state: SharedState) -> Router {
         .method_not_allowed_fallback(|| async {
             ApiError::new(StatusCode::METHOD_NOT_ALLOWED, "this route does not take that method")
         })
+        .layer(axum::middleware::from_fn_with_state(state.clone(), auth::guard))
         .with_state(state)
 }
 
@@ -92,6 +95,8 @@ pub enum ServerError {
     Listen { addr: SocketAddr, cause: std::io::Error },
     /// The store cannot be opened.
     Store(OpenError),
+    /// The address is reachable from elsewhere and no account exists.
+    NoAccounts(NoAccounts),
     /// The async runtime cannot be started.
     Runtime(std::io::Error),
     /// Serving failed.
@@ -104,6 +109,7 @@ impl std::fmt::Display for ServerError {
             ServerError::NoDataFolder => f.write_str("this system has no user data folder; pass --data DIR"),
             ServerError::Listen { addr, cause } => write!(f, "cannot listen on {addr}: {cause}"),
             ServerError::Store(e) => e.fmt(f),
+            ServerError::NoAccounts(e) => e.fmt(f),
             ServerError::Runtime(cause) => write!(f, "cannot start the runtime: {cause}"),
             ServerError::Stopped(cause) => write!(f, "the server stopped: {cause}"),
         }
@@ -114,6 +120,10 @@ impl std::error::Error for ServerError {}
 
 /// Serves on `listener` until Ctrl-C.
 pub fn serve(listener: std::net::TcpListener, state: AppState) -> Result<(), ServerError> {
+    // Local mode needs a loopback address; an address that cannot be read is not one.
+    if let Ok(addr) = listener.local_addr() {
+        state.auth.mode.listening_on(addr);
+    }
     let state = Arc::new(state);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
@@ -138,16 +148,26 @@ async fn ctrl_c() {
     }
 }
 
+/// The data folder `wrmr` uses when given none: the user's data folder, `.../wrmr`.
+pub fn default_data_dir() -> Option<PathBuf> {
+    dirs::data_dir().map(|d| d.join("wrmr"))
+}
+
 /// `wrmr serve`: binds `addr`, says where on stdout, and serves with the data in `data` (by
-/// default the user's data folder, `.../wrmr`).
-pub fn run(addr: SocketAddr, data: Option<PathBuf>) -> Result<(), ServerError> {
+/// default [`default_data_dir`]). With no account, it refuses an address reachable from
+/// elsewhere, and `behind_tls` (a proxy brings everyone in through loopback).
+pub fn run(addr: SocketAddr, data: Option<PathBuf>, behind_tls: bool) -> Result<(), ServerError> {
     let _ = tracing_subscriber::fmt().with_writer(std::io::stderr).try_init();
-    let data_dir = data.or_else(|| dirs::data_dir().map(|d| d.join("wrmr"))).ok_or(ServerError::NoDataFolder)?;
+    let data_dir = data.or_else(default_data_dir).ok_or(ServerError::NoDataFolder)?;
+    let settings = ServerSettings { behind_tls, ..ServerSettings::new(data_dir.clone()) };
+    let state = AppState::open(&settings).map_err(ServerError::Store)?;
+    let accounts = state.store.blocking().has_users().map_err(|cause| {
+        ServerError::Store(OpenError::Database { path: data_dir.clone(), cause })
+    })?;
+    auth::check_exposure(addr, behind_tls, accounts).map_err(ServerError::NoAccounts)?;
     let listen = |cause| ServerError::Listen { addr, cause };
     let listener = std::net::TcpListener::bind(addr).map_err(listen)?;
     let local = listener.local_addr().map_err(listen)?;
-    let state = AppState::open(&ServerSettings { data_dir: data_dir.clone(), limits: ServerLimits::default() })
-        .map_err(ServerError::Store)?;
     println!("wrmr: serving on http://{local}/ (models in {})", data_dir.display());
     serve(listener, state)
 }

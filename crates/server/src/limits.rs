@@ -3,6 +3,8 @@
 
 use std::time::Duration;
 
+use crate::auth::AuthLimits;
+
 /// The bounds on what one request may ask for and on what the server keeps.
 #[derive(Clone, Debug)]
 pub struct ServerLimits {
@@ -30,6 +32,8 @@ pub struct ServerLimits {
     pub compiled_models: usize,
     /// The memory the compiled models kept may take, by an estimate of their size in bytes.
     pub compiled_bytes: usize,
+    /// Sessions, sign-in rate limits and the look for new accounts.
+    pub auth: AuthLimits,
 }
 
 impl Default for ServerLimits {
@@ -48,6 +52,7 @@ impl Default for ServerLimits {
             slides_ahead_bytes: 64 << 20,
             compiled_models: 64,
             compiled_bytes: 256 << 20,
+            auth: AuthLimits::default(),
         }
     }
 }

@@ -4,6 +4,7 @@
 //! ([`crate::error`]).
 
 pub(crate) mod adapt;
+pub(crate) mod auth;
 pub(crate) mod compile;
 pub(crate) mod convert;
 pub(crate) mod examples;

@@ -12,6 +12,9 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use rusqlite::{params, Connection, OptionalExtension, Transaction};
 
+mod users;
+pub(crate) use users::{NewUser, TokenInfo, UserRow};
+
 /// The database file inside the data folder.
 const DATABASE_FILE: &str = "wrmr.sqlite3";
 

@@ -3,6 +3,7 @@
 #![allow(dead_code)] // each test binary uses its own part of these helpers
 
 use std::net::TcpListener;
+use std::path::PathBuf;
 use std::time::Duration;
 
 use serde_json::Value;
@@ -18,6 +19,7 @@ pub struct Reply {
     pub status: u16,
     pub content_type: String,
     pub disposition: String,
+    pub headers: ureq::http::HeaderMap,
     pub body: Vec<u8>,
 }
 
@@ -26,6 +28,11 @@ impl Reply {
         serde_json::from_slice(&self.body).unwrap_or_else(|e| {
             panic!("status {}: not JSON ({e}): {}", self.status, String::from_utf8_lossy(&self.body))
         })
+    }
+
+    /// A response header, if present.
+    pub fn header(&self, name: &str) -> Option<String> {
+        self.headers.get(name).map(|v| v.to_str().unwrap().to_string())
     }
 
     /// The `error` message of a JSON error body, checking its shape.
@@ -43,7 +50,7 @@ pub fn start_with(limits: ServerLimits) -> Server {
     let data = tempfile::tempdir().unwrap();
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let base = format!("http://{}", listener.local_addr().unwrap());
-    let state = AppState::open(&ServerSettings { data_dir: data.path().join("wrmr"), limits }).unwrap();
+    let state = AppState::open(&ServerSettings { limits, ..ServerSettings::new(data.path().join("wrmr")) }).unwrap();
     std::thread::spawn(move || server::serve(listener, state).unwrap());
     let agent = ureq::Agent::config_builder()
         .http_status_as_error(false)
@@ -54,6 +61,26 @@ pub fn start_with(limits: ServerLimits) -> Server {
 }
 
 impl Server {
+    /// The server's data folder (its database), for `server::accounts`.
+    pub fn data_dir(&self) -> PathBuf {
+        self._data.path().join("wrmr")
+    }
+
+    /// Any request, with extra headers (cookies, tokens, origins) and an optional JSON body.
+    pub fn send(&self, method: &str, path: &str, headers: &[(&str, &str)], body: Option<&Value>) -> Reply {
+        let mut request = ureq::http::Request::builder().method(method).uri(format!("{}{path}", self.base));
+        for (name, value) in headers {
+            request = request.header(*name, *value);
+        }
+        match body {
+            Some(body) => {
+                let request = request.header("content-type", "application/json").body(body.to_string()).unwrap();
+                reply(self.agent.run(request))
+            }
+            None => reply(self.agent.run(request.body(()).unwrap())),
+        }
+    }
+
     pub fn get(&self, path: &str) -> Reply {
         reply(self.agent.get(format!("{}{path}", self.base)).call())
     }
@@ -82,7 +109,8 @@ fn reply(result: Result<ureq::http::Response<ureq::Body>, ureq::Error>) -> Reply
     let header = |name: &str| response.headers().get(name).map(|v| v.to_str().unwrap().to_string()).unwrap_or_default();
     let (content_type, disposition) = (header("content-type"), header("content-disposition"));
     let body = response.body_mut().with_config().limit(1 << 30).read_to_vec().unwrap();
-    Reply { status: response.status().as_u16(), content_type, disposition, body }
+    let headers = response.headers().clone();
+    Reply { status: response.status().as_u16(), content_type, disposition, headers, body }
 }
 
 /// A coloured ball of radius `a[1]` (default 3) at the origin.
