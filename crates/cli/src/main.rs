@@ -52,7 +52,7 @@ enum Command {
         data: Option<PathBuf>,
         /// A proxy serves this server over TLS: the session cookie is `Secure`, and an account
         /// must exist (the proxy's requests come from loopback).
-        #[arg(long, env = "WRMR_BEHIND_TLS")]
+        #[arg(long, env = "WRMR_BEHIND_TLS", value_parser = clap::builder::BoolishValueParser::new())]
         behind_tls: bool,
     },
     /// Manage the accounts of a data folder.
