@@ -59,7 +59,11 @@ pub(crate) struct Data {
 
 impl Data {
     fn open(&self) -> Result<Accounts, String> {
-        let dir = self.data.clone().or_else(server::default_data_dir).ok_or("this system has no user data folder; pass --data DIR")?;
+        let dir = self
+            .data
+            .clone()
+            .or_else(server::default_data_dir)
+            .ok_or("this system has no user data folder; pass --data DIR")?;
         Accounts::open(&dir).map_err(|e| e.to_string())
     }
 }
@@ -67,7 +71,10 @@ impl Data {
 /// The first line of standard input, without its line ending.
 fn read_password() -> Result<String, String> {
     let mut line = String::new();
-    std::io::stdin().lock().read_line(&mut line).map_err(|e| format!("cannot read the password from standard input: {e}"))?;
+    std::io::stdin()
+        .lock()
+        .read_line(&mut line)
+        .map_err(|e| format!("cannot read the password from standard input: {e}"))?;
     let password = line.strip_suffix('\n').map(|l| l.strip_suffix('\r').unwrap_or(l)).unwrap_or(&line);
     if password.is_empty() {
         return Err("no password on standard input (give it as the first line)".to_string());

@@ -125,7 +125,10 @@ impl Accounts {
     /// Every account, removed ones included, in the order they were added.
     pub fn list(&self) -> Result<Vec<Account>, AccountError> {
         let users = self.store.blocking().users()?;
-        Ok(users.into_iter().map(|u| Account { name: u.name, admin: u.admin, created: u.created, removed: u.removed }).collect())
+        Ok(users
+            .into_iter()
+            .map(|u| Account { name: u.name, admin: u.admin, created: u.created, removed: u.removed })
+            .collect())
     }
 
     /// Sets a user's password; the user's browser sessions end (its tokens stay).

@@ -21,9 +21,9 @@
 //! [`AppState`] composes the state each part owns (`app`); `limits` holds the bounds they are
 //! set up with and `wire` the binary formats the viewer reads.
 
-pub mod accounts;
 #[allow(dead_code)] // the accounts work (issue 12) puts these to use
 mod access;
+pub mod accounts;
 #[allow(dead_code)]
 mod activity;
 mod app;
@@ -161,9 +161,11 @@ pub fn run(addr: SocketAddr, data: Option<PathBuf>, behind_tls: bool) -> Result<
     let data_dir = data.or_else(default_data_dir).ok_or(ServerError::NoDataFolder)?;
     let settings = ServerSettings { behind_tls, ..ServerSettings::new(data_dir.clone()) };
     let state = AppState::open(&settings).map_err(ServerError::Store)?;
-    let accounts = state.store.blocking().has_users().map_err(|cause| {
-        ServerError::Store(OpenError::Database { path: data_dir.clone(), cause })
-    })?;
+    let accounts = state
+        .store
+        .blocking()
+        .has_users()
+        .map_err(|cause| ServerError::Store(OpenError::Database { path: data_dir.clone(), cause }))?;
     auth::check_exposure(addr, behind_tls, accounts).map_err(ServerError::NoAccounts)?;
     let listen = |cause| ServerError::Listen { addr, cause };
     let listener = std::net::TcpListener::bind(addr).map_err(listen)?;

@@ -79,7 +79,8 @@ fn local_mode_is_the_local_user_and_refuses_cross_origin_changes() {
     assert_eq!(reply.status, 403);
     let reply = server.send("DELETE", "/api/models/1", &[("origin", "null")], None);
     assert_eq!(reply.status, 403);
-    let reply = server.send("POST", "/api/models", &[("origin", &own), ("sec-fetch-site", "same-origin")], Some(&model("a")));
+    let reply =
+        server.send("POST", "/api/models", &[("origin", &own), ("sec-fetch-site", "same-origin")], Some(&model("a")));
     assert_eq!(reply.status, 201, "the page's own requests pass");
     assert_eq!(server.send("GET", "/api/models", &[("origin", "http://evil.example")], None).status, 200);
     assert_eq!(server.get("/api/models").json()["models"].as_array().unwrap().len(), 1);
@@ -252,7 +253,8 @@ fn a_change_by_cookie_needs_the_sessions_csrf_token() {
     let bob = Browser::sign_in(&server, "bob", BOB);
     let missing = server.send("POST", "/api/models", &[("cookie", &ann.cookie)], Some(&model("m")));
     assert_eq!((missing.status, missing.error().contains("X-CSRF-Token")), (403, true));
-    let wrong = server.send("POST", "/api/models", &[("cookie", &ann.cookie), ("x-csrf-token", &bob.csrf)], Some(&model("m")));
+    let wrong =
+        server.send("POST", "/api/models", &[("cookie", &ann.cookie), ("x-csrf-token", &bob.csrf)], Some(&model("m")));
     assert_eq!(wrong.status, 403, "another session's token");
     assert_eq!(ann.post(&server, "/api/models", &model("m")).status, 201);
     assert_eq!(ann.get(&server, "/api/auth/me").json()["csrf"], ann.csrf.as_str(), "reads need none");
@@ -276,7 +278,11 @@ fn bearer_tokens_sign_scripts_in_until_revoked_or_expired() {
     assert_eq!(made["name"], "script");
     let bearer = format!("Bearer {token}");
     let me = server.send("GET", "/api/auth/me", &[("authorization", &bearer)], None).json();
-    assert_eq!(me, json!({ "mode": "accounts", "user": { "name": "ann", "admin": true } }), "no CSRF token for scripts");
+    assert_eq!(
+        me,
+        json!({ "mode": "accounts", "user": { "name": "ann", "admin": true } }),
+        "no CSRF token for scripts"
+    );
     let created = server.send("POST", "/api/models", &[("authorization", &bearer)], Some(&model("by script")));
     assert_eq!(created.status, 201, "a bearer-token change needs no CSRF token");
 

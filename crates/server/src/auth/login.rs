@@ -72,8 +72,11 @@ pub(crate) async fn check(state: &SharedState, client: &Client, name: &str, pass
         _ => {
             limiter.failed(name, client.address);
             let caller = Caller::Anonymous;
-            activity::record(state, activity::Event { caller: &caller, client, action: Action::LoginFailed, model: None, version: None })
-                .await;
+            activity::record(
+                state,
+                activity::Event { caller: &caller, client, action: Action::LoginFailed, model: None, version: None },
+            )
+            .await;
             Err(wrong().into())
         }
     }

@@ -33,8 +33,8 @@ use crate::error::ApiError;
 use crate::store::UserRow;
 
 pub(crate) use login::{check as check_password, Refused};
-pub(crate) use mode::{check_exposure, is_loopback};
 pub use mode::NoAccounts;
+pub(crate) use mode::{check_exposure, is_loopback};
 pub(crate) use secret::Secret;
 
 pub(crate) type UserId = i64;
@@ -226,7 +226,11 @@ impl FromRequestParts<SharedState> for Identity {
     type Rejection = ApiError;
 
     async fn from_request_parts(parts: &mut Parts, _state: &SharedState) -> Result<Identity, ApiError> {
-        parts.extensions.get::<Identity>().cloned().ok_or_else(|| ApiError::internal("the authentication layer did not run"))
+        parts
+            .extensions
+            .get::<Identity>()
+            .cloned()
+            .ok_or_else(|| ApiError::internal("the authentication layer did not run"))
     }
 }
 

@@ -60,7 +60,13 @@ pub(crate) struct Mode {
 
 impl Mode {
     pub(crate) fn new(behind_tls: bool, recheck: Duration) -> Mode {
-        Mode { listening: OnceLock::new(), behind_tls, accounts: AtomicBool::new(false), checked: Mutex::new(None), recheck }
+        Mode {
+            listening: OnceLock::new(),
+            behind_tls,
+            accounts: AtomicBool::new(false),
+            checked: Mutex::new(None),
+            recheck,
+        }
     }
 
     /// Tells the server where it listens (once; later calls are ignored).

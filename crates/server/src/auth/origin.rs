@@ -25,7 +25,10 @@ fn is_upgrade(headers: &HeaderMap) -> bool {
 }
 
 fn cross_origin(what: &str) -> ApiError {
-    ApiError::new(StatusCode::FORBIDDEN, format!("cross-origin requests that change anything or open a WebSocket are refused ({what})"))
+    ApiError::new(
+        StatusCode::FORBIDDEN,
+        format!("cross-origin requests that change anything or open a WebSocket are refused ({what})"),
+    )
 }
 
 /// Refuses a cross-site request.
@@ -63,7 +66,11 @@ fn split_port(authority: &str, default_port: u16) -> Option<(&str, u16)> {
     if authority.is_empty() || authority.contains(['/', '@', '?', '#']) {
         return None;
     }
-    let host_end = if authority.starts_with('[') { authority.find(']')? + 1 } else { authority.find(':').unwrap_or(authority.len()) };
+    let host_end = if authority.starts_with('[') {
+        authority.find(']')? + 1
+    } else {
+        authority.find(':').unwrap_or(authority.len())
+    };
     let (host, rest) = authority.split_at(host_end);
     match rest.strip_prefix(':') {
         Some(port) => Some((host, port.parse().ok()?)),

@@ -105,6 +105,9 @@ mod tests {
         assert!(check_policy("ten chars!").is_ok());
         let long = "x".repeat(MAX_BYTES + 1);
         assert_eq!(check_policy(&long), Err(PasswordError::TooLong { bytes: MAX_BYTES + 1 }));
-        assert_eq!(PasswordError::TooShort { chars: 5 }.to_string(), "the password has 5 characters; it needs at least 10");
+        assert_eq!(
+            PasswordError::TooShort { chars: 5 }.to_string(),
+            "the password has 5 characters; it needs at least 10"
+        );
     }
 }

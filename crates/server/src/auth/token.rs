@@ -31,7 +31,10 @@ impl IntoResponse for BadToken {
 }
 
 /// The identity an `Authorization` header proves.
-pub(crate) async fn authenticate(state: &SharedState, header: &HeaderValue) -> Result<Result<Identity, BadToken>, ApiError> {
+pub(crate) async fn authenticate(
+    state: &SharedState,
+    header: &HeaderValue,
+) -> Result<Result<Identity, BadToken>, ApiError> {
     let Some(token) = header.to_str().ok().and_then(|v| v.strip_prefix("Bearer ")) else {
         return Ok(Err(BadToken("the Authorization header must be `Bearer TOKEN`")));
     };

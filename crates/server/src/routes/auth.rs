@@ -110,10 +110,16 @@ async fn setup(
     Json(body): Json<Credentials>,
 ) -> Result<Response, ApiError> {
     if caller != Caller::Local {
-        return Err(ApiError::new(StatusCode::FORBIDDEN, "accounts exist already: the first account is made only in local mode"));
+        return Err(ApiError::new(
+            StatusCode::FORBIDDEN,
+            "accounts exist already: the first account is made only in local mode",
+        ));
     }
     if !client.address.is_some_and(auth::is_loopback) {
-        return Err(ApiError::new(StatusCode::FORBIDDEN, "the first account is made only from this machine (a loopback address)"));
+        return Err(ApiError::new(
+            StatusCode::FORBIDDEN,
+            "the first account is made only from this machine (a loopback address)",
+        ));
     }
     let Credentials { username: name, password } = body;
     let prepare_name = name.clone();
@@ -125,7 +131,10 @@ async fn setup(
     let phc = prepared.map_err(|e| ApiError::invalid(e.to_string()))?;
     let added = state.store.run(move |store| store.add_user(&name, &phc, true, true)).await?;
     let NewUser::Added { user, .. } = added else {
-        return Err(ApiError::new(StatusCode::FORBIDDEN, "accounts exist already: the first account is made only in local mode"));
+        return Err(ApiError::new(
+            StatusCode::FORBIDDEN,
+            "accounts exist already: the first account is made only in local mode",
+        ));
     };
     state.auth.mode.accounts_created();
     signed_in(&state, &client, User::from(user), StatusCode::CREATED).await
@@ -142,7 +151,11 @@ async fn create_token(
         (None, None) => match caller {
             Caller::User(user) => user,
             Caller::Local => {
-                return Err(ApiError::new(StatusCode::FORBIDDEN, "local mode has no accounts; a token belongs to an account").into())
+                return Err(ApiError::new(
+                    StatusCode::FORBIDDEN,
+                    "local mode has no accounts; a token belongs to an account",
+                )
+                .into())
             }
             Caller::Anonymous => return Err(sign_in_first().into()),
         },
