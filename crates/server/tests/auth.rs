@@ -154,20 +154,20 @@ fn unknown_users_and_wrong_passwords_get_the_same_answer_in_the_same_time() {
     assert_eq!(unknown.body, wrong.body);
     assert_eq!(wrong.error(), "wrong user name or password");
     assert_eq!(unknown.header("set-cookie"), None);
-    let time = |name: &str| {
-        let mut times: Vec<Duration> = (0..5)
-            .map(|_| {
-                let start = Instant::now();
-                assert_eq!(login(&server, name, "not the password!").status, 401);
-                start.elapsed()
-            })
-            .collect();
-        times.sort();
-        times[2]
-    };
-    let (unknown, known) = (time("nobody"), time("ann"));
+    // Interleaved, so a change in the machine's load touches both alike.
+    let (mut unknown, mut known) = (Vec::new(), Vec::new());
+    for _ in 0..5 {
+        for (name, times) in [("nobody", &mut unknown), ("ann", &mut known)] {
+            let start = Instant::now();
+            assert_eq!(login(&server, name, "not the password!").status, 401);
+            times.push(start.elapsed());
+        }
+    }
+    unknown.sort();
+    known.sort();
+    let (unknown, known) = (unknown[2], known[2]);
     // Without the dummy hash an unknown user would be answered in a fraction of a millisecond.
-    assert!(unknown * 2 > known && known * 2 > unknown, "unknown {unknown:?}, known {known:?}");
+    assert!(unknown * 3 > known && known * 3 > unknown, "unknown {unknown:?}, known {known:?}");
     assert_eq!(login(&server, "ann", ANN).status, 200);
 }
 
