@@ -7,6 +7,7 @@ mod log;
 mod mesh;
 mod render;
 mod slides;
+mod user;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -53,9 +54,16 @@ enum Command {
         /// How many days the activity log keeps an entry.
         #[arg(long, value_name = "N", default_value_t = 365, value_parser = clap::value_parser!(u32).range(1..))]
         log_retention_days: u32,
+        /// A proxy serves this server over TLS: the session cookie is `Secure`, and an account
+        /// must exist (the proxy's requests come from loopback).
+        #[arg(long, env = "WRMR_BEHIND_TLS", value_parser = clap::builder::BoolishValueParser::new())]
+        behind_tls: bool,
     },
     /// Show the activity log of a data folder: who did what with which model, when, from where.
     Log(log::LogArgs),
+    /// Manage the accounts of a data folder.
+    #[command(subcommand)]
+    User(user::UserCommand),
 }
 
 fn main() -> ExitCode {
@@ -68,11 +76,12 @@ fn main() -> ExitCode {
         Command::Render(args) => render::run(&args),
         Command::Slides(args) => slides::run(&args),
         Command::Bench(bench) => bench::run(&bench),
-        Command::Serve { addr, data, log_retention_days } => {
+        Command::Serve { addr, data, log_retention_days, behind_tls } => {
             let limits = server::ServerLimits { activity_retention_days: log_retention_days, ..Default::default() };
-            server::run(addr, data, limits).map(|()| ExitCode::SUCCESS).map_err(|e| e.to_string())
+            server::run(addr, data, behind_tls, limits).map(|()| ExitCode::SUCCESS).map_err(|e| e.to_string())
         }
         Command::Log(args) => log::run(&args),
+        Command::User(command) => user::run(&command),
     };
     match result {
         Ok(code) => code,

@@ -9,7 +9,7 @@ use std::time::{Duration, SystemTime};
 
 use serde_json::{json, Value};
 use server::activity::{append_log, Action, NewEntry};
-use server::{AppState, ServerLimits, ServerSettings};
+use server::{AppState, ServerSettings};
 
 const DAY: Duration = Duration::from_secs(86_400);
 
@@ -22,7 +22,7 @@ fn text(bytes: &[u8]) -> String {
 }
 
 fn settings(data: &Path) -> ServerSettings {
-    ServerSettings { data_dir: data.to_path_buf(), limits: ServerLimits::default() }
+    ServerSettings::new(data.to_path_buf())
 }
 
 /// A data folder whose log holds four entries, oldest first: ann's login, ann's save of model
@@ -190,7 +190,6 @@ fn add_user(data: &str, name: &str, admin: bool) {
 }
 
 #[test]
-#[ignore = "needs acc-auth (wrmr user add, sign-in) and acc-access (owners, recording); passes on a trial merge with both"]
 fn owners_read_their_models_log_and_admins_everything() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("wrmr");

@@ -464,7 +464,7 @@ mod tests {
     #[tokio::test]
     async fn recorded_events_are_in_the_database_once_the_server_stops() {
         let dir = tempfile::tempdir().unwrap();
-        let settings = crate::ServerSettings { data_dir: dir.path().to_path_buf(), limits: Default::default() };
+        let settings = crate::ServerSettings::new(dir.path().to_path_buf());
         let state = Arc::new(crate::AppState::open(&settings).unwrap());
         let client = Client { address: Some("127.0.0.1".parse().unwrap()), agent: "test agent".into() };
         for n in 1..=3 {

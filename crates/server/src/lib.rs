@@ -23,10 +23,10 @@
 
 #[allow(dead_code)] // the accounts work (issue 12) puts these to use
 mod access;
+pub mod accounts;
 #[allow(dead_code)] // the routes of auth, access and protect (issue 12) call `record`
 pub mod activity;
 mod app;
-#[allow(dead_code)]
 mod auth;
 mod embedded;
 mod error;
@@ -49,6 +49,7 @@ use axum::http::StatusCode;
 use axum::Router;
 
 pub use app::{AppState, ServerSettings};
+pub use auth::{AuthLimits, NoAccounts};
 pub use limits::ServerLimits;
 pub use store::OpenError;
 
@@ -64,6 +65,7 @@ const SHUTDOWN_WAIT: Duration = Duration::from_secs(5);
 fn app(state: SharedState) -> Router {
     Router::new()
         .merge(routes::health::router())
+        .merge(routes::auth::router())
         .merge(routes::models::router())
         .merge(routes::access::router())
         .merge(routes::examples::router())
@@ -82,6 +84,7 @@ fn app(state: SharedState) -> Router {
         .method_not_allowed_fallback(|| async {
             ApiError::new(StatusCode::METHOD_NOT_ALLOWED, "this route does not take that method")
         })
+        .layer(axum::middleware::from_fn_with_state(state.clone(), auth::guard))
         .with_state(state)
 }
 
@@ -94,6 +97,8 @@ pub enum ServerError {
     Listen { addr: SocketAddr, cause: std::io::Error },
     /// The store cannot be opened.
     Store(OpenError),
+    /// The address is reachable from elsewhere and no account exists.
+    NoAccounts(NoAccounts),
     /// The async runtime cannot be started.
     Runtime(std::io::Error),
     /// Serving failed.
@@ -106,6 +111,7 @@ impl std::fmt::Display for ServerError {
             ServerError::NoDataFolder => f.write_str("this system has no user data folder; pass --data DIR"),
             ServerError::Listen { addr, cause } => write!(f, "cannot listen on {addr}: {cause}"),
             ServerError::Store(e) => e.fmt(f),
+            ServerError::NoAccounts(e) => e.fmt(f),
             ServerError::Runtime(cause) => write!(f, "cannot start the runtime: {cause}"),
             ServerError::Stopped(cause) => write!(f, "the server stopped: {cause}"),
         }
@@ -116,6 +122,10 @@ impl std::error::Error for ServerError {}
 
 /// Serves on `listener` until Ctrl-C.
 pub fn serve(listener: std::net::TcpListener, state: AppState) -> Result<(), ServerError> {
+    // Local mode needs a loopback address; an address that cannot be read is not one.
+    if let Ok(addr) = listener.local_addr() {
+        state.auth.mode.listening_on(addr);
+    }
     let state = Arc::new(state);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
@@ -146,14 +156,22 @@ pub fn default_data_dir() -> Option<PathBuf> {
 }
 
 /// `wrmr serve`: binds `addr`, says where on stdout, and serves with the data in `data` (by
-/// default [`default_data_dir`]) within `limits`.
-pub fn run(addr: SocketAddr, data: Option<PathBuf>, limits: ServerLimits) -> Result<(), ServerError> {
+/// default [`default_data_dir`]) within `limits`. With no account, it refuses an address
+/// reachable from elsewhere, and `behind_tls` (a proxy brings everyone in through loopback).
+pub fn run(addr: SocketAddr, data: Option<PathBuf>, behind_tls: bool, limits: ServerLimits) -> Result<(), ServerError> {
     let _ = tracing_subscriber::fmt().with_writer(std::io::stderr).try_init();
     let data_dir = data.or_else(default_data_dir).ok_or(ServerError::NoDataFolder)?;
+    let settings = ServerSettings { behind_tls, limits, ..ServerSettings::new(data_dir.clone()) };
+    let state = AppState::open(&settings).map_err(ServerError::Store)?;
+    let accounts = state
+        .store
+        .blocking()
+        .has_users()
+        .map_err(|cause| ServerError::Store(OpenError::Database { path: data_dir.clone(), cause }))?;
+    auth::check_exposure(addr, behind_tls, accounts).map_err(ServerError::NoAccounts)?;
     let listen = |cause| ServerError::Listen { addr, cause };
     let listener = std::net::TcpListener::bind(addr).map_err(listen)?;
     let local = listener.local_addr().map_err(listen)?;
-    let state = AppState::open(&ServerSettings { data_dir: data_dir.clone(), limits }).map_err(ServerError::Store)?;
     println!("wrmr: serving on http://{local}/ (models in {})", data_dir.display());
     serve(listener, state)
 }

@@ -3,6 +3,8 @@
 
 use std::time::Duration;
 
+use crate::auth::AuthLimits;
+
 /// The bounds on what one request may ask for and on what the server keeps.
 #[derive(Clone, Debug)]
 pub struct ServerLimits {
@@ -33,6 +35,8 @@ pub struct ServerLimits {
     /// How many days the activity log keeps an entry; older ones are deleted at start and once
     /// a day. At least 1.
     pub activity_retention_days: u32,
+    /// Sessions, sign-in rate limits and the look for new accounts.
+    pub auth: AuthLimits,
 }
 
 impl Default for ServerLimits {
@@ -52,6 +56,7 @@ impl Default for ServerLimits {
             compiled_models: 64,
             compiled_bytes: 256 << 20,
             activity_retention_days: 365,
+            auth: AuthLimits::default(),
         }
     }
 }

@@ -129,7 +129,7 @@ mod accounts {
     use std::path::Path;
     use std::time::Duration;
 
-    use server::{AppState, ServerLimits, ServerSettings};
+    use server::{AppState, ServerSettings};
 
     use super::*;
 
@@ -175,17 +175,9 @@ mod accounts {
         _data: tempfile::TempDir,
     }
 
-    /// Adds an account to the database in `dir` (the server's data folder), with an argon2id
-    /// password hash in PHC form as the accounts code stores them.
+    /// Adds an account to the data folder `dir` through the accounts API the CLI uses.
     fn add_user(dir: &Path, name: &str, admin: bool) {
-        use argon2::password_hash::PasswordHasher;
-        let phc = argon2::Argon2::default().hash_password(PASSWORD.as_bytes()).unwrap().to_string();
-        let conn = rusqlite::Connection::open(dir.join("wrmr.sqlite3")).unwrap();
-        conn.execute(
-            "INSERT INTO users (name, password, admin, created) VALUES (?1, ?2, ?3, strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))",
-            rusqlite::params![name, phc, admin],
-        )
-        .unwrap();
+        server::accounts::Accounts::open(dir).unwrap().add(name, PASSWORD, admin).unwrap();
     }
 
     /// A server whose data folder has the users `ann`, `bob`, `cy`, `dan` and the
@@ -193,7 +185,7 @@ mod accounts {
     fn world() -> World {
         let data = tempfile::tempdir().unwrap();
         let dir = data.path().join("wrmr");
-        let settings = ServerSettings { data_dir: dir.clone(), limits: ServerLimits::default() };
+        let settings = ServerSettings::new(dir.clone());
         drop(AppState::open(&settings).unwrap()); // makes and migrates the database
         for (name, admin) in [("ann", false), ("bob", false), ("cy", false), ("dan", false), ("root", true)] {
             add_user(&dir, name, admin);
@@ -280,7 +272,6 @@ mod accounts {
     /// is refused every change with 403, the editor reads and saves but neither shares nor
     /// deletes, the owner does everything.
     #[test]
-    #[ignore = "needs acc-auth"]
     fn every_model_route_for_every_caller() {
         let world = world();
         let ann = world.login("ann");
@@ -344,7 +335,6 @@ mod accounts {
 
     /// What each caller reads of a private `shapes` model and sees of it in the list.
     #[test]
-    #[ignore = "needs acc-auth"]
     fn each_role_reads_what_it_may() {
         let world = world();
         let ann = world.login("ann");
@@ -383,7 +373,6 @@ mod accounts {
     /// An open (`source`) model gives its viewers the source; `public` lists it for everyone
     /// and `unlisted` lets anyone with its id view it without listing it.
     #[test]
-    #[ignore = "needs acc-auth"]
     fn open_public_and_unlisted_models() {
         let world = world();
         let ann = world.login("ann");
@@ -415,7 +404,6 @@ mod accounts {
     /// Grants name existing users other than the owner; a cookie without its CSRF token
     /// changes nothing; a wrong bearer token is refused.
     #[test]
-    #[ignore = "needs acc-auth"]
     fn grants_csrf_and_tokens() {
         let world = world();
         let ann = world.login("ann");

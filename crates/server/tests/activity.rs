@@ -54,7 +54,7 @@ fn data_folder() -> (tempfile::TempDir, PathBuf) {
 
 fn open(data: &Path, retention_days: u32) -> AppState {
     let limits = ServerLimits { activity_retention_days: retention_days, ..ServerLimits::default() };
-    AppState::open(&ServerSettings { data_dir: data.to_path_buf(), limits }).unwrap()
+    AppState::open(&ServerSettings { limits, ..ServerSettings::new(data.to_path_buf()) }).unwrap()
 }
 
 fn serve(data: &Path) -> Server {
@@ -201,7 +201,6 @@ fn model_log(server: &Server, id: i64, count: usize) -> Vec<Value> {
 }
 
 #[test]
-#[ignore = "needs acc-access (the model routes record their events); passes on a trial merge with it"]
 fn model_routes_record_who_did_what_in_local_mode() {
     let (_dir, data) = data_folder();
     let server = serve(&data);

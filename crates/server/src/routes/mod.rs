@@ -3,9 +3,10 @@
 //! ([`crate::eval`], [`crate::slides`], the store) and maps the result to HTTP
 //! ([`crate::error`]).
 
-pub(crate) mod activity;
 pub(crate) mod access;
+pub(crate) mod activity;
 pub(crate) mod adapt;
+pub(crate) mod auth;
 pub(crate) mod compile;
 pub(crate) mod convert;
 pub(crate) mod examples;

@@ -16,8 +16,10 @@ use crate::auth::UserId;
 
 mod access;
 mod activity;
+mod users;
 
 pub(crate) use access::{AccessSettings, Grant, Listed, Listing, SettingsRefused};
+pub(crate) use users::{NewUser, TokenInfo, UserRow};
 
 /// The database file inside the data folder.
 const DATABASE_FILE: &str = "wrmr.sqlite3";
