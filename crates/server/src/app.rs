@@ -28,6 +28,8 @@ pub struct AppState {
     pub(crate) body_bytes: usize,
     /// The largest model source, saved or evaluated.
     pub(crate) source_bytes: usize,
+    /// Every bound, as set up (the connections and sockets read theirs from it).
+    pub(crate) limits: ServerLimits,
 }
 
 impl AppState {
@@ -37,6 +39,13 @@ impl AppState {
         let limits = &settings.limits;
         let eval = Arc::new(Evaluation::new(limits));
         let slides = Slides::new(limits, eval.clone());
-        Ok(AppState { store, eval, slides, body_bytes: limits.body_bytes, source_bytes: limits.source_bytes })
+        Ok(AppState {
+            store,
+            eval,
+            slides,
+            body_bytes: limits.body_bytes,
+            source_bytes: limits.source_bytes,
+            limits: limits.clone(),
+        })
     }
 }

@@ -28,6 +28,7 @@ mod activity;
 mod app;
 #[allow(dead_code)]
 mod auth;
+mod connections;
 mod embedded;
 mod error;
 mod eval;
@@ -114,6 +115,7 @@ impl std::error::Error for ServerError {}
 
 /// Serves on `listener` until Ctrl-C.
 pub fn serve(listener: std::net::TcpListener, state: AppState) -> Result<(), ServerError> {
+    let limits = connections::ConnectionLimits::new(&state.limits);
     let state = Arc::new(state);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
@@ -124,8 +126,8 @@ pub fn serve(listener: std::net::TcpListener, state: AppState) -> Result<(), Ser
         listener.set_nonblocking(true)?;
         let listener = tokio::net::TcpListener::from_std(listener)?;
         // The peer's address reaches handlers as `ConnectInfo` (the activity log, rate limits).
-        let app = app(state).into_make_service_with_connect_info::<SocketAddr>();
-        axum::serve(listener, app).with_graceful_shutdown(ctrl_c()).await
+        connections::serve(listener, app(state), limits, ctrl_c(), SHUTDOWN_WAIT).await;
+        Ok(())
     });
     runtime.shutdown_timeout(SHUTDOWN_WAIT);
     served.map_err(ServerError::Stopped)

@@ -30,6 +30,17 @@ pub struct ServerLimits {
     pub compiled_models: usize,
     /// The memory the compiled models kept may take, by an estimate of their size in bytes.
     pub compiled_bytes: usize,
+    /// Connections open at once, in all; past it a new one is answered 503 and closed. Keep it
+    /// below the process's limit of open files (`ulimit -n`).
+    pub connections: usize,
+    /// Connections open at once from one client (an IPv4 address or an IPv6 /64).
+    pub connections_per_client: usize,
+    /// How long a client has to send a request head, which is also how long an idle
+    /// keep-alive connection stays open; past it the connection is closed.
+    pub header_time: Duration,
+    /// How long a client has to send a request body, from its head; past it the request is
+    /// answered 400.
+    pub body_time: Duration,
 }
 
 impl Default for ServerLimits {
@@ -48,6 +59,10 @@ impl Default for ServerLimits {
             slides_ahead_bytes: 64 << 20,
             compiled_models: 64,
             compiled_bytes: 256 << 20,
+            connections: 768,
+            connections_per_client: 64,
+            header_time: Duration::from_secs(15),
+            body_time: Duration::from_secs(60),
         }
     }
 }
