@@ -8,6 +8,7 @@ use std::sync::Arc;
 use crate::eval::Evaluation;
 use crate::limits::ServerLimits;
 use crate::slides::Slides;
+use crate::sockets::Sockets;
 use crate::store::{OpenError, SharedStore, Store};
 
 pub(crate) type SharedState = Arc<AppState>;
@@ -30,6 +31,8 @@ pub struct AppState {
     pub(crate) source_bytes: usize,
     /// Every bound, as set up (the connections and sockets read theirs from it).
     pub(crate) limits: ServerLimits,
+    /// The WebSockets open.
+    pub(crate) sockets: Sockets,
 }
 
 impl AppState {
@@ -46,6 +49,7 @@ impl AppState {
             body_bytes: limits.body_bytes,
             source_bytes: limits.source_bytes,
             limits: limits.clone(),
+            sockets: Sockets::new(limits),
         })
     }
 }

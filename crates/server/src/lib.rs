@@ -38,6 +38,7 @@ pub mod log_limit;
 mod model_choice;
 mod routes;
 mod slides;
+mod sockets;
 mod store;
 mod wire;
 

@@ -41,6 +41,14 @@ pub struct ServerLimits {
     /// How long a client has to send a request body, from its head; past it the request is
     /// answered 400.
     pub body_time: Duration,
+    /// WebSockets open at once, in all; past it an upgrade is answered 503.
+    pub sockets: usize,
+    /// WebSockets open at once from one client.
+    pub sockets_per_client: usize,
+    /// How long a WebSocket stays open with nothing (no message, no pong) from its client.
+    pub socket_idle: Duration,
+    /// How often an open WebSocket is pinged.
+    pub socket_ping: Duration,
 }
 
 impl Default for ServerLimits {
@@ -63,6 +71,10 @@ impl Default for ServerLimits {
             connections_per_client: 64,
             header_time: Duration::from_secs(15),
             body_time: Duration::from_secs(60),
+            sockets: 256,
+            sockets_per_client: 16,
+            socket_idle: Duration::from_secs(90),
+            socket_ping: Duration::from_secs(30),
         }
     }
 }

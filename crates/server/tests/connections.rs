@@ -135,3 +135,68 @@ fn idle_keep_alive_connections_are_closed_after_the_head_time() {
     let idle = started.elapsed();
     assert!(idle >= Duration::from_millis(400) && idle < Duration::from_secs(2), "{idle:?}");
 }
+
+/// Opens `/api/session` from `from`: the socket, or the status the upgrade was refused with.
+fn session_from(base: &str, from: &str) -> Result<tungstenite::WebSocket<TcpStream>, u16> {
+    let stream = connect_from(base, from);
+    let url = format!("{}/api/session", base.replace("http://", "ws://"));
+    match tungstenite::client(url.as_str(), stream) {
+        Ok((socket, _)) => Ok(socket),
+        Err(tungstenite::HandshakeError::Failure(tungstenite::Error::Http(response))) => {
+            Err(response.status().as_u16())
+        }
+        Err(e) => panic!("the upgrade failed otherwise: {e}"),
+    }
+}
+
+#[test]
+fn websockets_are_capped_per_client_and_in_all() {
+    let limits = ServerLimits { sockets: 5, sockets_per_client: 3, ..ServerLimits::default() };
+    let server = common::start_with(limits);
+    let mut mine: Vec<_> = (0..3).map(|_| session_from(&server.base, "127.0.0.2").unwrap()).collect();
+    assert_eq!(session_from(&server.base, "127.0.0.2").err(), Some(503), "a fourth from one client");
+    let others: Vec<_> = (0..2).map(|_| session_from(&server.base, "127.0.0.3").unwrap()).collect();
+    assert_eq!(session_from(&server.base, "127.0.0.4").err(), Some(503), "a sixth in all");
+    // The sockets admitted work, and a closed one gives its place back.
+    let mut socket = mine.pop().unwrap();
+    socket.send(tungstenite::Message::text(r#"{"type":"ping","t":1}"#)).unwrap();
+    let pong = socket.read().unwrap();
+    assert!(pong.to_text().unwrap().contains("pong"), "{pong:?}");
+    socket.close(None).unwrap();
+    while socket.read().is_ok() {}
+    std::thread::sleep(Duration::from_millis(100));
+    assert!(session_from(&server.base, "127.0.0.4").is_ok());
+    drop((mine, others));
+}
+
+#[test]
+fn a_silent_websocket_is_closed_and_one_that_answers_pings_stays() {
+    let limits = ServerLimits {
+        socket_ping: Duration::from_millis(100),
+        socket_idle: Duration::from_millis(500),
+        ..ServerLimits::default()
+    };
+    let server = common::start_with(limits);
+    let mut answering = session_from(&server.base, "127.0.0.1").unwrap();
+    let mut silent = session_from(&server.base, "127.0.0.1").unwrap();
+    answering.get_mut().set_read_timeout(Some(Duration::from_millis(50))).unwrap();
+    let started = Instant::now();
+    let mut pings = 0;
+    while started.elapsed() < Duration::from_millis(1500) {
+        // Reading answers the pings read with pongs.
+        match answering.read() {
+            Ok(tungstenite::Message::Ping(_)) => pings += 1,
+            Ok(other) => panic!("the answering socket got {other:?}"),
+            Err(tungstenite::Error::Io(e)) if e.kind() == std::io::ErrorKind::WouldBlock => {}
+            Err(e) => panic!("the answering socket ended after {:?}: {e}", started.elapsed()),
+        }
+    }
+    assert!(pings >= 5, "{pings} pings in 1.5 s");
+    // The silent one never read, so never answered: it was closed with a reason. Its frames
+    // are read raw (a client reading them would answer the pings into a closed socket).
+    let (raw, closed) = read_to_close(silent.get_mut(), Duration::from_secs(2));
+    assert!(closed, "the silent socket is still open");
+    let mut close = 1001u16.to_be_bytes().to_vec();
+    close.extend_from_slice(b"nothing heard for 0.5 s");
+    assert!(raw.windows(close.len()).any(|w| w == close), "no close frame with its reason in {raw:?}");
+}

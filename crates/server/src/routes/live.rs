@@ -6,7 +6,7 @@
 
 use std::sync::Arc;
 
-use axum::extract::ws::{Message, WebSocket};
+use axum::extract::ws::Message;
 use axum::extract::State;
 use axum::response::Response;
 use axum::routing::get;
@@ -25,6 +25,7 @@ use crate::eval::imaging::{self, CameraRequest, SIDES};
 use crate::eval::model::Prepared;
 use crate::eval::EvalError;
 use crate::extract::Upgrade;
+use crate::sockets::{SocketPlace, WatchedSocket};
 
 /// JPEG qualities of draft and full frames.
 const DRAFT_JPEG: u8 = 70;
@@ -34,9 +35,9 @@ pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/live", get(live))
 }
 
-async fn live(State(state): State<SharedState>, Upgrade(ws): Upgrade) -> Response {
+async fn live(State(state): State<SharedState>, Upgrade(ws): Upgrade, place: SocketPlace) -> Response {
     let limit = state.body_bytes;
-    ws.max_message_size(limit).on_upgrade(move |socket| LiveView::new(state).run(socket))
+    ws.max_message_size(limit).on_upgrade(move |socket| LiveView::new(state).run(place.watch(socket)))
 }
 
 #[derive(Deserialize)]
@@ -104,7 +105,7 @@ impl LiveView {
         }
     }
 
-    async fn run(mut self, mut socket: WebSocket) {
+    async fn run(mut self, mut socket: WatchedSocket) {
         loop {
             let outgoing = tokio::select! {
                 message = socket.recv() => match message {
@@ -232,6 +233,6 @@ impl LiveView {
     }
 }
 
-async fn send(socket: &mut WebSocket, message: Message) -> Result<(), axum::Error> {
+async fn send(socket: &mut WatchedSocket, message: Message) -> Result<(), axum::Error> {
     socket.send(message).await
 }

@@ -8,7 +8,7 @@
 //! to it and rendered ahead ([`crate::slides::ahead`]).
 
 use adapt::{Decider, Mode, ModelCost, Profile};
-use axum::extract::ws::{Message, WebSocket};
+use axum::extract::ws::Message;
 use axum::extract::State;
 use axum::response::Response;
 use axum::routing::get;
@@ -25,14 +25,15 @@ use crate::eval::imaging::ViewRequest;
 use crate::extract::Upgrade;
 use crate::model_choice::ModelChoice;
 use crate::slides::ahead::{self, nearest, Claim};
+use crate::sockets::{SocketPlace, WatchedSocket};
 
 pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/session", get(upgrade))
 }
 
-async fn upgrade(State(state): State<SharedState>, Upgrade(ws): Upgrade) -> Response {
+async fn upgrade(State(state): State<SharedState>, Upgrade(ws): Upgrade, place: SocketPlace) -> Response {
     let limit = state.body_bytes;
-    ws.max_message_size(limit).on_upgrade(move |socket| session(socket, state))
+    ws.max_message_size(limit).on_upgrade(move |socket| session(place.watch(socket), state))
 }
 
 #[derive(Deserialize)]
@@ -165,7 +166,7 @@ async fn announce(state: SharedState, slides: WantedSlides) -> Result<(Value, Cl
     Ok((message, claim))
 }
 
-async fn session(mut socket: WebSocket, state: SharedState) {
+async fn session(mut socket: WatchedSocket, state: SharedState) {
     let mut session = AdaptiveSession::default();
     let mut measuring: Option<JoinHandle<Result<ModelCost, ApiError>>> = None;
     let mut announcing: Option<JoinHandle<Result<(Value, Claim), ApiError>>> = None;
