@@ -138,8 +138,7 @@ impl CompiledModels {
     }
 
     /// The models kept and their estimated bytes.
-    #[cfg(test)]
-    fn usage(&self) -> (usize, usize) {
+    pub(crate) fn usage(&self) -> (usize, usize) {
         let inner = self.lock();
         (inner.slots.values().filter(|s| matches!(s, Slot::Ready { .. })).count(), inner.bytes)
     }

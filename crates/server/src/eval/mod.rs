@@ -62,6 +62,16 @@ impl Evaluation {
         }
     }
 
+    /// What the pool is doing now.
+    pub(crate) fn pool_state(&self) -> pool::PoolState {
+        self.pool.state()
+    }
+
+    /// The compiled models kept and their estimated bytes.
+    pub(crate) fn compiled_usage(&self) -> (usize, usize) {
+        self.compiler.compiled.usage()
+    }
+
     /// The model compiled for evaluation (kept, or compiled on the pool).
     pub(crate) async fn prepare(&self, req: ModelRequest) -> Result<Arc<Prepared>, EvalError> {
         let compiler = self.compiler.clone();

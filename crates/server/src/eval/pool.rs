@@ -8,8 +8,9 @@
 //! admitted, after a short pause of quiet, and are stopped as soon as one is: the work a client
 //! waits for always comes first.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use frep::Cancel;
@@ -34,6 +35,45 @@ pub(crate) struct WorkerPool {
     /// How many request jobs are admitted and not finished; background jobs watch it.
     foreground: watch::Sender<usize>,
     time: Duration,
+    /// The jobs on a worker, by number, with their deadlines.
+    running: Arc<Mutex<HashMap<u64, Instant>>>,
+    next_job: AtomicU64,
+    /// Request jobs waiting for a worker.
+    queued: AtomicUsize,
+    size: usize,
+}
+
+/// What the pool is doing, for `/api/health`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub(crate) struct PoolState {
+    pub(crate) workers: usize,
+    /// Jobs on a worker.
+    pub(crate) busy: usize,
+    /// Request jobs waiting for a worker.
+    pub(crate) queued: usize,
+    /// Jobs on a worker past their deadline: they do not look at their token.
+    pub(crate) stuck: usize,
+}
+
+/// A job's entry among those running, removed when the job ends.
+struct OnWorker {
+    running: Arc<Mutex<HashMap<u64, Instant>>>,
+    job: u64,
+}
+
+impl Drop for OnWorker {
+    fn drop(&mut self) {
+        self.running.lock().unwrap_or_else(|e| e.into_inner()).remove(&self.job);
+    }
+}
+
+/// Counts a request job as waiting for a worker while it lives.
+struct Waiting<'a>(&'a AtomicUsize);
+
+impl Drop for Waiting<'_> {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::Relaxed);
+    }
 }
 
 /// Cancels a job's token when the request's future ends, finished or dropped.
@@ -61,6 +101,22 @@ impl WorkerPool {
             admitted: Arc::new(Semaphore::new(limits.workers.max(1) + limits.queue)),
             foreground: watch::Sender::new(0),
             time: limits.time,
+            running: Arc::default(),
+            next_job: AtomicU64::new(0),
+            queued: AtomicUsize::new(0),
+            size: limits.workers.max(1),
+        }
+    }
+
+    /// What the pool is doing now.
+    pub(crate) fn state(&self) -> PoolState {
+        let now = Instant::now();
+        let running = self.running.lock().unwrap_or_else(|e| e.into_inner());
+        PoolState {
+            workers: self.size,
+            busy: running.len(),
+            queued: self.queued.load(Ordering::Relaxed),
+            stuck: running.values().filter(|deadline| **deadline < now).count(),
         }
     }
 
@@ -82,10 +138,13 @@ impl WorkerPool {
         self.foreground.send_modify(|n| *n += 1);
         let _counted = Admitted(&self.foreground);
         let deadline = self.deadline();
+        self.queued.fetch_add(1, Ordering::Relaxed);
+        let waiting = Waiting(&self.queued);
         let worker = tokio::time::timeout_at(deadline, self.workers.clone().acquire_owned())
             .await
             .map_err(|_| EvalError::Busy)?
             .map_err(EvalError::internal)?;
+        drop(waiting);
         let cancel = Cancel::with_deadline(deadline.into_std());
         self.execute((worker, Some(admitted)), deadline, cancel, job).await
     }
@@ -133,8 +192,11 @@ impl WorkerPool {
         job: impl FnOnce(&Cancel) -> Result<T, EvalError> + Send + 'static,
     ) -> Result<T, EvalError> {
         let _cancel = CancelOnDrop(cancel.clone());
+        let job_number = self.next_job.fetch_add(1, Ordering::Relaxed);
+        self.running.lock().unwrap_or_else(|e| e.into_inner()).insert(job_number, deadline);
+        let on_worker = OnWorker { running: self.running.clone(), job: job_number };
         let task = tokio::task::spawn_blocking(move || {
-            let _held = held;
+            let _held = (held, on_worker);
             job(&cancel)
         });
         match tokio::time::timeout_at(deadline + GRACE, task).await {

@@ -1,6 +1,10 @@
 //! The slides the server has rendered, kept within a memory budget: the decks (a compiled
-//! model with its grid and image size, by key) and their JPEG images, each dropped least
-//! recently used first once the images pass the budget in bytes or the decks [`MAX_DECKS`].
+//! model with its grid and image size, by key) and their JPEG images, dropped least recently
+//! used first (a deck with its images) once the bytes they hold pass the budget or the decks
+//! [`MAX_DECKS`]. A deck is charged the estimated bytes of its compiled model, which may be
+//! far more than its images: many decks of different heavy models must not hold gigabytes.
+//! The deck just added or used is kept even past the budget, so the bound is the budget and
+//! one model.
 
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
@@ -63,9 +67,17 @@ type ImageKey = (String, usize, usize);
 struct Inner {
     /// A clock of uses, for the least recently used.
     tick: u64,
+    /// The bytes held: the images' and the decks' estimates.
     used: usize,
-    decks: HashMap<String, (Deck, u64)>,
+    /// Each deck with its estimated bytes and its last use.
+    decks: HashMap<String, (Deck, usize, u64)>,
     images: HashMap<ImageKey, (Arc<Vec<u8>>, u64)>,
+}
+
+/// What the least recently used entry is.
+enum Oldest {
+    Deck(String),
+    Image(ImageKey),
 }
 
 impl Inner {
@@ -73,10 +85,53 @@ impl Inner {
         self.tick += 1;
         self.tick
     }
+
+    /// Drops a deck and its images.
+    fn drop_deck(&mut self, key: &str) {
+        if let Some((_, bytes, _)) = self.decks.remove(key) {
+            self.used -= bytes;
+        }
+        let gone: Vec<_> = self.images.keys().filter(|(k, _, _)| k == key).cloned().collect();
+        for image in gone {
+            if let Some((bytes, _)) = self.images.remove(&image) {
+                self.used -= bytes.len();
+            }
+        }
+    }
+
+    /// Drops the least recently used decks and images but deck `keep` while past a bound.
+    fn shrink(&mut self, budget: usize, keep: &str) {
+        while self.used > budget || self.decks.len() > MAX_DECKS {
+            let deck = self.decks.iter().filter(|(k, _)| *k != keep).min_by_key(|(_, (_, _, used))| *used);
+            let image = if self.decks.len() > MAX_DECKS {
+                None
+            } else {
+                self.images.iter().filter(|((k, _, _), _)| k != keep).min_by_key(|(_, (_, used))| *used)
+            };
+            let oldest = match (deck, image) {
+                (Some((_, (_, _, du))), Some((i, (_, iu)))) if iu < du => Oldest::Image(i.clone()),
+                (Some((d, _)), _) => Oldest::Deck(d.clone()),
+                (None, Some((i, _))) => Oldest::Image(i.clone()),
+                // Only deck `keep` and its images are left: drop its oldest image, or stop.
+                (None, None) => match self.images.iter().min_by_key(|(_, (_, used))| *used) {
+                    Some((i, _)) if self.used > budget => Oldest::Image(i.clone()),
+                    _ => return,
+                },
+            };
+            match oldest {
+                Oldest::Deck(key) => self.drop_deck(&key),
+                Oldest::Image(image) => {
+                    if let Some((bytes, _)) = self.images.remove(&image) {
+                        self.used -= bytes.len();
+                    }
+                }
+            }
+        }
+    }
 }
 
 impl SlideCache {
-    /// A cache keeping images up to `budget` bytes in all.
+    /// A cache keeping decks and images up to `budget` bytes in all.
     pub(crate) fn new(budget: usize) -> SlideCache {
         SlideCache { budget, inner: Mutex::new(Inner::default()) }
     }
@@ -89,27 +144,22 @@ impl SlideCache {
     pub(crate) fn deck(&self, key: &str) -> Option<Deck> {
         let mut inner = self.lock();
         let now = inner.now();
-        let (deck, used) = inner.decks.get_mut(key)?;
+        let (deck, _, used) = inner.decks.get_mut(key)?;
         *used = now;
         Some(deck.clone())
     }
 
-    /// Adds a deck, dropping the least recently used one (and its images) past [`MAX_DECKS`].
+    /// Adds a deck, charged its model's estimated bytes, dropping the least recently used
+    /// decks and images past the budget or [`MAX_DECKS`].
     pub(crate) fn add_deck(&self, key: &str, deck: Deck) {
+        let bytes = deck.prepared.estimated_bytes() + std::mem::size_of::<Deck>() + key.len();
         let mut inner = self.lock();
         let now = inner.now();
-        inner.decks.insert(key.to_string(), (deck, now));
-        while inner.decks.len() > MAX_DECKS {
-            let oldest = inner.decks.iter().min_by_key(|(_, (_, used))| *used).map(|(k, _)| k.clone());
-            let Some(oldest) = oldest else { break };
-            inner.decks.remove(&oldest);
-            let gone: Vec<_> = inner.images.keys().filter(|(k, _, _)| *k == oldest).cloned().collect();
-            for image in gone {
-                if let Some((bytes, _)) = inner.images.remove(&image) {
-                    inner.used -= bytes.len();
-                }
-            }
+        inner.used += bytes;
+        if let Some((_, old, _)) = inner.decks.insert(key.to_string(), (deck, bytes, now)) {
+            inner.used -= old;
         }
+        inner.shrink(self.budget, key);
     }
 
     pub(crate) fn image(&self, key: &str, i: usize, j: usize) -> Option<Arc<Vec<u8>>> {
@@ -142,20 +192,20 @@ impl SlideCache {
         if let Some((old, _)) = inner.images.insert((key.to_string(), i, j), (bytes, now)) {
             inner.used -= old.len();
         }
-        while inner.used > self.budget {
-            let oldest = inner.images.iter().min_by_key(|(_, (_, used))| *used).map(|(k, _)| k.clone());
-            let Some(oldest) = oldest else { break };
-            if let Some((bytes, _)) = inner.images.remove(&oldest) {
-                inner.used -= bytes.len();
-            }
-        }
+        inner.shrink(self.budget, key);
     }
 
-    /// The bytes of the images kept and how many there are.
+    /// The bytes held and how many images there are.
     #[cfg(test)]
     fn usage(&self) -> (usize, usize) {
         let inner = self.lock();
         (inner.used, inner.images.len())
+    }
+
+    /// The bytes held and the decks kept.
+    pub(crate) fn held(&self) -> (usize, usize) {
+        let inner = self.lock();
+        (inner.used, inner.decks.len())
     }
 }
 
