@@ -1,6 +1,8 @@
 //! Import and export of [`Mesh`]es: the [`Format`] enum and [`write()`] dispatch, the
 //! [`ReadLimits`], and what every writer shares (mesh validation, byte counting). Both
-//! directions fail with [`crate::Error`].
+//! directions fail with [`crate::Error`]. [`write_cancellable`] writes as [`write()`] does and
+//! stops with [`Error::Cancelled`] soon after its `frep::Cancel` is raised (at the next block
+//! of bytes), so a job past its deadline does not go on writing a large file.
 //!
 //! Writers: OBJ, X3D, STL (binary and ASCII), PLY (binary) and glTF binary (`.glb`). Readers:
 //! OBJ and STL. Readers take the whole input as a byte slice and refuse anything beyond their
@@ -16,6 +18,8 @@ mod x3d;
 
 use std::fmt;
 use std::io::{self, BufWriter, Read, Write};
+
+use frep::Cancel;
 
 use crate::topology::{check_finite, check_indices};
 use crate::{Error, Location, Mesh};
@@ -104,6 +108,47 @@ pub fn write<W: Write>(mesh: &Mesh, format: Format, writer: W) -> Result<u64, Er
         Format::StlAscii => write_stl_ascii(mesh, writer),
         Format::Ply => write_ply(mesh, writer),
         Format::Glb => write_glb(mesh, writer),
+    }
+}
+
+/// [`write()`], stopping with [`Error::Cancelled`] once `cancel` is raised: the token is
+/// looked at before every block of bytes reaches `writer` (the writers buffer 8 KiB).
+pub fn write_cancellable<W: Write>(mesh: &Mesh, format: Format, writer: W, cancel: &Cancel) -> Result<u64, Error> {
+    cancel.check()?;
+    match write(mesh, format, Polled { inner: writer, cancel }) {
+        Err(Error::Io(e)) if e.get_ref().is_some_and(|inner| inner.is::<StoppedWriting>()) => Err(Error::Cancelled),
+        other => other,
+    }
+}
+
+/// A writer that fails with [`StoppedWriting`] once its token is raised.
+struct Polled<'a, W> {
+    inner: W,
+    cancel: &'a Cancel,
+}
+
+/// The I/O error of a write stopped by its token.
+#[derive(Debug)]
+struct StoppedWriting;
+
+impl fmt::Display for StoppedWriting {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("writing was cancelled")
+    }
+}
+
+impl std::error::Error for StoppedWriting {}
+
+impl<W: Write> Write for Polled<'_, W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        if self.cancel.is_cancelled() {
+            return Err(io::Error::other(StoppedWriting));
+        }
+        self.inner.write(buf)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
     }
 }
 
@@ -248,6 +293,53 @@ impl<W: Write> Write for Output<W> {
 mod tests {
     use super::*;
     use testing::{cube, icosphere};
+
+    /// A writer that raises a token once it has taken `after` bytes.
+    struct RaisesAfter {
+        taken: Vec<u8>,
+        after: usize,
+        token: Cancel,
+    }
+
+    impl Write for RaisesAfter {
+        fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+            self.taken.extend_from_slice(buf);
+            if self.taken.len() >= self.after {
+                self.token.cancel();
+            }
+            Ok(buf.len())
+        }
+
+        fn flush(&mut self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_cancelled_write_stops_at_the_next_block_and_an_uncancelled_one_is_whole() {
+        let mesh = icosphere(4);
+        for format in Format::ALL {
+            let mut whole = Vec::new();
+            let n = write(&mesh, format, &mut whole).unwrap();
+            let mut same = Vec::new();
+            assert_eq!(write_cancellable(&mesh, format, &mut same, &Cancel::never()).unwrap(), n);
+            assert_eq!(same, whole, "{format}");
+            let token = Cancel::new();
+            let mut sink = RaisesAfter { taken: Vec::new(), after: 1, token: token.clone() };
+            let stopped = write_cancellable(&mesh, format, &mut sink, &token);
+            assert!(matches!(stopped, Err(Error::Cancelled)), "{format}: {stopped:?}");
+            assert!(
+                sink.taken.len() <= 16 << 10 && sink.taken.len() < whole.len(),
+                "{format}: {} of {} bytes written after the token was raised",
+                sink.taken.len(),
+                whole.len()
+            );
+        }
+        assert!(matches!(
+            write_cancellable(&mesh, Format::Obj, Vec::new(), &Cancel::with_timeout(std::time::Duration::ZERO)),
+            Err(Error::Cancelled)
+        ));
+    }
 
     #[test]
     fn extensions_round_trip_and_names_are_case_blind() {
