@@ -11,10 +11,11 @@ import { tests as storageTests } from './storage.test.mjs';
 import { tests as modesTests } from './modes.test.mjs';
 import { tests as adaptTests } from './adapt.test.mjs';
 import { tests as deliveryTests } from './delivery.test.mjs';
+import { tests as headersTests } from './headers.test.mjs';
 
 const TEST_TIMEOUT_MS = 240_000;
 const filter = process.argv[2] ?? '';
-const selected = [...clientTests, ...storageTests, ...modesTests, ...adaptTests, ...deliveryTests].filter(([name]) => name.includes(filter));
+const selected = [...clientTests, ...storageTests, ...modesTests, ...adaptTests, ...deliveryTests, ...headersTests].filter(([name]) => name.includes(filter));
 
 function withTimeout(promise, ms, what) {
   let timer;

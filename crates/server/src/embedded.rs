@@ -8,3 +8,8 @@ include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
 pub(crate) fn web_file(path: &str) -> Option<&'static [u8]> {
     WEB.binary_search_by(|(p, _)| (*p).cmp(path)).ok().map(|i| WEB[i].1)
 }
+
+/// The pages of the web client: each `.html` file with its contents.
+pub(crate) fn web_pages() -> impl Iterator<Item = (&'static str, &'static [u8])> {
+    WEB.iter().copied().filter(|(path, _)| path.ends_with(".html"))
+}

@@ -33,6 +33,8 @@ mod embedded;
 mod error;
 mod eval;
 mod extract;
+mod fair;
+mod headers;
 mod limits;
 pub mod log_limit;
 mod model_choice;
@@ -82,6 +84,8 @@ fn app(state: SharedState) -> Router {
         .method_not_allowed_fallback(|| async {
             ApiError::new(StatusCode::METHOD_NOT_ALLOWED, "this route does not take that method")
         })
+        .layer(axum::middleware::from_fn_with_state(state.clone(), fair::scope))
+        .layer(axum::middleware::from_fn(headers::secure))
         .with_state(state)
 }
 

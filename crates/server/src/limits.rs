@@ -20,7 +20,11 @@ pub struct ServerLimits {
     pub workers: usize,
     /// Evaluations that may wait for a worker; past that a request is refused with 503.
     pub queue: usize,
-    /// The memory the rendered slides may take, in bytes of JPEG.
+    /// Evaluations one client (a signed-in user, else an address) may have running or
+    /// waiting at once; past it its next is refused with 503.
+    pub jobs_per_client: usize,
+    /// The memory the rendered slides may take: their JPEG bytes and their decks' compiled
+    /// models, by estimate.
     pub slide_cache_bytes: usize,
     /// How long one deck of slides may be rendered ahead, from its start.
     pub slides_ahead_time: Duration,
@@ -62,6 +66,7 @@ impl Default for ServerLimits {
             time: Duration::from_secs(20),
             workers,
             queue: 4 * workers,
+            jobs_per_client: (5 * workers / 2).max(2),
             slide_cache_bytes: 256 << 20,
             slides_ahead_time: Duration::from_secs(300),
             slides_ahead_bytes: 64 << 20,

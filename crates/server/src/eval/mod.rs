@@ -29,6 +29,7 @@ pub(crate) use error::EvalError;
 use meshing::MeshBox;
 use model::{ModelRequest, Prepared};
 use plane::Plane;
+pub(crate) use pool::job_cancel;
 use pool::WorkerPool;
 
 use crate::limits::ServerLimits;

@@ -14,7 +14,7 @@ use serde_json::json;
 use crate::app::SharedState;
 use crate::error::ApiError;
 use crate::eval::meshing::MeshBox;
-use crate::eval::EvalError;
+use crate::eval::{job_cancel, EvalError};
 use crate::extract::Json;
 use crate::model_choice::SourceChoice;
 use crate::wire::encode_mesh;
@@ -55,7 +55,10 @@ async fn export(State(state): State<SharedState>, Json(req): Json<ExportRequest>
     })?;
     let bytes = meshed(&state, req.mesh, move |mesh| {
         let mut file = Vec::new();
-        mesh::io::write(&mesh, format, &mut file).map_err(EvalError::internal)?;
+        mesh::io::write_cancellable(&mesh, format, &mut file, &job_cancel()).map_err(|e| match e {
+            mesh::Error::Cancelled => EvalError::Cancelled,
+            other => EvalError::internal(other),
+        })?;
         Ok(file)
     })
     .await?;
