@@ -7,6 +7,8 @@
 //! (slides and frames); the one inline script of each page (the theme, set before the first
 //! paint) by its hash, computed here from the pages built into the binary so it follows them.
 //! The mesh worker alone may also import a `blob:` module: the model compiled to JavaScript.
+//! Styles may also be inline: the editor (CodeMirror) writes its styles into `<style>`
+//! elements it creates; scripts never may.
 
 use std::sync::OnceLock;
 
@@ -24,7 +26,8 @@ use crate::embedded::web_pages;
 const MESH_WORKER: &str = "/js/mesh-worker.js";
 
 /// The policy's parts but `script-src`.
-const REST: &str = "default-src 'self'; style-src 'self'; img-src 'self' data: blob:; connect-src 'self'; \
+const REST: &str =
+    "default-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; connect-src 'self'; \
 worker-src 'self'; font-src 'self'; object-src 'none'; base-uri 'none'; form-action 'self'; frame-ancestors 'none'";
 
 /// The hashes (`'sha256-...'`) of every inline `<script>` of `pages`.

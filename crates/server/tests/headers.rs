@@ -63,7 +63,8 @@ fn every_route_and_status_carries_the_security_headers_and_no_cors() {
         let scripts = policy.split(';').next().unwrap();
         assert!(scripts.starts_with("script-src 'self'"), "{method} {path}: {scripts}");
         assert_eq!(scripts.contains("blob:"), path == "/js/mesh-worker.js", "{method} {path}: {scripts}");
-        assert!(!policy.contains("unsafe-"), "{policy}");
+        assert!(!scripts.contains("unsafe-"), "{policy}");
+        assert!(policy.contains("style-src 'self' 'unsafe-inline'"), "{policy}");
         assert_eq!(header("x-content-type-options"), "nosniff", "{method} {path}");
         assert_eq!(header("referrer-policy"), "no-referrer", "{method} {path}");
         assert_eq!(header("x-frame-options"), "DENY", "{method} {path}");
