@@ -42,7 +42,7 @@ fn inline_script_hashes<'a>(pages: impl Iterator<Item = &'a [u8]>) -> Vec<String
             let (tag, body) = (&after[..open_end], &after[open_end + 1..]);
             let Some(close) = body.find("</script>") else { break };
             if !tag.contains("src=") {
-                let digest = Sha256::digest(body[..close].as_bytes());
+                let digest = Sha256::digest(&body.as_bytes()[..close]);
                 let hash = format!("'sha256-{}'", base64::engine::general_purpose::STANDARD.encode(digest));
                 if !hashes.contains(&hash) {
                     hashes.push(hash);

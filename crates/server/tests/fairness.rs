@@ -37,7 +37,8 @@ fn post_from(base: &str, from: &str, path: &str, body: &Value) -> (u16, Duration
 fn a_flooding_client_does_not_delay_a_polite_one() {
     let limits = ServerLimits { workers: 1, queue: 16, jobs_per_client: 4, ..ServerLimits::default() };
     let server = common::start_with(limits);
-    let heavy = json!({ "source": common::heavy_model(), "resolution": 8 });
+    // About half a second per mesh alone here: the flood's queue of four would be two seconds.
+    let heavy = json!({ "source": common::heavy_model().replace("20000", "2000"), "resolution": 8 });
     let polite = json!({ "source": common::BALL, "resolution": 16 });
     // Alone, for the usual latencies.
     let (status, alone_heavy) = post_from(&server.base, "127.0.0.2", "/api/mesh", &heavy);
