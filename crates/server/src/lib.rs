@@ -20,6 +20,11 @@
 //!
 //! [`AppState`] composes the state each part owns (`app`); `limits` holds the bounds they are
 //! set up with and `wire` the binary formats the viewer reads.
+//!
+//! Around the routes: `connections` (the accept loop: caps on connections in all and per
+//! client, time limits on request heads, idle keep-alive and bodies), `headers` (the security
+//! headers of every response), `fair` (which client a request's evaluations count for, so the
+//! pool serves clients in turn) and `sockets` (the caps, pings and idle time of WebSockets).
 
 #[allow(dead_code)] // the accounts work (issue 12) puts these to use
 mod access;
