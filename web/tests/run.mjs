@@ -16,10 +16,11 @@ import { tests as adaptTests } from './adapt.test.mjs';
 import { tests as deliveryTests } from './delivery.test.mjs';
 import { tests as accountsTests } from './accounts.test.mjs';
 import { tests as activityTests } from './activity.test.mjs';
+import { tests as headersTests } from './headers.test.mjs';
 
 const TEST_TIMEOUT_MS = 240_000;
 const filter = process.argv[2] ?? '';
-const named = [...clientTests, ...storageTests, ...modesTests, ...adaptTests, ...deliveryTests, ...accountsTests, ...activityTests].filter(([name]) => name.includes(filter));
+const named = [...clientTests, ...storageTests, ...modesTests, ...adaptTests, ...deliveryTests, ...accountsTests, ...activityTests, ...headersTests].filter(([name]) => name.includes(filter));
 const waits = ([, , options]) => !process.env.WRMR_RUN_WAITING && options?.needs?.length > 0;
 const waiting = named.filter(waits);
 const selected = named.filter((test) => !waits(test));

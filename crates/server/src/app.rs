@@ -10,6 +10,7 @@ use crate::auth::Auth;
 use crate::eval::Evaluation;
 use crate::limits::ServerLimits;
 use crate::slides::Slides;
+use crate::sockets::Sockets;
 use crate::store::{OpenError, SharedStore, Store};
 
 pub(crate) type SharedState = Arc<AppState>;
@@ -43,6 +44,10 @@ pub struct AppState {
     pub(crate) body_bytes: usize,
     /// The largest model source, saved or evaluated.
     pub(crate) source_bytes: usize,
+    /// Every bound, as set up (the connections and sockets read theirs from it).
+    pub(crate) limits: ServerLimits,
+    /// The WebSockets open.
+    pub(crate) sockets: Sockets,
 }
 
 impl AppState {
@@ -62,6 +67,8 @@ impl AppState {
             auth,
             body_bytes: limits.body_bytes,
             source_bytes: limits.source_bytes,
+            limits: limits.clone(),
+            sockets: Sockets::new(limits),
         })
     }
 }

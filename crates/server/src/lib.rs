@@ -20,6 +20,11 @@
 //!
 //! [`AppState`] composes the state each part owns (`app`); `limits` holds the bounds they are
 //! set up with and `wire` the binary formats the viewer reads.
+//!
+//! Around the routes: `connections` (the accept loop: caps on connections in all and per
+//! client, time limits on request heads, idle keep-alive and bodies), `headers` (the security
+//! headers of every response), `fair` (which client a request's evaluations count for, so the
+//! pool serves clients in turn) and `sockets` (the caps, pings and idle time of WebSockets).
 
 #[allow(dead_code)] // the accounts work (issue 12) puts these to use
 mod access;
@@ -28,15 +33,19 @@ pub mod accounts;
 pub mod activity;
 mod app;
 mod auth;
+mod connections;
 mod embedded;
 mod error;
 mod eval;
 mod extract;
+mod fair;
+mod headers;
 mod limits;
 pub mod log_limit;
 mod model_choice;
 mod routes;
 mod slides;
+mod sockets;
 mod store;
 mod wire;
 
@@ -84,7 +93,9 @@ fn app(state: SharedState) -> Router {
         .method_not_allowed_fallback(|| async {
             ApiError::new(StatusCode::METHOD_NOT_ALLOWED, "this route does not take that method")
         })
+        .layer(axum::middleware::from_fn_with_state(state.clone(), fair::scope))
         .layer(axum::middleware::from_fn_with_state(state.clone(), auth::guard))
+        .layer(axum::middleware::from_fn(headers::secure))
         .with_state(state)
 }
 
@@ -126,6 +137,7 @@ pub fn serve(listener: std::net::TcpListener, state: AppState) -> Result<(), Ser
     if let Ok(addr) = listener.local_addr() {
         state.auth.mode.listening_on(addr);
     }
+    let limits = connections::ConnectionLimits::new(&state.limits);
     let state = Arc::new(state);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
@@ -136,8 +148,8 @@ pub fn serve(listener: std::net::TcpListener, state: AppState) -> Result<(), Ser
         listener.set_nonblocking(true)?;
         let listener = tokio::net::TcpListener::from_std(listener)?;
         // The peer's address reaches handlers as `ConnectInfo` (the activity log, rate limits).
-        let app = app(state).into_make_service_with_connect_info::<SocketAddr>();
-        axum::serve(listener, app).with_graceful_shutdown(ctrl_c()).await
+        connections::serve(listener, app(state), limits, ctrl_c(), SHUTDOWN_WAIT).await;
+        Ok(())
     });
     runtime.shutdown_timeout(SHUTDOWN_WAIT);
     served.map_err(ServerError::Stopped)

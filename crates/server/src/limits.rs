@@ -22,7 +22,11 @@ pub struct ServerLimits {
     pub workers: usize,
     /// Evaluations that may wait for a worker; past that a request is refused with 503.
     pub queue: usize,
-    /// The memory the rendered slides may take, in bytes of JPEG.
+    /// Evaluations one client (a signed-in user, else an address) may have running or
+    /// waiting at once; past it its next is refused with 503.
+    pub jobs_per_client: usize,
+    /// The memory the rendered slides may take: their JPEG bytes and their decks' compiled
+    /// models, by estimate.
     pub slide_cache_bytes: usize,
     /// How long one deck of slides may be rendered ahead, from its start.
     pub slides_ahead_time: Duration,
@@ -37,6 +41,25 @@ pub struct ServerLimits {
     pub activity_retention_days: u32,
     /// Sessions, sign-in rate limits and the look for new accounts.
     pub auth: AuthLimits,
+    /// Connections open at once, in all; past it a new one is answered 503 and closed. Keep it
+    /// below the process's limit of open files (`ulimit -n`).
+    pub connections: usize,
+    /// Connections open at once from one client (an IPv4 address or an IPv6 /64).
+    pub connections_per_client: usize,
+    /// How long a client has to send a request head, which is also how long an idle
+    /// keep-alive connection stays open; past it the connection is closed.
+    pub header_time: Duration,
+    /// How long a client has to send a request body, from its head; past it the request is
+    /// answered 400.
+    pub body_time: Duration,
+    /// WebSockets open at once, in all; past it an upgrade is answered 503.
+    pub sockets: usize,
+    /// WebSockets open at once from one client.
+    pub sockets_per_client: usize,
+    /// How long a WebSocket stays open with nothing (no message, no pong) from its client.
+    pub socket_idle: Duration,
+    /// How often an open WebSocket is pinged.
+    pub socket_ping: Duration,
 }
 
 impl Default for ServerLimits {
@@ -50,6 +73,7 @@ impl Default for ServerLimits {
             time: Duration::from_secs(20),
             workers,
             queue: 4 * workers,
+            jobs_per_client: (5 * workers / 2).max(2),
             slide_cache_bytes: 256 << 20,
             slides_ahead_time: Duration::from_secs(300),
             slides_ahead_bytes: 64 << 20,
@@ -57,6 +81,14 @@ impl Default for ServerLimits {
             compiled_bytes: 256 << 20,
             activity_retention_days: 365,
             auth: AuthLimits::default(),
+            connections: 768,
+            connections_per_client: 64,
+            header_time: Duration::from_secs(15),
+            body_time: Duration::from_secs(60),
+            sockets: 256,
+            sockets_per_client: 16,
+            socket_idle: Duration::from_secs(90),
+            socket_ping: Duration::from_secs(30),
         }
     }
 }

@@ -29,6 +29,7 @@ pub(crate) use error::EvalError;
 use meshing::MeshBox;
 use model::{ModelRequest, Prepared};
 use plane::Plane;
+pub(crate) use pool::job_cancel;
 use pool::WorkerPool;
 
 use crate::limits::ServerLimits;
@@ -60,6 +61,16 @@ impl Evaluation {
             compiler: Compiler { compiled, operations: limits.operations },
             triangles: limits.triangles,
         }
+    }
+
+    /// What the pool is doing now.
+    pub(crate) fn pool_state(&self) -> pool::PoolState {
+        self.pool.state()
+    }
+
+    /// The compiled models kept and their estimated bytes.
+    pub(crate) fn compiled_usage(&self) -> (usize, usize) {
+        self.compiler.compiled.usage()
     }
 
     /// The model compiled for evaluation (kept, or compiled on the pool).

@@ -153,6 +153,11 @@ impl Store {
         self.conn.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
+    /// Whether the database answers a trivial query (the health probe).
+    pub(crate) fn ping(&self) -> rusqlite::Result<()> {
+        self.conn().query_row("SELECT 1", [], |_| Ok(()))
+    }
+
     /// A new model with its first version, owned and saved by `owner` (`None`: the local
     /// user, before any account exists).
     pub(crate) fn create(&self, name: &str, source: &str, owner: Option<UserId>) -> rusqlite::Result<(ModelId, u32)> {
