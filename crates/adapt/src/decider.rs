@@ -2,8 +2,10 @@
 //! only when another is clearly better ([`Decider::MARGIN`] faster, or the current one no
 //! longer suits the client) for [`Decider::CONFIRMATIONS`] profiles in a row, so noisy
 //! measurements do not make the viewer flap; it leaves at once when the current mode becomes
-//! impossible. A user's override pins the mode while it can run.
+//! impossible. A user's override pins the mode while it can run. Only the modes the model's
+//! owner allows ([`Decider::set_allowed`]) are offered.
 
+use crate::allowed::Allowed;
 use crate::cost::ModelCost;
 use crate::mode::Mode;
 use crate::policy::{Assessment, Decision, Fit};
@@ -22,6 +24,7 @@ pub struct Decider {
     /// A better mode seen in the last profiles, and how many in a row.
     pending: Option<(Mode, u32)>,
     pinned: Option<Mode>,
+    allowed: Allowed,
     /// The next decision takes the best mode at once (the override was just lifted).
     fresh: bool,
 }
@@ -43,9 +46,15 @@ impl Decider {
         self.pending = None;
     }
 
+    /// Offers only `allowed` modes from the next decision on (those of the model shown); a
+    /// current mode left out is left at once.
+    pub fn set_allowed(&mut self, allowed: Allowed) {
+        self.allowed = allowed;
+    }
+
     /// The decision for the latest profile and model.
     pub fn update(&mut self, profile: &Profile, cost: &ModelCost) -> Update {
-        let a = Assessment::new(profile, cost);
+        let a = Assessment::within(profile, cost, &self.allowed);
         let (mode, reason) = self.next(&a);
         let switched = self.current != Some(mode);
         self.current = Some(mode);
@@ -197,5 +206,65 @@ mod tests {
         );
         d.set_override(None);
         assert_eq!(d.update(&at(1.0), &typical()).decision.mode, Mode::ClientRaymarch);
+    }
+
+    #[test]
+    fn only_the_modes_the_owner_allows_are_offered_and_the_reason_says_so() {
+        let mut d = Decider::new();
+        assert_eq!(d.update(&at(1.0), &typical()).decision.mode, Mode::ClientRaymarch);
+        // A viewer of a model whose owner allows pictures only: the current mode is left at
+        // once, whatever the hardware.
+        d.set_allowed(Allowed::only(&[], "server pictures"));
+        let u = d.update(&at(1.0), &typical());
+        assert!(u.switched);
+        assert_eq!(u.decision.mode, Mode::ServerImages);
+        assert!(
+            u.decision.reason.starts_with("The owner allows server pictures only, so the server sends pictures"),
+            "{}",
+            u.decision.reason
+        );
+        // A choice the owner does not allow is not followed either, and says why.
+        d.set_override(Some(Mode::ClientMesh));
+        let pinned = d.update(&at(50.0), &typical());
+        assert_eq!(pinned.decision.mode, Mode::ServerImages);
+        assert!(
+            pinned.decision.reason.starts_with("You chose client-mesh, but the owner allows server pictures only."),
+            "{}",
+            pinned.decision.reason
+        );
+        d.set_override(None);
+        // Pictures and the part of the mesh facing the camera: a weak client on a good link
+        // gets the server's mesh, and is told the owner limits it even where the limit did not
+        // decide.
+        d.set_allowed(Allowed::only(&[Mode::ServerMesh], "pictures and the part of the mesh facing the camera"));
+        let weak = Profile { renderer: "llvmpipe".into(), ..at(20.0) };
+        let u = d.update(&weak, &typical());
+        assert_eq!(u.decision.mode, Mode::ServerMesh);
+        assert!(
+            u.decision.reason.ends_with("The owner allows pictures and the part of the mesh facing the camera only."),
+            "{}",
+            u.decision.reason
+        );
+        // On a slow link, where it would ray-march, it gets the best of what is allowed: after
+        // the confirmations, pictures.
+        let mut slow = d.update(&at(1.0), &typical());
+        for _ in 1..Decider::CONFIRMATIONS {
+            assert_eq!(slow.decision.mode, Mode::ServerMesh, "{}", slow.decision.reason);
+            slow = d.update(&at(1.0), &typical());
+        }
+        assert!(slow.switched);
+        assert_eq!(slow.decision.mode, Mode::ServerImages);
+        assert!(slow
+            .decision
+            .reason
+            .contains("The owner allows pictures and the part of the mesh facing the camera only"));
+        // Everything allowed again: the client's best mode comes back.
+        d.set_allowed(Allowed::all());
+        for _ in 0..Decider::CONFIRMATIONS {
+            d.update(&at(1.0), &typical());
+        }
+        let back = d.update(&at(1.0), &typical()).decision;
+        assert_eq!(back.mode, Mode::ClientRaymarch);
+        assert!(!back.reason.contains("owner"), "{}", back.reason);
     }
 }

@@ -2,7 +2,8 @@
 //! [`Profile`] and a model's [`ModelCost`] to the [`Mode`] it is shown in. [`policy`] holds
 //! the classic decision table and the choice by [`estimate`]d time to the first good frame,
 //! each with its reason in plain words; [`Decider`] adds hysteresis and the user's override
-//! for a session.
+//! for a session. Either offers only the modes [`Allowed`] (those a model's owner lets a viewer
+//! have), and says so in its reason.
 //!
 //! ```
 //! use adapt::{decide, Mode, ModelCost, Profile};
@@ -17,6 +18,7 @@
 //! assert!(decision.reason.starts_with("WebGL is not available, so the server sends pictures"));
 //! ```
 
+pub mod allowed;
 pub mod cost;
 pub mod decider;
 pub mod estimate;
@@ -24,9 +26,10 @@ pub mod mode;
 pub mod policy;
 pub mod profile;
 
+pub use allowed::Allowed;
 pub use cost::ModelCost;
 pub use decider::{Decider, Update};
 pub use estimate::{Estimate, Estimates};
 pub use mode::Mode;
-pub use policy::{decide, Decision};
+pub use policy::{decide, decide_within, Decision};
 pub use profile::{Device, Profile};

@@ -1,10 +1,13 @@
 //! The choice of a mode: the classic decision table ([`classic`]) over the hardware classes,
 //! and beyond it the estimates: of the modes the client can run and that suit it, the table's
 //! choice stands unless another is clearly faster ([`TABLE_MARGIN`], by
-//! [`Estimates::score`]), and then the fastest wins. Every choice comes with its reason in plain words.
+//! [`Estimates::score`]), and then the fastest wins. Only the modes [`Allowed`] are offered
+//! (a mode the model's owner does not allow cannot run). Every choice comes with its reason in
+//! plain words.
 
 use serde::Serialize;
 
+use crate::allowed::Allowed;
 use crate::cost::ModelCost;
 use crate::estimate::{Estimate, Estimates, MESH_MEMORY_SHARE, RAYMARCH_FRAME_BUDGET_MS};
 use crate::mode::Mode;
@@ -49,16 +52,26 @@ pub struct Assessment {
     pub hardware: Hardware,
     pub estimates: Estimates,
     pub fits: [Fit; 4],
+    pub allowed: Allowed,
     /// The table's mode and the one chosen.
     pub classic: Mode,
     pub chosen: Mode,
 }
 
 impl Assessment {
+    /// Every mode offered.
     pub fn new(profile: &Profile, cost: &ModelCost) -> Assessment {
+        Assessment::within(profile, cost, &Allowed::all())
+    }
+
+    /// Only the `allowed` modes offered.
+    pub fn within(profile: &Profile, cost: &ModelCost, allowed: &Allowed) -> Assessment {
         let hardware = Hardware::assess(profile);
         let estimates = Estimates::of(profile, cost);
-        let fits = Mode::ALL.map(|mode| fit(mode, profile, &hardware, cost, &estimates));
+        let fits = Mode::ALL.map(|mode| match allowed.restriction().filter(|_| !allowed.allows(mode)) {
+            Some(restriction) => Fit::Impossible(restriction),
+            None => fit(mode, profile, &hardware, cost, &estimates),
+        });
         let classic = classic(&hardware);
         let suitable = |m: Mode| fits[m.index()] == Fit::Suitable;
         let fastest = Mode::ALL
@@ -71,7 +84,7 @@ impl Assessment {
         } else {
             fastest
         };
-        Assessment { profile: profile.clone(), hardware, estimates, fits, classic, chosen }
+        Assessment { profile: profile.clone(), hardware, estimates, fits, allowed: allowed.clone(), classic, chosen }
     }
 
     pub fn fit(&self, mode: Mode) -> &Fit {
@@ -87,8 +100,18 @@ impl Assessment {
     }
 
     /// Why the chosen mode is the right one for this client, in a sentence; for another
-    /// mode, what it would do here.
+    /// mode, what it would do here. When the owner allows only some modes, it says so.
     pub fn reason(&self, mode: Mode) -> String {
+        let reason = self.unrestricted_reason(mode);
+        match self.allowed.restriction() {
+            Some(restriction) if !reason.to_lowercase().contains(&restriction) => {
+                format!("{reason} {}.", capitalise(&restriction))
+            }
+            _ => reason,
+        }
+    }
+
+    fn unrestricted_reason(&self, mode: Mode) -> String {
         let hw = &self.hardware;
         let how = self.how(mode);
         if mode == Mode::ServerImages && !hw.draws_3d {
@@ -161,6 +184,11 @@ impl Assessment {
 /// The decision for one profile and model, without history.
 pub fn decide(profile: &Profile, cost: &ModelCost) -> Decision {
     Assessment::new(profile, cost).decision()
+}
+
+/// [`decide`] among the `allowed` modes only.
+pub fn decide_within(profile: &Profile, cost: &ModelCost, allowed: &Allowed) -> Decision {
+    Assessment::within(profile, cost, allowed).decision()
 }
 
 fn fit(mode: Mode, profile: &Profile, hw: &Hardware, cost: &ModelCost, estimates: &Estimates) -> Fit {
