@@ -1,13 +1,26 @@
-//! How a request names its model, and the one place such a name becomes the evaluation
-//! layer's [`ModelRequest`]: [`ModelChoice`], for the routes that take `source` (its text) or
-//! `model` (a saved model's id, its latest version) with the parameter values and the object
-//! (`/api/adapt`, the session, the image routes), and [`SourceChoice`], for those that take
-//! the text only (mesh, export, slice, convert).
+//! How a request names its model, and the one place such a name becomes what the evaluation
+//! layer evaluates for one caller: every evaluation route takes a [`ModelChoice`], a posted
+//! `source` (its text) or a saved `model` (its id, and optionally a `version`, by default the
+//! latest), with the parameter values and the object, and resolves it with the request's
+//! [`Caller`] into a [`Chosen`] model: the [`ModelRequest`] to evaluate and the caller's
+//! [`Access`] to it.
+//!
+//! [`Chosen`]'s checks then say what the caller may receive of it: owners and editors, a
+//! viewer of a model with `source` protection, and anyone with the source they posted receive
+//! everything; other viewers only what the model's [`Protection`] allows (docs/API.md,
+//! "Protection"). Each rule is written here once, and every route asks it.
 
+use adapt::{Allowed, Mode};
+use axum::http::StatusCode;
+use mesh::io::Format;
 use serde::Deserialize;
 
+use crate::access::{model_access, Access, Protection, Role};
+use crate::activity::{self, Action, Client, Event};
 use crate::app::SharedState;
+use crate::auth::Caller;
 use crate::error::ApiError;
+use crate::eval::convert::Form;
 use crate::eval::model::ModelRequest;
 use crate::store::ModelId;
 
@@ -18,56 +31,286 @@ pub(crate) struct ModelChoice {
     #[serde(default)]
     model: Option<ModelId>,
     #[serde(default)]
-    params: Option<Vec<f64>>,
-    #[serde(default)]
-    object: Option<String>,
-}
-
-/// A model given by its text.
-#[derive(Debug, Deserialize)]
-pub(crate) struct SourceChoice {
-    source: String,
+    version: Option<u32>,
     #[serde(default)]
     params: Option<Vec<f64>>,
     #[serde(default)]
     object: Option<String>,
 }
 
-impl From<SourceChoice> for ModelChoice {
-    fn from(c: SourceChoice) -> ModelChoice {
-        ModelChoice { source: Some(c.source), model: None, params: c.params, object: c.object }
-    }
+/// A saved model's version.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Saved {
+    pub(crate) id: ModelId,
+    pub(crate) version: u32,
 }
 
-impl SourceChoice {
-    pub(crate) fn new(source: String, params: Option<Vec<f64>>, object: Option<String>) -> SourceChoice {
-        SourceChoice { source, params, object }
-    }
+/// A model resolved for a caller: what to evaluate, and what the caller may receive of it.
+#[derive(Clone, Debug)]
+pub(crate) struct Chosen {
+    pub(crate) model: ModelRequest,
+    pub(crate) access: Access,
+    /// The saved model, `None` for a posted source.
+    pub(crate) saved: Option<Saved>,
+}
 
-    /// [`ModelChoice::resolve`] of the text.
-    pub(crate) async fn resolve(self, state: &SharedState) -> Result<ModelRequest, ApiError> {
-        ModelChoice::from(self).resolve(state).await
-    }
+/// 401 for a posted source from a caller who may not compute.
+fn sign_in() -> ApiError {
+    ApiError::new(StatusCode::UNAUTHORIZED, "sign in to compute posted models")
 }
 
 impl ModelChoice {
-    /// The model to evaluate: the source given or the saved model's latest version. 422 for
-    /// both or neither of `source` and `model` (the request's shape is wrong), 404 for no such
-    /// saved model, 413 for a source past the limit.
-    pub(crate) async fn resolve(&self, state: &SharedState) -> Result<ModelRequest, ApiError> {
-        let source = match (&self.source, self.model) {
-            (Some(source), None) => source.clone(),
+    /// The model to evaluate for `caller`: the source given, or the saved model's version
+    /// (by default its latest) with the caller's access to it. 422 for both or neither of
+    /// `source` and `model` (the request's shape is wrong), 401 for a posted source from a
+    /// caller who may not compute (an anonymous visitor of a server with accounts), 404 for
+    /// no such saved model, one the caller may not see, or no such version, 413 for a source
+    /// past the limit.
+    pub(crate) async fn resolve(&self, state: &SharedState, caller: &Caller) -> Result<Chosen, ApiError> {
+        match (&self.source, self.model) {
+            (Some(source), None) => {
+                if self.version.is_some() {
+                    return Err(ApiError::invalid("`version` names a version of a saved `model`, not of a `source`"));
+                }
+                if !caller.may_compute() {
+                    return Err(sign_in());
+                }
+                let model = self.request(source.clone(), state)?;
+                // The caller wrote it: nothing of it is hidden from them.
+                Ok(Chosen { model, access: Access::owner(), saved: None })
+            }
             (None, Some(id)) => {
-                let latest = state.store.run(move |store| store.latest(id)).await?;
-                latest.ok_or_else(|| ApiError::not_found(format!("there is no model {id}")))?.source
+                let access = model_access(state, caller, id).await?;
+                let n = self.version;
+                let found = state
+                    .store
+                    .run(move |store| match n {
+                        Some(n) => store.version(id, n),
+                        None => store.latest(id),
+                    })
+                    .await?;
+                let found = found.ok_or_else(|| match n {
+                    Some(n) => ApiError::not_found(format!("model {id} has no version {n}")),
+                    None => ApiError::not_found(format!("there is no model {id}")),
+                })?;
+                let saved = Saved { id, version: found.version };
+                Ok(Chosen { model: self.request(found.source, state)?, access, saved: Some(saved) })
             }
-            (None, None) => {
-                return Err(ApiError::invalid(
-                    "name the model: give `source` (its text) or `model` (a saved model's id)",
-                ))
-            }
-            (Some(_), Some(_)) => return Err(ApiError::invalid("give either `source` or `model`, not both")),
-        };
+            (None, None) => Err(ApiError::invalid(
+                "name the model: give `source` (its text) or `model` (a saved model's id)",
+            )),
+            (Some(_), Some(_)) => Err(ApiError::invalid("give either `source` or `model`, not both")),
+        }
+    }
+
+    fn request(&self, source: String, state: &SharedState) -> Result<ModelRequest, ApiError> {
         Ok(ModelRequest::new(source, self.params.clone(), self.object.clone(), state.source_bytes)?)
+    }
+}
+
+/// What a viewer of a `partial` model is told it may have.
+const PARTIAL: &str = "pictures and the part of the mesh facing the camera";
+
+/// What bounds a caller who may not read the source: the model's protection, but `source`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Limit {
+    Shapes,
+    Pictures,
+    Partial,
+}
+
+fn forbidden(message: impl Into<String>) -> ApiError {
+    ApiError::new(StatusCode::FORBIDDEN, message)
+}
+
+/// The 403 of a route that delivers geometry to a viewer who may have pictures only, or
+/// pictures and the facing part of the mesh.
+fn no_geometry(limit: Limit) -> ApiError {
+    let allowed = if limit == Limit::Pictures { "pictures" } else { PARTIAL };
+    forbidden(format!("the owner of this model allows its viewers {allowed} only"))
+}
+
+impl Chosen {
+    /// What bounds what the caller receives; `None` when it receives everything (it may read
+    /// the source).
+    pub(crate) fn limit(&self) -> Option<Limit> {
+        if self.access.may_read_source() {
+            return None;
+        }
+        match self.access.protection {
+            Protection::Source => None,
+            Protection::Shapes => Some(Limit::Shapes),
+            Protection::Pictures => Some(Limit::Pictures),
+            Protection::Partial => Some(Limit::Partial),
+        }
+    }
+
+    /// A mesh (`/api/mesh`, the server-mesh display mode): `facing` says whether the request
+    /// asks only for the part facing its camera. Viewers of a `pictures` model get none, those
+    /// of a `partial` one only the facing part.
+    pub(crate) fn may_mesh(&self, facing: bool) -> Result<(), ApiError> {
+        match self.limit() {
+            Some(Limit::Pictures) => Err(no_geometry(Limit::Pictures)),
+            Some(Limit::Partial) if !facing => Err(forbidden(
+                "the owner of this model allows its viewers only the part of the mesh facing the camera: \
+                 send `view` (the camera: eye, target, up, fov, aspect)",
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// A mesh file in `format` (`/api/export`): viewers of a `shapes` model get the formats
+    /// its owner allows (`allowed`, as stored), those of `pictures` and `partial` models none.
+    pub(crate) fn may_export(&self, format: Format, allowed: &[String]) -> Result<(), ApiError> {
+        match self.limit() {
+            None => Ok(()),
+            Some(Limit::Shapes) if allowed.iter().any(|name| name == format.extension()) => Ok(()),
+            Some(Limit::Shapes) if allowed.is_empty() => Err(forbidden("the owner does not allow exports of this model")),
+            Some(Limit::Shapes) => {
+                Err(forbidden(format!("the owner allows exports of this model as {} only", allowed.join(", "))))
+            }
+            Some(limit) => Err(no_geometry(limit)),
+        }
+    }
+
+    /// Whether the export route must read the formats the owner allows (only a `shapes`
+    /// model's viewer is bound by them).
+    pub(crate) fn needs_export_formats(&self) -> bool {
+        self.limit() == Some(Limit::Shapes)
+    }
+
+    /// A cross-section's picture (`/api/slice`): geometry, so not for viewers of `pictures`
+    /// or `partial` models.
+    pub(crate) fn may_slice(&self) -> Result<(), ApiError> {
+        match self.limit() {
+            Some(limit @ (Limit::Pictures | Limit::Partial)) => Err(no_geometry(limit)),
+            None | Some(Limit::Shapes) => Ok(()),
+        }
+    }
+
+    /// The form of the model's code (`/api/convert`, the browser display modes): open for
+    /// those who receive everything (`compact` as asked), protected for viewers of a `shapes`
+    /// model, none for viewers of `pictures` and `partial` models.
+    pub(crate) fn code_form(&self, compact: bool) -> Result<Form, ApiError> {
+        match self.limit() {
+            None => Ok(Form::Open { compact }),
+            Some(Limit::Shapes) => Ok(Form::Protected),
+            Some(limit) => Err(no_geometry(limit)),
+        }
+    }
+
+    /// The compile report (`/api/compile`): its diagnostics, parameters and objects reveal the
+    /// source, so only for those who may read it.
+    pub(crate) fn may_compile(&self) -> Result<(), ApiError> {
+        match self.limit() {
+            None => Ok(()),
+            Some(_) => Err(forbidden(
+                "viewers may not compile this model: its diagnostics, parameters and objects would reveal the source",
+            )),
+        }
+    }
+
+    /// The display modes the adaptive engine may offer (`/api/adapt`, the session): all, or
+    /// for a viewer those its protection allows, which the reason names.
+    pub(crate) fn modes(&self) -> Allowed {
+        match self.limit() {
+            None | Some(Limit::Shapes) => Allowed::all(),
+            Some(Limit::Pictures) => Allowed::only(&[Mode::ServerImages], "server pictures"),
+            Some(Limit::Partial) => Allowed::only(&[Mode::ServerImages, Mode::ServerMesh], PARTIAL),
+        }
+    }
+
+    /// Logs a viewer's look at the saved model (a mesh, pictures, slides, a live view, a
+    /// session); owners and editors at work on it are not logged as views.
+    pub(crate) async fn record_view(&self, state: &SharedState, caller: &Caller, client: &Client) {
+        if self.access.role == Role::Viewer {
+            self.record(state, caller, client, Action::View).await;
+        }
+    }
+
+    /// Logs an export, by anyone.
+    pub(crate) async fn record_export(&self, state: &SharedState, caller: &Caller, client: &Client) {
+        self.record(state, caller, client, Action::Export).await;
+    }
+
+    async fn record(&self, state: &SharedState, caller: &Caller, client: &Client, action: Action) {
+        let (model, version) = (self.saved.map(|s| s.id), self.saved.map(|s| s.version));
+        activity::record(state, Event { caller, client, action, model, version }).await;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SOURCE: &str = "m(x[3], a[1]) { m = 1 - x[1]^2; }";
+
+    fn chosen(role: Role, protection: Protection) -> Chosen {
+        let model = ModelRequest::new(SOURCE.into(), None, None, 1 << 20).unwrap();
+        Chosen { model, access: Access { role, protection }, saved: Some(Saved { id: 7, version: 2 }) }
+    }
+
+    fn status<T>(result: Result<T, ApiError>) -> u16 {
+        result.map_or_else(|e| e.status.as_u16(), |_| 200)
+    }
+
+    /// Every rule for every role and protection: the statuses of a mesh of the whole model, a
+    /// mesh of the facing part, an OBJ export with OBJ allowed, one with nothing allowed, a
+    /// slice, code, a compile report, and the modes offered.
+    #[test]
+    fn what_each_role_receives_under_each_protection() {
+        use Protection::*;
+        let all = Mode::ALL.to_vec();
+        let pictures = vec![Mode::ServerImages];
+        let partial = vec![Mode::ServerImages, Mode::ServerMesh];
+        let viewers = [
+            (Source, [200, 200, 200, 200, 200, 200, 200], &all),
+            (Shapes, [200, 200, 200, 403, 200, 200, 403], &all),
+            (Pictures, [403, 403, 403, 403, 403, 403, 403], &pictures),
+            (Partial, [403, 200, 403, 403, 403, 403, 403], &partial),
+        ];
+        for (protection, statuses, modes) in viewers {
+            let c = chosen(Role::Viewer, protection);
+            let got = [
+                status(c.may_mesh(false)),
+                status(c.may_mesh(true)),
+                status(c.may_export(Format::Obj, &["obj".into(), "stl".into()])),
+                status(c.may_export(Format::Obj, &[])),
+                status(c.may_slice()),
+                status(c.code_form(false)),
+                status(c.may_compile()),
+            ];
+            assert_eq!(got, statuses, "a viewer of a {protection:?} model");
+            assert_eq!(&c.modes().modes(), modes, "a viewer of a {protection:?} model");
+        }
+        for role in [Role::Owner, Role::Editor] {
+            for protection in [Source, Shapes, Pictures, Partial] {
+                let c = chosen(role, protection);
+                assert_eq!(c.limit(), None);
+                assert_eq!(c.code_form(true).unwrap(), Form::Open { compact: true });
+                assert_eq!(status(c.may_export(Format::Glb, &[])), 200);
+                assert!(!c.modes().is_restricted());
+            }
+        }
+    }
+
+    #[test]
+    fn a_shapes_viewer_gets_protected_code_and_only_the_exports_allowed_said_so() {
+        let c = chosen(Role::Viewer, Protection::Shapes);
+        assert_eq!(c.code_form(false).unwrap(), Form::Protected);
+        let allowed = ["obj".to_string(), "stl".to_string()];
+        assert_eq!(status(c.may_export(Format::StlAscii, &allowed)), 200);
+        let refused = c.may_export(Format::Glb, &allowed).unwrap_err();
+        assert_eq!(refused.message, "the owner allows exports of this model as obj, stl only");
+        let none = c.may_export(Format::Obj, &[]).unwrap_err();
+        assert_eq!(none.message, "the owner does not allow exports of this model");
+        assert!(c.needs_export_formats());
+        let pictures = chosen(Role::Viewer, Protection::Pictures).may_slice().unwrap_err();
+        assert_eq!(pictures.message, "the owner of this model allows its viewers pictures only");
+        let modes = chosen(Role::Viewer, Protection::Partial).modes();
+        assert_eq!(
+            modes.restriction().as_deref(),
+            Some("the owner allows pictures and the part of the mesh facing the camera only")
+        );
     }
 }

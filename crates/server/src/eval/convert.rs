@@ -1,5 +1,9 @@
 //! Conversion: a model as the JavaScript module or the GLSL ray-marching shader of
-//! `crates/codegen`, for the converter page and the viewer's client-side display modes.
+//! `crates/codegen`, for the converter page and the viewer's client-side display modes, in
+//! one of two [`Form`]s: open (the parameters free, the object named) or protected, for a
+//! viewer who may have the shape but not the source: the parameters baked in and the
+//! constants folded with them, compact, with no names of the source, the object or the
+//! parameters.
 //!
 //! The work runs on the evaluation pool: compiling is cheap, but the shader's step bounds
 //! sample the model's gradient on a grid once per parameter setting, which for a heavy model
@@ -23,13 +27,23 @@ const ESTIMATE_SAMPLES: usize = 33 * 33 * 33;
 /// second of a core for the gradient evaluator (a 28,000-operation model).
 const ESTIMATE_BUDGET: usize = 1_000_000_000;
 
-/// The model as `target`'s code, `compact` or readable: diagnostics (as `/api/compile` reports
-/// them) if it does not compile, too complex past `operations` tape operations or past the
-/// shader estimate's budget, invalid for an unknown object or a function the target lacks.
+/// What the code keeps of the model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Form {
+    /// The parameters free (`a`), the object named; `compact` or readable.
+    Open { compact: bool },
+    /// Only the shape with the request's parameter values (or the defaults): nothing of the
+    /// source's names, comments or parameters.
+    Protected,
+}
+
+/// The model as `target`'s code in `form`: diagnostics (as `/api/compile` reports them) if it
+/// does not compile, too complex past `operations` tape operations or past the shader
+/// estimate's budget, invalid for an unknown object or a function the target lacks.
 pub(crate) fn generate(
     req: &ModelRequest,
     target: Target,
-    compact: bool,
+    form: Form,
     operations: usize,
     cancel: &Cancel,
 ) -> Result<String, EvalError> {
@@ -40,19 +54,32 @@ pub(crate) fn generate(
     };
     let object = program.select(req.object()).map_err(|e| EvalError::Invalid(e.to_string()))?;
     let budget = Budget { cancel: cancel.clone(), ..Budget::default() };
-    let model =
-        compile_within(&program, object, Params::Inputs, budget).map_err(|e| model::lowering_error(&file, e))?;
+    let values = req.param_values(&program, object);
+    let params = match form {
+        Form::Open { .. } => Params::Inputs,
+        Form::Protected => Params::Fixed(&values),
+    };
+    let mut model = compile_within(&program, object, params, budget).map_err(|e| model::lowering_error(&file, e))?;
     let count = model.tape().len();
     if count > operations {
         return Err(EvalError::TooComplex { what: Complexity::Conversion, operations: count, limit: operations });
     }
-    let options = Options { compact, source: None, object: Some(program.objects[object].name.clone()) };
+    let (options, specs) = match form {
+        Form::Open { compact } => {
+            let options = Options { compact, source: None, object: Some(program.objects[object].name.clone()) };
+            (options, hyperfun::params::parse(source).0)
+        }
+        Form::Protected => {
+            // The values are constants of the model now: the code takes no parameters.
+            model.a_dim = 0;
+            (Options { compact: true, source: None, object: None }, Vec::new())
+        }
+    };
     let code = match target {
         Target::JavaScript => js::generate(&model, &options),
         Target::Glsl => {
-            let (params, _) = hyperfun::params::parse(source);
             // The box the shader traces: that of every example, as the viewer shows.
-            let scene = glsl::Scene { bbox: DEFAULT_BOUNDS, params };
+            let scene = glsl::Scene { bbox: DEFAULT_BOUNDS, params: specs };
             let estimate = estimate(&model, &scene, cancel)?;
             glsl::shader(&model, &options, &scene, &estimate)
         }
@@ -96,6 +123,36 @@ fn merge(a: Estimate, b: Estimate) -> Estimate {
 mod tests {
     use super::*;
     use lower::compile::compile_model;
+
+    /// A model with a marker in a comment, an unusual constant, and names of its own.
+    const MARKED: &str = "-- SECRET-MARKER-7f3a: the widget's shape\n\
+        -- @param a[1] spread 1..5 = 3 (how far the lobes reach)\n\
+        secretWidget(x[3], a[1], s[3])\n{\n  array centre[3];\n  centre = [0, 0, 0];\n\
+        lobeRadius = 0.7316529 * a[1] * 4;\n  s = [0.9, 0.2, 0.1];\n\
+        secretWidget = hfSphere(x, centre, lobeRadius);\n}\n";
+
+    fn code(target: Target, form: Form, params: Option<Vec<f64>>) -> String {
+        let req = ModelRequest::new(MARKED.into(), params, None, 1 << 20).unwrap();
+        generate(&req, target, form, 100_000, &Cancel::never()).unwrap()
+    }
+
+    #[test]
+    fn the_protected_form_holds_nothing_of_the_source_but_the_shape() {
+        let secrets = ["SECRET-MARKER-7f3a", "0.7316529", "secretWidget", "lobeRadius", "centre", "spread", "lobes"];
+        let lines: Vec<&str> = MARKED.lines().map(str::trim).filter(|l| l.len() >= 8).collect();
+        for target in [Target::JavaScript, Target::Glsl] {
+            let open = code(target, Form::Open { compact: false }, None);
+            // The open form does show what the protected one must not: the test can fail.
+            assert!(open.contains("0.7316529") && open.contains("secretWidget"), "{target}: {open}");
+            let protected = code(target, Form::Protected, None);
+            for secret in secrets.iter().chain(&lines) {
+                assert!(!protected.contains(secret), "{target}: the protected form holds `{secret}`:\n{protected}");
+            }
+            // The parameter is baked in: another value is other code, and none is left free.
+            assert_ne!(protected, code(target, Form::Protected, Some(vec![2.0])), "{target}");
+        }
+        assert!(code(Target::JavaScript, Form::Protected, None).contains("export const params = 0;"));
+    }
 
     #[test]
     fn estimates_made_one_setting_at_a_time_equal_the_estimate_of_all_at_once() {

@@ -25,6 +25,7 @@ use mesh::Mesh;
 use render::{Frame, Settings};
 
 use compiled::CompiledModels;
+use convert::Form;
 pub(crate) use error::EvalError;
 use meshing::MeshBox;
 use model::{ModelRequest, Prepared};
@@ -128,10 +129,10 @@ impl Evaluation {
         self.pool.run(move |cancel| plane::slice(&*compiler.prepare(&req, cancel)?, &plane, cancel)).await
     }
 
-    /// The model (its parameters left free) as `target`'s code.
-    pub(crate) async fn convert(&self, req: ModelRequest, target: Target, compact: bool) -> Result<String, EvalError> {
+    /// The model as `target`'s code in `form`.
+    pub(crate) async fn convert(&self, req: ModelRequest, target: Target, form: Form) -> Result<String, EvalError> {
         let operations = self.compiler.operations;
-        self.pool.run(move |cancel| convert::generate(&req, target, compact, operations, cancel)).await
+        self.pool.run(move |cancel| convert::generate(&req, target, form, operations, cancel)).await
     }
 
     /// What the model, with its parameters, costs to deliver in every display mode.

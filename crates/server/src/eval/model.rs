@@ -159,6 +159,17 @@ impl ModelRequest {
         }
     }
 
+    /// The values of the parameters of `program`'s object `object`: those given, and for the
+    /// others their `@param` default (or 0).
+    pub(crate) fn param_values(&self, program: &hyperfun::checked::Program, object: usize) -> Vec<f64> {
+        let (specs, _) = params::parse(&self.source);
+        let mut values = params::defaults(&specs, program.objects[object].a_dim());
+        for (value, given) in values.iter_mut().zip(self.params.iter().flatten()) {
+            *value = *given;
+        }
+        values
+    }
+
     /// Compiles the model for evaluation: diagnostics if it does not compile, invalid for an
     /// unknown object or past the lowering's budget, too complex past `operations` tape
     /// operations, cancelled when `cancel` is.
@@ -169,11 +180,7 @@ impl ModelRequest {
             return Err(EvalError::DoesNotCompile { diagnostics: to_json(&file, &compiled.diagnostics) });
         };
         let object = program.select(self.object.as_deref()).map_err(|e| EvalError::Invalid(e.to_string()))?;
-        let (specs, _) = params::parse(&self.source);
-        let mut values = params::defaults(&specs, program.objects[object].a_dim());
-        for (value, given) in values.iter_mut().zip(self.params.iter().flatten()) {
-            *value = *given;
-        }
+        let values = self.param_values(&program, object);
         let budget = Budget { cancel: cancel.clone(), ..Budget::default() };
         let model =
             compile_within(&program, object, Params::Fixed(&values), budget).map_err(|e| lowering_error(&file, e))?;

@@ -1,6 +1,7 @@
-//! `/api/compile`: diagnostics, parameters and objects of a source, for the editor. It runs on
-//! the blocking threads but not in the evaluation pool, so heavy meshes never delay it; the
-//! compiler's own limits bound its work.
+//! `/api/compile`: diagnostics, parameters and objects of a posted source or a saved model,
+//! for the editor; they reveal the source, so a saved model's are only for those who may read
+//! it. It runs on the blocking threads but not in the evaluation pool, so heavy meshes never
+//! delay it; the compiler's own limits bound its work.
 
 use axum::extract::State;
 use axum::routing::post;
@@ -8,10 +9,11 @@ use axum::Router;
 use serde::Deserialize;
 
 use crate::app::SharedState;
+use crate::auth::Caller;
 use crate::error::ApiError;
 use crate::eval::model::{self, Report};
 use crate::extract::Json;
-use crate::limits::check_source;
+use crate::model_choice::ModelChoice;
 
 pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/compile", post(compile))
@@ -19,14 +21,19 @@ pub(crate) fn router() -> Router<SharedState> {
 
 #[derive(Deserialize)]
 struct CompileRequest {
-    source: String,
+    #[serde(flatten)]
+    model: ModelChoice,
 }
 
 async fn compile(
     State(state): State<SharedState>,
+    caller: Caller,
     Json(req): Json<CompileRequest>,
 ) -> Result<axum::Json<Report>, ApiError> {
-    check_source(&req.source, state.source_bytes)?;
-    let report = tokio::task::spawn_blocking(move || model::report(&req.source)).await.map_err(ApiError::internal)?;
+    let chosen = req.model.resolve(&state, &caller).await?;
+    chosen.may_compile()?;
+    let report = tokio::task::spawn_blocking(move || model::report(chosen.model.source()))
+        .await
+        .map_err(ApiError::internal)?;
     Ok(axum::Json(report))
 }

@@ -2,7 +2,8 @@
 //! `scene` (the model) and then `camera`s; the server answers each camera it renders with a
 //! `frame` text message and the JPEG as one binary message. One render runs at a time per
 //! connection: cameras that arrive meanwhile replace each other, so the next render is of the
-//! latest (stale ones are dropped), and a new scene redraws the last camera.
+//! latest (stale ones are dropped), and a new scene redraws the last camera. Pictures are what
+//! every protection lets a viewer have: a scene asks only that the caller may see its model.
 
 use std::sync::Arc;
 
@@ -19,7 +20,9 @@ use tokio::sync::mpsc;
 use tokio::task::JoinHandle;
 
 use super::scene::SceneRequest;
+use crate::activity::Client;
 use crate::app::SharedState;
+use crate::auth::Caller;
 use crate::error::ApiError;
 use crate::eval::imaging::{self, CameraRequest, SIDES};
 use crate::eval::model::Prepared;
@@ -34,9 +37,9 @@ pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/live", get(live))
 }
 
-async fn live(State(state): State<SharedState>, Upgrade(ws): Upgrade) -> Response {
+async fn live(State(state): State<SharedState>, caller: Caller, client: Client, Upgrade(ws): Upgrade) -> Response {
     let limit = state.body_bytes;
-    ws.max_message_size(limit).on_upgrade(move |socket| LiveView::new(state).run(socket))
+    ws.max_message_size(limit).on_upgrade(move |socket| LiveView::new(state, caller, client).run(socket))
 }
 
 #[derive(Deserialize)]
@@ -72,6 +75,9 @@ type Done = (u64, Result<(Value, Vec<u8>), ApiError>);
 
 struct LiveView {
     state: SharedState,
+    /// Who opened the socket, from where: the scenes are resolved for them.
+    caller: Caller,
+    client: Client,
     scene: Option<(Arc<Prepared>, Option<Cut>)>,
     /// Bumped by each scene, so a render of an older one is not sent.
     generation: u64,
@@ -91,9 +97,11 @@ fn error_message(e: &ApiError) -> Value {
 }
 
 impl LiveView {
-    fn new(state: SharedState) -> LiveView {
+    fn new(state: SharedState, caller: Caller, client: Client) -> LiveView {
         LiveView {
             state,
+            caller,
+            client,
             scene: None,
             generation: 0,
             rendering: None,
@@ -194,8 +202,9 @@ impl LiveView {
     }
 
     async fn compile(&self, request: SceneRequest) -> Result<(Arc<Prepared>, Option<Cut>), ApiError> {
-        let scene = request.resolve(&self.state).await?;
-        let prepared = self.state.eval.prepare(scene.model).await?;
+        let scene = request.resolve(&self.state, &self.caller).await?;
+        let prepared = self.state.eval.prepare(scene.chosen.model.clone()).await?;
+        scene.chosen.record_view(&self.state, &self.caller, &self.client).await;
         Ok((prepared, scene.cut))
     }
 

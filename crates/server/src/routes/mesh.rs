@@ -1,5 +1,6 @@
 //! `/api/mesh` (the binary `WRMS` mesh for the viewer) and `/api/export` (a mesh file in any
-//! format `mesh::io` writes).
+//! format `mesh::io` writes), of a posted source or a saved model, within what the caller may
+//! receive of it ([`crate::model_choice`]).
 
 use axum::extract::State;
 use axum::http::header::{CONTENT_DISPOSITION, CONTENT_TYPE};
@@ -7,16 +8,17 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::post;
 use axum::Router;
 use mesh::io::Format;
-use mesh::Mesh;
 use serde::Deserialize;
 use serde_json::json;
 
+use crate::activity::Client;
 use crate::app::SharedState;
+use crate::auth::Caller;
 use crate::error::ApiError;
 use crate::eval::meshing::MeshBox;
 use crate::eval::EvalError;
 use crate::extract::Json;
-use crate::model_choice::SourceChoice;
+use crate::model_choice::ModelChoice;
 use crate::wire::encode_mesh;
 
 /// The format names `/api/export` takes (`mesh::io::Format::from_extension`).
@@ -30,7 +32,7 @@ pub(crate) fn router() -> Router<SharedState> {
 #[derive(Deserialize)]
 struct MeshRequest {
     #[serde(flatten)]
-    model: SourceChoice,
+    model: ModelChoice,
     resolution: usize,
     /// `[xmin, ymin, zmin, xmax, ymax, zmax]`.
     #[serde(default)]
@@ -44,32 +46,45 @@ struct ExportRequest {
     format: String,
 }
 
-async fn mesh(State(state): State<SharedState>, Json(req): Json<MeshRequest>) -> Result<Response, ApiError> {
-    let bytes = meshed(&state, req, |mesh| Ok(encode_mesh(&mesh))).await?;
+async fn mesh(
+    State(state): State<SharedState>,
+    caller: Caller,
+    client: Client,
+    Json(req): Json<MeshRequest>,
+) -> Result<Response, ApiError> {
+    let over = MeshBox::new(req.resolution, req.bounds)?;
+    let chosen = req.model.resolve(&state, &caller).await?;
+    chosen.may_mesh(false)?;
+    let bytes = state.eval.mesh(chosen.model.clone(), over, |mesh| Ok(encode_mesh(&mesh))).await?;
+    chosen.record_view(&state, &caller, &client).await;
     Ok(([(CONTENT_TYPE, "application/octet-stream")], bytes).into_response())
 }
 
-async fn export(State(state): State<SharedState>, Json(req): Json<ExportRequest>) -> Result<Response, ApiError> {
+async fn export(
+    State(state): State<SharedState>,
+    caller: Caller,
+    client: Client,
+    Json(req): Json<ExportRequest>,
+) -> Result<Response, ApiError> {
     let format = Format::from_extension(&req.format).ok_or_else(|| {
         ApiError::invalid(format!("unknown format `{}`", req.format)).with_detail(json!({ "formats": FORMATS }))
     })?;
-    let bytes = meshed(&state, req.mesh, move |mesh| {
+    let over = MeshBox::new(req.mesh.resolution, req.mesh.bounds)?;
+    let chosen = req.mesh.model.resolve(&state, &caller).await?;
+    let allowed = match chosen.saved {
+        Some(saved) if chosen.needs_export_formats() => {
+            state.store.run(move |store| store.export_formats(saved.id)).await?
+        }
+        _ => Vec::new(),
+    };
+    chosen.may_export(format, &allowed)?;
+    let bytes = state.eval.mesh(chosen.model.clone(), over, move |mesh| {
         let mut file = Vec::new();
         mesh::io::write(&mesh, format, &mut file).map_err(EvalError::internal)?;
         Ok(file)
     })
     .await?;
+    chosen.record_export(&state, &caller, &client).await;
     let disposition = format!("attachment; filename=\"model.{}\"", format.extension());
     Ok(([(CONTENT_TYPE, format.mime_type().to_string()), (CONTENT_DISPOSITION, disposition)], bytes).into_response())
-}
-
-/// Meshes the request's model and turns the mesh into bytes on the pool too.
-async fn meshed(
-    state: &SharedState,
-    req: MeshRequest,
-    encode: impl FnOnce(Mesh) -> Result<Vec<u8>, EvalError> + Send + 'static,
-) -> Result<Vec<u8>, ApiError> {
-    let over = MeshBox::new(req.resolution, req.bounds)?;
-    let model = req.model.resolve(state).await?;
-    Ok(state.eval.mesh(model, over, encode).await?)
 }

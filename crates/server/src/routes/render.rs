@@ -10,7 +10,9 @@ use render::Settings;
 use serde::Deserialize;
 
 use super::scene::SceneRequest;
+use crate::activity::Client;
 use crate::app::SharedState;
+use crate::auth::Caller;
 use crate::error::ApiError;
 use crate::eval::imaging::{self, CameraRequest, ViewRequest, SIDES};
 use crate::eval::EvalError;
@@ -34,7 +36,12 @@ struct RenderRequest {
     format: Option<String>,
 }
 
-async fn render_image(State(state): State<SharedState>, Json(req): Json<RenderRequest>) -> Result<Response, ApiError> {
+async fn render_image(
+    State(state): State<SharedState>,
+    caller: Caller,
+    client: Client,
+    Json(req): Json<RenderRequest>,
+) -> Result<Response, ApiError> {
     imaging::check_size(req.width, req.height, &SIDES)?;
     let format = match req.format.as_deref() {
         None => Format::Png,
@@ -42,11 +49,12 @@ async fn render_image(State(state): State<SharedState>, Json(req): Json<RenderRe
             .ok_or_else(|| ApiError::invalid(format!("unknown image format `{name}`; give \"png\" or \"jpeg\"")))?,
     };
     let mut settings = Settings::new(req.width, req.height, imaging::camera(req.camera, req.view)?);
-    let scene = req.scene.resolve(&state).await?;
+    let scene = req.scene.resolve(&state, &caller).await?;
     settings.cut = scene.cut;
     let bytes = state
         .eval
-        .render(scene.model, settings, move |frame| encode(&frame, format).map_err(EvalError::internal))
+        .render(scene.chosen.model.clone(), settings, move |frame| encode(&frame, format).map_err(EvalError::internal))
         .await?;
+    scene.chosen.record_view(&state, &caller, &client).await;
     Ok(([(CONTENT_TYPE, format.mime_type())], bytes).into_response())
 }

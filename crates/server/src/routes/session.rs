@@ -2,7 +2,8 @@
 //! sends its profile whenever it measures, the model it shows, the user's override and
 //! pings; the server answers every ping at once and, whenever it has both a profile and a
 //! model, a decision from one `adapt::Decider` per connection, so hysteresis holds across
-//! the session. A model's cost is measured on the evaluation pool while pings go on being
+//! the session, among the modes the caller may have of the model (a viewer of a protected
+//! model only those its protection allows). A model's cost is measured on the evaluation pool while pings go on being
 //! answered; a newer model cancels the measurement of the older one. When the decision is
 //! server-images and the client has said which slides it would show, that deck is announced
 //! to it and rendered ahead ([`crate::slides::ahead`]).
@@ -19,20 +20,22 @@ use tokio::task::JoinHandle;
 
 use super::adapt::{model_cost, profile};
 use super::slides::{announce_deck, DeckRequest};
+use crate::activity::Client;
 use crate::app::SharedState;
+use crate::auth::Caller;
 use crate::error::ApiError;
 use crate::eval::imaging::ViewRequest;
 use crate::extract::Upgrade;
-use crate::model_choice::ModelChoice;
+use crate::model_choice::{Chosen, ModelChoice};
 use crate::slides::ahead::{self, nearest, Claim};
 
 pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/session", get(upgrade))
 }
 
-async fn upgrade(State(state): State<SharedState>, Upgrade(ws): Upgrade) -> Response {
+async fn upgrade(State(state): State<SharedState>, caller: Caller, client: Client, Upgrade(ws): Upgrade) -> Response {
     let limit = state.body_bytes;
-    ws.max_message_size(limit).on_upgrade(move |socket| session(socket, state))
+    ws.max_message_size(limit).on_upgrade(move |socket| session(socket, state, caller, client))
 }
 
 #[derive(Deserialize)]
@@ -155,8 +158,8 @@ fn api_error(e: ApiError) -> Value {
 
 /// Announces the deck and has it rendered ahead from the client's view: the `slides` message
 /// for the client, and its claim on the rendering.
-async fn announce(state: SharedState, slides: WantedSlides) -> Result<(Value, Claim), ApiError> {
-    let announced = announce_deck(&state, &slides.deck).await?;
+async fn announce(state: SharedState, caller: Caller, slides: WantedSlides) -> Result<(Value, Claim), ApiError> {
+    let announced = announce_deck(&state, &caller, &slides.deck).await?;
     let grid = announced.grid;
     let first = slides.view.map_or((0, grid.lat / 2), |v| nearest(grid, v.azimuth, v.elevation));
     let claim = ahead::claim(&state.slides, &announced.key, first);
@@ -165,9 +168,9 @@ async fn announce(state: SharedState, slides: WantedSlides) -> Result<(Value, Cl
     Ok((message, claim))
 }
 
-async fn session(mut socket: WebSocket, state: SharedState) {
+async fn session(mut socket: WebSocket, state: SharedState, caller: Caller, client: Client) {
     let mut session = AdaptiveSession::default();
-    let mut measuring: Option<JoinHandle<Result<ModelCost, ApiError>>> = None;
+    let mut measuring: Option<JoinHandle<Result<(ModelCost, Chosen), ApiError>>> = None;
     let mut announcing: Option<JoinHandle<Result<(Value, Claim), ApiError>>> = None;
     loop {
         let answer = tokio::select! {
@@ -178,8 +181,8 @@ async fn session(mut socket: WebSocket, state: SharedState) {
                         if let Some(old) = measuring.take() {
                             old.abort();
                         }
-                        let state = state.clone();
-                        measuring = Some(tokio::spawn(async move { model_cost(&state, &model).await }));
+                        let (state, caller) = (state.clone(), caller.clone());
+                        measuring = Some(tokio::spawn(async move { model_cost(&state, &caller, &model).await }));
                     }
                     answer
                 }
@@ -190,8 +193,10 @@ async fn session(mut socket: WebSocket, state: SharedState) {
             measured = async { measuring.as_mut().expect("guarded by the branch condition").await }, if measuring.is_some() => {
                 measuring = None;
                 match measured {
-                    Ok(Ok(cost)) => {
+                    Ok(Ok((cost, chosen))) => {
                         session.cost = Some(cost);
+                        session.decider.set_allowed(chosen.modes());
+                        chosen.record_view(&state, &caller, &client).await;
                         session.decision()
                     }
                     Ok(Err(e)) => Some(api_error(e)),
@@ -220,7 +225,7 @@ async fn session(mut socket: WebSocket, state: SharedState) {
             if let Some(old) = announcing.take() {
                 old.abort();
             }
-            announcing = Some(tokio::spawn(announce(state.clone(), slides)));
+            announcing = Some(tokio::spawn(announce(state.clone(), caller.clone(), slides)));
         }
     }
     if let Some(task) = measuring {

@@ -1,4 +1,5 @@
-//! `/api/slice`: the model on a square of a plane, as the binary `WRSL` picture.
+//! `/api/slice`: the model on a square of a plane, as the binary `WRSL` picture, of a posted
+//! source or a saved model; geometry, so not for viewers of `pictures` and `partial` models.
 
 use axum::extract::State;
 use axum::http::header::CONTENT_TYPE;
@@ -8,11 +9,12 @@ use axum::Router;
 use serde::Deserialize;
 
 use crate::app::SharedState;
+use crate::auth::Caller;
 use crate::error::ApiError;
 use crate::eval::imaging::z_axis;
 use crate::eval::plane::{Plane, DEFAULT_EXTENT};
 use crate::extract::Json;
-use crate::model_choice::SourceChoice;
+use crate::model_choice::ModelChoice;
 
 pub(crate) fn router() -> Router<SharedState> {
     Router::new().route("/api/slice", post(slice))
@@ -21,7 +23,7 @@ pub(crate) fn router() -> Router<SharedState> {
 #[derive(Deserialize)]
 struct SliceRequest {
     #[serde(flatten)]
-    model: SourceChoice,
+    model: ModelChoice,
     #[serde(default)]
     point: [f64; 3],
     #[serde(default = "z_axis")]
@@ -35,9 +37,14 @@ fn default_extent() -> f64 {
     DEFAULT_EXTENT
 }
 
-async fn slice(State(state): State<SharedState>, Json(req): Json<SliceRequest>) -> Result<Response, ApiError> {
+async fn slice(
+    State(state): State<SharedState>,
+    caller: Caller,
+    Json(req): Json<SliceRequest>,
+) -> Result<Response, ApiError> {
     let plane = Plane::new(req.point, req.normal, req.extent, req.resolution)?;
-    let model = req.model.resolve(&state).await?;
-    let picture = state.eval.slice(model, plane).await?;
+    let chosen = req.model.resolve(&state, &caller).await?;
+    chosen.may_slice()?;
+    let picture = state.eval.slice(chosen.model, plane).await?;
     Ok(([(CONTENT_TYPE, "application/octet-stream")], picture).into_response())
 }

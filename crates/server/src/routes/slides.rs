@@ -13,10 +13,13 @@ use serde::Deserialize;
 use serde_json::{json, Value};
 
 use super::scene::SceneRequest;
+use crate::activity::Client;
 use crate::app::SharedState;
+use crate::auth::Caller;
 use crate::error::ApiError;
 use crate::eval::imaging::{self, SLIDE_SIDES};
 use crate::extract::{Json, Path};
+use crate::model_choice::Chosen;
 
 pub(crate) fn router() -> Router<SharedState> {
     Router::new()
@@ -34,20 +37,26 @@ pub(crate) struct DeckRequest {
     size: [usize; 2],
 }
 
-/// A deck announced: its key, grid and the answer that names it to the client.
+/// A deck announced: its key, grid, the answer that names it to the client, and the model.
 pub(crate) struct Announced {
     pub(crate) key: String,
     pub(crate) grid: Grid,
     pub(crate) answer: Value,
+    pub(crate) chosen: Chosen,
 }
 
-/// Checks the request, and compiles the model into a deck in the cache unless it is there.
-pub(crate) async fn announce_deck(state: &SharedState, req: &DeckRequest) -> Result<Announced, ApiError> {
+/// Checks the request, and compiles the model `caller` names into a deck in the cache unless
+/// it is there.
+pub(crate) async fn announce_deck(
+    state: &SharedState,
+    caller: &Caller,
+    req: &DeckRequest,
+) -> Result<Announced, ApiError> {
     let grid = Grid::new(req.grid[0], req.grid[1]).map_err(ApiError::invalid)?;
     let [width, height] = req.size;
     imaging::check_size(width, height, &SLIDE_SIDES)?;
-    let scene = req.scene.resolve(state).await?;
-    let key = state.slides.announce(scene.model, scene.cut, grid, req.size).await?;
+    let scene = req.scene.resolve(state, caller).await?;
+    let key = state.slides.announce(scene.chosen.model.clone(), scene.cut, grid, req.size).await?;
     let answer = json!({
         "key": key,
         "grid": [grid.lon, grid.lat],
@@ -56,14 +65,18 @@ pub(crate) async fn announce_deck(state: &SharedState, req: &DeckRequest) -> Res
         "longitudes": (0..grid.lon).map(|i| grid.longitude(i)).collect::<Vec<_>>(),
         "latitudes": (0..grid.lat).map(|j| grid.latitude(j)).collect::<Vec<_>>(),
     });
-    Ok(Announced { key, grid, answer })
+    Ok(Announced { key, grid, answer, chosen: scene.chosen })
 }
 
 async fn announce(
     State(state): State<SharedState>,
+    caller: Caller,
+    client: Client,
     Json(req): Json<DeckRequest>,
 ) -> Result<axum::Json<Value>, ApiError> {
-    Ok(axum::Json(announce_deck(&state, &req).await?.answer))
+    let announced = announce_deck(&state, &caller, &req).await?;
+    announced.chosen.record_view(&state, &caller, &client).await;
+    Ok(axum::Json(announced.answer))
 }
 
 fn unknown(key: &str) -> ApiError {

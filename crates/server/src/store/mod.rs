@@ -12,6 +12,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use rusqlite::{params, Connection, OptionalExtension, Transaction};
 
+mod protect;
+
 /// The database file inside the data folder.
 const DATABASE_FILE: &str = "wrmr.sqlite3";
 
