@@ -1,6 +1,6 @@
-//! `/api/mesh` (the binary `WRMS` mesh for the viewer) and `/api/export` (a mesh file in any
-//! format `mesh::io` writes), of a posted source or a saved model, within what the caller may
-//! receive of it ([`crate::model_choice`]).
+//! `/api/mesh` (the binary `WRMS` mesh for the viewer, whole or only the part facing a
+//! camera) and `/api/export` (a mesh file in any format `mesh::io` writes), of a posted source
+//! or a saved model, within what the caller may receive of it ([`crate::model_choice`]).
 
 use axum::extract::State;
 use axum::http::header::{CONTENT_DISPOSITION, CONTENT_TYPE};
@@ -8,6 +8,8 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::post;
 use axum::Router;
 use mesh::io::Format;
+use mesh::visible::{visible_part, View, DEFAULT_MARGIN};
+use mesh::Mesh;
 use serde::Deserialize;
 use serde_json::json;
 
@@ -15,6 +17,7 @@ use crate::activity::Client;
 use crate::app::SharedState;
 use crate::auth::Caller;
 use crate::error::ApiError;
+use crate::eval::imaging::CameraRequest;
 use crate::eval::meshing::MeshBox;
 use crate::eval::EvalError;
 use crate::extract::Json;
@@ -39,6 +42,39 @@ struct MeshRequest {
     bounds: Option<[f64; 6]>,
 }
 
+/// What `/api/mesh` takes besides: the camera whose facing part is wanted.
+#[derive(Deserialize)]
+struct MeshOnlyRequest {
+    #[serde(flatten)]
+    mesh: MeshRequest,
+    #[serde(default)]
+    view: Option<MeshView>,
+}
+
+/// A camera as the render routes take it, and the width over height of what it shows.
+#[derive(Clone, Copy, Deserialize)]
+struct MeshView {
+    #[serde(flatten)]
+    camera: CameraRequest,
+    #[serde(default = "square")]
+    aspect: f64,
+}
+
+fn square() -> f64 {
+    1.0
+}
+
+impl MeshView {
+    /// The view for `mesh::visible`: invalid if it cannot be used.
+    fn view(self) -> Result<View, ApiError> {
+        let c = self.camera;
+        let view = View { eye: c.eye, target: c.target, up: c.up, fov_y: c.fov.to_radians(), aspect: self.aspect };
+        // An empty mesh has the view checked and nothing else done.
+        visible_part(&Mesh::default(), &view, DEFAULT_MARGIN).map_err(|e| ApiError::invalid(e.to_string()))?;
+        Ok(view)
+    }
+}
+
 #[derive(Deserialize)]
 struct ExportRequest {
     #[serde(flatten)]
@@ -50,12 +86,22 @@ async fn mesh(
     State(state): State<SharedState>,
     caller: Caller,
     client: Client,
-    Json(req): Json<MeshRequest>,
+    Json(req): Json<MeshOnlyRequest>,
 ) -> Result<Response, ApiError> {
-    let over = MeshBox::new(req.resolution, req.bounds)?;
-    let chosen = req.model.resolve(&state, &caller).await?;
-    chosen.may_mesh(false)?;
-    let bytes = state.eval.mesh(chosen.model.clone(), over, |mesh| Ok(encode_mesh(&mesh))).await?;
+    let over = MeshBox::new(req.mesh.resolution, req.mesh.bounds)?;
+    let view = req.view.map(MeshView::view).transpose()?;
+    let chosen = req.mesh.model.resolve(&state, &caller).await?;
+    chosen.may_mesh(view.is_some())?;
+    let bytes = state
+        .eval
+        .mesh(chosen.model.clone(), over, move |mesh| {
+            let part = match view {
+                Some(view) => visible_part(&mesh, &view, DEFAULT_MARGIN).map_err(|e| EvalError::Invalid(e.to_string()))?,
+                None => mesh,
+            };
+            Ok(encode_mesh(&part))
+        })
+        .await?;
     chosen.record_view(&state, &caller, &client).await;
     Ok(([(CONTENT_TYPE, "application/octet-stream")], bytes).into_response())
 }
