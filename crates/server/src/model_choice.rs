@@ -22,6 +22,7 @@ use crate::auth::Caller;
 use crate::error::ApiError;
 use crate::eval::convert::Form;
 use crate::eval::model::ModelRequest;
+use crate::eval::EvalError;
 use crate::store::ModelId;
 
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
@@ -96,9 +97,9 @@ impl ModelChoice {
                 let saved = Saved { id, version: found.version };
                 Ok(Chosen { model: self.request(found.source, state)?, access, saved: Some(saved) })
             }
-            (None, None) => Err(ApiError::invalid(
-                "name the model: give `source` (its text) or `model` (a saved model's id)",
-            )),
+            (None, None) => {
+                Err(ApiError::invalid("name the model: give `source` (its text) or `model` (a saved model's id)"))
+            }
             (Some(_), Some(_)) => Err(ApiError::invalid("give either `source` or `model`, not both")),
         }
     }
@@ -165,7 +166,9 @@ impl Chosen {
         match self.limit() {
             None => Ok(()),
             Some(Limit::Shapes) if allowed.iter().any(|name| name == format.extension()) => Ok(()),
-            Some(Limit::Shapes) if allowed.is_empty() => Err(forbidden("the owner does not allow exports of this model")),
+            Some(Limit::Shapes) if allowed.is_empty() => {
+                Err(forbidden("the owner does not allow exports of this model"))
+            }
             Some(Limit::Shapes) => {
                 Err(forbidden(format!("the owner allows exports of this model as {} only", allowed.join(", "))))
             }
@@ -218,6 +221,22 @@ impl Chosen {
             Some(Limit::Pictures) => Allowed::only(&[Mode::ServerImages], "server pictures"),
             Some(Limit::Partial) => Allowed::only(&[Mode::ServerImages, Mode::ServerMesh], PARTIAL),
         }
+    }
+
+    /// An evaluation's failure as the caller is told it. Whoever may read the source is told
+    /// everything; others neither the diagnostics nor a message that could quote the source
+    /// (an unknown object's lists the objects, a lowering error names its line, a panic says
+    /// anything), only what kind of failure it was, with its status.
+    pub(crate) fn shown<T>(&self, result: Result<T, EvalError>) -> Result<T, ApiError> {
+        result.map_err(|e| match (self.limit(), e) {
+            (None, e) => e.into(),
+            (Some(_), EvalError::DoesNotCompile { .. }) => ApiError::bad_request("the model does not compile"),
+            (Some(_), EvalError::Invalid(_)) => {
+                ApiError::invalid("the model cannot be evaluated as asked (its owner can see why)")
+            }
+            (Some(_), e @ EvalError::Panicked(_)) => ApiError::new(ApiError::from(e).status, "the evaluation failed"),
+            (Some(_), e) => e.into(),
+        })
     }
 
     /// Logs a viewer's look at the saved model (a mesh, pictures, slides, a live view, a
@@ -291,6 +310,25 @@ mod tests {
                 assert_eq!(status(c.may_export(Format::Glb, &[])), 200);
                 assert!(!c.modes().is_restricted());
             }
+        }
+    }
+
+    #[test]
+    fn a_viewer_is_told_what_failed_but_nothing_the_source_says() {
+        let object = || EvalError::Invalid("no object named `x`; the file defines secretWidget".into());
+        let broken = || EvalError::DoesNotCompile { diagnostics: Vec::new() };
+        let owner = chosen(Role::Owner, Protection::Shapes);
+        assert!(owner.shown::<()>(Err(object())).unwrap_err().message.contains("secretWidget"));
+        assert!(owner.shown::<()>(Err(broken())).unwrap_err().diagnostics.is_some());
+        for protection in [Protection::Shapes, Protection::Pictures, Protection::Partial] {
+            let viewer = chosen(Role::Viewer, protection);
+            let e = viewer.shown::<()>(Err(object())).unwrap_err();
+            assert_eq!((e.status.as_u16(), e.message.contains("secretWidget")), (422, false));
+            let e = viewer.shown::<()>(Err(broken())).unwrap_err();
+            assert_eq!((e.status.as_u16(), e.diagnostics.is_none()), (400, true));
+            let e = viewer.shown::<()>(Err(EvalError::Panicked("at secretWidget".into()))).unwrap_err();
+            assert_eq!((e.status.as_u16(), e.detail.is_none()), (500, true));
+            assert_eq!(viewer.shown::<()>(Err(EvalError::Busy)).unwrap_err().status.as_u16(), 503);
         }
     }
 

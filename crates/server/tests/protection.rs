@@ -32,10 +32,12 @@ const MARKED: &str = "-- SECRET-MARKER-7f3a: the widget's shape\n\
     lobeRadius = 0.7316529 * a[1] * 4;\n  s = [0.9, 0.2, 0.1];\n  \
     secretWidget = hfSphere(x, centre, lobeRadius);\n}\n";
 
-/// What no response to a viewer of a protected model may hold: the marker, the constant and
-/// every line of the source long enough to be its own (a lone brace is in any code).
+/// What no response to a viewer of a protected model may hold: the marker, the constant, the
+/// names of its own, and every line of the source long enough to be its own (a lone brace is
+/// in any code).
 fn secrets() -> Vec<String> {
-    let mut secrets = vec!["SECRET-MARKER-7f3a".to_string(), "0.7316529".to_string()];
+    let mut secrets: Vec<String> =
+        ["SECRET-MARKER-7f3a", "0.7316529", "secretWidget", "lobeRadius"].map(String::from).to_vec();
     secrets.extend(MARKED.lines().map(str::trim).filter(|line| line.len() >= 8).map(String::from));
     secrets
 }
@@ -91,7 +93,10 @@ enum Credentials {
     None,
     Bearer(String),
     /// A session cookie, and the CSRF token to send with it (or not).
-    Cookie { cookie: String, csrf: Option<String> },
+    Cookie {
+        cookie: String,
+        csrf: Option<String>,
+    },
 }
 
 /// An HTTP and WebSocket client for one caller.
@@ -102,7 +107,11 @@ struct Caller {
 }
 
 fn agent() -> ureq::Agent {
-    ureq::Agent::config_builder().http_status_as_error(false).timeout_global(Some(Duration::from_secs(120))).build().into()
+    ureq::Agent::config_builder()
+        .http_status_as_error(false)
+        .timeout_global(Some(Duration::from_secs(120)))
+        .build()
+        .into()
 }
 
 fn reply(result: Result<ureq::http::Response<ureq::Body>, ureq::Error>) -> Reply {
@@ -248,7 +257,8 @@ fn call(caller: &Caller, route: &str, model: &Value) -> Seen {
             if announced.status != 200 {
                 return announced;
             }
-            let key = serde_json::from_slice::<Value>(&announced.bytes[0]).unwrap()["key"].as_str().unwrap().to_string();
+            let key =
+                serde_json::from_slice::<Value>(&announced.bytes[0]).unwrap()["key"].as_str().unwrap().to_string();
             let mut image = Seen::of(caller.get(&format!("/api/slides/{key}/1/0")));
             image.bytes.extend(announced.bytes);
             image
@@ -324,7 +334,8 @@ fn a_model_named_wrongly_is_refused_for_what_is_wrong() {
         (json!({ "source": ball(1.0), "version": 1 }), 422, "`version` names a version of a saved `model`".into()),
         (json!({}), 422, "name the model".into()),
     ];
-    for route in ["mesh", "export obj", "slice", "convert js", "compile", "render", "slides", "adapt", "live", "session"]
+    for route in
+        ["mesh", "export obj", "slice", "convert js", "compile", "render", "slides", "adapt", "live", "session"]
     {
         for (model, status, message) in &cases {
             let seen = call(&local, route, model);
@@ -392,7 +403,8 @@ impl Site {
     /// `name` signed in by a browser session, sending its CSRF token or not.
     fn browser(&self, name: &str, send_csrf: bool) -> Caller {
         let anonymous = self.anonymous();
-        let request = anonymous.agent.post(format!("{}/api/auth/login", self.base)).header("content-type", "application/json");
+        let request =
+            anonymous.agent.post(format!("{}/api/auth/login", self.base)).header("content-type", "application/json");
         let mut response = request
             .send(json!({ "username": name, "password": PASSWORD }).to_string().as_bytes())
             .expect("the server answers");
@@ -407,7 +419,8 @@ impl Site {
     /// A model of `owner`'s with `source`, shared with `visibility` and `protection`, OBJ
     /// exports allowed, `ed` its editor and `vera` its viewer.
     fn model(&self, owner: &Caller, source: &str, visibility: &str, protection: &str) -> i64 {
-        let created = owner.post("/api/models", &json!({ "name": format!("{visibility} {protection}"), "source": source }));
+        let created =
+            owner.post("/api/models", &json!({ "name": format!("{visibility} {protection}"), "source": source }));
         assert_eq!(created.status, 201, "{}", String::from_utf8_lossy(&created.body));
         let id = created.json()["id"].as_i64().unwrap();
         let access = json!({
@@ -473,7 +486,12 @@ fn the_matrix_of_callers_protections_and_evaluation_routes() {
                 };
                 for (route, status) in ROUTES.iter().zip(expected) {
                     let seen = call(caller, route, &model);
-                    assert_eq!(seen.status, status, "{who}, {route} of a {visibility} {protection} model: {}", seen.text());
+                    assert_eq!(
+                        seen.status,
+                        status,
+                        "{who}, {route} of a {visibility} {protection} model: {}",
+                        seen.text()
+                    );
                     if protection != "source" && !matches!(*who, "owner" | "editor") {
                         for secret in &secrets {
                             if seen.bytes.iter().any(|b| contains(b, secret.as_bytes())) {
@@ -515,6 +533,20 @@ fn no_byte_sent_to_a_viewer_or_an_administrator_holds_the_source() {
             }
             let with_params = json!({ "model": id, "params": [1.0] });
             seen.push(("convert js with params".into(), call(caller, "convert js", &with_params)));
+            // Failures quote nothing of the source: an unknown object's message would list
+            // the objects, a model that does not compile would show its diagnostics.
+            let unknown = json!({ "model": id, "object": "nosuch" });
+            for route in ["render", "live", "session", "mesh+view"] {
+                let failed = call(caller, route, &unknown);
+                assert!(matches!(failed.status, 403 | 422), "{who}, {route} of object nosuch: {}", failed.text());
+                seen.push((format!("{route} of an unknown object"), failed));
+            }
+            let broken = site.model(&owner, &MARKED.replace("lobeRadius);", "lobeRadiusTypo);"), "private", protection);
+            for route in ["render", "live", "session", "mesh+view", "slides"] {
+                let failed = call(caller, route, &json!({ "model": broken }));
+                assert!(matches!(failed.status, 400 | 403), "{who}, {route} of a broken model: {}", failed.text());
+                seen.push((format!("{route} of a broken model"), failed));
+            }
             for (route, seen) in &seen {
                 for secret in &secrets {
                     if seen.bytes.iter().any(|b| contains(b, secret.as_bytes())) {

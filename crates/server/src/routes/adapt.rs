@@ -54,5 +54,6 @@ pub(crate) async fn model_cost(
     choice: &ModelChoice,
 ) -> Result<(ModelCost, Chosen), ApiError> {
     let chosen = choice.resolve(state, caller).await?;
-    Ok((state.eval.cost(chosen.model.clone()).await?, chosen))
+    let cost = chosen.shown(state.eval.cost(chosen.model.clone()).await)?;
+    Ok((cost, chosen))
 }

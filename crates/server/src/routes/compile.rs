@@ -32,8 +32,7 @@ async fn compile(
 ) -> Result<axum::Json<Report>, ApiError> {
     let chosen = req.model.resolve(&state, &caller).await?;
     chosen.may_compile()?;
-    let report = tokio::task::spawn_blocking(move || model::report(chosen.model.source()))
-        .await
-        .map_err(ApiError::internal)?;
+    let report =
+        tokio::task::spawn_blocking(move || model::report(chosen.model.source())).await.map_err(ApiError::internal)?;
     Ok(axum::Json(report))
 }

@@ -51,6 +51,6 @@ async fn convert(
         To::Js => (Target::JavaScript, "text/javascript; charset=utf-8"),
         To::Glsl => (Target::Glsl, "text/plain; charset=utf-8"),
     };
-    let code = state.eval.convert(chosen.model, target, form).await?;
+    let code = chosen.shown(state.eval.convert(chosen.model.clone(), target, form).await)?;
     Ok(([(CONTENT_TYPE, content_type)], code).into_response())
 }

@@ -203,7 +203,7 @@ impl LiveView {
 
     async fn compile(&self, request: SceneRequest) -> Result<(Arc<Prepared>, Option<Cut>), ApiError> {
         let scene = request.resolve(&self.state, &self.caller).await?;
-        let prepared = self.state.eval.prepare(scene.chosen.model.clone()).await?;
+        let prepared = scene.chosen.shown(self.state.eval.prepare(scene.chosen.model.clone()).await)?;
         scene.chosen.record_view(&self.state, &self.caller, &self.client).await;
         Ok((prepared, scene.cut))
     }

@@ -92,16 +92,19 @@ async fn mesh(
     let view = req.view.map(MeshView::view).transpose()?;
     let chosen = req.mesh.model.resolve(&state, &caller).await?;
     chosen.may_mesh(view.is_some())?;
-    let bytes = state
+    let meshed = state
         .eval
         .mesh(chosen.model.clone(), over, move |mesh| {
             let part = match view {
-                Some(view) => visible_part(&mesh, &view, DEFAULT_MARGIN).map_err(|e| EvalError::Invalid(e.to_string()))?,
+                Some(view) => {
+                    visible_part(&mesh, &view, DEFAULT_MARGIN).map_err(|e| EvalError::Invalid(e.to_string()))?
+                }
                 None => mesh,
             };
             Ok(encode_mesh(&part))
         })
-        .await?;
+        .await;
+    let bytes = chosen.shown(meshed)?;
     chosen.record_view(&state, &caller, &client).await;
     Ok(([(CONTENT_TYPE, "application/octet-stream")], bytes).into_response())
 }
@@ -124,12 +127,15 @@ async fn export(
         _ => Vec::new(),
     };
     chosen.may_export(format, &allowed)?;
-    let bytes = state.eval.mesh(chosen.model.clone(), over, move |mesh| {
-        let mut file = Vec::new();
-        mesh::io::write(&mesh, format, &mut file).map_err(EvalError::internal)?;
-        Ok(file)
-    })
-    .await?;
+    let meshed = state
+        .eval
+        .mesh(chosen.model.clone(), over, move |mesh| {
+            let mut file = Vec::new();
+            mesh::io::write(&mesh, format, &mut file).map_err(EvalError::internal)?;
+            Ok(file)
+        })
+        .await;
+    let bytes = chosen.shown(meshed)?;
     chosen.record_export(&state, &caller, &client).await;
     let disposition = format!("attachment; filename=\"model.{}\"", format.extension());
     Ok(([(CONTENT_TYPE, format.mime_type().to_string()), (CONTENT_DISPOSITION, disposition)], bytes).into_response())

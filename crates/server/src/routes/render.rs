@@ -51,10 +51,11 @@ async fn render_image(
     let mut settings = Settings::new(req.width, req.height, imaging::camera(req.camera, req.view)?);
     let scene = req.scene.resolve(&state, &caller).await?;
     settings.cut = scene.cut;
-    let bytes = state
+    let rendered = state
         .eval
         .render(scene.chosen.model.clone(), settings, move |frame| encode(&frame, format).map_err(EvalError::internal))
-        .await?;
+        .await;
+    let bytes = scene.chosen.shown(rendered)?;
     scene.chosen.record_view(&state, &caller, &client).await;
     Ok(([(CONTENT_TYPE, format.mime_type())], bytes).into_response())
 }

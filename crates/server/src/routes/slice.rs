@@ -45,6 +45,6 @@ async fn slice(
     let plane = Plane::new(req.point, req.normal, req.extent, req.resolution)?;
     let chosen = req.model.resolve(&state, &caller).await?;
     chosen.may_slice()?;
-    let picture = state.eval.slice(chosen.model, plane).await?;
+    let picture = chosen.shown(state.eval.slice(chosen.model.clone(), plane).await)?;
     Ok(([(CONTENT_TYPE, "application/octet-stream")], picture).into_response())
 }

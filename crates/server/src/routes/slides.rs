@@ -56,7 +56,7 @@ pub(crate) async fn announce_deck(
     let [width, height] = req.size;
     imaging::check_size(width, height, &SLIDE_SIDES)?;
     let scene = req.scene.resolve(state, caller).await?;
-    let key = state.slides.announce(scene.chosen.model.clone(), scene.cut, grid, req.size).await?;
+    let key = scene.chosen.shown(state.slides.announce(scene.chosen.model.clone(), scene.cut, grid, req.size).await)?;
     let answer = json!({
         "key": key,
         "grid": [grid.lon, grid.lat],
