@@ -109,6 +109,14 @@ impl ModelChoice {
     }
 }
 
+/// A seed for the protected code's shuffle, new for every answer, so two answers do not
+/// share an order to compare (the standard library's hasher keys are random per process and
+/// thread and advance with each use).
+fn shuffle_seed() -> u64 {
+    use std::hash::BuildHasher;
+    std::collections::hash_map::RandomState::new().hash_one(0u8)
+}
+
 /// What a viewer of a `partial` model is told it may have.
 const PARTIAL: &str = "pictures and the part of the mesh facing the camera";
 
@@ -197,7 +205,7 @@ impl Chosen {
     pub(crate) fn code_form(&self, compact: bool) -> Result<Form, ApiError> {
         match self.limit() {
             None => Ok(Form::Open { compact }),
-            Some(Limit::Shapes) => Ok(Form::Protected),
+            Some(Limit::Shapes) => Ok(Form::Protected { seed: shuffle_seed() }),
             Some(limit) => Err(no_geometry(limit)),
         }
     }
@@ -335,7 +343,12 @@ mod tests {
     #[test]
     fn a_shapes_viewer_gets_protected_code_and_only_the_exports_allowed_said_so() {
         let c = chosen(Role::Viewer, Protection::Shapes);
-        assert_eq!(c.code_form(false).unwrap(), Form::Protected);
+        let (Form::Protected { seed: a }, Form::Protected { seed: b }) =
+            (c.code_form(false).unwrap(), c.code_form(false).unwrap())
+        else {
+            panic!("a viewer of a shapes model gets open code");
+        };
+        assert_ne!(a, b, "each answer is shuffled anew");
         let allowed = ["obj".to_string(), "stl".to_string()];
         assert_eq!(status(c.may_export(Format::StlAscii, &allowed)), 200);
         let refused = c.may_export(Format::Glb, &allowed).unwrap_err();

@@ -2,8 +2,8 @@
 //! `crates/codegen`, for the converter page and the viewer's client-side display modes, in
 //! one of two [`Form`]s: open (the parameters free, the object named) or protected, for a
 //! viewer who may have the shape but not the source: the parameters baked in and the
-//! constants folded with them, compact, with no names of the source, the object or the
-//! parameters.
+//! constants folded with them, and codegen's protected output (no comment or header, every
+//! name a number, the steps in an order a seed shuffles).
 //!
 //! The work runs on the evaluation pool: compiling is cheap, but the shader's step bounds
 //! sample the model's gradient on a grid once per parameter setting, which for a heavy model
@@ -33,8 +33,8 @@ pub(crate) enum Form {
     /// The parameters free (`a`), the object named; `compact` or readable.
     Open { compact: bool },
     /// Only the shape with the request's parameter values (or the defaults): nothing of the
-    /// source's names, comments or parameters.
-    Protected,
+    /// source's names, comments or parameters; `seed` shuffles the steps.
+    Protected { seed: u64 },
 }
 
 /// The model as `target`'s code in `form`: diagnostics (as `/api/compile` reports them) if it
@@ -57,7 +57,7 @@ pub(crate) fn generate(
     let values = req.param_values(&program, object);
     let params = match form {
         Form::Open { .. } => Params::Inputs,
-        Form::Protected => Params::Fixed(&values),
+        Form::Protected { .. } => Params::Fixed(&values),
     };
     let mut model = compile_within(&program, object, params, budget).map_err(|e| model::lowering_error(&file, e))?;
     let count = model.tape().len();
@@ -66,13 +66,13 @@ pub(crate) fn generate(
     }
     let (options, specs) = match form {
         Form::Open { compact } => {
-            let options = Options { compact, source: None, object: Some(program.objects[object].name.clone()) };
-            (options, hyperfun::params::parse(source).0)
+            let object = Some(program.objects[object].name.clone());
+            (Options { compact, object, ..Options::default() }, hyperfun::params::parse(source).0)
         }
-        Form::Protected => {
+        Form::Protected { seed } => {
             // The values are constants of the model now: the code takes no parameters.
             model.a_dim = 0;
-            (Options { compact: true, source: None, object: None }, Vec::new())
+            (Options { protected: Some(seed), ..Options::default() }, Vec::new())
         }
     };
     let code = match target {
@@ -144,14 +144,17 @@ mod tests {
             let open = code(target, Form::Open { compact: false }, None);
             // The open form does show what the protected one must not: the test can fail.
             assert!(open.contains("0.7316529") && open.contains("secretWidget"), "{target}: {open}");
-            let protected = code(target, Form::Protected, None);
+            let protected = code(target, Form::Protected { seed: 7 }, None);
             for secret in secrets.iter().chain(&lines) {
                 assert!(!protected.contains(secret), "{target}: the protected form holds `{secret}`:\n{protected}");
             }
             // The parameter is baked in: another value is other code, and none is left free.
-            assert_ne!(protected, code(target, Form::Protected, Some(vec![2.0])), "{target}");
+            assert_ne!(protected, code(target, Form::Protected { seed: 7 }, Some(vec![2.0])), "{target}");
+            // Another seed, another order of the same steps.
+            let reshuffled = code(target, Form::Protected { seed: 8 }, None);
+            assert_ne!(reshuffled, protected, "{target}");
         }
-        assert!(code(Target::JavaScript, Form::Protected, None).contains("export const params = 0;"));
+        assert!(code(Target::JavaScript, Form::Protected { seed: 7 }, None).contains("export const params = 0;"));
     }
 
     #[test]
