@@ -16,7 +16,7 @@ use std::collections::HashSet;
 use std::net::{TcpListener, TcpStream};
 use std::time::Duration;
 
-use common::{start, Reply, Server, WireMesh};
+use common::{start, Server, WireMesh};
 use serde_json::{json, Value};
 use server::{AppState, ServerLimits, ServerSettings};
 use tungstenite::client::IntoClientRequest;
@@ -114,12 +114,24 @@ fn agent() -> ureq::Agent {
         .into()
 }
 
+/// An HTTP answer: its status and body.
+struct Reply {
+    status: u16,
+    body: Vec<u8>,
+}
+
+impl Reply {
+    fn json(&self) -> Value {
+        serde_json::from_slice(&self.body).unwrap_or_else(|e| {
+            panic!("status {}: not JSON ({e}): {}", self.status, String::from_utf8_lossy(&self.body))
+        })
+    }
+}
+
 fn reply(result: Result<ureq::http::Response<ureq::Body>, ureq::Error>) -> Reply {
     let mut response = result.expect("the server answers");
-    let header = |name: &str| response.headers().get(name).map(|v| v.to_str().unwrap().to_string()).unwrap_or_default();
-    let (content_type, disposition) = (header("content-type"), header("content-disposition"));
     let body = response.body_mut().with_config().limit(1 << 30).read_to_vec().unwrap();
-    Reply { status: response.status().as_u16(), content_type, disposition, body }
+    Reply { status: response.status().as_u16(), body }
 }
 
 impl Caller {
