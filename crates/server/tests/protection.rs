@@ -550,13 +550,14 @@ fn no_byte_sent_to_a_viewer_or_an_administrator_holds_the_source() {
             let unknown = json!({ "model": id, "object": "nosuch" });
             for route in ["render", "live", "session", "mesh+view"] {
                 let failed = call(caller, route, &unknown);
-                assert!(matches!(failed.status, 403 | 422), "{who}, {route} of object nosuch: {}", failed.text());
+                // 404 for the administrator, who is not granted the model.
+                assert!(matches!(failed.status, 403 | 404 | 422), "{who}, {route} of object nosuch: {}", failed.text());
                 seen.push((format!("{route} of an unknown object"), failed));
             }
             let broken = site.model(&owner, &MARKED.replace("lobeRadius);", "lobeRadiusTypo);"), "private", protection);
             for route in ["render", "live", "session", "mesh+view", "slides"] {
                 let failed = call(caller, route, &json!({ "model": broken }));
-                assert!(matches!(failed.status, 400 | 403), "{who}, {route} of a broken model: {}", failed.text());
+                assert!(matches!(failed.status, 400 | 403 | 404), "{who}, {route} of a broken model: {}", failed.text());
                 seen.push((format!("{route} of a broken model"), failed));
             }
             for (route, seen) in &seen {
@@ -598,8 +599,9 @@ fn the_engine_offers_a_viewer_only_the_modes_the_owner_allows() {
             vec!["server-images", "server-mesh"],
             "the owner allows pictures and the part of the mesh facing the camera only",
         ),
-        // Shapes: every mode, and the reason names no owner.
-        ("shapes", vec!["client-raymarch"], "owner"),
+        // Shapes: every mode (this strong client meshes or ray-marches the small model
+        // itself), and the reason names no owner.
+        ("shapes", vec!["client-mesh", "client-raymarch"], "owner"),
     ];
     for (protection, modes, said) in cases {
         let model = json!({ "model": site.model(&owner, MARKED, "private", protection) });
@@ -614,12 +616,12 @@ fn the_engine_offers_a_viewer_only_the_modes_the_owner_allows() {
         }
         // The owner is offered every mode.
         let own = call(&owner, "session", &model).decision.expect("a decision");
-        assert_eq!(own["mode"], "client-raymarch", "{own}");
+        assert!(matches!(own["mode"].as_str(), Some("client-mesh" | "client-raymarch")), "{own}");
     }
 }
 
 #[test]
-#[ignore = "needs acc-auth"]
+#[ignore = "needs acc-auth and acc-activity"]
 fn exports_are_those_the_owner_allows_and_every_export_and_view_is_logged() {
     let site = Site::start();
     let (owner, viewer) = (site.user("olga"), site.user("vera"));
