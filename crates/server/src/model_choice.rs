@@ -128,6 +128,14 @@ pub(crate) enum Limit {
     Partial,
 }
 
+/// The name `/api/export` takes for `format`.
+fn format_name(format: Format) -> &'static str {
+    match format {
+        Format::StlAscii => "stl-ascii",
+        other => other.extension(),
+    }
+}
+
 fn forbidden(message: impl Into<String>) -> ApiError {
     ApiError::new(StatusCode::FORBIDDEN, message)
 }
@@ -169,16 +177,17 @@ impl Chosen {
     }
 
     /// A mesh file in `format` (`/api/export`): viewers of a `shapes` model get the formats
-    /// its owner allows (`allowed`, as stored), those of `pictures` and `partial` models none.
-    pub(crate) fn may_export(&self, format: Format, allowed: &[String]) -> Result<(), ApiError> {
+    /// its owner allows (`allowed`), those of `pictures` and `partial` models none.
+    pub(crate) fn may_export(&self, format: Format, allowed: &[Format]) -> Result<(), ApiError> {
         match self.limit() {
             None => Ok(()),
-            Some(Limit::Shapes) if allowed.iter().any(|name| name == format.extension()) => Ok(()),
+            Some(Limit::Shapes) if allowed.contains(&format) => Ok(()),
             Some(Limit::Shapes) if allowed.is_empty() => {
                 Err(forbidden("the owner does not allow exports of this model"))
             }
             Some(Limit::Shapes) => {
-                Err(forbidden(format!("the owner allows exports of this model as {} only", allowed.join(", "))))
+                let names: Vec<&str> = allowed.iter().map(|&f| format_name(f)).collect();
+                Err(forbidden(format!("the owner allows exports of this model as {} only", names.join(", "))))
             }
             Some(limit) => Err(no_geometry(limit)),
         }
@@ -301,7 +310,7 @@ mod tests {
             let got = [
                 status(c.may_mesh(false)),
                 status(c.may_mesh(true)),
-                status(c.may_export(Format::Obj, &["obj".into(), "stl".into()])),
+                status(c.may_export(Format::Obj, &[Format::Obj, Format::StlBinary])),
                 status(c.may_export(Format::Obj, &[])),
                 status(c.may_slice()),
                 status(c.code_form(false)),
@@ -349,10 +358,11 @@ mod tests {
             panic!("a viewer of a shapes model gets open code");
         };
         assert_ne!(a, b, "each answer is shuffled anew");
-        let allowed = ["obj".to_string(), "stl".to_string()];
+        let allowed = [Format::Obj, Format::StlAscii];
         assert_eq!(status(c.may_export(Format::StlAscii, &allowed)), 200);
+        assert_eq!(status(c.may_export(Format::StlBinary, &allowed)), 403);
         let refused = c.may_export(Format::Glb, &allowed).unwrap_err();
-        assert_eq!(refused.message, "the owner allows exports of this model as obj, stl only");
+        assert_eq!(refused.message, "the owner allows exports of this model as obj, stl-ascii only");
         let none = c.may_export(Format::Obj, &[]).unwrap_err();
         assert_eq!(none.message, "the owner does not allow exports of this model");
         assert!(c.needs_export_formats());

@@ -557,7 +557,11 @@ fn no_byte_sent_to_a_viewer_or_an_administrator_holds_the_source() {
             let broken = site.model(&owner, &MARKED.replace("lobeRadius);", "lobeRadiusTypo);"), "private", protection);
             for route in ["render", "live", "session", "mesh+view", "slides"] {
                 let failed = call(caller, route, &json!({ "model": broken }));
-                assert!(matches!(failed.status, 400 | 403 | 404), "{who}, {route} of a broken model: {}", failed.text());
+                assert!(
+                    matches!(failed.status, 400 | 403 | 404),
+                    "{who}, {route} of a broken model: {}",
+                    failed.text()
+                );
                 seen.push((format!("{route} of a broken model"), failed));
             }
             for (route, seen) in &seen {
