@@ -16,6 +16,7 @@ use crate::auth::UserId;
 
 mod access;
 mod activity;
+mod protect;
 mod users;
 
 pub(crate) use access::{AccessSettings, Grant, Listed, Listing, SettingsRefused};
