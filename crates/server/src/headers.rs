@@ -4,9 +4,8 @@
 //!
 //! The policy allows exactly what the page does: its scripts, styles, images and connections
 //! (fetch and WebSockets) from this origin; images also from `data:` (the icon) and `blob:`
-//! (slides and frames); the one inline script of each page (the theme, set before the first
-//! paint) by its hash, computed here from the pages built into the binary so it follows them.
-//! The mesh worker alone may also import a `blob:` module: the model compiled to JavaScript.
+//! (slides and frames). No page has an inline script (a test below holds every page built
+//! into the binary to that), so `script-src` is `'self'` alone. The mesh worker alone may also import a `blob:` module: the model compiled to JavaScript.
 //! Styles may also be inline: the editor (CodeMirror) writes its styles into `<style>`
 //! elements it creates; scripts never may.
 
@@ -17,8 +16,6 @@ use axum::http::header::{CONTENT_SECURITY_POLICY, REFERRER_POLICY, X_CONTENT_TYP
 use axum::http::{HeaderName, HeaderValue};
 use axum::middleware::Next;
 use axum::response::Response;
-use base64::Engine;
-use sha2::{Digest, Sha256};
 
 use crate::embedded::web_pages;
 
@@ -30,30 +27,6 @@ const REST: &str =
     "default-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; connect-src 'self'; \
 worker-src 'self'; font-src 'self'; object-src 'none'; base-uri 'none'; form-action 'self'; frame-ancestors 'none'";
 
-/// The hashes (`'sha256-...'`) of every inline `<script>` of `pages`.
-fn inline_script_hashes<'a>(pages: impl Iterator<Item = &'a [u8]>) -> Vec<String> {
-    let mut hashes = Vec::new();
-    for page in pages {
-        let text = String::from_utf8_lossy(page);
-        let mut rest = text.as_ref();
-        while let Some(start) = rest.find("<script") {
-            let after = &rest[start..];
-            let Some(open_end) = after.find('>') else { break };
-            let (tag, body) = (&after[..open_end], &after[open_end + 1..]);
-            let Some(close) = body.find("</script>") else { break };
-            if !tag.contains("src=") {
-                let digest = Sha256::digest(&body.as_bytes()[..close]);
-                let hash = format!("'sha256-{}'", base64::engine::general_purpose::STANDARD.encode(digest));
-                if !hashes.contains(&hash) {
-                    hashes.push(hash);
-                }
-            }
-            rest = &body[close..];
-        }
-    }
-    hashes
-}
-
 /// The policies of the pages and of the mesh worker.
 struct Policies {
     page: HeaderValue,
@@ -63,8 +36,7 @@ struct Policies {
 fn policies() -> &'static Policies {
     static POLICIES: OnceLock<Policies> = OnceLock::new();
     POLICIES.get_or_init(|| {
-        let hashes = inline_script_hashes(web_pages().map(|(_, page)| page)).join(" ");
-        let page = format!("script-src 'self' {hashes}; {REST}");
+        let page = format!("script-src 'self'; {REST}");
         let worker = format!("script-src 'self' blob:; {REST}");
         Policies {
             page: HeaderValue::from_str(&page).expect("the policy is ASCII"),
@@ -96,25 +68,31 @@ pub(crate) async fn secure(req: Request, next: Next) -> Response {
 mod tests {
     use super::*;
 
-    #[test]
-    fn inline_scripts_are_hashed_and_external_ones_are_not() {
-        let page = b"<head><script>a = 1;</script><script type=\"module\" src=\"js/main.js\"></script>\
-<script>\n b();\n</script></head>";
-        let hashes = inline_script_hashes([&page[..]].into_iter());
-        // `echo -n 'a = 1;' | openssl dgst -sha256 -binary | base64`
-        assert_eq!(hashes.len(), 2, "{hashes:?}");
-        assert_eq!(hashes[0], "'sha256-+B4P3mELzC9+K6hvRZAJzBhAm2vqILTv5LBWPkH5ONA='");
+    /// Whether `page` has a `<script>` element without a `src`: one the policy would block.
+    fn has_inline_script(page: &str) -> bool {
+        page.match_indices("<script").any(|(at, _)| {
+            let tag = &page[at..];
+            !tag[..tag.find('>').unwrap_or(tag.len())].contains("src=")
+        })
     }
 
     #[test]
-    fn every_page_of_the_client_has_its_inline_scripts_allowed() {
+    fn no_page_of_the_client_has_an_inline_script() {
+        assert!(has_inline_script("<head><script>a = 1;</script></head>"));
+        assert!(!has_inline_script("<head><script type=\"module\" src=\"js/main.js\"></script></head>"));
+        let pages: Vec<&str> = web_pages().map(|(path, _)| path).collect();
+        assert!(pages.contains(&"index.html") && pages.contains(&"convert.html"), "{pages:?}");
+        for (path, page) in web_pages() {
+            assert!(!has_inline_script(&String::from_utf8_lossy(page)), "{path} has an inline script");
+        }
+    }
+
+    #[test]
+    fn scripts_come_from_this_origin_only_and_blob_modules_only_in_the_worker() {
         let page = policies().page.to_str().unwrap();
-        assert!(page.contains("'sha256-"), "{page}");
         let scripts = page.split(';').next().unwrap();
-        assert!(
-            !page.contains("unsafe-inline") && !page.contains("unsafe-eval") && !scripts.contains("blob:"),
-            "{page}"
-        );
+        assert_eq!(scripts, "script-src 'self'", "{page}");
+        assert!(!page.contains("unsafe-eval"), "{page}");
         assert!(policies().worker.to_str().unwrap().starts_with("script-src 'self' blob:;"));
     }
 }
