@@ -6,22 +6,27 @@ use std::time::Duration;
 
 use serde_json::json;
 
-/// The response to `method path` with `body`: status and headers.
-fn headers_of(base: &str, method: &str, path: &str, body: Option<&[u8]>) -> (u16, ureq::http::HeaderMap) {
+/// The response to `method path` with `body`, sent as a cross-origin request when `origin`
+/// names another site: status and headers.
+fn headers_of(
+    base: &str,
+    method: &str,
+    path: &str,
+    body: Option<&[u8]>,
+    origin: Option<&str>,
+) -> (u16, ureq::http::HeaderMap) {
     let agent: ureq::Agent = ureq::Agent::config_builder()
         .http_status_as_error(false)
         .allow_non_standard_methods(true)
         .timeout_global(Some(Duration::from_secs(60)))
         .build()
         .into();
-    let request = ureq::http::Request::builder()
-        .method(method)
-        .uri(format!("{base}{path}"))
-        .header("origin", "https://elsewhere.example")
-        .header("access-control-request-method", "POST")
-        .header("content-type", "application/json")
-        .body(body.map(<[u8]>::to_vec).unwrap_or_default())
-        .unwrap();
+    let mut request = ureq::http::Request::builder().method(method).uri(format!("{base}{path}"));
+    if let Some(origin) = origin {
+        request = request.header("origin", origin).header("access-control-request-method", "POST");
+    }
+    let request =
+        request.header("content-type", "application/json").body(body.map(<[u8]>::to_vec).unwrap_or_default()).unwrap();
     let response = agent.run(request).expect("the server answers");
     (response.status().as_u16(), response.headers().clone())
 }
@@ -32,28 +37,35 @@ fn every_route_and_status_carries_the_security_headers_and_no_cors() {
     let compile = json!({ "source": common::BALL }).to_string();
     let mesh = json!({ "source": common::BALL, "resolution": 8 }).to_string();
     let huge = vec![b' '; 3 << 20];
-    let cases: Vec<(&str, &str, Option<&[u8]>, u16)> = vec![
-        ("GET", "/", None, 200),
-        ("GET", "/convert.html", None, 200),
-        ("GET", "/js/main.js", None, 200),
-        ("GET", "/js/mesh-worker.js", None, 200),
-        ("GET", "/style.css", None, 200),
-        ("GET", "/no-such-file", None, 404),
-        ("GET", "/api/health", None, 200),
-        ("GET", "/api/models", None, 200),
-        ("GET", "/api/examples", None, 200),
-        ("POST", "/api/compile", Some(compile.as_bytes()), 200),
-        ("POST", "/api/mesh", Some(mesh.as_bytes()), 200),
-        ("POST", "/api/mesh", Some(b"{not json"), 400),
-        ("POST", "/api/compile", Some(&huge), 413),
-        ("GET", "/api/live", None, 400),
-        ("GET", "/api/session", None, 400),
-        ("GET", "/api/no-such-route", None, 404),
-        ("DELETE", "/api/health", None, 405),
-        ("OPTIONS", "/api/mesh", None, 405),
+    // Same-origin requests (no Origin header, as a browser sends a GET) and then cross-origin
+    // ones, which the same-origin rule refuses when they would change something.
+    let elsewhere = Some("https://elsewhere.example");
+    let cases: Vec<(&str, &str, Option<&[u8]>, Option<&str>, u16)> = vec![
+        ("GET", "/", None, None, 200),
+        ("GET", "/convert.html", None, None, 200),
+        ("GET", "/js/main.js", None, None, 200),
+        ("GET", "/js/mesh-worker.js", None, None, 200),
+        ("GET", "/style.css", None, None, 200),
+        ("GET", "/no-such-file", None, None, 404),
+        ("GET", "/api/health", None, None, 200),
+        ("GET", "/api/models", None, None, 200),
+        ("GET", "/api/examples", None, None, 200),
+        ("POST", "/api/compile", Some(compile.as_bytes()), None, 200),
+        ("POST", "/api/mesh", Some(mesh.as_bytes()), None, 200),
+        ("POST", "/api/mesh", Some(b"{not json"), None, 400),
+        ("POST", "/api/compile", Some(&huge), None, 413),
+        ("GET", "/api/live", None, None, 400),
+        ("GET", "/api/session", None, None, 400),
+        ("GET", "/api/no-such-route", None, None, 404),
+        ("DELETE", "/api/health", None, None, 405),
+        ("OPTIONS", "/api/mesh", None, None, 405),
+        ("GET", "/api/models", None, elsewhere, 200),
+        ("POST", "/api/compile", Some(compile.as_bytes()), elsewhere, 403),
+        ("DELETE", "/api/models/1", None, elsewhere, 403),
+        ("OPTIONS", "/api/mesh", None, elsewhere, 405),
     ];
-    for (method, path, body, status) in cases {
-        let (got, headers) = headers_of(&server.base, method, path, body);
+    for (method, path, body, origin, status) in cases {
+        let (got, headers) = headers_of(&server.base, method, path, body, origin);
         assert_eq!(got, status, "{method} {path}");
         let header = |name: &str| headers.get(name).map(|v| v.to_str().unwrap().to_string()).unwrap_or_default();
         let policy = header("content-security-policy");
