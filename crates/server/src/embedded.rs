@@ -10,6 +10,7 @@ pub(crate) fn web_file(path: &str) -> Option<&'static [u8]> {
 }
 
 /// The pages of the web client: each `.html` file with its contents.
+#[cfg(test)]
 pub(crate) fn web_pages() -> impl Iterator<Item = (&'static str, &'static [u8])> {
     WEB.iter().copied().filter(|(path, _)| path.ends_with(".html"))
 }

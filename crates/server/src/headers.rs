@@ -17,8 +17,6 @@ use axum::http::{HeaderName, HeaderValue};
 use axum::middleware::Next;
 use axum::response::Response;
 
-use crate::embedded::web_pages;
-
 /// The worker that imports a `blob:` module (web/js/client-mesh.js starts it).
 const MESH_WORKER: &str = "/js/mesh-worker.js";
 
@@ -67,6 +65,7 @@ pub(crate) async fn secure(req: Request, next: Next) -> Response {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::embedded::web_pages;
 
     /// Whether `page` has a `<script>` element without a `src`: one the policy would block.
     fn has_inline_script(page: &str) -> bool {

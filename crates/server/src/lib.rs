@@ -26,10 +26,8 @@
 //! headers of every response), `fair` (which client a request's evaluations count for, so the
 //! pool serves clients in turn) and `sockets` (the caps, pings and idle time of WebSockets).
 
-#[allow(dead_code)] // the accounts work (issue 12) puts these to use
 mod access;
 pub mod accounts;
-#[allow(dead_code)] // the routes of auth, access and protect (issue 12) call `record`
 pub mod activity;
 mod app;
 mod auth;

@@ -264,14 +264,21 @@ impl Chosen {
         }
     }
 
-    /// Logs an export, by anyone.
-    pub(crate) async fn record_export(&self, state: &SharedState, caller: &Caller, client: &Client) {
-        self.record(state, caller, client, Action::Export).await;
+    /// Logs an export, by anyone, with its format as the detail.
+    pub(crate) async fn record_export(&self, state: &SharedState, caller: &Caller, client: &Client, format: Format) {
+        activity::record(state, self.event(caller, client, Action::Export).detail(format_name(format))).await;
     }
 
     async fn record(&self, state: &SharedState, caller: &Caller, client: &Client, action: Action) {
-        let (model, version) = (self.saved.map(|s| s.id), self.saved.map(|s| s.version));
-        activity::record(state, Event { caller, client, action, model, version, detail: None }).await;
+        activity::record(state, self.event(caller, client, action)).await;
+    }
+
+    fn event<'a>(&self, caller: &'a Caller, client: &'a Client, action: Action) -> Event<'a> {
+        let event = Event::new(caller, client, action);
+        match self.saved {
+            Some(saved) => event.model(saved.id).version(saved.version),
+            None => event,
+        }
     }
 }
 

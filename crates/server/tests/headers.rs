@@ -31,6 +31,9 @@ fn headers_of(
     (response.status().as_u16(), response.headers().clone())
 }
 
+/// A request (method, path, body, the Origin it is sent from) and the status it gets.
+type Case<'a> = (&'a str, &'a str, Option<&'a [u8]>, Option<&'a str>, u16);
+
 #[test]
 fn every_route_and_status_carries_the_security_headers_and_no_cors() {
     let server = common::start();
@@ -40,7 +43,7 @@ fn every_route_and_status_carries_the_security_headers_and_no_cors() {
     // Same-origin requests (no Origin header, as a browser sends a GET) and then cross-origin
     // ones, which the same-origin rule refuses when they would change something.
     let elsewhere = Some("https://elsewhere.example");
-    let cases: Vec<(&str, &str, Option<&[u8]>, Option<&str>, u16)> = vec![
+    let cases: Vec<Case> = vec![
         ("GET", "/", None, None, 200),
         ("GET", "/convert.html", None, None, 200),
         ("GET", "/js/main.js", None, None, 200),

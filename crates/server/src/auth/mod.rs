@@ -67,7 +67,6 @@ pub(crate) enum Caller {
     User(User),
 }
 
-#[allow(dead_code)] // the routes that decide by caller (access, activity) put these to use
 impl Caller {
     /// The user, if one is signed in.
     pub(crate) fn user(&self) -> Option<&User> {

@@ -139,7 +139,7 @@ async fn export(
         })
         .await;
     let bytes = chosen.shown(meshed)?;
-    chosen.record_export(&state, &caller, &client).await;
+    chosen.record_export(&state, &caller, &client, format).await;
     let disposition = format!("attachment; filename=\"model.{}\"", format.extension());
     Ok(([(CONTENT_TYPE, format.mime_type().to_string()), (CONTENT_DISPOSITION, disposition)], bytes).into_response())
 }
