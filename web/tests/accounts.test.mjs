@@ -10,9 +10,7 @@
 // The last test is the whole story against a server of its own with real accounts: the first
 // account made from the page, a second user, a model shared view-only, the second user in a
 // second browser context seeing it drawn with no editor and no byte of its source in any
-// response or WebSocket frame, sign out, and a request without the CSRF token refused. It
-// needs the server side of issue 12: its `needs` lists the branches it waits for, and run.mjs
-// reports it as waiting (not passed) until the integrator removes the list once they are in.
+// response or WebSocket frame, sign out, and a request without the CSRF token refused.
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -449,7 +447,7 @@ export const tests = [
       await server.stop();
       fs.rmSync(work, { recursive: true, force: true });
     }
-  }, { needs: ['acc-auth', 'acc-access', 'acc-protect'] }],
+  }],
 ];
 
 /** Runs the wrmr CLI (WRMR_BIN, else cargo run) with `input` on its stdin; rejects on a failure. */

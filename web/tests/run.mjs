@@ -1,10 +1,7 @@
 // Runs every browser test against one real wrmr server (started here on a free port with a
 // temporary data folder) in one headless Chromium; `node run.mjs [TEXT]` runs the tests whose
 // name contains TEXT. Prints one line per test and `N passed, N failed` last; exits 1 on a
-// failure. A failing test leaves a screenshot in the temporary folder it names. A test whose
-// options list `needs` (branches of the server it waits for) is not run but reported as
-// WAIT, with what it needs, and counted as waiting on the last line; WRMR_RUN_WAITING=1 runs
-// it anyway.
+// failure. A failing test leaves a screenshot in the temporary folder it names.
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
@@ -20,10 +17,7 @@ import { tests as headersTests } from './headers.test.mjs';
 
 const TEST_TIMEOUT_MS = 240_000;
 const filter = process.argv[2] ?? '';
-const named = [...clientTests, ...storageTests, ...modesTests, ...adaptTests, ...deliveryTests, ...accountsTests, ...activityTests, ...headersTests].filter(([name]) => name.includes(filter));
-const waits = ([, , options]) => !process.env.WRMR_RUN_WAITING && options?.needs?.length > 0;
-const waiting = named.filter(waits);
-const selected = named.filter((test) => !waits(test));
+const selected = [...clientTests, ...storageTests, ...modesTests, ...adaptTests, ...deliveryTests, ...accountsTests, ...activityTests, ...headersTests].filter(([name]) => name.includes(filter));
 
 function withTimeout(promise, ms, what) {
   let timer;
@@ -32,8 +26,7 @@ function withTimeout(promise, ms, what) {
 }
 
 async function main() {
-  for (const [name, , { needs }] of waiting) console.log(`WAIT ${name}: needs ${needs.join(', ')} (not run)`);
-  if (!named.length) {
+  if (!selected.length) {
     console.log(`no test name contains "${filter}"`);
     console.log('0 passed, 1 failed');
     return 1;
@@ -86,7 +79,7 @@ async function main() {
     await server.stop();
     if (!failed) fs.rmSync(work, { recursive: true, force: true });
   }
-  console.log(`${passed} passed, ${failed} failed${waiting.length ? `, ${waiting.length} waiting for the server (WAIT above)` : ''}`);
+  console.log(`${passed} passed, ${failed} failed`);
   return failed ? 1 : 0;
 }
 
