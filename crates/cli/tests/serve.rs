@@ -1,9 +1,10 @@
 //! `wrmr serve` as a user runs it: the real binary on a free port with its own data folder.
 //! Every save that was acknowledged survives `kill -9` right after the acknowledgement.
 
-use std::io::{BufRead, BufReader};
+mod common;
+
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 use std::time::Duration;
 
 use serde_json::{json, Value};
@@ -16,20 +17,8 @@ struct Serve {
 
 impl Serve {
     fn start(data: &Path) -> Serve {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_wrmr"))
-            .args(["serve", "--addr", "127.0.0.1:0", "--data"])
-            .arg(data)
-            .stdout(Stdio::piped())
-            .spawn()
-            .expect("wrmr runs");
-        let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
-        // "wrmr: serving on http://127.0.0.1:PORT/ (models in DIR)"
-        let url = line
-            .split_whitespace()
-            .find(|w| w.starts_with("http://"))
-            .unwrap_or_else(|| panic!("no address in {line:?}"));
-        Serve { child, base: url.trim_end_matches('/').to_string() }
+        let (child, base) = common::start_serve(data, &[], Stdio::inherit());
+        Serve { child, base }
     }
 
     fn request(&self, method: &str, path: &str, body: Option<Value>) -> (u16, Value) {

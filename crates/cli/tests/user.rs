@@ -1,7 +1,9 @@
 //! `wrmr user` and the accounts side of `wrmr serve`, as a user runs them: the real binary on
 //! a temporary data folder, passwords on standard input.
 
-use std::io::{BufRead, BufReader, Write};
+mod common;
+
+use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
@@ -96,21 +98,8 @@ struct Serve {
 impl Serve {
     fn start(data: &Path, extra: &[&str]) -> Serve {
         let log = data.join("serve.log");
-        let mut child = Command::new(env!("CARGO_BIN_EXE_wrmr"))
-            .args(["serve", "--addr", "127.0.0.1:0", "--data"])
-            .arg(data)
-            .args(extra)
-            .stdout(Stdio::piped())
-            .stderr(std::fs::File::create(&log).unwrap())
-            .spawn()
-            .expect("wrmr runs");
-        let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
-        let url = line
-            .split_whitespace()
-            .find(|w| w.starts_with("http://"))
-            .unwrap_or_else(|| panic!("no address in {line:?}"));
-        Serve { child, base: url.trim_end_matches('/').to_string(), log }
+        let (child, base) = common::start_serve(data, extra, Stdio::from(std::fs::File::create(&log).unwrap()));
+        Serve { child, base, log }
     }
 
     /// A request with `headers`: the status, the `Set-Cookie` header and the body.
