@@ -109,9 +109,12 @@ export function createImageSlides({ surface, img, onTurn, onShown }) {
     const picture = get(ci, cj, true);
     prefetch();
     const url = await picture;
-    if (deck !== mine || at.i !== ci || at.j !== cj) return;
+    const current = () => deck === mine && at.i === ci && at.j === cj;
+    if (!current()) return;
     img.src = url;
     await img.decode().catch(() => {});
+    // Another view (or deck) may have been asked for while this one decoded.
+    if (!current()) return;
     surface.dataset.slide = `${ci},${cj}`;
     onShown();
   }

@@ -115,9 +115,12 @@ export function createServerImages({ viewer, status, surface, img, tools, onSlid
 
   const announceSlides = () => onSlides({ ...deckRequest(), view: cameraView() });
 
+  let slidesAsked = 0; // the newest deck asked for: an older one answered later is dropped
+
   async function loadSlides(signal) {
+    const asked = ++slidesAsked;
     const deck = await api.slides(deckRequest(), signal);
-    if (signal?.aborted || !active || view !== 'slides') return;
+    if (signal?.aborted || !active || view !== 'slides' || asked !== slidesAsked) return;
     await slides.load(deck, cameraView());
     status.showing(`Image slides ${deck.grid[0]}×${deck.grid[1]} · ${deck.size[0]}×${deck.size[1]}`);
   }

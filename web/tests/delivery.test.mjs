@@ -60,12 +60,16 @@ function picturePixels(page) {
 
 const pictures = (page) => page.evaluate(() => ({ ...document.getElementById('pictures').dataset }));
 
-/** Waits until the pictures' data attributes pass `test` (run in the page on the dataset). */
+/** Waits until the pictures' data attributes pass `test`, read from the page every 100 ms. */
 async function waitPictures(page, test, arg, timeout = 90_000) {
-  try {
-    await page.waitForFunction(([source, a]) => new Function('d', 'a', `return (${source})(d, a)`)(document.getElementById('pictures').dataset, a), [test.toString(), arg], { timeout, polling: 100 });
-  } catch {
-    throw new Error(`the pictures did not pass ${test} with ${arg} in ${timeout / 1000} s: ${JSON.stringify(await pictures(page))}, ${await page.locator('#st-message').innerText()}`);
+  // The test runs here, on the dataset read from the page: the page's CSP forbids compiling
+  // a function from text inside it.
+  const until = Date.now() + timeout;
+  while (!test(await pictures(page), arg)) {
+    if (Date.now() > until) {
+      throw new Error(`the pictures did not pass ${test} with ${arg} in ${timeout / 1000} s: ${JSON.stringify(await pictures(page))}, ${await page.locator('#st-message').innerText()}`);
+    }
+    await new Promise((resolve) => setTimeout(resolve, 100));
   }
 }
 

@@ -4,6 +4,9 @@
 // mode switches, sliders that only set uniforms, and broken models in every mode. Images are
 // small (SwiftShader draws in software).
 import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { pathToFileURL } from 'node:url';
 import { openPage, waitForMesh, waitForCompile, setSource, canvasPixels, centreCoverage, pixelDifference, assert } from './harness.mjs';
 import { ball } from './client.test.mjs';
 
@@ -120,11 +123,14 @@ export const tests = [
     assert(download.suggestedFilename().endsWith('.mjs'), `the file is ${download.suggestedFilename()}`);
     const code = fs.readFileSync(await download.path(), 'utf8');
     const points = [[1, 2, 2], [0, 0, 0], [3.5, -1, 0.25], [6, 0, 0]];
-    const values = await page.evaluate(async ([text, xs]) => {
-      const url = URL.createObjectURL(new Blob([text], { type: 'text/javascript' }));
-      const model = await import(url);
-      return xs.map((x) => model.evaluate(x, [4]));
-    }, [code, points]);
+    // The downloaded module, imported as a user's program would (Node; the page's CSP rightly
+    // forbids importing a blob: module into the page itself).
+    const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'wrmr-convert-'));
+    const file = path.join(dir, 'model.mjs');
+    fs.writeFileSync(file, code);
+    const model = await import(pathToFileURL(file).href);
+    fs.rmSync(dir, { recursive: true, force: true });
+    const values = points.map((x) => model.evaluate(x, [4]));
     points.forEach((x, i) => {
       const expected = ballAt(x, 4);
       assert(Math.abs(values[i].f - expected.f) < 1e-9, `f at ${x}: ${values[i].f}, not ${expected.f}`);
