@@ -173,7 +173,7 @@ struct TimedBody {
 
 /// A request body not received in time.
 #[derive(Debug)]
-struct BodyTimeout {
+pub(crate) struct BodyTimeout {
     seconds: f64,
 }
 

@@ -1,17 +1,20 @@
 //! Request extractors whose rejections are [`ApiError`]s, so a malformed body or path gets the
 //! same JSON error shape as everything else: `Json` (any content type; 400 for malformed JSON,
-//! 422 for wrong types or missing fields, 413 past the body limit), `Path` (400) and `Upgrade`, a
-//! WebSocket upgrade (400 for a request that is not an upgrade).
+//! 422 for wrong types or missing fields, 413 past the body limit, 408 for a body that did not
+//! arrive in time), `Path` (400) and `Upgrade`, a WebSocket upgrade (400 for a request that is
+//! not an upgrade).
 
 use axum::body::Body;
 use axum::extract::{FromRequest, FromRequestParts, Request};
 use axum::http::header::CONTENT_LENGTH;
 use axum::http::request::Parts;
+use axum::http::StatusCode;
 use http_body_util::BodyExt;
 use serde::de::DeserializeOwned;
 use serde_json::json;
 
 use crate::app::SharedState;
+use crate::connections::BodyTimeout;
 use crate::error::ApiError;
 
 /// A body past the limit is still read, up to this many times the limit, and dropped: a client
@@ -47,7 +50,13 @@ async fn read_limited(req: Request, limit: usize) -> Result<Vec<u8>, ApiError> {
     let mut bytes = Vec::new();
     let mut seen = 0usize;
     while let Some(frame) = body.frame().await {
-        let frame = frame.map_err(|e| ApiError::bad_request(format!("cannot read the request body: {e}")))?;
+        let frame = frame.map_err(|e| {
+            if timed_out(&e) {
+                ApiError::new(StatusCode::REQUEST_TIMEOUT, e.to_string())
+            } else {
+                ApiError::bad_request(format!("cannot read the request body: {e}"))
+            }
+        })?;
         let Ok(data) = frame.into_data() else { continue };
         seen += data.len();
         if seen <= limit {
@@ -60,6 +69,19 @@ async fn read_limited(req: Request, limit: usize) -> Result<Vec<u8>, ApiError> {
         return Err(too_large());
     }
     Ok(bytes)
+}
+
+/// Whether reading the body failed because it did not arrive in time (the connection's body
+/// timeout, [`BodyTimeout`]), somewhere in the error's chain.
+fn timed_out(e: &axum::Error) -> bool {
+    let mut cause: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(error) = cause {
+        if error.is::<BodyTimeout>() {
+            return true;
+        }
+        cause = error.source();
+    }
+    false
 }
 
 /// Path parameters, such as the model id and version number.

@@ -50,7 +50,7 @@ pub struct ServerLimits {
     /// keep-alive connection stays open; past it the connection is closed.
     pub header_time: Duration,
     /// How long a client has to send a request body, from its head; past it the request is
-    /// answered 400.
+    /// answered 408.
     pub body_time: Duration,
     /// WebSockets open at once, in all; past it an upgrade is answered 503.
     pub sockets: usize,

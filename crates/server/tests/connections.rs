@@ -109,7 +109,7 @@ fn a_client_past_its_share_is_refused_at_once_and_others_are_served() {
 }
 
 #[test]
-fn a_body_that_never_arrives_is_answered_400_in_time() {
+fn a_body_that_never_arrives_is_answered_408_in_time() {
     let limits = ServerLimits { body_time: Duration::from_millis(500), ..ServerLimits::default() };
     let server = common::start_with(limits);
     let mut stream = connect_from(&server.base, "127.0.0.1");
@@ -117,7 +117,7 @@ fn a_body_that_never_arrives_is_answered_400_in_time() {
     stream.write_all(b"POST /api/compile HTTP/1.1\r\nhost: wrmr\r\ncontent-length: 1000\r\n\r\n{\"source\":").unwrap();
     let (reply, _) = read_to_close(&mut stream, Duration::from_secs(3));
     let reply = String::from_utf8_lossy(&reply);
-    assert!(reply.starts_with("HTTP/1.1 400"), "{reply}");
+    assert!(reply.starts_with("HTTP/1.1 408"), "{reply}");
     assert!(reply.contains("not received within 0.5 s"), "{reply}");
     assert!(started.elapsed() < Duration::from_secs(2), "{:?}", started.elapsed());
 }
