@@ -103,6 +103,15 @@ impl Store {
         rows.collect()
     }
 
+    /// The export formats viewers of model `id` may download; empty when there is no such
+    /// model or none are allowed.
+    pub(crate) fn export_formats(&self, id: ModelId) -> rusqlite::Result<Vec<Format>> {
+        let conn = self.conn();
+        conn.query_row("SELECT exports FROM models WHERE id = ?1 AND deleted IS NULL", [id], |r| exports_from(r, 0))
+            .optional()
+            .map(Option::unwrap_or_default)
+    }
+
     /// Model `id`'s access settings, with the grants to users that were not removed; `None`
     /// if there is no such model.
     pub(crate) fn access_settings(&self, id: ModelId) -> rusqlite::Result<Option<AccessSettings>> {

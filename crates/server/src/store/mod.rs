@@ -16,7 +16,6 @@ use crate::auth::UserId;
 
 mod access;
 mod activity;
-mod protect;
 mod users;
 
 pub(crate) use access::{AccessSettings, Grant, Listed, Listing, SettingsRefused};
